@@ -1,0 +1,22 @@
+#version 460
+// Probe: the lecture's ray direction at given pixels, for testing the camera.
+layout(local_size_x = 64) in;
+
+#include "uniforms.glsl"
+#include "camera.glsl"
+
+layout(std430, set = 0, binding = 1) readonly buffer ProbeIn {
+    uvec4 probe_pixels[];  // xy: pixel
+};
+layout(std430, set = 0, binding = 2) writeonly buffer ProbeOut {
+    vec4 probe_dirs[];     // xyz: ray direction
+};
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= uint(probe_pixels.length())) {
+        return;
+    }
+    uvec2 pixel = probe_pixels[i].xy;
+    probe_dirs[i] = vec4(getRayDir(iRayDir.xyz, iRayUp.xyz, pixel_tex_coord(pixel)), 0.0);
+}

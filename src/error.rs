@@ -1,0 +1,119 @@
+//! The one error type of the crate.
+#![forbid(unsafe_code)]
+
+use std::path::PathBuf;
+
+use ash::vk;
+
+/// Everything that can go wrong in marcher, each with a message that names the problem.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The Vulkan loader (`libvulkan.so.1`) could not be loaded.
+    #[error("no Vulkan driver is installed: could not load the Vulkan loader ({0}); on Debian/Ubuntu install libvulkan1 and mesa-vulkan-drivers")]
+    NoVulkan(String),
+    /// The loader works but no physical device is usable.
+    #[error("no usable Vulkan device: {0}")]
+    NoDevice(String),
+    /// `--device NAME` matched no device.
+    #[error("no Vulkan device matches {wanted:?}; available: {}", available.join(", "))]
+    NoMatchingDevice {
+        /// The name substring asked for.
+        wanted: String,
+        /// The names of the devices found.
+        available: Vec<String>,
+    },
+    /// A layer that was asked for is not installed.
+    #[error("the Vulkan layer {0} is not installed (Debian/Ubuntu: apt-get install vulkan-validationlayers)")]
+    MissingLayer(String),
+    /// A Vulkan call failed.
+    #[error("{call} failed: {result}")]
+    Vulkan {
+        /// The Vulkan function that failed.
+        call: &'static str,
+        /// What it returned.
+        result: vk::Result,
+    },
+    /// GPU memory allocation failed.
+    #[error("GPU memory allocation for {what} failed: {source}")]
+    Allocation {
+        /// The object the memory was for.
+        what: String,
+        /// The allocator's error.
+        #[source]
+        source: gpu_allocator::AllocationError,
+    },
+    /// A shader failed to compile.
+    #[error("shader compilation failed: {0}")]
+    Shader(String),
+    /// An image size the renderer refuses.
+    #[error("bad image size {width}x{height}: {reason}")]
+    BadSize {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+        /// Why it is refused.
+        reason: String,
+    },
+    /// A camera that cannot produce rays.
+    #[error("bad camera: {0}")]
+    BadCamera(String),
+    /// A bad value for a setting.
+    #[error("bad setting: {0}")]
+    BadSetting(String),
+    /// A scene name that is not bundled.
+    #[error("unknown scene {name:?}; bundled scenes: {}", available.join(", "))]
+    UnknownScene {
+        /// The name asked for.
+        name: String,
+        /// The bundled scene names.
+        available: Vec<String>,
+    },
+    /// Reading or writing a file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Encoding an output image failed.
+    #[error("encoding {}: {message}", path.display())]
+    Encode {
+        /// The output file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+impl Error {
+    /// True when the error comes from what the user asked for (exit code 2 in `render`),
+    /// false when the system failed to do something valid.
+    #[must_use]
+    pub fn is_usage(&self) -> bool {
+        matches!(
+            self,
+            Self::BadSize { .. }
+                | Self::BadCamera(_)
+                | Self::BadSetting(_)
+                | Self::UnknownScene { .. }
+                | Self::NoMatchingDevice { .. }
+        )
+    }
+}
+
+/// Extension for `ash` results: name the failing call.
+pub(crate) trait VkResultExt<T> {
+    fn vk(self, call: &'static str) -> Result<T, Error>;
+}
+
+impl<T> VkResultExt<T> for Result<T, vk::Result> {
+    fn vk(self, call: &'static str) -> Result<T, Error> {
+        self.map_err(|result| Error::Vulkan { call, result })
+    }
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,23 @@
+//! marcher: a sphere tracer for signed distance fields on Vulkan compute shaders.
+//!
+//! GLSL from the lecture "GPU Ray Marching" is compiled to SPIR-V at build time
+//! and dispatched one invocation per pixel through raw `ash`.
+//!
+//! ```no_run
+//! use marcher::render::{bundled_scene, RenderSettings, Renderer, RendererDesc};
+//! let renderer = Renderer::new(&RendererDesc::default())?;
+//! let frame = renderer.render(bundled_scene("lecture")?, &RenderSettings::new(320, 180))?;
+//! marcher::output::save(&frame, "lecture.png".as_ref())?;
+//! # Ok::<(), marcher::Error>(())
+//! ```
+#![deny(unsafe_op_in_unsafe_fn)]
+
+pub mod error;
+pub mod glsl;
+pub mod output;
+pub mod render;
+pub mod shaders;
+pub mod testing;
+pub mod vk;
+
+pub use error::{Error, Result};

@@ -1,0 +1,151 @@
+//! The lecture's camera on the host, in f64: the basis the uniform block carries
+//! and the same ray directions `getRayDir` computes on the GPU.
+#![forbid(unsafe_code)]
+
+use glam::DVec3;
+
+use crate::error::{Error, Result};
+
+/// How the viewing plane is placed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Lens {
+    /// The lecture's `iPlaneDist`: distance from the eye to the plane on which the
+    /// picture spans −1..1 vertically.
+    PlaneDist(f64),
+    /// Vertical field of view in degrees; `iPlaneDist = 1 / tan(fov / 2)`.
+    FovY(f64),
+}
+
+/// A camera: eye position, a point it looks at, an up vector and a lens.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position.
+    pub origin: DVec3,
+    /// The point at the centre of the picture.
+    pub look_at: DVec3,
+    /// Roughly up; made orthogonal to the view direction.
+    pub up: DVec3,
+    /// Viewing-plane placement.
+    pub lens: Lens,
+}
+
+/// The orthonormal basis the shader gets, as the lecture names it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraBasis {
+    /// `iRayOrigin`.
+    pub origin: DVec3,
+    /// `iRayDir`, unit length.
+    pub dir: DVec3,
+    /// `iRayUp`, unit length, orthogonal to `dir`.
+    pub up: DVec3,
+    /// `normalize(cross(dir, up))`: the picture's right.
+    pub side: DVec3,
+    /// `iPlaneDist`.
+    pub plane_dist: f64,
+}
+
+impl Camera {
+    /// A camera with a vertical field of view in degrees.
+    #[must_use]
+    pub fn looking_at(origin: DVec3, look_at: DVec3, up: DVec3, fov_y_degrees: f64) -> Self {
+        Self { origin, look_at, up, lens: Lens::FovY(fov_y_degrees) }
+    }
+
+    /// The basis for the shader.
+    ///
+    /// # Errors
+    /// [`Error::BadCamera`] for non-finite values, an eye at the look-at point, an up
+    /// vector parallel to the view direction, or a lens outside its range.
+    pub fn basis(&self) -> Result<CameraBasis> {
+        let finite = self.origin.is_finite() && self.look_at.is_finite() && self.up.is_finite();
+        if !finite {
+            return Err(Error::BadCamera("camera position, look-at point and up must be finite".into()));
+        }
+        let Some(dir) = (self.look_at - self.origin).try_normalize() else {
+            return Err(Error::BadCamera("the camera looks at its own position".into()));
+        };
+        let Some(up_len) = self.up.try_normalize() else {
+            return Err(Error::BadCamera("the up vector is zero".into()));
+        };
+        let along = up_len.dot(dir);
+        let Some(up) = (up_len - dir * along).try_normalize().filter(|_| along.abs() < 1.0 - 1e-9) else {
+            return Err(Error::BadCamera(format!(
+                "the up vector {:?} is parallel to the view direction {:?}",
+                self.up.to_array(),
+                dir.to_array()
+            )));
+        };
+        let plane_dist = match self.lens {
+            Lens::PlaneDist(d) if d.is_finite() && d > 0.0 => d,
+            Lens::PlaneDist(d) => {
+                return Err(Error::BadCamera(format!("plane distance {d} must be positive and finite")));
+            }
+            Lens::FovY(f) if f.is_finite() && f > 0.0 && f < 180.0 => 1.0 / (f.to_radians() / 2.0).tan(),
+            Lens::FovY(f) => {
+                return Err(Error::BadCamera(format!("field of view {f}° must lie strictly between 0 and 180")));
+            }
+        };
+        let side = dir.cross(up).normalize();
+        Ok(CameraBasis { origin: self.origin, dir, up, side, plane_dist })
+    }
+}
+
+impl CameraBasis {
+    /// The lecture's `getRayDir` for pixel (x, y) of a `width`×`height` picture,
+    /// row 0 at the top, sampled at the pixel centre: the f64 twin of camera.glsl.
+    #[must_use]
+    pub fn ray_dir(&self, width: u32, height: u32, x: u32, y: u32) -> DVec3 {
+        let (w, h) = (f64::from(width), f64::from(height));
+        let tex = (
+            (f64::from(x) + 0.5) / w,
+            1.0 - (f64::from(y) + 0.5) / h,
+        );
+        let px = (2.0 * tex.0 - 1.0) * w / h;
+        let py = 2.0 * tex.1 - 1.0;
+        (px * self.side + py * self.up + self.plane_dist * self.dir).normalize()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn up_is_made_orthogonal() {
+        let cam = Camera::looking_at(DVec3::new(0.0, 3.0, 9.0), DVec3::ZERO, DVec3::Y, 45.0);
+        let b = cam.basis().expect("valid camera");
+        assert!(b.dir.dot(b.up).abs() < 1e-12);
+        assert!((b.up.length() - 1.0).abs() < 1e-12);
+        assert!(b.up.y > 0.9);
+        assert!((b.plane_dist - 1.0 / 22.5_f64.to_radians().tan()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn parallel_up_is_an_error_not_nan() {
+        let cam = Camera::looking_at(DVec3::new(0.0, 5.0, 0.0), DVec3::ZERO, DVec3::Y, 45.0);
+        let err = cam.basis().expect_err("parallel up");
+        assert!(err.to_string().contains("parallel"), "{err}");
+    }
+
+    #[test]
+    fn bad_lens_and_nan_are_errors() {
+        let mut cam = Camera::looking_at(DVec3::Z, DVec3::ZERO, DVec3::Y, 180.0);
+        assert!(cam.basis().is_err());
+        cam.lens = Lens::PlaneDist(-1.0);
+        assert!(cam.basis().is_err());
+        cam.lens = Lens::FovY(45.0);
+        cam.origin.x = f64::NAN;
+        assert!(cam.basis().is_err());
+    }
+
+    #[test]
+    fn centre_and_corners() {
+        let cam = Camera { origin: DVec3::ZERO, look_at: -DVec3::Z, up: DVec3::Y, lens: Lens::PlaneDist(1.0) };
+        let b = cam.basis().expect("valid camera");
+        assert!((b.side - DVec3::X).length() < 1e-12, "right-handed: side is +x");
+        // 2x2 picture: pixel (1, 0) is the top-right one, at texCoord (0.75, 0.75).
+        let d = b.ray_dir(2, 2, 1, 0);
+        let expected = DVec3::new(0.5, 0.5, -1.0).normalize();
+        assert!((d - expected).length() < 1e-12, "{d:?}");
+    }
+}

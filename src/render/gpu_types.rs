@@ -1,0 +1,72 @@
+//! Structs shared with GLSL: `#[repr(C)]`, `Pod`, explicit padding, field names as
+//! in the shaders (tests/layout.rs checks them against the compiled SPIR-V).
+#![forbid(unsafe_code)]
+#![allow(non_snake_case)] // the lecture's uniform names
+
+use bytemuck::{Pod, Zeroable};
+
+/// The `Frame` uniform block of glsl/include/uniforms.glsl (std140).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct FrameUniforms {
+    /// xy: image size in pixels; zw: 1 / size.
+    pub iResolution: [f32; 4],
+    /// xyz: camera position.
+    pub iRayOrigin: [f32; 4],
+    /// xyz: unit view direction.
+    pub iRayDir: [f32; 4],
+    /// xyz: unit up, orthogonal to `iRayDir`.
+    pub iRayUp: [f32; 4],
+    /// xyz: point light position; w: intensity.
+    pub light_position: [f32; 4],
+    /// rgb: linear colour; w: soft-shadow sharpness k.
+    pub light_color: [f32; 4],
+    /// rgb: linear colour of a miss.
+    pub sky_color: [f32; 4],
+    /// rgb: linear ambient light.
+    pub ambient_color: [f32; 4],
+    /// Distance from the eye to the viewing plane.
+    pub iPlaneDist: f32,
+    /// The lecture's time in seconds.
+    pub iTime: f32,
+    /// Hit threshold on |d|.
+    pub eps: f32,
+    /// A ray farther than this is a miss.
+    pub max_dist: f32,
+    /// March step cap for primary rays.
+    pub max_steps: u32,
+    /// March step cap for shadow rays.
+    pub shadow_steps: u32,
+    /// Shadow rays start this far from the surface.
+    pub shadow_start: f32,
+    /// Finite-difference step for normals.
+    pub normal_h: f32,
+}
+
+/// One element of the `PixelData` buffer of glsl/include/outputs.glsl (std430).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Pixel {
+    /// Distance along the ray; +inf for a miss.
+    pub depth: f32,
+    /// Primary-ray march steps.
+    pub steps: u32,
+}
+
+/// Names and byte offsets of [`FrameUniforms`]' fields, for the layout test.
+#[must_use]
+pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
+    macro_rules! offsets {
+        ($($f:ident),*) => { vec![$((stringify!($f), std::mem::offset_of!(FrameUniforms, $f))),*] };
+    }
+    offsets!(
+        iResolution, iRayOrigin, iRayDir, iRayUp, light_position, light_color, sky_color, ambient_color,
+        iPlaneDist, iTime, eps, max_dist, max_steps, shadow_steps, shadow_start, normal_h
+    )
+}
+
+/// Names and byte offsets of [`Pixel`]'s fields, for the layout test.
+#[must_use]
+pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
+    vec![("depth", std::mem::offset_of!(Pixel, depth)), ("steps", std::mem::offset_of!(Pixel, steps))]
+}

@@ -1,0 +1,481 @@
+//! The renderer: a scene and settings in, a [`Frame`] out, through the compute pipeline.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Instant;
+
+use ash::vk;
+
+use super::camera::{Camera, CameraBasis};
+use super::gpu_types::{FrameUniforms, Pixel};
+use super::scenes::BundledScene;
+use crate::error::{Error, Result};
+use crate::vk::{
+    submit_once, Binding, Buffer, BufferDesc, ComputePipeline, Device, Image, Instance, InstanceDesc, Timestamps,
+};
+
+/// The most memory one frame may use on the device (colour image plus per-pixel
+/// data), and as much again for readback: 1 GiB, about 22 million pixels.
+pub const FRAME_MEMORY_CAP: u64 = 1 << 30;
+
+/// Bytes of device memory per pixel: an RGBA32F colour and a [`Pixel`].
+pub const BYTES_PER_PIXEL: u64 = 16 + size_of::<Pixel>() as u64;
+
+/// The compute workgroup size (specialisation constants 0 and 1 of render.comp).
+pub const WORKGROUP: [u32; 2] = [8, 8];
+
+/// What to render besides the scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Camera; `None` takes the scene's.
+    pub camera: Option<Camera>,
+    /// The lecture's time in seconds.
+    pub time: f32,
+    /// Hit threshold on |d| (the lecture's 0.001).
+    pub eps: f32,
+    /// Step cap for primary rays.
+    pub max_steps: u32,
+    /// A ray that passes this distance is a miss.
+    pub max_dist: f32,
+    /// Step cap for shadow rays.
+    pub shadow_steps: u32,
+    /// Shadow rays start this far from the surface, so flat floors show no acne.
+    pub shadow_start: f32,
+    /// Finite-difference step for normals (the lecture's 0.0001).
+    pub normal_h: f32,
+}
+
+impl RenderSettings {
+    /// Default settings at the given size.
+    #[must_use]
+    pub fn new(width: u32, height: u32) -> Self {
+        Self {
+            width,
+            height,
+            camera: None,
+            time: 0.0,
+            eps: 1e-3,
+            max_steps: 128,
+            max_dist: 100.0,
+            shadow_steps: 64,
+            shadow_start: 0.05,
+            normal_h: 1e-4,
+        }
+    }
+
+    /// Checks every number: sizes against the device's limits and the memory cap,
+    /// the rest for being finite and in range.
+    ///
+    /// # Errors
+    /// [`Error::BadSize`] or [`Error::BadSetting`] naming the value.
+    pub fn validate(&self, device: &Device) -> Result<()> {
+        check_size(self.width, self.height, device)?;
+        let positive = [
+            ("eps", self.eps),
+            ("max_dist", self.max_dist),
+            ("shadow_start", self.shadow_start),
+            ("normal_h", self.normal_h),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::BadSetting(format!("{name} = {v} must be positive and finite")));
+            }
+        }
+        if !self.time.is_finite() {
+            return Err(Error::BadSetting(format!("time = {} must be finite", self.time)));
+        }
+        for (name, v) in [("max_steps", self.max_steps), ("shadow_steps", self.shadow_steps)] {
+            if v == 0 || v > 1_000_000 {
+                return Err(Error::BadSetting(format!("{name} = {v} must lie in 1..=1000000")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Checks an image size against the device's limits and [`FRAME_MEMORY_CAP`].
+///
+/// # Errors
+/// [`Error::BadSize`] saying which limit is exceeded.
+pub fn check_size(width: u32, height: u32, device: &Device) -> Result<()> {
+    let bad = |reason: String| Err(Error::BadSize { width, height, reason });
+    if width == 0 || height == 0 {
+        return bad("width and height must be at least 1".into());
+    }
+    let limits = device.limits();
+    let max_dim = limits.max_image_dimension_2d;
+    if width > max_dim || height > max_dim {
+        return bad(format!("the device allows at most {max_dim} pixels per side"));
+    }
+    let pixels = u64::from(width) * u64::from(height);
+    let bytes = pixels * BYTES_PER_PIXEL;
+    let cap = FRAME_MEMORY_CAP.min(limits.device_local_heap / 2).max(1);
+    if bytes > cap {
+        return bad(format!(
+            "the frame needs {} MiB of GPU memory, more than the {} MiB cap",
+            bytes >> 20,
+            cap >> 20
+        ));
+    }
+    let pixel_bytes = pixels * size_of::<Pixel>() as u64;
+    if pixel_bytes > u64::from(limits.max_storage_buffer_range) {
+        return bad(format!("per-pixel data exceeds maxStorageBufferRange ({})", limits.max_storage_buffer_range));
+    }
+    let groups = [width.div_ceil(WORKGROUP[0]), height.div_ceil(WORKGROUP[1])];
+    if groups[0] > limits.max_compute_work_group_count[0] || groups[1] > limits.max_compute_work_group_count[1] {
+        return bad("more workgroups than the device can dispatch".into());
+    }
+    Ok(())
+}
+
+/// Where the time of a frame went, in milliseconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Timings {
+    /// GLSL → SPIR-V (0 for a bundled scene: compiled at build time).
+    pub compile: f64,
+    /// Shader module and pipeline creation (0 when the pipeline was cached).
+    pub pipeline: f64,
+    /// The dispatch, from GPU timestamps.
+    pub dispatch: f64,
+    /// Copies to host-visible memory (GPU timestamps) and out of it (host clock).
+    pub readback: f64,
+}
+
+/// A rendered frame: linear colour and per-pixel data, row 0 at the top.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Linear RGBA per pixel, row-major.
+    pub color: Vec<[f32; 4]>,
+    /// Depth and step count per pixel, row-major.
+    pub pixels: Vec<Pixel>,
+    /// The step cap the frame was marched with.
+    pub max_steps: u32,
+    /// Where the time went.
+    pub timings: Timings,
+}
+
+/// Step statistics of a frame's primary rays.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct StepStats {
+    /// Sum over all pixels.
+    pub total: u64,
+    /// Mean per pixel.
+    pub mean: f64,
+    /// Largest per pixel.
+    pub max: u32,
+}
+
+impl Frame {
+    fn index(&self, x: u32, y: u32) -> usize {
+        y as usize * self.width as usize + x as usize
+    }
+
+    /// Distance along the ray at pixel (x, y); +inf for a miss.
+    #[must_use]
+    pub fn depth(&self, x: u32, y: u32) -> f32 {
+        self.pixels[self.index(x, y)].depth
+    }
+
+    /// Primary-ray march steps at pixel (x, y).
+    #[must_use]
+    pub fn steps(&self, x: u32, y: u32) -> u32 {
+        self.pixels[self.index(x, y)].steps
+    }
+
+    /// Linear RGBA at pixel (x, y).
+    #[must_use]
+    pub fn color(&self, x: u32, y: u32) -> [f32; 4] {
+        self.color[self.index(x, y)]
+    }
+
+    /// Step statistics.
+    #[must_use]
+    pub fn step_stats(&self) -> StepStats {
+        let total: u64 = self.pixels.iter().map(|p| u64::from(p.steps)).sum();
+        let max = self.pixels.iter().map(|p| p.steps).max().unwrap_or(0);
+        #[allow(clippy::cast_precision_loss)]
+        let mean = total as f64 / self.pixels.len().max(1) as f64;
+        StepStats { total, mean, max }
+    }
+
+    /// Rays that stopped at the step cap.
+    #[must_use]
+    pub fn capped(&self) -> u64 {
+        self.pixels.iter().filter(|p| p.steps >= self.max_steps).count() as u64
+    }
+
+    /// 8-bit sRGB-encoded RGBA, row-major, row 0 at the top.
+    #[must_use]
+    pub fn to_srgb8(&self) -> Vec<u8> {
+        self.color
+            .iter()
+            .flat_map(|c| [srgb8(c[0]), srgb8(c[1]), srgb8(c[2]), (c[3].clamp(0.0, 1.0) * 255.0).round() as u8])
+            .collect()
+    }
+}
+
+/// Linear → sRGB transfer function, quantised to 8 bits. NaN maps to 0.
+#[must_use]
+#[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+pub fn srgb8(linear: f32) -> u8 {
+    let c = if linear.is_nan() { 0.0 } else { linear.clamp(0.0, 1.0) };
+    let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+    (s * 255.0).round() as u8
+}
+
+/// What to create a [`Renderer`] with.
+#[derive(Clone, Debug, Default)]
+pub struct RendererDesc {
+    /// Instance and validation setup.
+    pub instance: InstanceDesc,
+    /// Pick the first device whose name contains this (any case).
+    pub device_name: Option<String>,
+}
+
+/// Owns the Vulkan device and the pipelines made on it.
+pub struct Renderer {
+    pipelines: Mutex<HashMap<String, Arc<ComputePipeline>>>,
+    device: Arc<Device>,
+    init_ms: f64,
+}
+
+impl std::fmt::Debug for Renderer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Renderer").field("device", &self.device).finish_non_exhaustive()
+    }
+}
+
+const RENDER_BINDINGS: [vk::DescriptorType; 3] =
+    [vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::STORAGE_IMAGE, vk::DescriptorType::STORAGE_BUFFER];
+
+impl Renderer {
+    /// Creates the instance and device.
+    ///
+    /// # Errors
+    /// See [`Instance::new`] and [`Device::new`].
+    pub fn new(desc: &RendererDesc) -> Result<Self> {
+        let start = Instant::now();
+        let instance = Instance::new(&desc.instance)?;
+        let device = Device::new(&instance, desc.device_name.as_deref())?;
+        Ok(Self::with_device(device, start.elapsed().as_secs_f64() * 1e3))
+    }
+
+    /// A renderer on a device created elsewhere (tests share one).
+    #[must_use]
+    pub fn with_device(device: Arc<Device>, init_ms: f64) -> Self {
+        Self { pipelines: Mutex::default(), device, init_ms }
+    }
+
+    /// The device.
+    #[must_use]
+    pub fn device(&self) -> &Arc<Device> {
+        &self.device
+    }
+
+    /// Milliseconds spent creating the instance and device.
+    #[must_use]
+    pub fn init_ms(&self) -> f64 {
+        self.init_ms
+    }
+
+    /// The compute pipeline for a bundled scene, creating it on first use.
+    /// Returns it and the milliseconds creation took (0 if cached).
+    fn pipeline(&self, scene: &BundledScene) -> Result<(Arc<ComputePipeline>, f64)> {
+        let mut cache = self.pipelines.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(p) = cache.get(scene.name) {
+            return Ok((Arc::clone(p), 0.0));
+        }
+        let start = Instant::now();
+        let words = crate::shaders::spirv("render.comp", scene.name)
+            .ok_or_else(|| Error::Shader(format!("no SPIR-V embedded for scene {}", scene.name)))?;
+        let pipeline = Arc::new(ComputePipeline::new(
+            &self.device,
+            &words,
+            &RENDER_BINDINGS,
+            &WORKGROUP,
+            &format!("render.comp [{}]", scene.name),
+        )?);
+        cache.insert(scene.name.to_owned(), Arc::clone(&pipeline));
+        Ok((pipeline, start.elapsed().as_secs_f64() * 1e3))
+    }
+
+    /// Renders `scene` with `settings`.
+    ///
+    /// # Errors
+    /// [`Error::BadSize`], [`Error::BadSetting`] or [`Error::BadCamera`] for bad
+    /// requests; Vulkan and allocation errors otherwise.
+    pub fn render(&self, scene: &BundledScene, settings: &RenderSettings) -> Result<Frame> {
+        settings.validate(&self.device)?;
+        let basis = settings.camera.unwrap_or(scene.camera).basis()?;
+        let (pipeline, pipeline_ms) = self.pipeline(scene)?;
+        let (w, h) = (settings.width, settings.height);
+        let uniforms = frame_uniforms(scene, settings, &basis);
+        let device = &self.device;
+
+        let mut ubo = Buffer::new(
+            device,
+            &BufferDesc::upload(size_of::<FrameUniforms>() as u64, vk::BufferUsageFlags::UNIFORM_BUFFER),
+            "frame uniforms",
+        )?;
+        ubo.write(bytemuck::bytes_of(&uniforms))?;
+        let extent = vk::Extent2D { width: w, height: h };
+        let image = Image::new_2d(
+            device,
+            extent,
+            vk::Format::R32G32B32A32_SFLOAT,
+            vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+            "colour image",
+        )?;
+        let n_pixels = u64::from(w) * u64::from(h);
+        let color_bytes = n_pixels * 16;
+        let pixel_bytes = n_pixels * size_of::<Pixel>() as u64;
+        let pixel_buf = Buffer::new(
+            device,
+            &BufferDesc::gpu_only(pixel_bytes, vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC),
+            "pixel data",
+        )?;
+        let readback = Buffer::new(device, &BufferDesc::readback(color_bytes + pixel_bytes), "readback")?;
+        let set = pipeline.bind(
+            device,
+            &[Binding::Uniform(&ubo), Binding::StorageImage(&image), Binding::Storage(&pixel_buf)],
+            "render set",
+        )?;
+        let stamps = Timestamps::new(device, 3, "render timestamps")?;
+        let raw = device.raw();
+        submit_once(device, "render", |cmd| {
+            stamps.reset(device, cmd);
+            let to_general = [vk::ImageMemoryBarrier2::default()
+                .src_stage_mask(vk::PipelineStageFlags2::NONE)
+                .dst_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
+                .dst_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
+                .old_layout(vk::ImageLayout::UNDEFINED)
+                .new_layout(vk::ImageLayout::GENERAL)
+                .image(image.raw())
+                .subresource_range(Image::color_range())];
+            // SAFETY (whole block): cmd is recording; every handle is live until the
+            // fence is waited on, after this closure returns.
+            unsafe {
+                raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&to_general));
+                raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw());
+                raw.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::COMPUTE,
+                    pipeline.layout(),
+                    0,
+                    &[set.raw()],
+                    &[],
+                );
+            }
+            stamps.write(device, cmd, 0);
+            // SAFETY: as above.
+            unsafe { raw.cmd_dispatch(cmd, w.div_ceil(WORKGROUP[0]), h.div_ceil(WORKGROUP[1]), 1) };
+            stamps.write(device, cmd, 1);
+            let to_src = [vk::ImageMemoryBarrier2::default()
+                .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
+                .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
+                .dst_stage_mask(vk::PipelineStageFlags2::COPY)
+                .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
+                .old_layout(vk::ImageLayout::GENERAL)
+                .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+                .image(image.raw())
+                .subresource_range(Image::color_range())];
+            let buf_to_src = [vk::BufferMemoryBarrier2::default()
+                .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
+                .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
+                .dst_stage_mask(vk::PipelineStageFlags2::COPY)
+                .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
+                .buffer(pixel_buf.raw())
+                .size(vk::WHOLE_SIZE)];
+            let region = vk::BufferImageCopy::default()
+                .image_subresource(vk::ImageSubresourceLayers {
+                    aspect_mask: vk::ImageAspectFlags::COLOR,
+                    mip_level: 0,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                })
+                .image_extent(vk::Extent3D { width: w, height: h, depth: 1 });
+            let copy = vk::BufferCopy { src_offset: 0, dst_offset: color_bytes, size: pixel_bytes };
+            let to_host = [vk::BufferMemoryBarrier2::default()
+                .src_stage_mask(vk::PipelineStageFlags2::COPY)
+                .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+                .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+                .dst_access_mask(vk::AccessFlags2::HOST_READ)
+                .buffer(readback.raw())
+                .size(vk::WHOLE_SIZE)];
+            // SAFETY: as above.
+            unsafe {
+                raw.cmd_pipeline_barrier2(
+                    cmd,
+                    &vk::DependencyInfo::default().image_memory_barriers(&to_src).buffer_memory_barriers(&buf_to_src),
+                );
+                raw.cmd_copy_image_to_buffer(
+                    cmd,
+                    image.raw(),
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    readback.raw(),
+                    &[region],
+                );
+                raw.cmd_copy_buffer(cmd, pixel_buf.raw(), readback.raw(), &[copy]);
+                raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&to_host));
+            }
+            stamps.write(device, cmd, 2);
+            Ok(())
+        })?;
+        let dispatch = stamps.millis_between(device, 0, 1)?;
+        let copies = stamps.millis_between(device, 1, 2)?;
+        let start = Instant::now();
+        let bytes = readback.mapped()?;
+        let split = usize::try_from(color_bytes).map_err(|_| Error::BadSetting("frame too large".into()))?;
+        let color: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes[..split]);
+        let pixels: Vec<Pixel> = bytemuck::pod_collect_to_vec(&bytes[split..]);
+        let readback_ms = copies + start.elapsed().as_secs_f64() * 1e3;
+        Ok(Frame {
+            width: w,
+            height: h,
+            color,
+            pixels,
+            max_steps: settings.max_steps,
+            timings: Timings { compile: 0.0, pipeline: pipeline_ms, dispatch, readback: readback_ms },
+        })
+    }
+}
+
+fn vec4(v: glam::DVec3, w: f32) -> [f32; 4] {
+    let v = v.as_vec3();
+    [v.x, v.y, v.z, w]
+}
+
+/// The uniform block for one frame.
+#[must_use]
+#[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation)]
+pub fn frame_uniforms(scene: &BundledScene, settings: &RenderSettings, basis: &CameraBasis) -> FrameUniforms {
+    let (w, h) = (settings.width as f32, settings.height as f32);
+    let light = &scene.light;
+    let [r, g, b] = light.color;
+    FrameUniforms {
+        iResolution: [w, h, 1.0 / w, 1.0 / h],
+        iRayOrigin: vec4(basis.origin, 0.0),
+        iRayDir: vec4(basis.dir, 0.0),
+        iRayUp: vec4(basis.up, 0.0),
+        light_position: vec4(light.position, light.intensity),
+        light_color: [r, g, b, light.shadow_k],
+        sky_color: [scene.sky[0], scene.sky[1], scene.sky[2], 1.0],
+        ambient_color: [scene.ambient[0], scene.ambient[1], scene.ambient[2], 0.0],
+        iPlaneDist: basis.plane_dist as f32,
+        iTime: settings.time,
+        eps: settings.eps,
+        max_dist: settings.max_dist,
+        max_steps: settings.max_steps,
+        shadow_steps: settings.shadow_steps,
+        shadow_start: settings.shadow_start,
+        normal_h: settings.normal_h,
+    }
+}

@@ -1,0 +1,111 @@
+//! The one headless-context helper that tests and benches share.
+//!
+//! Skip policy: where no Vulkan driver or device exists at all and `CI` is not
+//! set, a Vulkan test prints why and skips; under `CI=true` that is a failure. A
+//! missing validation layer never skips: validation is the tests' oracle.
+
+use std::sync::Arc;
+
+use crate::error::Error;
+use crate::render::{Renderer, RendererDesc};
+use crate::vk::{InstanceDesc, MessageRecorder, ValidationMessage};
+
+/// A renderer whose instance runs `VK_LAYER_KHRONOS_validation` with
+/// synchronization validation. When dropped (outside a panic) it destroys the
+/// device and instance and then panics if any WARNING or ERROR was recorded,
+/// objects still alive at destruction included.
+#[derive(Debug)]
+pub struct Validated {
+    renderer: Option<Renderer>,
+    recorder: Arc<MessageRecorder>,
+}
+
+impl Validated {
+    /// The renderer.
+    ///
+    /// # Panics
+    /// Never in practice: the renderer is only taken by `Drop`.
+    #[must_use]
+    pub fn renderer(&self) -> &Renderer {
+        self.renderer.as_ref().unwrap_or_else(|| unreachable!("renderer taken before drop"))
+    }
+
+    /// Takes the messages recorded so far (for tests that provoke one on purpose).
+    #[must_use]
+    pub fn take_messages(&self) -> Vec<ValidationMessage> {
+        self.recorder.drain()
+    }
+
+    /// Destroys the device and instance and returns every message recorded,
+    /// including those about objects left alive.
+    #[must_use]
+    pub fn finish(mut self) -> Vec<ValidationMessage> {
+        drop(self.renderer.take());
+        self.recorder.drain()
+    }
+}
+
+impl Drop for Validated {
+    fn drop(&mut self) {
+        drop(self.renderer.take());
+        if std::thread::panicking() {
+            return;
+        }
+        let messages = self.recorder.drain();
+        assert!(
+            messages.is_empty(),
+            "{} validation message(s):\n{}",
+            messages.len(),
+            messages.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n")
+        );
+    }
+}
+
+fn under_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && v != "false")
+}
+
+/// Applies the skip policy to a failed context creation.
+///
+/// # Panics
+/// On any error other than "no Vulkan", and on that one too under `CI`.
+fn skip_or_panic(err: &Error) {
+    let no_vulkan = matches!(err, Error::NoVulkan(_) | Error::NoDevice(_));
+    assert!(no_vulkan && !under_ci(), "cannot create a Vulkan context: {err}");
+    eprintln!("SKIPPED: no Vulkan device on this machine ({err}); set CI=true to make this a failure");
+}
+
+/// A validated renderer on the default device, or `None` (after printing why)
+/// where the skip policy allows.
+///
+/// # Panics
+/// Where the skip policy does not allow skipping.
+#[must_use]
+pub fn validated() -> Option<Validated> {
+    match Renderer::new(&RendererDesc { instance: InstanceDesc::validated(), device_name: None }) {
+        Ok(renderer) => {
+            let recorder = Arc::clone(renderer.device().instance().recorder());
+            Some(Validated { renderer: Some(renderer), recorder })
+        }
+        Err(e) => {
+            skip_or_panic(&e);
+            None
+        }
+    }
+}
+
+/// A renderer without validation (benchmarks), or `None` where the skip policy allows.
+///
+/// # Panics
+/// Where the skip policy does not allow skipping.
+#[must_use]
+pub fn unvalidated() -> Option<Renderer> {
+    let desc = InstanceDesc { validation: crate::vk::Validation::Off, echo_messages: true };
+    match Renderer::new(&RendererDesc { instance: desc, device_name: None }) {
+        Ok(r) => Some(r),
+        Err(e) => {
+            skip_or_panic(&e);
+            None
+        }
+    }
+}

@@ -1,0 +1,23 @@
+//! Raw Vulkan through `ash`, one owner per handle.
+//!
+//! Every type here wraps its handle the moment it is created, and `Drop` destroys
+//! it; children hold an `Arc<Device>` (and the device an `Arc<Instance>`), so drop
+//! order follows ownership and no early `?` leaks a handle.
+
+mod buffer;
+mod commands;
+mod debug;
+mod device;
+mod image;
+mod instance;
+mod owned;
+mod pipeline;
+
+pub use buffer::{Buffer, BufferDesc};
+pub use commands::{submit_once, Timestamps};
+pub use debug::{MessageRecorder, ValidationMessage};
+pub use device::{list_devices, Device, DeviceInfo, DeviceLimits};
+pub use image::Image;
+pub use instance::{Instance, InstanceDesc, Validation};
+pub use owned::{CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Pipeline, PipelineLayout, QueryPool, ShaderModule};
+pub use pipeline::{Binding, BoundSet, ComputePipeline};

@@ -1,0 +1,202 @@
+//! Compute pipelines with their layouts, and the descriptor set that feeds them.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::buffer::Buffer;
+use super::device::Device;
+use super::image::Image;
+use super::owned::{DescriptorPool, DescriptorSetLayout, Pipeline, PipelineLayout, ShaderModule};
+use crate::error::{Result, VkResultExt as _};
+
+/// A resource bound at one binding of set 0.
+#[derive(Clone, Copy, Debug)]
+pub enum Binding<'a> {
+    /// A uniform buffer.
+    Uniform(&'a Buffer),
+    /// A storage buffer.
+    Storage(&'a Buffer),
+    /// A storage image in GENERAL layout.
+    StorageImage(&'a Image),
+}
+
+impl Binding<'_> {
+    fn descriptor_type(self) -> vk::DescriptorType {
+        match self {
+            Self::Uniform(_) => vk::DescriptorType::UNIFORM_BUFFER,
+            Self::Storage(_) => vk::DescriptorType::STORAGE_BUFFER,
+            Self::StorageImage(_) => vk::DescriptorType::STORAGE_IMAGE,
+        }
+    }
+}
+
+/// A compute pipeline: its descriptor-set layout (set 0, bindings 0..n in the
+/// order given), pipeline layout and pipeline.
+#[derive(Debug)]
+pub struct ComputePipeline {
+    // Drop order: pipeline, then the layouts it was made from.
+    pipeline: Pipeline,
+    layout: PipelineLayout,
+    set_layout: DescriptorSetLayout,
+    types: Vec<vk::DescriptorType>,
+}
+
+impl ComputePipeline {
+    /// Creates the pipeline from SPIR-V. `bindings` gives the descriptor type of
+    /// each binding of set 0, `spec` the specialisation constants by id.
+    ///
+    /// # Errors
+    /// A Vulkan error; nothing leaks.
+    pub fn new(
+        device: &Arc<Device>,
+        words: &[u32],
+        bindings: &[vk::DescriptorType],
+        spec: &[u32],
+        name: &str,
+    ) -> Result<Self> {
+        let raw = device.raw();
+        let layout_bindings: Vec<_> = (0_u32..)
+            .zip(bindings)
+            .map(|(i, &t)| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(i)
+                    .descriptor_type(t)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            })
+            .collect();
+        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings);
+        // SAFETY: valid device and create info.
+        let set_layout = unsafe { raw.create_descriptor_set_layout(&info, None) }
+            .vk("vkCreateDescriptorSetLayout")?;
+        let set_layout = DescriptorSetLayout::own(device, set_layout, &format!("{name} set layout"));
+        let set_layouts = [set_layout.raw()];
+        let info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
+        // SAFETY: as above.
+        let layout = unsafe { raw.create_pipeline_layout(&info, None) }.vk("vkCreatePipelineLayout")?;
+        let layout = PipelineLayout::own(device, layout, &format!("{name} layout"));
+        let module = ShaderModule::new(device, words, &format!("{name} module"))?;
+        let entries: Vec<_> = (0_u32..)
+            .zip(spec)
+            .map(|(i, _)| vk::SpecializationMapEntry { constant_id: i, offset: i * 4, size: 4 })
+            .collect();
+        let spec_bytes: &[u8] = bytemuck::cast_slice(spec);
+        let spec_info = vk::SpecializationInfo::default().map_entries(&entries).data(spec_bytes);
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module.raw())
+            .name(c"main")
+            .specialization_info(&spec_info);
+        let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout.raw())];
+        // SAFETY: valid module and layout; the create info refers to live locals.
+        let created = unsafe { raw.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
+        let pipeline = match created {
+            Ok(p) => p[0],
+            Err((partial, result)) => {
+                for p in partial.into_iter().filter(|p| *p != vk::Pipeline::null()) {
+                    drop(Pipeline::own(device, p, name));
+                }
+                return Err(crate::Error::Vulkan { call: "vkCreateComputePipelines", result });
+            }
+        };
+        Ok(Self {
+            pipeline: Pipeline::own(device, pipeline, name),
+            layout,
+            set_layout,
+            types: bindings.to_vec(),
+        })
+    }
+
+    /// The raw pipeline.
+    #[must_use]
+    pub fn raw(&self) -> vk::Pipeline {
+        self.pipeline.raw()
+    }
+
+    /// The raw pipeline layout.
+    #[must_use]
+    pub fn layout(&self) -> vk::PipelineLayout {
+        self.layout.raw()
+    }
+
+    /// A descriptor pool holding one set for this pipeline, written with `bindings`
+    /// (which must match the types the pipeline was made with).
+    ///
+    /// # Errors
+    /// A Vulkan error, or [`crate::Error::BadSetting`] on a binding mismatch.
+    pub fn bind(&self, device: &Arc<Device>, bindings: &[Binding<'_>], name: &str) -> Result<BoundSet> {
+        let types: Vec<_> = bindings.iter().map(|b| b.descriptor_type()).collect();
+        if types != self.types {
+            return Err(crate::Error::BadSetting(format!("{name}: bindings {types:?} != {:?}", self.types)));
+        }
+        let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
+        for &t in &types {
+            match sizes.iter_mut().find(|s| s.ty == t) {
+                Some(s) => s.descriptor_count += 1,
+                None => sizes.push(vk::DescriptorPoolSize { ty: t, descriptor_count: 1 }),
+            }
+        }
+        let info = vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes);
+        // SAFETY: valid device and create info.
+        let pool = unsafe { device.raw().create_descriptor_pool(&info, None) }.vk("vkCreateDescriptorPool")?;
+        let pool = DescriptorPool::own(device, pool, &format!("{name} pool"));
+        let layouts = [self.set_layout.raw()];
+        let info = vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool.raw()).set_layouts(&layouts);
+        // SAFETY: the pool has room for exactly this set.
+        let set = unsafe { device.raw().allocate_descriptor_sets(&info) }.vk("vkAllocateDescriptorSets")?[0];
+        device.set_name(set, name);
+        let buffer_infos: Vec<_> = bindings
+            .iter()
+            .map(|b| match b {
+                Binding::Uniform(buf) | Binding::Storage(buf) => {
+                    vk::DescriptorBufferInfo { buffer: buf.raw(), offset: 0, range: vk::WHOLE_SIZE }
+                }
+                Binding::StorageImage(_) => vk::DescriptorBufferInfo::default(),
+            })
+            .collect();
+        let image_infos: Vec<_> = bindings
+            .iter()
+            .map(|b| match b {
+                Binding::StorageImage(img) => vk::DescriptorImageInfo {
+                    sampler: vk::Sampler::null(),
+                    image_view: img.view(),
+                    image_layout: vk::ImageLayout::GENERAL,
+                },
+                _ => vk::DescriptorImageInfo::default(),
+            })
+            .collect();
+        let writes: Vec<_> = (0_u32..)
+            .zip(bindings)
+            .map(|(i, b)| {
+                let w = vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(i)
+                    .descriptor_type(b.descriptor_type());
+                let k = i as usize;
+                match b {
+                    Binding::StorageImage(_) => w.image_info(std::slice::from_ref(&image_infos[k])),
+                    _ => w.buffer_info(std::slice::from_ref(&buffer_infos[k])),
+                }
+            })
+            .collect();
+        // SAFETY: every write names a live resource of the right type.
+        unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
+        Ok(BoundSet { set, _pool: pool })
+    }
+}
+
+/// A descriptor set and the pool it lives in.
+#[derive(Debug)]
+pub struct BoundSet {
+    set: vk::DescriptorSet,
+    _pool: DescriptorPool,
+}
+
+impl BoundSet {
+    /// The raw set.
+    #[must_use]
+    pub fn raw(&self) -> vk::DescriptorSet {
+        self.set
+    }
+}

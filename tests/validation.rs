@@ -1,0 +1,104 @@
+//! The validation oracle: it must catch real violations (so it can fail), and the
+//! renderer must pass it.
+
+use ash::vk;
+use marcher::render::{bundled_scene, bundled_scenes, RenderSettings};
+use marcher::testing::validated;
+use marcher::vk::{submit_once, Binding, Buffer, BufferDesc, ComputePipeline};
+
+#[test]
+fn recorder_catches_invalid_usage() {
+    let Some(ctx) = validated() else { return };
+    let device = ctx.renderer().device();
+    // A buffer with no usage flags violates VUID-VkBufferCreateInfo-usage-requiredbitmask.
+    let info = vk::BufferCreateInfo::default().size(256).usage(vk::BufferUsageFlags::empty());
+    // SAFETY: a valid device; the bad create info is the point of the test.
+    let result = unsafe { device.raw().create_buffer(&info, None) };
+    if let Ok(buffer) = result {
+        // SAFETY: created just above, unused.
+        unsafe { device.raw().destroy_buffer(buffer, None) };
+    }
+    let messages = ctx.take_messages();
+    assert!(
+        messages.iter().any(|m| m.severity == "ERROR" && m.id.contains("usage")),
+        "expected a usage error, got {messages:?}"
+    );
+}
+
+#[test]
+fn recorder_catches_objects_alive_at_destruction() {
+    let Some(ctx) = validated() else { return };
+    let device = ctx.renderer().device();
+    let info = vk::BufferCreateInfo::default().size(256).usage(vk::BufferUsageFlags::STORAGE_BUFFER);
+    // SAFETY: valid device and create info; the buffer is leaked on purpose.
+    let leaked = unsafe { device.raw().create_buffer(&info, None) }.expect("create buffer");
+    device.set_name(leaked, "leaked on purpose");
+    let messages = ctx.finish();
+    assert!(
+        messages.iter().any(|m| m.severity == "ERROR" && m.text.contains("has not been destroyed")),
+        "expected a leak report at vkDestroyDevice, got {messages:?}"
+    );
+}
+
+#[test]
+fn recorder_catches_a_synchronization_hazard() {
+    let Some(ctx) = validated() else { return };
+    let device = ctx.renderer().device();
+    // The camera probe writes its output buffer; copying from it with no barrier
+    // is a read-after-write hazard that only synchronization validation reports.
+    let words = marcher::shaders::spirv("camera_probe.comp", "").expect("embedded probe");
+    let types = [vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::STORAGE_BUFFER, vk::DescriptorType::STORAGE_BUFFER];
+    let pipeline = ComputePipeline::new(device, &words, &types, &[], "hazard probe").expect("pipeline");
+    let ubo = Buffer::new(device, &BufferDesc::upload(256, vk::BufferUsageFlags::UNIFORM_BUFFER), "ubo").expect("ubo");
+    let input = Buffer::new(device, &BufferDesc::upload(64, vk::BufferUsageFlags::STORAGE_BUFFER), "in").expect("in");
+    let output = Buffer::new(
+        device,
+        &BufferDesc::gpu_only(64, vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC),
+        "out",
+    )
+    .expect("out");
+    let dest = Buffer::new(device, &BufferDesc::readback(64), "dest").expect("dest");
+    let set = pipeline
+        .bind(device, &[Binding::Uniform(&ubo), Binding::Storage(&input), Binding::Storage(&output)], "set")
+        .expect("set");
+    let raw = device.raw();
+    submit_once(device, "hazard", |cmd| {
+        // SAFETY: recording; all handles outlive the submission.
+        unsafe {
+            raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw());
+            raw.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.layout(), 0, &[set.raw()], &[]);
+            raw.cmd_dispatch(cmd, 1, 1, 1);
+            let region = vk::BufferCopy { src_offset: 0, dst_offset: 0, size: 64 };
+            raw.cmd_copy_buffer(cmd, output.raw(), dest.raw(), &[region]);
+        }
+        Ok(())
+    })
+    .expect("submit");
+    let messages = ctx.take_messages();
+    assert!(
+        messages.iter().any(|m| m.id.contains("SYNC-HAZARD-READ")),
+        "expected a read-after-write hazard, got {messages:?}"
+    );
+}
+
+#[test]
+fn every_bundled_scene_renders_cleanly() {
+    let Some(ctx) = validated() else { return };
+    for scene in bundled_scenes() {
+        let frame = ctx.renderer().render(scene, &RenderSettings::new(96, 54)).expect("render");
+        assert_eq!(frame.pixels.len(), 96 * 54, "{}", scene.name);
+        assert!(frame.step_stats().total > 0, "{}: no steps taken", scene.name);
+    }
+    // Dropping ctx destroys everything and fails on any recorded message.
+}
+
+#[test]
+fn odd_sizes_and_a_single_pixel_render_cleanly() {
+    let Some(ctx) = validated() else { return };
+    let scene = bundled_scene("sphere").expect("bundled");
+    for (w, h) in [(1, 1), (13, 7), (8, 8), (9, 65)] {
+        let frame = ctx.renderer().render(scene, &RenderSettings::new(w, h)).expect("render");
+        assert_eq!(frame.color.len(), (w * h) as usize);
+        assert!(frame.color.iter().all(|c| c.iter().all(|v| v.is_finite())), "{w}x{h}: non-finite colour");
+    }
+}
