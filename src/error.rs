@@ -8,8 +8,8 @@ use ash::vk;
 /// Everything that can go wrong in marcher, each with a message that names the problem.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The Vulkan loader (`libvulkan.so.1`) could not be loaded.
-    #[error("no Vulkan driver is installed: could not load the Vulkan loader ({0}); on Debian/Ubuntu install libvulkan1 and mesa-vulkan-drivers")]
+    /// No Vulkan loader (`libvulkan.so.1`) or no driver behind it.
+    #[error("no Vulkan driver is installed: {0} (Debian/Ubuntu: apt-get install libvulkan1 mesa-vulkan-drivers)")]
     NoVulkan(String),
     /// The loader works but no physical device is usable.
     #[error("no usable Vulkan device: {0}")]

@@ -74,7 +74,10 @@ pub fn compile(
     options.set_target_spirv(shaderc::SpirvVersion::V1_6);
     options.set_source_language(shaderc::SourceLanguage::GLSL);
     options.set_warnings_as_errors();
-    options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+    // No spirv-opt pass: it strips the names that tests/layout.rs reflects on and
+    // that validation messages show, and the driver optimises anyway (lecture at
+    // 1280x720 on lavapipe: identical PNG, dispatch within run-to-run noise).
+    options.set_optimization_level(shaderc::OptimizationLevel::Zero);
     options.set_include_callback(|requested, _kind, requesting, _depth| {
         let Some((resolved_name, content)) = resolve(requested) else {
             return Err(format!("{requesting}: cannot find include \"{requested}\""));

@@ -152,3 +152,45 @@ pub struct Stats {
     /// The step cap.
     pub max_steps: u32,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("marcher-output-{}-{name}", std::process::id()));
+        fs::create_dir_all(&dir).expect("temp dir");
+        dir
+    }
+
+    #[test]
+    fn atomic_write_replaces_whole_files_and_leaves_no_temporary() {
+        let dir = temp("replace");
+        let path = dir.join("out.png");
+        write_atomic(&path, b"first").expect("write");
+        write_atomic(&path, b"second").expect("write");
+        assert_eq!(fs::read(&path).expect("read"), b"second");
+        let names: Vec<_> = fs::read_dir(&dir).expect("dir").filter_map(Result::ok).map(|e| e.file_name()).collect();
+        assert_eq!(names, [std::ffi::OsString::from("out.png")]);
+    }
+
+    #[test]
+    fn a_failed_write_leaves_nothing() {
+        let dir = temp("fail");
+        // The target is an existing directory: the rename fails after the data
+        // was written, and the temporary file must be gone.
+        let target = dir.join("taken.png");
+        fs::create_dir_all(target.join("inner")).expect("dir");
+        let err = write_atomic(&target, b"data").expect_err("cannot replace a directory");
+        assert!(err.to_string().contains("taken.png"), "{err}");
+        let names: Vec<_> = fs::read_dir(&dir).expect("dir").filter_map(Result::ok).map(|e| e.file_name()).collect();
+        assert_eq!(names, [std::ffi::OsString::from("taken.png")]);
+    }
+
+    #[test]
+    fn format_follows_the_extension() {
+        assert_eq!(Format::from_path(Path::new("a/b.PNG")).expect("png"), Format::Png);
+        assert!(Format::from_path(Path::new("a.jpg")).is_err());
+        assert!(Format::from_path(Path::new("noext")).is_err());
+    }
+}

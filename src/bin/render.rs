@@ -27,7 +27,7 @@ struct Cli {
     #[arg(short, long, default_value = "render.png")]
     output: PathBuf,
     /// Image size as WIDTHxHEIGHT.
-    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    #[arg(long, default_value = "1280x720", value_parser = parse_size, allow_hyphen_values = true)]
     size: (u32, u32),
     /// Use the first Vulkan device whose name contains NAME (any case).
     #[arg(long, value_name = "NAME")]
@@ -86,9 +86,17 @@ fn parse_vec3(s: &str) -> Result<DVec3, String> {
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            // One line: clap's first, which names the argument and the problem.
+            let text = e.render().to_string();
+            let line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("bad arguments");
+            eprintln!("render: {}", line.trim_start_matches("error: "));
+            return ExitCode::from(2);
+        }
         Err(e) => {
+            // --help and --version.
             let _ = e.print();
-            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+            return ExitCode::SUCCESS;
         }
     };
     match run(&cli) {

@@ -479,3 +479,37 @@ pub fn frame_uniforms(scene: &BundledScene, settings: &RenderSettings, basis: &C
         normal_h: settings.normal_h,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_encoding_matches_the_standard_curve() {
+        assert_eq!(srgb8(0.0), 0);
+        assert_eq!(srgb8(1.0), 255);
+        assert_eq!(srgb8(2.0), 255);
+        assert_eq!(srgb8(f32::NAN), 0);
+        // 18% grey encodes to about 118 of 255; the linear toe below 0.0031308.
+        assert_eq!(srgb8(0.18), 118);
+        assert_eq!(srgb8(0.002), (0.002_f32 * 12.92 * 255.0).round() as u8);
+    }
+
+    #[test]
+    fn step_statistics_and_capped_rays() {
+        let pixels = [3, 5, 128, 0].map(|steps| Pixel { depth: 1.0, steps }).to_vec();
+        let frame = Frame {
+            width: 2,
+            height: 2,
+            color: vec![[0.0; 4]; 4],
+            pixels,
+            max_steps: 128,
+            timings: Timings::default(),
+        };
+        let s = frame.step_stats();
+        assert_eq!((s.total, s.max), (136, 128));
+        assert!((s.mean - 34.0).abs() < 1e-12);
+        assert_eq!(frame.capped(), 1);
+        assert_eq!(frame.steps(0, 1), 128, "row-major, row 1 starts at index 2");
+    }
+}

@@ -51,8 +51,10 @@ impl MessageRecorder {
         self.messages.lock().unwrap_or_else(PoisonError::into_inner).clone()
     }
 
-    fn record(&self, message: ValidationMessage) {
-        if self.echo {
+    fn record(&self, message: ValidationMessage, general: bool) {
+        // Loader chatter (GENERAL) is recorded but not echoed: the program reports
+        // the failure it causes in its own words.
+        if self.echo && !general {
             eprintln!("vulkan: {message}");
         }
         self.messages.lock().unwrap_or_else(PoisonError::into_inner).push(message);
@@ -74,7 +76,7 @@ fn cstr_lossy(ptr: *const std::ffi::c_char) -> String {
 /// the instance that owns the messenger.
 pub(crate) unsafe extern "system" fn callback(
     severity: vk::DebugUtilsMessageSeverityFlagsEXT,
-    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    types: vk::DebugUtilsMessageTypeFlagsEXT,
     data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
     user_data: *mut c_void,
 ) -> vk::Bool32 {
@@ -104,7 +106,8 @@ pub(crate) unsafe extern "system" fn callback(
         if id == "Loader Message" && text.starts_with("env var") {
             return;
         }
-        recorder.record(ValidationMessage { severity, id, text });
+        let general = types == vk::DebugUtilsMessageTypeFlagsEXT::GENERAL;
+        recorder.record(ValidationMessage { severity, id, text }, general);
     });
     vk::FALSE
 }

@@ -80,7 +80,8 @@ impl Instance {
     /// validation is asked for and not installed, [`Error::Vulkan`] otherwise.
     pub fn new(desc: &InstanceDesc) -> Result<Arc<Self>> {
         // SAFETY: loading libvulkan runs its initialisers; we trust the system loader.
-        let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::NoVulkan(e.to_string()))?;
+        let entry = unsafe { ash::Entry::load() }
+            .map_err(|e| Error::NoVulkan(format!("cannot load the Vulkan loader libvulkan.so.1 ({e})")))?;
         // SAFETY: plain query, no handles involved.
         let ext_props = unsafe { entry.enumerate_instance_extension_properties(None) }
             .vk("vkEnumerateInstanceExtensionProperties")?;
@@ -132,7 +133,10 @@ impl Instance {
             info = info.push_next(&mut validation_features);
         }
         // SAFETY: every pointer in `info` refers to locals alive for the call.
-        let raw = unsafe { entry.create_instance(&info, None) }.vk("vkCreateInstance")?;
+        let raw = unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER => Error::NoVulkan("the Vulkan loader found no driver".into()),
+            result => Error::Vulkan { call: "vkCreateInstance", result },
+        })?;
         let mut instance = Self {
             raw,
             debug_utils: None,

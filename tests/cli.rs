@@ -1,0 +1,201 @@
+//! The `render` binary end to end. Every run that touches Vulkan has the
+//! validation layer (with synchronization validation) forced on from outside,
+//! and fails on any message it prints.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+fn temp_dir() -> PathBuf {
+    static N: AtomicU32 = AtomicU32::new(0);
+    let dir = std::env::temp_dir()
+        .join(format!("marcher-cli-{}-{}", std::process::id(), N.fetch_add(1, Ordering::Relaxed)));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn render(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_render"))
+        .args(args)
+        .current_dir(dir)
+        .env("VK_INSTANCE_LAYERS", "VK_LAYER_KHRONOS_validation")
+        .env("VK_LAYER_ENABLES", "VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT")
+        .output()
+        .expect("run render")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Whether this machine has a Vulkan device at all (the skip policy of
+/// marcher::testing applies: under CI a missing device fails).
+fn has_vulkan() -> bool {
+    marcher::testing::unvalidated().is_some()
+}
+
+fn assert_clean_success(o: &Output) {
+    assert!(o.status.success(), "exit {:?}: {}", o.status.code(), stderr(o));
+    assert!(o.stderr.is_empty(), "stderr not empty (validation?):\n{}", stderr(o));
+}
+
+/// A refused request: exit code `code`, exactly one line on stderr, no panic.
+fn assert_refused(o: &Output, code: i32, mentions: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(code), "stderr: {err}");
+    assert_eq!(err.lines().filter(|l| !l.trim().is_empty()).count(), 1, "not one line: {err:?}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(err.to_lowercase().contains(&mentions.to_lowercase()), "{err:?} does not mention {mentions:?}");
+}
+
+fn pngs_in(dir: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir).expect("read dir").filter_map(Result::ok).map(|e| e.path()).collect()
+}
+
+#[test]
+fn help_and_list_scenes_need_no_gpu() {
+    let dir = temp_dir();
+    let help = render(&dir, &["--help"]);
+    assert!(help.status.success());
+    let text = String::from_utf8_lossy(&help.stdout);
+    for flag in ["--output", "--size", "--device", "--list-devices", "--stats", "--list-scenes"] {
+        assert!(text.contains(flag), "--help lacks {flag}");
+    }
+    let list = render(&dir, &["--list-scenes"]);
+    assert_clean_success(&list);
+    let text = String::from_utf8_lossy(&list.stdout);
+    let names: Vec<&str> = text.lines().filter_map(|l| l.split_whitespace().next()).collect();
+    assert_eq!(names, ["lecture", "sphere"]);
+}
+
+#[test]
+fn no_arguments_writes_render_png_at_1280x720() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    let o = render(&dir, &[]);
+    assert_clean_success(&o);
+    let img = image::open(dir.join("render.png")).expect("render.png decodes");
+    assert_eq!((img.width(), img.height()), (1280, 720));
+    assert_eq!(pngs_in(&dir).len(), 1, "stray files: {:?}", pngs_in(&dir));
+}
+
+#[test]
+fn stats_prints_the_schema() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    let o = render(&dir, &["sphere", "--size", "64x36", "--stats", "-o", "s.png"]);
+    assert_clean_success(&o);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("stdout is one JSON object");
+    assert_eq!(v["scene"], "sphere");
+    assert_eq!(v["width"], 64);
+    assert_eq!(v["height"], 36);
+    assert_eq!(v["pipeline"], "compute");
+    assert_eq!(v["shader_cache"], "bundled");
+    assert!(v["device"].as_str().is_some_and(|d| !d.is_empty()));
+    for key in ["init", "compile", "pipeline", "dispatch", "readback", "encode", "total"] {
+        let t = v["timings_ms"][key].as_f64().unwrap_or(-1.0);
+        assert!(t >= 0.0, "timings_ms.{key} = {t}");
+    }
+    assert!(v["timings_ms"]["dispatch"].as_f64().unwrap_or(0.0) > 0.0, "dispatch time from timestamps");
+    let total = v["steps"]["total"].as_u64().expect("steps.total");
+    let mean = v["steps"]["mean"].as_f64().expect("steps.mean");
+    assert!((mean - total as f64 / (64.0 * 36.0)).abs() < 1e-9);
+    assert!(v["steps"]["max"].as_u64().expect("steps.max") <= v["max_steps"].as_u64().expect("max_steps"));
+    assert!(v["capped"].as_u64().is_some());
+    let img = image::open(dir.join("s.png")).expect("s.png");
+    assert_eq!((img.width(), img.height()), (64, 36));
+}
+
+#[test]
+fn bad_sizes_exit_2_with_one_line_and_no_file() {
+    let vulkan = has_vulkan();
+    let dir = temp_dir();
+    std::fs::write(dir.join("keep.png"), b"old").expect("write");
+    let mut cases = vec![("0x0", "at least 1"), ("abc", "abc"), ("12x", "height"), ("-3x4", "width")];
+    if vulkan {
+        // Checked against the device's limits and the memory cap.
+        cases.extend([("100000x100000", "100000x100000"), ("16385x16", "pixels per side"), ("8192x8192", "MiB")]);
+    }
+    for (size, mentions) in cases {
+        let o = render(&dir, &["--size", size, "-o", "keep.png"]);
+        assert_refused(&o, 2, mentions);
+        assert_eq!(std::fs::read(dir.join("keep.png")).expect("read"), b"old", "{size} touched the output");
+    }
+    assert_eq!(pngs_in(&dir).len(), 1, "stray files: {:?}", pngs_in(&dir));
+}
+
+#[test]
+fn bad_values_and_names_exit_2() {
+    let vulkan = has_vulkan();
+    let dir = temp_dir();
+    let cases: &[(&[&str], &str)] = &[
+        (&["nosuchscene"], "unknown scene"),
+        (&["--time", "NaN"], "time"),
+        (&["--fov", "200"], "field of view"),
+        (&["--eye", "1,nan,2"], "not finite"),
+        (&["--eye", "1,2"], "X,Y,Z"),
+        (&["--eye", "0,5,0", "--look-at", "0,0,0"], "parallel"),
+        (&["-o", "x.jpg"], "format"),
+        (&["-o", "no/such/dir/x.png"], "does not exist"),
+        (&["--bogus"], "--bogus"),
+    ];
+    for (args, mentions) in cases {
+        let o = render(&dir, args);
+        assert_refused(&o, 2, mentions);
+    }
+    if vulkan {
+        let o = render(&dir, &["--device", "no such gpu"]);
+        assert_refused(&o, 2, "no such gpu");
+        let err = stderr(&o);
+        let listed = err.split_once("available: ").map(|(_, l)| l.trim()).unwrap_or_default();
+        assert!(!listed.is_empty(), "the error lists no devices: {err}");
+    }
+    assert!(pngs_in(&dir).is_empty(), "files written: {:?}", pngs_in(&dir));
+}
+
+#[test]
+fn no_vulkan_driver_is_a_clear_error() {
+    let dir = temp_dir();
+    let o = Command::new(env!("CARGO_BIN_EXE_render"))
+        .args(["--size", "8x8"])
+        .current_dir(&dir)
+        .env("VK_ICD_FILENAMES", dir.join("none.json"))
+        .env("VK_DRIVER_FILES", dir.join("none.json"))
+        .output()
+        .expect("run render");
+    assert_refused(&o, 1, "vulkan");
+    assert!(pngs_in(&dir).is_empty());
+}
+
+#[test]
+fn list_devices_names_the_device() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    let o = render(&dir, &["--list-devices"]);
+    assert_clean_success(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    let first = text.lines().next().expect("a device");
+    let name = first.split(" [").next().expect("name");
+    // That name picks the device, in any case.
+    let o = render(&dir, &["--device", &name.to_uppercase(), "--size", "16x9", "-o", "d.png"]);
+    assert_clean_success(&o);
+}
+
+#[test]
+fn camera_options_change_the_picture() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    assert_clean_success(&render(&dir, &["--size", "48x27", "-o", "a.png"]));
+    assert_clean_success(&render(&dir, &["--size", "48x27", "-o", "b.png", "--eye", "6,2,6", "--fov", "60"]));
+    let a = image::open(dir.join("a.png")).expect("a").to_rgba8();
+    let b = image::open(dir.join("b.png")).expect("b").to_rgba8();
+    assert_ne!(a.as_raw(), b.as_raw());
+}

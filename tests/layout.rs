@@ -1,0 +1,93 @@
+//! The Rust mirrors of GPU structs agree with what the compiler laid out: names
+//! and offsets are read from the embedded SPIR-V (OpMemberName, Offset decorations).
+
+use std::collections::HashMap;
+
+use marcher::render::gpu_types::{frame_uniform_offsets, pixel_offsets, FrameUniforms, Pixel};
+
+const OP_NAME: u32 = 5;
+const OP_MEMBER_NAME: u32 = 6;
+const OP_MEMBER_DECORATE: u32 = 72;
+const DECORATION_OFFSET: u32 = 35;
+
+fn string(words: &[u32]) -> String {
+    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).take_while(|b| *b != 0).collect();
+    String::from_utf8(bytes).expect("utf-8 name")
+}
+
+/// Member (name, offset) lists of every struct type named in the module.
+fn struct_layouts(spirv: &[u32]) -> HashMap<String, Vec<(String, u32)>> {
+    assert_eq!(spirv[0], 0x0723_0203, "SPIR-V magic");
+    let mut names = HashMap::new();
+    let mut members: HashMap<(u32, u32), String> = HashMap::new();
+    let mut offsets: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut i = 5;
+    while i < spirv.len() {
+        let (count, op) = ((spirv[i] >> 16) as usize, spirv[i] & 0xffff);
+        let ins = &spirv[i + 1..i + count];
+        match op {
+            OP_NAME => {
+                names.insert(ins[0], string(&ins[1..]));
+            }
+            OP_MEMBER_NAME => {
+                members.insert((ins[0], ins[1]), string(&ins[2..]));
+            }
+            OP_MEMBER_DECORATE if ins[2] == DECORATION_OFFSET => {
+                offsets.insert((ins[0], ins[1]), ins[3]);
+            }
+            _ => {}
+        }
+        i += count;
+    }
+    let mut out: HashMap<String, Vec<(String, u32)>> = HashMap::new();
+    for ((ty, member), offset) in offsets {
+        let Some(ty_name) = names.get(&ty) else { continue };
+        let name = members.get(&(ty, member)).cloned().unwrap_or_default();
+        out.entry(ty_name.clone()).or_default().push((member.to_string() + ":" + &name, offset));
+    }
+    for v in out.values_mut() {
+        v.sort_by_key(|(m, _)| m.split(':').next().and_then(|n| n.parse::<u32>().ok()));
+        for (m, _) in v.iter_mut() {
+            *m = m.split_once(':').map(|(_, n)| n.to_owned()).unwrap_or_default();
+        }
+    }
+    out
+}
+
+fn rust_layout(fields: Vec<(&str, usize)>) -> Vec<(String, u32)> {
+    fields.into_iter().map(|(n, o)| (n.to_owned(), u32::try_from(o).expect("small offset"))).collect()
+}
+
+#[test]
+fn frame_uniforms_match_the_compiled_block() {
+    let spirv = marcher::shaders::spirv("render.comp", "lecture").expect("embedded");
+    let layouts = struct_layouts(&spirv);
+    assert_eq!(layouts["Frame"], rust_layout(frame_uniform_offsets()));
+    assert_eq!(size_of::<FrameUniforms>(), 16 * 10, "std140 block size");
+}
+
+#[test]
+fn pixel_matches_the_compiled_struct() {
+    let spirv = marcher::shaders::spirv("render.comp", "lecture").expect("embedded");
+    let layouts = struct_layouts(&spirv);
+    assert_eq!(layouts["Pixel"], rust_layout(pixel_offsets()));
+    assert_eq!(size_of::<Pixel>(), 8);
+}
+
+#[test]
+fn the_camera_probe_uses_the_same_block() {
+    let spirv = marcher::shaders::spirv("camera_probe.comp", "").expect("embedded");
+    assert_eq!(struct_layouts(&spirv)["Frame"], rust_layout(frame_uniform_offsets()));
+}
+
+#[test]
+fn every_bundled_scene_has_its_shader_and_no_shader_lacks_a_scene() {
+    for scene in marcher::render::bundled_scenes() {
+        assert!(marcher::shaders::spirv("render.comp", scene.name).is_some(), "{} has no SPIR-V", scene.name);
+    }
+    for (entry, scene, _) in marcher::shaders::EMBEDDED {
+        if !scene.is_empty() {
+            assert!(marcher::render::bundled_scene(scene).is_ok(), "{entry} compiled for unknown scene {scene}");
+        }
+    }
+}

@@ -1,0 +1,124 @@
+//! Render tests with analytic expectations, under validation.
+
+use glam::DVec3;
+use marcher::render::{bundled_scene, Camera, Lens, RenderSettings};
+use marcher::testing::validated;
+
+/// Nearest t ≥ 0 where the ray o + t·d (d unit) meets the sphere (c, r), in f64.
+fn ray_sphere(o: DVec3, d: DVec3, c: DVec3, r: f64) -> Option<f64> {
+    let oc = o - c;
+    let b = oc.dot(d);
+    let disc = b * b - (oc.length_squared() - r * r);
+    if disc < 0.0 {
+        return None;
+    }
+    let s = disc.sqrt();
+    [-b - s, -b + s].into_iter().find(|t| *t >= 0.0)
+}
+
+fn settings(w: u32, h: u32, camera: Camera) -> RenderSettings {
+    RenderSettings { camera: Some(camera), ..RenderSettings::new(w, h) }
+}
+
+#[test]
+fn centre_depth_on_a_sphere_matches_the_analytic_hit_and_converges_fast() {
+    let Some(ctx) = validated() else { return };
+    let scene = bundled_scene("sphere").expect("bundled");
+    // Looking straight down at the unit sphere centred at (0, 1, 0) from (0, 4, 0):
+    // the sphere is the nearest surface all the way, so sphere tracing lands on it
+    // in one step. An odd size puts a pixel centre exactly on the view axis.
+    let camera = Camera { origin: DVec3::new(0.0, 4.0, 0.0), look_at: DVec3::ZERO, up: DVec3::NEG_Z, lens: Lens::FovY(40.0) };
+    let (w, h) = (161, 91);
+    let frame = ctx.renderer().render(scene, &settings(w, h, camera)).expect("render");
+    let basis = camera.basis().expect("camera");
+    let (cx, cy) = (w / 2, h / 2);
+    let dir = basis.ray_dir(w, h, cx, cy);
+    let expected = ray_sphere(basis.origin, dir, DVec3::new(0.0, 1.0, 0.0), 1.0).expect("centre ray hits");
+    assert!((expected - 2.0).abs() < 1e-9, "analytic t = {expected}");
+    let depth = f64::from(frame.depth(cx, cy));
+    let rel = (depth - expected).abs() / expected;
+    assert!(rel <= 1e-3, "centre depth {depth} vs analytic {expected}: relative error {rel:e}");
+    assert!(frame.steps(cx, cy) <= 2, "head-on ray took {} steps", frame.steps(cx, cy));
+
+    // Every pixel whose ray meets the sphere well inside its silhouette agrees too.
+    let mut checked = 0;
+    for y in (0..h).step_by(5) {
+        for x in (0..w).step_by(5) {
+            let d = basis.ray_dir(w, h, x, y);
+            let c = DVec3::new(0.0, 1.0, 0.0);
+            if let Some(t) = ray_sphere(basis.origin, d, c, 1.0) {
+                let p = basis.origin + d * t;
+                if (p - c).normalize().dot(-d) < 0.5 {
+                    continue; // grazing: the eps shell shifts the hit a lot
+                }
+                let got = f64::from(frame.depth(x, y));
+                assert!((got - t).abs() / t <= 1e-3, "pixel ({x},{y}): depth {got} vs {t}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 20, "only {checked} sphere pixels checked");
+}
+
+#[test]
+fn top_rows_are_sky_and_bottom_rows_are_ground() {
+    let Some(ctx) = validated() else { return };
+    let scene = bundled_scene("sphere").expect("bundled");
+    let camera = Camera {
+        origin: DVec3::new(0.0, 1.0, 6.0),
+        look_at: DVec3::new(0.0, 1.0, 0.0),
+        up: DVec3::Y,
+        lens: Lens::FovY(45.0),
+    };
+    let (w, h) = (160, 90);
+    let frame = ctx.renderer().render(scene, &settings(w, h, camera)).expect("render");
+    let basis = camera.basis().expect("camera");
+    for y in 0..3 {
+        for x in 0..w {
+            assert!(frame.depth(x, y).is_infinite(), "top pixel ({x},{y}) hit something at {}", frame.depth(x, y));
+            let c = frame.color(x, y);
+            assert_eq!([c[0], c[1], c[2]], scene.sky, "top pixel ({x},{y}) is not sky");
+        }
+    }
+    for y in h - 3..h {
+        for x in 0..w {
+            let d = basis.ray_dir(w, h, x, y);
+            assert!(d.y < 0.0);
+            let t = -basis.origin.y / d.y; // the ground plane y = 0
+            let got = f64::from(frame.depth(x, y));
+            assert!((got - t).abs() / t <= 1e-3, "bottom pixel ({x},{y}): depth {got} vs ground at {t}");
+        }
+    }
+}
+
+#[test]
+fn eps_and_step_cap_reach_the_shader() {
+    // A looser eps must stop rays earlier: fewer total steps, same picture size.
+    let Some(ctx) = validated() else { return };
+    let scene = bundled_scene("lecture").expect("bundled");
+    let tight = ctx.renderer().render(scene, &RenderSettings::new(80, 45)).expect("render");
+    let loose = RenderSettings { eps: 0.05, ..RenderSettings::new(80, 45) };
+    let loose = ctx.renderer().render(scene, &loose).expect("render");
+    assert!(loose.step_stats().total < tight.step_stats().total);
+    let capped = RenderSettings { max_steps: 4, ..RenderSettings::new(80, 45) };
+    let capped = ctx.renderer().render(scene, &capped).expect("render");
+    assert_eq!(capped.step_stats().max, 4);
+    assert!(capped.capped() > 0);
+}
+
+#[test]
+fn bad_settings_are_refused_before_any_gpu_work() {
+    let Some(ctx) = validated() else { return };
+    let scene = bundled_scene("sphere").expect("bundled");
+    let r = ctx.renderer();
+    for (w, h) in [(0, 10), (10, 0), (100_000, 100_000), (16_385, 1)] {
+        let err = r.render(scene, &RenderSettings::new(w, h)).expect_err("bad size");
+        assert!(err.is_usage(), "{err}");
+        assert!(err.to_string().contains(&format!("{w}x{h}")), "{err}");
+    }
+    let nan = RenderSettings { eps: f32::NAN, ..RenderSettings::new(8, 8) };
+    assert!(r.render(scene, &nan).expect_err("nan eps").to_string().contains("eps"));
+    let parallel = Camera { origin: DVec3::Y * 5.0, look_at: DVec3::ZERO, up: DVec3::Y, lens: Lens::FovY(45.0) };
+    let err = r.render(scene, &settings(8, 8, parallel)).expect_err("parallel up");
+    assert!(err.to_string().contains("parallel"), "{err}");
+}
