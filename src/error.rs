@@ -9,7 +9,9 @@ use ash::vk;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// No Vulkan loader (`libvulkan.so.1`) or no driver behind it.
-    #[error("no Vulkan driver is installed: {0} (Debian/Ubuntu: apt-get install libvulkan1 mesa-vulkan-drivers)")]
+    #[error(
+        "no Vulkan driver is installed: {0} (Debian/Ubuntu: apt-get install libvulkan1 mesa-vulkan-drivers)"
+    )]
     NoVulkan(String),
     /// The loader works but no physical device is usable.
     #[error("no usable Vulkan device: {0}")]
@@ -23,7 +25,9 @@ pub enum Error {
         available: Vec<String>,
     },
     /// A layer that was asked for is not installed.
-    #[error("the Vulkan layer {0} is not installed (Debian/Ubuntu: apt-get install vulkan-validationlayers)")]
+    #[error(
+        "the Vulkan layer {0} is not installed (Debian/Ubuntu: apt-get install vulkan-validationlayers)"
+    )]
     MissingLayer(String),
     /// A Vulkan call failed.
     #[error("{call} failed: {result}")]

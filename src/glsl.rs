@@ -83,17 +83,17 @@ pub fn compile(
             return Err(format!("{requesting}: cannot find include \"{requested}\""));
         };
         let mut seen = seen.borrow_mut();
-        if !seen.iter().any(|s| *s == resolved_name) {
+        if !seen.contains(&resolved_name) {
             seen.push(resolved_name.clone());
         }
         Ok(shaderc::ResolvedInclude { resolved_name, content })
     });
-    let artifact = compiler
-        .compile_into_spirv(source, stage.kind(), name, "main", Some(&options))
-        .map_err(|e| match e {
+    let artifact = compiler.compile_into_spirv(source, stage.kind(), name, "main", Some(&options)).map_err(
+        |e| match e {
             shaderc::Error::CompilationError(_, message) => message.trim_end().to_owned(),
             other => other.to_string(),
-        })?;
+        },
+    )?;
     drop(options);
     Ok(Compiled { words: artifact.as_binary().to_vec(), includes: seen.into_inner() })
 }

@@ -154,6 +154,7 @@ pub struct Stats {
 }
 
 #[cfg(test)]
+#[allow(clippy::expect_used)]
 mod tests {
     use super::*;
 
@@ -170,7 +171,8 @@ mod tests {
         write_atomic(&path, b"first").expect("write");
         write_atomic(&path, b"second").expect("write");
         assert_eq!(fs::read(&path).expect("read"), b"second");
-        let names: Vec<_> = fs::read_dir(&dir).expect("dir").filter_map(Result::ok).map(|e| e.file_name()).collect();
+        let names: Vec<_> =
+            fs::read_dir(&dir).expect("dir").filter_map(Result::ok).map(|e| e.file_name()).collect();
         assert_eq!(names, [std::ffi::OsString::from("out.png")]);
     }
 
@@ -183,7 +185,8 @@ mod tests {
         fs::create_dir_all(target.join("inner")).expect("dir");
         let err = write_atomic(&target, b"data").expect_err("cannot replace a directory");
         assert!(err.to_string().contains("taken.png"), "{err}");
-        let names: Vec<_> = fs::read_dir(&dir).expect("dir").filter_map(Result::ok).map(|e| e.file_name()).collect();
+        let names: Vec<_> =
+            fs::read_dir(&dir).expect("dir").filter_map(Result::ok).map(|e| e.file_name()).collect();
         assert_eq!(names, [std::ffi::OsString::from("taken.png")]);
     }
 

@@ -1,5 +1,7 @@
 //! The lecture's camera on the CPU and on the GPU: the same ray directions.
 
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
+
 use glam::DVec3;
 use marcher::render::{bundled_scene, Camera, Lens, RenderSettings};
 use marcher::testing::validated;
@@ -25,7 +27,9 @@ fn gpu_ray_directions_match_the_host_at_centre_and_corners() {
             let basis = camera.basis().expect("camera");
             for (p, g) in pixels.iter().zip(&gpu) {
                 let host = basis.ray_dir(w, h, p[0], p[1]);
-                let err = (DVec3::new(f64::from(g[0]), f64::from(g[1]), f64::from(g[2])) - host).abs().max_element();
+                let err = (DVec3::new(f64::from(g[0]), f64::from(g[1]), f64::from(g[2])) - host)
+                    .abs()
+                    .max_element();
                 assert!(err <= 1e-6, "{w}x{h} pixel {p:?}: gpu {g:?} host {host:?} (error {err:e})");
             }
             // Row 0 is the top of the picture: its rays point more along up.

@@ -2,14 +2,19 @@
 //! validation layer (with synchronization validation) forced on from outside,
 //! and fails on any message it prints.
 
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::atomic::{AtomicU32, Ordering};
 
 fn temp_dir() -> PathBuf {
     static N: AtomicU32 = AtomicU32::new(0);
-    let dir = std::env::temp_dir()
-        .join(format!("marcher-cli-{}-{}", std::process::id(), N.fetch_add(1, Ordering::Relaxed)));
+    let dir = std::env::temp_dir().join(format!(
+        "marcher-cli-{}-{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
     std::fs::create_dir_all(&dir).expect("temp dir");
     dir
 }
@@ -118,7 +123,11 @@ fn bad_sizes_exit_2_with_one_line_and_no_file() {
     let mut cases = vec![("0x0", "at least 1"), ("abc", "abc"), ("12x", "height"), ("-3x4", "width")];
     if vulkan {
         // Checked against the device's limits and the memory cap.
-        cases.extend([("100000x100000", "100000x100000"), ("16385x16", "pixels per side"), ("8192x8192", "MiB")]);
+        cases.extend([
+            ("100000x100000", "100000x100000"),
+            ("16385x16", "pixels per side"),
+            ("8192x8192", "MiB"),
+        ]);
     }
     for (size, mentions) in cases {
         let o = render(&dir, &["--size", size, "-o", "keep.png"]);

@@ -1,6 +1,8 @@
 //! The Rust mirrors of GPU structs agree with what the compiler laid out: names
 //! and offsets are read from the embedded SPIR-V (OpMemberName, Offset decorations).
 
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
+
 use std::collections::HashMap;
 
 use marcher::render::gpu_types::{frame_uniform_offsets, pixel_offsets, FrameUniforms, Pixel};
@@ -87,7 +89,10 @@ fn every_bundled_scene_has_its_shader_and_no_shader_lacks_a_scene() {
     }
     for (entry, scene, _) in marcher::shaders::EMBEDDED {
         if !scene.is_empty() {
-            assert!(marcher::render::bundled_scene(scene).is_ok(), "{entry} compiled for unknown scene {scene}");
+            assert!(
+                marcher::render::bundled_scene(scene).is_ok(),
+                "{entry} compiled for unknown scene {scene}"
+            );
         }
     }
 }

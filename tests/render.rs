@@ -1,5 +1,7 @@
 //! Render tests with analytic expectations, under validation.
 
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
+
 use glam::DVec3;
 use marcher::render::{bundled_scene, Camera, Lens, RenderSettings};
 use marcher::testing::validated;
@@ -27,7 +29,12 @@ fn centre_depth_on_a_sphere_matches_the_analytic_hit_and_converges_fast() {
     // Looking straight down at the unit sphere centred at (0, 1, 0) from (0, 4, 0):
     // the sphere is the nearest surface all the way, so sphere tracing lands on it
     // in one step. An odd size puts a pixel centre exactly on the view axis.
-    let camera = Camera { origin: DVec3::new(0.0, 4.0, 0.0), look_at: DVec3::ZERO, up: DVec3::NEG_Z, lens: Lens::FovY(40.0) };
+    let camera = Camera {
+        origin: DVec3::new(0.0, 4.0, 0.0),
+        look_at: DVec3::ZERO,
+        up: DVec3::NEG_Z,
+        lens: Lens::FovY(40.0),
+    };
     let (w, h) = (161, 91);
     let frame = ctx.renderer().render(scene, &settings(w, h, camera)).expect("render");
     let basis = camera.basis().expect("camera");
@@ -75,7 +82,11 @@ fn top_rows_are_sky_and_bottom_rows_are_ground() {
     let basis = camera.basis().expect("camera");
     for y in 0..3 {
         for x in 0..w {
-            assert!(frame.depth(x, y).is_infinite(), "top pixel ({x},{y}) hit something at {}", frame.depth(x, y));
+            assert!(
+                frame.depth(x, y).is_infinite(),
+                "top pixel ({x},{y}) hit something at {}",
+                frame.depth(x, y)
+            );
             let c = frame.color(x, y);
             assert_eq!([c[0], c[1], c[2]], scene.sky, "top pixel ({x},{y}) is not sky");
         }
@@ -118,7 +129,8 @@ fn bad_settings_are_refused_before_any_gpu_work() {
     }
     let nan = RenderSettings { eps: f32::NAN, ..RenderSettings::new(8, 8) };
     assert!(r.render(scene, &nan).expect_err("nan eps").to_string().contains("eps"));
-    let parallel = Camera { origin: DVec3::Y * 5.0, look_at: DVec3::ZERO, up: DVec3::Y, lens: Lens::FovY(45.0) };
+    let parallel =
+        Camera { origin: DVec3::Y * 5.0, look_at: DVec3::ZERO, up: DVec3::Y, lens: Lens::FovY(45.0) };
     let err = r.render(scene, &settings(8, 8, parallel)).expect_err("parallel up");
     assert!(err.to_string().contains("parallel"), "{err}");
 }

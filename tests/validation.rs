@@ -1,6 +1,8 @@
 //! The validation oracle: it must catch real violations (so it can fail), and the
 //! renderer must pass it.
 
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
+
 use ash::vk;
 use marcher::render::{bundled_scene, bundled_scenes, RenderSettings};
 use marcher::testing::validated;
@@ -47,10 +49,16 @@ fn recorder_catches_a_synchronization_hazard() {
     // The camera probe writes its output buffer; copying from it with no barrier
     // is a read-after-write hazard that only synchronization validation reports.
     let words = marcher::shaders::spirv("camera_probe.comp", "").expect("embedded probe");
-    let types = [vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::STORAGE_BUFFER, vk::DescriptorType::STORAGE_BUFFER];
+    let types = [
+        vk::DescriptorType::UNIFORM_BUFFER,
+        vk::DescriptorType::STORAGE_BUFFER,
+        vk::DescriptorType::STORAGE_BUFFER,
+    ];
     let pipeline = ComputePipeline::new(device, &words, &types, &[], "hazard probe").expect("pipeline");
-    let ubo = Buffer::new(device, &BufferDesc::upload(256, vk::BufferUsageFlags::UNIFORM_BUFFER), "ubo").expect("ubo");
-    let input = Buffer::new(device, &BufferDesc::upload(64, vk::BufferUsageFlags::STORAGE_BUFFER), "in").expect("in");
+    let ubo = Buffer::new(device, &BufferDesc::upload(256, vk::BufferUsageFlags::UNIFORM_BUFFER), "ubo")
+        .expect("ubo");
+    let input =
+        Buffer::new(device, &BufferDesc::upload(64, vk::BufferUsageFlags::STORAGE_BUFFER), "in").expect("in");
     let output = Buffer::new(
         device,
         &BufferDesc::gpu_only(64, vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC),
@@ -66,7 +74,14 @@ fn recorder_catches_a_synchronization_hazard() {
         // SAFETY: recording; all handles outlive the submission.
         unsafe {
             raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw());
-            raw.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.layout(), 0, &[set.raw()], &[]);
+            raw.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                pipeline.layout(),
+                0,
+                &[set.raw()],
+                &[],
+            );
             raw.cmd_dispatch(cmd, 1, 1, 1);
             let region = vk::BufferCopy { src_offset: 0, dst_offset: 0, size: 64 };
             raw.cmd_copy_buffer(cmd, output.raw(), dest.raw(), &[region]);

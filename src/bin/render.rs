@@ -59,7 +59,8 @@ struct Cli {
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT, e.g. 1280x720"))?;
+    let (w, h) =
+        s.split_once(['x', 'X']).ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT, e.g. 1280x720"))?;
     let dim = |v: &str, what: &str| {
         v.trim().parse::<u32>().map_err(|e| format!("{what} {v:?} in {s:?} is not a whole number: {e}"))
     };

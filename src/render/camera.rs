@@ -82,7 +82,9 @@ impl Camera {
             }
             Lens::FovY(f) if f.is_finite() && f > 0.0 && f < 180.0 => 1.0 / (f.to_radians() / 2.0).tan(),
             Lens::FovY(f) => {
-                return Err(Error::BadCamera(format!("field of view {f}° must lie strictly between 0 and 180")));
+                return Err(Error::BadCamera(format!(
+                    "field of view {f}° must lie strictly between 0 and 180"
+                )));
             }
         };
         let side = dir.cross(up).normalize();
@@ -96,10 +98,7 @@ impl CameraBasis {
     #[must_use]
     pub fn ray_dir(&self, width: u32, height: u32, x: u32, y: u32) -> DVec3 {
         let (w, h) = (f64::from(width), f64::from(height));
-        let tex = (
-            (f64::from(x) + 0.5) / w,
-            1.0 - (f64::from(y) + 0.5) / h,
-        );
+        let tex = ((f64::from(x) + 0.5) / w, 1.0 - (f64::from(y) + 0.5) / h);
         let px = (2.0 * tex.0 - 1.0) * w / h;
         let py = 2.0 * tex.1 - 1.0;
         (px * self.side + py * self.up + self.plane_dist * self.dir).normalize()
@@ -107,6 +106,7 @@ impl CameraBasis {
 }
 
 #[cfg(test)]
+#[allow(clippy::expect_used)]
 mod tests {
     use super::*;
 
@@ -140,7 +140,8 @@ mod tests {
 
     #[test]
     fn centre_and_corners() {
-        let cam = Camera { origin: DVec3::ZERO, look_at: -DVec3::Z, up: DVec3::Y, lens: Lens::PlaneDist(1.0) };
+        let cam =
+            Camera { origin: DVec3::ZERO, look_at: -DVec3::Z, up: DVec3::Y, lens: Lens::PlaneDist(1.0) };
         let b = cam.basis().expect("valid camera");
         assert!((b.side - DVec3::X).length() < 1e-12, "right-handed: side is +x");
         // 2x2 picture: pixel (1, 0) is the top-right one, at texCoord (0.75, 0.75).

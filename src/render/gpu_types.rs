@@ -60,8 +60,22 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
         ($($f:ident),*) => { vec![$((stringify!($f), std::mem::offset_of!(FrameUniforms, $f))),*] };
     }
     offsets!(
-        iResolution, iRayOrigin, iRayDir, iRayUp, light_position, light_color, sky_color, ambient_color,
-        iPlaneDist, iTime, eps, max_dist, max_steps, shadow_steps, shadow_start, normal_h
+        iResolution,
+        iRayOrigin,
+        iRayDir,
+        iRayUp,
+        light_position,
+        light_color,
+        sky_color,
+        ambient_color,
+        iPlaneDist,
+        iTime,
+        eps,
+        max_dist,
+        max_steps,
+        shadow_steps,
+        shadow_start,
+        normal_h
     )
 }
 

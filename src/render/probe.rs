@@ -9,8 +9,11 @@ use super::scenes::BundledScene;
 use crate::error::{Error, Result};
 use crate::vk::{submit_once, Binding, Buffer, BufferDesc, ComputePipeline};
 
-const PROBE_BINDINGS: [vk::DescriptorType; 3] =
-    [vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::STORAGE_BUFFER, vk::DescriptorType::STORAGE_BUFFER];
+const PROBE_BINDINGS: [vk::DescriptorType; 3] = [
+    vk::DescriptorType::UNIFORM_BUFFER,
+    vk::DescriptorType::STORAGE_BUFFER,
+    vk::DescriptorType::STORAGE_BUFFER,
+];
 
 impl Renderer {
     /// The ray direction `getRayDir` computes on the GPU at each pixel (x, y), for
@@ -42,18 +45,25 @@ impl Renderer {
         ubo.write(bytemuck::bytes_of(&uniforms))?;
         let input: Vec<[u32; 4]> = pixels.iter().map(|p| [p[0], p[1], 0, 0]).collect();
         let bytes = (input.len() * 16) as u64;
-        let mut input_buf =
-            Buffer::new(device, &BufferDesc::upload(bytes, vk::BufferUsageFlags::STORAGE_BUFFER), "probe input")?;
+        let mut input_buf = Buffer::new(
+            device,
+            &BufferDesc::upload(bytes, vk::BufferUsageFlags::STORAGE_BUFFER),
+            "probe input",
+        )?;
         input_buf.write(bytemuck::cast_slice(&input))?;
-        let output_desc =
-            BufferDesc { size: bytes, usage: vk::BufferUsageFlags::STORAGE_BUFFER, location: MemoryLocation::GpuToCpu };
+        let output_desc = BufferDesc {
+            size: bytes,
+            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+            location: MemoryLocation::GpuToCpu,
+        };
         let output = Buffer::new(device, &output_desc, "probe output")?;
         let set = pipeline.bind(
             device,
             &[Binding::Uniform(&ubo), Binding::Storage(&input_buf), Binding::Storage(&output)],
             "probe set",
         )?;
-        let groups = u32::try_from(pixels.len().div_ceil(64)).map_err(|_| Error::BadSetting("too many probes".into()))?;
+        let groups = u32::try_from(pixels.len().div_ceil(64))
+            .map_err(|_| Error::BadSetting("too many probes".into()))?;
         let raw = device.raw();
         submit_once(device, "camera probe", |cmd| {
             let to_host = [vk::BufferMemoryBarrier2::default()
@@ -66,9 +76,19 @@ impl Renderer {
             // SAFETY: cmd is recording; all handles live until the fence is waited on.
             unsafe {
                 raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw());
-                raw.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.layout(), 0, &[set.raw()], &[]);
+                raw.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::COMPUTE,
+                    pipeline.layout(),
+                    0,
+                    &[set.raw()],
+                    &[],
+                );
                 raw.cmd_dispatch(cmd, groups, 1, 1);
-                raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&to_host));
+                raw.cmd_pipeline_barrier2(
+                    cmd,
+                    &vk::DependencyInfo::default().buffer_memory_barriers(&to_host),
+                );
             }
             Ok(())
         })?;

@@ -11,7 +11,8 @@ use super::gpu_types::{FrameUniforms, Pixel};
 use super::scenes::BundledScene;
 use crate::error::{Error, Result};
 use crate::vk::{
-    submit_once, Binding, Buffer, BufferDesc, ComputePipeline, Device, Image, Instance, InstanceDesc, Timestamps,
+    submit_once, Binding, Buffer, BufferDesc, ComputePipeline, Device, Image, Instance, InstanceDesc,
+    Timestamps,
 };
 
 /// The most memory one frame may use on the device (colour image plus per-pixel
@@ -123,10 +124,15 @@ pub fn check_size(width: u32, height: u32, device: &Device) -> Result<()> {
     }
     let pixel_bytes = pixels * size_of::<Pixel>() as u64;
     if pixel_bytes > u64::from(limits.max_storage_buffer_range) {
-        return bad(format!("per-pixel data exceeds maxStorageBufferRange ({})", limits.max_storage_buffer_range));
+        return bad(format!(
+            "per-pixel data exceeds maxStorageBufferRange ({})",
+            limits.max_storage_buffer_range
+        ));
     }
     let groups = [width.div_ceil(WORKGROUP[0]), height.div_ceil(WORKGROUP[1])];
-    if groups[0] > limits.max_compute_work_group_count[0] || groups[1] > limits.max_compute_work_group_count[1] {
+    if groups[0] > limits.max_compute_work_group_count[0]
+        || groups[1] > limits.max_compute_work_group_count[1]
+    {
         return bad("more workgroups than the device can dispatch".into());
     }
     Ok(())
@@ -217,7 +223,9 @@ impl Frame {
     pub fn to_srgb8(&self) -> Vec<u8> {
         self.color
             .iter()
-            .flat_map(|c| [srgb8(c[0]), srgb8(c[1]), srgb8(c[2]), (c[3].clamp(0.0, 1.0) * 255.0).round() as u8])
+            .flat_map(|c| {
+                [srgb8(c[0]), srgb8(c[1]), srgb8(c[2]), (c[3].clamp(0.0, 1.0) * 255.0).round() as u8]
+            })
             .collect()
     }
 }
@@ -253,8 +261,11 @@ impl std::fmt::Debug for Renderer {
     }
 }
 
-const RENDER_BINDINGS: [vk::DescriptorType; 3] =
-    [vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::STORAGE_IMAGE, vk::DescriptorType::STORAGE_BUFFER];
+const RENDER_BINDINGS: [vk::DescriptorType; 3] = [
+    vk::DescriptorType::UNIFORM_BUFFER,
+    vk::DescriptorType::STORAGE_IMAGE,
+    vk::DescriptorType::STORAGE_BUFFER,
+];
 
 impl Renderer {
     /// Creates the instance and device.
@@ -339,7 +350,10 @@ impl Renderer {
         let pixel_bytes = n_pixels * size_of::<Pixel>() as u64;
         let pixel_buf = Buffer::new(
             device,
-            &BufferDesc::gpu_only(pixel_bytes, vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC),
+            &BufferDesc::gpu_only(
+                pixel_bytes,
+                vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
+            ),
             "pixel data",
         )?;
         let readback = Buffer::new(device, &BufferDesc::readback(color_bytes + pixel_bytes), "readback")?;
@@ -360,10 +374,13 @@ impl Renderer {
                 .new_layout(vk::ImageLayout::GENERAL)
                 .image(image.raw())
                 .subresource_range(Image::color_range())];
-            // SAFETY (whole block): cmd is recording; every handle is live until the
-            // fence is waited on, after this closure returns.
+            // SAFETY: cmd is recording; every handle is live until the fence is
+            // waited on, after this closure returns.
             unsafe {
-                raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&to_general));
+                raw.cmd_pipeline_barrier2(
+                    cmd,
+                    &vk::DependencyInfo::default().image_memory_barriers(&to_general),
+                );
                 raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw());
                 raw.cmd_bind_descriptor_sets(
                     cmd,
@@ -414,7 +431,9 @@ impl Renderer {
             unsafe {
                 raw.cmd_pipeline_barrier2(
                     cmd,
-                    &vk::DependencyInfo::default().image_memory_barriers(&to_src).buffer_memory_barriers(&buf_to_src),
+                    &vk::DependencyInfo::default()
+                        .image_memory_barriers(&to_src)
+                        .buffer_memory_barriers(&buf_to_src),
                 );
                 raw.cmd_copy_image_to_buffer(
                     cmd,
@@ -424,7 +443,10 @@ impl Renderer {
                     &[region],
                 );
                 raw.cmd_copy_buffer(cmd, pixel_buf.raw(), readback.raw(), &[copy]);
-                raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&to_host));
+                raw.cmd_pipeline_barrier2(
+                    cmd,
+                    &vk::DependencyInfo::default().buffer_memory_barriers(&to_host),
+                );
             }
             stamps.write(device, cmd, 2);
             Ok(())
@@ -481,6 +503,7 @@ pub fn frame_uniforms(scene: &BundledScene, settings: &RenderSettings, basis: &C
 }
 
 #[cfg(test)]
+#[allow(clippy::expect_used)]
 mod tests {
     use super::*;
 

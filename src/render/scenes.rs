@@ -40,8 +40,12 @@ pub struct BundledScene {
 /// The default scene.
 pub const DEFAULT_SCENE: &str = "lecture";
 
-const LIGHT: PointLight =
-    PointLight { position: DVec3::new(4.0, 8.0, 6.0), color: [1.0, 0.96, 0.9], intensity: 1.0, shadow_k: 16.0 };
+const LIGHT: PointLight = PointLight {
+    position: DVec3::new(4.0, 8.0, 6.0),
+    color: [1.0, 0.96, 0.9],
+    intensity: 1.0,
+    shadow_k: 16.0,
+};
 const SKY: [f32; 3] = [0.35, 0.5, 0.75];
 const AMBIENT: [f32; 3] = [0.08, 0.09, 0.11];
 

@@ -90,7 +90,12 @@ impl Timestamps {
     pub fn write(&self, device: &Device, cmd: vk::CommandBuffer, index: u32) {
         // SAFETY: cmd is recording; index < count (checked by validation).
         unsafe {
-            device.raw().cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, self.pool.raw(), index);
+            device.raw().cmd_write_timestamp2(
+                cmd,
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                self.pool.raw(),
+                index,
+            );
         }
     }
 

@@ -114,7 +114,9 @@ pub(crate) unsafe extern "system" fn callback(
 
 /// The create-info for a messenger that records WARNING and ERROR messages into
 /// `recorder`. Chained into instance creation so creation and destruction are checked.
-pub(crate) fn messenger_info(recorder: &Arc<MessageRecorder>) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
+pub(crate) fn messenger_info(
+    recorder: &Arc<MessageRecorder>,
+) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
     vk::DebugUtilsMessengerCreateInfoEXT::default()
         .message_severity(
             vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,

@@ -48,7 +48,8 @@ fn candidates(instance: &Instance) -> Result<Vec<Candidate>> {
     for physical in physicals {
         // SAFETY: handle from enumerate_physical_devices.
         let props = unsafe { raw.get_physical_device_properties(physical) };
-        let name = props.device_name_as_c_str().map_or_else(|_| "?".into(), |n| n.to_string_lossy().into_owned());
+        let name =
+            props.device_name_as_c_str().map_or_else(|_| "?".into(), |n| n.to_string_lossy().into_owned());
         let (kind, rank) = kind_and_rank(props.device_type);
         let v = props.api_version;
         let api_version =
@@ -176,8 +177,9 @@ impl Device {
     fn create(instance: &Arc<Instance>, c: Candidate) -> Result<Arc<Self>> {
         let raw_instance = instance.raw();
         let priorities = [1.0_f32];
-        let queue_info =
-            [vk::DeviceQueueCreateInfo::default().queue_family_index(c.queue_family).queue_priorities(&priorities)];
+        let queue_info = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(c.queue_family)
+            .queue_priorities(&priorities)];
         // maintenance4: SPIR-V 1.6 LocalSizeId; synchronization2: barriers and timestamps.
         let mut v13 = vk::PhysicalDeviceVulkan13Features::default().maintenance4(true).synchronization2(true);
         let info = vk::DeviceCreateInfo::default().queue_create_infos(&queue_info).push_next(&mut v13);

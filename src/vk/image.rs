@@ -87,7 +87,6 @@ impl Image {
     }
 
     /// The whole colour subresource.
-    #[must_use]
     pub fn color_range() -> vk::ImageSubresourceRange {
         vk::ImageSubresourceRange {
             aspect_mask: vk::ImageAspectFlags::COLOR,
@@ -111,7 +110,6 @@ impl Image {
     }
 
     /// Width and height.
-    #[must_use]
     pub fn extent(&self) -> vk::Extent2D {
         self.extent
     }

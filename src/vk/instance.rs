@@ -93,9 +93,8 @@ impl Instance {
             // SAFETY: plain query.
             let layer_props = unsafe { entry.enumerate_instance_layer_properties() }
                 .vk("vkEnumerateInstanceLayerProperties")?;
-            let found = layer_props
-                .iter()
-                .any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
+            let found =
+                layer_props.iter().any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
             if !found {
                 return Err(Error::MissingLayer(VALIDATION_LAYER.to_string_lossy().into_owned()));
             }
@@ -134,16 +133,13 @@ impl Instance {
         }
         // SAFETY: every pointer in `info` refers to locals alive for the call.
         let raw = unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
-            vk::Result::ERROR_INCOMPATIBLE_DRIVER => Error::NoVulkan("the Vulkan loader found no driver".into()),
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
+                Error::NoVulkan("the Vulkan loader found no driver".into())
+            }
             result => Error::Vulkan { call: "vkCreateInstance", result },
         })?;
-        let mut instance = Self {
-            raw,
-            debug_utils: None,
-            messenger: vk::DebugUtilsMessengerEXT::null(),
-            recorder,
-            entry,
-        };
+        let mut instance =
+            Self { raw, debug_utils: None, messenger: vk::DebugUtilsMessengerEXT::null(), recorder, entry };
         if has_debug_utils {
             let loader = ash::ext::debug_utils::Instance::new(&instance.entry, &instance.raw);
             let info = debug::messenger_info(&instance.recorder);

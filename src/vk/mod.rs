@@ -19,5 +19,8 @@ pub use debug::{MessageRecorder, ValidationMessage};
 pub use device::{list_devices, Device, DeviceInfo, DeviceLimits};
 pub use image::Image;
 pub use instance::{Instance, InstanceDesc, Validation};
-pub use owned::{CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Pipeline, PipelineLayout, QueryPool, ShaderModule};
+pub use owned::{
+    CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Pipeline, PipelineLayout, QueryPool,
+    ShaderModule,
+};
 pub use pipeline::{Binding, BoundSet, ComputePipeline};

@@ -68,8 +68,8 @@ impl ComputePipeline {
             .collect();
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings);
         // SAFETY: valid device and create info.
-        let set_layout = unsafe { raw.create_descriptor_set_layout(&info, None) }
-            .vk("vkCreateDescriptorSetLayout")?;
+        let set_layout =
+            unsafe { raw.create_descriptor_set_layout(&info, None) }.vk("vkCreateDescriptorSetLayout")?;
         let set_layout = DescriptorSetLayout::own(device, set_layout, &format!("{name} set layout"));
         let set_layouts = [set_layout.raw()];
         let info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
@@ -139,7 +139,8 @@ impl ComputePipeline {
         }
         let info = vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes);
         // SAFETY: valid device and create info.
-        let pool = unsafe { device.raw().create_descriptor_pool(&info, None) }.vk("vkCreateDescriptorPool")?;
+        let pool =
+            unsafe { device.raw().create_descriptor_pool(&info, None) }.vk("vkCreateDescriptorPool")?;
         let pool = DescriptorPool::own(device, pool, &format!("{name} pool"));
         let layouts = [self.set_layout.raw()];
         let info = vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool.raw()).set_layouts(&layouts);
