@@ -21,3 +21,8 @@ pub mod testing;
 pub mod vk;
 
 pub use error::{Error, Result};
+
+/// README.md's Rust examples, compiled as doctests so they stay true.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
