@@ -1,8 +1,10 @@
 //! Compiles every entry shader under glsl/ to SPIR-V at build time and embeds it.
 //!
-//! An entry that includes "scene.glsl" is compiled once per scene under
-//! glsl/scenes/ (the scene's map() and albedo() spliced in); any other entry once.
-//! Writes OUT_DIR/shaders.rs, which src/shaders.rs includes.
+//! Bundled scenes come in two kinds: data (scenes/NAME.scene, turned into GLSL by
+//! the same generator the library uses, src/scene/) and hand-written GLSL
+//! (glsl/scenes/NAME.glsl, with its camera and lights in glsl/scenes/NAME.scene).
+//! An entry that includes "scene.glsl" is compiled once per scene; any other
+//! entry once. Writes OUT_DIR/shaders.rs, which src/shaders.rs includes.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -11,6 +13,9 @@ use std::{env, fs};
 
 #[path = "src/glsl.rs"]
 mod glsl;
+#[allow(dead_code, unused_imports)]
+#[path = "src/scene/mod.rs"]
+mod scene;
 
 fn main() {
     if let Err(message) = run() {
@@ -20,10 +25,13 @@ fn main() {
     }
 }
 
-fn sorted_files(dir: &Path, keep: impl Fn(&Path) -> bool) -> Result<Vec<PathBuf>, String> {
+fn sorted_files(dir: &Path, ext: &[&str]) -> Result<Vec<PathBuf>, String> {
     let entries = fs::read_dir(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let mut files: Vec<PathBuf> =
-        entries.filter_map(Result::ok).map(|e| e.path()).filter(|p| p.is_file() && keep(p)).collect();
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.is_file() && p.extension().and_then(|e| e.to_str()).is_some_and(|e| ext.contains(&e)))
+        .collect();
     files.sort();
     Ok(files)
 }
@@ -33,33 +41,81 @@ fn read(path: &Path) -> Result<String, String> {
     fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
+fn stem(p: &Path) -> String {
+    p.file_stem().unwrap_or_default().to_string_lossy().into_owned()
+}
+
+/// A bundled scene: its GLSL (the "scene.glsl" include) and the scene file
+/// giving its camera, lights and materials.
+struct Bundled {
+    kind: &'static str,
+    glsl_name: String,
+    glsl: String,
+    scene_path: PathBuf,
+}
+
 fn run() -> Result<(), String> {
     let root = PathBuf::from(env::var("CARGO_MANIFEST_DIR").map_err(|e| e.to_string())?);
     let out = PathBuf::from(env::var("OUT_DIR").map_err(|e| e.to_string())?);
     let glsl_dir = root.join("glsl");
     let include_dir = glsl_dir.join("include");
-    let scene_dir = glsl_dir.join("scenes");
-    println!("cargo:rerun-if-changed={}", glsl_dir.display());
-    println!("cargo:rerun-if-changed={}", include_dir.display());
-    println!("cargo:rerun-if-changed={}", scene_dir.display());
+    let glsl_scene_dir = glsl_dir.join("scenes");
+    let scene_dir = root.join("scenes");
+    for d in [&glsl_dir, &include_dir, &glsl_scene_dir, &scene_dir] {
+        println!("cargo:rerun-if-changed={}", d.display());
+    }
     println!("cargo:rerun-if-changed=src/glsl.rs");
+    println!("cargo:rerun-if-changed=src/scene");
+    let relative = |p: &Path| p.strip_prefix(&root).unwrap_or(p).display().to_string();
 
-    let is_glsl = |p: &Path| p.extension().is_some_and(|e| e == "glsl");
     let mut includes = BTreeMap::new();
-    for path in sorted_files(&include_dir, is_glsl)? {
+    for path in sorted_files(&include_dir, &["glsl"])? {
         let name = path.file_name().unwrap_or_default().to_string_lossy().into_owned();
         includes.insert(name, (path.clone(), read(&path)?));
     }
-    let mut scenes = BTreeMap::new();
-    for path in sorted_files(&scene_dir, is_glsl)? {
-        let name = path.file_stem().unwrap_or_default().to_string_lossy().into_owned();
-        scenes.insert(name, (path.clone(), read(&path)?));
-    }
-    let entries = sorted_files(&glsl_dir, |p| {
-        p.extension().and_then(|e| e.to_str()).and_then(glsl::Stage::from_extension).is_some()
-    })?;
+    let library: String = scene::codegen::LIBRARY_FILES
+        .iter()
+        .map(|f| includes.get(*f).map(|(_, t)| t.clone()).ok_or(format!("glsl/include/{f} is missing")))
+        .collect::<Result<Vec<_>, _>>()?
+        .join("\n");
 
-    let relative = |p: &Path| p.strip_prefix(&root).unwrap_or(p).display().to_string();
+    let mut scenes: BTreeMap<String, Bundled> = BTreeMap::new();
+    for path in sorted_files(&scene_dir, &["scene"])? {
+        let name = stem(&path);
+        let text = read(&path)?;
+        let (_, generated) = scene::compile_to_glsl(&text, &relative(&path), &name, &library)
+            .map_err(|e| format!("bundled scene error: {e}"))?;
+        // Keep the generated code beside the SPIR-V, for reading.
+        let gen_path = out.join(format!("{name}.generated.glsl"));
+        fs::write(&gen_path, &generated.glsl).map_err(|e| format!("{}: {e}", gen_path.display()))?;
+        scenes.insert(
+            name.clone(),
+            Bundled { kind: "data", glsl_name: relative(&gen_path), glsl: generated.glsl, scene_path: path },
+        );
+    }
+    for path in sorted_files(&glsl_scene_dir, &["glsl"])? {
+        let name = stem(&path);
+        let settings = path.with_extension("scene");
+        if !settings.is_file() {
+            return Err(format!(
+                "{} needs {} for its camera and lights",
+                relative(&path),
+                relative(&settings)
+            ));
+        }
+        // Parsed here so a mistake fails the build, not the first render.
+        scene::parse(&read(&settings)?, &relative(&settings))
+            .map_err(|e| format!("bundled scene error: {e}"))?;
+        if scenes.contains_key(&name) {
+            return Err(format!("{} and scenes/{name}.scene share a name", relative(&path)));
+        }
+        scenes.insert(
+            name,
+            Bundled { kind: "glsl", glsl_name: relative(&path), glsl: read(&path)?, scene_path: settings },
+        );
+    }
+
+    let entries = sorted_files(&glsl_dir, &["comp", "vert", "frag"])?;
     let mut table = String::from(
         "/// Every shader compiled at build time: (entry file, scene or \"\", SPIR-V bytes).\n\
          pub static EMBEDDED: &[(&str, &str, &[u8])] = &[\n",
@@ -69,10 +125,10 @@ fn run() -> Result<(), String> {
         let ext = entry.extension().and_then(|e| e.to_str()).unwrap_or_default();
         let stage = glsl::Stage::from_extension(ext).ok_or("unreachable stage")?;
         let source = read(entry)?;
-        let compile = |scene: Option<&(PathBuf, String)>| {
+        let compile = |scene: Option<&Bundled>| {
             let resolve = |name: &str| {
                 if name == glsl::SCENE_INCLUDE {
-                    return scene.map(|(path, text)| (relative(path), text.clone()));
+                    return scene.map(|s| (s.glsl_name.clone(), s.glsl.clone()));
                 }
                 includes.get(name).map(|(path, text)| (relative(path), text.clone()))
             };
@@ -90,20 +146,32 @@ fn run() -> Result<(), String> {
         // is scene-independent and this one module serves.
         let first = scenes.values().next();
         let compiled = compile(first)?;
-        let uses_scene = first.is_some_and(|(p, _)| compiled.includes.contains(&relative(p)));
+        let uses_scene = first.is_some_and(|s| compiled.includes.contains(&s.glsl_name));
         if !uses_scene {
             emit("", &compiled.words)?;
             continue;
         }
-        for (i, (scene, file)) in scenes.iter().enumerate() {
-            let words = if i == 0 { compiled.words.clone() } else { compile(Some(file))?.words };
-            emit(scene, &words)?;
+        for (i, (name, s)) in scenes.iter().enumerate() {
+            let words = if i == 0 { compiled.words.clone() } else { compile(Some(s))?.words };
+            emit(name, &words)?;
         }
     }
     table.push_str("];\n\n/// The shared GLSL includes, for compiling scene code at run time.\n");
     table.push_str("pub static INCLUDES: &[(&str, &str)] = &[\n");
     for (name, (path, _)) in &includes {
         writeln!(table, "    ({name:?}, include_str!({:?})),", path.display()).map_err(|e| e.to_string())?;
+    }
+    table.push_str("];\n\n/// Bundled scenes: (name, \"data\" or \"glsl\", path, scene file text).\n");
+    table.push_str("pub static BUNDLED: &[(&str, &str, &str, &str)] = &[\n");
+    for (name, s) in &scenes {
+        writeln!(
+            table,
+            "    ({name:?}, {:?}, {:?}, include_str!({:?})),",
+            s.kind,
+            relative(&s.scene_path),
+            s.scene_path.display()
+        )
+        .map_err(|e| e.to_string())?;
     }
     table.push_str("];\n");
     let dest = out.join("shaders.rs");

@@ -9,15 +9,16 @@
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use marcher::render::{bundled_scenes, RenderSettings};
+use marcher::render::{bundled_scenes, CompiledScene, RenderSettings};
 
 fn steps(c: &mut Criterion) {
     let Some(renderer) = marcher::testing::unvalidated() else { return };
     let settings = RenderSettings::new(320, 180);
     let mut group = c.benchmark_group("dispatch_320x180");
     group.sample_size(10).measurement_time(Duration::from_secs(3));
-    for scene in bundled_scenes() {
-        let warm = renderer.render(scene, &settings).expect("render");
+    for info in bundled_scenes() {
+        let scene = CompiledScene::bundled(info.name).expect("bundled");
+        let warm = renderer.render(&scene, &settings).expect("render");
         let s = warm.step_stats();
         println!(
             "{}: steps total {} mean {:.2} max {} capped {} (warm pipeline, {})",
@@ -28,11 +29,11 @@ fn steps(c: &mut Criterion) {
             warm.capped(),
             renderer.device().info().name
         );
-        group.bench_function(scene.name, |b| {
+        group.bench_function(info.name, |b| {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
                 for _ in 0..iters {
-                    let frame = renderer.render(scene, &settings).expect("render");
+                    let frame = renderer.render(&scene, &settings).expect("render");
                     total += Duration::from_secs_f64(frame.timings.dispatch / 1e3);
                 }
                 total

@@ -5,7 +5,7 @@ layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 
 #include "uniforms.glsl"
 #include "outputs.glsl"
-#include "sdf_primitives.glsl"
+#include "material.glsl"
 #include "scene.glsl"
 #include "shade.glsl"
 

@@ -73,6 +73,9 @@ pub enum Error {
         /// The bundled scene names.
         available: Vec<String>,
     },
+    /// A scene file or scene that cannot be used, with file:line:col.
+    #[error("{0}")]
+    Scene(#[from] crate::scene::SceneError),
     /// Reading or writing a file failed.
     #[error("{}: {source}", path.display())]
     Io {
@@ -104,6 +107,7 @@ impl Error {
                 | Self::BadSetting(_)
                 | Self::UnknownScene { .. }
                 | Self::NoMatchingDevice { .. }
+                | Self::Scene(_)
         )
     }
 }

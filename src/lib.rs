@@ -4,9 +4,10 @@
 //! and dispatched one invocation per pixel through raw `ash`.
 //!
 //! ```no_run
-//! use marcher::render::{bundled_scene, RenderSettings, Renderer, RendererDesc};
+//! use marcher::render::{CompiledScene, RenderSettings, Renderer, RendererDesc};
 //! let renderer = Renderer::new(&RendererDesc::default())?;
-//! let frame = renderer.render(bundled_scene("lecture")?, &RenderSettings::new(320, 180))?;
+//! let scene = CompiledScene::bundled("lecture")?;
+//! let frame = renderer.render(&scene, &RenderSettings::new(320, 180))?;
 //! marcher::output::save(&frame, "lecture.png".as_ref())?;
 //! # Ok::<(), marcher::Error>(())
 //! ```
@@ -16,6 +17,7 @@ pub mod error;
 pub mod glsl;
 pub mod output;
 pub mod render;
+pub mod scene;
 pub mod shaders;
 pub mod testing;
 pub mod vk;

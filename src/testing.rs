@@ -109,3 +109,30 @@ pub fn unvalidated() -> Option<Renderer> {
         }
     }
 }
+
+/// A shader-cache folder of this test process's own, so tests never touch the
+/// user's cache and a fresh run starts empty.
+#[must_use]
+pub fn cache_dir() -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("marcher-test-cache-{}", std::process::id()))
+}
+
+/// The analytic test scene: a unit sphere resting on the ground plane at (0, 1, 0),
+/// compiled at run time.
+///
+/// # Errors
+/// As [`crate::render::CompiledScene::from_scene`].
+pub fn sphere_on_ground() -> crate::Result<crate::render::CompiledScene> {
+    use crate::scene::builder::{ground, sphere};
+    let root = ground().material("floor").union(sphere(1.0).translate(glam::Vec3::Y).material("ball"));
+    let scene = crate::scene::Scene::new(root)
+        .with_material("floor", [0.6, 0.6, 0.6], 0.0)
+        .with_material("ball", [0.8, 0.2, 0.15], 0.3)
+        .with_camera([0.0, 1.5, 6.0], [0.0, 1.0, 0.0], 45.0);
+    crate::render::CompiledScene::from_scene(
+        scene,
+        "sphere-on-ground",
+        "<sphere_on_ground>",
+        Some(&cache_dir()),
+    )
+}

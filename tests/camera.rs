@@ -3,15 +3,15 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
 
 use glam::DVec3;
-use marcher::render::{bundled_scene, Camera, Lens, RenderSettings};
+use marcher::render::{Camera, CompiledScene, Lens, RenderSettings};
 use marcher::testing::validated;
 
 #[test]
 fn gpu_ray_directions_match_the_host_at_centre_and_corners() {
     let Some(ctx) = validated() else { return };
-    let scene = bundled_scene("lecture").expect("bundled");
+    let scene = CompiledScene::bundled("lecture").expect("bundled");
     let cameras = [
-        scene.camera,
+        scene.camera(),
         Camera {
             origin: DVec3::new(-2.0, 5.0, 3.0),
             look_at: DVec3::new(1.0, 0.0, -1.0),
@@ -23,7 +23,7 @@ fn gpu_ray_directions_match_the_host_at_centre_and_corners() {
         for (w, h) in [(160, 90), (161, 91), (90, 160)] {
             let pixels = [[w / 2, h / 2], [0, 0], [w - 1, 0], [0, h - 1], [w - 1, h - 1]];
             let settings = RenderSettings { camera: Some(camera), ..RenderSettings::new(w, h) };
-            let gpu = ctx.renderer().probe_ray_dirs(scene, &settings, &pixels).expect("probe");
+            let gpu = ctx.renderer().probe_ray_dirs(&scene, &settings, &pixels).expect("probe");
             let basis = camera.basis().expect("camera");
             for (p, g) in pixels.iter().zip(&gpu) {
                 let host = basis.ray_dir(w, h, p[0], p[1]);

@@ -70,7 +70,22 @@ fn help_and_list_scenes_need_no_gpu() {
     assert_clean_success(&list);
     let text = String::from_utf8_lossy(&list.stdout);
     let names: Vec<&str> = text.lines().filter_map(|l| l.split_whitespace().next()).collect();
-    assert_eq!(names, ["lecture", "sphere"]);
+    for name in [
+        "lecture",
+        "spheres",
+        "primitives",
+        "csg",
+        "blend",
+        "transform",
+        "twist",
+        "repeat",
+        "shadows",
+        "many",
+        "hand",
+    ] {
+        assert!(names.contains(&name), "--list-scenes lacks {name}: {names:?}");
+    }
+    assert_eq!(names.len(), 11);
 }
 
 #[test]
@@ -92,10 +107,10 @@ fn stats_prints_the_schema() {
         return;
     }
     let dir = temp_dir();
-    let o = render(&dir, &["sphere", "--size", "64x36", "--stats", "-o", "s.png"]);
+    let o = render(&dir, &["spheres", "--size", "64x36", "--stats", "-o", "s.png"]);
     assert_clean_success(&o);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("stdout is one JSON object");
-    assert_eq!(v["scene"], "sphere");
+    assert_eq!(v["scene"], "spheres");
     assert_eq!(v["width"], 64);
     assert_eq!(v["height"], 36);
     assert_eq!(v["pipeline"], "compute");

@@ -65,7 +65,7 @@ fn frame_uniforms_match_the_compiled_block() {
     let spirv = marcher::shaders::spirv("render.comp", "lecture").expect("embedded");
     let layouts = struct_layouts(&spirv);
     assert_eq!(layouts["Frame"], rust_layout(frame_uniform_offsets()));
-    assert_eq!(size_of::<FrameUniforms>(), 16 * 10, "std140 block size");
+    assert_eq!(size_of::<FrameUniforms>(), 16 * 17, "std140 block size");
 }
 
 #[test]
@@ -83,16 +83,16 @@ fn the_camera_probe_uses_the_same_block() {
 }
 
 #[test]
-fn every_bundled_scene_has_its_shader_and_no_shader_lacks_a_scene() {
-    for scene in marcher::render::bundled_scenes() {
-        assert!(marcher::shaders::spirv("render.comp", scene.name).is_some(), "{} has no SPIR-V", scene.name);
+fn every_bundled_scene_has_its_shaders_and_no_shader_lacks_a_scene() {
+    let bundled = marcher::render::bundled_scenes();
+    for scene in &bundled {
+        for entry in ["render.comp", "map_probe.comp"] {
+            assert!(marcher::shaders::spirv(entry, scene.name).is_some(), "{} has no {entry}", scene.name);
+        }
     }
     for (entry, scene, _) in marcher::shaders::EMBEDDED {
         if !scene.is_empty() {
-            assert!(
-                marcher::render::bundled_scene(scene).is_ok(),
-                "{entry} compiled for unknown scene {scene}"
-            );
+            assert!(bundled.iter().any(|b| b.name == *scene), "{entry} compiled for unknown scene {scene}");
         }
     }
 }

@@ -3,8 +3,8 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
 
 use glam::DVec3;
-use marcher::render::{bundled_scene, Camera, Lens, RenderSettings};
-use marcher::testing::validated;
+use marcher::render::{Camera, CompiledScene, Lens, RenderSettings};
+use marcher::testing::{sphere_on_ground, validated};
 
 /// Nearest t ≥ 0 where the ray o + t·d (d unit) meets the sphere (c, r), in f64.
 fn ray_sphere(o: DVec3, d: DVec3, c: DVec3, r: f64) -> Option<f64> {
@@ -25,7 +25,7 @@ fn settings(w: u32, h: u32, camera: Camera) -> RenderSettings {
 #[test]
 fn centre_depth_on_a_sphere_matches_the_analytic_hit_and_converges_fast() {
     let Some(ctx) = validated() else { return };
-    let scene = bundled_scene("sphere").expect("bundled");
+    let scene = sphere_on_ground().expect("test scene");
     // Looking straight down at the unit sphere centred at (0, 1, 0) from (0, 4, 0):
     // the sphere is the nearest surface all the way, so sphere tracing lands on it
     // in one step. An odd size puts a pixel centre exactly on the view axis.
@@ -36,7 +36,7 @@ fn centre_depth_on_a_sphere_matches_the_analytic_hit_and_converges_fast() {
         lens: Lens::FovY(40.0),
     };
     let (w, h) = (161, 91);
-    let frame = ctx.renderer().render(scene, &settings(w, h, camera)).expect("render");
+    let frame = ctx.renderer().render(&scene, &settings(w, h, camera)).expect("render");
     let basis = camera.basis().expect("camera");
     let (cx, cy) = (w / 2, h / 2);
     let dir = basis.ray_dir(w, h, cx, cy);
@@ -70,7 +70,7 @@ fn centre_depth_on_a_sphere_matches_the_analytic_hit_and_converges_fast() {
 #[test]
 fn top_rows_are_sky_and_bottom_rows_are_ground() {
     let Some(ctx) = validated() else { return };
-    let scene = bundled_scene("sphere").expect("bundled");
+    let scene = sphere_on_ground().expect("test scene");
     let camera = Camera {
         origin: DVec3::new(0.0, 1.0, 6.0),
         look_at: DVec3::new(0.0, 1.0, 0.0),
@@ -78,7 +78,7 @@ fn top_rows_are_sky_and_bottom_rows_are_ground() {
         lens: Lens::FovY(45.0),
     };
     let (w, h) = (160, 90);
-    let frame = ctx.renderer().render(scene, &settings(w, h, camera)).expect("render");
+    let frame = ctx.renderer().render(&scene, &settings(w, h, camera)).expect("render");
     let basis = camera.basis().expect("camera");
     for y in 0..3 {
         for x in 0..w {
@@ -88,7 +88,8 @@ fn top_rows_are_sky_and_bottom_rows_are_ground() {
                 frame.depth(x, y)
             );
             let c = frame.color(x, y);
-            assert_eq!([c[0], c[1], c[2]], scene.sky, "top pixel ({x},{y}) is not sky");
+            let sky = scene.scene.sky.map(|v| v as f32);
+            assert_eq!([c[0], c[1], c[2]], sky, "top pixel ({x},{y}) is not sky");
         }
     }
     for y in h - 3..h {
@@ -106,13 +107,13 @@ fn top_rows_are_sky_and_bottom_rows_are_ground() {
 fn eps_and_step_cap_reach_the_shader() {
     // A looser eps must stop rays earlier: fewer total steps, same picture size.
     let Some(ctx) = validated() else { return };
-    let scene = bundled_scene("lecture").expect("bundled");
-    let tight = ctx.renderer().render(scene, &RenderSettings::new(80, 45)).expect("render");
+    let scene = CompiledScene::bundled("lecture").expect("bundled");
+    let tight = ctx.renderer().render(&scene, &RenderSettings::new(80, 45)).expect("render");
     let loose = RenderSettings { eps: 0.05, ..RenderSettings::new(80, 45) };
-    let loose = ctx.renderer().render(scene, &loose).expect("render");
+    let loose = ctx.renderer().render(&scene, &loose).expect("render");
     assert!(loose.step_stats().total < tight.step_stats().total);
     let capped = RenderSettings { max_steps: 4, ..RenderSettings::new(80, 45) };
-    let capped = ctx.renderer().render(scene, &capped).expect("render");
+    let capped = ctx.renderer().render(&scene, &capped).expect("render");
     assert_eq!(capped.step_stats().max, 4);
     assert!(capped.capped() > 0);
 }
@@ -120,17 +121,17 @@ fn eps_and_step_cap_reach_the_shader() {
 #[test]
 fn bad_settings_are_refused_before_any_gpu_work() {
     let Some(ctx) = validated() else { return };
-    let scene = bundled_scene("sphere").expect("bundled");
+    let scene = sphere_on_ground().expect("test scene");
     let r = ctx.renderer();
     for (w, h) in [(0, 10), (10, 0), (100_000, 100_000), (16_385, 1)] {
-        let err = r.render(scene, &RenderSettings::new(w, h)).expect_err("bad size");
+        let err = r.render(&scene, &RenderSettings::new(w, h)).expect_err("bad size");
         assert!(err.is_usage(), "{err}");
         assert!(err.to_string().contains(&format!("{w}x{h}")), "{err}");
     }
     let nan = RenderSettings { eps: f32::NAN, ..RenderSettings::new(8, 8) };
-    assert!(r.render(scene, &nan).expect_err("nan eps").to_string().contains("eps"));
+    assert!(r.render(&scene, &nan).expect_err("nan eps").to_string().contains("eps"));
     let parallel =
         Camera { origin: DVec3::Y * 5.0, look_at: DVec3::ZERO, up: DVec3::Y, lens: Lens::FovY(45.0) };
-    let err = r.render(scene, &settings(8, 8, parallel)).expect_err("parallel up");
+    let err = r.render(&scene, &settings(8, 8, parallel)).expect_err("parallel up");
     assert!(err.to_string().contains("parallel"), "{err}");
 }

@@ -4,8 +4,8 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
 
 use ash::vk;
-use marcher::render::{bundled_scene, bundled_scenes, RenderSettings};
-use marcher::testing::validated;
+use marcher::render::{bundled_scenes, CompiledScene, RenderSettings};
+use marcher::testing::{sphere_on_ground, validated};
 use marcher::vk::{submit_once, Binding, Buffer, BufferDesc, ComputePipeline};
 
 #[test]
@@ -53,6 +53,7 @@ fn recorder_catches_a_synchronization_hazard() {
         vk::DescriptorType::UNIFORM_BUFFER,
         vk::DescriptorType::STORAGE_BUFFER,
         vk::DescriptorType::STORAGE_BUFFER,
+        vk::DescriptorType::UNIFORM_BUFFER,
     ];
     let pipeline = ComputePipeline::new(device, &words, &types, &[], "hazard probe").expect("pipeline");
     let ubo = Buffer::new(device, &BufferDesc::upload(256, vk::BufferUsageFlags::UNIFORM_BUFFER), "ubo")
@@ -67,7 +68,16 @@ fn recorder_catches_a_synchronization_hazard() {
     .expect("out");
     let dest = Buffer::new(device, &BufferDesc::readback(64), "dest").expect("dest");
     let set = pipeline
-        .bind(device, &[Binding::Uniform(&ubo), Binding::Storage(&input), Binding::Storage(&output)], "set")
+        .bind(
+            device,
+            &[
+                Binding::Uniform(&ubo),
+                Binding::Storage(&input),
+                Binding::Storage(&output),
+                Binding::Uniform(&ubo),
+            ],
+            "set",
+        )
         .expect("set");
     let raw = device.raw();
     submit_once(device, "hazard", |cmd| {
@@ -99,10 +109,30 @@ fn recorder_catches_a_synchronization_hazard() {
 #[test]
 fn every_bundled_scene_renders_cleanly() {
     let Some(ctx) = validated() else { return };
-    for scene in bundled_scenes() {
-        let frame = ctx.renderer().render(scene, &RenderSettings::new(96, 54)).expect("render");
-        assert_eq!(frame.pixels.len(), 96 * 54, "{}", scene.name);
-        assert!(frame.step_stats().total > 0, "{}: no steps taken", scene.name);
+    let names: Vec<&str> = bundled_scenes().iter().map(|s| s.name).collect();
+    for name in [
+        "lecture",
+        "spheres",
+        "primitives",
+        "csg",
+        "blend",
+        "transform",
+        "twist",
+        "repeat",
+        "shadows",
+        "many",
+    ] {
+        assert!(names.contains(&name), "{name} is not bundled");
+    }
+    for info in bundled_scenes() {
+        let scene = CompiledScene::bundled(info.name).expect("bundled");
+        for time in [0.0, 1.3] {
+            let settings = RenderSettings { time, ..RenderSettings::new(96, 54) };
+            let frame = ctx.renderer().render(&scene, &settings).expect("render");
+            assert_eq!(frame.pixels.len(), 96 * 54, "{}", info.name);
+            assert!(frame.step_stats().total > 0, "{}: no steps taken", info.name);
+            assert!(frame.color.iter().flatten().all(|v| v.is_finite()), "{}: non-finite colour", info.name);
+        }
     }
     // Dropping ctx destroys everything and fails on any recorded message.
 }
@@ -110,9 +140,9 @@ fn every_bundled_scene_renders_cleanly() {
 #[test]
 fn odd_sizes_and_a_single_pixel_render_cleanly() {
     let Some(ctx) = validated() else { return };
-    let scene = bundled_scene("sphere").expect("bundled");
+    let scene = sphere_on_ground().expect("test scene");
     for (w, h) in [(1, 1), (13, 7), (8, 8), (9, 65)] {
-        let frame = ctx.renderer().render(scene, &RenderSettings::new(w, h)).expect("render");
+        let frame = ctx.renderer().render(&scene, &RenderSettings::new(w, h)).expect("render");
         assert_eq!(frame.color.len(), (w * h) as usize);
         assert!(frame.color.iter().all(|c| c.iter().all(|v| v.is_finite())), "{w}x{h}: non-finite colour");
     }

@@ -3,7 +3,7 @@
 // ---------------------------------------------------------------------------
 // From pixel to colour: camera ray, march, normal, Lambert light, soft shadow.
 // Shared by every entry shader. Needs uniforms.glsl, the scene's map() and
-// albedo(), and includes the rest itself.
+// scene_material(), and includes the rest itself.
 // ---------------------------------------------------------------------------
 #include "camera.glsl"
 #include "march.glsl"
@@ -55,14 +55,24 @@ PixelResult render_pixel(uvec2 pixel) {
     }
     vec3 p = ro + rd * m.t;
     vec3 n = normal_forward(p, map(p));
-    vec3 to_light = light_position.xyz - p;
-    float n_dot_l = dot(n, normalize(to_light));
-    vec3 lit = ambient_color.rgb;
-    // No shadow ray is marched for a light behind the surface.
-    if (n_dot_l > 0.0) {
-        float shadow = soft_shadow(p, light_position.xyz, light_color.w);
-        lit += light_color.rgb * light_position.w * n_dot_l * shadow;
+    Material mat = scene_material(p);
+    vec3 diffuse = ambient_color.rgb;
+    vec3 highlight = vec3(0.0);
+    for (uint i = 0u; i < light_count; i++) {
+        vec3 l = normalize(light_position[i].xyz - p);
+        float n_dot_l = dot(n, l);
+        // No shadow ray is marched for a light behind the surface.
+        if (n_dot_l <= 0.0) {
+            continue;
+        }
+        float shadow = soft_shadow(p, light_position[i].xyz, light_color[i].w);
+        vec3 light = light_color[i].rgb * light_position[i].w * shadow;
+        diffuse += light * n_dot_l;
+        if (mat.specular > 0.0) {
+            vec3 h = normalize(l - rd);
+            highlight += light * mat.specular * pow(max(dot(n, h), 0.0), 32.0);
+        }
     }
-    return PixelResult(albedo(p) * lit, m.t, m.steps);
+    return PixelResult(mat.color * diffuse + highlight, m.t, m.steps);
 }
 #endif

@@ -5,22 +5,27 @@
 // (tests/layout.rs checks every offset against the compiled SPIR-V).
 // The camera fields carry the lecture's names.
 // ---------------------------------------------------------------------------
+#define MAX_LIGHTS 4
 layout(std140, set = 0, binding = 0) uniform Frame {
-    vec4 iResolution;    // xy: image size in pixels; zw: 1 / size
-    vec4 iRayOrigin;     // xyz: camera position
-    vec4 iRayDir;        // xyz: unit view direction
-    vec4 iRayUp;         // xyz: unit up, orthogonal to iRayDir
-    vec4 light_position; // xyz: point light position; w: intensity
-    vec4 light_color;    // rgb: linear colour; w: soft-shadow sharpness k
-    vec4 sky_color;      // rgb: linear colour of a ray that hits nothing
-    vec4 ambient_color;  // rgb: linear ambient light
-    float iPlaneDist;    // distance from the eye to the viewing plane
-    float iTime;         // the lecture's time, seconds
-    float eps;           // hit threshold on |d|
-    float max_dist;      // a ray farther than this is a miss
-    uint max_steps;      // march step cap for primary rays
-    uint shadow_steps;   // march step cap for shadow rays
-    float shadow_start;  // shadow rays start this far from the surface
-    float normal_h;      // finite-difference step for normals
+    vec4 iResolution;                 // xy: image size in pixels; zw: 1 / size
+    vec4 iRayOrigin;                  // xyz: camera position
+    vec4 iRayDir;                     // xyz: unit view direction
+    vec4 iRayUp;                      // xyz: unit up, orthogonal to iRayDir
+    vec4 light_position[MAX_LIGHTS];  // xyz: point light position; w: intensity
+    vec4 light_color[MAX_LIGHTS];     // rgb: linear colour; w: soft-shadow sharpness k
+    vec4 sky_color;                   // rgb: linear colour of a ray that hits nothing
+    vec4 ambient_color;               // rgb: linear ambient light
+    float iPlaneDist;                 // distance from the eye to the viewing plane
+    float iTime;                      // the lecture's time, seconds
+    float eps;                        // hit threshold on |d|
+    float max_dist;                   // a ray farther than this is a miss
+    uint max_steps;                   // march step cap for primary rays
+    uint shadow_steps;                // march step cap for shadow rays
+    float shadow_start;               // shadow rays start this far from the surface
+    float normal_h;                   // finite-difference step for normals
+    uint light_count;                 // lights in use, ≤ MAX_LIGHTS
+    uint frame_pad0;
+    uint frame_pad1;
+    uint frame_pad2;
 };
 #endif

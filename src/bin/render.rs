@@ -11,7 +11,7 @@ use clap::Parser;
 use glam::DVec3;
 use marcher::output::{self, Stats, TimingsMs};
 use marcher::render::{
-    bundled_scene, bundled_scenes, Camera, Lens, RenderSettings, Renderer, RendererDesc, DEFAULT_SCENE,
+    bundled_scenes, cache, load_scene, Camera, Lens, RenderSettings, Renderer, RendererDesc, DEFAULT_SCENE,
 };
 use marcher::vk::{list_devices, Instance, InstanceDesc};
 use marcher::Error;
@@ -20,7 +20,7 @@ use marcher::Error;
 #[derive(Debug, Parser)]
 #[command(name = "render", version, about, long_about = None)]
 struct Cli {
-    /// Bundled scene to render (see --list-scenes).
+    /// A bundled scene (see --list-scenes) or a scene file.
     #[arg(default_value = DEFAULT_SCENE)]
     scene: String,
     /// Output image; the extension picks the format (.png).
@@ -41,7 +41,7 @@ struct Cli {
     /// Print timings and step counts as one JSON object on stdout.
     #[arg(long)]
     stats: bool,
-    /// The lecture's time, in seconds.
+    /// The lecture's time, in seconds: time-dependent transforms are evaluated at it.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     time: f32,
     /// Camera position X,Y,Z (default: the scene's).
@@ -113,7 +113,8 @@ fn run(cli: &Cli) -> Result<(), Error> {
     let start = Instant::now();
     if cli.list_scenes {
         for s in bundled_scenes() {
-            println!("{:<10} {}", s.name, s.description);
+            let note = if s.kind == "glsl" { " [hand-written GLSL]" } else { "" };
+            println!("{:<11} {}{note}", s.name, s.description);
         }
         return Ok(());
     }
@@ -126,15 +127,15 @@ fn run(cli: &Cli) -> Result<(), Error> {
         return Ok(());
     }
     // Everything that can be checked without the GPU is checked first.
-    let scene = bundled_scene(&cli.scene)?;
     let format = output::check_output_path(&cli.output)?;
+    let scene = load_scene(&cli.scene, cache::default_dir().as_deref())?;
     let mut settings = RenderSettings::new(cli.size.0, cli.size.1);
     settings.time = cli.time;
     if !cli.time.is_finite() {
         return Err(Error::BadSetting(format!("--time {} must be finite", cli.time)));
     }
     if cli.eye.is_some() || cli.look_at.is_some() || cli.up.is_some() || cli.fov.is_some() {
-        let base = scene.camera;
+        let base = scene.camera();
         let camera = Camera {
             origin: cli.eye.unwrap_or(base.origin),
             look_at: cli.look_at.unwrap_or(base.look_at),
@@ -147,7 +148,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
 
     let renderer =
         Renderer::new(&RendererDesc { instance: InstanceDesc::new(), device_name: cli.device.clone() })?;
-    let frame = renderer.render(scene, &settings)?;
+    let frame = renderer.render(&scene, &settings)?;
     let encode_start = Instant::now();
     let bytes = output::encode(&frame, format, &cli.output)?;
     output::write_atomic(&cli.output, &bytes)?;
@@ -155,12 +156,12 @@ fn run(cli: &Cli) -> Result<(), Error> {
     if cli.stats {
         let t = frame.timings;
         let stats = Stats {
-            scene: scene.name.to_owned(),
+            scene: scene.name.clone(),
             width: frame.width,
             height: frame.height,
             device: renderer.device().info().name.clone(),
             pipeline: "compute",
-            shader_cache: "bundled",
+            shader_cache: scene.cache.as_str(),
             timings_ms: TimingsMs {
                 init: renderer.init_ms(),
                 compile: t.compile,

@@ -5,6 +5,8 @@
 
 use bytemuck::{Pod, Zeroable};
 
+pub use crate::scene::model::MAX_LIGHTS;
+
 /// The `Frame` uniform block of glsl/include/uniforms.glsl (std140).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
@@ -18,9 +20,9 @@ pub struct FrameUniforms {
     /// xyz: unit up, orthogonal to `iRayDir`.
     pub iRayUp: [f32; 4],
     /// xyz: point light position; w: intensity.
-    pub light_position: [f32; 4],
+    pub light_position: [[f32; 4]; MAX_LIGHTS],
     /// rgb: linear colour; w: soft-shadow sharpness k.
-    pub light_color: [f32; 4],
+    pub light_color: [[f32; 4]; MAX_LIGHTS],
     /// rgb: linear colour of a miss.
     pub sky_color: [f32; 4],
     /// rgb: linear ambient light.
@@ -41,6 +43,14 @@ pub struct FrameUniforms {
     pub shadow_start: f32,
     /// Finite-difference step for normals.
     pub normal_h: f32,
+    /// Lights in use, at most [`MAX_LIGHTS`].
+    pub light_count: u32,
+    /// Padding to a multiple of 16 bytes.
+    pub frame_pad0: u32,
+    /// Padding.
+    pub frame_pad1: u32,
+    /// Padding.
+    pub frame_pad2: u32,
 }
 
 /// One element of the `PixelData` buffer of glsl/include/outputs.glsl (std430).
@@ -75,7 +85,11 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
         max_steps,
         shadow_steps,
         shadow_start,
-        normal_h
+        normal_h,
+        light_count,
+        frame_pad0,
+        frame_pad1,
+        frame_pad2
     )
 }
 

@@ -1,6 +1,7 @@
-//! From scene and settings to a frame: camera, GPU-shared types, bundled scenes,
-//! the renderer and probe dispatches.
+//! From scene and settings to a frame: camera, GPU-shared types, scenes with
+//! their shaders, the run-time shader cache, the renderer and probe dispatches.
 
+pub mod cache;
 pub mod camera;
 pub mod gpu_types;
 mod probe;
@@ -13,4 +14,4 @@ pub use renderer::{
     check_size, frame_uniforms, srgb8, Frame, RenderSettings, Renderer, RendererDesc, StepStats, Timings,
     BYTES_PER_PIXEL, FRAME_MEMORY_CAP, WORKGROUP,
 };
-pub use scenes::{bundled_scene, bundled_scenes, BundledScene, PointLight, DEFAULT_SCENE};
+pub use scenes::{bundled_scenes, load_scene, BundledInfo, CompiledScene, ShaderCache, DEFAULT_SCENE};

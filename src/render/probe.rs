@@ -4,53 +4,44 @@
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use super::renderer::{frame_uniforms, RenderSettings, Renderer};
-use super::scenes::BundledScene;
+use super::renderer::{frame_uniforms, scene_params_buffer, uniform_buffer, RenderSettings, Renderer};
+use super::scenes::{CompiledScene, MAP_PROBE_ENTRY};
 use crate::error::{Error, Result};
 use crate::vk::{submit_once, Binding, Buffer, BufferDesc, ComputePipeline};
 
-const PROBE_BINDINGS: [vk::DescriptorType; 3] = [
+const PROBE_BINDINGS: [vk::DescriptorType; 4] = [
     vk::DescriptorType::UNIFORM_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
+    vk::DescriptorType::UNIFORM_BUFFER,
 ];
 
 impl Renderer {
-    /// The ray direction `getRayDir` computes on the GPU at each pixel (x, y), for
-    /// `scene`'s camera (or the settings' one) at the settings' size.
-    ///
-    /// # Errors
-    /// As [`Renderer::render`].
-    pub fn probe_ray_dirs(
+    /// Runs a probe shader: binding 0 the frame uniforms, 1 the `vec4` inputs, 2
+    /// the `vec4` outputs (one per input), 3 the scene parameters.
+    fn run_probe(
         &self,
-        scene: &BundledScene,
+        pipeline: &ComputePipeline,
+        scene: &CompiledScene,
         settings: &RenderSettings,
-        pixels: &[[u32; 2]],
-    ) -> Result<Vec<[f32; 3]>> {
+        input: &[[f32; 4]],
+    ) -> Result<Vec<[f32; 4]>> {
         settings.validate(self.device())?;
-        if pixels.is_empty() {
+        if input.is_empty() {
             return Ok(Vec::new());
         }
-        let basis = settings.camera.unwrap_or(scene.camera).basis()?;
         let device = self.device();
-        let words = crate::shaders::spirv("camera_probe.comp", "")
-            .ok_or_else(|| Error::Shader("camera_probe.comp is not embedded".into()))?;
-        let pipeline = ComputePipeline::new(device, &words, &PROBE_BINDINGS, &[], "camera probe")?;
+        let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
         let uniforms = frame_uniforms(scene, settings, &basis);
-        let mut ubo = Buffer::new(
-            device,
-            &BufferDesc::upload(size_of_val(&uniforms) as u64, vk::BufferUsageFlags::UNIFORM_BUFFER),
-            "probe uniforms",
-        )?;
-        ubo.write(bytemuck::bytes_of(&uniforms))?;
-        let input: Vec<[u32; 4]> = pixels.iter().map(|p| [p[0], p[1], 0, 0]).collect();
+        let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "probe uniforms")?;
+        let params = scene_params_buffer(device, &scene.params(f64::from(settings.time))?)?;
         let bytes = (input.len() * 16) as u64;
         let mut input_buf = Buffer::new(
             device,
             &BufferDesc::upload(bytes, vk::BufferUsageFlags::STORAGE_BUFFER),
             "probe input",
         )?;
-        input_buf.write(bytemuck::cast_slice(&input))?;
+        input_buf.write(bytemuck::cast_slice(input))?;
         let output_desc = BufferDesc {
             size: bytes,
             usage: vk::BufferUsageFlags::STORAGE_BUFFER,
@@ -59,13 +50,18 @@ impl Renderer {
         let output = Buffer::new(device, &output_desc, "probe output")?;
         let set = pipeline.bind(
             device,
-            &[Binding::Uniform(&ubo), Binding::Storage(&input_buf), Binding::Storage(&output)],
+            &[
+                Binding::Uniform(&ubo),
+                Binding::Storage(&input_buf),
+                Binding::Storage(&output),
+                Binding::Uniform(&params),
+            ],
             "probe set",
         )?;
-        let groups = u32::try_from(pixels.len().div_ceil(64))
+        let groups = u32::try_from(input.len().div_ceil(64))
             .map_err(|_| Error::BadSetting("too many probes".into()))?;
         let raw = device.raw();
-        submit_once(device, "camera probe", |cmd| {
+        submit_once(device, "probe", |cmd| {
             let to_host = [vk::BufferMemoryBarrier2::default()
                 .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
                 .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
@@ -92,7 +88,44 @@ impl Renderer {
             }
             Ok(())
         })?;
-        let out: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(output.mapped()?);
+        Ok(bytemuck::pod_collect_to_vec(output.mapped()?))
+    }
+
+    /// The ray direction `getRayDir` computes on the GPU at each pixel (x, y), for
+    /// `scene`'s camera (or the settings' one) at the settings' size.
+    ///
+    /// # Errors
+    /// As [`Renderer::render`].
+    pub fn probe_ray_dirs(
+        &self,
+        scene: &CompiledScene,
+        settings: &RenderSettings,
+        pixels: &[[u32; 2]],
+    ) -> Result<Vec<[f32; 3]>> {
+        let words = crate::shaders::spirv("camera_probe.comp", "")
+            .ok_or_else(|| Error::Shader("camera_probe.comp is not embedded".into()))?;
+        let pipeline = ComputePipeline::new(self.device(), &words, &PROBE_BINDINGS, &[], "camera probe")?;
+        let input: Vec<[f32; 4]> =
+            pixels.iter().map(|p| [f32::from_bits(p[0]), f32::from_bits(p[1]), 0.0, 0.0]).collect();
+        let out = self.run_probe(&pipeline, scene, settings, &input)?;
         Ok(out.iter().map(|v| [v[0], v[1], v[2]]).collect())
+    }
+
+    /// The generated `map()` and `material_id()` on the GPU at each point, at the
+    /// settings' time: (distance, material index).
+    ///
+    /// # Errors
+    /// As [`Renderer::render`].
+    pub fn probe_map(
+        &self,
+        scene: &CompiledScene,
+        settings: &RenderSettings,
+        points: &[[f32; 3]],
+    ) -> Result<Vec<(f32, u32)>> {
+        let (pipeline, _) = self.pipeline(scene, MAP_PROBE_ENTRY, &PROBE_BINDINGS, &[])?;
+        let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
+        let out = self.run_probe(&pipeline, scene, settings, &input)?;
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        Ok(out.iter().map(|v| (v[0], v[1] as u32)).collect())
     }
 }

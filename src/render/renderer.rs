@@ -7,8 +7,8 @@ use std::time::Instant;
 use ash::vk;
 
 use super::camera::{Camera, CameraBasis};
-use super::gpu_types::{FrameUniforms, Pixel};
-use super::scenes::BundledScene;
+use super::gpu_types::{FrameUniforms, Pixel, MAX_LIGHTS};
+use super::scenes::{CompiledScene, RENDER_ENTRY};
 use crate::error::{Error, Result};
 use crate::vk::{
     submit_once, Binding, Buffer, BufferDesc, ComputePipeline, Device, Image, Instance, InstanceDesc,
@@ -261,10 +261,11 @@ impl std::fmt::Debug for Renderer {
     }
 }
 
-const RENDER_BINDINGS: [vk::DescriptorType; 3] = [
+const RENDER_BINDINGS: [vk::DescriptorType; 4] = [
     vk::DescriptorType::UNIFORM_BUFFER,
     vk::DescriptorType::STORAGE_IMAGE,
     vk::DescriptorType::STORAGE_BUFFER,
+    vk::DescriptorType::UNIFORM_BUFFER,
 ];
 
 impl Renderer {
@@ -297,24 +298,25 @@ impl Renderer {
         self.init_ms
     }
 
-    /// The compute pipeline for a bundled scene, creating it on first use.
-    /// Returns it and the milliseconds creation took (0 if cached).
-    fn pipeline(&self, scene: &BundledScene) -> Result<(Arc<ComputePipeline>, f64)> {
+    /// The pipeline for `entry` of `scene`, creating it on first use. Returns it
+    /// and the milliseconds creation took (0 if cached).
+    pub(crate) fn pipeline(
+        &self,
+        scene: &CompiledScene,
+        entry: &str,
+        bindings: &[vk::DescriptorType],
+        spec: &[u32],
+    ) -> Result<(Arc<ComputePipeline>, f64)> {
+        let key = format!("{entry} {}", scene.code_key());
         let mut cache = self.pipelines.lock().unwrap_or_else(PoisonError::into_inner);
-        if let Some(p) = cache.get(scene.name) {
+        if let Some(p) = cache.get(&key) {
             return Ok((Arc::clone(p), 0.0));
         }
         let start = Instant::now();
-        let words = crate::shaders::spirv("render.comp", scene.name)
-            .ok_or_else(|| Error::Shader(format!("no SPIR-V embedded for scene {}", scene.name)))?;
-        let pipeline = Arc::new(ComputePipeline::new(
-            &self.device,
-            &words,
-            &RENDER_BINDINGS,
-            &WORKGROUP,
-            &format!("render.comp [{}]", scene.name),
-        )?);
-        cache.insert(scene.name.to_owned(), Arc::clone(&pipeline));
+        let words = scene.spirv(entry)?;
+        let name = format!("{entry} [{}]", scene.name);
+        let pipeline = Arc::new(ComputePipeline::new(&self.device, &words, bindings, spec, &name)?);
+        cache.insert(key, Arc::clone(&pipeline));
         Ok((pipeline, start.elapsed().as_secs_f64() * 1e3))
     }
 
@@ -323,20 +325,17 @@ impl Renderer {
     /// # Errors
     /// [`Error::BadSize`], [`Error::BadSetting`] or [`Error::BadCamera`] for bad
     /// requests; Vulkan and allocation errors otherwise.
-    pub fn render(&self, scene: &BundledScene, settings: &RenderSettings) -> Result<Frame> {
+    pub fn render(&self, scene: &CompiledScene, settings: &RenderSettings) -> Result<Frame> {
         settings.validate(&self.device)?;
-        let basis = settings.camera.unwrap_or(scene.camera).basis()?;
-        let (pipeline, pipeline_ms) = self.pipeline(scene)?;
+        let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
+        let params = scene.params(f64::from(settings.time))?;
+        let (pipeline, pipeline_ms) = self.pipeline(scene, RENDER_ENTRY, &RENDER_BINDINGS, &WORKGROUP)?;
         let (w, h) = (settings.width, settings.height);
         let uniforms = frame_uniforms(scene, settings, &basis);
         let device = &self.device;
 
-        let mut ubo = Buffer::new(
-            device,
-            &BufferDesc::upload(size_of::<FrameUniforms>() as u64, vk::BufferUsageFlags::UNIFORM_BUFFER),
-            "frame uniforms",
-        )?;
-        ubo.write(bytemuck::bytes_of(&uniforms))?;
+        let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "frame uniforms")?;
+        let params_buf = scene_params_buffer(device, &params)?;
         let extent = vk::Extent2D { width: w, height: h };
         let image = Image::new_2d(
             device,
@@ -359,7 +358,12 @@ impl Renderer {
         let readback = Buffer::new(device, &BufferDesc::readback(color_bytes + pixel_bytes), "readback")?;
         let set = pipeline.bind(
             device,
-            &[Binding::Uniform(&ubo), Binding::StorageImage(&image), Binding::Storage(&pixel_buf)],
+            &[
+                Binding::Uniform(&ubo),
+                Binding::StorageImage(&image),
+                Binding::Storage(&pixel_buf),
+                Binding::Uniform(&params_buf),
+            ],
             "render set",
         )?;
         let stamps = Timestamps::new(device, 3, "render timestamps")?;
@@ -465,7 +469,12 @@ impl Renderer {
             color,
             pixels,
             max_steps: settings.max_steps,
-            timings: Timings { compile: 0.0, pipeline: pipeline_ms, dispatch, readback: readback_ms },
+            timings: Timings {
+                compile: scene.compile_ms,
+                pipeline: pipeline_ms,
+                dispatch,
+                readback: readback_ms,
+            },
         })
     }
 }
@@ -475,22 +484,50 @@ fn vec4(v: glam::DVec3, w: f32) -> [f32; 4] {
     [v.x, v.y, v.z, w]
 }
 
+/// A host-visible uniform buffer holding `bytes`.
+pub(crate) fn uniform_buffer(device: &Arc<Device>, bytes: &[u8], name: &str) -> Result<Buffer> {
+    let mut buf = Buffer::new(
+        device,
+        &BufferDesc::upload(bytes.len() as u64, vk::BufferUsageFlags::UNIFORM_BUFFER),
+        name,
+    )?;
+    buf.write(bytes)?;
+    Ok(buf)
+}
+
+/// The `SceneParams` block: the scene's time-dependent numbers, at least one vec4.
+pub(crate) fn scene_params_buffer(device: &Arc<Device>, params: &[f32]) -> Result<Buffer> {
+    let mut padded = params.to_vec();
+    padded.resize(params.len().div_ceil(4).max(1) * 4, 0.0);
+    uniform_buffer(device, bytemuck::cast_slice(&padded), "scene params")
+}
+
 /// The uniform block for one frame.
 #[must_use]
 #[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation)]
-pub fn frame_uniforms(scene: &BundledScene, settings: &RenderSettings, basis: &CameraBasis) -> FrameUniforms {
+pub fn frame_uniforms(
+    scene: &CompiledScene,
+    settings: &RenderSettings,
+    basis: &CameraBasis,
+) -> FrameUniforms {
     let (w, h) = (settings.width as f32, settings.height as f32);
-    let light = &scene.light;
-    let [r, g, b] = light.color;
+    let s = &scene.scene;
+    let f3 = |v: [f64; 3], w: f64| [v[0] as f32, v[1] as f32, v[2] as f32, w as f32];
+    let mut light_position = [[0.0; 4]; MAX_LIGHTS];
+    let mut light_color = [[0.0; 4]; MAX_LIGHTS];
+    for (i, l) in s.lights.iter().take(MAX_LIGHTS).enumerate() {
+        light_position[i] = f3(l.position, l.intensity);
+        light_color[i] = f3(l.color, l.shadow_k);
+    }
     FrameUniforms {
         iResolution: [w, h, 1.0 / w, 1.0 / h],
         iRayOrigin: vec4(basis.origin, 0.0),
         iRayDir: vec4(basis.dir, 0.0),
         iRayUp: vec4(basis.up, 0.0),
-        light_position: vec4(light.position, light.intensity),
-        light_color: [r, g, b, light.shadow_k],
-        sky_color: [scene.sky[0], scene.sky[1], scene.sky[2], 1.0],
-        ambient_color: [scene.ambient[0], scene.ambient[1], scene.ambient[2], 0.0],
+        light_position,
+        light_color,
+        sky_color: f3(s.sky, 1.0),
+        ambient_color: f3(s.ambient, 0.0),
         iPlaneDist: basis.plane_dist as f32,
         iTime: settings.time,
         eps: settings.eps,
@@ -499,6 +536,10 @@ pub fn frame_uniforms(scene: &BundledScene, settings: &RenderSettings, basis: &C
         shadow_steps: settings.shadow_steps,
         shadow_start: settings.shadow_start,
         normal_h: settings.normal_h,
+        light_count: s.lights.len().min(MAX_LIGHTS) as u32,
+        frame_pad0: 0,
+        frame_pad1: 0,
+        frame_pad2: 0,
     }
 }
 

@@ -1,96 +1,329 @@
-//! The bundled scenes: hand-written GLSL under glsl/scenes/ plus the host-side
-//! settings (camera, light, sky) that go with each.
-#![forbid(unsafe_code)]
+//! Scenes ready to render: bundled ones (SPIR-V compiled at build time) and
+//! scene files or builder scenes (GLSL generated and compiled at run time, cached
+//! on disk).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Instant;
 
 use glam::DVec3;
 
+use super::cache::{self, Fnv};
 use super::camera::{Camera, Lens};
 use crate::error::{Error, Result};
-
-/// A point light.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PointLight {
-    /// Position.
-    pub position: DVec3,
-    /// Linear RGB colour.
-    pub color: [f32; 3],
-    /// Intensity multiplier.
-    pub intensity: f32,
-    /// The lecture's soft-shadow sharpness k in `kd = min(kd, k·d/t)`.
-    pub shadow_k: f32,
-}
-
-/// A scene compiled into the binary.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BundledScene {
-    /// Name on the command line.
-    pub name: &'static str,
-    /// One line for `--list-scenes`.
-    pub description: &'static str,
-    /// Default camera.
-    pub camera: Camera,
-    /// The light.
-    pub light: PointLight,
-    /// Linear colour of a ray that hits nothing.
-    pub sky: [f32; 3],
-    /// Linear ambient light.
-    pub ambient: [f32; 3],
-}
+use crate::glsl;
+use crate::scene::{self, codegen, Scene, SceneError};
+use crate::shaders;
 
 /// The default scene.
 pub const DEFAULT_SCENE: &str = "lecture";
 
-const LIGHT: PointLight = PointLight {
-    position: DVec3::new(4.0, 8.0, 6.0),
-    color: [1.0, 0.96, 0.9],
-    intensity: 1.0,
-    shadow_k: 16.0,
-};
-const SKY: [f32; 3] = [0.35, 0.5, 0.75];
-const AMBIENT: [f32; 3] = [0.08, 0.09, 0.11];
-
-static SCENES: &[BundledScene] = &[
-    BundledScene {
-        name: "lecture",
-        description: "the lecture's sphere, cube, cylinder and torus on a ground plane, soft shadows (hand-written GLSL)",
-        camera: Camera {
-            origin: DVec3::new(0.0, 3.2, 9.0),
-            look_at: DVec3::new(0.0, 0.7, 0.0),
-            up: DVec3::Y,
-            lens: Lens::FovY(45.0),
-        },
-        light: LIGHT,
-        sky: SKY,
-        ambient: AMBIENT,
-    },
-    BundledScene {
-        name: "sphere",
-        description: "a unit sphere resting on a ground plane at (0, 1, 0): the test scene with analytic answers",
-        camera: Camera {
-            origin: DVec3::new(0.0, 1.5, 6.0),
-            look_at: DVec3::new(0.0, 1.0, 0.0),
-            up: DVec3::Y,
-            lens: Lens::FovY(45.0),
-        },
-        light: LIGHT,
-        sky: SKY,
-        ambient: AMBIENT,
-    },
-];
-
-/// Every bundled scene.
-#[must_use]
-pub fn bundled_scenes() -> &'static [BundledScene] {
-    SCENES
+/// Where a scene's SPIR-V came from, as `--stats` reports it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShaderCache {
+    /// Compiled at build time and embedded.
+    Bundled,
+    /// Read from the run-time cache.
+    Hit,
+    /// Compiled now (and stored in the cache).
+    Miss,
 }
 
-/// The bundled scene called `name`.
+impl ShaderCache {
+    /// The name `--stats` prints.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Bundled => "bundled",
+            Self::Hit => "hit",
+            Self::Miss => "miss",
+        }
+    }
+}
+
+/// A bundled scene's name, kind and one-line description.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BundledInfo {
+    /// Name on the command line.
+    pub name: &'static str,
+    /// "data" (scenes/NAME.scene) or "glsl" (hand-written, glsl/scenes/NAME.glsl).
+    pub kind: &'static str,
+    /// The scene file.
+    pub path: &'static str,
+    /// The first comment line of the scene file.
+    pub description: &'static str,
+}
+
+/// Every bundled scene, by name.
+#[must_use]
+pub fn bundled_scenes() -> Vec<BundledInfo> {
+    shaders::BUNDLED
+        .iter()
+        .map(|&(name, kind, path, text)| {
+            let description = text.lines().find_map(|l| l.strip_prefix('#')).map_or("", str::trim);
+            BundledInfo { name, kind, path, description }
+        })
+        .collect()
+}
+
+/// The text of the shared GLSL library that generated code draws from.
+fn library() -> String {
+    codegen::LIBRARY_FILES
+        .iter()
+        .filter_map(|f| shaders::INCLUDES.iter().find(|(n, _)| n == f).map(|(_, t)| *t))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[derive(Debug)]
+enum Code {
+    /// SPIR-V embedded at build time, by bundled scene name.
+    Bundled(&'static str),
+    /// Generated GLSL, compiled on demand per entry; the key covers everything
+    /// the code depends on.
+    Generated {
+        glsl: String,
+        key: u64,
+        cache_dir: Option<PathBuf>,
+        compiled: Mutex<HashMap<String, Arc<Vec<u32>>>>,
+    },
+}
+
+/// A scene with its shaders, ready for [`super::Renderer::render`].
+#[derive(Debug)]
+pub struct CompiledScene {
+    /// Name in stats and messages.
+    pub name: String,
+    /// The file it came from (for messages), or a description.
+    pub file: String,
+    /// The scene: camera, lights, materials and the distance field.
+    pub scene: Scene,
+    /// Where the render shader came from.
+    pub cache: ShaderCache,
+    /// Milliseconds spent compiling GLSL at run time (0 when bundled or cached).
+    pub compile_ms: f64,
+    code: Code,
+}
+
+/// The entry shader for rendering.
+pub const RENDER_ENTRY: &str = "render.comp";
+/// The entry shader that evaluates map() at given points.
+pub const MAP_PROBE_ENTRY: &str = "map_probe.comp";
+
+fn entry_source(entry: &str) -> Result<&'static str> {
+    // Entry sources are embedded as includes would be: read them from the table.
+    ENTRY_SOURCES
+        .iter()
+        .find(|(n, _)| *n == entry)
+        .map(|(_, s)| *s)
+        .ok_or_else(|| Error::Shader(format!("no entry shader {entry}")))
+}
+
+const ENTRY_SOURCES: &[(&str, &str)] = &[
+    (RENDER_ENTRY, include_str!("../../glsl/render.comp")),
+    (MAP_PROBE_ENTRY, include_str!("../../glsl/map_probe.comp")),
+];
+
+impl CompiledScene {
+    /// A bundled scene.
+    ///
+    /// # Errors
+    /// [`Error::UnknownScene`] listing the bundled names.
+    pub fn bundled(name: &str) -> Result<Self> {
+        let Some(&(name, _, path, text)) = shaders::BUNDLED.iter().find(|(n, ..)| *n == name) else {
+            return Err(Error::UnknownScene {
+                name: name.to_owned(),
+                available: shaders::BUNDLED.iter().map(|(n, ..)| (*n).to_owned()).collect(),
+            });
+        };
+        // Checked by build.rs; parsing again costs microseconds.
+        let scene = scene::parse(text, path)?;
+        Ok(Self {
+            name: name.to_owned(),
+            file: path.to_owned(),
+            scene,
+            cache: ShaderCache::Bundled,
+            compile_ms: 0.0,
+            code: Code::Bundled(name),
+        })
+    }
+
+    /// A scene file, compiled at run time through the cache in `cache_dir` (none:
+    /// always compile).
+    ///
+    /// # Errors
+    /// [`Error::Io`] for an unreadable file, [`Error::Scene`] with file:line:col for
+    /// a bad one, [`Error::Shader`] if the generated code fails to compile.
+    pub fn from_file(path: &Path, cache_dir: Option<&Path>) -> Result<Self> {
+        let io = |source| Error::Io { path: path.to_path_buf(), source };
+        if path.is_dir() {
+            return Err(io(std::io::Error::other("is a directory, not a scene file")));
+        }
+        let bytes = std::fs::read(path).map_err(io)?;
+        let file = path.display().to_string();
+        let text = String::from_utf8(bytes).map_err(|e| SceneError {
+            file: file.clone(),
+            span: scene::Span::default(),
+            message: format!(
+                "not a text scene file (invalid UTF-8 at byte {})",
+                e.utf8_error().valid_up_to()
+            ),
+        })?;
+        let parsed = scene::parse(&text, &file)?;
+        let name = path.file_stem().map_or_else(|| file.clone(), |s| s.to_string_lossy().into_owned());
+        Self::from_scene(parsed, &name, &file, cache_dir)
+    }
+
+    /// A scene built in Rust (or parsed elsewhere), compiled at run time.
+    ///
+    /// # Errors
+    /// As [`Self::from_file`].
+    pub fn from_scene(scene: Scene, name: &str, file: &str, cache_dir: Option<&Path>) -> Result<Self> {
+        let generated = scene::glsl_for(&scene, file, name, &library())?;
+        let mut key = Fnv::default();
+        key.feed(env!("CARGO_PKG_VERSION").as_bytes())
+            .feed(&codegen::GENERATOR_VERSION.to_le_bytes())
+            .feed(generated.glsl.as_bytes());
+        for (n, t) in shaders::INCLUDES {
+            key.feed(n.as_bytes()).feed(t.as_bytes());
+        }
+        for (n, t) in ENTRY_SOURCES {
+            key.feed(n.as_bytes()).feed(t.as_bytes());
+        }
+        let mut compiled = Self {
+            name: name.to_owned(),
+            file: file.to_owned(),
+            scene,
+            cache: ShaderCache::Miss,
+            compile_ms: 0.0,
+            code: Code::Generated {
+                glsl: generated.glsl,
+                key: key.finish(),
+                cache_dir: cache_dir.map(Path::to_path_buf),
+                compiled: Mutex::default(),
+            },
+        };
+        // The render shader is compiled (or loaded) now, so stats can say which.
+        let start = Instant::now();
+        let hit = compiled.load_or_compile(RENDER_ENTRY)?.1;
+        compiled.cache = if hit { ShaderCache::Hit } else { ShaderCache::Miss };
+        compiled.compile_ms = if hit { 0.0 } else { start.elapsed().as_secs_f64() * 1e3 };
+        Ok(compiled)
+    }
+
+    /// The generated GLSL (None for bundled scenes, whose code is in the binary).
+    #[must_use]
+    pub fn generated_glsl(&self) -> Option<&str> {
+        match &self.code {
+            Code::Bundled(_) => None,
+            Code::Generated { glsl, .. } => Some(glsl),
+        }
+    }
+
+    /// A key identifying the compiled code (for pipeline caches).
+    #[must_use]
+    pub fn code_key(&self) -> String {
+        match &self.code {
+            Code::Bundled(n) => format!("bundled:{n}"),
+            Code::Generated { key, .. } => format!("generated:{key:016x}"),
+        }
+    }
+
+    /// SPIR-V of `entry` for this scene.
+    ///
+    /// # Errors
+    /// [`Error::Shader`].
+    pub fn spirv(&self, entry: &str) -> Result<Arc<Vec<u32>>> {
+        Ok(self.load_or_compile(entry)?.0)
+    }
+
+    /// Returns the words and whether they came from the disk cache.
+    fn load_or_compile(&self, entry: &str) -> Result<(Arc<Vec<u32>>, bool)> {
+        match &self.code {
+            Code::Bundled(name) => shaders::spirv(entry, name)
+                .map(|w| (Arc::new(w), false))
+                .ok_or_else(|| Error::Shader(format!("no {entry} embedded for scene {name}"))),
+            Code::Generated { glsl, key, cache_dir, compiled } => {
+                let mut memo = compiled.lock().unwrap_or_else(PoisonError::into_inner);
+                if let Some(w) = memo.get(entry) {
+                    return Ok((Arc::clone(w), true));
+                }
+                let cached = cache_dir.as_deref().and_then(|d| cache::load(d, *key, entry));
+                let hit = cached.is_some();
+                let words = match cached {
+                    Some(w) => w,
+                    None => {
+                        let words = compile_entry(entry, glsl, &self.file)?;
+                        if let Some(d) = cache_dir {
+                            cache::store(d, *key, entry, &words);
+                        }
+                        words
+                    }
+                };
+                let words = Arc::new(words);
+                memo.insert(entry.to_owned(), Arc::clone(&words));
+                Ok((words, hit))
+            }
+        }
+    }
+
+    /// The scene's default camera.
+    #[must_use]
+    pub fn camera(&self) -> Camera {
+        let c = &self.scene.camera;
+        Camera {
+            origin: DVec3::from_array(c.eye),
+            look_at: DVec3::from_array(c.look_at),
+            up: DVec3::from_array(c.up),
+            lens: Lens::FovY(c.fov),
+        }
+    }
+
+    /// The `SceneParams` values at `time` (empty for hand-written scenes).
+    ///
+    /// # Errors
+    /// [`Error::Scene`] when a time-dependent value is not finite or breaks a rule
+    /// at this time, naming the value's position.
+    pub fn params(&self, time: f64) -> Result<Vec<f32>> {
+        match self.code {
+            Code::Bundled(_) if self.is_hand_written() => Ok(Vec::new()),
+            _ => Ok(scene::lower(&self.scene, time, &self.file)?.params),
+        }
+    }
+
+    fn is_hand_written(&self) -> bool {
+        matches!(self.code, Code::Bundled(n) if shaders::BUNDLED.iter().any(|(b, k, ..)| *b == n && *k == "glsl"))
+    }
+}
+
+/// Compiles `entry` with `scene_glsl` as "scene.glsl", for `file`'s messages.
+fn compile_entry(entry: &str, scene_glsl: &str, file: &str) -> Result<Vec<u32>> {
+    let source = entry_source(entry)?;
+    let resolve = |name: &str| {
+        if name == glsl::SCENE_INCLUDE {
+            return Some((format!("{file} (generated)"), scene_glsl.to_owned()));
+        }
+        shaders::INCLUDES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(n, t)| (format!("glsl/include/{n}"), (*t).to_owned()))
+    };
+    glsl::compile(entry, source, glsl::Stage::Compute, &resolve)
+        .map(|c| c.words)
+        .map_err(|m| Error::Shader(format!("{entry} for {file}: {m}")))
+}
+
+/// Renders: a bundled name, or a path to a scene file.
 ///
 /// # Errors
-/// [`Error::UnknownScene`] listing the bundled names.
-pub fn bundled_scene(name: &str) -> Result<&'static BundledScene> {
-    SCENES.iter().find(|s| s.name == name).ok_or_else(|| Error::UnknownScene {
-        name: name.to_owned(),
-        available: SCENES.iter().map(|s| s.name.to_owned()).collect(),
-    })
+/// As [`CompiledScene::bundled`] and [`CompiledScene::from_file`].
+pub fn load_scene(name_or_path: &str, cache_dir: Option<&Path>) -> Result<CompiledScene> {
+    let looks_like_path = name_or_path.contains(['/', '\\', '.']) || Path::new(name_or_path).exists();
+    if looks_like_path && !shaders::BUNDLED.iter().any(|(n, ..)| *n == name_or_path) {
+        CompiledScene::from_file(Path::new(name_or_path), cache_dir)
+    } else {
+        CompiledScene::bundled(name_or_path)
+    }
 }

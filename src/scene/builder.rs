@@ -1,0 +1,158 @@
+//! Building scenes in Rust, in the spirit of glam:
+//!
+//! ```
+//! use glam::{vec3, Vec3};
+//! use marcher::scene::builder::*;
+//! let shape = sphere(1.0).translate(vec3(0.0, 3.0, 0.0)).smooth_union(cube(Vec3::ONE), 0.3);
+//! let scene = marcher::scene::Scene::new(shape.union(ground()));
+//! ```
+
+use glam::{Mat4, Vec2, Vec3};
+
+use super::model::{Kind, MatrixOp, Node, Param};
+
+fn p3(v: Vec3) -> [Param; 3] {
+    v.to_array().map(Param::from)
+}
+
+/// A sphere of radius `r` at the origin.
+#[must_use]
+pub fn sphere(r: impl Into<Param>) -> Node {
+    Node::new(Kind::Sphere { radius: r.into() })
+}
+
+/// A box with half-extents `half` (the lecture's cube).
+#[must_use]
+pub fn cube(half: Vec3) -> Node {
+    Node::new(Kind::Box { half: p3(half) })
+}
+
+/// The lecture's infinite cylinder along y, axis through (center.x, ·, center.y).
+#[must_use]
+pub fn cylinder(center: Vec2, radius: impl Into<Param>) -> Node {
+    Node::new(Kind::Cylinder { center: [center.x.into(), center.y.into()], radius: radius.into() })
+}
+
+/// A torus in the xz plane.
+#[must_use]
+pub fn torus(major: impl Into<Param>, minor: impl Into<Param>) -> Node {
+    Node::new(Kind::Torus { major: major.into(), minor: minor.into() })
+}
+
+/// The half-space dot(p, normal) + offset ≤ 0.
+#[must_use]
+pub fn plane(normal: Vec3, offset: impl Into<Param>) -> Node {
+    Node::new(Kind::Plane { normal: p3(normal), offset: offset.into() })
+}
+
+/// The ground: the half-space y ≤ 0.
+#[must_use]
+pub fn ground() -> Node {
+    plane(Vec3::Y, 0.0)
+}
+
+fn boxed(n: Node) -> Box<Node> {
+    Box::new(n)
+}
+
+fn flatten(kind_is: fn(&Kind) -> bool, a: Node, b: Node, make: fn(Vec<Node>) -> Kind) -> Node {
+    let mut children = Vec::new();
+    for n in [a, b] {
+        match n.kind {
+            k if kind_is(&k) && n.material.is_none() => match k {
+                Kind::Union(c) | Kind::Intersection(c) => children.extend(c),
+                _ => unreachable!("checked by kind_is"),
+            },
+            kind => children.push(Node { kind, ..n }),
+        }
+    }
+    Node::new(make(children))
+}
+
+impl Node {
+    /// Moves the shape by `by`.
+    #[must_use]
+    pub fn translate(self, by: Vec3) -> Node {
+        Node::new(Kind::Translate { by: p3(by), child: boxed(self) })
+    }
+
+    /// Moves the shape by per-axis parameters (which may depend on time).
+    #[must_use]
+    pub fn translate_by(self, by: [Param; 3]) -> Node {
+        Node::new(Kind::Translate { by, child: boxed(self) })
+    }
+
+    /// Rotates by `angle` radians (or an expression of time) about `axis`.
+    #[must_use]
+    pub fn rotate(self, axis: Vec3, angle: impl Into<Param>) -> Node {
+        Node::new(Kind::Rotate { axis: p3(axis), angle: angle.into(), child: boxed(self) })
+    }
+
+    /// Scales uniformly by `factor`.
+    #[must_use]
+    pub fn scale(self, factor: impl Into<Param>) -> Node {
+        Node::new(Kind::Scale { factor: factor.into(), child: boxed(self) })
+    }
+
+    /// Applies an object → world matrix (its inverse is applied to the point).
+    #[must_use]
+    pub fn transform(self, object_to_world: Mat4) -> Node {
+        let rows = object_to_world.transpose().to_cols_array().map(Param::from);
+        Node::new(Kind::Matrix { ops: vec![MatrixOp::Rows(Box::new(rows))], child: boxed(self) })
+    }
+
+    /// Applies matrix steps in order (object → world), e.g. the lecture's S·R·T.
+    #[must_use]
+    pub fn matrix(self, ops: Vec<MatrixOp>) -> Node {
+        Node::new(Kind::Matrix { ops, child: boxed(self) })
+    }
+
+    /// The lecture's twist about y: angle (y + offset)·rate.
+    #[must_use]
+    pub fn twist(self, rate: impl Into<Param>, offset: impl Into<Param>) -> Node {
+        Node::new(Kind::Twist { rate: rate.into(), offset: offset.into(), child: boxed(self) })
+    }
+
+    /// The lecture's repetition by mod; a zero component leaves that axis alone.
+    #[must_use]
+    pub fn repeat(self, period: Vec3) -> Node {
+        Node::new(Kind::Repeat { period: p3(period), child: boxed(self) })
+    }
+
+    /// Union (min).
+    #[must_use]
+    pub fn union(self, other: Node) -> Node {
+        flatten(|k| matches!(k, Kind::Union(_)), self, other, Kind::Union)
+    }
+
+    /// Intersection (max).
+    #[must_use]
+    pub fn intersection(self, other: Node) -> Node {
+        flatten(|k| matches!(k, Kind::Intersection(_)), self, other, Kind::Intersection)
+    }
+
+    /// self minus other.
+    #[must_use]
+    pub fn difference(self, other: Node) -> Node {
+        Node::new(Kind::Difference(vec![self, other]))
+    }
+
+    /// Polynomial smooth union with blend radius `k` (distance units).
+    #[must_use]
+    pub fn smooth_union(self, other: Node, k: impl Into<Param>) -> Node {
+        Node::new(Kind::SmoothUnion { k: k.into(), children: vec![self, other] })
+    }
+
+    /// The lecture's pow blend with exponent `k`.
+    #[must_use]
+    pub fn pow_blend(self, other: Node, k: impl Into<Param>) -> Node {
+        Node::new(Kind::PowBlend { k: k.into(), children: vec![self, other] })
+    }
+
+    /// Gives this subtree the material called `name`.
+    #[must_use]
+    pub fn material(mut self, name: &str) -> Node {
+        self.material = Some(name.to_owned());
+        self
+    }
+}

@@ -1,0 +1,76 @@
+//! The CPU evaluator: distance and material of a lowered scene at a point, in f64,
+//! computed the way the generated GLSL computes them.
+
+use glam::{DMat3, DMat4, DVec3};
+
+use super::lower::{LNode, Op, Slot};
+use super::sdf;
+
+fn v3(s: &[Slot]) -> DVec3 {
+    DVec3::new(s[0].value, s[1].value, s[2].value)
+}
+
+fn mat3(s: &[Slot; 9]) -> DMat3 {
+    DMat3::from_cols_array(&s.map(|x| x.value))
+}
+
+fn mat4(s: &[Slot; 16]) -> DMat4 {
+    DMat4::from_cols_array(&s.map(|x| x.value))
+}
+
+/// Signed distance (1-Lipschitz) of `node` at `p`, and the material index at the
+/// nearest surface by the same rules as the generated `material_id()`.
+#[must_use]
+pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
+    let c = &node.children;
+    let leaf = |d: f64| (d, node.material);
+    match &node.op {
+        Op::Sphere(r) => leaf(sdf::sd_sphere(p, r.value)),
+        Op::Box(h) => leaf(sdf::sd_box(p, v3(h))),
+        Op::Cylinder(s) => leaf(sdf::sd_cylinder(p, v3(s))),
+        Op::Torus(t) => leaf(sdf::sd_torus(p, glam::DVec2::new(t[0].value, t[1].value))),
+        Op::Plane(n, h) => leaf(sdf::sd_plane(p, v3(n), h.value)),
+        Op::Union => fold(c, p, |a, b| if b.0 < a.0 { b } else { a }),
+        Op::Intersection => fold(c, p, |a, b| if b.0 > a.0 { b } else { a }),
+        Op::Difference => fold(c, p, |a, b| if -b.0 > a.0 { (-b.0, b.1) } else { a }),
+        Op::SmoothUnion(k) => {
+            fold(c, p, |a, b| (sdf::op_smooth_union(a.0, b.0, k.value), if b.0 < a.0 { b.1 } else { a.1 }))
+        }
+        Op::PowBlend(k) => {
+            fold(c, p, |a, b| (sdf::op_pow_blend(a.0, b.0, k.value), if b.0 < a.0 { b.1 } else { a.1 }))
+        }
+        Op::Translate(t) => eval(&c[0], sdf::p_translate(p, v3(t))),
+        Op::Rotate(m) => eval(&c[0], sdf::p_rotate(p, mat3(m))),
+        Op::Scale(s) => {
+            let (d, m) = eval(&c[0], sdf::p_scale(p, s.value));
+            (sdf::op_scale(d, s.value), m)
+        }
+        Op::Matrix(m, div) => {
+            let (d, id) = eval(&c[0], sdf::p_matrix(p, mat4(m)));
+            (d / div.value, id)
+        }
+        Op::Twist(rate, offset, div) => {
+            let (d, id) = eval(&c[0], sdf::p_twist(p, rate.value, offset.value));
+            (d / div.value, id)
+        }
+        Op::Repeat(period, gap) => {
+            let (q, _) = sdf::p_repeat(p, *period);
+            let (d, id) = eval(&c[0], q);
+            (sdf::op_repeat_bound(d, q, *period, *gap), id)
+        }
+    }
+}
+
+fn fold(children: &[LNode], p: DVec3, f: impl Fn((f64, u32), (f64, u32)) -> (f64, u32)) -> (f64, u32) {
+    let mut acc = eval(&children[0], p);
+    for c in &children[1..] {
+        acc = f(acc, eval(c, p));
+    }
+    acc
+}
+
+/// Signed distance of `node` at `p`.
+#[must_use]
+pub fn distance(node: &LNode, p: DVec3) -> f64 {
+    eval(node, p).0
+}

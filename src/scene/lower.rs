@@ -1,0 +1,475 @@
+//! Analysis: a scene at one time, with every number resolved, a conservative
+//! bounding box and a Lipschitz bound per node, and the per-frame parameters that
+//! reach the shader through the `SceneParams` uniform block.
+//!
+//! Codegen and the CPU evaluator both read this tree, so the GPU and the CPU
+//! compute from the same numbers.
+
+use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
+
+use super::model::{Kind, MatrixOp, Node, Param, Scene, Span};
+use super::SceneError;
+
+/// A number that is either a literal in the generated code, or (when it depends
+/// on time) a slot of the `SceneParams` block, refilled every frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Slot {
+    /// The value at the time lowered.
+    pub value: f64,
+    /// Index into `scene_params` when it depends on time.
+    pub index: Option<u32>,
+}
+
+/// An axis-aligned box, possibly infinite on any side.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// Lower corner.
+    pub min: DVec3,
+    /// Upper corner.
+    pub max: DVec3,
+}
+
+impl Aabb {
+    /// All of space.
+    pub const INFINITE: Self =
+        Self { min: DVec3::splat(f64::NEG_INFINITY), max: DVec3::splat(f64::INFINITY) };
+
+    /// The box ±half.
+    #[must_use]
+    pub fn centred(half: DVec3) -> Self {
+        Self { min: -half, max: half }
+    }
+
+    /// The smallest box holding both.
+    #[must_use]
+    pub fn union(self, o: Self) -> Self {
+        Self { min: self.min.min(o.min), max: self.max.max(o.max) }
+    }
+
+    /// The overlap of both (may be empty: min > max).
+    #[must_use]
+    pub fn intersection(self, o: Self) -> Self {
+        Self { min: self.min.max(o.min), max: self.max.min(o.max) }
+    }
+
+    /// Grown by `r` on every side.
+    #[must_use]
+    pub fn expand(self, r: f64) -> Self {
+        Self { min: self.min - r, max: self.max + r }
+    }
+
+    /// Whether `p` lies inside (with tolerance `tol`).
+    #[must_use]
+    pub fn contains(&self, p: DVec3, tol: f64) -> bool {
+        p.cmpge(self.min - tol).all() && p.cmple(self.max + tol).all()
+    }
+
+    /// The image under p ↦ m·p + t, by interval arithmetic (infinite sides stay
+    /// infinite only where the matrix mixes them in).
+    #[must_use]
+    pub fn transformed(self, m: DMat3, t: DVec3) -> Self {
+        let mut min = t;
+        let mut max = t;
+        for i in 0..3 {
+            for j in 0..3 {
+                let a = m.col(j)[i];
+                if a == 0.0 {
+                    continue;
+                }
+                let (lo, hi) = (a * self.min[j], a * self.max[j]);
+                min[i] += lo.min(hi);
+                max[i] += lo.max(hi);
+            }
+        }
+        Self { min, max }
+    }
+
+    /// Largest distance from the y axis of any point inside.
+    #[must_use]
+    pub fn radius_about_y(&self) -> f64 {
+        let x = self.min.x.abs().max(self.max.x.abs());
+        let z = self.min.z.abs().max(self.max.z.abs());
+        x.hypot(z)
+    }
+}
+
+/// A node with every number resolved.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Op {
+    /// Radius.
+    Sphere(Slot),
+    /// Half-extents.
+    Box([Slot; 3]),
+    /// (x, z, radius).
+    Cylinder([Slot; 3]),
+    /// (major, minor).
+    Torus([Slot; 2]),
+    /// Unit normal and offset.
+    Plane([Slot; 3], Slot),
+    /// min.
+    Union,
+    /// max.
+    Intersection,
+    /// max(a, −b, −c …).
+    Difference,
+    /// k.
+    SmoothUnion(Slot),
+    /// k.
+    PowBlend(Slot),
+    /// Offset.
+    Translate([Slot; 3]),
+    /// world → object rotation, column-major.
+    Rotate([Slot; 9]),
+    /// Factor.
+    Scale(Slot),
+    /// world → object affine matrix (column-major 4×4, last row 0 0 0 1) and the
+    /// divisor: the largest singular value of its linear part, at least 1.
+    Matrix([Slot; 16], Slot),
+    /// rate, offset, divisor sqrt(1 + (rate·r)²).
+    Twist(Slot, Slot, Slot),
+    /// Period per axis (0: not repeated) and the gap to the neighbours' copies.
+    Repeat(DVec3, DVec3),
+}
+
+/// A resolved node.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LNode {
+    /// What it computes.
+    pub op: Op,
+    /// Children.
+    pub children: Vec<LNode>,
+    /// Index into the scene's materials, inherited from the nearest ancestor.
+    pub material: u32,
+    /// Conservative bounds of the node's surface, in its parent's frame.
+    pub bounds: Aabb,
+    /// Lipschitz bound of the node's own value before it divides by its divisor
+    /// (1 for nodes that need none); after dividing, every node is 1-Lipschitz.
+    pub lipschitz: f64,
+    /// Where the node was written.
+    pub span: Span,
+    /// The node kind's name.
+    pub name: &'static str,
+}
+
+/// A scene at one time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lowered {
+    /// The root.
+    pub root: LNode,
+    /// Values of the `SceneParams` slots at this time, in slot order.
+    pub params: Vec<f32>,
+}
+
+struct Ctx<'a> {
+    time: f64,
+    params: Vec<f32>,
+    file: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, span: Span, message: impl Into<String>) -> SceneError {
+        SceneError { file: self.file.to_owned(), span, message: message.into() }
+    }
+
+    /// A slot for a value that depends on `dynamic` things; checks it is finite.
+    fn slot(&mut self, value: f64, dynamic: bool, span: Span, what: &str) -> Result<Slot, SceneError> {
+        if !value.is_finite() {
+            return Err(self.err(span, format!("{what} is {value} at time {}", self.time)));
+        }
+        let index = dynamic.then(|| {
+            #[allow(clippy::cast_possible_truncation)]
+            self.params.push(value as f32);
+            u32::try_from(self.params.len() - 1).unwrap_or(u32::MAX)
+        });
+        Ok(Slot { value, index })
+    }
+
+    fn param(&mut self, p: &Param, what: &str) -> Result<Slot, SceneError> {
+        self.slot(p.at(self.time), p.expr.uses_time(), p.span, what)
+    }
+
+    fn params3(&mut self, v: &[Param; 3], what: &str) -> Result<[Slot; 3], SceneError> {
+        Ok([self.param(&v[0], what)?, self.param(&v[1], what)?, self.param(&v[2], what)?])
+    }
+}
+
+fn values3(v: &[Param; 3], time: f64) -> DVec3 {
+    DVec3::new(v[0].at(time), v[1].at(time), v[2].at(time))
+}
+
+fn uses_time3(v: &[Param; 3]) -> bool {
+    v.iter().any(|p| p.expr.uses_time())
+}
+
+/// Largest singular value of `m`, from the largest eigenvalue of mᵀm by power
+/// iteration, rounded up slightly so the division it feeds stays conservative.
+#[must_use]
+pub fn spectral_norm(m: DMat3) -> f64 {
+    let ata = m.transpose() * m;
+    let mut v = DVec3::new(0.577, 0.578, 0.579);
+    let mut lambda = 0.0;
+    for _ in 0..100 {
+        let w = ata * v;
+        let len = w.length();
+        if len == 0.0 {
+            return 0.0;
+        }
+        lambda = len;
+        v = w / len;
+    }
+    // Power iteration approaches from below; the Frobenius norm is an upper bound.
+    let frobenius =
+        (m.x_axis.length_squared() + m.y_axis.length_squared() + m.z_axis.length_squared()).sqrt();
+    (lambda.sqrt() * (1.0 + 1e-9)).min(frobenius)
+}
+
+/// The object → world matrix of a `matrix` node's steps at `time`.
+#[must_use]
+pub fn matrix_of(ops: &[MatrixOp], time: f64) -> DMat4 {
+    let mut m = DMat4::IDENTITY;
+    for op in ops {
+        let step = match op {
+            MatrixOp::Scale(s) => DMat4::from_scale(values3(s, time)),
+            MatrixOp::Rotate { axis, angle } => {
+                DMat4::from_axis_angle(values3(axis, time).normalize(), angle.at(time))
+            }
+            MatrixOp::Translate(t) => DMat4::from_translation(values3(t, time)),
+            MatrixOp::Rows(rows) => {
+                let r = |i: usize| {
+                    DVec4::new(
+                        rows[i].at(time),
+                        rows[i + 1].at(time),
+                        rows[i + 2].at(time),
+                        rows[i + 3].at(time),
+                    )
+                };
+                DMat4::from_cols(r(0), r(4), r(8), r(12)).transpose()
+            }
+        };
+        // Each step applies after the ones before it.
+        m = step * m;
+    }
+    m
+}
+
+fn matrix_uses_time(ops: &[MatrixOp]) -> bool {
+    ops.iter().any(|op| match op {
+        MatrixOp::Scale(v) | MatrixOp::Translate(v) => uses_time3(v),
+        MatrixOp::Rotate { axis, angle } => uses_time3(axis) || angle.expr.uses_time(),
+        MatrixOp::Rows(r) => r.iter().any(|p| p.expr.uses_time()),
+    })
+}
+
+fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> Result<LNode, SceneError> {
+    let material = match &node.material {
+        Some(name) => scene
+            .material_index(name)
+            .and_then(|i| u32::try_from(i).ok())
+            .ok_or_else(|| cx.err(node.span, format!("no material called {name:?}")))?,
+        None => inherited,
+    };
+    let t = cx.time;
+    let kids = |cx: &mut Ctx<'_>| -> Result<Vec<LNode>, SceneError> {
+        node.children().into_iter().map(|c| lower_node(c, scene, material, cx)).collect()
+    };
+    let mut lipschitz = 1.0;
+    let (op, children, bounds) = match &node.kind {
+        Kind::Sphere { radius } => {
+            let r = cx.param(radius, "radius")?;
+            (Op::Sphere(r), Vec::new(), Aabb::centred(DVec3::splat(r.value)))
+        }
+        Kind::Box { half } => {
+            let h = cx.params3(half, "half-extent")?;
+            (Op::Box(h), Vec::new(), Aabb::centred(DVec3::new(h[0].value, h[1].value, h[2].value)))
+        }
+        Kind::Cylinder { center, radius } => {
+            let c = [
+                cx.param(&center[0], "centre")?,
+                cx.param(&center[1], "centre")?,
+                cx.param(radius, "radius")?,
+            ];
+            let (x, z, r) = (c[0].value, c[1].value, c[2].value);
+            let b = Aabb {
+                min: DVec3::new(x - r, f64::NEG_INFINITY, z - r),
+                max: DVec3::new(x + r, f64::INFINITY, z + r),
+            };
+            (Op::Cylinder(c), Vec::new(), b)
+        }
+        Kind::Torus { major, minor } => {
+            let (a, b) = (cx.param(major, "major radius")?, cx.param(minor, "minor radius")?);
+            let e = a.value + b.value;
+            (Op::Torus([a, b]), Vec::new(), Aabb::centred(DVec3::new(e, b.value, e)))
+        }
+        Kind::Plane { normal, offset } => {
+            let n = values3(normal, t);
+            let Some(n) = n.try_normalize() else {
+                return Err(cx.err(normal[0].span, "the plane's normal is zero"));
+            };
+            let ns = [
+                cx.slot(n.x, false, normal[0].span, "normal")?,
+                cx.slot(n.y, false, normal[1].span, "normal")?,
+                cx.slot(n.z, false, normal[2].span, "normal")?,
+            ];
+            let h = cx.param(offset, "offset")?;
+            // dot(p, n) + h ≤ 0 is bounded on one side only where n is an axis.
+            let mut b = Aabb::INFINITE;
+            for i in 0..3 {
+                if (n[i].abs() - 1.0).abs() < 1e-12 {
+                    if n[i] > 0.0 {
+                        b.max[i] = -h.value;
+                    } else {
+                        b.min[i] = h.value;
+                    }
+                }
+            }
+            (Op::Plane(ns, h), Vec::new(), b)
+        }
+        Kind::Union(_) | Kind::Intersection(_) | Kind::Difference(_) => {
+            let c = kids(cx)?;
+            let mut b = c[0].bounds;
+            let op = match node.kind {
+                Kind::Union(_) => {
+                    b = c.iter().fold(b, |acc, k| acc.union(k.bounds));
+                    Op::Union
+                }
+                Kind::Intersection(_) => {
+                    b = c.iter().fold(b, |acc, k| acc.intersection(k.bounds));
+                    Op::Intersection
+                }
+                _ => Op::Difference,
+            };
+            (op, c, b)
+        }
+        Kind::SmoothUnion { k, .. } | Kind::PowBlend { k, .. } => {
+            let ks = cx.param(k, "k")?;
+            let c = kids(cx)?;
+            let b = c.iter().fold(c[0].bounds, |acc, n| acc.union(n.bounds));
+            if matches!(node.kind, Kind::SmoothUnion { .. }) {
+                // The polynomial blend lowers the field by at most k/4.
+                (Op::SmoothUnion(ks), c, b.expand(ks.value * 0.25))
+            } else {
+                (Op::PowBlend(ks), c, b)
+            }
+        }
+        Kind::Translate { by, .. } => {
+            let s = cx.params3(by, "offset")?;
+            let c = kids(cx)?;
+            let b = c[0].bounds.transformed(DMat3::IDENTITY, DVec3::new(s[0].value, s[1].value, s[2].value));
+            (Op::Translate(s), c, b)
+        }
+        Kind::Rotate { axis, angle, .. } => {
+            let a = values3(axis, t).normalize();
+            let r = DMat3::from_axis_angle(a, angle.at(t));
+            let dynamic = angle.expr.uses_time() || uses_time3(axis);
+            let inv = r.transpose().to_cols_array();
+            let mut s = [Slot { value: 0.0, index: None }; 9];
+            for (i, v) in inv.iter().enumerate() {
+                s[i] = cx.slot(*v, dynamic, angle.span, "rotation")?;
+            }
+            let c = kids(cx)?;
+            let b = c[0].bounds.transformed(r, DVec3::ZERO);
+            (Op::Rotate(s), c, b)
+        }
+        Kind::Scale { factor, .. } => {
+            let f = cx.param(factor, "scale factor")?;
+            if f.value <= 0.0 {
+                return Err(cx.err(
+                    factor.span,
+                    format!("the scale factor is {} at time {t}: it must stay > 0", f.value),
+                ));
+            }
+            let c = kids(cx)?;
+            let b = c[0].bounds.transformed(DMat3::from_diagonal(DVec3::splat(f.value)), DVec3::ZERO);
+            (Op::Scale(f), c, b)
+        }
+        Kind::Matrix { ops, .. } => {
+            let m = matrix_of(ops, t);
+            let linear = DMat3::from_mat4(m);
+            if linear.determinant().abs() < 1e-12 {
+                return Err(
+                    cx.err(node.span, format!("the matrix is singular at time {t}: it has no inverse"))
+                );
+            }
+            let inv = m.inverse();
+            let norm = spectral_norm(DMat3::from_mat4(inv));
+            lipschitz = norm;
+            let dynamic = matrix_uses_time(ops);
+            let mut s = [Slot { value: 0.0, index: None }; 16];
+            for (i, v) in inv.to_cols_array().iter().enumerate() {
+                s[i] = cx.slot(*v, dynamic, node.span, "matrix")?;
+            }
+            let div = cx.slot(norm.max(1.0), dynamic, node.span, "matrix norm")?;
+            let c = kids(cx)?;
+            let b = c[0].bounds.transformed(linear, m.w_axis.truncate());
+            (Op::Matrix(s, div), c, b)
+        }
+        Kind::Twist { rate, offset, .. } => {
+            let rs = cx.param(rate, "twist rate")?;
+            let os = cx.param(offset, "twist offset")?;
+            let c = kids(cx)?;
+            let r = c[0].bounds.radius_about_y();
+            if !r.is_finite() {
+                return Err(cx.err(node.span, "twist needs a shape bounded around the y axis (its Lipschitz factor grows with the radius)"));
+            }
+            lipschitz = (1.0 + (rs.value * r).powi(2)).sqrt();
+            let div = cx.slot(lipschitz, rate.expr.uses_time(), rate.span, "twist Lipschitz factor")?;
+            let cb = c[0].bounds;
+            let b = Aabb { min: DVec3::new(-r, cb.min.y, -r), max: DVec3::new(r, cb.max.y, r) };
+            (Op::Twist(rs, os, div), c, b)
+        }
+        Kind::Repeat { period, .. } => {
+            let p = values3(period, t);
+            let c = kids(cx)?;
+            let cb = c[0].bounds;
+            let mut gap = DVec3::ZERO;
+            let mut b = cb;
+            for i in 0..3 {
+                if p[i] > 0.0 {
+                    let extent = cb.min[i].abs().max(cb.max[i].abs());
+                    gap[i] = 0.5 * p[i] - extent;
+                    if gap[i].is_nan() || gap[i] < 0.0 {
+                        return Err(cx.err(
+                            period[i].span,
+                            format!(
+                                "the repeated shape reaches {extent} from its centre along {}, more than half the period {}: copies would overlap",
+                                ["x", "y", "z"][i],
+                                p[i]
+                            ),
+                        ));
+                    }
+                    b.min[i] = f64::NEG_INFINITY;
+                    b.max[i] = f64::INFINITY;
+                }
+            }
+            (Op::Repeat(p, gap), c, b)
+        }
+    };
+    Ok(LNode { op, children, material, bounds, lipschitz, span: node.span, name: node.kind_name() })
+}
+
+/// Resolves `scene` at `time`; `file` names it in errors.
+///
+/// # Errors
+/// A value that is not finite at this time, a singular matrix, a twist of an
+/// unbounded shape, or repeated copies that would overlap, each at its span.
+pub fn lower(scene: &Scene, time: f64, file: &str) -> Result<Lowered, SceneError> {
+    let mut cx = Ctx { time, params: Vec::new(), file };
+    let root = lower_node(&scene.root, scene, 0, &mut cx)?;
+    Ok(Lowered { root, params: cx.params })
+}
+
+impl LNode {
+    /// Visits this node and all below it, parents first.
+    pub fn visit(&self, f: &mut impl FnMut(&LNode)) {
+        f(self);
+        for c in &self.children {
+            c.visit(f);
+        }
+    }
+}
+
+/// A 2-vector helper for the evaluator.
+#[must_use]
+pub fn dvec2(a: &Slot, b: &Slot) -> DVec2 {
+    DVec2::new(a.value, b.value)
+}

@@ -1,0 +1,398 @@
+//! The scene model: a tree of SDF nodes with materials, lights and a camera.
+
+use super::expr::Expr;
+
+/// Where a value stands in a scene file: 1-based line and column (0 for values
+/// made in Rust). Spans never affect equality, so a parsed scene equals the one
+/// it was written from.
+#[derive(Clone, Copy, Debug, Default, Eq)]
+pub struct Span {
+    /// 1-based line, 0 when not from a file.
+    pub line: u32,
+    /// 1-based column, 0 when not from a file.
+    pub col: u32,
+}
+
+impl PartialEq for Span {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+/// A scalar parameter: an expression (perhaps of `time`) and where it was written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Param {
+    /// The value.
+    pub expr: Expr,
+    /// Where it was written.
+    pub span: Span,
+}
+
+impl Param {
+    /// A constant.
+    #[must_use]
+    pub fn num(v: f64) -> Self {
+        Self { expr: Expr::Num(v), span: Span::default() }
+    }
+
+    /// The value at `time`.
+    #[must_use]
+    pub fn at(&self, time: f64) -> f64 {
+        self.expr.eval(time)
+    }
+}
+
+impl From<f64> for Param {
+    fn from(v: f64) -> Self {
+        Self::num(v)
+    }
+}
+
+impl From<f32> for Param {
+    fn from(v: f32) -> Self {
+        Self::num(f64::from(v))
+    }
+}
+
+impl From<Expr> for Param {
+    fn from(expr: Expr) -> Self {
+        Self { expr, span: Span::default() }
+    }
+}
+
+/// Three parameters (x, y, z).
+pub type Vec3Param = [Param; 3];
+
+/// Makes a constant [`Vec3Param`].
+#[must_use]
+pub fn vec3_param(v: [f64; 3]) -> Vec3Param {
+    v.map(Param::num)
+}
+
+/// One step of a `matrix` node, applied to the object in the order listed
+/// (object → world), as the lecture's row-vector product `S * R * T` reads.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MatrixOp {
+    /// Scale by (x, y, z).
+    Scale(Vec3Param),
+    /// Rotate by `angle` radians about `axis` (right-handed).
+    Rotate {
+        /// The axis (normalised on use).
+        axis: Vec3Param,
+        /// The angle in radians.
+        angle: Param,
+    },
+    /// Translate by (x, y, z).
+    Translate(Vec3Param),
+    /// A general object → world matrix, 16 numbers row by row (column vectors).
+    Rows(Box<[Param; 16]>),
+}
+
+/// What a node is.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Kind {
+    /// Sphere of `radius` at the origin. Exact.
+    Sphere {
+        /// Radius, > 0.
+        radius: Param,
+    },
+    /// Box with half-extents `half` (the lecture's cube). Exact.
+    Box {
+        /// Half-extents, each > 0.
+        half: Vec3Param,
+    },
+    /// The lecture's infinite cylinder along y through (center.x, ·, center.z). Exact.
+    Cylinder {
+        /// (x, z) of the axis.
+        center: [Param; 2],
+        /// Radius, > 0.
+        radius: Param,
+    },
+    /// Torus in the xz plane. Exact.
+    Torus {
+        /// Distance from the centre to the tube's centre, > 0.
+        major: Param,
+        /// Tube radius, > 0.
+        minor: Param,
+    },
+    /// The half-space dot(p, n) + offset ≤ 0 (n normalised). Exact.
+    Plane {
+        /// Outward normal, non-zero.
+        normal: Vec3Param,
+        /// Offset along the normal.
+        offset: Param,
+    },
+    /// min of the children. Exact outside, a bound inside.
+    Union(Vec<Node>),
+    /// max of the children. A bound.
+    Intersection(Vec<Node>),
+    /// The first child minus the others: max(a, −b). A bound.
+    Difference(Vec<Node>),
+    /// Polynomial smooth minimum with blend radius `k` (distance units). A bound.
+    SmoothUnion {
+        /// Blend radius, > 0.
+        k: Param,
+        /// Children, folded left to right.
+        children: Vec<Node>,
+    },
+    /// The lecture's blend pow((a^k·b^k)/(a^k + b^k), 1/k), defined where both
+    /// distances are positive; min(a, b) elsewhere. A bound.
+    PowBlend {
+        /// Exponent, > 0.
+        k: Param,
+        /// Children, folded left to right.
+        children: Vec<Node>,
+    },
+    /// Moves the child by `by`. Exact.
+    Translate {
+        /// Offset.
+        by: Vec3Param,
+        /// What is moved.
+        child: Box<Node>,
+    },
+    /// Rotates the child by `angle` radians about `axis`. Exact.
+    Rotate {
+        /// Axis, non-zero.
+        axis: Vec3Param,
+        /// Angle in radians.
+        angle: Param,
+        /// What is rotated.
+        child: Box<Node>,
+    },
+    /// Uniform scale by `factor`, distance rescaled. Exact.
+    Scale {
+        /// Factor, > 0.
+        factor: Param,
+        /// What is scaled.
+        child: Box<Node>,
+    },
+    /// A general affine matrix; its inverse is applied to the point, as the
+    /// lecture does, and the result divided by the inverse's largest singular
+    /// value where that exceeds 1. Exact for rigid motions, a bound otherwise.
+    Matrix {
+        /// The steps, object → world in order.
+        ops: Vec<MatrixOp>,
+        /// What is transformed.
+        child: Box<Node>,
+    },
+    /// The lecture's twist about y: angle (y + offset)·rate. A bound; divided by
+    /// its Lipschitz factor sqrt(1 + (rate·r)²), r the child's radius about y.
+    Twist {
+        /// Radians per unit of y.
+        rate: Param,
+        /// Added to y before multiplying by the rate.
+        offset: Param,
+        /// What is twisted.
+        child: Box<Node>,
+    },
+    /// The lecture's repetition by mod along each axis with a non-zero period.
+    /// A bound (exact where the own cell's copy is nearest).
+    Repeat {
+        /// Cell size per axis; 0 leaves the axis alone.
+        period: Vec3Param,
+        /// What is repeated.
+        child: Box<Node>,
+    },
+}
+
+/// A node of the scene tree.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Node {
+    /// What it is.
+    pub kind: Kind,
+    /// The material of this subtree (by name), unless a descendant sets another.
+    pub material: Option<String>,
+    /// Where the node was written.
+    pub span: Span,
+}
+
+impl Node {
+    /// A node of `kind`, with no material and no span.
+    #[must_use]
+    pub fn new(kind: Kind) -> Self {
+        Self { kind, material: None, span: Span::default() }
+    }
+
+    /// The node's children.
+    #[must_use]
+    pub fn children(&self) -> Vec<&Node> {
+        match &self.kind {
+            Kind::Sphere { .. }
+            | Kind::Box { .. }
+            | Kind::Cylinder { .. }
+            | Kind::Torus { .. }
+            | Kind::Plane { .. } => Vec::new(),
+            Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => c.iter().collect(),
+            Kind::SmoothUnion { children, .. } | Kind::PowBlend { children, .. } => children.iter().collect(),
+            Kind::Translate { child, .. }
+            | Kind::Rotate { child, .. }
+            | Kind::Scale { child, .. }
+            | Kind::Matrix { child, .. }
+            | Kind::Twist { child, .. }
+            | Kind::Repeat { child, .. } => vec![child],
+        }
+    }
+
+    /// The name of the node kind in scene files.
+    #[must_use]
+    pub fn kind_name(&self) -> &'static str {
+        match &self.kind {
+            Kind::Sphere { .. } => "sphere",
+            Kind::Box { .. } => "box",
+            Kind::Cylinder { .. } => "cylinder",
+            Kind::Torus { .. } => "torus",
+            Kind::Plane { .. } => "plane",
+            Kind::Union(_) => "union",
+            Kind::Intersection(_) => "intersection",
+            Kind::Difference(_) => "difference",
+            Kind::SmoothUnion { .. } => "smooth_union",
+            Kind::PowBlend { .. } => "pow_blend",
+            Kind::Translate { .. } => "translate",
+            Kind::Rotate { .. } => "rotate",
+            Kind::Scale { .. } => "scale",
+            Kind::Matrix { .. } => "matrix",
+            Kind::Twist { .. } => "twist",
+            Kind::Repeat { .. } => "repeat",
+        }
+    }
+}
+
+/// A surface material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// Name nodes refer to it by.
+    pub name: String,
+    /// Linear base colour.
+    pub color: [f64; 3],
+    /// Weight of the Blinn-Phong highlight, 0..=1.
+    pub specular: f64,
+    /// Where it was written.
+    pub span: Span,
+}
+
+/// A point light.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    /// Position.
+    pub position: [f64; 3],
+    /// Linear colour.
+    pub color: [f64; 3],
+    /// Intensity multiplier.
+    pub intensity: f64,
+    /// The lecture's soft-shadow k in kd = min(kd, k·d/t).
+    pub shadow_k: f64,
+    /// Where it was written.
+    pub span: Span,
+}
+
+/// The camera a scene suggests.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraSpec {
+    /// Eye position.
+    pub eye: [f64; 3],
+    /// Point at the picture's centre.
+    pub look_at: [f64; 3],
+    /// Up direction.
+    pub up: [f64; 3],
+    /// Vertical field of view, degrees.
+    pub fov: f64,
+    /// Where it was written.
+    pub span: Span,
+}
+
+impl Default for CameraSpec {
+    fn default() -> Self {
+        Self {
+            eye: [0.0, 2.0, 8.0],
+            look_at: [0.0; 3],
+            up: [0.0, 1.0, 0.0],
+            fov: 45.0,
+            span: Span::default(),
+        }
+    }
+}
+
+/// The most lights a scene may have (the uniform block's array size).
+pub const MAX_LIGHTS: usize = 4;
+
+/// A whole scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// Default camera.
+    pub camera: CameraSpec,
+    /// Point lights, at most [`MAX_LIGHTS`].
+    pub lights: Vec<Light>,
+    /// Materials; the first is the default for nodes that name none.
+    pub materials: Vec<Material>,
+    /// Linear colour of a ray that hits nothing.
+    pub sky: [f64; 3],
+    /// Linear ambient light.
+    pub ambient: [f64; 3],
+    /// The distance field.
+    pub root: Node,
+}
+
+/// The light a scene gets when it names none.
+#[must_use]
+pub fn default_light() -> Light {
+    Light {
+        position: [4.0, 8.0, 6.0],
+        color: [1.0, 0.96, 0.9],
+        intensity: 1.0,
+        shadow_k: 16.0,
+        span: Span::default(),
+    }
+}
+
+/// The material a scene gets when it names none.
+#[must_use]
+pub fn default_material() -> Material {
+    Material { name: "default".into(), color: [0.6, 0.6, 0.6], specular: 0.0, span: Span::default() }
+}
+
+impl Scene {
+    /// A scene of `root` with the default camera, one default light and one
+    /// default grey material.
+    #[must_use]
+    pub fn new(root: Node) -> Self {
+        Self {
+            camera: CameraSpec::default(),
+            lights: vec![default_light()],
+            materials: vec![default_material()],
+            sky: [0.35, 0.5, 0.75],
+            ambient: [0.08, 0.09, 0.11],
+            root,
+        }
+    }
+
+    /// Sets the camera.
+    #[must_use]
+    pub fn with_camera(mut self, eye: [f64; 3], look_at: [f64; 3], fov: f64) -> Self {
+        self.camera = CameraSpec { eye, look_at, up: [0.0, 1.0, 0.0], fov, span: Span::default() };
+        self
+    }
+
+    /// Replaces the lights with one point light.
+    #[must_use]
+    pub fn with_light(mut self, position: [f64; 3], shadow_k: f64) -> Self {
+        self.lights = vec![Light { position, shadow_k, ..default_light() }];
+        self
+    }
+
+    /// Adds (or replaces) a material.
+    #[must_use]
+    pub fn with_material(mut self, name: &str, color: [f64; 3], specular: f64) -> Self {
+        let m = Material { name: name.to_owned(), color, specular, span: Span::default() };
+        match self.materials.iter_mut().find(|x| x.name == name) {
+            Some(x) => *x = m,
+            None => self.materials.push(m),
+        }
+        self
+    }
+
+    /// Index of the material called `name`.
+    #[must_use]
+    pub fn material_index(&self, name: &str) -> Option<usize> {
+        self.materials.iter().position(|m| m.name == name)
+    }
+}

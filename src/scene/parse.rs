@@ -1,0 +1,834 @@
+//! The scene text format: a small grammar of our own.
+//!
+//! Why our own: every error must point at file:line:col of the offending text,
+//! including errors found after parsing (a negative radius points at the number).
+//! RON and TOML parsers drop spans once values are deserialised (toml keeps them
+//! only through `Spanned<T>` wrappers on every field), KDL would add a dependency
+//! to build.rs as well, and the grammar needed is tiny: items with named values
+//! and child blocks. A hand-written parser keeps a span on every value, knows each
+//! node's fields (so "unknown field" lists the right ones), and costs no crate.
+//!
+//! ```text
+//! # comment
+//! camera eye=(0, 3, 9) look_at=(0, 1, 0) fov=45
+//! light position=(4, 8, 6) shadow_k=16
+//! material name=red color=(0.8, 0.1, 0.1) specular=0.5
+//! union {
+//!     plane normal=(0, 1, 0)
+//!     translate by=(0, 1, 0) { sphere radius=1 material=red }
+//!     rotate axis=(0, 0, 1) angle=sin(time) * pi / 4 { box half=(1, 0.5, 0.5) }
+//! }
+//! ```
+//! An item is a name, `key=value` fields and an optional `{ … }` block of child
+//! items, ended by a newline or `;`. Values are numbers, expressions of `time`
+//! (`+ - * /`, `pi`, `sin cos abs sqrt`), vectors `(x, y, z)` or names.
+
+use super::expr::{BinOp, Expr, Func};
+use super::model::{CameraSpec, Kind, Light, Material, MatrixOp, Node, Param, Scene, Span, Vec3Param};
+use super::SceneError;
+
+#[derive(Clone, Debug, PartialEq)]
+enum Tok {
+    Ident(String),
+    Num(f64),
+    Sym(char),
+    Newline,
+    Eof,
+}
+
+#[derive(Clone, Debug)]
+struct Token {
+    tok: Tok,
+    span: Span,
+}
+
+struct Lexer<'a> {
+    chars: std::iter::Peekable<std::str::CharIndices<'a>>,
+    line: u32,
+    col: u32,
+}
+
+fn lex(text: &str, err: &dyn Fn(Span, String) -> SceneError) -> Result<Vec<Token>, SceneError> {
+    let mut lx = Lexer { chars: text.char_indices().peekable(), line: 1, col: 1 };
+    let mut out = Vec::new();
+    loop {
+        let span = Span { line: lx.line, col: lx.col };
+        let Some((start, c)) = lx.chars.next() else {
+            out.push(Token { tok: Tok::Eof, span });
+            return Ok(out);
+        };
+        lx.col += 1;
+        match c {
+            '\n' => {
+                lx.line += 1;
+                lx.col = 1;
+                out.push(Token { tok: Tok::Newline, span });
+            }
+            c if c.is_whitespace() => {}
+            '#' => {
+                while let Some(&(_, c)) = lx.chars.peek() {
+                    if c == '\n' {
+                        break;
+                    }
+                    lx.chars.next();
+                    lx.col += 1;
+                }
+            }
+            c if c.is_ascii_digit() || c == '.' => {
+                let mut end = start + c.len_utf8();
+                let mut prev = c;
+                while let Some(&(i, c)) = lx.chars.peek() {
+                    let exp_sign = (c == '-' || c == '+') && (prev == 'e' || prev == 'E');
+                    if c.is_ascii_alphanumeric() || c == '.' || c == '_' || exp_sign {
+                        lx.chars.next();
+                        lx.col += 1;
+                        end = i + c.len_utf8();
+                        prev = c;
+                    } else {
+                        break;
+                    }
+                }
+                let s = &text[start..end];
+                let v: f64 = s.parse().map_err(|_| err(span, format!("{s:?} is not a number")))?;
+                if !v.is_finite() {
+                    return Err(err(span, format!("{s} is not a finite number")));
+                }
+                out.push(Token { tok: Tok::Num(v), span });
+            }
+            c if c.is_alphabetic() || c == '_' => {
+                let mut end = start + c.len_utf8();
+                while let Some(&(i, c)) = lx.chars.peek() {
+                    if c.is_alphanumeric() || c == '_' || c == '-' {
+                        lx.chars.next();
+                        lx.col += 1;
+                        end = i + c.len_utf8();
+                    } else {
+                        break;
+                    }
+                }
+                out.push(Token { tok: Tok::Ident(text[start..end].to_owned()), span });
+            }
+            '(' | ')' | '{' | '}' | ',' | '=' | ';' | '+' | '-' | '*' | '/' => {
+                out.push(Token { tok: Tok::Sym(c), span });
+            }
+            '\0' => return Err(err(span, "the file holds a NUL byte: it is not a text scene file".into())),
+            c => return Err(err(span, format!("unexpected character {c:?}"))),
+        }
+    }
+}
+
+/// A value as written.
+#[derive(Clone, Debug)]
+enum Value {
+    Expr(Expr),
+    Vector(Vec<Expr>),
+    Name(String),
+}
+
+#[derive(Clone, Debug)]
+struct Field {
+    key: String,
+    key_span: Span,
+    value: Value,
+    span: Span,
+}
+
+/// An item as parsed, before it is given meaning.
+#[derive(Clone, Debug)]
+struct Item {
+    name: String,
+    span: Span,
+    fields: Vec<Field>,
+    block: Option<Vec<Item>>,
+}
+
+struct Parser<'a> {
+    toks: Vec<Token>,
+    pos: usize,
+    file: &'a str,
+}
+
+impl Parser<'_> {
+    fn err(&self, span: Span, message: impl Into<String>) -> SceneError {
+        SceneError { file: self.file.to_owned(), span, message: message.into() }
+    }
+
+    fn peek(&self) -> &Token {
+        &self.toks[self.pos.min(self.toks.len() - 1)]
+    }
+
+    fn next(&mut self) -> Token {
+        let t = self.peek().clone();
+        self.pos += 1;
+        t
+    }
+
+    fn describe(tok: &Tok) -> String {
+        match tok {
+            Tok::Ident(s) => format!("{s:?}"),
+            Tok::Num(v) => format!("the number {v}"),
+            Tok::Sym(c) => format!("{c:?}"),
+            Tok::Newline => "the end of the line".into(),
+            Tok::Eof => "the end of the file".into(),
+        }
+    }
+
+    fn expect_sym(&mut self, c: char, what: &str) -> Result<Span, SceneError> {
+        let t = self.next();
+        if t.tok == Tok::Sym(c) {
+            Ok(t.span)
+        } else {
+            Err(self.err(t.span, format!("expected {c:?} {what}, found {}", Self::describe(&t.tok))))
+        }
+    }
+
+    fn skip_newlines(&mut self) {
+        while matches!(self.peek().tok, Tok::Newline | Tok::Sym(';')) {
+            self.pos += 1;
+        }
+    }
+
+    /// Items until `}` (nested) or end of file (top level).
+    fn items(&mut self, nested: bool) -> Result<Vec<Item>, SceneError> {
+        let mut items = Vec::new();
+        loop {
+            self.skip_newlines();
+            let t = self.peek().clone();
+            match t.tok {
+                Tok::Eof if nested => {
+                    return Err(self.err(t.span, "missing '}': the file ends inside a block"))
+                }
+                Tok::Eof => return Ok(items),
+                Tok::Sym('}') if nested => return Ok(items),
+                Tok::Ident(_) => items.push(self.item()?),
+                other => {
+                    return Err(
+                        self.err(t.span, format!("expected an item name, found {}", Self::describe(&other)))
+                    );
+                }
+            }
+        }
+    }
+
+    fn item(&mut self) -> Result<Item, SceneError> {
+        let t = self.next();
+        let Tok::Ident(name) = t.tok else { unreachable!("checked by the caller") };
+        let mut item = Item { name, span: t.span, fields: Vec::new(), block: None };
+        loop {
+            let t = self.peek().clone();
+            match t.tok {
+                Tok::Ident(key) => {
+                    self.pos += 1;
+                    self.expect_sym('=', &format!("after the field name {key:?}"))?;
+                    if item.fields.iter().any(|f| f.key == key) {
+                        return Err(self.err(t.span, format!("{} has {key:?} twice", item.name)));
+                    }
+                    let span = self.peek().span;
+                    let value = self.value()?;
+                    item.fields.push(Field { key, key_span: t.span, value, span });
+                }
+                Tok::Sym('{') => {
+                    self.pos += 1;
+                    item.block = Some(self.items(true)?);
+                    self.expect_sym('}', "to close the block")?;
+                    return Ok(item);
+                }
+                Tok::Newline | Tok::Sym(';' | '}') | Tok::Eof => return Ok(item),
+                other => {
+                    return Err(self.err(
+                        t.span,
+                        format!("expected a field `name=value` or '{{', found {}", Self::describe(&other)),
+                    ));
+                }
+            }
+        }
+    }
+
+    fn value(&mut self) -> Result<Value, SceneError> {
+        let t = self.peek().clone();
+        if let Tok::Ident(name) = &t.tok {
+            let is_expr = name == "time" || name == "pi" || Func::from_name(name).is_some();
+            if !is_expr {
+                self.pos += 1;
+                return Ok(Value::Name(name.clone()));
+            }
+        }
+        if t.tok == Tok::Sym('(') && self.has_top_level_comma() {
+            self.pos += 1;
+            let mut parts = vec![self.expr()?];
+            while self.peek().tok == Tok::Sym(',') {
+                self.pos += 1;
+                parts.push(self.expr()?);
+            }
+            self.expect_sym(')', "to close the vector")?;
+            return Ok(Value::Vector(parts));
+        }
+        Ok(Value::Expr(self.expr()?))
+    }
+
+    /// Whether the parenthesis at `pos` holds a comma at its own depth.
+    fn has_top_level_comma(&self) -> bool {
+        let mut depth = 0;
+        for t in &self.toks[self.pos..] {
+            match t.tok {
+                Tok::Sym('(') => depth += 1,
+                Tok::Sym(')') => {
+                    depth -= 1;
+                    if depth == 0 {
+                        return false;
+                    }
+                }
+                Tok::Sym(',') if depth == 1 => return true,
+                Tok::Newline | Tok::Eof => return false,
+                _ => {}
+            }
+        }
+        false
+    }
+
+    fn expr(&mut self) -> Result<Expr, SceneError> {
+        let mut lhs = self.term()?;
+        loop {
+            let op = match self.peek().tok {
+                Tok::Sym('+') => BinOp::Add,
+                Tok::Sym('-') => BinOp::Sub,
+                _ => return Ok(lhs),
+            };
+            self.pos += 1;
+            lhs = Expr::Bin(op, Box::new(lhs), Box::new(self.term()?));
+        }
+    }
+
+    fn term(&mut self) -> Result<Expr, SceneError> {
+        let mut lhs = self.factor()?;
+        loop {
+            let op = match self.peek().tok {
+                Tok::Sym('*') => BinOp::Mul,
+                Tok::Sym('/') => BinOp::Div,
+                _ => return Ok(lhs),
+            };
+            self.pos += 1;
+            lhs = Expr::Bin(op, Box::new(lhs), Box::new(self.factor()?));
+        }
+    }
+
+    fn factor(&mut self) -> Result<Expr, SceneError> {
+        let t = self.next();
+        match t.tok {
+            Tok::Num(v) => Ok(Expr::Num(v)),
+            Tok::Sym('-') => {
+                let inner = self.factor()?;
+                Ok(match inner {
+                    Expr::Num(v) => Expr::Num(-v),
+                    e => Expr::Neg(Box::new(e)),
+                })
+            }
+            Tok::Sym('(') => {
+                let e = self.expr()?;
+                self.expect_sym(')', "to close the parenthesis")?;
+                Ok(e)
+            }
+            Tok::Ident(name) if name == "time" => Ok(Expr::Time),
+            Tok::Ident(name) if name == "pi" => Ok(Expr::Pi),
+            Tok::Ident(name) => {
+                let Some(f) = Func::from_name(&name) else {
+                    return Err(self.err(
+                        t.span,
+                        format!(
+                            "unknown name {name:?} in an expression (known: time, pi, sin, cos, abs, sqrt)"
+                        ),
+                    ));
+                };
+                self.expect_sym('(', &format!("after {name}"))?;
+                let e = self.expr()?;
+                self.expect_sym(')', &format!("to close {name}("))?;
+                Ok(Expr::Call(f, Box::new(e)))
+            }
+            other => Err(self
+                .err(t.span, format!("expected a number or expression, found {}", Self::describe(&other)))),
+        }
+    }
+}
+
+/// Gives the parsed items their meaning, checking every field.
+struct Builder<'a> {
+    file: &'a str,
+}
+
+/// How a field is used.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Want {
+    /// A scalar that may depend on time.
+    Scalar,
+    /// A scalar that must be constant.
+    Const,
+    /// A vector of n components, possibly of time.
+    Vector(usize),
+    /// A vector of n constant components.
+    ConstVector(usize),
+}
+
+impl Builder<'_> {
+    fn err(&self, span: Span, message: impl Into<String>) -> SceneError {
+        SceneError { file: self.file.to_owned(), span, message: message.into() }
+    }
+
+    /// Checks that `item` has only `allowed` fields and every one of `required`.
+    fn check_fields(&self, item: &Item, allowed: &[&str], required: &[&str]) -> Result<(), SceneError> {
+        for f in &item.fields {
+            if !allowed.contains(&f.key.as_str()) {
+                let known = if allowed.is_empty() { "none".to_owned() } else { allowed.join(", ") };
+                return Err(
+                    self.err(f.key_span, format!("{} has no field {:?} (fields: {known})", item.name, f.key))
+                );
+            }
+        }
+        for r in required {
+            if !item.fields.iter().any(|f| f.key == *r) {
+                return Err(self.err(item.span, format!("{} needs the field {r:?}", item.name)));
+            }
+        }
+        Ok(())
+    }
+
+    fn field<'i>(&self, item: &'i Item, key: &str) -> Option<&'i Field> {
+        item.fields.iter().find(|f| f.key == key)
+    }
+
+    fn exprs(&self, item: &Item, key: &str, want: Want) -> Result<Option<(Vec<Expr>, Span)>, SceneError> {
+        let Some(f) = self.field(item, key) else { return Ok(None) };
+        let (parts, n) = match (&f.value, want) {
+            (Value::Expr(e), Want::Scalar | Want::Const) => (vec![e.clone()], 1),
+            (Value::Vector(v), Want::Vector(n) | Want::ConstVector(n)) if v.len() == n => (v.clone(), n),
+            (Value::Vector(v), Want::Vector(n) | Want::ConstVector(n)) => {
+                return Err(self.err(f.span, format!("{key} needs {n} components, found {}", v.len())));
+            }
+            (Value::Expr(_), Want::Vector(n) | Want::ConstVector(n)) => {
+                return Err(
+                    self.err(f.span, format!("{key} needs a vector of {n} components like (1, 2, 3)"))
+                );
+            }
+            (Value::Vector(_), _) => {
+                return Err(self.err(f.span, format!("{key} needs one number, not a vector")))
+            }
+            (Value::Name(n), _) => {
+                return Err(self.err(f.span, format!("{key} needs a number, found the name {n:?}")));
+            }
+        };
+        let constant = matches!(want, Want::Const | Want::ConstVector(_));
+        for e in &parts {
+            if constant && e.uses_time() {
+                return Err(
+                    self.err(f.span, format!("{key} must be a constant: only transforms may depend on time"))
+                );
+            }
+            let v = e.eval(0.0);
+            if !v.is_finite() {
+                return Err(self.err(f.span, format!("{key} is not a finite number ({v})")));
+            }
+        }
+        debug_assert_eq!(parts.len(), n);
+        Ok(Some((parts, f.span)))
+    }
+
+    fn param(&self, item: &Item, key: &str, want: Want) -> Result<Option<Param>, SceneError> {
+        Ok(self.exprs(item, key, want)?.map(|(mut v, span)| Param { expr: v.remove(0), span }))
+    }
+
+    fn req_param(&self, item: &Item, key: &str, want: Want) -> Result<Param, SceneError> {
+        self.param(item, key, want)?
+            .ok_or_else(|| self.err(item.span, format!("{} needs {key:?}", item.name)))
+    }
+
+    fn vec3(&self, item: &Item, key: &str, want: Want) -> Result<Option<Vec3Param>, SceneError> {
+        Ok(self.exprs(item, key, want)?.map(|(v, span)| {
+            let mut it = v.into_iter().map(|expr| Param { expr, span });
+            [(); 3].map(|()| it.next().unwrap_or_else(|| Param::num(0.0)))
+        }))
+    }
+
+    fn req_vec3(&self, item: &Item, key: &str, want: Want) -> Result<Vec3Param, SceneError> {
+        self.vec3(item, key, want)?.ok_or_else(|| self.err(item.span, format!("{} needs {key:?}", item.name)))
+    }
+
+    fn consts(&self, item: &Item, key: &str, n: usize) -> Result<Option<Vec<f64>>, SceneError> {
+        let want = if n == 1 { Want::Const } else { Want::ConstVector(n) };
+        Ok(self.exprs(item, key, want)?.map(|(v, _)| v.iter().map(|e| e.eval(0.0)).collect()))
+    }
+
+    fn const3(&self, item: &Item, key: &str) -> Result<Option<[f64; 3]>, SceneError> {
+        Ok(self.consts(item, key, 3)?.map(|v| [v[0], v[1], v[2]]))
+    }
+
+    fn name(&self, item: &Item, key: &str) -> Result<Option<String>, SceneError> {
+        match self.field(item, key) {
+            None => Ok(None),
+            Some(Field { value: Value::Name(n), .. }) => Ok(Some(n.clone())),
+            Some(f) => Err(self.err(f.span, format!("{key} needs a name"))),
+        }
+    }
+
+    /// Checks `p > 0` (or ≥ 0) at time 0, pointing at the value.
+    fn positive(&self, p: &Param, what: &str, allow_zero: bool) -> Result<(), SceneError> {
+        let v = p.at(0.0);
+        let ok = if allow_zero { v >= 0.0 } else { v > 0.0 };
+        if ok {
+            Ok(())
+        } else {
+            let need = if allow_zero { "≥ 0" } else { "> 0" };
+            Err(self.err(p.span, format!("{what} must be {need}, found {v}")))
+        }
+    }
+
+    fn nonzero3(&self, v: &Vec3Param, what: &str) -> Result<(), SceneError> {
+        if v.iter().all(|p| p.at(0.0) == 0.0) {
+            return Err(self.err(v[0].span, format!("{what} must not be zero")));
+        }
+        Ok(())
+    }
+
+    fn children(&self, item: &Item) -> Result<Vec<Node>, SceneError> {
+        let Some(block) = &item.block else {
+            return Err(self.err(item.span, format!("{} needs a block {{ … }} of shapes", item.name)));
+        };
+        if block.is_empty() {
+            return Err(self.err(item.span, format!("{} is empty: it needs at least one shape", item.name)));
+        }
+        block.iter().map(|i| self.node(i)).collect()
+    }
+
+    fn one_child(&self, item: &Item) -> Result<Box<Node>, SceneError> {
+        let mut c = self.children(item)?;
+        if c.len() != 1 {
+            return Err(
+                self.err(item.span, format!("{} takes exactly one shape, found {}", item.name, c.len()))
+            );
+        }
+        Ok(Box::new(c.remove(0)))
+    }
+
+    fn no_block(&self, item: &Item) -> Result<(), SceneError> {
+        if item.block.is_some() {
+            return Err(self.err(item.span, format!("{} takes no block", item.name)));
+        }
+        Ok(())
+    }
+
+    fn node(&self, item: &Item) -> Result<Node, SceneError> {
+        use Want::{Const, ConstVector, Scalar, Vector};
+        let m = "material";
+        let kind = match item.name.as_str() {
+            "sphere" => {
+                self.check_fields(item, &["radius", m], &["radius"])?;
+                self.no_block(item)?;
+                let radius = self.req_param(item, "radius", Const)?;
+                self.positive(&radius, "radius", false)?;
+                Kind::Sphere { radius }
+            }
+            "box" | "cube" => {
+                self.check_fields(item, &["half", m], &["half"])?;
+                self.no_block(item)?;
+                let half = self.req_vec3(item, "half", ConstVector(3))?;
+                for h in &half {
+                    self.positive(h, "each half-extent", false)?;
+                }
+                Kind::Box { half }
+            }
+            "cylinder" => {
+                self.check_fields(item, &["center", "radius", m], &["radius"])?;
+                self.no_block(item)?;
+                let center = match self.exprs(item, "center", ConstVector(2))? {
+                    Some((v, span)) => [0, 1].map(|i| Param { expr: v[i].clone(), span }),
+                    None => [Param::num(0.0), Param::num(0.0)],
+                };
+                let radius = self.req_param(item, "radius", Const)?;
+                self.positive(&radius, "radius", false)?;
+                Kind::Cylinder { center, radius }
+            }
+            "torus" => {
+                self.check_fields(item, &["major", "minor", m], &["major", "minor"])?;
+                self.no_block(item)?;
+                let major = self.req_param(item, "major", Const)?;
+                let minor = self.req_param(item, "minor", Const)?;
+                self.positive(&major, "major radius", false)?;
+                self.positive(&minor, "minor radius", false)?;
+                Kind::Torus { major, minor }
+            }
+            "plane" => {
+                self.check_fields(item, &["normal", "offset", m], &["normal"])?;
+                self.no_block(item)?;
+                let normal = self.req_vec3(item, "normal", ConstVector(3))?;
+                self.nonzero3(&normal, "the normal")?;
+                let offset = self.param(item, "offset", Const)?.unwrap_or_else(|| Param::num(0.0));
+                Kind::Plane { normal, offset }
+            }
+            "union" | "intersection" | "difference" => {
+                self.check_fields(item, &[m], &[])?;
+                let c = self.children(item)?;
+                match item.name.as_str() {
+                    "union" => Kind::Union(c),
+                    "intersection" => Kind::Intersection(c),
+                    _ if c.len() < 2 => {
+                        return Err(
+                            self.err(item.span, "difference needs at least two shapes: a, then what to cut")
+                        );
+                    }
+                    _ => Kind::Difference(c),
+                }
+            }
+            "smooth_union" | "pow_blend" => {
+                self.check_fields(item, &["k", m], &["k"])?;
+                let k = self.req_param(item, "k", Const)?;
+                self.positive(&k, "k", false)?;
+                let children = self.children(item)?;
+                if item.name == "smooth_union" {
+                    Kind::SmoothUnion { k, children }
+                } else {
+                    Kind::PowBlend { k, children }
+                }
+            }
+            "translate" => {
+                self.check_fields(item, &["by", m], &["by"])?;
+                Kind::Translate { by: self.req_vec3(item, "by", Vector(3))?, child: self.one_child(item)? }
+            }
+            "rotate" => {
+                self.check_fields(item, &["axis", "angle", m], &["axis", "angle"])?;
+                let axis = self.req_vec3(item, "axis", ConstVector(3))?;
+                self.nonzero3(&axis, "the rotation axis")?;
+                Kind::Rotate {
+                    axis,
+                    angle: self.req_param(item, "angle", Scalar)?,
+                    child: self.one_child(item)?,
+                }
+            }
+            "scale" => {
+                self.check_fields(item, &["factor", m], &["factor"])?;
+                let factor = self.req_param(item, "factor", Scalar)?;
+                self.positive(&factor, "the scale factor", false)?;
+                Kind::Scale { factor, child: self.one_child(item)? }
+            }
+            "matrix" => {
+                self.check_fields(item, &[m], &[])?;
+                return self.matrix(item);
+            }
+            "twist" => {
+                self.check_fields(item, &["rate", "offset", m], &["rate"])?;
+                let rate = self.req_param(item, "rate", Scalar)?;
+                let offset = self.param(item, "offset", Scalar)?.unwrap_or_else(|| Param::num(0.0));
+                Kind::Twist { rate, offset, child: self.one_child(item)? }
+            }
+            "repeat" => {
+                self.check_fields(item, &["period", m], &["period"])?;
+                let period = self.req_vec3(item, "period", ConstVector(3))?;
+                for p in &period {
+                    self.positive(p, "each period (0 leaves an axis alone)", true)?;
+                }
+                self.nonzero3(&period, "the period")?;
+                Kind::Repeat { period, child: self.one_child(item)? }
+            }
+            "camera" | "light" | "material" | "sky" | "ambient" => {
+                return Err(
+                    self.err(item.span, format!("{} belongs at the top level of the file", item.name))
+                );
+            }
+            other => {
+                return Err(self.err(
+                    item.span,
+                    format!(
+                        "unknown node {other:?} (known: sphere, box, cylinder, torus, plane, union, intersection, \
+                         difference, smooth_union, pow_blend, translate, rotate, scale, matrix, twist, repeat)"
+                    ),
+                ));
+            }
+        };
+        Ok(Node { kind, material: self.name(item, m)?, span: item.span })
+    }
+
+    fn matrix(&self, item: &Item) -> Result<Node, SceneError> {
+        let Some(block) = &item.block else {
+            return Err(self.err(
+                item.span,
+                "matrix needs a block of steps (scale, rotate, translate, rows) and one shape",
+            ));
+        };
+        let mut ops = Vec::new();
+        let mut child = None;
+        for i in block {
+            let is_op =
+                i.block.is_none() && matches!(i.name.as_str(), "scale" | "rotate" | "translate" | "rows");
+            if !is_op {
+                if child.is_some() {
+                    return Err(self.err(i.span, "matrix takes exactly one shape"));
+                }
+                child = Some(self.node(i)?);
+                continue;
+            }
+            if child.is_some() {
+                return Err(self.err(i.span, "matrix steps come before its shape"));
+            }
+            ops.push(match i.name.as_str() {
+                "scale" => {
+                    self.check_fields(i, &["by"], &["by"])?;
+                    let by = self.req_vec3(i, "by", Want::Vector(3))?;
+                    for p in &by {
+                        if p.at(0.0) == 0.0 {
+                            return Err(self.err(p.span, "a matrix scale must not be zero"));
+                        }
+                    }
+                    MatrixOp::Scale(by)
+                }
+                "rotate" => {
+                    self.check_fields(i, &["axis", "angle"], &["axis", "angle"])?;
+                    let axis = self.req_vec3(i, "axis", Want::ConstVector(3))?;
+                    self.nonzero3(&axis, "the rotation axis")?;
+                    MatrixOp::Rotate { axis, angle: self.req_param(i, "angle", Want::Scalar)? }
+                }
+                "translate" => {
+                    self.check_fields(i, &["by"], &["by"])?;
+                    MatrixOp::Translate(self.req_vec3(i, "by", Want::Vector(3))?)
+                }
+                _ => {
+                    self.check_fields(i, &["m"], &["m"])?;
+                    let (v, span) = self.exprs(i, "m", Want::Vector(16))?.unwrap_or_default();
+                    let mut it = v.into_iter().map(|expr| Param { expr, span });
+                    MatrixOp::Rows(Box::new([(); 16].map(|()| it.next().unwrap_or_else(|| Param::num(0.0)))))
+                }
+            });
+        }
+        let Some(child) = child else {
+            return Err(self.err(item.span, "matrix needs a shape after its steps"));
+        };
+        Ok(Node {
+            kind: Kind::Matrix { ops, child: Box::new(child) },
+            material: self.name(item, "material")?,
+            span: item.span,
+        })
+    }
+
+    fn scene(&self, items: &[Item], end: Span) -> Result<Scene, SceneError> {
+        let mut shapes = Vec::new();
+        let mut camera = None;
+        let mut lights = Vec::new();
+        let mut materials: Vec<Material> = Vec::new();
+        let mut sky = None;
+        let mut ambient = None;
+        for item in items {
+            match item.name.as_str() {
+                "camera" => {
+                    self.check_fields(item, &["eye", "look_at", "up", "fov"], &[])?;
+                    self.no_block(item)?;
+                    if camera.is_some() {
+                        return Err(self.err(item.span, "a second camera"));
+                    }
+                    let d = CameraSpec::default();
+                    let fov = self.consts(item, "fov", 1)?.map_or(d.fov, |v| v[0]);
+                    if !(fov > 0.0 && fov < 180.0) {
+                        let span = self.field(item, "fov").map_or(item.span, |f| f.span);
+                        return Err(self.err(
+                            span,
+                            format!("fov must lie strictly between 0 and 180 degrees, found {fov}"),
+                        ));
+                    }
+                    camera = Some(CameraSpec {
+                        eye: self.const3(item, "eye")?.unwrap_or(d.eye),
+                        look_at: self.const3(item, "look_at")?.unwrap_or(d.look_at),
+                        up: self.const3(item, "up")?.unwrap_or(d.up),
+                        fov,
+                        span: item.span,
+                    });
+                }
+                "light" => {
+                    self.check_fields(item, &["position", "color", "intensity", "shadow_k"], &["position"])?;
+                    self.no_block(item)?;
+                    let d = super::model::default_light();
+                    let light = Light {
+                        position: self.const3(item, "position")?.unwrap_or(d.position),
+                        color: self.const3(item, "color")?.unwrap_or(d.color),
+                        intensity: self.consts(item, "intensity", 1)?.map_or(d.intensity, |v| v[0]),
+                        shadow_k: self.consts(item, "shadow_k", 1)?.map_or(d.shadow_k, |v| v[0]),
+                        span: item.span,
+                    };
+                    for (key, v) in [("intensity", light.intensity), ("shadow_k", light.shadow_k)] {
+                        if v <= 0.0 {
+                            let span = self.field(item, key).map_or(item.span, |f| f.span);
+                            return Err(self.err(span, format!("{key} must be > 0, found {v}")));
+                        }
+                    }
+                    if lights.len() == super::model::MAX_LIGHTS {
+                        return Err(
+                            self.err(item.span, format!("at most {} lights", super::model::MAX_LIGHTS))
+                        );
+                    }
+                    lights.push(light);
+                }
+                "material" => {
+                    self.check_fields(item, &["name", "color", "specular"], &["name"])?;
+                    self.no_block(item)?;
+                    let name = self.name(item, "name")?.unwrap_or_default();
+                    if materials.iter().any(|x| x.name == name) {
+                        return Err(self.err(item.span, format!("a second material called {name:?}")));
+                    }
+                    let specular = self.consts(item, "specular", 1)?.map_or(0.0, |v| v[0]);
+                    if !(0.0..=1.0).contains(&specular) {
+                        let span = self.field(item, "specular").map_or(item.span, |f| f.span);
+                        return Err(self.err(span, format!("specular must lie in 0..=1, found {specular}")));
+                    }
+                    let color = self.const3(item, "color")?.unwrap_or([0.6; 3]);
+                    materials.push(Material { name, color, specular, span: item.span });
+                }
+                "sky" | "ambient" => {
+                    self.check_fields(item, &["color"], &["color"])?;
+                    self.no_block(item)?;
+                    let c = self.const3(item, "color")?;
+                    if item.name == "sky" {
+                        sky = c;
+                    } else {
+                        ambient = c;
+                    }
+                }
+                _ => shapes.push(self.node(item)?),
+            }
+        }
+        let root = match shapes.len() {
+            0 => return Err(self.err(end, "the scene has no shape")),
+            1 => shapes.remove(0),
+            _ => Node::new(Kind::Union(shapes)),
+        };
+        let mut scene = Scene::new(root);
+        if let Some(c) = camera {
+            scene.camera = c;
+        }
+        if !lights.is_empty() {
+            scene.lights = lights;
+        }
+        if !materials.is_empty() {
+            scene.materials = materials;
+        }
+        scene.sky = sky.unwrap_or(scene.sky);
+        scene.ambient = ambient.unwrap_or(scene.ambient);
+        self.check_material_names(&scene, &scene.root)?;
+        Ok(scene)
+    }
+
+    fn check_material_names(&self, scene: &Scene, node: &Node) -> Result<(), SceneError> {
+        if let Some(name) = &node.material {
+            if scene.material_index(name).is_none() {
+                return Err(self.err(node.span, format!("no material called {name:?}")));
+            }
+        }
+        node.children().into_iter().try_for_each(|c| self.check_material_names(scene, c))
+    }
+}
+
+/// Parses scene text; `file` names it in error messages.
+///
+/// # Errors
+/// The first problem, with file:line:col.
+pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
+    let err = |span, message| SceneError { file: file.to_owned(), span, message };
+    let toks = lex(text, &err)?;
+    let end = toks.last().map_or(Span { line: 1, col: 1 }, |t| t.span);
+    let mut parser = Parser { toks, pos: 0, file };
+    let items = parser.items(false)?;
+    Builder { file }.scene(&items, end)
+}

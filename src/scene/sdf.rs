@@ -1,0 +1,149 @@
+//! f64 twins of the GLSL functions in glsl/include/sdf_primitives.glsl and
+//! sdf_ops.glsl, for the CPU evaluator. Same names, same arguments, same labels.
+
+use glam::{DMat3, DMat4, DVec2, DVec3};
+
+/// Whether a function's value is an exact distance or only a bound.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Label {
+    /// The true signed distance.
+    Exact,
+    /// Never more than the true distance (in magnitude, with the right sign).
+    Bound,
+}
+
+/// Sphere of radius r. Exact.
+#[must_use]
+pub fn sd_sphere(p: DVec3, r: f64) -> f64 {
+    p.length() - r
+}
+
+/// Box with half-extents b. Exact.
+#[must_use]
+pub fn sd_box(p: DVec3, b: DVec3) -> f64 {
+    let d = p.abs() - b;
+    d.max_element().min(0.0) + d.max(DVec3::ZERO).length()
+}
+
+/// The lecture's infinite cylinder along y: axis (c.x, ·, c.y), radius c.z. Exact.
+#[must_use]
+pub fn sd_cylinder(p: DVec3, c: DVec3) -> f64 {
+    (DVec2::new(p.x, p.z) - DVec2::new(c.x, c.y)).length() - c.z
+}
+
+/// Torus in the xz plane. Exact.
+#[must_use]
+pub fn sd_torus(p: DVec3, t: DVec2) -> f64 {
+    DVec2::new(DVec2::new(p.x, p.z).length() - t.x, p.y).length() - t.y
+}
+
+/// Half-space dot(p, n) + h ≤ 0, n unit. Exact.
+#[must_use]
+pub fn sd_plane(p: DVec3, n: DVec3, h: f64) -> f64 {
+    p.dot(n) + h
+}
+
+/// min. Exact outside, a bound inside.
+#[must_use]
+pub fn op_union(a: f64, b: f64) -> f64 {
+    a.min(b)
+}
+
+/// max. A bound.
+#[must_use]
+pub fn op_intersection(a: f64, b: f64) -> f64 {
+    a.max(b)
+}
+
+/// max(a, −b). A bound.
+#[must_use]
+pub fn op_difference(a: f64, b: f64) -> f64 {
+    a.max(-b)
+}
+
+/// Polynomial smooth minimum, blend radius k. A bound.
+#[must_use]
+pub fn op_smooth_union(a: f64, b: f64, k: f64) -> f64 {
+    let h = (k - (a - b).abs()).max(0.0) / k;
+    a.min(b) - h * h * k * 0.25
+}
+
+/// The lecture's pow blend, min(a, b) where either is ≤ 0. A bound.
+#[must_use]
+pub fn op_pow_blend(a: f64, b: f64, k: f64) -> f64 {
+    let (lo, hi) = (a.min(b), a.max(b));
+    if lo <= 0.0 {
+        return lo;
+    }
+    lo * (1.0 + (lo / hi).powf(k)).powf(-1.0 / k)
+}
+
+/// p − offset. Exact.
+#[must_use]
+pub fn p_translate(p: DVec3, offset: DVec3) -> DVec3 {
+    p - offset
+}
+
+/// world_to_object · p. Exact.
+#[must_use]
+pub fn p_rotate(p: DVec3, world_to_object: DMat3) -> DVec3 {
+    world_to_object * p
+}
+
+/// p / s. Exact with [`op_scale`].
+#[must_use]
+pub fn p_scale(p: DVec3, s: f64) -> DVec3 {
+    p / s
+}
+
+/// d · s.
+#[must_use]
+pub fn op_scale(d: f64, s: f64) -> f64 {
+    d * s
+}
+
+/// (world_to_object · (p, 1)).xyz.
+#[must_use]
+pub fn p_matrix(p: DVec3, world_to_object: DMat4) -> DVec3 {
+    world_to_object.transform_point3(p)
+}
+
+/// The lecture's twist: angle (y + offset)·rate about y.
+#[must_use]
+pub fn p_twist(p: DVec3, rate: f64, offset: f64) -> DVec3 {
+    let t = (p.y + offset) * rate;
+    let (s, c) = t.sin_cos();
+    DVec3::new(p.x * c - p.z * s, p.y, p.x * s + p.z * c)
+}
+
+/// GLSL's mod: x − y·floor(x / y).
+#[must_use]
+pub fn glsl_mod(x: f64, y: f64) -> f64 {
+    x - y * (x / y).floor()
+}
+
+/// Repetition by mod where period > 0: returns (point in the cell, cell index).
+#[must_use]
+pub fn p_repeat(p: DVec3, period: DVec3) -> (DVec3, DVec3) {
+    let mut q = p;
+    let mut cell = DVec3::ZERO;
+    for i in 0..3 {
+        if period[i] > 0.0 {
+            cell[i] = ((p[i] + 0.5 * period[i]) / period[i]).floor();
+            q[i] = glsl_mod(p[i] + 0.5 * period[i], period[i]) - 0.5 * period[i];
+        }
+    }
+    (q, cell)
+}
+
+/// min(d, wall distance + gap) over the repeated axes. A bound.
+#[must_use]
+pub fn op_repeat_bound(d: f64, p_cell: DVec3, period: DVec3, gap: DVec3) -> f64 {
+    let mut bound = d;
+    for i in 0..3 {
+        if period[i] > 0.0 {
+            bound = bound.min(0.5 * period[i] - p_cell[i].abs() + gap[i]);
+        }
+    }
+    bound
+}

@@ -1,0 +1,139 @@
+//! Scene → text, in the format `parse` reads: `parse(to_text(s)) == s`.
+
+use std::fmt::{self, Write as _};
+
+use super::expr::{fmt_num, Expr};
+use super::model::{Kind, MatrixOp, Node, Param, Scene};
+
+struct Num(f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt_num(f, self.0)
+    }
+}
+
+fn nums(v: &[f64]) -> String {
+    format!("({})", v.iter().map(|x| Num(*x).to_string()).collect::<Vec<_>>().join(", "))
+}
+
+fn expr(e: &Expr) -> String {
+    match e {
+        Expr::Num(v) => Num(*v).to_string(),
+        e => e.to_string(),
+    }
+}
+
+fn params(v: &[Param]) -> String {
+    format!("({})", v.iter().map(|p| expr(&p.expr)).collect::<Vec<_>>().join(", "))
+}
+
+fn node(out: &mut String, n: &Node, depth: usize) {
+    let pad = "    ".repeat(depth);
+    let _ = write!(out, "{pad}{}", n.kind_name());
+    let mut block: Vec<&Node> = Vec::new();
+    let mut steps: Vec<String> = Vec::new();
+    match &n.kind {
+        Kind::Sphere { radius } => {
+            let _ = write!(out, " radius={}", expr(&radius.expr));
+        }
+        Kind::Box { half } => {
+            let _ = write!(out, " half={}", params(half));
+        }
+        Kind::Cylinder { center, radius } => {
+            let _ = write!(out, " center={} radius={}", params(center), expr(&radius.expr));
+        }
+        Kind::Torus { major, minor } => {
+            let _ = write!(out, " major={} minor={}", expr(&major.expr), expr(&minor.expr));
+        }
+        Kind::Plane { normal, offset } => {
+            let _ = write!(out, " normal={} offset={}", params(normal), expr(&offset.expr));
+        }
+        Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => block.extend(c),
+        Kind::SmoothUnion { k, children } | Kind::PowBlend { k, children } => {
+            let _ = write!(out, " k={}", expr(&k.expr));
+            block.extend(children);
+        }
+        Kind::Translate { by, child } => {
+            let _ = write!(out, " by={}", params(by));
+            block.push(child);
+        }
+        Kind::Rotate { axis, angle, child } => {
+            let _ = write!(out, " axis={} angle={}", params(axis), expr(&angle.expr));
+            block.push(child);
+        }
+        Kind::Scale { factor, child } => {
+            let _ = write!(out, " factor={}", expr(&factor.expr));
+            block.push(child);
+        }
+        Kind::Matrix { ops, child } => {
+            for op in ops {
+                steps.push(match op {
+                    MatrixOp::Scale(v) => format!("scale by={}", params(v)),
+                    MatrixOp::Rotate { axis, angle } => {
+                        format!("rotate axis={} angle={}", params(axis), expr(&angle.expr))
+                    }
+                    MatrixOp::Translate(v) => format!("translate by={}", params(v)),
+                    MatrixOp::Rows(m) => format!("rows m={}", params(&m[..])),
+                });
+            }
+            block.push(child);
+        }
+        Kind::Twist { rate, offset, child } => {
+            let _ = write!(out, " rate={} offset={}", expr(&rate.expr), expr(&offset.expr));
+            block.push(child);
+        }
+        Kind::Repeat { period, child } => {
+            let _ = write!(out, " period={}", params(period));
+            block.push(child);
+        }
+    }
+    if let Some(m) = &n.material {
+        let _ = write!(out, " material={m}");
+    }
+    if block.is_empty() {
+        out.push('\n');
+        return;
+    }
+    out.push_str(" {\n");
+    for s in steps {
+        let _ = writeln!(out, "{pad}    {s}");
+    }
+    for c in block {
+        node(out, c, depth + 1);
+    }
+    let _ = writeln!(out, "{pad}}}");
+}
+
+/// The scene as text.
+#[must_use]
+pub fn to_text(scene: &Scene) -> String {
+    let mut out = String::new();
+    let c = &scene.camera;
+    let _ = writeln!(
+        out,
+        "camera eye={} look_at={} up={} fov={}",
+        nums(&c.eye),
+        nums(&c.look_at),
+        nums(&c.up),
+        Num(c.fov)
+    );
+    for l in &scene.lights {
+        let _ = writeln!(
+            out,
+            "light position={} color={} intensity={} shadow_k={}",
+            nums(&l.position),
+            nums(&l.color),
+            Num(l.intensity),
+            Num(l.shadow_k)
+        );
+    }
+    for m in &scene.materials {
+        let _ =
+            writeln!(out, "material name={} color={} specular={}", m.name, nums(&m.color), Num(m.specular));
+    }
+    let _ = writeln!(out, "sky color={}", nums(&scene.sky));
+    let _ = writeln!(out, "ambient color={}", nums(&scene.ambient));
+    node(&mut out, &scene.root, 0);
+    out
+}
