@@ -154,22 +154,18 @@ impl CompiledScene {
     /// always compile).
     ///
     /// # Errors
-    /// [`Error::Io`] for an unreadable file, [`Error::Scene`] with file:line:col for
-    /// a bad one, [`Error::Shader`] if the generated code fails to compile.
+    /// [`Error::Scene`] for a file that cannot be read or is not a scene (with
+    /// file:line:col where the text has a position), [`Error::Shader`] if the
+    /// generated code fails to compile.
     pub fn from_file(path: &Path, cache_dir: Option<&Path>) -> Result<Self> {
-        let io = |source| Error::Io { path: path.to_path_buf(), source };
-        if path.is_dir() {
-            return Err(io(std::io::Error::other("is a directory, not a scene file")));
-        }
-        let bytes = std::fs::read(path).map_err(io)?;
         let file = path.display().to_string();
-        let text = String::from_utf8(bytes).map_err(|e| SceneError {
-            file: file.clone(),
-            span: scene::Span::default(),
-            message: format!(
-                "not a text scene file (invalid UTF-8 at byte {})",
-                e.utf8_error().valid_up_to()
-            ),
+        let err = |message: String| SceneError { file: file.clone(), span: scene::Span::default(), message };
+        if path.is_dir() {
+            return Err(err("is a directory, not a scene file".into()).into());
+        }
+        let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read the scene file: {e}")))?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            err(format!("not a text scene file (invalid UTF-8 at byte {})", e.utf8_error().valid_up_to()))
         })?;
         let parsed = scene::parse(&text, &file)?;
         let name = path.file_stem().map_or_else(|| file.clone(), |s| s.to_string_lossy().into_owned());

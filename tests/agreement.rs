@@ -1,0 +1,169 @@
+//! GPU and CPU agree: the generated map() and material_id(), run on the GPU by a
+//! probe dispatch, against the f64 evaluator of the same scene, for every item of
+//! the vocabulary, at a few hundred points each, a third of them near the surface.
+
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
+
+use glam::{vec2, vec3, DVec3, Vec3};
+use marcher::render::{CompiledScene, RenderSettings};
+use marcher::scene::builder::*;
+use marcher::scene::{eval, lower, Expr, MatrixOp, Node, Param, Scene};
+use marcher::testing::{cache_dir, validated};
+
+/// A small deterministic generator (xorshift64*), so failures reproduce.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+    fn unit(&mut self) -> DVec3 {
+        loop {
+            let v = DVec3::new(self.range(-1.0, 1.0), self.range(-1.0, 1.0), self.range(-1.0, 1.0));
+            if let Some(u) = v.try_normalize().filter(|_| v.length() <= 1.0) {
+                return u;
+            }
+        }
+    }
+}
+
+fn lecture_srt() -> Vec<MatrixOp> {
+    let angle = -(Expr::time().sin() * std::f64::consts::FRAC_PI_4);
+    vec![
+        MatrixOp::Scale([2.0.into(), 1.0.into(), 1.0.into()]),
+        MatrixOp::Rotate { axis: [0.0.into(), 0.0.into(), 1.0.into()], angle: Param::from(angle) },
+        MatrixOp::Translate([3.0.into(), 3.0.into(), 3.0.into()]),
+    ]
+}
+
+/// (name, shape, time): one scene per vocabulary item.
+fn vocabulary() -> Vec<(&'static str, Node, f32)> {
+    let two = |a: Node, b: Node| (a.translate(Vec3::X * -0.5).material("a"), b.translate(Vec3::X * 0.5).material("b"));
+    let (su_a, su_b) = two(sphere(0.8), cube(Vec3::splat(0.6)));
+    let (pb_a, pb_b) = two(sphere(0.8), cube(Vec3::splat(0.6)));
+    let (u_a, u_b) = two(sphere(0.8), torus(0.6, 0.2));
+    vec![
+        ("sphere", sphere(1.0), 0.0),
+        ("box", cube(vec3(1.0, 0.5, 0.7)), 0.0),
+        ("cylinder", cylinder(vec2(0.3, -0.2), 0.6), 0.0),
+        ("torus", torus(1.0, 0.3), 0.0),
+        ("plane", plane(vec3(0.3, 1.0, 0.2), 0.5), 0.0),
+        ("union", u_a.union(u_b), 0.0),
+        ("intersection", sphere(1.0).material("a").intersection(cube(Vec3::splat(0.8)).material("b")), 0.0),
+        ("difference", cube(Vec3::splat(0.8)).material("a").difference(sphere(1.0).material("b")), 0.0),
+        ("smooth_union", su_a.smooth_union(su_b, 0.5), 0.0),
+        ("pow_blend", pb_a.pow_blend(pb_b, 8.0), 0.0),
+        ("translate", sphere(0.7).translate(vec3(1.0, 2.0, -0.5)), 0.0),
+        ("rotate", cube(vec3(1.0, 0.3, 0.5)).rotate(vec3(1.0, 1.0, 0.0), 0.7), 0.0),
+        ("rotate(time)", cube(vec3(1.0, 0.3, 0.5)).rotate(Vec3::Z, Expr::time().sin() * std::f64::consts::PI / 4.0), 0.9),
+        ("scale", torus(1.0, 0.3).scale(1.7), 0.0),
+        ("matrix", sphere(1.0).matrix(lecture_srt()), 0.0),
+        ("matrix(time)", sphere(1.0).matrix(lecture_srt()), 1.1),
+        ("twist", cube(vec3(1.0, 2.0, 1.0)).twist(Expr::time().sin(), 2.5), 1.0),
+        ("repeat", cube(Vec3::ONE).repeat(vec3(4.0, 0.0, 4.0)), 0.0),
+    ]
+}
+
+fn scene_of(shape: Node) -> Scene {
+    Scene::new(shape).with_material("a", [0.9, 0.2, 0.1], 0.2).with_material("b", [0.1, 0.2, 0.9], 0.2)
+}
+
+/// Moves p onto the surface by Newton steps along the numerical gradient.
+fn project(root: &marcher::scene::LNode, mut p: DVec3) -> DVec3 {
+    for _ in 0..30 {
+        let d = eval::distance(root, p);
+        let h = 1e-6;
+        let g = DVec3::new(
+            eval::distance(root, p + DVec3::X * h) - eval::distance(root, p - DVec3::X * h),
+            eval::distance(root, p + DVec3::Y * h) - eval::distance(root, p - DVec3::Y * h),
+            eval::distance(root, p + DVec3::Z * h) - eval::distance(root, p - DVec3::Z * h),
+        ) / (2.0 * h);
+        if g.length_squared() < 1e-12 {
+            break;
+        }
+        p -= g * d / g.length_squared();
+    }
+    p
+}
+
+#[test]
+fn gpu_map_matches_the_cpu_evaluator_for_every_item() {
+    let Some(ctx) = validated() else { return };
+    let mut report = Vec::new();
+    for (name, shape, time) in vocabulary() {
+        let scene = scene_of(shape);
+        let lowered = lower(&scene, f64::from(time), name).expect("lower");
+        let root = &lowered.root;
+        let b = root.bounds;
+        let lo = b.min.max(DVec3::splat(-4.0)) - 0.5;
+        let hi = b.max.min(DVec3::splat(4.0)) + 0.5;
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ name.len() as u64);
+        let mut points: Vec<DVec3> = (0..200)
+            .map(|_| DVec3::new(rng.range(lo.x, hi.x), rng.range(lo.y, hi.y), rng.range(lo.z, hi.z)))
+            .collect();
+        for _ in 0..150 {
+            let start = DVec3::new(rng.range(lo.x, hi.x), rng.range(lo.y, hi.y), rng.range(lo.z, hi.z));
+            let on = project(root, start);
+            points.push(on + rng.unit() * rng.range(0.0, 0.008));
+        }
+        let cpu: Vec<(f64, u32)> = points.iter().map(|p| eval::eval(root, *p)).collect();
+        let near = cpu.iter().filter(|(d, _)| d.abs() < 0.01).count();
+        assert!(near * 10 >= points.len() * 3, "{name}: only {near} of {} points near the surface", points.len());
+
+        let compiled = CompiledScene::from_scene(scene, name, name, Some(&cache_dir())).expect("compile");
+        let settings = RenderSettings { time, ..RenderSettings::new(16, 16) };
+        let gpu_points: Vec<[f32; 3]> = points.iter().map(|p| p.as_vec3().to_array()).collect();
+        let gpu = ctx.renderer().probe_map(&compiled, &settings, &gpu_points).expect("probe");
+        let mut worst: f64 = 0.0;
+        for ((p, (c, cm)), (g, gm)) in points.iter().zip(&cpu).zip(&gpu) {
+            // The CPU evaluates at the f32 point the GPU saw.
+            let p32 = p.as_vec3().as_dvec3();
+            let (c32, cm32) = eval::eval(root, p32);
+            let err = (f64::from(*g) - c32).abs();
+            let ok = if c32.abs() < 0.1 { err <= 1e-5 } else { err <= 1e-4 * c32.abs() };
+            assert!(ok, "{name} at {p:?}: gpu {g} cpu {c32} (f64 point: {c}), error {err:e}");
+            worst = worst.max(if c32.abs() < 0.1 { err } else { err / c32.abs() });
+            // Materials agree wherever the CPU's answer is stable around the point.
+            let stable = [DVec3::X, DVec3::Y, DVec3::Z]
+                .iter()
+                .all(|a| eval::eval(root, p32 + *a * 1e-3).1 == cm32 && eval::eval(root, p32 - *a * 1e-3).1 == cm32);
+            if stable {
+                assert_eq!(*gm, cm32, "{name} at {p:?}: material {gm} vs {cm} on the CPU");
+            }
+        }
+        report.push(format!("{name}: {} points, {near} near the surface, worst error {worst:.2e}", points.len()));
+    }
+    println!("{}", report.join("\n"));
+}
+
+#[test]
+fn the_lecture_transform_is_an_ellipsoid_2_1_1_at_3_3_3_at_time_0() {
+    let scene = CompiledScene::bundled("transform").expect("bundled");
+    let l0 = lower(&scene.scene, 0.0, "transform").expect("lower");
+    let c = DVec3::splat(3.0);
+    for (axis, semi) in [(DVec3::X, 2.0), (DVec3::Y, 1.0), (DVec3::Z, 1.0)] {
+        for s in [-1.0, 1.0] {
+            let on = c + axis * semi * s;
+            assert!(eval::distance(&l0.root, on).abs() < 1e-9, "{on:?} is not on the ellipsoid");
+            // Just outside and inside along the axis, the sign is right.
+            assert!(eval::distance(&l0.root, c + axis * (semi * s * 1.01)) > 0.0);
+            assert!(eval::distance(&l0.root, c + axis * (semi * s * 0.99)) < 0.0);
+        }
+    }
+    // At another time R(t) turns it: the tip along x moves off the surface.
+    let l1 = lower(&scene.scene, 1.0, "transform").expect("lower");
+    assert!(eval::distance(&l1.root, c + DVec3::X * 2.0).abs() > 0.1);
+    // And the GPU agrees at time 0.
+    let Some(ctx) = validated() else { return };
+    let pts = [[5.0, 3.0, 3.0], [1.0, 3.0, 3.0], [3.0, 4.0, 3.0], [3.0, 3.0, 2.0]];
+    let gpu = ctx.renderer().probe_map(&scene, &RenderSettings::new(8, 8), &pts).expect("probe");
+    for (p, (d, _)) in pts.iter().zip(gpu) {
+        assert!(d.abs() < 1e-5, "GPU: {p:?} at distance {d}");
+    }
+}

@@ -1,0 +1,111 @@
+//! The scene text format: round trips, the builder, and an error with
+//! file:line:col for every kind of bad input.
+
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
+
+use glam::{vec2, vec3, Vec3};
+use marcher::scene::builder::*;
+use marcher::scene::{parse, to_text, Expr, MatrixOp, Param, Scene};
+
+#[test]
+fn every_bundled_scene_round_trips() {
+    for info in marcher::render::bundled_scenes() {
+        let text = marcher::shaders::BUNDLED.iter().find(|b| b.0 == info.name).expect("bundled").3;
+        let scene = parse(text, info.path).expect("bundled scenes parse");
+        let written = to_text(&scene);
+        let again = parse(&written, "written").unwrap_or_else(|e| panic!("{e}\n{written}"));
+        assert_eq!(again, scene, "{} does not round-trip:\n{written}", info.name);
+        assert_eq!(to_text(&again), written, "{}: writing is not stable", info.name);
+    }
+}
+
+#[test]
+fn a_builder_scene_with_every_item_round_trips() {
+    let angle = -(Expr::time().sin() * std::f64::consts::FRAC_PI_4);
+    let shape = sphere(1.0)
+        .translate(vec3(0.0, 3.0, 0.0))
+        .smooth_union(cube(Vec3::ONE), 0.3)
+        .union(torus(1.0, 0.25).rotate(Vec3::X, angle.clone()))
+        .union(cylinder(vec2(0.5, -0.5), 0.2).intersection(plane(Vec3::Y, -2.0)))
+        .union(cube(Vec3::splat(0.5)).difference(sphere(0.6)).scale(1.5))
+        .union(sphere(0.4).pow_blend(sphere(0.3).translate(Vec3::X * 0.5), 8.0))
+        .union(cube(vec3(1.0, 2.0, 1.0)).twist(Expr::time().sin(), 2.5).material("red"))
+        .union(cube(Vec3::ONE).repeat(vec3(4.0, 0.0, 4.0)))
+        .union(sphere(1.0).matrix(vec![
+            MatrixOp::Scale([2.0.into(), 1.0.into(), 1.0.into()]),
+            MatrixOp::Rotate { axis: [0.0.into(), 0.0.into(), 1.0.into()], angle: Param::from(angle) },
+            MatrixOp::Translate([3.0.into(), 3.0.into(), 3.0.into()]),
+        ]))
+        .union(sphere(0.5).transform(glam::Mat4::from_translation(vec3(1.0, 2.0, 3.0))));
+    let scene = Scene::new(shape).with_material("red", [0.9, 0.1, 0.1], 0.5);
+    let text = to_text(&scene);
+    let parsed = parse(&text, "built").unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert_eq!(parsed, scene, "{text}");
+}
+
+#[test]
+fn expressions_parse_with_precedence_and_print_back() {
+    let scene = parse("twist rate=1 + 2 * sin(time) / -(3 - pi) { sphere radius=1 }", "e").expect("parse");
+    let marcher::scene::Kind::Twist { rate, .. } = &scene.root.kind else { panic!("not a twist") };
+    let t = 0.4_f64;
+    let expected = 1.0 + 2.0 * t.sin() / -(3.0 - std::f64::consts::PI);
+    assert!((rate.at(t) - expected).abs() < 1e-15);
+    let printed = rate.expr.to_string();
+    let reparsed = parse(&format!("twist rate={printed} {{ sphere radius=1 }}"), "e").expect("reparse");
+    assert_eq!(reparsed, scene, "{printed}");
+}
+
+/// (scene text, "line:col", words the message must contain)
+const BAD: &[(&str, &str, &str)] = &[
+    ("spheer radius=1", "1:1", "unknown node \"spheer\""),
+    ("sphere", "1:1", "needs the field \"radius\""),
+    ("sphere radius=1 colour=2", "1:17", "no field \"colour\""),
+    ("sphere radius=-1", "1:15", "radius must be > 0"),
+    ("sphere radius=0", "1:15", "radius must be > 0"),
+    ("union {\n  sphere radius=1\n  torus major=1 minor=-0.2\n}", "3:23", "minor radius must be > 0"),
+    ("sphere radius=nan", "1:15", "found the name \"nan\""),
+    ("sphere radius=1e999", "1:15", "not a finite number"),
+    ("sphere radius=1/0", "1:15", "not a finite number"),
+    ("smooth_union k=0 { sphere radius=1 }", "1:16", "k must be > 0"),
+    ("smooth_union k=-2 { sphere radius=1 }", "1:16", "k must be > 0"),
+    ("scale factor=0 { sphere radius=1 }", "1:14", "scale factor must be > 0"),
+    ("union {\n}", "1:1", "union is empty"),
+    ("union", "1:1", "needs a block"),
+    ("difference { sphere radius=1 }", "1:1", "at least two shapes"),
+    ("translate by=(1, 2) { sphere radius=1 }", "1:14", "needs 3 components"),
+    ("translate by=(1, 2, 3) { sphere radius=1\n", "2:1", "missing '}'"),
+    ("sphere radius=1 radius=2", "1:17", "\"radius\" twice"),
+    ("sphere radius=(1 + 2", "1:21", "expected ')'"),
+    ("sphere radius=1 material=gold", "1:1", "no material called \"gold\""),
+    ("sphere radius=time", "1:15", "must be a constant"),
+    ("plane normal=(0, 0, 0)", "1:14", "normal must not be zero"),
+    ("repeat period=(1, 0, 1) { box half=(1, 1, 1) }", "1:15", "copies would overlap"),
+    ("twist rate=1 { plane normal=(0, 1, 0) }", "1:1", "bounded around the y axis"),
+    ("camera fov=190\nsphere radius=1", "1:12", "fov must lie"),
+    ("# nothing here\n", "2:1", "no shape"),
+    ("sphere radius=1 @", "1:17", "unexpected character '@'"),
+    ("light position=(1, 2, 3) intensity=0\nsphere radius=1", "1:36", "intensity must be > 0"),
+    ("matrix { scale by=(1, 0, 1)\n sphere radius=1 }", "1:19", "must not be zero"),
+];
+
+#[test]
+fn every_bad_input_names_file_line_and_column() {
+    for (text, at, words) in BAD {
+        let scene = parse(text, "bad.scene");
+        // Some problems show only once the scene is analysed (bounds, overlap).
+        let err = match scene {
+            Err(e) => e,
+            Ok(s) => marcher::scene::lower(&s, 0.0, "bad.scene").expect_err(&format!("{text:?} was accepted")),
+        };
+        let msg = err.to_string();
+        assert!(msg.starts_with(&format!("bad.scene:{at}: ")), "{text:?}: {msg:?} is not at {at}");
+        assert!(msg.contains(words), "{text:?}: {msg:?} lacks {words:?}");
+        assert_eq!(msg.lines().count(), 1, "{msg:?} is not one line");
+    }
+}
+
+#[test]
+fn a_top_level_list_is_an_implicit_union() {
+    let s = parse("sphere radius=1\nbox half=(1, 1, 1)", "u").expect("parse");
+    assert!(matches!(&s.root.kind, marcher::scene::Kind::Union(c) if c.len() == 2));
+}
