@@ -25,6 +25,7 @@ fn render(dir: &Path, args: &[&str]) -> Output {
         .current_dir(dir)
         .env("VK_INSTANCE_LAYERS", "VK_LAYER_KHRONOS_validation")
         .env("VK_LAYER_ENABLES", "VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT")
+        .env("MARCHER_CACHE_DIR", dir.join("cache"))
         .output()
         .expect("run render")
 }
@@ -222,4 +223,65 @@ fn camera_options_change_the_picture() {
     let a = image::open(dir.join("a.png")).expect("a").to_rgba8();
     let b = image::open(dir.join("b.png")).expect("b").to_rgba8();
     assert_ne!(a.as_raw(), b.as_raw());
+}
+
+#[test]
+fn a_scene_file_renders_and_its_second_run_hits_the_cache() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    std::fs::write(
+        dir.join("mine.scene"),
+        "# my scene\ncamera eye=(0, 2, 6) look_at=(0, 0.5, 0)\nmaterial name=m color=(0.9, 0.5, 0.1)\n\
+         union {\n    plane normal=(0, 1, 0)\n    translate by=(0, 0.8, 0) { torus major=1 minor=0.3 material=m }\n}\n",
+    )
+    .expect("write scene");
+    let run = || render(&dir, &["mine.scene", "--size", "48x27", "--stats", "-o", "mine.png"]);
+    let first = run();
+    assert_clean_success(&first);
+    let v: serde_json::Value = serde_json::from_slice(&first.stdout).expect("json");
+    assert_eq!(v["shader_cache"], "miss");
+    assert_eq!(v["scene"], "mine");
+    assert!(v["timings_ms"]["compile"].as_f64().expect("compile") > 0.0);
+    let second = run();
+    assert_clean_success(&second);
+    let v: serde_json::Value = serde_json::from_slice(&second.stdout).expect("json");
+    assert_eq!(v["shader_cache"], "hit");
+    assert_eq!(v["timings_ms"]["compile"].as_f64(), Some(0.0));
+    image::open(dir.join("mine.png")).expect("mine.png decodes");
+}
+
+#[test]
+fn bad_scene_files_exit_2_naming_the_place() {
+    let dir = temp_dir();
+    std::fs::write(dir.join("typo.scene"), "union {\n    sphere radius=1\n    spere radius=2\n}\n").expect("write");
+    std::fs::write(dir.join("negative.scene"), "sphere radius=-1\n").expect("write");
+    std::fs::write(dir.join("binary.scene"), [0x89_u8, 0x50, 0x4e, 0x47, 0, 0xff, 0xfe]).expect("write");
+    std::fs::create_dir_all(dir.join("folder.scene")).expect("dir");
+    let cases: &[(&str, &str)] = &[
+        ("typo.scene", "typo.scene:3:5: unknown node \"spere\""),
+        ("negative.scene", "negative.scene:1:15: radius must be > 0"),
+        ("binary.scene", "not a text scene file"),
+        ("folder.scene", "is a directory"),
+        ("missing.scene", "cannot read the scene file"),
+    ];
+    for (file, mentions) in cases {
+        let o = render(&dir, &[file, "--size", "8x8", "-o", "out.png"]);
+        assert_refused(&o, 2, mentions);
+    }
+    assert!(!dir.join("out.png").exists(), "an output was written");
+}
+
+#[test]
+fn time_changes_the_transform_scene() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    assert_clean_success(&render(&dir, &["transform", "--size", "48x27", "-o", "t0.png", "--time", "0"]));
+    assert_clean_success(&render(&dir, &["transform", "--size", "48x27", "-o", "t1.png", "--time", "1"]));
+    let a = image::open(dir.join("t0.png")).expect("t0").to_rgba8();
+    let b = image::open(dir.join("t1.png")).expect("t1").to_rgba8();
+    assert_ne!(a.as_raw(), b.as_raw(), "--time did not move the transform");
 }

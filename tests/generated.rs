@@ -1,0 +1,188 @@
+//! Generated code: only what a scene uses, bit-identical to the hand-written
+//! baseline, cached on disk, driven by time through the uniform block.
+
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
+
+use glam::{vec3, DVec3, Vec3};
+use marcher::render::{CompiledScene, RenderSettings, ShaderCache};
+use marcher::scene::builder::*;
+use marcher::scene::{eval, glsl_for, lower, parse, Expr, Scene};
+use marcher::testing::validated;
+
+fn library() -> String {
+    marcher::scene::codegen::LIBRARY_FILES
+        .iter()
+        .map(|f| marcher::shaders::INCLUDES.iter().find(|(n, _)| n == f).expect("library file").1)
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Every `sd_…`, `op_…` and `p_…` name defined in a GLSL text.
+fn defined_functions(glsl: &str) -> Vec<String> {
+    glsl.lines()
+        .filter(|l| !l.starts_with([' ', '/', '#']) && l.contains('(') && l.trim_end().ends_with('{'))
+        .filter_map(|l| l.split('(').next()?.split_whitespace().last().map(str::to_owned))
+        .filter(|n| n.starts_with("sd_") || n.starts_with("op_") || n.starts_with("p_"))
+        .collect()
+}
+
+#[test]
+fn a_scene_of_spheres_generates_only_spheres() {
+    let shape = sphere(1.0).union(sphere(0.5).translate(Vec3::X * 2.0)).union(sphere(0.3).translate(Vec3::Y));
+    let g = glsl_for(&Scene::new(shape), "spheres", "spheres", &library()).expect("generate");
+    let defined = defined_functions(&g.glsl);
+    assert!(defined.contains(&"sd_sphere".to_owned()), "{defined:?}");
+    for name in &defined {
+        assert!(!name.starts_with("sd_") || name == "sd_sphere", "{name} in a scene of spheres:\n{}", g.glsl);
+    }
+    for absent in ["op_smooth_union", "op_pow_blend", "p_twist", "p_repeat", "sd_box", "sd_torus"] {
+        assert!(!g.glsl.contains(absent), "{absent} in a scene of spheres");
+    }
+    assert_eq!(g.param_count, 0, "nothing depends on time");
+    // One material: material_id() is a constant, with no second tree walk.
+    assert!(g.glsl.contains("int material_id(vec3 p) {\n    return 0;\n}"));
+}
+
+#[test]
+fn time_dependent_numbers_become_uniform_slots() {
+    let shape = cube(vec3(1.0, 2.0, 1.0)).twist(Expr::time().sin(), 2.5).translate(vec3(0.0, 1.0, 0.0));
+    let scene = Scene::new(shape);
+    let g = glsl_for(&scene, "t", "t", &library()).expect("generate");
+    assert_eq!(g.param_count, 2, "rate and its Lipschitz divisor:\n{}", g.glsl);
+    assert!(g.glsl.contains("scene_params[0].x") && g.glsl.contains("scene_params[0].y"));
+    for t in [0.0, 0.5, 2.0] {
+        let l = lower(&scene, t, "t").expect("lower");
+        let rate = t.sin();
+        // The box's radius about y is |(1, 1)| = √2.
+        let lambda = (1.0 + (rate * 2.0_f64.sqrt()).powi(2)).sqrt();
+        assert_eq!(l.params, vec![rate as f32, lambda as f32]);
+    }
+}
+
+#[test]
+fn the_generated_map_is_1_lipschitz_even_where_the_twist_is_not() {
+    let scene = Scene::new(cube(vec3(0.7, 1.0, 0.7)).twist(4.0, 0.0).union(sphere(0.5).translate(Vec3::X * 3.0)));
+    let l = lower(&scene, 0.0, "t").expect("lower");
+    let twist = &l.root.children[0];
+    let r = 0.7_f64.hypot(0.7); // the builder takes f32: 0.7 arrives as 0.699999988
+    let expected = (1.0 + (4.0 * r).powi(2)).sqrt();
+    assert!((twist.lipschitz - expected).abs() < 1e-6, "{} vs {expected}", twist.lipschitz);
+    let mut state = 1_u64;
+    let mut rnd = || {
+        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 6.0 - 3.0
+    };
+    let mut worst: f64 = 0.0;
+    for _ in 0..10_000 {
+        let a = DVec3::new(rnd(), rnd(), rnd());
+        let b = a + DVec3::new(rnd(), rnd(), rnd()) * 0.05;
+        let ratio = (eval::distance(&l.root, a) - eval::distance(&l.root, b)).abs() / (a - b).length();
+        worst = worst.max(ratio);
+    }
+    assert!(worst <= 1.0 + 1e-9, "map() is {worst}-Lipschitz");
+}
+
+#[test]
+fn bounds_hold_every_surface_point() {
+    // Surface points found by bisection along random rays through the node.
+    for text in [
+        "translate by=(1, 2, 3) { rotate axis=(1, 1, 0) angle=0.7 { box half=(1, 0.3, 0.5) } }",
+        "smooth_union k=0.8 { sphere radius=1\n translate by=(1.5, 0, 0) { sphere radius=0.5 } }",
+        "scale factor=1.7 { torus major=1 minor=0.3 }",
+        "twist rate=1.3 offset=0.5 { box half=(0.6, 1.5, 0.4) }",
+        "matrix { scale by=(2, 1, 1)\n rotate axis=(0, 0, 1) angle=0.6\n translate by=(3, 3, 3)\n sphere radius=1 }",
+    ] {
+        let scene = parse(text, "b").expect("parse");
+        let l = lower(&scene, 0.0, "b").expect("lower");
+        let b = l.root.bounds;
+        let centre = (b.min + b.max) * 0.5;
+        let mut found = 0;
+        for i in 0..2000 {
+            let t = f64::from(i) * 0.618_033_988_75;
+            let dir = DVec3::new(t.sin() * (t * 1.7).cos(), (t * 0.9).cos(), t.cos() * (t * 1.3).sin()).normalize();
+            let f = |s: f64| eval::distance(&l.root, centre + dir * s);
+            // The first sign change along the ray, then bisection.
+            let Some(k) = (0..2000).find(|k| f(f64::from(*k) * 0.01).signum() != f(f64::from(k + 1) * 0.01).signum())
+            else {
+                continue;
+            };
+            let (mut lo, mut hi) = (f64::from(k) * 0.01, f64::from(k + 1) * 0.01);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if f(mid).signum() == f(lo).signum() {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let p = centre + dir * lo;
+            assert!(b.contains(p, 1e-6), "{text}: surface point {p:?} outside {b:?}");
+            found += 1;
+        }
+        assert!(found > 200, "{text}: only {found} surface points");
+    }
+}
+
+#[test]
+fn generated_twin_renders_bit_identical_to_the_hand_written_scene() {
+    let Some(ctx) = validated() else { return };
+    let hand = CompiledScene::bundled("hand").expect("bundled");
+    let text = marcher::shaders::BUNDLED.iter().find(|b| b.0 == "hand").expect("hand").3;
+    let twin_scene = parse(text, "glsl/scenes/hand.scene").expect("parse");
+    let twin = CompiledScene::from_scene(twin_scene, "hand-twin", "hand.scene", Some(&marcher::testing::cache_dir()))
+        .expect("compile");
+    let settings = RenderSettings::new(160, 90);
+    let a = ctx.renderer().render(&hand, &settings).expect("render hand");
+    let b = ctx.renderer().render(&twin, &settings).expect("render twin");
+    let same_color = a.color.iter().zip(&b.color).filter(|(x, y)| x == y).count();
+    assert_eq!(same_color, a.color.len(), "colour differs at {} pixels", a.color.len() - same_color);
+    assert_eq!(a.pixels, b.pixels, "depth or steps differ");
+}
+
+#[test]
+fn a_scene_file_compiles_once_and_then_hits_the_cache() {
+    let Some(ctx) = validated() else { return };
+    let dir = std::env::temp_dir().join(format!("marcher-cache-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let file = dir.join("user.scene");
+    std::fs::create_dir_all(&dir).expect("dir");
+    std::fs::write(&file, "camera eye=(0, 1, 5)\nunion {\n plane normal=(0, 1, 0)\n translate by=(0, 1, 0) { torus major=0.8 minor=0.3 }\n}\n")
+        .expect("write");
+    let cache = dir.join("cache");
+    let first = CompiledScene::from_file(&file, Some(&cache)).expect("compile");
+    assert_eq!(first.cache, ShaderCache::Miss);
+    assert!(first.compile_ms > 0.0);
+    let second = CompiledScene::from_file(&file, Some(&cache)).expect("load");
+    assert_eq!(second.cache, ShaderCache::Hit);
+    assert_eq!(second.compile_ms, 0.0);
+    let settings = RenderSettings::new(32, 18);
+    let a = ctx.renderer().render(&first, &settings).expect("render");
+    let b = ctx.renderer().render(&second, &settings).expect("render");
+    assert_eq!(a.pixels, b.pixels);
+    // Corrupt every cache entry: the next load recompiles, and renders the same.
+    for e in std::fs::read_dir(&cache).expect("cache dir").filter_map(Result::ok) {
+        let mut bytes = std::fs::read(e.path()).expect("read");
+        let mid = bytes.len() / 2;
+        bytes[mid] ^= 0x5a;
+        std::fs::write(e.path(), bytes).expect("write");
+    }
+    let third = CompiledScene::from_file(&file, Some(&cache)).expect("recompile");
+    assert_eq!(third.cache, ShaderCache::Miss);
+    assert_eq!(ctx.renderer().render(&third, &settings).expect("render").pixels, a.pixels);
+    // A changed number changes the code: a miss, not a stale hit.
+    std::fs::write(&file, "camera eye=(0, 1, 5)\ntorus major=0.9 minor=0.3\n").expect("write");
+    assert_eq!(CompiledScene::from_file(&file, Some(&cache)).expect("compile").cache, ShaderCache::Miss);
+}
+
+#[test]
+fn time_moves_the_transform_scene_without_recompiling() {
+    let Some(ctx) = validated() else { return };
+    let scene = CompiledScene::bundled("transform").expect("bundled");
+    let at = |time: f32| {
+        let s = RenderSettings { time, ..RenderSettings::new(64, 36) };
+        ctx.renderer().render(&scene, &s).expect("render")
+    };
+    let (a, b) = (at(0.0), at(1.0));
+    assert_ne!(a.pixels, b.pixels, "time 0 and 1 render the same");
+    assert_eq!(b.timings.pipeline, 0.0, "the second frame reused the pipeline");
+}
