@@ -74,7 +74,11 @@ fn bench(c: &mut Criterion) {
         group.bench_function(name, |b| {
             b.iter_custom(|iters| {
                 (0..iters)
-                    .map(|_| Duration::from_secs_f64(renderer.render(scene, &settings).expect("render").timings.dispatch / 1e3))
+                    .map(|_| {
+                        Duration::from_secs_f64(
+                            renderer.render(scene, &settings).expect("render").timings.dispatch / 1e3,
+                        )
+                    })
                     .sum()
             });
         });

@@ -44,7 +44,9 @@ fn lecture_srt() -> Vec<MatrixOp> {
 
 /// (name, shape, time): one scene per vocabulary item.
 fn vocabulary() -> Vec<(&'static str, Node, f32)> {
-    let two = |a: Node, b: Node| (a.translate(Vec3::X * -0.5).material("a"), b.translate(Vec3::X * 0.5).material("b"));
+    let two = |a: Node, b: Node| {
+        (a.translate(Vec3::X * -0.5).material("a"), b.translate(Vec3::X * 0.5).material("b"))
+    };
     let (su_a, su_b) = two(sphere(0.8), cube(Vec3::splat(0.6)));
     let (pb_a, pb_b) = two(sphere(0.8), cube(Vec3::splat(0.6)));
     let (u_a, u_b) = two(sphere(0.8), torus(0.6, 0.2));
@@ -61,7 +63,11 @@ fn vocabulary() -> Vec<(&'static str, Node, f32)> {
         ("pow_blend", pb_a.pow_blend(pb_b, 8.0), 0.0),
         ("translate", sphere(0.7).translate(vec3(1.0, 2.0, -0.5)), 0.0),
         ("rotate", cube(vec3(1.0, 0.3, 0.5)).rotate(vec3(1.0, 1.0, 0.0), 0.7), 0.0),
-        ("rotate(time)", cube(vec3(1.0, 0.3, 0.5)).rotate(Vec3::Z, Expr::time().sin() * std::f64::consts::PI / 4.0), 0.9),
+        (
+            "rotate(time)",
+            cube(vec3(1.0, 0.3, 0.5)).rotate(Vec3::Z, Expr::time().sin() * std::f64::consts::PI / 4.0),
+            0.9,
+        ),
         ("scale", torus(1.0, 0.3).scale(1.7), 0.0),
         ("matrix", sphere(1.0).matrix(lecture_srt()), 0.0),
         ("matrix(time)", sphere(1.0).matrix(lecture_srt()), 1.1),
@@ -114,7 +120,11 @@ fn gpu_map_matches_the_cpu_evaluator_for_every_item() {
         }
         let cpu: Vec<(f64, u32)> = points.iter().map(|p| eval::eval(root, *p)).collect();
         let near = cpu.iter().filter(|(d, _)| d.abs() < 0.01).count();
-        assert!(near * 10 >= points.len() * 3, "{name}: only {near} of {} points near the surface", points.len());
+        assert!(
+            near * 10 >= points.len() * 3,
+            "{name}: only {near} of {} points near the surface",
+            points.len()
+        );
 
         let compiled = CompiledScene::from_scene(scene, name, name, Some(&cache_dir())).expect("compile");
         let settings = RenderSettings { time, ..RenderSettings::new(16, 16) };
@@ -130,14 +140,17 @@ fn gpu_map_matches_the_cpu_evaluator_for_every_item() {
             assert!(ok, "{name} at {p:?}: gpu {g} cpu {c32} (f64 point: {c}), error {err:e}");
             worst = worst.max(if c32.abs() < 0.1 { err } else { err / c32.abs() });
             // Materials agree wherever the CPU's answer is stable around the point.
-            let stable = [DVec3::X, DVec3::Y, DVec3::Z]
-                .iter()
-                .all(|a| eval::eval(root, p32 + *a * 1e-3).1 == cm32 && eval::eval(root, p32 - *a * 1e-3).1 == cm32);
+            let stable = [DVec3::X, DVec3::Y, DVec3::Z].iter().all(|a| {
+                eval::eval(root, p32 + *a * 1e-3).1 == cm32 && eval::eval(root, p32 - *a * 1e-3).1 == cm32
+            });
             if stable {
                 assert_eq!(*gm, cm32, "{name} at {p:?}: material {gm} vs {cm} on the CPU");
             }
         }
-        report.push(format!("{name}: {} points, {near} near the surface, worst error {worst:.2e}", points.len()));
+        report.push(format!(
+            "{name}: {} points, {near} near the surface, worst error {worst:.2e}",
+            points.len()
+        ));
     }
     println!("{}", report.join("\n"));
 }

@@ -255,7 +255,8 @@ fn a_scene_file_renders_and_its_second_run_hits_the_cache() {
 #[test]
 fn bad_scene_files_exit_2_naming_the_place() {
     let dir = temp_dir();
-    std::fs::write(dir.join("typo.scene"), "union {\n    sphere radius=1\n    spere radius=2\n}\n").expect("write");
+    std::fs::write(dir.join("typo.scene"), "union {\n    sphere radius=1\n    spere radius=2\n}\n")
+        .expect("write");
     std::fs::write(dir.join("negative.scene"), "sphere radius=-1\n").expect("write");
     std::fs::write(dir.join("binary.scene"), [0x89_u8, 0x50, 0x4e, 0x47, 0, 0xff, 0xfe]).expect("write");
     std::fs::create_dir_all(dir.join("folder.scene")).expect("dir");

@@ -61,7 +61,8 @@ fn time_dependent_numbers_become_uniform_slots() {
 
 #[test]
 fn the_generated_map_is_1_lipschitz_even_where_the_twist_is_not() {
-    let scene = Scene::new(cube(vec3(0.7, 1.0, 0.7)).twist(4.0, 0.0).union(sphere(0.5).translate(Vec3::X * 3.0)));
+    let scene =
+        Scene::new(cube(vec3(0.7, 1.0, 0.7)).twist(4.0, 0.0).union(sphere(0.5).translate(Vec3::X * 3.0)));
     let l = lower(&scene, 0.0, "t").expect("lower");
     let twist = &l.root.children[0];
     let r = 0.7_f64.hypot(0.7); // the builder takes f32: 0.7 arrives as 0.699999988
@@ -129,8 +130,13 @@ fn generated_twin_renders_bit_identical_to_the_hand_written_scene() {
     let hand = CompiledScene::bundled("hand").expect("bundled");
     let text = marcher::shaders::BUNDLED.iter().find(|b| b.0 == "hand").expect("hand").3;
     let twin_scene = parse(text, "glsl/scenes/hand.scene").expect("parse");
-    let twin = CompiledScene::from_scene(twin_scene, "hand-twin", "hand.scene", Some(&marcher::testing::cache_dir()))
-        .expect("compile");
+    let twin = CompiledScene::from_scene(
+        twin_scene,
+        "hand-twin",
+        "hand.scene",
+        Some(&marcher::testing::cache_dir()),
+    )
+    .expect("compile");
     let settings = RenderSettings::new(160, 90);
     let a = ctx.renderer().render(&hand, &settings).expect("render hand");
     let b = ctx.renderer().render(&twin, &settings).expect("render twin");
@@ -185,4 +191,46 @@ fn time_moves_the_transform_scene_without_recompiling() {
     let (a, b) = (at(0.0), at(1.0));
     assert_ne!(a.pixels, b.pixels, "time 0 and 1 render the same");
     assert_eq!(b.timings.pipeline, 0.0, "the second frame reused the pipeline");
+}
+
+#[test]
+fn labels_agree_with_the_glsl_comments_and_the_generated_calls() {
+    let lib = library();
+    // One node of every kind, from a scene that has them all.
+    let all = "union {\n sphere radius=1\n box half=(1, 1, 1)\n cylinder radius=1\n torus major=1 minor=0.2\n \
+               plane normal=(0, 1, 0)\n intersection { sphere radius=1\n sphere radius=0.5 }\n difference { sphere radius=1\n sphere radius=0.5 }\n \
+               smooth_union k=0.1 { sphere radius=1\n sphere radius=0.5 }\n pow_blend k=8 { sphere radius=1\n sphere radius=0.5 }\n translate by=(0, 0, 0) { sphere radius=1 }\n \
+               rotate axis=(0, 1, 0) angle=1 { sphere radius=1 }\n scale factor=2 { sphere radius=1 }\n \
+               matrix { translate by=(1, 0, 0)\n sphere radius=1 }\n twist rate=1 { sphere radius=1 }\n \
+               repeat period=(4, 0, 0) { sphere radius=1 }\n}";
+    let scene = parse(all, "all").expect("parse");
+    let mut kinds = Vec::new();
+    let mut stack = vec![&scene.root];
+    while let Some(n) = stack.pop() {
+        stack.extend(n.children());
+        if kinds.iter().any(|(k, _)| *k == n.kind_name()) {
+            continue;
+        }
+        kinds.push((n.kind_name(), n.label()));
+        let generated = glsl_for(&Scene::new(n.clone()), "k", "k", &lib).expect("generate");
+        for f in n.glsl_functions() {
+            assert!(generated.functions.iter().any(|g| g == f), "{} does not call {f}", n.kind_name());
+            // The comment right above the function states the same label.
+            let at = lib.find(&format!(" {f}(")).expect("defined");
+            let comment: String =
+                lib[..at].lines().rev().skip(1).take_while(|l| l.starts_with("//")).collect();
+            let says_exact = comment.contains("Exact");
+            let says_bound = comment.contains("bound");
+            assert!(says_exact || says_bound, "{f} has no label comment");
+            if *f == n.glsl_functions()[0] {
+                let exact = n.label() == marcher::scene::sdf::Label::Exact;
+                assert!(
+                    if exact { says_exact } else { says_bound },
+                    "{f}: label {:?} vs comment {comment:?}",
+                    n.label()
+                );
+            }
+        }
+    }
+    assert_eq!(kinds.len(), 16, "{kinds:?}");
 }

@@ -95,7 +95,9 @@ fn every_bad_input_names_file_line_and_column() {
         // Some problems show only once the scene is analysed (bounds, overlap).
         let err = match scene {
             Err(e) => e,
-            Ok(s) => marcher::scene::lower(&s, 0.0, "bad.scene").expect_err(&format!("{text:?} was accepted")),
+            Ok(s) => {
+                marcher::scene::lower(&s, 0.0, "bad.scene").expect_err(&format!("{text:?} was accepted"))
+            }
         };
         let msg = err.to_string();
         assert!(msg.starts_with(&format!("bad.scene:{at}: ")), "{text:?}: {msg:?} is not at {at}");

@@ -57,6 +57,7 @@ vec3 p_scale(vec3 p, float s) {
     return p / s;
 }
 
+// The distance of a shape evaluated at p_scale(p, s), rescaled by s. Exact.
 float op_scale(float d, float s) {
     return d * s;
 }
@@ -78,7 +79,7 @@ vec3 p_twist(vec3 p, float rate, float offset) {
 }
 
 // The lecture's repetition by mod along the axes where period > 0; returns the
-// cell index and leaves p in the cell's frame.
+// cell index and leaves p in the cell's frame. A bound once op_repeat_bound runs.
 vec3 p_repeat(inout vec3 p, vec3 period) {
     vec3 cell = vec3(0.0);
     for (int i = 0; i < 3; i++) {

@@ -233,6 +233,55 @@ impl Node {
         }
     }
 
+    /// Whether the node's value is an exact distance or only a bound, given
+    /// exact children (the label each GLSL function's comment states too).
+    #[must_use]
+    pub fn label(&self) -> super::sdf::Label {
+        use super::sdf::Label::{Bound, Exact};
+        match &self.kind {
+            Kind::Sphere { .. }
+            | Kind::Box { .. }
+            | Kind::Cylinder { .. }
+            | Kind::Torus { .. }
+            | Kind::Plane { .. }
+            | Kind::Translate { .. }
+            | Kind::Rotate { .. }
+            | Kind::Scale { .. } => Exact,
+            // A union of exact distances is exact outside, a bound inside.
+            Kind::Union(_)
+            | Kind::Intersection(_)
+            | Kind::Difference(_)
+            | Kind::SmoothUnion { .. }
+            | Kind::PowBlend { .. }
+            | Kind::Matrix { .. }
+            | Kind::Twist { .. }
+            | Kind::Repeat { .. } => Bound,
+        }
+    }
+
+    /// The GLSL library functions this node's code calls.
+    #[must_use]
+    pub fn glsl_functions(&self) -> &'static [&'static str] {
+        match &self.kind {
+            Kind::Sphere { .. } => &["sd_sphere"],
+            Kind::Box { .. } => &["sd_box"],
+            Kind::Cylinder { .. } => &["sd_cylinder"],
+            Kind::Torus { .. } => &["sd_torus"],
+            Kind::Plane { .. } => &["sd_plane"],
+            Kind::Union(_) => &["op_union"],
+            Kind::Intersection(_) => &["op_intersection"],
+            Kind::Difference(_) => &["op_difference"],
+            Kind::SmoothUnion { .. } => &["op_smooth_union"],
+            Kind::PowBlend { .. } => &["op_pow_blend"],
+            Kind::Translate { .. } => &["p_translate"],
+            Kind::Rotate { .. } => &["p_rotate"],
+            Kind::Scale { .. } => &["p_scale", "op_scale"],
+            Kind::Matrix { .. } => &["p_matrix"],
+            Kind::Twist { .. } => &["p_twist"],
+            Kind::Repeat { .. } => &["p_repeat", "op_repeat_bound"],
+        }
+    }
+
     /// The name of the node kind in scene files.
     #[must_use]
     pub fn kind_name(&self) -> &'static str {
