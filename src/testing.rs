@@ -110,6 +110,11 @@ pub fn unvalidated() -> Option<Renderer> {
     }
 }
 
+/// The bundled scenes the project promises: one per lecture slide and the
+/// benchmark (tests check that each is bundled, listed and renders).
+pub const PROMISED_SCENES: [&str; 10] =
+    ["lecture", "spheres", "primitives", "csg", "blend", "transform", "twist", "repeat", "shadows", "many"];
+
 /// A shader-cache folder of this test process's own, so tests never touch the
 /// user's cache and a fresh run starts empty.
 #[must_use]

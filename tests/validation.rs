@@ -110,18 +110,7 @@ fn recorder_catches_a_synchronization_hazard() {
 fn every_bundled_scene_renders_cleanly() {
     let Some(ctx) = validated() else { return };
     let names: Vec<&str> = bundled_scenes().iter().map(|s| s.name).collect();
-    for name in [
-        "lecture",
-        "spheres",
-        "primitives",
-        "csg",
-        "blend",
-        "transform",
-        "twist",
-        "repeat",
-        "shadows",
-        "many",
-    ] {
+    for name in marcher::testing::PROMISED_SCENES {
         assert!(names.contains(&name), "{name} is not bundled");
     }
     for info in bundled_scenes() {
