@@ -5,6 +5,7 @@ layout(local_size_x = 64) in;
 
 #include "uniforms.glsl"
 #include "material.glsl"
+#include "trace.glsl"
 #include "scene.glsl"
 
 layout(std430, set = 0, binding = 1) readonly buffer ProbeIn {

@@ -4,8 +4,10 @@
 layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 
 #include "uniforms.glsl"
+#include "options.glsl"
 #include "outputs.glsl"
 #include "material.glsl"
+#include "trace.glsl"
 #include "scene.glsl"
 #include "shade.glsl"
 
@@ -19,5 +21,5 @@ void main() {
     }
     PixelResult r = render_pixel(pixel);
     imageStore(out_color, ivec2(pixel), vec4(r.color, 1.0));
-    pixels[pixel.y * size.x + pixel.x] = Pixel(r.depth, r.steps);
+    pixels[pixel.y * size.x + pixel.x] = Pixel(r.depth, r.steps, r.normal.x, r.normal.y, r.normal.z, r.material);
 }

@@ -141,6 +141,10 @@ pub struct Stats {
     pub device: String,
     /// "compute".
     pub pipeline: &'static str,
+    /// What the picture shows.
+    pub view: crate::render::View,
+    /// How rays found the surface.
+    pub tracer: crate::render::Tracer,
     /// "bundled" (compiled at build time), "hit" or "miss" (run-time cache).
     pub shader_cache: &'static str,
     /// Where the time went.

@@ -65,7 +65,7 @@ fn frame_uniforms_match_the_compiled_block() {
     let spirv = marcher::shaders::spirv("render.comp", "lecture").expect("embedded");
     let layouts = struct_layouts(&spirv);
     assert_eq!(layouts["Frame"], rust_layout(frame_uniform_offsets()));
-    assert_eq!(size_of::<FrameUniforms>(), 16 * 17, "std140 block size");
+    assert_eq!(size_of::<FrameUniforms>(), 16 * (4 + 2 * 16 + 4 + 4), "std140 block size");
 }
 
 #[test]
@@ -73,7 +73,7 @@ fn pixel_matches_the_compiled_struct() {
     let spirv = marcher::shaders::spirv("render.comp", "lecture").expect("embedded");
     let layouts = struct_layouts(&spirv);
     assert_eq!(layouts["Pixel"], rust_layout(pixel_offsets()));
-    assert_eq!(size_of::<Pixel>(), 8);
+    assert_eq!(size_of::<Pixel>(), 24);
 }
 
 #[test]

@@ -4,8 +4,12 @@
 // Per-pixel outputs besides colour. Mirrors `Pixel` in src/render/gpu_types.rs.
 // ---------------------------------------------------------------------------
 struct Pixel {
-    float depth;  // distance along the ray; +inf for a miss
-    uint steps;   // primary-ray march steps
+    float depth;     // distance along the ray; +inf for a miss
+    uint steps;      // primary-ray march steps (summed over samples)
+    float normal_x;  // unit surface normal at the hit (0 for a miss)
+    float normal_y;
+    float normal_z;
+    uint material;   // material index at the hit
 };
 
 layout(std430, set = 0, binding = 2) writeonly buffer PixelData {

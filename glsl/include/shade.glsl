@@ -1,78 +1,251 @@
 #ifndef MARCHER_SHADE_GLSL
 #define MARCHER_SHADE_GLSL
 // ---------------------------------------------------------------------------
-// From pixel to colour: camera ray, march, normal, Lambert light, soft shadow.
-// Shared by every entry shader. Needs uniforms.glsl, the scene's map() and
-// scene_material(), and includes the rest itself.
+// From pixel to colour: camera ray, tracer, normal, lights, shadows, ambient
+// occlusion, fog, and the debug views. Shared by every entry shader. Needs
+// uniforms.glsl, options.glsl, material.glsl and the scene's map() and
+// scene_material(); includes the rest itself.
 // ---------------------------------------------------------------------------
 #include "camera.glsl"
 #include "march.glsl"
+#include "trace.glsl"
 
-// The lecture's normal: forward differences of the distance field.
-vec3 normal_forward(vec3 p, float d) {
-    float h = normal_h;
-    vec3 g = vec3(map(vec3(p.x + h, p.y, p.z)) - d,
-                  map(vec3(p.x, p.y + h, p.z)) - d,
-                  map(vec3(p.x, p.y, p.z + h)) - d);
-    float len = length(g);
-    // A vanishing gradient (a crease or medial axis) must not give NaN.
-    return len > 0.0 ? g / len : vec3(0.0, 1.0, 0.0);
+// The difference step for normals: about half a pixel's footprint at distance t,
+// never below a few ulps of |p| (float32 has 2^-23 relative precision).
+float normal_step(vec3 p, float t) {
+    vec3 a = abs(p);
+    float ulps = 8.0 * max(max(a.x, a.y), max(a.z, 1.0)) * 1.1920929e-7;
+    return max(0.5 * pixel_cone * t, ulps);
 }
 
-// The lecture's soft shadow towards a point light: the ray from pt to the light
-// is attenuated by k·d/t, the nearest approach relative to distance travelled.
-float soft_shadow(vec3 pt, vec3 light_pos, float k) {
-    vec3 to_light = light_pos - pt;
-    float light_dist = length(to_light);
-    vec3 dir = to_light / light_dist;
+// A unit gradient, or — where it vanishes (a crease, a medial axis) — the
+// direction back towards the eye, so the result is never NaN.
+vec3 safe_normal(vec3 g, vec3 rd) {
+    float len = length(g);
+    return len > 1e-20 ? g / len : -rd;
+}
+
+// Normals, chosen by NORMALS: the lecture's forward differences (4 map calls, one
+// shared with the hit), central differences (6), or the tetrahedron (4, with the
+// symmetry of central differences).
+vec3 surface_normal(vec3 p, float t, vec3 rd) {
+    float h = normal_step(p, t);
+    vec3 g;
+    if (NORMALS == NORMALS_FORWARD) {
+        float d = map(p);
+        g = vec3(map(vec3(p.x + h, p.y, p.z)) - d,
+                 map(vec3(p.x, p.y + h, p.z)) - d,
+                 map(vec3(p.x, p.y, p.z + h)) - d);
+    } else if (NORMALS == NORMALS_CENTRAL) {
+        g = vec3(map(vec3(p.x + h, p.y, p.z)) - map(vec3(p.x - h, p.y, p.z)),
+                 map(vec3(p.x, p.y + h, p.z)) - map(vec3(p.x, p.y - h, p.z)),
+                 map(vec3(p.x, p.y, p.z + h)) - map(vec3(p.x, p.y, p.z - h)));
+    } else {
+        const vec2 k = vec2(1.0, -1.0);
+        g = k.xyy * map(p + k.xyy * h) + k.yyx * map(p + k.yyx * h)
+          + k.yxy * map(p + k.yxy * h) + k.xxx * map(p + k.xxx * h);
+    }
+    return safe_normal(g, rd);
+}
+
+// Shadow towards a light `dist` away along unit `dir`, chosen by SHADOWS:
+// hard (0 or 1); the lecture's soft shadow kd = min(kd, k·d/t); or the improved
+// soft shadow (Aaltonen, as Quilez describes it), which estimates the closest
+// approach between two samples and so bands less. Starts shadow_start along the
+// ray, so a flat floor does not shadow itself.
+float shadow(vec3 pt, vec3 dir, float dist, float k) {
+    if (SHADOWS == SHADOWS_NONE) {
+        return 1.0;
+    }
     float kd = 1.0;
+    float prev = 1e20;
     uint steps = 0u;
-    for (float t = shadow_start; t < light_dist && steps < shadow_steps && kd > 0.001;) {
+    for (float t = shadow_start; t < dist && steps < shadow_steps && kd > 0.001;) {
         float d = abs(map(pt + t * dir));
         if (d < eps) {
-            kd = 0.0;
-        } else {
+            return 0.0;
+        }
+        if (SHADOWS == SHADOWS_SOFT) {
             kd = min(kd, k * d / t);
+        } else if (SHADOWS != SHADOWS_HARD) {
+            // y: how far back from t the closest approach lies; guarded so the
+            // square root and the division stay defined (d > 2·prev gives y > d).
+            float y = min(d * d / (2.0 * prev), d);
+            float closest = sqrt(max(d * d - y * y, 0.0));
+            kd = min(kd, k * closest / max(t - y, 1e-6));
+            prev = d;
         }
         t += d;
         steps++;
     }
-    return kd;
+    return SHADOWS == SHADOWS_HARD ? 1.0 : clamp(kd, 0.0, 1.0);
 }
 
-struct PixelResult {
-    vec3 color;   // linear RGB
-    float depth;  // distance along the ray; +inf for a miss
-    uint steps;   // primary-ray march steps
-};
-
-PixelResult render_pixel(uvec2 pixel) {
-    vec3 ro = iRayOrigin.xyz;
-    vec3 rd = getRayDir(iRayDir.xyz, iRayUp.xyz, pixel_tex_coord(pixel));
-    MarchResult m = march(ro, rd);
-    if (!m.hit) {
-        return PixelResult(sky_color.rgb, uintBitsToFloat(0x7f800000u), m.steps);
+// Ambient occlusion from the distance field: five samples along the normal, each
+// counting how much nearer the surface is than it would be in the open.
+float ambient_occlusion(vec3 p, vec3 n) {
+    float occlusion = 0.0;
+    float weight = 1.0;
+    for (int i = 1; i <= 5; i++) {
+        float h = 0.04 * float(i * i);
+        occlusion += weight * max(h - map(p + n * h), 0.0) / h;
+        weight *= 0.6;
     }
-    vec3 p = ro + rd * m.t;
-    vec3 n = normal_forward(p, map(p));
-    Material mat = scene_material(p);
-    vec3 diffuse = ambient_color.rgb;
+    return clamp(1.0 - 0.45 * occlusion, 0.0, 1.0);
+}
+
+// Lights the surface at p (normal n, seen along rd).
+vec3 shade_surface(vec3 p, vec3 n, vec3 rd, Material mat) {
+    vec3 ambient = ambient_color.rgb;
+    if (AO != 0u) {
+        ambient *= ambient_occlusion(p, n);
+    }
+    vec3 diffuse = vec3(0.0);
     vec3 highlight = vec3(0.0);
     for (uint i = 0u; i < light_count; i++) {
-        vec3 l = normalize(light_position[i].xyz - p);
+        bool directional = (light_directional & (1u << i)) != 0u;
+        vec3 to_light = directional ? light_position[i].xyz : light_position[i].xyz - p;
+        float dist = directional ? max_dist : length(to_light);
+        vec3 l = directional ? to_light : to_light / dist;
         float n_dot_l = dot(n, l);
         // No shadow ray is marched for a light behind the surface.
         if (n_dot_l <= 0.0) {
             continue;
         }
-        float shadow = soft_shadow(p, light_position[i].xyz, light_color[i].w);
-        vec3 light = light_color[i].rgb * light_position[i].w * shadow;
+        vec3 light = light_color[i].rgb * light_position[i].w * shadow(p, l, dist, light_color[i].w);
         diffuse += light * n_dot_l;
         if (mat.specular > 0.0) {
             vec3 h = normalize(l - rd);
             highlight += light * mat.specular * pow(max(dot(n, h), 0.0), 32.0);
         }
     }
-    return PixelResult(mat.color * diffuse + highlight, m.t, m.steps);
+    return mat.color * (ambient + diffuse) + highlight;
+}
+
+// The lecture's "brighter = more steps, up to the maximum", as a heat map from
+// black through purple and orange to pale yellow (display values, not linear).
+vec3 heat(float x) {
+    const vec3 c0 = vec3(0.0, 0.0, 0.02);
+    const vec3 c1 = vec3(0.35, 0.05, 0.5);
+    const vec3 c2 = vec3(0.85, 0.25, 0.3);
+    const vec3 c3 = vec3(0.99, 0.6, 0.1);
+    const vec3 c4 = vec3(1.0, 1.0, 0.75);
+    float s = clamp(x, 0.0, 1.0) * 4.0;
+    if (s < 1.0) return mix(c0, c1, s);
+    if (s < 2.0) return mix(c1, c2, s - 1.0);
+    if (s < 3.0) return mix(c2, c3, s - 2.0);
+    return mix(c3, c4, s - 3.0);
+}
+
+// The lecture's distance-field picture: where the ray meets the slice plane, the
+// signed distance there: warm outside, cool inside, darker bands every
+// slice_spacing and a white zero contour (display values).
+vec3 distance_view(vec3 ro, vec3 rd) {
+    vec3 n = slice_plane.xyz;
+    float along = dot(rd, n);
+    float t = abs(along) > 1e-8 ? -(dot(ro, n) + slice_plane.w) / along : -1.0;
+    if (t < 0.0 || t > max_dist) {
+        return vec3(0.0);
+    }
+    float d = map(ro + rd * t);
+    vec3 base = d >= 0.0 ? vec3(0.9, 0.6, 0.3) : vec3(0.4, 0.7, 0.9);
+    float bands = 0.8 + 0.2 * cos(6.2831853 * d / slice_spacing);
+    float fade = 1.0 - exp(-4.0 * abs(d));
+    vec3 c = base * bands * mix(0.6, 1.0, fade);
+    // About one pixel of white where d crosses 0.
+    float width = max(pixel_cone * t, 1e-4);
+    return mix(vec3(1.0), c, smoothstep(0.5 * width, 1.5 * width, abs(d)));
+}
+
+struct PixelResult {
+    vec3 color;     // linear RGB for VIEW_SHADED, display values for the other views
+    float depth;    // distance along the ray; +inf for a miss
+    uint steps;     // tracer steps
+    vec3 normal;    // unit normal at the hit (0 for a miss)
+    uint material;  // material index at the hit
+};
+
+// One ray through texture coordinate tc.
+PixelResult render_ray(vec2 tc) {
+    vec3 ro = iRayOrigin.xyz;
+    vec3 rd = getRayDir(iRayDir.xyz, iRayUp.xyz, tc);
+    if (VIEW == VIEW_DISTANCE) {
+        return PixelResult(distance_view(ro, rd), uintBitsToFloat(0x7f800000u), 0u, vec3(0.0), 0u);
+    }
+    MarchResult m;
+    vec3 n = vec3(0.0);
+#ifdef SCENE_ANALYTIC
+    if (TRACER == TRACER_ANALYTIC) {
+        Hit h = trace_scene_analytic(ro, rd);
+        m = MarchResult(h.t, 1u, h.t >= 0.0 && h.t <= max_dist);
+        n = h.normal;
+    } else
+#endif
+    if (TRACER == TRACER_FIXED) {
+        m = march_fixed(ro, rd);
+    } else {
+        m = march(ro, rd);
+    }
+    if (!m.hit) {
+        vec3 sky = VIEW == VIEW_SHADED ? sky_color.rgb : vec3(0.0);
+        if (VIEW == VIEW_STEPS) {
+            sky = heat(float(m.steps) / float(max_steps));
+        }
+        return PixelResult(sky, uintBitsToFloat(0x7f800000u), m.steps, vec3(0.0), 0u);
+    }
+    vec3 p = ro + rd * m.t;
+    if (TRACER != TRACER_ANALYTIC) {
+        n = surface_normal(p, m.t, rd);
+    }
+    Material mat = scene_material(p);
+    uint id = uint(material_id(p));
+    vec3 color;
+    if (VIEW == VIEW_STEPS) {
+        color = heat(float(m.steps) / float(max_steps));
+    } else if (VIEW == VIEW_DEPTH) {
+        color = vec3(exp(-0.6931472 * m.t / depth_scale));
+    } else if (VIEW == VIEW_NORMALS) {
+        color = 0.5 * n + 0.5;
+    } else {
+        color = shade_surface(p, n, rd, mat);
+        if (fog.w > 0.0) {
+            color = mix(fog.rgb, color, exp(-fog.w * m.t));
+        }
+    }
+    return PixelResult(color, m.t, m.steps, n, id);
+}
+
+// Sample offsets within a pixel: the centre for one sample, the rotated grid for
+// four, the R2 sequence (Roberts 2018) otherwise.
+vec2 sample_offset(uint i) {
+    if (SAMPLES == 1u) {
+        return vec2(0.0);
+    }
+    if (SAMPLES == 4u) {
+        const vec2 grid[4] = vec2[4](vec2(0.125, 0.375), vec2(0.375, -0.125), vec2(-0.125, -0.375), vec2(-0.375, 0.125));
+        return grid[i];
+    }
+    const vec2 alpha = vec2(0.7548776662466927, 0.5698402909980532);
+    return fract(vec2(0.5) + alpha * float(i + 1u)) - 0.5;
+}
+
+// Every sample of a pixel, box-filtered. Depth, normal and material come from
+// the first sample; steps are summed.
+PixelResult render_pixel(uvec2 pixel) {
+    PixelResult first;
+    vec3 sum = vec3(0.0);
+    uint steps = 0u;
+    for (uint i = 0u; i < SAMPLES; i++) {
+        vec2 pos = vec2(pixel) + 0.5 + sample_offset(i);
+        PixelResult r = render_ray(vec2(pos.x * iResolution.z, 1.0 - pos.y * iResolution.w));
+        if (i == 0u) {
+            first = r;
+        }
+        sum += r.color;
+        steps += r.steps;
+    }
+    first.color = sum / float(SAMPLES);
+    first.steps = steps;
+    return first;
 }
 #endif

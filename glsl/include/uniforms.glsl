@@ -5,16 +5,18 @@
 // (tests/layout.rs checks every offset against the compiled SPIR-V).
 // The camera fields carry the lecture's names.
 // ---------------------------------------------------------------------------
-#define MAX_LIGHTS 4
+#define MAX_LIGHTS 16
 layout(std140, set = 0, binding = 0) uniform Frame {
     vec4 iResolution;                 // xy: image size in pixels; zw: 1 / size
     vec4 iRayOrigin;                  // xyz: camera position
     vec4 iRayDir;                     // xyz: unit view direction
     vec4 iRayUp;                      // xyz: unit up, orthogonal to iRayDir
-    vec4 light_position[MAX_LIGHTS];  // xyz: point light position; w: intensity
+    vec4 light_position[MAX_LIGHTS];  // xyz: position, or unit direction towards a directional light; w: intensity
     vec4 light_color[MAX_LIGHTS];     // rgb: linear colour; w: soft-shadow sharpness k
     vec4 sky_color;                   // rgb: linear colour of a ray that hits nothing
     vec4 ambient_color;               // rgb: linear ambient light
+    vec4 fog;                         // rgb: linear fog colour; w: density per unit (0: none)
+    vec4 slice_plane;                 // distance view: the plane dot(p, xyz) + w = 0
     float iPlaneDist;                 // distance from the eye to the viewing plane
     float iTime;                      // the lecture's time, seconds
     float eps;                        // hit threshold on |d|
@@ -22,10 +24,14 @@ layout(std140, set = 0, binding = 0) uniform Frame {
     uint max_steps;                   // march step cap for primary rays
     uint shadow_steps;                // march step cap for shadow rays
     float shadow_start;               // shadow rays start this far from the surface
-    float normal_h;                   // finite-difference step for normals
+    float pixel_cone;                 // width of a pixel's cone per unit of distance
     uint light_count;                 // lights in use, ≤ MAX_LIGHTS
-    uint frame_pad0;
-    uint frame_pad1;
-    uint frame_pad2;
+    uint light_directional;           // bit i: light i is directional
+    float fixed_step;                 // the fixed-step tracer's step
+    float slice_spacing;              // distance view: contour spacing
+    float depth_scale;                // depth view: distance shown as mid grey
+    float frame_pad0;
+    float frame_pad1;
+    float frame_pad2;
 };
 #endif

@@ -11,7 +11,8 @@ use clap::Parser;
 use glam::DVec3;
 use marcher::output::{self, Stats, TimingsMs};
 use marcher::render::{
-    bundled_scenes, cache, load_scene, Camera, Lens, RenderSettings, Renderer, RendererDesc, DEFAULT_SCENE,
+    bundled_scenes, cache, load_scene, Camera, Frame, Lens, Normals, RenderSettings, Renderer, RendererDesc,
+    Shadows, Tracer, View, DEFAULT_SCENE,
 };
 use marcher::vk::{list_devices, Instance, InstanceDesc};
 use marcher::Error;
@@ -54,8 +55,58 @@ struct Cli {
     #[arg(long, value_parser = parse_vec3, allow_negative_numbers = true)]
     up: Option<DVec3>,
     /// Vertical field of view in degrees (default: the scene's).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "plane_dist")]
     fov: Option<f64>,
+    /// The lecture's iPlaneDist instead of a field of view: the viewing plane's
+    /// distance, on which the picture spans −1..1 vertically.
+    #[arg(long, value_name = "D")]
+    plane_dist: Option<f64>,
+    /// What the picture shows.
+    #[arg(long, value_enum, default_value_t = View::Shaded)]
+    view: View,
+    /// How rays find the surface.
+    #[arg(long, value_enum, default_value_t = Tracer::Sphere)]
+    tracer: Tracer,
+    /// The fixed-step tracer's step length.
+    #[arg(long, value_name = "S", default_value_t = 0.05)]
+    step: f32,
+    /// How normals are estimated.
+    #[arg(long, value_enum, default_value_t = Normals::Tetrahedron)]
+    normals: Normals,
+    /// How shadows are computed.
+    #[arg(long, value_enum, default_value_t = Shadows::Soft)]
+    shadows: Shadows,
+    /// Ambient occlusion from the distance field.
+    #[arg(long)]
+    ao: bool,
+    /// Samples per pixel (1..=64): the rotated grid for 4, the R2 sequence otherwise; box-filtered.
+    #[arg(long, default_value_t = 1)]
+    samples: u32,
+    /// Distance fog: density per unit, optionally with a colour DENSITY[,R,G,B] (0 turns the scene's off).
+    #[arg(long, value_name = "DENSITY[,R,G,B]", value_parser = parse_fog)]
+    fog: Option<([f32; 3], f32)>,
+    /// The distance view's slice plane A,B,C,D: A·x + B·y + C·z + D = 0.
+    #[arg(long, value_name = "A,B,C,D", value_parser = parse_plane, allow_negative_numbers = true, default_value = "0,0,1,0")]
+    slice: [f32; 4],
+    /// The distance view's contour spacing.
+    #[arg(long, value_name = "D", default_value_t = 0.25)]
+    slice_spacing: f32,
+    /// Hit threshold on |d|.
+    #[arg(long)]
+    eps: Option<f32>,
+    /// Step cap for primary rays.
+    #[arg(long)]
+    max_steps: Option<u32>,
+    /// A ray that passes this distance is a miss.
+    #[arg(long)]
+    max_dist: Option<f32>,
+    /// Render an animation of N frames; the output name needs a frame-number
+    /// pattern like out_%04d.png.
+    #[arg(long, value_name = "N")]
+    frames: Option<u32>,
+    /// Frames per second of an animation: frame i is at time T + i / F.
+    #[arg(long, value_name = "F", default_value_t = 24.0)]
+    fps: f32,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -69,6 +120,47 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
         return Err(format!("{s:?}: width and height must be at least 1"));
     }
     Ok((w, h))
+}
+
+fn parse_numbers<const N: usize>(s: &str, what: &str) -> Result<[f32; N], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != N {
+        return Err(format!("{s:?} is not {what}"));
+    }
+    let mut out = [0.0; N];
+    for (o, p) in out.iter_mut().zip(parts) {
+        *o = match p.trim().parse::<f32>() {
+            Ok(f) if f.is_finite() => f,
+            Ok(f) => return Err(format!("{f} in {s:?} is not finite")),
+            Err(e) => return Err(format!("{p:?} in {s:?}: {e}")),
+        };
+    }
+    Ok(out)
+}
+
+fn parse_plane(s: &str) -> Result<[f32; 4], String> {
+    parse_numbers::<4>(s, "A,B,C,D")
+}
+
+fn parse_fog(s: &str) -> Result<([f32; 3], f32), String> {
+    match s.split_once(',') {
+        None => Ok(([0.5, 0.6, 0.7], parse_numbers::<1>(s, "DENSITY")?[0])),
+        Some((d, c)) => Ok((parse_numbers::<3>(c, "R,G,B")?, parse_numbers::<1>(d, "DENSITY")?[0])),
+    }
+}
+
+/// The output name of frame `i`: the first `%d` or `%0Nd` replaced by `i`.
+fn frame_path(pattern: &std::path::Path, i: u32) -> Option<PathBuf> {
+    let text = pattern.to_str()?;
+    let start = text.find('%')?;
+    let rest = &text[start + 1..];
+    let end = rest.find('d')?;
+    let width: usize =
+        if end == 0 { 0 } else { rest[..end].trim_start_matches('0').parse().ok().or(Some(0))? };
+    if !rest[..end].chars().all(|c| c.is_ascii_digit()) {
+        return None;
+    }
+    Some(PathBuf::from(format!("{}{i:0width$}{}", &text[..start], &rest[end + 1..])))
 }
 
 fn parse_vec3(s: &str) -> Result<DVec3, String> {
@@ -134,20 +226,62 @@ fn run(cli: &Cli) -> Result<(), Error> {
     if !cli.time.is_finite() {
         return Err(Error::BadSetting(format!("--time {} must be finite", cli.time)));
     }
-    if cli.eye.is_some() || cli.look_at.is_some() || cli.up.is_some() || cli.fov.is_some() {
+    if cli.eye.is_some()
+        || cli.look_at.is_some()
+        || cli.up.is_some()
+        || cli.fov.is_some()
+        || cli.plane_dist.is_some()
+    {
         let base = scene.camera();
+        let lens = match (cli.fov, cli.plane_dist) {
+            (Some(f), _) => Lens::FovY(f),
+            (None, Some(d)) => Lens::PlaneDist(d),
+            (None, None) => base.lens,
+        };
         let camera = Camera {
             origin: cli.eye.unwrap_or(base.origin),
             look_at: cli.look_at.unwrap_or(base.look_at),
             up: cli.up.unwrap_or(base.up),
-            lens: cli.fov.map_or(base.lens, Lens::FovY),
+            lens,
         };
         camera.basis()?;
         settings.camera = Some(camera);
     }
+    settings.view = cli.view;
+    settings.tracer = cli.tracer;
+    settings.fixed_step = cli.step;
+    settings.normals = cli.normals;
+    settings.shadows = cli.shadows;
+    settings.ao = cli.ao;
+    settings.samples = cli.samples;
+    settings.fog = cli.fog;
+    settings.slice_plane = cli.slice;
+    settings.slice_spacing = cli.slice_spacing;
+    settings.eps = cli.eps.unwrap_or(settings.eps);
+    settings.max_steps = cli.max_steps.unwrap_or(settings.max_steps);
+    settings.max_dist = cli.max_dist.unwrap_or(settings.max_dist);
+    if let Some(n) = cli.frames {
+        if n == 0 || n > 100_000 {
+            return Err(Error::BadSetting(format!("--frames {n} must lie in 1..=100000")));
+        }
+        if !(cli.fps.is_finite() && cli.fps > 0.0) {
+            return Err(Error::BadSetting(format!("--fps {} must be positive", cli.fps)));
+        }
+        if frame_path(&cli.output, 0).is_none() {
+            return Err(Error::BadSetting(format!(
+                "--frames needs a frame-number pattern in the output name, like out_%04d.png; got {}",
+                cli.output.display()
+            )));
+        }
+    }
 
     let renderer =
         Renderer::new(&RendererDesc { instance: InstanceDesc::new(), device_name: cli.device.clone() })?;
+    // Checked once before the first frame (also for animations).
+    settings.validate(renderer.device())?;
+    if let Some(n) = cli.frames {
+        return animate(cli, &renderer, &scene, &settings, n, format);
+    }
     let frame = renderer.render(&scene, &settings)?;
     let encode_start = Instant::now();
     let bytes = output::encode(&frame, format, &cli.output)?;
@@ -161,6 +295,8 @@ fn run(cli: &Cli) -> Result<(), Error> {
             height: frame.height,
             device: renderer.device().info().name.clone(),
             pipeline: "compute",
+            view: frame.view,
+            tracer: settings.tracer,
             shader_cache: scene.cache.as_str(),
             timings_ms: TimingsMs {
                 init: renderer.init_ms(),
@@ -178,6 +314,38 @@ fn run(cli: &Cli) -> Result<(), Error> {
         let json = serde_json::to_string_pretty(&stats)
             .map_err(|e| Error::BadSetting(format!("cannot serialise stats: {e}")))?;
         println!("{json}");
+    }
+    Ok(())
+}
+
+/// Renders frames 0..n at times T + i / fps, with a progress bar on stderr; the
+/// pipeline is built by the first frame and reused by the rest.
+fn animate(
+    cli: &Cli,
+    renderer: &Renderer,
+    scene: &marcher::render::CompiledScene,
+    settings: &RenderSettings,
+    n: u32,
+    format: output::Format,
+) -> Result<(), Error> {
+    let bar = indicatif::ProgressBar::new(u64::from(n));
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames, {elapsed} ({eta} left)")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut last: Option<Frame> = None;
+    for i in 0..n {
+        #[allow(clippy::cast_precision_loss)]
+        let time = cli.time + i as f32 / cli.fps;
+        let frame = renderer.render(scene, &RenderSettings { time, ..settings.clone() })?;
+        let path = frame_path(&cli.output, i).unwrap_or_else(|| cli.output.clone());
+        output::write_atomic(&path, &output::encode(&frame, format, &path)?)?;
+        bar.inc(1);
+        last = Some(frame);
+    }
+    bar.finish_and_clear();
+    if let (true, Some(f)) = (cli.stats, last) {
+        println!("{{\"frames\": {n}, \"last_frame_dispatch_ms\": {}}}", f.timings.dispatch);
     }
     Ok(())
 }

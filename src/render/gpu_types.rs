@@ -9,7 +9,7 @@ pub use crate::scene::model::MAX_LIGHTS;
 
 /// The `Frame` uniform block of glsl/include/uniforms.glsl (std140).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct FrameUniforms {
     /// xy: image size in pixels; zw: 1 / size.
     pub iResolution: [f32; 4],
@@ -19,7 +19,7 @@ pub struct FrameUniforms {
     pub iRayDir: [f32; 4],
     /// xyz: unit up, orthogonal to `iRayDir`.
     pub iRayUp: [f32; 4],
-    /// xyz: point light position; w: intensity.
+    /// xyz: position, or unit direction towards a directional light; w: intensity.
     pub light_position: [[f32; 4]; MAX_LIGHTS],
     /// rgb: linear colour; w: soft-shadow sharpness k.
     pub light_color: [[f32; 4]; MAX_LIGHTS],
@@ -27,6 +27,10 @@ pub struct FrameUniforms {
     pub sky_color: [f32; 4],
     /// rgb: linear ambient light.
     pub ambient_color: [f32; 4],
+    /// rgb: linear fog colour; w: density (0: none).
+    pub fog: [f32; 4],
+    /// The distance view's slice plane dot(p, xyz) + w = 0.
+    pub slice_plane: [f32; 4],
     /// Distance from the eye to the viewing plane.
     pub iPlaneDist: f32,
     /// The lecture's time in seconds.
@@ -41,16 +45,24 @@ pub struct FrameUniforms {
     pub shadow_steps: u32,
     /// Shadow rays start this far from the surface.
     pub shadow_start: f32,
-    /// Finite-difference step for normals.
-    pub normal_h: f32,
+    /// Width of a pixel's cone per unit of distance.
+    pub pixel_cone: f32,
     /// Lights in use, at most [`MAX_LIGHTS`].
     pub light_count: u32,
+    /// Bit i: light i is directional.
+    pub light_directional: u32,
+    /// The fixed-step tracer's step.
+    pub fixed_step: f32,
+    /// The distance view's contour spacing.
+    pub slice_spacing: f32,
+    /// The depth view's distance shown as mid grey.
+    pub depth_scale: f32,
     /// Padding to a multiple of 16 bytes.
-    pub frame_pad0: u32,
+    pub frame_pad0: f32,
     /// Padding.
-    pub frame_pad1: u32,
+    pub frame_pad1: f32,
     /// Padding.
-    pub frame_pad2: u32,
+    pub frame_pad2: f32,
 }
 
 /// One element of the `PixelData` buffer of glsl/include/outputs.glsl (std430).
@@ -59,8 +71,16 @@ pub struct FrameUniforms {
 pub struct Pixel {
     /// Distance along the ray; +inf for a miss.
     pub depth: f32,
-    /// Primary-ray march steps.
+    /// Tracer steps (summed over samples).
     pub steps: u32,
+    /// Unit normal at the hit, x (0 for a miss).
+    pub normal_x: f32,
+    /// y.
+    pub normal_y: f32,
+    /// z.
+    pub normal_z: f32,
+    /// Material index at the hit.
+    pub material: u32,
 }
 
 /// Names and byte offsets of [`FrameUniforms`]' fields, for the layout test.
@@ -78,6 +98,8 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
         light_color,
         sky_color,
         ambient_color,
+        fog,
+        slice_plane,
         iPlaneDist,
         iTime,
         eps,
@@ -85,8 +107,12 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
         max_steps,
         shadow_steps,
         shadow_start,
-        normal_h,
+        pixel_cone,
         light_count,
+        light_directional,
+        fixed_step,
+        slice_spacing,
+        depth_scale,
         frame_pad0,
         frame_pad1,
         frame_pad2
@@ -96,5 +122,8 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
 /// Names and byte offsets of [`Pixel`]'s fields, for the layout test.
 #[must_use]
 pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
-    vec![("depth", std::mem::offset_of!(Pixel, depth)), ("steps", std::mem::offset_of!(Pixel, steps))]
+    macro_rules! offsets {
+        ($($f:ident),*) => { vec![$((stringify!($f), std::mem::offset_of!(Pixel, $f))),*] };
+    }
+    offsets!(depth, steps, normal_x, normal_y, normal_z, material)
 }

@@ -4,12 +4,14 @@
 pub mod cache;
 pub mod camera;
 pub mod gpu_types;
+pub mod options;
 mod probe;
 mod renderer;
 pub mod scenes;
 
 pub use camera::{Camera, CameraBasis, Lens};
 pub use gpu_types::{FrameUniforms, Pixel};
+pub use options::{Normals, Shadows, Tracer, View};
 pub use renderer::{
     check_size, frame_uniforms, srgb8, Frame, RenderSettings, Renderer, RendererDesc, StepStats, Timings,
     BYTES_PER_PIXEL, FRAME_MEMORY_CAP, WORKGROUP,

@@ -8,6 +8,7 @@ use ash::vk;
 
 use super::camera::{Camera, CameraBasis};
 use super::gpu_types::{FrameUniforms, Pixel, MAX_LIGHTS};
+use super::options::{spec_constants, Normals, Shadows, Tracer, View};
 use super::scenes::{CompiledScene, RENDER_ENTRY};
 use crate::error::{Error, Result};
 use crate::vk::{
@@ -46,8 +47,26 @@ pub struct RenderSettings {
     pub shadow_steps: u32,
     /// Shadow rays start this far from the surface, so flat floors show no acne.
     pub shadow_start: f32,
-    /// Finite-difference step for normals (the lecture's 0.0001).
-    pub normal_h: f32,
+    /// What the picture shows.
+    pub view: View,
+    /// How rays find the surface.
+    pub tracer: Tracer,
+    /// How normals are estimated.
+    pub normals: Normals,
+    /// How shadows are computed.
+    pub shadows: Shadows,
+    /// Ambient occlusion on.
+    pub ao: bool,
+    /// Samples per pixel (1..=64), box-filtered.
+    pub samples: u32,
+    /// The fixed-step tracer's step.
+    pub fixed_step: f32,
+    /// Fog (colour, density) instead of the scene's; density 0 turns it off.
+    pub fog: Option<([f32; 3], f32)>,
+    /// The distance view's slice plane (a, b, c, d): a·x + b·y + c·z + d = 0.
+    pub slice_plane: [f32; 4],
+    /// The distance view's contour spacing.
+    pub slice_spacing: f32,
 }
 
 impl RenderSettings {
@@ -64,7 +83,16 @@ impl RenderSettings {
             max_dist: 100.0,
             shadow_steps: 64,
             shadow_start: 0.05,
-            normal_h: 1e-4,
+            view: View::Shaded,
+            tracer: Tracer::Sphere,
+            normals: Normals::Tetrahedron,
+            shadows: Shadows::Soft,
+            ao: false,
+            samples: 1,
+            fixed_step: 0.05,
+            fog: None,
+            slice_plane: [0.0, 0.0, 1.0, 0.0],
+            slice_spacing: 0.25,
         }
     }
 
@@ -79,7 +107,8 @@ impl RenderSettings {
             ("eps", self.eps),
             ("max_dist", self.max_dist),
             ("shadow_start", self.shadow_start),
-            ("normal_h", self.normal_h),
+            ("fixed_step", self.fixed_step),
+            ("slice_spacing", self.slice_spacing),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -93,6 +122,26 @@ impl RenderSettings {
             if v == 0 || v > 1_000_000 {
                 return Err(Error::BadSetting(format!("{name} = {v} must lie in 1..=1000000")));
             }
+        }
+        if !(1..=64).contains(&self.samples) {
+            return Err(Error::BadSetting(format!("samples = {} must lie in 1..=64", self.samples)));
+        }
+        let [a, b, c, d] = self.slice_plane;
+        if !self.slice_plane.iter().all(|v| v.is_finite()) || a.hypot(b).hypot(c) == 0.0 {
+            return Err(Error::BadSetting(format!(
+                "the slice plane ({a}, {b}, {c}, {d}) needs a finite, non-zero normal"
+            )));
+        }
+        if let Some((color, density)) = self.fog {
+            if !(density.is_finite() && density >= 0.0) || !color.iter().all(|v| v.is_finite()) {
+                return Err(Error::BadSetting(format!("fog density {density} must be finite and ≥ 0")));
+            }
+        }
+        if self.tracer == Tracer::Fixed && self.max_dist / self.fixed_step > 1e7 {
+            return Err(Error::BadSetting(format!(
+                "fixed step {} over max_dist {} is more than 10 million steps a ray",
+                self.fixed_step, self.max_dist
+            )));
         }
         Ok(())
     }
@@ -164,6 +213,8 @@ pub struct Frame {
     pub pixels: Vec<Pixel>,
     /// The step cap the frame was marched with.
     pub max_steps: u32,
+    /// What the colour shows (shaded colour is linear; the others are display values).
+    pub view: View,
     /// Where the time went.
     pub timings: Timings,
 }
@@ -307,7 +358,7 @@ impl Renderer {
         bindings: &[vk::DescriptorType],
         spec: &[u32],
     ) -> Result<(Arc<ComputePipeline>, f64)> {
-        let key = format!("{entry} {}", scene.code_key());
+        let key = format!("{entry} {} {spec:?}", scene.code_key());
         let mut cache = self.pipelines.lock().unwrap_or_else(PoisonError::into_inner);
         if let Some(p) = cache.get(&key) {
             return Ok((Arc::clone(p), 0.0));
@@ -329,7 +380,22 @@ impl Renderer {
         settings.validate(&self.device)?;
         let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
         let params = scene.params(f64::from(settings.time))?;
-        let (pipeline, pipeline_ms) = self.pipeline(scene, RENDER_ENTRY, &RENDER_BINDINGS, &WORKGROUP)?;
+        if settings.tracer == Tracer::Analytic && !scene.analytic {
+            return Err(Error::BadSetting(format!(
+                "the analytic tracer renders scenes made only of spheres and planes (under unions and translations); {} has other shapes or operations",
+                scene.name
+            )));
+        }
+        let spec = spec_constants(
+            WORKGROUP,
+            settings.view,
+            settings.normals,
+            settings.shadows,
+            settings.ao,
+            settings.tracer,
+            settings.samples,
+        );
+        let (pipeline, pipeline_ms) = self.pipeline(scene, RENDER_ENTRY, &RENDER_BINDINGS, &spec)?;
         let (w, h) = (settings.width, settings.height);
         let uniforms = frame_uniforms(scene, settings, &basis);
         let device = &self.device;
@@ -469,6 +535,7 @@ impl Renderer {
             color,
             pixels,
             max_steps: settings.max_steps,
+            view: settings.view,
             timings: Timings {
                 compile: scene.compile_ms,
                 pipeline: pipeline_ms,
@@ -515,10 +582,28 @@ pub fn frame_uniforms(
     let f3 = |v: [f64; 3], w: f64| [v[0] as f32, v[1] as f32, v[2] as f32, w as f32];
     let mut light_position = [[0.0; 4]; MAX_LIGHTS];
     let mut light_color = [[0.0; 4]; MAX_LIGHTS];
+    let mut light_directional = 0;
     for (i, l) in s.lights.iter().take(MAX_LIGHTS).enumerate() {
-        light_position[i] = f3(l.position, l.intensity);
+        let p = if l.directional {
+            let d = glam::DVec3::from_array(l.position).normalize_or_zero();
+            d.to_array()
+        } else {
+            l.position
+        };
+        light_position[i] = f3(p, l.intensity);
         light_color[i] = f3(l.color, l.shadow_k);
+        if l.directional {
+            light_directional |= 1 << i;
+        }
     }
+    let fog = match settings.fog {
+        Some((c, d)) => [c[0], c[1], c[2], d],
+        None => s.fog.as_ref().map_or([0.0; 4], |f| f3(f.color, f.density)),
+    };
+    let [a, b, c, d] = settings.slice_plane;
+    let len = a.hypot(b).hypot(c);
+    // The depth view's mid grey: the distance to the point the camera looks at.
+    let depth_scale = (scene.camera().look_at - basis.origin).length().max(1e-3) as f32;
     FrameUniforms {
         iResolution: [w, h, 1.0 / w, 1.0 / h],
         iRayOrigin: vec4(basis.origin, 0.0),
@@ -528,6 +613,8 @@ pub fn frame_uniforms(
         light_color,
         sky_color: f3(s.sky, 1.0),
         ambient_color: f3(s.ambient, 0.0),
+        fog,
+        slice_plane: [a / len, b / len, c / len, d / len],
         iPlaneDist: basis.plane_dist as f32,
         iTime: settings.time,
         eps: settings.eps,
@@ -535,11 +622,16 @@ pub fn frame_uniforms(
         max_steps: settings.max_steps,
         shadow_steps: settings.shadow_steps,
         shadow_start: settings.shadow_start,
-        normal_h: settings.normal_h,
+        // The picture spans 2 units over `height` pixels at plane distance iPlaneDist.
+        pixel_cone: (2.0 / (f64::from(settings.height) * basis.plane_dist)) as f32,
         light_count: s.lights.len().min(MAX_LIGHTS) as u32,
-        frame_pad0: 0,
-        frame_pad1: 0,
-        frame_pad2: 0,
+        light_directional,
+        fixed_step: settings.fixed_step,
+        slice_spacing: settings.slice_spacing,
+        depth_scale,
+        frame_pad0: 0.0,
+        frame_pad1: 0.0,
+        frame_pad2: 0.0,
     }
 }
 
@@ -561,13 +653,14 @@ mod tests {
 
     #[test]
     fn step_statistics_and_capped_rays() {
-        let pixels = [3, 5, 128, 0].map(|steps| Pixel { depth: 1.0, steps }).to_vec();
+        let pixels = [3, 5, 128, 0].map(|steps| Pixel { depth: 1.0, steps, ..Pixel::default() }).to_vec();
         let frame = Frame {
             width: 2,
             height: 2,
             color: vec![[0.0; 4]; 4],
             pixels,
             max_steps: 128,
+            view: View::Shaded,
             timings: Timings::default(),
         };
         let s = frame.step_stats();

@@ -104,6 +104,8 @@ pub struct CompiledScene {
     pub cache: ShaderCache,
     /// Milliseconds spent compiling GLSL at run time (0 when bundled or cached).
     pub compile_ms: f64,
+    /// Made only of spheres and planes: the analytic tracer can render it.
+    pub analytic: bool,
     code: Code,
 }
 
@@ -140,12 +142,15 @@ impl CompiledScene {
         };
         // Checked by build.rs; parsing again costs microseconds.
         let scene = scene::parse(text, path)?;
+        let hand_written = shaders::BUNDLED.iter().any(|(b, k, ..)| *b == name && *k == "glsl");
+        let analytic = !hand_written && codegen::is_analytic(&scene::lower(&scene, 0.0, path)?.root);
         Ok(Self {
             name: name.to_owned(),
             file: path.to_owned(),
             scene,
             cache: ShaderCache::Bundled,
             compile_ms: 0.0,
+            analytic,
             code: Code::Bundled(name),
         })
     }
@@ -194,6 +199,7 @@ impl CompiledScene {
             scene,
             cache: ShaderCache::Miss,
             compile_ms: 0.0,
+            analytic: generated.analytic,
             code: Code::Generated {
                 glsl: generated.glsl,
                 key: key.finish(),

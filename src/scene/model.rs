@@ -319,11 +319,13 @@ pub struct Material {
     pub span: Span,
 }
 
-/// A point light.
+/// A point or directional light.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Light {
-    /// Position.
+    /// Position of a point light, or the direction towards a directional one.
     pub position: [f64; 3],
+    /// A directional light (at infinity, in direction `position`).
+    pub directional: bool,
     /// Linear colour.
     pub color: [f64; 3],
     /// Intensity multiplier.
@@ -362,7 +364,16 @@ impl Default for CameraSpec {
 }
 
 /// The most lights a scene may have (the uniform block's array size).
-pub const MAX_LIGHTS: usize = 4;
+pub const MAX_LIGHTS: usize = 16;
+
+/// Distance fog: colour = mix(fog, colour, exp(−density·t)).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fog {
+    /// Linear fog colour.
+    pub color: [f64; 3],
+    /// Density per unit distance, > 0.
+    pub density: f64,
+}
 
 /// A whole scene.
 #[derive(Clone, Debug, PartialEq)]
@@ -377,6 +388,8 @@ pub struct Scene {
     pub sky: [f64; 3],
     /// Linear ambient light.
     pub ambient: [f64; 3],
+    /// Optional distance fog.
+    pub fog: Option<Fog>,
     /// The distance field.
     pub root: Node,
 }
@@ -386,6 +399,7 @@ pub struct Scene {
 pub fn default_light() -> Light {
     Light {
         position: [4.0, 8.0, 6.0],
+        directional: false,
         color: [1.0, 0.96, 0.9],
         intensity: 1.0,
         shadow_k: 16.0,
@@ -410,6 +424,7 @@ impl Scene {
             materials: vec![default_material()],
             sky: [0.35, 0.5, 0.75],
             ambient: [0.08, 0.09, 0.11],
+            fog: None,
             root,
         }
     }
@@ -425,6 +440,26 @@ impl Scene {
     #[must_use]
     pub fn with_light(mut self, position: [f64; 3], shadow_k: f64) -> Self {
         self.lights = vec![Light { position, shadow_k, ..default_light() }];
+        self
+    }
+
+    /// Adds a directional light shining from `direction` (towards the light).
+    #[must_use]
+    pub fn with_directional_light(mut self, direction: [f64; 3], intensity: f64, shadow_k: f64) -> Self {
+        self.lights.push(Light {
+            position: direction,
+            directional: true,
+            intensity,
+            shadow_k,
+            ..default_light()
+        });
+        self
+    }
+
+    /// Adds distance fog.
+    #[must_use]
+    pub fn with_fog(mut self, color: [f64; 3], density: f64) -> Self {
+        self.fog = Some(Fog { color, density });
         self
     }
 

@@ -24,7 +24,7 @@
 //! (`+ - * /`, `pi`, `sin cos abs sqrt`), vectors `(x, y, z)` or names.
 
 use super::expr::{BinOp, Expr, Func};
-use super::model::{CameraSpec, Kind, Light, Material, MatrixOp, Node, Param, Scene, Span, Vec3Param};
+use super::model::{CameraSpec, Fog, Kind, Light, Material, MatrixOp, Node, Param, Scene, Span, Vec3Param};
 use super::SceneError;
 
 #[derive(Clone, Debug, PartialEq)]
@@ -626,7 +626,7 @@ impl Builder<'_> {
                 self.nonzero3(&period, "the period")?;
                 Kind::Repeat { period, child: self.one_child(item)? }
             }
-            "camera" | "light" | "material" | "sky" | "ambient" => {
+            "camera" | "light" | "material" | "sky" | "ambient" | "fog" => {
                 return Err(
                     self.err(item.span, format!("{} belongs at the top level of the file", item.name))
                 );
@@ -712,6 +712,7 @@ impl Builder<'_> {
         let mut materials: Vec<Material> = Vec::new();
         let mut sky = None;
         let mut ambient = None;
+        let mut fog = None;
         for item in items {
             match item.name.as_str() {
                 "camera" => {
@@ -738,11 +739,30 @@ impl Builder<'_> {
                     });
                 }
                 "light" => {
-                    self.check_fields(item, &["position", "color", "intensity", "shadow_k"], &["position"])?;
+                    self.check_fields(
+                        item,
+                        &["position", "direction", "color", "intensity", "shadow_k"],
+                        &[],
+                    )?;
                     self.no_block(item)?;
                     let d = super::model::default_light();
+                    let position = self.const3(item, "position")?;
+                    let direction = self.const3(item, "direction")?;
+                    let (position, directional) = match (position, direction) {
+                        (Some(p), None) => (p, false),
+                        (None, Some(dir)) => {
+                            let len = dir.iter().map(|v| v * v).sum::<f64>().sqrt();
+                            if len == 0.0 {
+                                let span = self.field(item, "direction").map_or(item.span, |f| f.span);
+                                return Err(self.err(span, "the light's direction must not be zero"));
+                            }
+                            (dir, true)
+                        }
+                        _ => return Err(self.err(item.span, "a light needs either position= (a point light) or direction= (a directional one)")),
+                    };
                     let light = Light {
-                        position: self.const3(item, "position")?.unwrap_or(d.position),
+                        position,
+                        directional,
                         color: self.const3(item, "color")?.unwrap_or(d.color),
                         intensity: self.consts(item, "intensity", 1)?.map_or(d.intensity, |v| v[0]),
                         shadow_k: self.consts(item, "shadow_k", 1)?.map_or(d.shadow_k, |v| v[0]),
@@ -776,6 +796,17 @@ impl Builder<'_> {
                     let color = self.const3(item, "color")?.unwrap_or([0.6; 3]);
                     materials.push(Material { name, color, specular, span: item.span });
                 }
+                "fog" => {
+                    self.check_fields(item, &["color", "density"], &["density"])?;
+                    self.no_block(item)?;
+                    let density = self.consts(item, "density", 1)?.map_or(0.0, |v| v[0]);
+                    if density <= 0.0 {
+                        let span = self.field(item, "density").map_or(item.span, |f| f.span);
+                        return Err(self.err(span, format!("fog density must be > 0, found {density}")));
+                    }
+                    fog =
+                        Some(Fog { color: self.const3(item, "color")?.unwrap_or([0.5, 0.6, 0.7]), density });
+                }
                 "sky" | "ambient" => {
                     self.check_fields(item, &["color"], &["color"])?;
                     self.no_block(item)?;
@@ -806,6 +837,7 @@ impl Builder<'_> {
         }
         scene.sky = sky.unwrap_or(scene.sky);
         scene.ambient = ambient.unwrap_or(scene.ambient);
+        scene.fog = fog;
         self.check_material_names(&scene, &scene.root)?;
         Ok(scene)
     }

@@ -121,7 +121,8 @@ pub fn to_text(scene: &Scene) -> String {
     for l in &scene.lights {
         let _ = writeln!(
             out,
-            "light position={} color={} intensity={} shadow_k={}",
+            "light {}={} color={} intensity={} shadow_k={}",
+            if l.directional { "direction" } else { "position" },
             nums(&l.position),
             nums(&l.color),
             Num(l.intensity),
@@ -134,6 +135,9 @@ pub fn to_text(scene: &Scene) -> String {
     }
     let _ = writeln!(out, "sky color={}", nums(&scene.sky));
     let _ = writeln!(out, "ambient color={}", nums(&scene.ambient));
+    if let Some(f) = &scene.fog {
+        let _ = writeln!(out, "fog color={} density={}", nums(&f.color), Num(f.density));
+    }
     node(&mut out, &scene.root, 0);
     out
 }

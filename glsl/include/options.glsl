@@ -1,0 +1,27 @@
+#ifndef MARCHER_OPTIONS_GLSL
+#define MARCHER_OPTIONS_GLSL
+// ---------------------------------------------------------------------------
+// Switches as specialisation constants: the driver drops the branches a run does
+// not use. Ids 0 and 1 are the workgroup size. Mirrors `SpecConstants` in
+// src/render/options.rs.
+// ---------------------------------------------------------------------------
+layout(constant_id = 2) const uint VIEW = 0u;     // 0 shaded, 1 steps, 2 depth, 3 normals, 4 distance
+layout(constant_id = 3) const uint NORMALS = 2u;  // 0 forward, 1 central, 2 tetrahedron
+layout(constant_id = 4) const uint SHADOWS = 2u;  // 0 none, 1 hard, 2 soft (lecture), 3 improved
+layout(constant_id = 5) const uint AO = 0u;       // 1: ambient occlusion on
+layout(constant_id = 6) const uint TRACER = 0u;   // 0 sphere tracing, 1 analytic, 2 fixed step
+layout(constant_id = 7) const uint SAMPLES = 1u;  // samples per pixel
+
+const uint VIEW_SHADED = 0u;
+const uint VIEW_STEPS = 1u;
+const uint VIEW_DEPTH = 2u;
+const uint VIEW_NORMALS = 3u;
+const uint VIEW_DISTANCE = 4u;
+const uint NORMALS_FORWARD = 0u;
+const uint NORMALS_CENTRAL = 1u;
+const uint SHADOWS_NONE = 0u;
+const uint SHADOWS_HARD = 1u;
+const uint SHADOWS_SOFT = 2u;
+const uint TRACER_ANALYTIC = 1u;
+const uint TRACER_FIXED = 2u;
+#endif

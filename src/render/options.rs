@@ -1,0 +1,142 @@
+//! What a render computes: view, tracer, normals, shadows, ambient occlusion and
+//! samples. Each is a specialisation constant of render.comp (glsl/include/options.glsl),
+//! so the driver compiles only the branches a run uses.
+#![forbid(unsafe_code)]
+
+use clap::ValueEnum;
+
+/// What the picture shows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum View {
+    /// Lit and shadowed colour (linear light, sRGB on output).
+    #[default]
+    Shaded,
+    /// The lecture's step-count picture: brighter = more steps, up to the cap, as a heat map.
+    Steps,
+    /// Distance along the ray: white near, halving every `depth_scale`; misses black.
+    Depth,
+    /// Normals as 0.5·n + 0.5; misses black.
+    Normals,
+    /// The lecture's distance-field picture: signed distance on a slice plane, with contours.
+    Distance,
+}
+
+/// How rays find the surface.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Tracer {
+    /// Sphere tracing: step by the distance.
+    #[default]
+    Sphere,
+    /// The lecture's "ray tracing 101": analytic ray–sphere and ray–plane
+    /// intersections, for scenes made only of spheres and planes.
+    Analytic,
+    /// The lecture's alternative: constant steps of `fixed_step`; steps over
+    /// anything thinner.
+    Fixed,
+}
+
+/// How normals are estimated from the distance field.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Normals {
+    /// The lecture's forward differences (3 extra map calls).
+    Forward,
+    /// Central differences (6 map calls).
+    Central,
+    /// The 4-sample tetrahedron (4 map calls, central-difference symmetry).
+    #[default]
+    Tetrahedron,
+}
+
+/// How shadows are computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Shadows {
+    /// No shadow rays.
+    None,
+    /// Lit or not.
+    Hard,
+    /// The lecture's soft shadow, kd = min(kd, k·d/t).
+    #[default]
+    Soft,
+    /// The improved soft shadow (Aaltonen, as Quilez describes it).
+    Improved,
+}
+
+/// The specialisation constants of render.comp, in constant-id order from 0.
+#[must_use]
+pub fn spec_constants(
+    workgroup: [u32; 2],
+    view: View,
+    normals: Normals,
+    shadows: Shadows,
+    ao: bool,
+    tracer: Tracer,
+    samples: u32,
+) -> [u32; 8] {
+    [
+        workgroup[0],
+        workgroup[1],
+        view as u32,
+        normals as u32,
+        shadows as u32,
+        u32::from(ao),
+        tracer as u32,
+        samples,
+    ]
+}
+
+macro_rules! names {
+    ($($t:ty),*) => {$(
+        impl $t {
+            /// The name on the command line.
+            #[must_use]
+            pub fn name(self) -> String {
+                self.to_possible_value().map(|v| v.get_name().to_owned()).unwrap_or_default()
+            }
+        }
+    )*};
+}
+names!(View, Tracer, Normals, Shadows);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spec_constant_values_match_options_glsl() {
+        // The numbers options.glsl compares against.
+        let glsl = include_str!("../../glsl/include/options.glsl");
+        for (name, value) in [
+            ("VIEW_STEPS", View::Steps as u32),
+            ("VIEW_DEPTH", View::Depth as u32),
+            ("VIEW_NORMALS", View::Normals as u32),
+            ("VIEW_DISTANCE", View::Distance as u32),
+            ("NORMALS_FORWARD", Normals::Forward as u32),
+            ("NORMALS_CENTRAL", Normals::Central as u32),
+            ("SHADOWS_NONE", Shadows::None as u32),
+            ("SHADOWS_HARD", Shadows::Hard as u32),
+            ("SHADOWS_SOFT", Shadows::Soft as u32),
+            ("TRACER_ANALYTIC", Tracer::Analytic as u32),
+            ("TRACER_FIXED", Tracer::Fixed as u32),
+        ] {
+            assert!(
+                glsl.contains(&format!("const uint {name} = {value}u;")),
+                "{name} is not {value} in options.glsl"
+            );
+        }
+        for (id, name, default) in [
+            (2, "VIEW", View::default() as u32),
+            (3, "NORMALS", Normals::default() as u32),
+            (4, "SHADOWS", Shadows::default() as u32),
+            (6, "TRACER", Tracer::default() as u32),
+        ] {
+            assert!(
+                glsl.contains(&format!("layout(constant_id = {id}) const uint {name} = {default}u;")),
+                "{name}: id {id}, default {default}"
+            );
+        }
+    }
+}
