@@ -72,7 +72,7 @@ fn help_and_list_scenes_need_no_gpu() {
     let text = String::from_utf8_lossy(&list.stdout);
     let names: Vec<&str> = text.lines().filter_map(|l| l.split_whitespace().next()).collect();
     for name in marcher::testing::PROMISED_SCENES.iter().chain(&["hand"]) {
-        assert!(names.contains(&name), "--list-scenes lacks {name}: {names:?}");
+        assert!(names.contains(name), "--list-scenes lacks {name}: {names:?}");
     }
     assert_eq!(names.len(), 11);
 }

@@ -133,7 +133,7 @@ impl RenderSettings {
             )));
         }
         if let Some((color, density)) = self.fog {
-            if !(density.is_finite() && density >= 0.0) || !color.iter().all(|v| v.is_finite()) {
+            if !(density.is_finite() && density >= 0.0 && color.iter().all(|v| v.is_finite())) {
                 return Err(Error::BadSetting(format!("fog density {density} must be finite and ≥ 0")));
             }
         }
