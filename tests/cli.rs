@@ -103,6 +103,8 @@ fn stats_prints_the_schema() {
     assert_eq!(v["width"], 64);
     assert_eq!(v["height"], 36);
     assert_eq!(v["pipeline"], "compute");
+    assert_eq!(v["view"], "shaded");
+    assert_eq!(v["tracer"], "sphere");
     assert_eq!(v["shader_cache"], "bundled");
     assert!(v["device"].as_str().is_some_and(|d| !d.is_empty()));
     for key in ["init", "compile", "pipeline", "dispatch", "readback", "encode", "total"] {
@@ -273,4 +275,63 @@ fn time_changes_the_transform_scene() {
     let a = image::open(dir.join("t0.png")).expect("t0").to_rgba8();
     let b = image::open(dir.join("t1.png")).expect("t1").to_rgba8();
     assert_ne!(a.as_raw(), b.as_raw(), "--time did not move the transform");
+}
+
+#[test]
+fn every_view_tracer_and_shading_switch_runs_from_the_command_line() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    let mut outputs = Vec::new();
+    for (i, args) in [
+        &["--view", "shaded"][..],
+        &["--view", "steps"],
+        &["--view", "depth"],
+        &["--view", "normals"],
+        &["--view", "distance", "--slice", "0,1,0,-0.5", "--slice-spacing", "0.1"],
+        &["--tracer", "analytic"],
+        &["--tracer", "fixed", "--step", "0.02"],
+        &["--normals", "forward", "--shadows", "hard"],
+        &["--normals", "central", "--shadows", "improved", "--ao", "--samples", "4"],
+        &["--shadows", "none", "--fog", "0.1,0.8,0.8,0.9", "--plane-dist", "1.5"],
+        &["--eps", "0.01", "--max-steps", "64", "--max-dist", "30"],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let name = format!("v{i}.png");
+        let mut full = vec!["spheres", "--size", "40x24", "-o", &name];
+        full.extend_from_slice(args);
+        assert_clean_success(&render(&dir, &full));
+        outputs.push(image::open(dir.join(&name)).expect("decodes").to_rgba8().into_raw());
+    }
+    for i in 1..outputs.len() {
+        assert_ne!(outputs[0], outputs[i], "switch set {i} rendered the same picture as the default");
+    }
+    let o = render(&dir, &["lecture", "--tracer", "analytic", "--size", "8x8", "-o", "a.png"]);
+    assert_refused(&o, 2, "spheres and planes");
+    let o = render(&dir, &["--fov", "40", "--plane-dist", "1", "--size", "8x8", "-o", "b.png"]);
+    assert_refused(&o, 2, "cannot be used with");
+    let o = render(&dir, &["--samples", "0", "--size", "8x8", "-o", "c.png"]);
+    assert_refused(&o, 2, "samples");
+}
+
+#[test]
+fn frames_render_an_animation_to_numbered_files() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    let o =
+        render(&dir, &["transform", "--size", "32x18", "--frames", "3", "--fps", "2", "-o", "f_%02d.png"]);
+    assert_clean_success(&o);
+    let frames: Vec<Vec<u8>> = (0..3)
+        .map(|i| image::open(dir.join(format!("f_{i:02}.png"))).expect("frame").to_rgba8().into_raw())
+        .collect();
+    assert_ne!(frames[0], frames[1]);
+    assert_ne!(frames[1], frames[2]);
+    let o = render(&dir, &["transform", "--size", "8x8", "--frames", "2", "-o", "plain.png"]);
+    assert_refused(&o, 2, "frame-number pattern");
+    assert!(!dir.join("plain.png").exists());
 }

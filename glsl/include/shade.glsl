@@ -10,6 +10,7 @@
 #include "march.glsl"
 #include "trace.glsl"
 
+
 // The difference step for normals: about half a pixel's footprint at distance t,
 // never below a few ulps of |p| (float32 has 2^-23 relative precision).
 float normal_step(vec3 p, float t) {
@@ -94,6 +95,14 @@ float ambient_occlusion(vec3 p, vec3 n) {
     return clamp(1.0 - 0.45 * occlusion, 0.0, 1.0);
 }
 
+// The unit direction l from p towards light i, and how far the light is.
+void light_ray(uint i, vec3 p, out vec3 l, out float dist) {
+    bool directional = (light_directional & (1u << i)) != 0u;
+    vec3 to_light = directional ? light_position[i].xyz : light_position[i].xyz - p;
+    dist = directional ? max_dist : length(to_light);
+    l = directional ? to_light : to_light / dist;
+}
+
 // Lights the surface at p (normal n, seen along rd).
 vec3 shade_surface(vec3 p, vec3 n, vec3 rd, Material mat) {
     vec3 ambient = ambient_color.rgb;
@@ -103,10 +112,9 @@ vec3 shade_surface(vec3 p, vec3 n, vec3 rd, Material mat) {
     vec3 diffuse = vec3(0.0);
     vec3 highlight = vec3(0.0);
     for (uint i = 0u; i < light_count; i++) {
-        bool directional = (light_directional & (1u << i)) != 0u;
-        vec3 to_light = directional ? light_position[i].xyz : light_position[i].xyz - p;
-        float dist = directional ? max_dist : length(to_light);
-        vec3 l = directional ? to_light : to_light / dist;
+        vec3 l;
+        float dist;
+        light_ray(i, p, l, dist);
         float n_dot_l = dot(n, l);
         // No shadow ray is marched for a light behind the surface.
         if (n_dot_l <= 0.0) {

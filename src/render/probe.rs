@@ -4,8 +4,10 @@
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+use super::options::spec_constants;
+use super::renderer::WORKGROUP;
 use super::renderer::{frame_uniforms, scene_params_buffer, uniform_buffer, RenderSettings, Renderer};
-use super::scenes::{CompiledScene, MAP_PROBE_ENTRY};
+use super::scenes::{CompiledScene, MAP_PROBE_ENTRY, SHADOW_PROBE_ENTRY};
 use crate::error::{Error, Result};
 use crate::vk::{submit_once, Binding, Buffer, BufferDesc, ComputePipeline};
 
@@ -127,5 +129,28 @@ impl Renderer {
         let out = self.run_probe(&pipeline, scene, settings, &input)?;
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         Ok(out.iter().map(|v| (v[0], v[1] as u32)).collect())
+    }
+
+    /// The shadow factor (1 lit, 0 in shadow) the GPU computes at each point
+    /// towards light `light` of the scene, with the settings' shadow kind.
+    ///
+    /// # Errors
+    /// As [`Renderer::render`]; [`Error::BadSetting`] for a light the scene lacks.
+    pub fn probe_shadows(
+        &self,
+        scene: &CompiledScene,
+        settings: &RenderSettings,
+        points: &[[f32; 3]],
+        light: u32,
+    ) -> Result<Vec<f32>> {
+        if light as usize >= scene.scene.lights.len() {
+            return Err(Error::BadSetting(format!("{} has no light {light}", scene.name)));
+        }
+        let s = settings;
+        let spec = spec_constants(WORKGROUP, s.view, s.normals, s.shadows, s.ao, s.tracer, s.samples);
+        let (pipeline, _) = self.pipeline(scene, SHADOW_PROBE_ENTRY, &PROBE_BINDINGS, &spec)?;
+        #[allow(clippy::cast_precision_loss)]
+        let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], light as f32]).collect();
+        Ok(self.run_probe(&pipeline, scene, settings, &input)?.iter().map(|v| v[0]).collect())
     }
 }

@@ -269,15 +269,22 @@ impl Frame {
         self.pixels.iter().filter(|p| p.steps >= self.max_steps).count() as u64
     }
 
-    /// 8-bit sRGB-encoded RGBA, row-major, row 0 at the top.
+    /// Unit normal at pixel (x, y); zero for a miss.
     #[must_use]
+    pub fn normal(&self, x: u32, y: u32) -> [f32; 3] {
+        let p = &self.pixels[self.index(x, y)];
+        [p.normal_x, p.normal_y, p.normal_z]
+    }
+
+    /// 8-bit RGBA, row-major, row 0 at the top: the shaded view sRGB-encoded
+    /// from linear light, the other views (display values already) quantised.
+    #[must_use]
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     pub fn to_srgb8(&self) -> Vec<u8> {
-        self.color
-            .iter()
-            .flat_map(|c| {
-                [srgb8(c[0]), srgb8(c[1]), srgb8(c[2]), (c[3].clamp(0.0, 1.0) * 255.0).round() as u8]
-            })
-            .collect()
+        let display = |v: f32| if v.is_nan() { 0 } else { (v.clamp(0.0, 1.0) * 255.0).round() as u8 };
+        let linear = self.view == View::Shaded;
+        let encode = |v: f32| if linear { srgb8(v) } else { display(v) };
+        self.color.iter().flat_map(|c| [encode(c[0]), encode(c[1]), encode(c[2]), display(c[3])]).collect()
     }
 }
 

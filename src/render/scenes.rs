@@ -113,6 +113,8 @@ pub struct CompiledScene {
 pub const RENDER_ENTRY: &str = "render.comp";
 /// The entry shader that evaluates map() at given points.
 pub const MAP_PROBE_ENTRY: &str = "map_probe.comp";
+/// The entry shader that evaluates the shadow factor at given points.
+pub const SHADOW_PROBE_ENTRY: &str = "shadow_probe.comp";
 
 fn entry_source(entry: &str) -> Result<&'static str> {
     // Entry sources are embedded as includes would be: read them from the table.
@@ -126,6 +128,7 @@ fn entry_source(entry: &str) -> Result<&'static str> {
 const ENTRY_SOURCES: &[(&str, &str)] = &[
     (RENDER_ENTRY, include_str!("../../glsl/render.comp")),
     (MAP_PROBE_ENTRY, include_str!("../../glsl/map_probe.comp")),
+    (SHADOW_PROBE_ENTRY, include_str!("../../glsl/shadow_probe.comp")),
 ];
 
 impl CompiledScene {

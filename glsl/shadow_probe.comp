@@ -1,0 +1,31 @@
+#version 460
+// Probe: the shadow factor towards a light at given points, for testing the
+// shadow functions against a reference computed on the CPU.
+layout(local_size_x = 64) in;
+
+#include "uniforms.glsl"
+#include "options.glsl"
+#include "material.glsl"
+#include "trace.glsl"
+#include "scene.glsl"
+#include "shade.glsl"
+
+layout(std430, set = 0, binding = 1) readonly buffer ProbeIn {
+    vec4 probe_points[];  // xyz: point; w: light index
+};
+layout(std430, set = 0, binding = 2) writeonly buffer ProbeOut {
+    vec4 probe_values[];  // x: shadow factor
+};
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= uint(probe_points.length())) {
+        return;
+    }
+    vec3 p = probe_points[i].xyz;
+    uint light = uint(probe_points[i].w);
+    vec3 l;
+    float dist;
+    light_ray(light, p, l, dist);
+    probe_values[i] = vec4(shadow(p, l, dist, light_color[light].w), 0.0, 0.0, 0.0);
+}

@@ -1,0 +1,429 @@
+//! Shading, shadows, views and tracers, under validation, against independent
+//! answers: CPU references, analytic intersections and geometric facts.
+
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
+
+use glam::{vec3, DVec3, Vec3};
+use marcher::render::{Camera, CompiledScene, Frame, Lens, Normals, RenderSettings, Shadows, Tracer, View};
+use marcher::scene::builder::*;
+use marcher::scene::{eval, lower, Scene};
+use marcher::testing::{cache_dir, sphere_on_ground, validated};
+
+/// Hit points of the floor (material 0, normal up, y ≈ 0) in a frame.
+pub fn floor_points(scene: &CompiledScene, settings: &RenderSettings, frame: &Frame) -> Vec<DVec3> {
+    let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis().expect("camera");
+    let mut out = Vec::new();
+    for y in 0..frame.height {
+        for x in 0..frame.width {
+            let d = f64::from(frame.depth(x, y));
+            let n = frame.normal(x, y);
+            let material = frame.pixels[(y * frame.width + x) as usize].material;
+            if d.is_finite() && material == 0 && n[1] > 0.999 {
+                let p = basis.origin + basis.ray_dir(frame.width, frame.height, x, y) * d;
+                if p.y.abs() < 0.01 {
+                    out.push(DVec3::new(p.x, 0.0, p.z));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The lecture's soft shadow with 10,000 tiny steps, in f64: min(k·d/t) along
+/// the segment from `start` to the light, 0 where the ray meets the surface.
+pub fn soft_shadow_reference(
+    root: &marcher::scene::LNode,
+    p: DVec3,
+    light: DVec3,
+    k: f64,
+    start: f64,
+    eps: f64,
+) -> f64 {
+    let to = light - p;
+    let dist = to.length();
+    let dir = to / dist;
+    let mut kd: f64 = 1.0;
+    for j in 0..=10_000 {
+        let t = start + (dist - start) * f64::from(j) / 10_000.0;
+        let d = eval::distance(root, p + dir * t).abs();
+        if d < eps {
+            return 0.0;
+        }
+        kd = kd.min(k * d / t);
+    }
+    kd
+}
+
+/// Max |kd − kd_ref| over the floor pixels of a bundled scene, per light.
+fn shadow_errors(ctx: &marcher::testing::Validated, name: &str, shadows: Shadows) -> Vec<f64> {
+    let scene = CompiledScene::bundled(name).expect("bundled");
+    let settings = RenderSettings { shadows, ..RenderSettings::new(160, 90) };
+    let frame = ctx.renderer().render(&scene, &settings).expect("render");
+    let points = floor_points(&scene, &settings, &frame);
+    assert!(points.len() > 3000, "{name}: only {} floor pixels", points.len());
+    let lowered = lower(&scene.scene, 0.0, name).expect("lower");
+    let gpu_points: Vec<[f32; 3]> = points.iter().map(|p| p.as_vec3().to_array()).collect();
+    let mut out = Vec::new();
+    for (li, light) in scene.scene.lights.iter().enumerate() {
+        let gpu = ctx.renderer().probe_shadows(&scene, &settings, &gpu_points, li as u32).expect("probe");
+        let worst = points
+            .iter()
+            .zip(&gpu)
+            .map(|(p, g)| {
+                let r = soft_shadow_reference(
+                    &lowered.root,
+                    p.as_vec3().as_dvec3(),
+                    DVec3::from_array(light.position),
+                    light.shadow_k,
+                    f64::from(settings.shadow_start),
+                    f64::from(settings.eps),
+                );
+                (f64::from(*g) - r).abs()
+            })
+            .fold(0.0, f64::max);
+        out.push(worst);
+    }
+    out
+}
+
+#[test]
+fn shadow_banding_is_measured_against_a_fine_reference() {
+    // The lecture's soft shadow steps by d and so passes the closest approach to
+    // shapes off to the side of the ray: its kd bands. The improved shadow
+    // estimates the closest approach between samples and must band less. The
+    // issue's goal of 0.02 is not met by either yet (see README).
+    let Some(ctx) = validated() else { return };
+    for name in ["shadows", "lecture"] {
+        let soft = shadow_errors(&ctx, name, Shadows::Soft);
+        let improved = shadow_errors(&ctx, name, Shadows::Improved);
+        println!("{name}: max |kd - kd_ref| soft {soft:.3?}, improved {improved:.3?}");
+        for (s, i) in soft.iter().zip(&improved) {
+            assert!(
+                *i < *s,
+                "{name}: the improved shadow ({i:.3}) bands no less than the lecture's ({s:.3})"
+            );
+            // Measured: shadows 0.456/0.142 (soft), 0.351/0.126 (improved); lecture below that.
+            assert!(*s < 0.5 && *i < 0.4, "{name}: banding grew: soft {s:.3}, improved {i:.3}");
+        }
+    }
+}
+
+#[test]
+fn a_flat_floor_has_no_shadow_acne() {
+    let Some(ctx) = validated() else { return };
+    // A floor and nothing else: every floor point must be fully lit, for every
+    // shadow kind, and every floor pixel the same colour (N·L is constant under a
+    // directional light).
+    let scene = Scene::new(ground()).with_directional_light([0.3, 1.0, 0.2], 1.0, 16.0);
+    let mut scene = scene;
+    scene.lights.remove(0);
+    let compiled = CompiledScene::from_scene(scene, "floor", "floor", Some(&cache_dir())).expect("compile");
+    for shadows in [Shadows::Hard, Shadows::Soft, Shadows::Improved] {
+        let camera = Camera {
+            origin: DVec3::new(0.0, 2.0, 6.0),
+            look_at: DVec3::ZERO,
+            up: DVec3::Y,
+            lens: Lens::FovY(60.0),
+        };
+        let settings = RenderSettings { shadows, camera: Some(camera), ..RenderSettings::new(96, 54) };
+        let frame = ctx.renderer().render(&compiled, &settings).expect("render");
+        let points = floor_points(&compiled, &settings, &frame);
+        assert!(points.len() > 2000, "{shadows:?}: {} floor points", points.len());
+        let g: Vec<[f32; 3]> = points.iter().map(|p| p.as_vec3().to_array()).collect();
+        let kd = ctx.renderer().probe_shadows(&compiled, &settings, &g, 0).expect("probe");
+        let darkest = kd.iter().copied().fold(1.0_f32, f32::min);
+        assert_eq!(darkest, 1.0, "{shadows:?}: acne, a floor point has kd {darkest}");
+        let lit: Vec<[f32; 4]> = (0..frame.width * frame.height)
+            .filter(|i| frame.pixels[*i as usize].depth.is_finite())
+            .map(|i| frame.color[i as usize])
+            .collect();
+        assert!(lit.windows(2).all(|w| (w[0][0] - w[1][0]).abs() < 1e-6), "{shadows:?}: floor not uniform");
+    }
+}
+
+fn angle_deg(a: [f32; 3], b: DVec3) -> f64 {
+    let a = DVec3::new(f64::from(a[0]), f64::from(a[1]), f64::from(a[2]));
+    a.normalize().dot(b.normalize()).clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+#[test]
+fn every_normal_method_matches_the_analytic_sphere_normal() {
+    let Some(ctx) = validated() else { return };
+    let scene = sphere_on_ground().expect("scene");
+    let ball = scene.scene.material_index("ball").expect("ball") as u32;
+    let camera =
+        Camera { origin: DVec3::new(0.0, 1.0, 4.0), look_at: DVec3::Y, up: DVec3::Y, lens: Lens::FovY(40.0) };
+    for normals in [Normals::Forward, Normals::Central, Normals::Tetrahedron] {
+        let settings = RenderSettings { normals, camera: Some(camera), ..RenderSettings::new(96, 96) };
+        let frame = ctx.renderer().render(&scene, &settings).expect("render");
+        let basis = camera.basis().expect("camera");
+        let mut worst: f64 = 0.0;
+        let mut n = 0;
+        for y in 0..96 {
+            for x in 0..96 {
+                let d = f64::from(frame.depth(x, y));
+                if !d.is_finite() || frame.pixels[(y * 96 + x) as usize].material != ball {
+                    continue;
+                }
+                let p = basis.origin + basis.ray_dir(96, 96, x, y) * d;
+                let truth = p - DVec3::Y;
+                // Skip the silhouette and the contact with the floor.
+                if truth.normalize().dot(-basis.ray_dir(96, 96, x, y)) < 0.3 || p.y < 0.3 {
+                    continue;
+                }
+                worst = worst.max(angle_deg(frame.normal(x, y), truth));
+                n += 1;
+            }
+        }
+        assert!(n > 1000, "{normals:?}: {n} sphere pixels");
+        assert!(worst < 0.5, "{normals:?}: normals off by up to {worst:.3}°");
+        println!("{normals:?}: worst normal error {worst:.4}° over {n} pixels");
+    }
+}
+
+#[test]
+fn every_view_renders_what_it_says() {
+    let Some(ctx) = validated() else { return };
+    let scene = sphere_on_ground().expect("scene");
+    let base = RenderSettings::new(80, 45);
+    let shaded = ctx.renderer().render(&scene, &base).expect("shaded");
+    let (cx, cy) = (40, 22); // on the sphere
+    assert!(shaded.depth(cx, cy).is_finite());
+
+    let steps =
+        ctx.renderer().render(&scene, &RenderSettings { view: View::Steps, ..base.clone() }).expect("steps");
+    // Brighter = more steps: order pixels by steps, and brightness follows.
+    let lum = |f: &Frame, i: usize| f.color[i][0] + f.color[i][1] + f.color[i][2];
+    let mut by_steps: Vec<usize> = (0..steps.pixels.len()).collect();
+    by_steps.sort_by_key(|i| steps.pixels[*i].steps);
+    let (few, many) = (by_steps[0], by_steps[by_steps.len() - 1]);
+    assert!(steps.pixels[many].steps > steps.pixels[few].steps);
+    assert!(lum(&steps, many) > lum(&steps, few), "more steps must be brighter");
+    assert_eq!(steps.pixels, shaded.pixels, "views do not change the trace");
+
+    let depth =
+        ctx.renderer().render(&scene, &RenderSettings { view: View::Depth, ..base.clone() }).expect("depth");
+    let (near, far) = (by_depth(&depth, true), by_depth(&depth, false));
+    assert!(lum(&depth, near) > lum(&depth, far), "nearer must be brighter");
+
+    let normals =
+        ctx.renderer().render(&scene, &RenderSettings { view: View::Normals, ..base.clone() }).expect("n");
+    for (c, p) in normals.color.iter().zip(&normals.pixels) {
+        let n = [p.normal_x, p.normal_y, p.normal_z];
+        for k in 0..3 {
+            assert!((c[k] - (0.5 * n[k] + 0.5)).abs() < 1e-6 || !p.depth.is_finite());
+        }
+    }
+
+    // The distance view: the slice z = 0 through the sphere's centre.
+    let camera =
+        Camera { origin: DVec3::new(0.0, 1.0, 5.0), look_at: DVec3::Y, up: DVec3::Y, lens: Lens::FovY(50.0) };
+    let dist = RenderSettings {
+        view: View::Distance,
+        camera: Some(camera),
+        slice_plane: [0.0, 0.0, 1.0, 0.0],
+        ..base
+    };
+    let frame = ctx.renderer().render(&scene, &dist).expect("distance");
+    let at = |x: u32, y: u32| frame.color(x, y);
+    let centre = at(40, 22); // inside the sphere: cool (blue over red)
+    let outside = at(4, 4); // far from everything: warm
+    assert!(centre[2] > centre[0], "inside should be cool: {centre:?}");
+    assert!(outside[0] > outside[2], "outside should be warm: {outside:?}");
+    let white = frame.color.iter().filter(|c| c[0] > 0.95 && c[1] > 0.95 && c[2] > 0.95).count();
+    assert!(white > 20, "no zero contour ({white} white pixels)");
+}
+
+fn by_depth(f: &Frame, nearest: bool) -> usize {
+    let hits = (0..f.pixels.len()).filter(|i| f.pixels[*i].depth.is_finite());
+    let key = |i: &usize| (f.pixels[*i].depth * 1e4) as i64;
+    if nearest { hits.min_by_key(key) } else { hits.max_by_key(key) }.expect("hits")
+}
+
+#[test]
+fn analytic_and_sphere_tracing_agree_on_spheres() {
+    let Some(ctx) = validated() else { return };
+    let scene = CompiledScene::bundled("spheres").expect("bundled");
+    assert!(scene.analytic);
+    let (w, h) = (320, 180);
+    // Rays grazing the floor far out need hundreds of sphere-tracing steps (the
+    // step shrinks with the angle to the floor); at the default cap of 128 those
+    // beyond ~80 units are capped and count as misses. Give them room.
+    let base = RenderSettings { max_steps: 2000, ..RenderSettings::new(w, h) };
+    let sphere = ctx.renderer().render(&scene, &base).expect("sphere");
+    let settings = RenderSettings { tracer: Tracer::Analytic, ..base };
+    let analytic = ctx.renderer().render(&scene, &settings).expect("analytic");
+    let hit = |f: &Frame, x: u32, y: u32| f.depth(x, y).is_finite();
+    let mut rel = Vec::new();
+    let mut mismatched = 0;
+    for y in 0..h {
+        for x in 0..w {
+            match (hit(&sphere, x, y), hit(&analytic, x, y)) {
+                (true, true) => {
+                    let (s, a) = (f64::from(sphere.depth(x, y)), f64::from(analytic.depth(x, y)));
+                    rel.push((s - a).abs() / a);
+                }
+                (false, false) => {}
+                _ => {
+                    mismatched += 1;
+                    // Within one pixel of the analytic silhouette.
+                    let near_edge = [(0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (-1, -1), (1, -1), (-1, 1)]
+                        .iter()
+                        .any(|(dx, dy)| {
+                            let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                            nx >= 0
+                                && ny >= 0
+                                && (nx as u32) < w
+                                && (ny as u32) < h
+                                && hit(&analytic, nx as u32, ny as u32) != hit(&analytic, x, y)
+                        });
+                    assert!(
+                        near_edge,
+                        "pixel ({x},{y}) differs away from any silhouette: sphere tracing {} ({} steps), analytic {}",
+                        sphere.depth(x, y),
+                        sphere.steps(x, y),
+                        analytic.depth(x, y)
+                    );
+                }
+            }
+        }
+    }
+    rel.sort_by(f64::total_cmp);
+    let p99 = rel[rel.len() * 99 / 100];
+    let fraction = f64::from(mismatched) / f64::from(w * h);
+    println!(
+        "spheres: p99 relative depth error {p99:.2e}, hit mismatches {mismatched} ({:.4}%)",
+        fraction * 100.0
+    );
+    assert!(p99 <= 1e-3, "p99 relative depth error {p99}");
+    assert!(fraction <= 0.0005, "{mismatched} mismatched pixels");
+    // Other scenes are refused, clearly.
+    let err = ctx
+        .renderer()
+        .render(&CompiledScene::bundled("lecture").expect("b"), &settings)
+        .expect_err("refused");
+    assert!(err.to_string().contains("spheres and planes"), "{err}");
+}
+
+#[test]
+fn fixed_steps_miss_a_slab_thinner_than_the_step_and_hit_a_thicker_one() {
+    let Some(ctx) = validated() else { return };
+    let step = 0.2_f32;
+    // Rays head down −z through a slab at z ∈ [−3.03 − w, −3.03]: samples fall at
+    // multiples of 0.2 from the eye at z = 0 (z = −3.0, −3.2, …).
+    for (w, expect_hit) in [(0.1_f32, false), (0.3, true)] {
+        let slab = cube(vec3(5.0, 5.0, w / 2.0)).translate(vec3(0.0, 0.0, -3.03 - w / 2.0));
+        let scene =
+            CompiledScene::from_scene(Scene::new(slab), "slab", "slab", Some(&cache_dir())).expect("compile");
+        let camera =
+            Camera { origin: DVec3::ZERO, look_at: DVec3::NEG_Z, up: DVec3::Y, lens: Lens::PlaneDist(100.0) };
+        let fixed = RenderSettings {
+            tracer: Tracer::Fixed,
+            fixed_step: step,
+            camera: Some(camera),
+            ..RenderSettings::new(9, 9)
+        };
+        let f = ctx.renderer().render(&scene, &fixed).expect("fixed");
+        assert_eq!(
+            f.depth(4, 4).is_finite(),
+            expect_hit,
+            "slab {w} with step {step}: depth {}",
+            f.depth(4, 4)
+        );
+        // Sphere tracing finds both.
+        let s = ctx
+            .renderer()
+            .render(&scene, &RenderSettings { camera: Some(camera), ..RenderSettings::new(9, 9) })
+            .expect("s");
+        assert!((s.depth(4, 4) - 3.03).abs() < 2e-3, "sphere tracing: {}", s.depth(4, 4));
+        if expect_hit {
+            assert!((f.depth(4, 4) - 3.03).abs() < 1e-3, "bisection refines the hit: {}", f.depth(4, 4));
+        }
+    }
+}
+
+#[test]
+fn ambient_occlusion_darkens_only_near_other_surfaces() {
+    let Some(ctx) = validated() else { return };
+    let scene = sphere_on_ground().expect("scene");
+    let base = RenderSettings { shadows: Shadows::None, ..RenderSettings::new(96, 54) };
+    let off = ctx.renderer().render(&scene, &base).expect("off");
+    let on = ctx.renderer().render(&scene, &RenderSettings { ao: true, ..base }).expect("on");
+    let mut darker = 0;
+    for (a, b) in off.color.iter().zip(&on.color) {
+        assert!(b[0] <= a[0] + 1e-6, "AO brightened a pixel");
+        if b[0] < a[0] - 1e-3 {
+            darker += 1;
+        }
+    }
+    assert!(darker > 20, "AO darkened only {darker} pixels");
+    // The sky and the far floor are untouched.
+    assert_eq!(off.color(0, 0), on.color(0, 0));
+    assert_eq!(off.color(2, 52), on.color(2, 52));
+}
+
+#[test]
+fn samples_average_within_the_pixel() {
+    let Some(ctx) = validated() else { return };
+    let scene = sphere_on_ground().expect("scene");
+    let one = ctx.renderer().render(&scene, &RenderSettings::new(64, 36)).expect("1");
+    for n in [4, 9] {
+        let many = ctx
+            .renderer()
+            .render(&scene, &RenderSettings { samples: n, ..RenderSettings::new(64, 36) })
+            .expect("n");
+        // Flat sky stays the same; the silhouette gets intermediate values.
+        let (a, b) = (one.color(32, 0), many.color(32, 0));
+        assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-6), "sky {a:?} vs {b:?}");
+        let changed = one.color.iter().zip(&many.color).filter(|(a, b)| a != b).count();
+        assert!(changed > 30, "{n} samples changed only {changed} pixels");
+        assert!(many.step_stats().total > one.step_stats().total * u64::from(n) / 2, "steps are summed");
+    }
+}
+
+#[test]
+fn directional_lights_and_fog_shade_the_scene() {
+    let Some(ctx) = validated() else { return };
+    let shape = sphere(1.0).translate(Vec3::Y).union(ground());
+    let mut scene = Scene::new(shape).with_directional_light([0.0, 1.0, 0.0], 1.0, 16.0);
+    scene.lights.remove(0);
+    let compiled =
+        CompiledScene::from_scene(scene.clone(), "sun", "sun", Some(&cache_dir())).expect("compile");
+    let settings = RenderSettings::new(64, 36);
+    let lit = ctx.renderer().render(&compiled, &settings).expect("render");
+    // The sun straight overhead: the floor under the sphere is in shadow, the
+    // floor beside it is not.
+    let basis = compiled.camera().basis().expect("camera");
+    let mut under = Vec::new();
+    let mut beside = Vec::new();
+    for y in 0..36 {
+        for x in 0..64 {
+            let d = f64::from(lit.depth(x, y));
+            if !d.is_finite() {
+                continue;
+            }
+            let p = basis.origin + basis.ray_dir(64, 36, x, y) * d;
+            if p.y.abs() < 1e-2 {
+                let r = p.x.hypot(p.z);
+                if r < 0.6 {
+                    under.push(lit.color(x, y)[0]);
+                } else if r > 1.6 {
+                    beside.push(lit.color(x, y)[0]);
+                }
+            }
+        }
+    }
+    assert!(!under.is_empty() && !beside.is_empty());
+    let max_under = under.iter().copied().fold(0.0, f32::max);
+    let min_beside = beside.iter().copied().fold(1.0, f32::min);
+    assert!(max_under < min_beside, "shadow under the sphere {max_under} vs lit floor {min_beside}");
+    let fogged = ctx
+        .renderer()
+        .render(&compiled, &RenderSettings { fog: Some(([1.0, 0.0, 0.0], 0.5)), ..settings })
+        .expect("fog");
+    let far = by_depth(&lit, false);
+    assert!(
+        fogged.color[far][0] > lit.color[far][0] && fogged.color[far][2] < lit.color[far][2],
+        "fog tints the far floor"
+    );
+}
