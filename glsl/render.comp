@@ -21,5 +21,6 @@ void main() {
     }
     PixelResult r = render_pixel(pixel);
     imageStore(out_color, ivec2(pixel), vec4(r.color, 1.0));
-    pixels[pixel.y * size.x + pixel.x] = Pixel(r.depth, r.steps, r.normal.x, r.normal.y, r.normal.z, r.material);
+    pixels[pixel.y * size.x + pixel.x] = Pixel(r.depth, r.steps, r.normal.x, r.normal.y, r.normal.z, r.material,
+                                               evals_primary, evals_normal, evals_shadow, evals_ao, evals_material);
 }

@@ -151,6 +151,8 @@ pub struct Stats {
     pub timings_ms: TimingsMs,
     /// Primary-ray steps.
     pub steps: StepStats,
+    /// map() evaluations by purpose.
+    pub map_evals: crate::render::MapEvals,
     /// Primary rays that stopped at the step cap.
     pub capped: u64,
     /// The step cap.

@@ -37,7 +37,10 @@ fn a_builder_scene_with_every_item_round_trips() {
             MatrixOp::Translate([3.0.into(), 3.0.into(), 3.0.into()]),
         ]))
         .union(sphere(0.5).transform(glam::Mat4::from_translation(vec3(1.0, 2.0, 3.0))));
-    let scene = Scene::new(shape).with_material("red", [0.9, 0.1, 0.1], 0.5);
+    let scene = Scene::new(shape)
+        .with_material("red", [0.9, 0.1, 0.1], 0.5)
+        .with_directional_light([0.3, 1.0, -0.2], 0.7, 24.0)
+        .with_fog([0.6, 0.7, 0.8], 0.03);
     let text = to_text(&scene);
     let parsed = parse(&text, "built").unwrap_or_else(|e| panic!("{e}\n{text}"));
     assert_eq!(parsed, scene, "{text}");
@@ -86,6 +89,9 @@ const BAD: &[(&str, &str, &str)] = &[
     ("sphere radius=1 @", "1:17", "unexpected character '@'"),
     ("light position=(1, 2, 3) intensity=0\nsphere radius=1", "1:36", "intensity must be > 0"),
     ("matrix { scale by=(1, 0, 1)\n sphere radius=1 }", "1:19", "must not be zero"),
+    ("light color=(1, 1, 1)\nsphere radius=1", "1:1", "either position= (a point light) or direction="),
+    ("light direction=(0, 0, 0)\nsphere radius=1", "1:17", "direction must not be zero"),
+    ("fog density=-1\nsphere radius=1", "1:13", "fog density must be > 0"),
 ];
 
 #[test]

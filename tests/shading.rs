@@ -427,3 +427,50 @@ fn directional_lights_and_fog_shade_the_scene() {
         "fog tints the far floor"
     );
 }
+
+#[test]
+fn map_evaluations_are_counted_by_purpose() {
+    let Some(ctx) = validated() else { return };
+    let scene = sphere_on_ground().expect("scene");
+    let base = RenderSettings::new(64, 36);
+    let pixels = 64 * 36_u64;
+    for (normals, per_hit) in [(Normals::Forward, 4), (Normals::Central, 6), (Normals::Tetrahedron, 4)] {
+        let f = ctx.renderer().render(&scene, &RenderSettings { normals, ..base.clone() }).expect("render");
+        let hits = f.pixels.iter().filter(|p| p.depth.is_finite()).count() as u64;
+        let e = f.map_evals();
+        assert_eq!(e.primary, f.step_stats().total + pixels, "one evaluation per step, plus the first");
+        assert_eq!(e.normal, per_hit * hits, "{normals:?}");
+        assert_eq!(e.material, hits);
+        assert_eq!(e.ao, 0);
+        assert!(e.shadow > 0);
+        assert_eq!(e.total, e.primary + e.normal + e.shadow + e.ao + e.material);
+        let again =
+            ctx.renderer().render(&scene, &RenderSettings { normals, ..base.clone() }).expect("again");
+        assert_eq!(again.map_evals(), e, "counts are deterministic");
+    }
+    let ao = ctx.renderer().render(&scene, &RenderSettings { ao: true, ..base.clone() }).expect("ao");
+    let hits = ao.pixels.iter().filter(|p| p.depth.is_finite()).count() as u64;
+    assert_eq!(ao.map_evals().ao, 5 * hits);
+    let none =
+        ctx.renderer().render(&scene, &RenderSettings { shadows: Shadows::None, ..base }).expect("none");
+    assert_eq!(none.map_evals().shadow, 0);
+}
+
+#[test]
+fn no_shadow_ray_is_marched_for_a_light_behind_the_surface() {
+    let Some(ctx) = validated() else { return };
+    // A floor lit only from below: N·L < 0 everywhere, so no shadow evaluation.
+    let mut below = Scene::new(ground()).with_light([0.0, -5.0, 0.0], 16.0);
+    below.camera.eye = [0.0, 2.0, 6.0];
+    let compiled =
+        CompiledScene::from_scene(below.clone(), "below", "below", Some(&cache_dir())).expect("compile");
+    let f = ctx.renderer().render(&compiled, &RenderSettings::new(48, 27)).expect("render");
+    assert!(f.pixels.iter().any(|p| p.depth.is_finite()), "the floor is in view");
+    assert_eq!(f.map_evals().shadow, 0, "shadow rays were marched towards a light behind the floor");
+    // The same floor lit from above marches them.
+    let mut above = below;
+    above.lights[0].position = [0.0, 5.0, 0.0];
+    let compiled = CompiledScene::from_scene(above, "above", "above", Some(&cache_dir())).expect("compile");
+    let f = ctx.renderer().render(&compiled, &RenderSettings::new(48, 27)).expect("render");
+    assert!(f.map_evals().shadow > 0);
+}

@@ -1,8 +1,9 @@
 #ifndef MARCHER_MARCH_GLSL
 #define MARCHER_MARCH_GLSL
+#include "counters.glsl"
 // ---------------------------------------------------------------------------
 // Tracers along a ray: sphere tracing and fixed-step marching. Needs
-// uniforms.glsl and the scene's map().
+// uniforms.glsl and the scene's map() (through counters.glsl).
 // ---------------------------------------------------------------------------
 
 struct MarchResult {
@@ -17,10 +18,10 @@ struct MarchResult {
 MarchResult march(vec3 ro, vec3 rd) {
     float t = 0.0;
     uint steps = 0u;
-    float d = map(ro);
+    float d = map_primary(ro);
     while (abs(d) > eps && steps < max_steps && t <= max_dist) {
         t += d;
-        d = map(ro + rd * t);
+        d = map_primary(ro + rd * t);
         steps++;
     }
     return MarchResult(t, steps, abs(d) <= eps && t <= max_dist);
@@ -31,19 +32,19 @@ MarchResult march(vec3 ro, vec3 rd) {
 // distance bound, and steps over anything thinner than a step. The step cap is
 // max_dist / fixed_step: max_steps does not apply.
 MarchResult march_fixed(vec3 ro, vec3 rd) {
-    if (map(ro) <= 0.0) {
+    if (map_primary(ro) <= 0.0) {
         return MarchResult(0.0, 0u, true);
     }
     uint cap = uint(max_dist / fixed_step) + 1u;
     float t = 0.0;
     for (uint steps = 1u; steps <= cap; steps++) {
         float next = t + fixed_step;
-        if (map(ro + rd * next) <= 0.0) {
+        if (map_primary(ro + rd * next) <= 0.0) {
             float lo = t;
             float hi = next;
             for (int i = 0; i < 24; i++) {
                 float mid = 0.5 * (lo + hi);
-                if (map(ro + rd * mid) <= 0.0) {
+                if (map_primary(ro + rd * mid) <= 0.0) {
                     hi = mid;
                 } else {
                     lo = mid;

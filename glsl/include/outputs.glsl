@@ -10,6 +10,11 @@ struct Pixel {
     float normal_y;
     float normal_z;
     uint material;   // material index at the hit
+    uint evals_primary;   // map() evaluations by purpose (counters.glsl)
+    uint evals_normal;
+    uint evals_shadow;
+    uint evals_ao;
+    uint evals_material;
 };
 
 layout(std430, set = 0, binding = 2) writeonly buffer PixelData {

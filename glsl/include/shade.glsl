@@ -33,18 +33,18 @@ vec3 surface_normal(vec3 p, float t, vec3 rd) {
     float h = normal_step(p, t);
     vec3 g;
     if (NORMALS == NORMALS_FORWARD) {
-        float d = map(p);
-        g = vec3(map(vec3(p.x + h, p.y, p.z)) - d,
-                 map(vec3(p.x, p.y + h, p.z)) - d,
-                 map(vec3(p.x, p.y, p.z + h)) - d);
+        float d = map_normal(p);
+        g = vec3(map_normal(vec3(p.x + h, p.y, p.z)) - d,
+                 map_normal(vec3(p.x, p.y + h, p.z)) - d,
+                 map_normal(vec3(p.x, p.y, p.z + h)) - d);
     } else if (NORMALS == NORMALS_CENTRAL) {
-        g = vec3(map(vec3(p.x + h, p.y, p.z)) - map(vec3(p.x - h, p.y, p.z)),
-                 map(vec3(p.x, p.y + h, p.z)) - map(vec3(p.x, p.y - h, p.z)),
-                 map(vec3(p.x, p.y, p.z + h)) - map(vec3(p.x, p.y, p.z - h)));
+        g = vec3(map_normal(vec3(p.x + h, p.y, p.z)) - map_normal(vec3(p.x - h, p.y, p.z)),
+                 map_normal(vec3(p.x, p.y + h, p.z)) - map_normal(vec3(p.x, p.y - h, p.z)),
+                 map_normal(vec3(p.x, p.y, p.z + h)) - map_normal(vec3(p.x, p.y, p.z - h)));
     } else {
         const vec2 k = vec2(1.0, -1.0);
-        g = k.xyy * map(p + k.xyy * h) + k.yyx * map(p + k.yyx * h)
-          + k.yxy * map(p + k.yxy * h) + k.xxx * map(p + k.xxx * h);
+        g = k.xyy * map_normal(p + k.xyy * h) + k.yyx * map_normal(p + k.yyx * h)
+          + k.yxy * map_normal(p + k.yxy * h) + k.xxx * map_normal(p + k.xxx * h);
     }
     return safe_normal(g, rd);
 }
@@ -62,7 +62,7 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
     float prev = 1e20;
     uint steps = 0u;
     for (float t = shadow_start; t < dist && steps < shadow_steps && kd > 0.001;) {
-        float d = abs(map(pt + t * dir));
+        float d = abs(map_shadow(pt + t * dir));
         if (d < eps) {
             return 0.0;
         }
@@ -89,7 +89,7 @@ float ambient_occlusion(vec3 p, vec3 n) {
     float weight = 1.0;
     for (int i = 1; i <= 5; i++) {
         float h = 0.04 * float(i * i);
-        occlusion += weight * max(h - map(p + n * h), 0.0) / h;
+        occlusion += weight * max(h - map_ao(p + n * h), 0.0) / h;
         weight *= 0.6;
     }
     return clamp(1.0 - 0.45 * occlusion, 0.0, 1.0);
@@ -155,7 +155,7 @@ vec3 distance_view(vec3 ro, vec3 rd) {
     if (t < 0.0 || t > max_dist) {
         return vec3(0.0);
     }
-    float d = map(ro + rd * t);
+    float d = map_primary(ro + rd * t);
     vec3 base = d >= 0.0 ? vec3(0.9, 0.6, 0.3) : vec3(0.4, 0.7, 0.9);
     float bands = 0.8 + 0.2 * cos(6.2831853 * d / slice_spacing);
     float fade = 1.0 - exp(-4.0 * abs(d));
@@ -206,7 +206,7 @@ PixelResult render_ray(vec2 tc) {
         n = surface_normal(p, m.t, rd);
     }
     Material mat = scene_material(p);
-    uint id = uint(material_id(p));
+    uint id = uint(material_counted(p));
     vec3 color;
     if (VIEW == VIEW_STEPS) {
         color = heat(float(m.steps) / float(max_steps));

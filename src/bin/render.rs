@@ -308,6 +308,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
                 total: start.elapsed().as_secs_f64() * 1e3,
             },
             steps: frame.step_stats(),
+            map_evals: frame.map_evals(),
             capped: frame.capped(),
             max_steps: frame.max_steps,
         };

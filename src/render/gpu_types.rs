@@ -81,6 +81,16 @@ pub struct Pixel {
     pub normal_z: f32,
     /// Material index at the hit.
     pub material: u32,
+    /// map() evaluations tracing the camera rays.
+    pub evals_primary: u32,
+    /// map() evaluations for normals.
+    pub evals_normal: u32,
+    /// map() evaluations on shadow rays.
+    pub evals_shadow: u32,
+    /// map() evaluations for ambient occlusion.
+    pub evals_ao: u32,
+    /// Material lookups (one tree walk each) at hits.
+    pub evals_material: u32,
 }
 
 /// Names and byte offsets of [`FrameUniforms`]' fields, for the layout test.
@@ -125,5 +135,17 @@ pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
     macro_rules! offsets {
         ($($f:ident),*) => { vec![$((stringify!($f), std::mem::offset_of!(Pixel, $f))),*] };
     }
-    offsets!(depth, steps, normal_x, normal_y, normal_z, material)
+    offsets!(
+        depth,
+        steps,
+        normal_x,
+        normal_y,
+        normal_z,
+        material,
+        evals_primary,
+        evals_normal,
+        evals_shadow,
+        evals_ao,
+        evals_material
+    )
 }

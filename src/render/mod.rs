@@ -13,7 +13,7 @@ pub use camera::{Camera, CameraBasis, Lens};
 pub use gpu_types::{FrameUniforms, Pixel};
 pub use options::{Normals, Shadows, Tracer, View};
 pub use renderer::{
-    check_size, frame_uniforms, srgb8, Frame, RenderSettings, Renderer, RendererDesc, StepStats, Timings,
-    BYTES_PER_PIXEL, FRAME_MEMORY_CAP, WORKGROUP,
+    check_size, frame_uniforms, srgb8, Frame, MapEvals, RenderSettings, Renderer, RendererDesc, StepStats,
+    Timings, BYTES_PER_PIXEL, FRAME_MEMORY_CAP, WORKGROUP,
 };
 pub use scenes::{bundled_scenes, load_scene, BundledInfo, CompiledScene, ShaderCache, DEFAULT_SCENE};

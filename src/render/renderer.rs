@@ -219,6 +219,24 @@ pub struct Frame {
     pub timings: Timings,
 }
 
+/// map() evaluations of a frame, by purpose. Deterministic for a scene,
+/// settings and device.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct MapEvals {
+    /// Tracing the camera rays.
+    pub primary: u64,
+    /// Estimating normals.
+    pub normal: u64,
+    /// Shadow rays.
+    pub shadow: u64,
+    /// Ambient occlusion.
+    pub ao: u64,
+    /// Material lookups at hits (one tree walk each).
+    pub material: u64,
+    /// All of the above.
+    pub total: u64,
+}
+
 /// Step statistics of a frame's primary rays.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct StepStats {
@@ -261,6 +279,21 @@ impl Frame {
         #[allow(clippy::cast_precision_loss)]
         let mean = total as f64 / self.pixels.len().max(1) as f64;
         StepStats { total, mean, max }
+    }
+
+    /// map() evaluations, by purpose, summed over the frame.
+    #[must_use]
+    pub fn map_evals(&self) -> MapEvals {
+        let mut e = MapEvals::default();
+        for p in &self.pixels {
+            e.primary += u64::from(p.evals_primary);
+            e.normal += u64::from(p.evals_normal);
+            e.shadow += u64::from(p.evals_shadow);
+            e.ao += u64::from(p.evals_ao);
+            e.material += u64::from(p.evals_material);
+        }
+        e.total = e.primary + e.normal + e.shadow + e.ao + e.material;
+        e
     }
 
     /// Rays that stopped at the step cap.
