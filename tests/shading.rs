@@ -199,7 +199,9 @@ fn every_view_renders_what_it_says() {
     let (few, many) = (by_steps[0], by_steps[by_steps.len() - 1]);
     assert!(steps.pixels[many].steps > steps.pixels[few].steps);
     assert!(lum(&steps, many) > lum(&steps, few), "more steps must be brighter");
-    assert_eq!(steps.pixels, shaded.pixels, "views do not change the trace");
+    // Views change the colour, not the trace (a debug view skips the shading's evaluations).
+    let trace = |f: &Frame| f.pixels.iter().map(|p| (p.depth.to_bits(), p.steps, p.evals_primary)).collect::<Vec<_>>();
+    assert!(trace(&steps) == trace(&shaded), "views do not change the trace");
 
     let depth =
         ctx.renderer().render(&scene, &RenderSettings { view: View::Depth, ..base.clone() }).expect("depth");
