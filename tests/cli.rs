@@ -212,7 +212,7 @@ fn camera_options_change_the_picture() {
     assert_clean_success(&render(&dir, &["--size", "48x27", "-o", "b.png", "--eye", "6,2,6", "--fov", "60"]));
     let a = image::open(dir.join("a.png")).expect("a").to_rgba8();
     let b = image::open(dir.join("b.png")).expect("b").to_rgba8();
-    assert_ne!(a.as_raw(), b.as_raw());
+    assert!(a.as_raw() != b.as_raw(), "the pictures are the same");
 }
 
 #[test]
@@ -274,7 +274,7 @@ fn time_changes_the_transform_scene() {
     assert_clean_success(&render(&dir, &["transform", "--size", "48x27", "-o", "t1.png", "--time", "1"]));
     let a = image::open(dir.join("t0.png")).expect("t0").to_rgba8();
     let b = image::open(dir.join("t1.png")).expect("t1").to_rgba8();
-    assert_ne!(a.as_raw(), b.as_raw(), "--time did not move the transform");
+    assert!(a.as_raw() != b.as_raw(), "--time did not move the transform");
 }
 
 #[test]
@@ -307,7 +307,7 @@ fn every_view_tracer_and_shading_switch_runs_from_the_command_line() {
         outputs.push(image::open(dir.join(&name)).expect("decodes").to_rgba8().into_raw());
     }
     for i in 1..outputs.len() {
-        assert_ne!(outputs[0], outputs[i], "switch set {i} rendered the same picture as the default");
+        assert!(outputs[0] != outputs[i], "switch set {i} rendered the same picture as the default");
     }
     let o = render(&dir, &["lecture", "--tracer", "analytic", "--size", "8x8", "-o", "a.png"]);
     assert_refused(&o, 2, "spheres and planes");
@@ -329,8 +329,8 @@ fn frames_render_an_animation_to_numbered_files() {
     let frames: Vec<Vec<u8>> = (0..3)
         .map(|i| image::open(dir.join(format!("f_{i:02}.png"))).expect("frame").to_rgba8().into_raw())
         .collect();
-    assert_ne!(frames[0], frames[1]);
-    assert_ne!(frames[1], frames[2]);
+    assert!(frames[0] != frames[1], "frames 0 and 1 are the same");
+    assert!(frames[1] != frames[2], "frames 1 and 2 are the same");
     let o = render(&dir, &["transform", "--size", "8x8", "--frames", "2", "-o", "plain.png"]);
     assert_refused(&o, 2, "frame-number pattern");
     assert!(!dir.join("plain.png").exists());

@@ -142,7 +142,8 @@ fn generated_twin_renders_bit_identical_to_the_hand_written_scene() {
     let b = ctx.renderer().render(&twin, &settings).expect("render twin");
     let same_color = a.color.iter().zip(&b.color).filter(|(x, y)| x == y).count();
     assert_eq!(same_color, a.color.len(), "colour differs at {} pixels", a.color.len() - same_color);
-    assert_eq!(a.pixels, b.pixels, "depth or steps differ");
+    let differ = a.pixels.iter().zip(&b.pixels).filter(|(x, y)| x != y).count();
+    assert_eq!(differ, 0, "depth, steps or counts differ at {differ} pixels");
 }
 
 #[test]
@@ -164,7 +165,7 @@ fn a_scene_file_compiles_once_and_then_hits_the_cache() {
     let settings = RenderSettings::new(32, 18);
     let a = ctx.renderer().render(&first, &settings).expect("render");
     let b = ctx.renderer().render(&second, &settings).expect("render");
-    assert_eq!(a.pixels, b.pixels);
+    assert!(a.pixels == b.pixels, "a cached shader renders differently");
     // Corrupt every cache entry: the next load recompiles, and renders the same.
     for e in std::fs::read_dir(&cache).expect("cache dir").filter_map(Result::ok) {
         let mut bytes = std::fs::read(e.path()).expect("read");
@@ -174,7 +175,7 @@ fn a_scene_file_compiles_once_and_then_hits_the_cache() {
     }
     let third = CompiledScene::from_file(&file, Some(&cache)).expect("recompile");
     assert_eq!(third.cache, ShaderCache::Miss);
-    assert_eq!(ctx.renderer().render(&third, &settings).expect("render").pixels, a.pixels);
+    assert!(ctx.renderer().render(&third, &settings).expect("render").pixels == a.pixels, "recompiled differs");
     // A changed number changes the code: a miss, not a stale hit.
     std::fs::write(&file, "camera eye=(0, 1, 5)\ntorus major=0.9 minor=0.3\n").expect("write");
     assert_eq!(CompiledScene::from_file(&file, Some(&cache)).expect("compile").cache, ShaderCache::Miss);
@@ -189,7 +190,7 @@ fn time_moves_the_transform_scene_without_recompiling() {
         ctx.renderer().render(&scene, &s).expect("render")
     };
     let (a, b) = (at(0.0), at(1.0));
-    assert_ne!(a.pixels, b.pixels, "time 0 and 1 render the same");
+    assert!(a.pixels != b.pixels, "time 0 and 1 render the same");
     assert_eq!(b.timings.pipeline, 0.0, "the second frame reused the pipeline");
 }
 
