@@ -8,13 +8,16 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::render::{Frame, StepStats};
+use crate::render::{Frame, StepStats, View};
 
 /// Output formats, chosen by the file extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
-    /// 8-bit sRGB PNG.
+    /// 8-bit PNG: the shaded view sRGB-encoded, the others as display values.
     Png,
+    /// OpenEXR, uncompressed 32-bit float: shaded linear RGBA, depth as `Z`
+    /// (+inf for misses), normals as RGB = xyz, steps as `Y`.
+    Exr,
 }
 
 impl Format {
@@ -25,11 +28,28 @@ impl Format {
     pub fn from_path(path: &Path) -> Result<Self> {
         match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
             Some("png") => Ok(Self::Png),
+            Some("exr") => Ok(Self::Exr),
             _ => Err(Error::BadSetting(format!(
-                "cannot tell the output format of {}: use a .png file name",
+                "cannot tell the output format of {}: use a .png or .exr file name",
                 path.display()
             ))),
         }
+    }
+}
+
+impl Format {
+    /// Refuses a view that makes no sense in this format.
+    ///
+    /// # Errors
+    /// [`Error::BadSetting`] naming the pair.
+    pub fn check_view(self, view: View) -> Result<()> {
+        if self == Self::Exr && view == View::Distance {
+            return Err(Error::BadSetting(
+                "the distance view is a picture (colours and contour lines), not data: write it as .png"
+                    .into(),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -78,12 +98,82 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     written.map_err(io)
 }
 
+/// The float channels an EXR of `frame` holds, sorted by name as EXR requires.
+fn exr_channels(frame: &Frame) -> Result<Vec<(&'static str, Vec<f32>)>> {
+    let c = |k: usize| frame.color.iter().map(|p| p[k]).collect::<Vec<f32>>();
+    #[allow(clippy::cast_precision_loss)]
+    Ok(match frame.view {
+        View::Shaded => vec![("A", c(3)), ("B", c(2)), ("G", c(1)), ("R", c(0))],
+        View::Depth => vec![("Z", frame.pixels.iter().map(|p| p.depth).collect())],
+        View::Normals => vec![
+            ("B", frame.pixels.iter().map(|p| p.normal_z).collect()),
+            ("G", frame.pixels.iter().map(|p| p.normal_y).collect()),
+            ("R", frame.pixels.iter().map(|p| p.normal_x).collect()),
+        ],
+        View::Steps => vec![("Y", frame.pixels.iter().map(|p| p.steps as f32).collect())],
+        View::Distance => return Err(Error::BadSetting("the distance view cannot be written as EXR".into())),
+    })
+}
+
+/// An uncompressed single-part scanline OpenEXR file of 32-bit float channels.
+fn encode_exr(width: u32, height: u32, channels: &[(&str, Vec<f32>)]) -> Vec<u8> {
+    fn attr(out: &mut Vec<u8>, name: &str, kind: &str, value: &[u8]) {
+        for s in [name, kind] {
+            out.extend_from_slice(s.as_bytes());
+            out.push(0);
+        }
+        out.extend_from_slice(&u32::try_from(value.len()).unwrap_or(0).to_le_bytes());
+        out.extend_from_slice(value);
+    }
+    let i32s = |v: &[i32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    let (w, h) = (i32::try_from(width).unwrap_or(0), i32::try_from(height).unwrap_or(0));
+    let mut out = vec![0x76, 0x2f, 0x31, 0x01, 2, 0, 0, 0];
+    let mut chlist = Vec::new();
+    for (name, _) in channels {
+        chlist.extend_from_slice(name.as_bytes());
+        chlist.push(0);
+        chlist.extend_from_slice(&i32s(&[2, 0, 1, 1])); // FLOAT, pLinear + reserved, x/y sampling
+    }
+    chlist.push(0);
+    attr(&mut out, "channels", "chlist", &chlist);
+    attr(&mut out, "compression", "compression", &[0]);
+    attr(&mut out, "dataWindow", "box2i", &i32s(&[0, 0, w - 1, h - 1]));
+    attr(&mut out, "displayWindow", "box2i", &i32s(&[0, 0, w - 1, h - 1]));
+    attr(&mut out, "lineOrder", "lineOrder", &[0]);
+    attr(&mut out, "pixelAspectRatio", "float", &1.0_f32.to_le_bytes());
+    attr(&mut out, "screenWindowCenter", "v2f", &[0; 8]);
+    attr(&mut out, "screenWindowWidth", "float", &1.0_f32.to_le_bytes());
+    out.push(0);
+    let width = width as usize;
+    let line_bytes = 8 + width * 4 * channels.len();
+    let table_start = out.len();
+    let first_line = table_start + 8 * height as usize;
+    for y in 0..height as usize {
+        out.extend_from_slice(&((first_line + y * line_bytes) as u64).to_le_bytes());
+    }
+    for y in 0..height {
+        out.extend_from_slice(&y.to_le_bytes());
+        out.extend_from_slice(&u32::try_from(width * 4 * channels.len()).unwrap_or(0).to_le_bytes());
+        let row = y as usize * width;
+        for (_, data) in channels {
+            for v in &data[row..row + width] {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+    }
+    out
+}
+
 /// Encodes `frame` in `format`.
 ///
 /// # Errors
-/// [`Error::Encode`].
+/// [`Error::Encode`], or [`Error::BadSetting`] for a view the format cannot hold.
 pub fn encode(frame: &Frame, format: Format, path: &Path) -> Result<Vec<u8>> {
     match format {
+        Format::Exr => {
+            format.check_view(frame.view)?;
+            Ok(encode_exr(frame.width, frame.height, &exr_channels(frame)?))
+        }
         Format::Png => {
             let mut out = Vec::new();
             let encoder = image::codecs::png::PngEncoder::new(&mut out);
@@ -142,7 +232,7 @@ pub struct Stats {
     /// "compute".
     pub pipeline: &'static str,
     /// What the picture shows.
-    pub view: crate::render::View,
+    pub view: View,
     /// How rays found the surface.
     pub tracer: crate::render::Tracer,
     /// "bundled" (compiled at build time), "hit" or "miss" (run-time cache).

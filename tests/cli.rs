@@ -335,3 +335,17 @@ fn frames_render_an_animation_to_numbered_files() {
     assert_refused(&o, 2, "frame-number pattern");
     assert!(!dir.join("plain.png").exists());
 }
+
+#[test]
+fn exr_output_and_a_refused_view_format_pair() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    assert_clean_success(&render(&dir, &["--size", "16x9", "--view", "depth", "-o", "d.exr"]));
+    let bytes = std::fs::read(dir.join("d.exr")).expect("d.exr");
+    assert_eq!(&bytes[..4], &[0x76, 0x2f, 0x31, 0x01], "EXR magic");
+    let o = render(&dir, &["--size", "16x9", "--view", "distance", "-o", "x.exr"]);
+    assert_refused(&o, 2, "write it as .png");
+    assert!(!dir.join("x.exr").exists());
+}

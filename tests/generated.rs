@@ -175,7 +175,10 @@ fn a_scene_file_compiles_once_and_then_hits_the_cache() {
     }
     let third = CompiledScene::from_file(&file, Some(&cache)).expect("recompile");
     assert_eq!(third.cache, ShaderCache::Miss);
-    assert!(ctx.renderer().render(&third, &settings).expect("render").pixels == a.pixels, "recompiled differs");
+    assert!(
+        ctx.renderer().render(&third, &settings).expect("render").pixels == a.pixels,
+        "recompiled differs"
+    );
     // A changed number changes the code: a miss, not a stale hit.
     std::fs::write(&file, "camera eye=(0, 1, 5)\ntorus major=0.9 minor=0.3\n").expect("write");
     assert_eq!(CompiledScene::from_file(&file, Some(&cache)).expect("compile").cache, ShaderCache::Miss);

@@ -200,7 +200,9 @@ fn every_view_renders_what_it_says() {
     assert!(steps.pixels[many].steps > steps.pixels[few].steps);
     assert!(lum(&steps, many) > lum(&steps, few), "more steps must be brighter");
     // Views change the colour, not the trace (a debug view skips the shading's evaluations).
-    let trace = |f: &Frame| f.pixels.iter().map(|p| (p.depth.to_bits(), p.steps, p.evals_primary)).collect::<Vec<_>>();
+    let trace = |f: &Frame| {
+        f.pixels.iter().map(|p| (p.depth.to_bits(), p.steps, p.evals_primary)).collect::<Vec<_>>()
+    };
     assert!(trace(&steps) == trace(&shaded), "views do not change the trace");
 
     let depth =

@@ -24,7 +24,7 @@ struct Cli {
     /// A bundled scene (see --list-scenes) or a scene file.
     #[arg(default_value = DEFAULT_SCENE)]
     scene: String,
-    /// Output image; the extension picks the format (.png).
+    /// Output image; the extension picks the format: .png (8-bit) or .exr (32-bit float data).
     #[arg(short, long, default_value = "render.png")]
     output: PathBuf,
     /// Image size as WIDTHxHEIGHT.
@@ -248,6 +248,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
         settings.camera = Some(camera);
     }
     settings.view = cli.view;
+    format.check_view(cli.view)?;
     settings.tracer = cli.tracer;
     settings.fixed_step = cli.step;
     settings.normals = cli.normals;
