@@ -54,18 +54,22 @@ pub fn soft_shadow_reference(
     kd
 }
 
-/// Max |kd − kd_ref| over the floor pixels of a bundled scene, per light.
-fn shadow_errors(ctx: &marcher::testing::Validated, name: &str, shadows: Shadows) -> Vec<f64> {
+/// Max |kd − kd_ref| over the floor pixels of a bundled scene, per light, and
+/// the shadow-ray evaluations the frame took.
+fn shadow_errors(
+    ctx: &marcher::testing::Validated,
+    name: &str,
+    settings: &RenderSettings,
+) -> (Vec<f64>, u64) {
     let scene = CompiledScene::bundled(name).expect("bundled");
-    let settings = RenderSettings { shadows, ..RenderSettings::new(160, 90) };
-    let frame = ctx.renderer().render(&scene, &settings).expect("render");
-    let points = floor_points(&scene, &settings, &frame);
+    let frame = ctx.renderer().render(&scene, settings).expect("render");
+    let points = floor_points(&scene, settings, &frame);
     assert!(points.len() > 3000, "{name}: only {} floor pixels", points.len());
     let lowered = lower(&scene.scene, 0.0, name).expect("lower");
     let gpu_points: Vec<[f32; 3]> = points.iter().map(|p| p.as_vec3().to_array()).collect();
     let mut out = Vec::new();
     for (li, light) in scene.scene.lights.iter().enumerate() {
-        let gpu = ctx.renderer().probe_shadows(&scene, &settings, &gpu_points, li as u32).expect("probe");
+        let gpu = ctx.renderer().probe_shadows(&scene, settings, &gpu_points, li as u32).expect("probe");
         let worst = points
             .iter()
             .zip(&gpu)
@@ -83,27 +87,33 @@ fn shadow_errors(ctx: &marcher::testing::Validated, name: &str, shadows: Shadows
             .fold(0.0, f64::max);
         out.push(worst);
     }
-    out
+    (out, frame.map_evals().shadow)
 }
 
 #[test]
-fn shadow_banding_is_measured_against_a_fine_reference() {
-    // The lecture's soft shadow steps by d and so passes the closest approach to
-    // shapes off to the side of the ray: its kd bands. The improved shadow
-    // estimates the closest approach between samples and must band less. The
-    // issue's goal of 0.02 is not met by either yet (see README).
+fn soft_shadows_do_not_band() {
+    // Banding: on the floor pixels of `shadows` and `lecture`, the soft shadow
+    // kd = min(k·d/t) stays within 0.02 of the same shadow computed with 10,000
+    // tiny steps. The lecture's plain sphere steps pass the closest approach to
+    // shapes beside the ray and miss it by far more; the refinement at each dip
+    // of d/t (the default) finds it.
     let Some(ctx) = validated() else { return };
     for name in ["shadows", "lecture"] {
-        let soft = shadow_errors(&ctx, name, Shadows::Soft);
-        let improved = shadow_errors(&ctx, name, Shadows::Improved);
-        println!("{name}: max |kd - kd_ref| soft {soft:.3?}, improved {improved:.3?}");
-        for (s, i) in soft.iter().zip(&improved) {
+        let base = RenderSettings::new(160, 90);
+        let (refined, cost) = shadow_errors(&ctx, name, &base);
+        let plain_settings = RenderSettings { shadow_refine: 0, ..base.clone() };
+        let (plain, plain_cost) = shadow_errors(&ctx, name, &plain_settings);
+        let (improved, _) = shadow_errors(&ctx, name, &RenderSettings { shadows: Shadows::Improved, ..base });
+        println!(
+            "{name}: max |kd - kd_ref| refined {refined:.3?} ({cost} shadow evaluations), \
+             plain {plain:.3?} ({plain_cost}), improved {improved:.3?}"
+        );
+        for (r, p) in refined.iter().zip(&plain) {
+            assert!(*r <= 0.02, "{name}: banding {r:.3} with refinement");
             assert!(
-                *i < *s,
-                "{name}: the improved shadow ({i:.3}) bands no less than the lecture's ({s:.3})"
+                *p > *r,
+                "{name}: the plain steps ({p:.3}) should band more than the refined ones ({r:.3})"
             );
-            // Measured: shadows 0.456/0.142 (soft), 0.351/0.126 (improved); lecture below that.
-            assert!(*s < 0.5 && *i < 0.4, "{name}: banding grew: soft {s:.3}, improved {i:.3}");
         }
     }
 }

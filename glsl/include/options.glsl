@@ -11,6 +11,7 @@ layout(constant_id = 4) const uint SHADOWS = 2u;  // 0 none, 1 hard, 2 soft (lec
 layout(constant_id = 5) const uint AO = 0u;       // 1: ambient occlusion on
 layout(constant_id = 6) const uint TRACER = 0u;   // 0 sphere tracing, 1 analytic, 2 fixed step
 layout(constant_id = 7) const uint SAMPLES = 1u;  // samples per pixel
+layout(constant_id = 8) const uint SHADOW_REFINE = 8u;  // soft shadows: golden-section steps per dip (0: none)
 
 const uint VIEW_SHADED = 0u;
 const uint VIEW_STEPS = 1u;

@@ -54,20 +54,104 @@ vec3 surface_normal(vec3 p, float t, vec3 rd) {
 // soft shadow (Aaltonen, as Quilez describes it), which estimates the closest
 // approach between two samples and so bands less. Starts shadow_start along the
 // ray, so a flat floor does not shadow itself.
+// Golden-section search for the smallest d/t on [a, b] along the shadow ray.
+float golden_d_over_t(vec3 pt, vec3 dir, float a, float b) {
+    const float r = 0.381966;  // 2 − golden ratio
+    float x = a + r * (b - a);
+    float y = b - r * (b - a);
+    float gx = abs(map_shadow(pt + x * dir)) / x;
+    float gy = abs(map_shadow(pt + y * dir)) / y;
+    for (uint i = 0u; i < SHADOW_REFINE; i++) {
+        if (gx < gy) {
+            b = y; y = x; gy = gx;
+            x = a + r * (b - a);
+            gx = abs(map_shadow(pt + x * dir)) / x;
+        } else {
+            a = x; x = y; gx = gy;
+            y = b - r * (b - a);
+            gy = abs(map_shadow(pt + y * dir)) / y;
+        }
+    }
+    return min(gx, gy);
+}
+
+// The smallest d/t on [lo, hi] along the shadow ray, where two sphere steps
+// passed closest approaches: a scan of 13 points, then golden-section search
+// around each local minimum of the scan that could darken the shadow (two steps
+// may pass more than one shape, and an edge makes a narrow dip).
+float min_d_over_t(vec3 pt, vec3 dir, float lo, float hi, float k) {
+    const int SCAN = 12;
+    float span = (hi - lo) / float(SCAN);
+    // Streaming over the scan, keeping the two points before the current one.
+    float g_prev2 = abs(map_shadow(pt + lo * dir)) / lo;
+    float g_prev = abs(map_shadow(pt + (lo + span) * dir)) / (lo + span);
+    float best = min(g_prev2, g_prev);
+    for (int j = 2; j <= SCAN; j++) {
+        float tj = lo + span * float(j);
+        float gj = abs(map_shadow(pt + tj * dir)) / tj;
+        best = min(best, gj);
+        if (g_prev <= g_prev2 && g_prev <= gj && k * g_prev < 2.0) {
+            best = min(best, golden_d_over_t(pt, dir, tj - 2.0 * span, tj));
+        }
+        g_prev2 = g_prev;
+        g_prev = gj;
+    }
+    return best;
+}
+
+// Keeps the four dips with the lowest sampled d/t: a new one replaces the
+// highest when all four slots are taken.
+void remember_dip(inout vec4 lo, inout vec4 hi, inout vec4 g, inout uint count, float a, float b, float ga) {
+    uint slot = count;
+    if (count == 4u) {
+        slot = 0u;
+        for (uint i = 1u; i < 4u; i++) {
+            if (g[i] > g[slot]) {
+                slot = i;
+            }
+        }
+        if (g[slot] <= ga) {
+            return;
+        }
+    } else {
+        count++;
+    }
+    lo[slot] = a;
+    hi[slot] = b;
+    g[slot] = ga;
+}
+
 float shadow(vec3 pt, vec3 dir, float dist, float k) {
     if (SHADOWS == SHADOWS_NONE) {
         return 1.0;
     }
     float kd = 1.0;
     float prev = 1e20;
+    // The last two samples of g = d/t, for finding a local minimum between them,
+    // and up to four such dips, refined after the loop so the loop stays small.
+    float t1 = 0.0, g1 = 1e20, t2 = 0.0, g2 = 1e20;
+    vec4 dip_lo = vec4(0.0);
+    vec4 dip_hi = vec4(0.0);
+    vec4 dip_g = vec4(1e20);  // the sampled d/t at each dip; the four lowest are kept
+    uint dips = 0u;
     uint steps = 0u;
-    for (float t = shadow_start; t < dist && steps < shadow_steps && kd > 0.001;) {
+    float t = shadow_start;
+    for (; t < dist && steps < shadow_steps && kd > 0.001;) {
         float d = abs(map_shadow(pt + t * dir));
         if (d < eps) {
             return 0.0;
         }
         if (SHADOWS == SHADOWS_SOFT) {
-            kd = min(kd, k * d / t);
+            float g = d / t;
+            kd = min(kd, k * g);
+            // Sphere steps pass the closest approach to a shape beside the ray,
+            // which bands the penumbra. Where the samples dip (g1 below both
+            // neighbours), golden-section search between the neighbours finds
+            // the minimum of d/t.
+            if (SHADOW_REFINE > 0u && g1 < g2 && g1 <= g && k * g1 < 2.0) {
+                remember_dip(dip_lo, dip_hi, dip_g, dips, t2, t + d, g1);
+            }
+            t2 = t1; g2 = g1; t1 = t; g1 = g;
         } else if (SHADOWS != SHADOWS_HARD) {
             // y: how far back from t the closest approach lies; guarded so the
             // square root and the division stay defined (d > 2·prev gives y > d).
@@ -76,8 +160,18 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
             kd = min(kd, k * closest / max(t - y, 1e-6));
             prev = d;
         }
-        t += d;
+        // The last step lands just short of the light rather than past it, so a
+        // closest approach inside that step is still seen (and refined).
+        float last = 0.9999 * dist;
+        t = (t < last && t + d >= last) ? last : t + d;
         steps++;
+    }
+    // Still falling at the light: the lowest point may lie in the last two steps.
+    if (SHADOWS == SHADOWS_SOFT && SHADOW_REFINE > 0u && g1 < g2 && kd > 0.001 && k * g1 < 2.0) {
+        remember_dip(dip_lo, dip_hi, dip_g, dips, t2, min(t, dist), g1);
+    }
+    for (uint i = 0u; i < dips && kd > 0.001; i++) {
+        kd = min(kd, k * min_d_over_t(pt, dir, dip_lo[i], dip_hi[i], k));
     }
     return SHADOWS == SHADOWS_HARD ? 1.0 : clamp(kd, 0.0, 1.0);
 }

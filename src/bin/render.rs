@@ -76,6 +76,10 @@ struct Cli {
     /// How shadows are computed.
     #[arg(long, value_enum, default_value_t = Shadows::Soft)]
     shadows: Shadows,
+    /// Soft shadows: golden-section steps at each dip of d/t along a shadow ray,
+    /// which finds the closest approach sphere steps pass (0: the lecture's plain samples).
+    #[arg(long, value_name = "N", default_value_t = 8)]
+    shadow_refine: u32,
     /// Ambient occlusion from the distance field.
     #[arg(long)]
     ao: bool,
@@ -254,6 +258,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
     settings.normals = cli.normals;
     settings.shadows = cli.shadows;
     settings.ao = cli.ao;
+    settings.shadow_refine = cli.shadow_refine;
     settings.samples = cli.samples;
     settings.fog = cli.fog;
     settings.slice_plane = cli.slice;

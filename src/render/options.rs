@@ -67,6 +67,7 @@ pub enum Shadows {
 
 /// The specialisation constants of render.comp, in constant-id order from 0.
 #[must_use]
+#[allow(clippy::too_many_arguments)]
 pub fn spec_constants(
     workgroup: [u32; 2],
     view: View,
@@ -75,7 +76,8 @@ pub fn spec_constants(
     ao: bool,
     tracer: Tracer,
     samples: u32,
-) -> [u32; 8] {
+    shadow_refine: u32,
+) -> [u32; 9] {
     [
         workgroup[0],
         workgroup[1],
@@ -85,6 +87,7 @@ pub fn spec_constants(
         u32::from(ao),
         tracer as u32,
         samples,
+        shadow_refine,
     ]
 }
 
@@ -132,6 +135,7 @@ mod tests {
             (3, "NORMALS", Normals::default() as u32),
             (4, "SHADOWS", Shadows::default() as u32),
             (6, "TRACER", Tracer::default() as u32),
+            (8, "SHADOW_REFINE", crate::render::RenderSettings::new(1, 1).shadow_refine),
         ] {
             assert!(
                 glsl.contains(&format!("layout(constant_id = {id}) const uint {name} = {default}u;")),

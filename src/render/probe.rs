@@ -147,7 +147,16 @@ impl Renderer {
             return Err(Error::BadSetting(format!("{} has no light {light}", scene.name)));
         }
         let s = settings;
-        let spec = spec_constants(WORKGROUP, s.view, s.normals, s.shadows, s.ao, s.tracer, s.samples);
+        let spec = spec_constants(
+            WORKGROUP,
+            s.view,
+            s.normals,
+            s.shadows,
+            s.ao,
+            s.tracer,
+            s.samples,
+            s.shadow_refine,
+        );
         let (pipeline, _) = self.pipeline(scene, SHADOW_PROBE_ENTRY, &PROBE_BINDINGS, &spec)?;
         #[allow(clippy::cast_precision_loss)]
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], light as f32]).collect();

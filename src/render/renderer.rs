@@ -45,6 +45,9 @@ pub struct RenderSettings {
     pub max_dist: f32,
     /// Step cap for shadow rays.
     pub shadow_steps: u32,
+    /// Soft shadows: golden-section steps wherever the sampled d/t dips, to find
+    /// the closest approach the sphere steps passed (0: the lecture's plain samples).
+    pub shadow_refine: u32,
     /// Shadow rays start this far from the surface, so flat floors show no acne.
     pub shadow_start: f32,
     /// What the picture shows.
@@ -81,7 +84,8 @@ impl RenderSettings {
             eps: 1e-3,
             max_steps: 128,
             max_dist: 100.0,
-            shadow_steps: 64,
+            shadow_steps: 256,
+            shadow_refine: 8,
             shadow_start: 0.05,
             view: View::Shaded,
             tracer: Tracer::Sphere,
@@ -122,6 +126,12 @@ impl RenderSettings {
             if v == 0 || v > 1_000_000 {
                 return Err(Error::BadSetting(format!("{name} = {v} must lie in 1..=1000000")));
             }
+        }
+        if self.shadow_refine > 64 {
+            return Err(Error::BadSetting(format!(
+                "shadow_refine = {} must lie in 0..=64",
+                self.shadow_refine
+            )));
         }
         if !(1..=64).contains(&self.samples) {
             return Err(Error::BadSetting(format!("samples = {} must lie in 1..=64", self.samples)));
@@ -434,6 +444,7 @@ impl Renderer {
             settings.ao,
             settings.tracer,
             settings.samples,
+            settings.shadow_refine,
         );
         let (pipeline, pipeline_ms) = self.pipeline(scene, RENDER_ENTRY, &RENDER_BINDINGS, &spec)?;
         let (w, h) = (settings.width, settings.height);
