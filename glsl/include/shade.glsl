@@ -76,11 +76,11 @@ float golden_d_over_t(vec3 pt, vec3 dir, float a, float b) {
 }
 
 // The smallest d/t on [lo, hi] along the shadow ray, where two sphere steps
-// passed closest approaches: a scan of 13 points, then golden-section search
+// passed closest approaches: a scan of 7 points, then golden-section search
 // around each local minimum of the scan that could darken the shadow (two steps
 // may pass more than one shape, and an edge makes a narrow dip).
 float min_d_over_t(vec3 pt, vec3 dir, float lo, float hi, float k) {
-    const int SCAN = 12;
+    const int SCAN = 6;
     float span = (hi - lo) / float(SCAN);
     // Streaming over the scan, keeping the two points before the current one.
     float g_prev2 = abs(map_shadow(pt + lo * dir)) / lo;
@@ -148,7 +148,7 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
             // which bands the penumbra. Where the samples dip (g1 below both
             // neighbours), golden-section search between the neighbours finds
             // the minimum of d/t.
-            if (SHADOW_REFINE > 0u && g1 < g2 && g1 <= g && k * g1 < 2.0) {
+            if (SHADOW_REFINE > 0u && g1 < g2 && g1 <= g && k * g1 < min(1.5, 1.6 * kd)) {
                 remember_dip(dip_lo, dip_hi, dip_g, dips, t2, t + d, g1);
             }
             t2 = t1; g2 = g1; t1 = t; g1 = g;
@@ -167,7 +167,7 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
         steps++;
     }
     // Still falling at the light: the lowest point may lie in the last two steps.
-    if (SHADOWS == SHADOWS_SOFT && SHADOW_REFINE > 0u && g1 < g2 && kd > 0.001 && k * g1 < 2.0) {
+    if (SHADOWS == SHADOWS_SOFT && SHADOW_REFINE > 0u && g1 < g2 && kd > 0.001 && k * g1 < min(1.5, 1.6 * kd)) {
         remember_dip(dip_lo, dip_hi, dip_g, dips, t2, min(t, dist), g1);
     }
     for (uint i = 0u; i < dips && kd > 0.001; i++) {
