@@ -27,5 +27,5 @@ void main() {
     vec3 l;
     float dist;
     light_ray(light, p, l, dist);
-    probe_values[i] = vec4(shadow(p, l, dist, light_color[light].w), 0.0, 0.0, 0.0);
+    probe_values[i] = vec4(shadow(p, l, dist, lights[light].color.w), 0.0, 0.0, 0.0);
 }

@@ -65,7 +65,7 @@ fn frame_uniforms_match_the_compiled_block() {
     let spirv = marcher::shaders::spirv("render.comp", "lecture").expect("embedded");
     let layouts = struct_layouts(&spirv);
     assert_eq!(layouts["Frame"], rust_layout(frame_uniform_offsets()));
-    assert_eq!(size_of::<FrameUniforms>(), 16 * (4 + 2 * 16 + 4 + 4), "std140 block size");
+    assert_eq!(size_of::<FrameUniforms>(), 16 * (4 + 4 + 4), "std140 block size");
 }
 
 #[test]
@@ -95,4 +95,12 @@ fn every_bundled_scene_has_its_shaders_and_no_shader_lacks_a_scene() {
             assert!(bundled.iter().any(|b| b.name == *scene), "{entry} compiled for unknown scene {scene}");
         }
     }
+}
+
+#[test]
+fn lights_match_the_compiled_struct() {
+    let spirv = marcher::shaders::spirv("render.comp", "lecture").expect("embedded");
+    let layouts = struct_layouts(&spirv);
+    assert_eq!(layouts["Light"], rust_layout(marcher::render::gpu_types::light_offsets()));
+    assert_eq!(size_of::<marcher::render::GpuLight>(), 48);
 }

@@ -396,6 +396,41 @@ fn samples_average_within_the_pixel() {
 }
 
 #[test]
+fn any_number_of_lights_add_up() {
+    let Some(ctx) = validated() else { return };
+    // Forty dim point lights in a ring above a floor, nothing to shadow it: the
+    // floor adds all of them up, so it must be far brighter than under one.
+    let floor = Scene::new(ground()).with_camera([0.0, 3.0, 6.0], [0.0, 0.0, 0.0], 50.0);
+    let mut one = floor.clone();
+    one.lights[0].intensity = 1.0 / 40.0;
+    let mut many = floor;
+    many.lights = (0..40)
+        .map(|i| {
+            let a = f64::from(i) * std::f64::consts::TAU / 40.0;
+            marcher::scene::model::Light {
+                position: [3.0 * a.cos(), 4.0, 3.0 * a.sin()],
+                intensity: 1.0 / 40.0,
+                ..one.lights[0].clone()
+            }
+        })
+        .collect();
+    let s = RenderSettings { shadows: Shadows::None, ..RenderSettings::new(32, 18) };
+    let render = |scene: Scene, name: &str| {
+        let c = CompiledScene::from_scene(scene, name, name, Some(&cache_dir())).expect("compile");
+        ctx.renderer().render(&c, &s).expect("render")
+    };
+    let (a, b) = (render(one, "one-light"), render(many, "forty-lights"));
+    let (x, y) = (16, 15); // the floor near the centre
+    assert!(a.depth(x, y).is_finite());
+    assert!(
+        b.color(x, y)[0] > 5.0 * a.color(x, y)[0],
+        "forty lights {:?} vs one {:?}",
+        b.color(x, y),
+        a.color(x, y)
+    );
+}
+
+#[test]
 fn directional_lights_and_fog_shade_the_scene() {
     let Some(ctx) = validated() else { return };
     let shape = sphere(1.0).translate(Vec3::Y).union(ground());

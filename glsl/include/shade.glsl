@@ -9,6 +9,7 @@
 #include "camera.glsl"
 #include "march.glsl"
 #include "trace.glsl"
+#include "lights.glsl"
 
 
 // The difference step for normals: about half a pixel's footprint at distance t,
@@ -191,8 +192,8 @@ float ambient_occlusion(vec3 p, vec3 n) {
 
 // The unit direction l from p towards light i, and how far the light is.
 void light_ray(uint i, vec3 p, out vec3 l, out float dist) {
-    bool directional = (light_directional & (1u << i)) != 0u;
-    vec3 to_light = directional ? light_position[i].xyz : light_position[i].xyz - p;
+    bool directional = lights[i].kind.x != 0.0;
+    vec3 to_light = directional ? lights[i].position.xyz : lights[i].position.xyz - p;
     dist = directional ? max_dist : length(to_light);
     l = directional ? to_light : to_light / dist;
 }
@@ -214,7 +215,7 @@ vec3 shade_surface(vec3 p, vec3 n, vec3 rd, Material mat) {
         if (n_dot_l <= 0.0) {
             continue;
         }
-        vec3 light = light_color[i].rgb * light_position[i].w * shadow(p, l, dist, light_color[i].w);
+        vec3 light = lights[i].color.rgb * lights[i].position.w * shadow(p, l, dist, lights[i].color.w);
         diffuse += light * n_dot_l;
         if (mat.specular > 0.0) {
             vec3 h = normalize(l - rd);

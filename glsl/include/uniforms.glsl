@@ -5,14 +5,11 @@
 // (tests/layout.rs checks every offset against the compiled SPIR-V).
 // The camera fields carry the lecture's names.
 // ---------------------------------------------------------------------------
-#define MAX_LIGHTS 16
 layout(std140, set = 0, binding = 0) uniform Frame {
     vec4 iResolution;                 // xy: image size in pixels; zw: 1 / size
     vec4 iRayOrigin;                  // xyz: camera position
     vec4 iRayDir;                     // xyz: unit view direction
     vec4 iRayUp;                      // xyz: unit up, orthogonal to iRayDir
-    vec4 light_position[MAX_LIGHTS];  // xyz: position, or unit direction towards a directional light; w: intensity
-    vec4 light_color[MAX_LIGHTS];     // rgb: linear colour; w: soft-shadow sharpness k
     vec4 sky_color;                   // rgb: linear colour of a ray that hits nothing
     vec4 ambient_color;               // rgb: linear ambient light
     vec4 fog;                         // rgb: linear fog colour; w: density per unit (0: none)
@@ -25,8 +22,8 @@ layout(std140, set = 0, binding = 0) uniform Frame {
     uint shadow_steps;                // march step cap for shadow rays
     float shadow_start;               // shadow rays start this far from the surface
     float pixel_cone;                 // width of a pixel's cone per unit of distance
-    uint light_count;                 // lights in use, ≤ MAX_LIGHTS
-    uint light_directional;           // bit i: light i is directional
+    uint light_count;                 // lights in the Lights buffer (lights.glsl)
+    uint frame_pad3;
     float fixed_step;                 // the fixed-step tracer's step
     float slice_spacing;              // distance view: contour spacing
     float depth_scale;                // depth view: distance shown as mid grey

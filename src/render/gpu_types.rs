@@ -5,8 +5,6 @@
 
 use bytemuck::{Pod, Zeroable};
 
-pub use crate::scene::model::MAX_LIGHTS;
-
 /// The `Frame` uniform block of glsl/include/uniforms.glsl (std140).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
@@ -19,10 +17,6 @@ pub struct FrameUniforms {
     pub iRayDir: [f32; 4],
     /// xyz: unit up, orthogonal to `iRayDir`.
     pub iRayUp: [f32; 4],
-    /// xyz: position, or unit direction towards a directional light; w: intensity.
-    pub light_position: [[f32; 4]; MAX_LIGHTS],
-    /// rgb: linear colour; w: soft-shadow sharpness k.
-    pub light_color: [[f32; 4]; MAX_LIGHTS],
     /// rgb: linear colour of a miss.
     pub sky_color: [f32; 4],
     /// rgb: linear ambient light.
@@ -47,10 +41,10 @@ pub struct FrameUniforms {
     pub shadow_start: f32,
     /// Width of a pixel's cone per unit of distance.
     pub pixel_cone: f32,
-    /// Lights in use, at most [`MAX_LIGHTS`].
+    /// Lights in the `Lights` buffer.
     pub light_count: u32,
-    /// Bit i: light i is directional.
-    pub light_directional: u32,
+    /// Padding.
+    pub frame_pad3: u32,
     /// The fixed-step tracer's step.
     pub fixed_step: f32,
     /// The distance view's contour spacing.
@@ -63,6 +57,28 @@ pub struct FrameUniforms {
     pub frame_pad1: f32,
     /// Padding.
     pub frame_pad2: f32,
+}
+
+/// One element of the `Lights` buffer of glsl/include/lights.glsl (std430).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuLight {
+    /// xyz: position, or unit direction towards a directional light; w: intensity.
+    pub position: [f32; 4],
+    /// rgb: linear colour; w: soft-shadow sharpness k.
+    pub color: [f32; 4],
+    /// x: 1 for a directional light, 0 for a point light.
+    pub kind: [f32; 4],
+}
+
+/// Names and byte offsets of [`GpuLight`]'s fields, for the layout test.
+#[must_use]
+pub fn light_offsets() -> Vec<(&'static str, usize)> {
+    vec![
+        ("position", std::mem::offset_of!(GpuLight, position)),
+        ("color", std::mem::offset_of!(GpuLight, color)),
+        ("kind", std::mem::offset_of!(GpuLight, kind)),
+    ]
 }
 
 /// One element of the `PixelData` buffer of glsl/include/outputs.glsl (std430).
@@ -104,8 +120,6 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
         iRayOrigin,
         iRayDir,
         iRayUp,
-        light_position,
-        light_color,
         sky_color,
         ambient_color,
         fog,
@@ -119,7 +133,7 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
         shadow_start,
         pixel_cone,
         light_count,
-        light_directional,
+        frame_pad3,
         fixed_step,
         slice_spacing,
         depth_scale,

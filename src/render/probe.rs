@@ -6,21 +6,24 @@ use gpu_allocator::MemoryLocation;
 
 use super::options::spec_constants;
 use super::renderer::WORKGROUP;
-use super::renderer::{frame_uniforms, scene_params_buffer, uniform_buffer, RenderSettings, Renderer};
+use super::renderer::{
+    frame_uniforms, lights_buffer, scene_params_buffer, uniform_buffer, RenderSettings, Renderer,
+};
 use super::scenes::{CompiledScene, MAP_PROBE_ENTRY, SHADOW_PROBE_ENTRY};
 use crate::error::{Error, Result};
 use crate::vk::{submit_once, Binding, Buffer, BufferDesc, ComputePipeline};
 
-const PROBE_BINDINGS: [vk::DescriptorType; 4] = [
+const PROBE_BINDINGS: [vk::DescriptorType; 5] = [
     vk::DescriptorType::UNIFORM_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::UNIFORM_BUFFER,
+    vk::DescriptorType::STORAGE_BUFFER,
 ];
 
 impl Renderer {
     /// Runs a probe shader: binding 0 the frame uniforms, 1 the `vec4` inputs, 2
-    /// the `vec4` outputs (one per input), 3 the scene parameters.
+    /// the `vec4` outputs (one per input), 3 the scene parameters, 4 the lights.
     fn run_probe(
         &self,
         pipeline: &ComputePipeline,
@@ -37,6 +40,7 @@ impl Renderer {
         let uniforms = frame_uniforms(scene, settings, &basis);
         let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "probe uniforms")?;
         let params = scene_params_buffer(device, &scene.params(f64::from(settings.time))?)?;
+        let lights = lights_buffer(device, scene)?;
         let bytes = (input.len() * 16) as u64;
         let mut input_buf = Buffer::new(
             device,
@@ -57,6 +61,7 @@ impl Renderer {
                 Binding::Storage(&input_buf),
                 Binding::Storage(&output),
                 Binding::Uniform(&params),
+                Binding::Storage(&lights),
             ],
             "probe set",
         )?;

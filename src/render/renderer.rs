@@ -7,7 +7,7 @@ use std::time::Instant;
 use ash::vk;
 
 use super::camera::{Camera, CameraBasis};
-use super::gpu_types::{FrameUniforms, Pixel, MAX_LIGHTS};
+use super::gpu_types::{FrameUniforms, GpuLight, Pixel};
 use super::options::{spec_constants, Normals, Shadows, Tracer, View};
 use super::scenes::{CompiledScene, RENDER_ENTRY};
 use crate::error::{Error, Result};
@@ -362,11 +362,12 @@ impl std::fmt::Debug for Renderer {
     }
 }
 
-const RENDER_BINDINGS: [vk::DescriptorType; 4] = [
+const RENDER_BINDINGS: [vk::DescriptorType; 5] = [
     vk::DescriptorType::UNIFORM_BUFFER,
     vk::DescriptorType::STORAGE_IMAGE,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::UNIFORM_BUFFER,
+    vk::DescriptorType::STORAGE_BUFFER,
 ];
 
 impl Renderer {
@@ -453,6 +454,7 @@ impl Renderer {
 
         let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "frame uniforms")?;
         let params_buf = scene_params_buffer(device, &params)?;
+        let lights_buf = lights_buffer(device, scene)?;
         let extent = vk::Extent2D { width: w, height: h };
         let image = Image::new_2d(
             device,
@@ -480,6 +482,7 @@ impl Renderer {
                 Binding::StorageImage(&image),
                 Binding::Storage(&pixel_buf),
                 Binding::Uniform(&params_buf),
+                Binding::Storage(&lights_buf),
             ],
             "render set",
         )?;
@@ -620,6 +623,46 @@ pub(crate) fn scene_params_buffer(device: &Arc<Device>, params: &[f32]) -> Resul
     uniform_buffer(device, bytemuck::cast_slice(&padded), "scene params")
 }
 
+/// The scene's lights as the `Lights` buffer holds them.
+#[must_use]
+#[allow(clippy::cast_possible_truncation)]
+pub fn gpu_lights(scene: &CompiledScene) -> Vec<GpuLight> {
+    let f3 = |v: [f64; 3], w: f64| [v[0] as f32, v[1] as f32, v[2] as f32, w as f32];
+    scene
+        .scene
+        .lights
+        .iter()
+        .map(|l| {
+            let p = if l.directional {
+                glam::DVec3::from_array(l.position).normalize_or_zero().to_array()
+            } else {
+                l.position
+            };
+            GpuLight {
+                position: f3(p, l.intensity),
+                color: f3(l.color, l.shadow_k),
+                kind: [if l.directional { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0],
+            }
+        })
+        .collect()
+}
+
+/// The `Lights` storage buffer (at least one element, so it is never empty).
+pub(crate) fn lights_buffer(device: &Arc<Device>, scene: &CompiledScene) -> Result<Buffer> {
+    let mut lights = gpu_lights(scene);
+    if lights.is_empty() {
+        lights.push(GpuLight::default());
+    }
+    let bytes: &[u8] = bytemuck::cast_slice(&lights);
+    let mut buf = Buffer::new(
+        device,
+        &BufferDesc::upload(bytes.len() as u64, vk::BufferUsageFlags::STORAGE_BUFFER),
+        "lights",
+    )?;
+    buf.write(bytes)?;
+    Ok(buf)
+}
+
 /// The uniform block for one frame.
 #[must_use]
 #[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation)]
@@ -631,22 +674,6 @@ pub fn frame_uniforms(
     let (w, h) = (settings.width as f32, settings.height as f32);
     let s = &scene.scene;
     let f3 = |v: [f64; 3], w: f64| [v[0] as f32, v[1] as f32, v[2] as f32, w as f32];
-    let mut light_position = [[0.0; 4]; MAX_LIGHTS];
-    let mut light_color = [[0.0; 4]; MAX_LIGHTS];
-    let mut light_directional = 0;
-    for (i, l) in s.lights.iter().take(MAX_LIGHTS).enumerate() {
-        let p = if l.directional {
-            let d = glam::DVec3::from_array(l.position).normalize_or_zero();
-            d.to_array()
-        } else {
-            l.position
-        };
-        light_position[i] = f3(p, l.intensity);
-        light_color[i] = f3(l.color, l.shadow_k);
-        if l.directional {
-            light_directional |= 1 << i;
-        }
-    }
     let fog = match settings.fog {
         Some((c, d)) => [c[0], c[1], c[2], d],
         None => s.fog.as_ref().map_or([0.0; 4], |f| f3(f.color, f.density)),
@@ -660,8 +687,6 @@ pub fn frame_uniforms(
         iRayOrigin: vec4(basis.origin, 0.0),
         iRayDir: vec4(basis.dir, 0.0),
         iRayUp: vec4(basis.up, 0.0),
-        light_position,
-        light_color,
         sky_color: f3(s.sky, 1.0),
         ambient_color: f3(s.ambient, 0.0),
         fog,
@@ -675,8 +700,8 @@ pub fn frame_uniforms(
         shadow_start: settings.shadow_start,
         // The picture spans 2 units over `height` pixels at plane distance iPlaneDist.
         pixel_cone: (2.0 / (f64::from(settings.height) * basis.plane_dist)) as f32,
-        light_count: s.lights.len().min(MAX_LIGHTS) as u32,
-        light_directional,
+        light_count: u32::try_from(s.lights.len()).unwrap_or(u32::MAX),
+        frame_pad3: 0,
         fixed_step: settings.fixed_step,
         slice_spacing: settings.slice_spacing,
         depth_scale,

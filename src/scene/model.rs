@@ -363,9 +363,6 @@ impl Default for CameraSpec {
     }
 }
 
-/// The most lights a scene may have (the uniform block's array size).
-pub const MAX_LIGHTS: usize = 16;
-
 /// Distance fog: colour = mix(fog, colour, exp(−density·t)).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Fog {
@@ -380,7 +377,7 @@ pub struct Fog {
 pub struct Scene {
     /// Default camera.
     pub camera: CameraSpec,
-    /// Point lights, at most [`MAX_LIGHTS`].
+    /// Point and directional lights, any number.
     pub lights: Vec<Light>,
     /// Materials; the first is the default for nodes that name none.
     pub materials: Vec<Material>,

@@ -774,11 +774,6 @@ impl Builder<'_> {
                             return Err(self.err(span, format!("{key} must be > 0, found {v}")));
                         }
                     }
-                    if lights.len() == super::model::MAX_LIGHTS {
-                        return Err(
-                            self.err(item.span, format!("at most {} lights", super::model::MAX_LIGHTS))
-                        );
-                    }
                     lights.push(light);
                 }
                 "material" => {
