@@ -76,18 +76,9 @@ impl Renderer {
                 .dst_access_mask(vk::AccessFlags2::HOST_READ)
                 .buffer(output.raw())
                 .size(vk::WHOLE_SIZE)];
+            pipeline.record_dispatch(device, cmd, &set, [groups, 1, 1]);
             // SAFETY: cmd is recording; all handles live until the fence is waited on.
             unsafe {
-                raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw());
-                raw.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::COMPUTE,
-                    pipeline.layout(),
-                    0,
-                    &[set.raw()],
-                    &[],
-                );
-                raw.cmd_dispatch(cmd, groups, 1, 1);
                 raw.cmd_pipeline_barrier2(
                     cmd,
                     &vk::DependencyInfo::default().buffer_memory_barriers(&to_host),

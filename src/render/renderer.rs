@@ -505,19 +505,14 @@ impl Renderer {
                     cmd,
                     &vk::DependencyInfo::default().image_memory_barriers(&to_general),
                 );
-                raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw());
-                raw.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::COMPUTE,
-                    pipeline.layout(),
-                    0,
-                    &[set.raw()],
-                    &[],
-                );
             }
             stamps.write(device, cmd, 0);
-            // SAFETY: as above.
-            unsafe { raw.cmd_dispatch(cmd, w.div_ceil(WORKGROUP[0]), h.div_ceil(WORKGROUP[1]), 1) };
+            pipeline.record_dispatch(
+                device,
+                cmd,
+                &set,
+                [w.div_ceil(WORKGROUP[0]), h.div_ceil(WORKGROUP[1]), 1],
+            );
             stamps.write(device, cmd, 1);
             let to_src = [vk::ImageMemoryBarrier2::default()
                 .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)

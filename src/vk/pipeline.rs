@@ -120,6 +120,25 @@ impl ComputePipeline {
         self.layout.raw()
     }
 
+    /// Records binding this pipeline and `set`, then a dispatch of `groups`.
+    pub fn record_dispatch(&self, device: &Device, cmd: vk::CommandBuffer, set: &BoundSet, groups: [u32; 3]) {
+        let raw = device.raw();
+        // SAFETY: cmd is recording; the caller keeps the pipeline, the set and
+        // everything bound in it alive until the submission has finished.
+        unsafe {
+            raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.raw());
+            raw.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                self.layout(),
+                0,
+                &[set.raw()],
+                &[],
+            );
+            raw.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
+        }
+    }
+
     /// A descriptor pool holding one set for this pipeline, written with `bindings`
     /// (which must match the types the pipeline was made with).
     ///
