@@ -10,6 +10,7 @@ layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 #include "trace.glsl"
 #include "scene.glsl"
 #include "shade.glsl"
+#include "store.glsl"
 
 layout(set = 0, binding = 1, rgba32f) uniform writeonly image2D out_color;
 
@@ -21,6 +22,5 @@ void main() {
     }
     PixelResult r = render_pixel(pixel);
     imageStore(out_color, ivec2(pixel), vec4(r.color, 1.0));
-    pixels[pixel.y * size.x + pixel.x] = Pixel(r.depth, r.steps, r.normal.x, r.normal.y, r.normal.z, r.material,
-                                               evals_primary, evals_normal, evals_shadow, evals_ao, evals_material);
+    store_pixel(pixel, r);
 }

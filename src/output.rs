@@ -229,8 +229,8 @@ pub struct Stats {
     pub height: u32,
     /// Device name.
     pub device: String,
-    /// "compute".
-    pub pipeline: &'static str,
+    /// Which pipeline ran the shaders.
+    pub pipeline: crate::render::PipelineKind,
     /// What the picture shows.
     pub view: View,
     /// How rays found the surface.

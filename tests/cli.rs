@@ -296,6 +296,7 @@ fn every_view_tracer_and_shading_switch_runs_from_the_command_line() {
         &["--normals", "central", "--shadows", "improved", "--ao", "--samples", "4"],
         &["--shadows", "none", "--fog", "0.1,0.8,0.8,0.9", "--plane-dist", "1.5"],
         &["--eps", "0.01", "--max-steps", "64", "--max-dist", "30"],
+        &["--pipeline", "fragment", "--view", "normals"],
     ]
     .iter()
     .enumerate()
@@ -348,4 +349,19 @@ fn exr_output_and_a_refused_view_format_pair() {
     let o = render(&dir, &["--size", "16x9", "--view", "distance", "-o", "x.exr"]);
     assert_refused(&o, 2, "write it as .png");
     assert!(!dir.join("x.exr").exists());
+}
+
+#[test]
+fn the_fragment_pipeline_renders_the_same_picture() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    let o = render(&dir, &["--size", "48x27", "--pipeline", "fragment", "--stats", "-o", "f.png"]);
+    assert_clean_success(&o);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(v["pipeline"], "fragment");
+    assert_clean_success(&render(&dir, &["--size", "48x27", "-o", "c.png"]));
+    let read = |n: &str| std::fs::read(dir.join(n)).expect("png");
+    assert!(read("f.png") == read("c.png"), "fragment and compute PNGs differ");
 }

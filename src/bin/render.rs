@@ -11,8 +11,8 @@ use clap::Parser;
 use glam::DVec3;
 use marcher::output::{self, Stats, TimingsMs};
 use marcher::render::{
-    bundled_scenes, cache, load_scene, Camera, Frame, Lens, Normals, RenderSettings, Renderer, RendererDesc,
-    Shadows, Tracer, View, DEFAULT_SCENE,
+    bundled_scenes, cache, load_scene, Camera, Frame, Lens, Normals, PipelineKind, RenderSettings, Renderer,
+    RendererDesc, Shadows, Tracer, View, DEFAULT_SCENE,
 };
 use marcher::vk::{list_devices, Instance, InstanceDesc};
 use marcher::Error;
@@ -61,6 +61,9 @@ struct Cli {
     /// distance, on which the picture spans −1..1 vertically.
     #[arg(long, value_name = "D")]
     plane_dist: Option<f64>,
+    /// Which pipeline runs the shaders: a compute dispatch or a fullscreen-triangle fragment pass.
+    #[arg(long, value_enum, default_value_t = PipelineKind::Compute)]
+    pipeline: PipelineKind,
     /// What the picture shows.
     #[arg(long, value_enum, default_value_t = View::Shaded)]
     view: View,
@@ -251,6 +254,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
         camera.basis()?;
         settings.camera = Some(camera);
     }
+    settings.pipeline = cli.pipeline;
     settings.view = cli.view;
     format.check_view(cli.view)?;
     settings.tracer = cli.tracer;
@@ -300,7 +304,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
             width: frame.width,
             height: frame.height,
             device: renderer.device().info().name.clone(),
-            pipeline: "compute",
+            pipeline: settings.pipeline,
             view: frame.view,
             tracer: settings.tracer,
             shader_cache: scene.cache.as_str(),

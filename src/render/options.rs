@@ -5,6 +5,17 @@
 
 use clap::ValueEnum;
 
+/// Which pipeline runs the shared GLSL.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PipelineKind {
+    /// A compute dispatch, one invocation per pixel (render.comp).
+    #[default]
+    Compute,
+    /// A fullscreen triangle, one fragment per pixel (fullscreen.vert + render.frag).
+    Fragment,
+}
+
 /// What the picture shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -102,7 +113,7 @@ macro_rules! names {
         }
     )*};
 }
-names!(View, Tracer, Normals, Shadows);
+names!(View, Tracer, Normals, Shadows, PipelineKind);
 
 #[cfg(test)]
 mod tests {

@@ -8,12 +8,12 @@ use ash::vk;
 
 use super::camera::{Camera, CameraBasis};
 use super::gpu_types::{FrameUniforms, GpuLight, Pixel};
-use super::options::{spec_constants, Normals, Shadows, Tracer, View};
-use super::scenes::{CompiledScene, RENDER_ENTRY};
+use super::options::{spec_constants, Normals, PipelineKind, Shadows, Tracer, View};
+use super::scenes::{CompiledScene, FRAGMENT_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
 use crate::error::{Error, Result};
 use crate::vk::{
-    submit_once, Binding, Buffer, BufferDesc, ComputePipeline, Device, Image, Instance, InstanceDesc,
-    Timestamps,
+    submit_once, Binding, Buffer, BufferDesc, ComputePipeline, Device, GraphicsPipeline, Image, Instance,
+    InstanceDesc, Timestamps,
 };
 
 /// The most memory one frame may use on the device (colour image plus per-pixel
@@ -22,6 +22,9 @@ pub const FRAME_MEMORY_CAP: u64 = 1 << 30;
 
 /// Bytes of device memory per pixel: an RGBA32F colour and a [`Pixel`].
 pub const BYTES_PER_PIXEL: u64 = 16 + size_of::<Pixel>() as u64;
+
+/// The colour image's format: linear float RGBA, storage image or attachment.
+pub const COLOR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 
 /// The compute workgroup size (specialisation constants 0 and 1 of render.comp).
 pub const WORKGROUP: [u32; 2] = [8, 8];
@@ -50,6 +53,8 @@ pub struct RenderSettings {
     pub shadow_refine: u32,
     /// Shadow rays start this far from the surface, so flat floors show no acne.
     pub shadow_start: f32,
+    /// Compute dispatch or fullscreen-triangle fragment pass (same GLSL).
+    pub pipeline: PipelineKind,
     /// What the picture shows.
     pub view: View,
     /// How rays find the surface.
@@ -87,6 +92,7 @@ impl RenderSettings {
             shadow_steps: 256,
             shadow_refine: 8,
             shadow_start: 0.05,
+            pipeline: PipelineKind::Compute,
             view: View::Shaded,
             tracer: Tracer::Sphere,
             normals: Normals::Tetrahedron,
@@ -352,6 +358,7 @@ pub struct RendererDesc {
 /// Owns the Vulkan device and the pipelines made on it.
 pub struct Renderer {
     pipelines: Mutex<HashMap<String, Arc<ComputePipeline>>>,
+    graphics: Mutex<HashMap<String, Arc<GraphicsPipeline>>>,
     device: Arc<Device>,
     init_ms: f64,
 }
@@ -385,7 +392,7 @@ impl Renderer {
     /// A renderer on a device created elsewhere (tests share one).
     #[must_use]
     pub fn with_device(device: Arc<Device>, init_ms: f64) -> Self {
-        Self { pipelines: Mutex::default(), device, init_ms }
+        Self { pipelines: Mutex::default(), graphics: Mutex::default(), device, init_ms }
     }
 
     /// The device.
@@ -422,6 +429,31 @@ impl Renderer {
         Ok((pipeline, start.elapsed().as_secs_f64() * 1e3))
     }
 
+    /// The fullscreen-triangle pipeline of `scene`, creating it on first use.
+    fn fragment_pipeline(&self, scene: &CompiledScene, spec: &[u32]) -> Result<(Arc<GraphicsPipeline>, f64)> {
+        let key = format!("{FRAGMENT_ENTRY} {} {spec:?}", scene.code_key());
+        let mut cache = self.graphics.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(p) = cache.get(&key) {
+            return Ok((Arc::clone(p), 0.0));
+        }
+        let start = Instant::now();
+        let vert = crate::shaders::spirv(VERTEX_ENTRY, "")
+            .ok_or_else(|| Error::Shader(format!("{VERTEX_ENTRY} is not embedded")))?;
+        let frag = scene.spirv(FRAGMENT_ENTRY)?;
+        let name = format!("{FRAGMENT_ENTRY} [{}]", scene.name);
+        let pipeline = Arc::new(GraphicsPipeline::fullscreen(
+            &self.device,
+            &vert,
+            &frag,
+            &RENDER_BINDINGS,
+            spec,
+            COLOR_FORMAT,
+            &name,
+        )?);
+        cache.insert(key, Arc::clone(&pipeline));
+        Ok((pipeline, start.elapsed().as_secs_f64() * 1e3))
+    }
+
     /// Renders `scene` with `settings`.
     ///
     /// # Errors
@@ -447,7 +479,20 @@ impl Renderer {
             settings.samples,
             settings.shadow_refine,
         );
-        let (pipeline, pipeline_ms) = self.pipeline(scene, RENDER_ENTRY, &RENDER_BINDINGS, &spec)?;
+        let fragment = settings.pipeline == PipelineKind::Fragment;
+        if fragment && !self.device.limits().fragment_pipeline {
+            return Err(Error::BadSetting(format!(
+                "{} cannot run the fragment pipeline (it needs a graphics queue, dynamic rendering and fragment-stage storage writes)",
+                self.device.info().name
+            )));
+        }
+        let (compute, graphics, pipeline_ms) = if fragment {
+            let (g, ms) = self.fragment_pipeline(scene, &spec)?;
+            (None, Some(g), ms)
+        } else {
+            let (c, ms) = self.pipeline(scene, RENDER_ENTRY, &RENDER_BINDINGS, &spec)?;
+            (Some(c), None, ms)
+        };
         let (w, h) = (settings.width, settings.height);
         let uniforms = frame_uniforms(scene, settings, &basis);
         let device = &self.device;
@@ -456,13 +501,27 @@ impl Renderer {
         let params_buf = scene_params_buffer(device, &params)?;
         let lights_buf = lights_buffer(device, scene)?;
         let extent = vk::Extent2D { width: w, height: h };
-        let image = Image::new_2d(
-            device,
-            extent,
-            vk::Format::R32G32B32A32_SFLOAT,
-            vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-            "colour image",
-        )?;
+        let usage = if fragment {
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC
+        } else {
+            vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC
+        };
+        let image = Image::new_2d(device, extent, COLOR_FORMAT, usage, "colour image")?;
+        // The fragment pass writes colour as an attachment; binding 1 (the compute
+        // path's storage image) then holds a 1×1 stand-in so both share one layout.
+        let stand_in = if fragment {
+            let e = vk::Extent2D { width: 1, height: 1 };
+            Some(Image::new_2d(
+                device,
+                e,
+                COLOR_FORMAT,
+                vk::ImageUsageFlags::STORAGE,
+                "unused storage image",
+            )?)
+        } else {
+            None
+        };
+        let storage_image = stand_in.as_ref().unwrap_or(&image);
         let n_pixels = u64::from(w) * u64::from(h);
         let color_bytes = n_pixels * 16;
         let pixel_bytes = n_pixels * size_of::<Pixel>() as u64;
@@ -475,29 +534,57 @@ impl Renderer {
             "pixel data",
         )?;
         let readback = Buffer::new(device, &BufferDesc::readback(color_bytes + pixel_bytes), "readback")?;
-        let set = pipeline.bind(
-            device,
-            &[
-                Binding::Uniform(&ubo),
-                Binding::StorageImage(&image),
-                Binding::Storage(&pixel_buf),
-                Binding::Uniform(&params_buf),
-                Binding::Storage(&lights_buf),
-            ],
-            "render set",
-        )?;
+        let bindings = [
+            Binding::Uniform(&ubo),
+            Binding::StorageImage(storage_image),
+            Binding::Storage(&pixel_buf),
+            Binding::Uniform(&params_buf),
+            Binding::Storage(&lights_buf),
+        ];
+        let set = match (&compute, &graphics) {
+            (Some(c), _) => c.bind(device, &bindings, "render set")?,
+            (None, Some(g)) => g.bind(device, &bindings, "render set")?,
+            (None, None) => unreachable!("one pipeline kind is chosen above"),
+        };
+        // Where the shaders write, by pipeline kind.
+        let (shader_stage, image_stage, image_access, image_layout) = if fragment {
+            (
+                vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            )
+        } else {
+            (
+                vk::PipelineStageFlags2::COMPUTE_SHADER,
+                vk::PipelineStageFlags2::COMPUTE_SHADER,
+                vk::AccessFlags2::SHADER_STORAGE_WRITE,
+                vk::ImageLayout::GENERAL,
+            )
+        };
         let stamps = Timestamps::new(device, 3, "render timestamps")?;
         let raw = device.raw();
         submit_once(device, "render", |cmd| {
             stamps.reset(device, cmd);
-            let to_general = [vk::ImageMemoryBarrier2::default()
+            let mut to_general = vec![vk::ImageMemoryBarrier2::default()
                 .src_stage_mask(vk::PipelineStageFlags2::NONE)
-                .dst_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
-                .dst_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
+                .dst_stage_mask(image_stage)
+                .dst_access_mask(image_access)
                 .old_layout(vk::ImageLayout::UNDEFINED)
-                .new_layout(vk::ImageLayout::GENERAL)
+                .new_layout(image_layout)
                 .image(image.raw())
                 .subresource_range(Image::color_range())];
+            if let Some(s) = &stand_in {
+                to_general.push(
+                    vk::ImageMemoryBarrier2::default()
+                        .src_stage_mask(vk::PipelineStageFlags2::NONE)
+                        .dst_stage_mask(vk::PipelineStageFlags2::FRAGMENT_SHADER)
+                        .old_layout(vk::ImageLayout::UNDEFINED)
+                        .new_layout(vk::ImageLayout::GENERAL)
+                        .image(s.raw())
+                        .subresource_range(Image::color_range()),
+                );
+            }
             // SAFETY: cmd is recording; every handle is live until the fence is
             // waited on, after this closure returns.
             unsafe {
@@ -507,24 +594,30 @@ impl Renderer {
                 );
             }
             stamps.write(device, cmd, 0);
-            pipeline.record_dispatch(
-                device,
-                cmd,
-                &set,
-                [w.div_ceil(WORKGROUP[0]), h.div_ceil(WORKGROUP[1]), 1],
-            );
+            match (&compute, &graphics) {
+                (Some(c), _) => {
+                    c.record_dispatch(
+                        device,
+                        cmd,
+                        &set,
+                        [w.div_ceil(WORKGROUP[0]), h.div_ceil(WORKGROUP[1]), 1],
+                    );
+                }
+                (None, Some(g)) => g.record_draw(device, cmd, &set, &image),
+                (None, None) => {}
+            }
             stamps.write(device, cmd, 1);
             let to_src = [vk::ImageMemoryBarrier2::default()
-                .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
-                .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
+                .src_stage_mask(image_stage)
+                .src_access_mask(image_access)
                 .dst_stage_mask(vk::PipelineStageFlags2::COPY)
                 .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-                .old_layout(vk::ImageLayout::GENERAL)
+                .old_layout(image_layout)
                 .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
                 .image(image.raw())
                 .subresource_range(Image::color_range())];
             let buf_to_src = [vk::BufferMemoryBarrier2::default()
-                .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
+                .src_stage_mask(shader_stage)
                 .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
                 .dst_stage_mask(vk::PipelineStageFlags2::COPY)
                 .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)

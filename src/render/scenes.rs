@@ -111,6 +111,10 @@ pub struct CompiledScene {
 
 /// The entry shader for rendering.
 pub const RENDER_ENTRY: &str = "render.comp";
+/// The fragment entry shader (with [`VERTEX_ENTRY`]).
+pub const FRAGMENT_ENTRY: &str = "render.frag";
+/// The fullscreen-triangle vertex shader; it takes no scene.
+pub const VERTEX_ENTRY: &str = "fullscreen.vert";
 /// The entry shader that evaluates map() at given points.
 pub const MAP_PROBE_ENTRY: &str = "map_probe.comp";
 /// The entry shader that evaluates the shadow factor at given points.
@@ -127,6 +131,7 @@ fn entry_source(entry: &str) -> Result<&'static str> {
 
 const ENTRY_SOURCES: &[(&str, &str)] = &[
     (RENDER_ENTRY, include_str!("../../glsl/render.comp")),
+    (FRAGMENT_ENTRY, include_str!("../../glsl/render.frag")),
     (MAP_PROBE_ENTRY, include_str!("../../glsl/map_probe.comp")),
     (SHADOW_PROBE_ENTRY, include_str!("../../glsl/shadow_probe.comp")),
 ];
@@ -315,7 +320,10 @@ fn compile_entry(entry: &str, scene_glsl: &str, file: &str) -> Result<Vec<u32>> 
             .find(|(n, _)| *n == name)
             .map(|(n, t)| (format!("glsl/include/{n}"), (*t).to_owned()))
     };
-    glsl::compile(entry, source, glsl::Stage::Compute, &resolve)
+    let ext = entry.rsplit('.').next().unwrap_or_default();
+    let stage =
+        glsl::Stage::from_extension(ext).ok_or_else(|| Error::Shader(format!("{entry}: unknown stage")))?;
+    glsl::compile(entry, source, stage, &resolve)
         .map(|c| c.words)
         .map_err(|m| Error::Shader(format!("{entry} for {file}: {m}")))
 }

@@ -28,6 +28,8 @@ struct Candidate {
     info: DeviceInfo,
     rank: u32,
     queue_family: u32,
+    dynamic_rendering: bool,
+    fragment_stores: bool,
 }
 
 fn kind_and_rank(t: vk::PhysicalDeviceType) -> (&'static str, u32) {
@@ -66,6 +68,8 @@ fn candidates(instance: &Instance) -> Result<Vec<Candidate>> {
             // SAFETY: as above; a 1.3 device answers 1.1 feature queries.
             unsafe { raw.get_physical_device_features2(physical, &mut features) };
         }
+        let fragment_stores = features.features.fragment_stores_and_atomics == vk::TRUE;
+        let dynamic_rendering = v13.dynamic_rendering == vk::TRUE;
         let unusable = if v < vk::API_VERSION_1_3 {
             Some(format!("Vulkan {api_version} < 1.3"))
         } else if queue_family.is_none() {
@@ -77,11 +81,15 @@ fn candidates(instance: &Instance) -> Result<Vec<Candidate>> {
         } else {
             None
         };
+        let graphics =
+            queue_family.is_some_and(|i| families[i].queue_flags.contains(vk::QueueFlags::GRAPHICS));
         out.push(Candidate {
             physical,
             info: DeviceInfo { name, kind, api_version, unusable },
             rank,
             queue_family: u32::try_from(queue_family.unwrap_or(0)).unwrap_or(0),
+            dynamic_rendering: graphics && dynamic_rendering,
+            fragment_stores: graphics && fragment_stores,
         });
     }
     Ok(out)
@@ -112,6 +120,9 @@ pub struct DeviceLimits {
     pub subgroup_size: u32,
     /// Size of the largest device-local memory heap in bytes.
     pub device_local_heap: u64,
+    /// The fragment pipeline can run: a graphics queue, dynamic rendering and
+    /// fragment-stage storage writes.
+    pub fragment_pipeline: bool,
 }
 
 /// The logical device with its compute queue and memory allocator.
@@ -181,8 +192,16 @@ impl Device {
             .queue_family_index(c.queue_family)
             .queue_priorities(&priorities)];
         // maintenance4: SPIR-V 1.6 LocalSizeId; synchronization2: barriers and timestamps.
-        let mut v13 = vk::PhysicalDeviceVulkan13Features::default().maintenance4(true).synchronization2(true);
-        let info = vk::DeviceCreateInfo::default().queue_create_infos(&queue_info).push_next(&mut v13);
+        let mut v13 = vk::PhysicalDeviceVulkan13Features::default()
+            .maintenance4(true)
+            .synchronization2(true)
+            .dynamic_rendering(c.dynamic_rendering);
+        // Fragment-stage storage writes carry the per-pixel data in the fragment pipeline.
+        let features = vk::PhysicalDeviceFeatures::default().fragment_stores_and_atomics(c.fragment_stores);
+        let info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_features(&features)
+            .push_next(&mut v13);
         // SAFETY: valid physical device; the create info refers to live locals.
         let raw = unsafe { raw_instance.create_device(c.physical, &info, None) }.vk("vkCreateDevice")?;
         // The allocator must exist before `Device` can own `raw`; if it fails,
@@ -226,6 +245,7 @@ impl Device {
             timestamp_period: limits.timestamp_period,
             subgroup_size: subgroup.subgroup_size.max(1),
             device_local_heap,
+            fragment_pipeline: c.dynamic_rendering && c.fragment_stores,
         };
         let debug_utils =
             instance.has_debug_utils().then(|| ash::ext::debug_utils::Device::new(raw_instance, &raw));

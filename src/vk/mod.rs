@@ -23,4 +23,4 @@ pub use owned::{
     CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Pipeline, PipelineLayout, QueryPool,
     ShaderModule,
 };
-pub use pipeline::{Binding, BoundSet, ComputePipeline};
+pub use pipeline::{Binding, BoundSet, ComputePipeline, GraphicsPipeline};

@@ -31,6 +31,45 @@ impl Binding<'_> {
     }
 }
 
+/// The descriptor-set layout (set 0, bindings 0..n of the given types, seen by
+/// `stages`) and the pipeline layout made from it.
+fn layouts(
+    device: &Arc<Device>,
+    bindings: &[vk::DescriptorType],
+    stages: vk::ShaderStageFlags,
+    name: &str,
+) -> Result<(DescriptorSetLayout, PipelineLayout)> {
+    let raw = device.raw();
+    let layout_bindings: Vec<_> = (0_u32..)
+        .zip(bindings)
+        .map(|(i, &t)| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(i)
+                .descriptor_type(t)
+                .descriptor_count(1)
+                .stage_flags(stages)
+        })
+        .collect();
+    let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings);
+    // SAFETY: valid device and create info.
+    let set_layout =
+        unsafe { raw.create_descriptor_set_layout(&info, None) }.vk("vkCreateDescriptorSetLayout")?;
+    let set_layout = DescriptorSetLayout::own(device, set_layout, &format!("{name} set layout"));
+    let set_layouts = [set_layout.raw()];
+    let info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
+    // SAFETY: as above.
+    let layout = unsafe { raw.create_pipeline_layout(&info, None) }.vk("vkCreatePipelineLayout")?;
+    Ok((set_layout, PipelineLayout::own(device, layout, &format!("{name} layout"))))
+}
+
+/// Specialisation map entries: constant id i at byte offset 4·i.
+fn spec_entries(spec: &[u32]) -> Vec<vk::SpecializationMapEntry> {
+    (0_u32..)
+        .zip(spec)
+        .map(|(i, _)| vk::SpecializationMapEntry { constant_id: i, offset: i * 4, size: 4 })
+        .collect()
+}
+
 /// A compute pipeline: its descriptor-set layout (set 0, bindings 0..n in the
 /// order given), pipeline layout and pipeline.
 #[derive(Debug)]
@@ -56,31 +95,9 @@ impl ComputePipeline {
         name: &str,
     ) -> Result<Self> {
         let raw = device.raw();
-        let layout_bindings: Vec<_> = (0_u32..)
-            .zip(bindings)
-            .map(|(i, &t)| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(i)
-                    .descriptor_type(t)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
-            })
-            .collect();
-        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings);
-        // SAFETY: valid device and create info.
-        let set_layout =
-            unsafe { raw.create_descriptor_set_layout(&info, None) }.vk("vkCreateDescriptorSetLayout")?;
-        let set_layout = DescriptorSetLayout::own(device, set_layout, &format!("{name} set layout"));
-        let set_layouts = [set_layout.raw()];
-        let info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
-        // SAFETY: as above.
-        let layout = unsafe { raw.create_pipeline_layout(&info, None) }.vk("vkCreatePipelineLayout")?;
-        let layout = PipelineLayout::own(device, layout, &format!("{name} layout"));
+        let (set_layout, layout) = layouts(device, bindings, vk::ShaderStageFlags::COMPUTE, name)?;
         let module = ShaderModule::new(device, words, &format!("{name} module"))?;
-        let entries: Vec<_> = (0_u32..)
-            .zip(spec)
-            .map(|(i, _)| vk::SpecializationMapEntry { constant_id: i, offset: i * 4, size: 4 })
-            .collect();
+        let entries = spec_entries(spec);
         let spec_bytes: &[u8] = bytemuck::cast_slice(spec);
         let spec_info = vk::SpecializationInfo::default().map_entries(&entries).data(spec_bytes);
         let stage = vk::PipelineShaderStageCreateInfo::default()
@@ -145,65 +162,76 @@ impl ComputePipeline {
     /// # Errors
     /// A Vulkan error, or [`crate::Error::BadSetting`] on a binding mismatch.
     pub fn bind(&self, device: &Arc<Device>, bindings: &[Binding<'_>], name: &str) -> Result<BoundSet> {
-        let types: Vec<_> = bindings.iter().map(|b| b.descriptor_type()).collect();
-        if types != self.types {
-            return Err(crate::Error::BadSetting(format!("{name}: bindings {types:?} != {:?}", self.types)));
-        }
-        let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
-        for &t in &types {
-            match sizes.iter_mut().find(|s| s.ty == t) {
-                Some(s) => s.descriptor_count += 1,
-                None => sizes.push(vk::DescriptorPoolSize { ty: t, descriptor_count: 1 }),
-            }
-        }
-        let info = vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes);
-        // SAFETY: valid device and create info.
-        let pool =
-            unsafe { device.raw().create_descriptor_pool(&info, None) }.vk("vkCreateDescriptorPool")?;
-        let pool = DescriptorPool::own(device, pool, &format!("{name} pool"));
-        let layouts = [self.set_layout.raw()];
-        let info = vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool.raw()).set_layouts(&layouts);
-        // SAFETY: the pool has room for exactly this set.
-        let set = unsafe { device.raw().allocate_descriptor_sets(&info) }.vk("vkAllocateDescriptorSets")?[0];
-        device.set_name(set, name);
-        let buffer_infos: Vec<_> = bindings
-            .iter()
-            .map(|b| match b {
-                Binding::Uniform(buf) | Binding::Storage(buf) => {
-                    vk::DescriptorBufferInfo { buffer: buf.raw(), offset: 0, range: vk::WHOLE_SIZE }
-                }
-                Binding::StorageImage(_) => vk::DescriptorBufferInfo::default(),
-            })
-            .collect();
-        let image_infos: Vec<_> = bindings
-            .iter()
-            .map(|b| match b {
-                Binding::StorageImage(img) => vk::DescriptorImageInfo {
-                    sampler: vk::Sampler::null(),
-                    image_view: img.view(),
-                    image_layout: vk::ImageLayout::GENERAL,
-                },
-                _ => vk::DescriptorImageInfo::default(),
-            })
-            .collect();
-        let writes: Vec<_> = (0_u32..)
-            .zip(bindings)
-            .map(|(i, b)| {
-                let w = vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(i)
-                    .descriptor_type(b.descriptor_type());
-                let k = i as usize;
-                match b {
-                    Binding::StorageImage(_) => w.image_info(std::slice::from_ref(&image_infos[k])),
-                    _ => w.buffer_info(std::slice::from_ref(&buffer_infos[k])),
-                }
-            })
-            .collect();
-        // SAFETY: every write names a live resource of the right type.
-        unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
-        Ok(BoundSet { set, _pool: pool })
+        bind_set(device, self.set_layout.raw(), &self.types, bindings, name)
     }
+}
+
+/// A descriptor pool holding one set of layout `set_layout`, written with
+/// `bindings` (which must have the `expected` types).
+fn bind_set(
+    device: &Arc<Device>,
+    set_layout: vk::DescriptorSetLayout,
+    expected: &[vk::DescriptorType],
+    bindings: &[Binding<'_>],
+    name: &str,
+) -> Result<BoundSet> {
+    let types: Vec<_> = bindings.iter().map(|b| b.descriptor_type()).collect();
+    if types != expected {
+        return Err(crate::Error::BadSetting(format!("{name}: bindings {types:?} != {expected:?}")));
+    }
+    let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
+    for &t in &types {
+        match sizes.iter_mut().find(|s| s.ty == t) {
+            Some(s) => s.descriptor_count += 1,
+            None => sizes.push(vk::DescriptorPoolSize { ty: t, descriptor_count: 1 }),
+        }
+    }
+    let info = vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes);
+    // SAFETY: valid device and create info.
+    let pool = unsafe { device.raw().create_descriptor_pool(&info, None) }.vk("vkCreateDescriptorPool")?;
+    let pool = DescriptorPool::own(device, pool, &format!("{name} pool"));
+    let layouts = [set_layout];
+    let info = vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool.raw()).set_layouts(&layouts);
+    // SAFETY: the pool has room for exactly this set.
+    let set = unsafe { device.raw().allocate_descriptor_sets(&info) }.vk("vkAllocateDescriptorSets")?[0];
+    device.set_name(set, name);
+    let buffer_infos: Vec<_> = bindings
+        .iter()
+        .map(|b| match b {
+            Binding::Uniform(buf) | Binding::Storage(buf) => {
+                vk::DescriptorBufferInfo { buffer: buf.raw(), offset: 0, range: vk::WHOLE_SIZE }
+            }
+            Binding::StorageImage(_) => vk::DescriptorBufferInfo::default(),
+        })
+        .collect();
+    let image_infos: Vec<_> = bindings
+        .iter()
+        .map(|b| match b {
+            Binding::StorageImage(img) => vk::DescriptorImageInfo {
+                sampler: vk::Sampler::null(),
+                image_view: img.view(),
+                image_layout: vk::ImageLayout::GENERAL,
+            },
+            _ => vk::DescriptorImageInfo::default(),
+        })
+        .collect();
+    let writes: Vec<_> = (0_u32..)
+        .zip(bindings)
+        .map(|(i, b)| {
+            let w = vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(i)
+                .descriptor_type(b.descriptor_type());
+            let k = i as usize;
+            match b {
+                Binding::StorageImage(_) => w.image_info(std::slice::from_ref(&image_infos[k])),
+                _ => w.buffer_info(std::slice::from_ref(&buffer_infos[k])),
+            }
+        })
+        .collect();
+    // SAFETY: every write names a live resource of the right type.
+    unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
+    Ok(BoundSet { set, _pool: pool })
 }
 
 /// A descriptor set and the pool it lives in.
@@ -218,5 +246,150 @@ impl BoundSet {
     #[must_use]
     pub fn raw(&self) -> vk::DescriptorSet {
         self.set
+    }
+}
+
+/// A graphics pipeline that draws one fullscreen triangle with no vertex input
+/// into one colour attachment (dynamic rendering), with its layouts.
+#[derive(Debug)]
+pub struct GraphicsPipeline {
+    // Drop order: pipeline, then the layouts it was made from.
+    pipeline: Pipeline,
+    layout: PipelineLayout,
+    set_layout: DescriptorSetLayout,
+    types: Vec<vk::DescriptorType>,
+}
+
+impl GraphicsPipeline {
+    /// Creates the pipeline from vertex and fragment SPIR-V; `bindings` are the
+    /// descriptor types of set 0 (seen by the fragment stage), `spec` the
+    /// fragment shader's specialisation constants by id.
+    ///
+    /// # Errors
+    /// A Vulkan error; nothing leaks.
+    pub fn fullscreen(
+        device: &Arc<Device>,
+        vert: &[u32],
+        frag: &[u32],
+        bindings: &[vk::DescriptorType],
+        spec: &[u32],
+        color_format: vk::Format,
+        name: &str,
+    ) -> Result<Self> {
+        let (set_layout, layout) = layouts(device, bindings, vk::ShaderStageFlags::FRAGMENT, name)?;
+        let vert = ShaderModule::new(device, vert, &format!("{name} vertex module"))?;
+        let frag = ShaderModule::new(device, frag, &format!("{name} fragment module"))?;
+        let entries = spec_entries(spec);
+        let spec_info =
+            vk::SpecializationInfo::default().map_entries(&entries).data(bytemuck::cast_slice(spec));
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(vert.raw())
+                .name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(frag.raw())
+                .name(c"main")
+                .specialization_info(&spec_info),
+        ];
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(vk::CullModeFlags::NONE)
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .line_width(1.0);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let attachments =
+            [vk::PipelineColorBlendAttachmentState::default()
+                .color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachments);
+        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let formats = [color_format];
+        let mut rendering = vk::PipelineRenderingCreateInfo::default().color_attachment_formats(&formats);
+        let info = [vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&multisample)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(layout.raw())
+            .push_next(&mut rendering)];
+        // SAFETY: valid modules and layout; the create info refers to live locals.
+        let created =
+            unsafe { device.raw().create_graphics_pipelines(vk::PipelineCache::null(), &info, None) };
+        let pipeline = match created {
+            Ok(p) => p[0],
+            Err((partial, result)) => {
+                for p in partial.into_iter().filter(|p| *p != vk::Pipeline::null()) {
+                    drop(Pipeline::own(device, p, name));
+                }
+                return Err(crate::Error::Vulkan { call: "vkCreateGraphicsPipelines", result });
+            }
+        };
+        Ok(Self {
+            pipeline: Pipeline::own(device, pipeline, name),
+            layout,
+            set_layout,
+            types: bindings.to_vec(),
+        })
+    }
+
+    /// A descriptor pool holding one set for this pipeline, written with `bindings`.
+    ///
+    /// # Errors
+    /// As [`ComputePipeline::bind`].
+    pub fn bind(&self, device: &Arc<Device>, bindings: &[Binding<'_>], name: &str) -> Result<BoundSet> {
+        bind_set(device, self.set_layout.raw(), &self.types, bindings, name)
+    }
+
+    /// Records drawing the fullscreen triangle into `target` (in
+    /// COLOR_ATTACHMENT_OPTIMAL layout) with `set` bound.
+    pub fn record_draw(&self, device: &Device, cmd: vk::CommandBuffer, set: &BoundSet, target: &Image) {
+        let extent = target.extent();
+        let attachments = [vk::RenderingAttachmentInfo::default()
+            .image_view(target.view())
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .store_op(vk::AttachmentStoreOp::STORE)];
+        let area = vk::Rect2D { offset: vk::Offset2D { x: 0, y: 0 }, extent };
+        let rendering =
+            vk::RenderingInfo::default().render_area(area).layer_count(1).color_attachments(&attachments);
+        #[allow(clippy::cast_precision_loss)]
+        let viewport = vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        let raw = device.raw();
+        // SAFETY: cmd is recording; the caller keeps the pipeline, the set, the
+        // target and everything bound alive until the submission has finished.
+        unsafe {
+            raw.cmd_begin_rendering(cmd, &rendering);
+            raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw());
+            raw.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout.raw(),
+                0,
+                &[set.raw()],
+                &[],
+            );
+            raw.cmd_set_viewport(cmd, 0, &[viewport]);
+            raw.cmd_set_scissor(cmd, 0, &[area]);
+            raw.cmd_draw(cmd, 3, 1, 0, 0);
+            raw.cmd_end_rendering(cmd);
+        }
     }
 }

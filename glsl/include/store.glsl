@@ -1,0 +1,9 @@
+#ifndef MARCHER_STORE_GLSL
+#define MARCHER_STORE_GLSL
+// Writes a pixel's data (outputs.glsl) the same way from every entry shader.
+// Needs outputs.glsl, shade.glsl and counters.glsl.
+void store_pixel(uvec2 pixel, PixelResult r) {
+    pixels[pixel.y * uint(iResolution.x) + pixel.x] = Pixel(r.depth, r.steps, r.normal.x, r.normal.y, r.normal.z,
+        r.material, evals_primary, evals_normal, evals_shadow, evals_ao, evals_material);
+}
+#endif

@@ -1,0 +1,22 @@
+#version 460
+// Fragment entry: the same shade code as render.comp, one fragment per pixel of
+// a fullscreen triangle. gl_FragCoord has its origin at the top-left in Vulkan,
+// so row 0 is the top of the picture, as in compute.
+
+#include "uniforms.glsl"
+#include "options.glsl"
+#include "outputs.glsl"
+#include "material.glsl"
+#include "trace.glsl"
+#include "scene.glsl"
+#include "shade.glsl"
+#include "store.glsl"
+
+layout(location = 0) out vec4 out_color;
+
+void main() {
+    uvec2 pixel = uvec2(gl_FragCoord.xy);
+    PixelResult r = render_pixel(pixel);
+    out_color = vec4(r.color, 1.0);
+    store_pixel(pixel, r);
+}
