@@ -62,6 +62,25 @@ fn layouts(
     Ok((set_layout, PipelineLayout::own(device, layout, &format!("{name} layout"))))
 }
 
+/// Owns the one pipeline a `vkCreate*Pipelines` call made; on failure, destroys
+/// whatever it made anyway and names the call.
+fn own_first(
+    device: &Arc<Device>,
+    created: std::result::Result<Vec<vk::Pipeline>, (Vec<vk::Pipeline>, vk::Result)>,
+    call: &'static str,
+    name: &str,
+) -> Result<Pipeline> {
+    match created {
+        Ok(p) => Ok(Pipeline::own(device, p[0], name)),
+        Err((partial, result)) => {
+            for p in partial.into_iter().filter(|p| *p != vk::Pipeline::null()) {
+                drop(Pipeline::own(device, p, name));
+            }
+            Err(crate::Error::Vulkan { call, result })
+        }
+    }
+}
+
 /// Specialisation map entries: constant id i at byte offset 4·i.
 fn spec_entries(spec: &[u32]) -> Vec<vk::SpecializationMapEntry> {
     (0_u32..)
@@ -108,21 +127,8 @@ impl ComputePipeline {
         let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout.raw())];
         // SAFETY: valid module and layout; the create info refers to live locals.
         let created = unsafe { raw.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
-        let pipeline = match created {
-            Ok(p) => p[0],
-            Err((partial, result)) => {
-                for p in partial.into_iter().filter(|p| *p != vk::Pipeline::null()) {
-                    drop(Pipeline::own(device, p, name));
-                }
-                return Err(crate::Error::Vulkan { call: "vkCreateComputePipelines", result });
-            }
-        };
-        Ok(Self {
-            pipeline: Pipeline::own(device, pipeline, name),
-            layout,
-            set_layout,
-            types: bindings.to_vec(),
-        })
+        let pipeline = own_first(device, created, "vkCreateComputePipelines", name)?;
+        Ok(Self { pipeline, layout, set_layout, types: bindings.to_vec() })
     }
 
     /// The raw pipeline.
@@ -326,21 +332,8 @@ impl GraphicsPipeline {
         // SAFETY: valid modules and layout; the create info refers to live locals.
         let created =
             unsafe { device.raw().create_graphics_pipelines(vk::PipelineCache::null(), &info, None) };
-        let pipeline = match created {
-            Ok(p) => p[0],
-            Err((partial, result)) => {
-                for p in partial.into_iter().filter(|p| *p != vk::Pipeline::null()) {
-                    drop(Pipeline::own(device, p, name));
-                }
-                return Err(crate::Error::Vulkan { call: "vkCreateGraphicsPipelines", result });
-            }
-        };
-        Ok(Self {
-            pipeline: Pipeline::own(device, pipeline, name),
-            layout,
-            set_layout,
-            types: bindings.to_vec(),
-        })
+        let pipeline = own_first(device, created, "vkCreateGraphicsPipelines", name)?;
+        Ok(Self { pipeline, layout, set_layout, types: bindings.to_vec() })
     }
 
     /// A descriptor pool holding one set for this pipeline, written with `bindings`.
