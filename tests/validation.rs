@@ -81,18 +81,9 @@ fn recorder_catches_a_synchronization_hazard() {
         .expect("set");
     let raw = device.raw();
     submit_once(device, "hazard", |cmd| {
+        pipeline.record_dispatch(device, cmd, &set, [1, 1, 1]);
         // SAFETY: recording; all handles outlive the submission.
         unsafe {
-            raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw());
-            raw.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                pipeline.layout(),
-                0,
-                &[set.raw()],
-                &[],
-            );
-            raw.cmd_dispatch(cmd, 1, 1, 1);
             let region = vk::BufferCopy { src_offset: 0, dst_offset: 0, size: 64 };
             raw.cmd_copy_buffer(cmd, output.raw(), dest.raw(), &[region]);
         }

@@ -159,15 +159,13 @@ fn parse_fog(s: &str) -> Result<([f32; 3], f32), String> {
 /// The output name of frame `i`: the first `%d` or `%0Nd` replaced by `i`.
 fn frame_path(pattern: &std::path::Path, i: u32) -> Option<PathBuf> {
     let text = pattern.to_str()?;
-    let start = text.find('%')?;
-    let rest = &text[start + 1..];
-    let end = rest.find('d')?;
-    let width: usize =
-        if end == 0 { 0 } else { rest[..end].trim_start_matches('0').parse().ok().or(Some(0))? };
-    if !rest[..end].chars().all(|c| c.is_ascii_digit()) {
+    let (head, rest) = text.split_once('%')?;
+    let (width, tail) = rest.split_once('d')?;
+    if !width.chars().all(|c| c.is_ascii_digit()) {
         return None;
     }
-    Some(PathBuf::from(format!("{}{i:0width$}{}", &text[..start], &rest[end + 1..])))
+    let width: usize = width.parse().unwrap_or(0);
+    Some(PathBuf::from(format!("{head}{i:0width$}{tail}")))
 }
 
 fn parse_vec3(s: &str) -> Result<DVec3, String> {
@@ -359,4 +357,18 @@ fn animate(
         println!("{{\"frames\": {n}, \"last_frame_dispatch_ms\": {}}}", f.timings.dispatch);
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_paths_fill_the_pattern() {
+        let p = |s: &str, i| frame_path(std::path::Path::new(s), i).map(|p| p.display().to_string());
+        assert_eq!(p("out_%04d.png", 7).as_deref(), Some("out_0007.png"));
+        assert_eq!(p("dir/f%d.png", 12).as_deref(), Some("dir/f12.png"));
+        assert_eq!(p("plain.png", 1), None);
+        assert_eq!(p("bad_%xd.png", 1), None);
+    }
 }

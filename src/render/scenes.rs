@@ -79,8 +79,9 @@ fn library() -> String {
 
 #[derive(Debug)]
 enum Code {
-    /// SPIR-V embedded at build time, by bundled scene name.
-    Bundled(&'static str),
+    /// SPIR-V embedded at build time, by bundled scene name; hand-written GLSL
+    /// scenes have no time-dependent parameters.
+    Bundled { name: &'static str, hand_written: bool },
     /// Generated GLSL, compiled on demand per entry; the key covers everything
     /// the code depends on.
     Generated {
@@ -142,7 +143,7 @@ impl CompiledScene {
     /// # Errors
     /// [`Error::UnknownScene`] listing the bundled names.
     pub fn bundled(name: &str) -> Result<Self> {
-        let Some(&(name, _, path, text)) = shaders::BUNDLED.iter().find(|(n, ..)| *n == name) else {
+        let Some(&(name, kind, path, text)) = shaders::BUNDLED.iter().find(|(n, ..)| *n == name) else {
             return Err(Error::UnknownScene {
                 name: name.to_owned(),
                 available: shaders::BUNDLED.iter().map(|(n, ..)| (*n).to_owned()).collect(),
@@ -150,7 +151,7 @@ impl CompiledScene {
         };
         // Checked by build.rs; parsing again costs microseconds.
         let scene = scene::parse(text, path)?;
-        let hand_written = shaders::BUNDLED.iter().any(|(b, k, ..)| *b == name && *k == "glsl");
+        let hand_written = kind == "glsl";
         let analytic = !hand_written && codegen::is_analytic(&scene::lower(&scene, 0.0, path)?.root);
         Ok(Self {
             name: name.to_owned(),
@@ -159,7 +160,7 @@ impl CompiledScene {
             cache: ShaderCache::Bundled,
             compile_ms: 0.0,
             analytic,
-            code: Code::Bundled(name),
+            code: Code::Bundled { name, hand_written },
         })
     }
 
@@ -227,7 +228,7 @@ impl CompiledScene {
     #[must_use]
     pub fn generated_glsl(&self) -> Option<&str> {
         match &self.code {
-            Code::Bundled(_) => None,
+            Code::Bundled { .. } => None,
             Code::Generated { glsl, .. } => Some(glsl),
         }
     }
@@ -236,7 +237,7 @@ impl CompiledScene {
     #[must_use]
     pub fn code_key(&self) -> String {
         match &self.code {
-            Code::Bundled(n) => format!("bundled:{n}"),
+            Code::Bundled { name, .. } => format!("bundled:{name}"),
             Code::Generated { key, .. } => format!("generated:{key:016x}"),
         }
     }
@@ -252,7 +253,7 @@ impl CompiledScene {
     /// Returns the words and whether they came from the disk cache.
     fn load_or_compile(&self, entry: &str) -> Result<(Arc<Vec<u32>>, bool)> {
         match &self.code {
-            Code::Bundled(name) => shaders::spirv(entry, name)
+            Code::Bundled { name, .. } => shaders::spirv(entry, name)
                 .map(|w| (Arc::new(w), false))
                 .ok_or_else(|| Error::Shader(format!("no {entry} embedded for scene {name}"))),
             Code::Generated { glsl, key, cache_dir, compiled } => {
@@ -298,13 +299,9 @@ impl CompiledScene {
     /// at this time, naming the value's position.
     pub fn params(&self, time: f64) -> Result<Vec<f32>> {
         match self.code {
-            Code::Bundled(_) if self.is_hand_written() => Ok(Vec::new()),
+            Code::Bundled { hand_written: true, .. } => Ok(Vec::new()),
             _ => Ok(scene::lower(&self.scene, time, &self.file)?.params),
         }
-    }
-
-    fn is_hand_written(&self) -> bool {
-        matches!(self.code, Code::Bundled(n) if shaders::BUNDLED.iter().any(|(b, k, ..)| *b == n && *k == "glsl"))
     }
 }
 
