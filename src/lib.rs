@@ -16,6 +16,7 @@
 pub mod error;
 pub mod glsl;
 pub mod output;
+pub mod reference;
 pub mod render;
 pub mod scene;
 pub mod shaders;

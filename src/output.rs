@@ -235,6 +235,14 @@ pub struct Stats {
     pub view: View,
     /// How rays found the surface.
     pub tracer: crate::render::Tracer,
+    /// Sphere-tracing strategy.
+    pub strategy: crate::render::Strategy,
+    /// Hit threshold (absolute for plain, pixel footprints otherwise).
+    pub eps: f32,
+    /// Relaxation factor ω.
+    pub omega: f32,
+    /// The far distance used.
+    pub max_dist: f64,
     /// "bundled" (compiled at build time), "hit" or "miss" (run-time cache).
     pub shader_cache: &'static str,
     /// Where the time went.
@@ -247,6 +255,9 @@ pub struct Stats {
     pub capped: u64,
     /// The step cap.
     pub max_steps: u32,
+    /// Error against the CPU reference (`--error`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<crate::reference::ErrorReport>,
 }
 
 #[cfg(test)]

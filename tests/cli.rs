@@ -365,3 +365,40 @@ fn the_fragment_pipeline_renders_the_same_picture() {
     let read = |n: &str| std::fs::read(dir.join(n)).expect("png");
     assert!(read("f.png") == read("c.png"), "fragment and compute PNGs differ");
 }
+
+#[test]
+fn strategies_and_the_error_against_the_reference_from_the_command_line() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    let stats = |args: &[&str]| {
+        let mut full = vec!["spheres", "--size", "64x36", "-o", "e.png", "--stats", "--error"];
+        full.extend_from_slice(args);
+        let o = render(&dir, &full);
+        assert_clean_success(&o);
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).expect("stdout is one JSON object")
+    };
+    let plain = stats(&["--strategy", "plain"]);
+    let relaxed = stats(&["--strategy", "relaxed", "--omega", "1.8", "--eps", "0.5"]);
+    let relative = stats(&["--strategy", "relative", "--max-dist", "40"]);
+    assert_eq!(plain["strategy"], "plain");
+    assert!((plain["eps"].as_f64().expect("eps") - 1e-3).abs() < 1e-9, "plain's default eps");
+    assert_eq!(relaxed["strategy"], "relaxed");
+    assert!((relaxed["omega"].as_f64().expect("omega") - 1.8).abs() < 1e-6);
+    assert_eq!(relaxed["eps"].as_f64(), Some(0.5));
+    assert_eq!(relative["max_dist"].as_f64(), Some(40.0));
+    for v in [&plain, &relaxed, &relative] {
+        let e = &v["error"];
+        assert_eq!(e["pixels"], 64 * 36);
+        let p99 = e["depth_p99"].as_f64().expect("depth_p99");
+        assert!((0.0..1.0).contains(&p99), "p99 depth error {p99} footprints");
+        assert!(e["mismatch_fraction"].as_f64().expect("mismatches") <= 0.01);
+        assert!(e["psnr"].as_f64().expect("psnr") > 20.0);
+    }
+    assert_ne!(plain["map_evals"]["primary"], relaxed["map_evals"]["primary"], "strategies step differently");
+    let o = render(&dir, &["--omega", "2.5", "--size", "8x8", "-o", "w.png"]);
+    assert_refused(&o, 2, "omega");
+    let o = render(&dir, &["--error", "--view", "depth", "--size", "8x8", "-o", "d.png"]);
+    assert_refused(&o, 2, "--error");
+}

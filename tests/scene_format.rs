@@ -40,8 +40,10 @@ fn a_builder_scene_with_every_item_round_trips() {
     let scene = Scene::new(shape)
         .with_material("red", [0.9, 0.1, 0.1], 0.5)
         .with_directional_light([0.3, 1.0, -0.2], 0.7, 24.0)
-        .with_fog([0.6, 0.7, 0.8], 0.03);
+        .with_fog([0.6, 0.7, 0.8], 0.03)
+        .with_max_dist(42.5);
     let text = to_text(&scene);
+    assert!(text.contains("far distance=42.5"), "{text}");
     let parsed = parse(&text, "built").unwrap_or_else(|e| panic!("{e}\n{text}"));
     assert_eq!(parsed, scene, "{text}");
 }
@@ -92,6 +94,9 @@ const BAD: &[(&str, &str, &str)] = &[
     ("light color=(1, 1, 1)\nsphere radius=1", "1:1", "either position= (a point light) or direction="),
     ("light direction=(0, 0, 0)\nsphere radius=1", "1:17", "direction must not be zero"),
     ("fog density=-1\nsphere radius=1", "1:13", "fog density must be > 0"),
+    ("far distance=0\nsphere radius=1", "1:14", "far distance must be positive"),
+    ("far distance=5\nfar distance=6\nsphere radius=1", "2:1", "a second far distance"),
+    ("union {\nsphere radius=1\nfar distance=3\n}", "3:1", "belongs at the top level"),
 ];
 
 #[test]

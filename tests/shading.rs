@@ -4,7 +4,9 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
 
 use glam::{vec3, DVec3, Vec3};
-use marcher::render::{Camera, CompiledScene, Frame, Lens, Normals, RenderSettings, Shadows, Tracer, View};
+use marcher::render::{
+    Camera, CompiledScene, Frame, Lens, Normals, RenderSettings, Shadows, Strategy, Tracer, View,
+};
 use marcher::scene::builder::*;
 use marcher::scene::{eval, lower, Scene};
 use marcher::testing::{cache_dir, sphere_on_ground, validated};
@@ -30,14 +32,15 @@ pub fn floor_points(scene: &CompiledScene, settings: &RenderSettings, frame: &Fr
 }
 
 /// The lecture's soft shadow with 10,000 tiny steps, in f64: min(k·d/t) along
-/// the segment from `start` to the light, 0 where the ray meets the surface.
+/// the segment from `start` to the light, 0 where the ray meets the surface
+/// (|d| below `threshold(t)`, the shader's hit threshold t along the shadow ray).
 pub fn soft_shadow_reference(
     root: &marcher::scene::LNode,
     p: DVec3,
     light: DVec3,
     k: f64,
     start: f64,
-    eps: f64,
+    threshold: impl Fn(f64) -> f64,
 ) -> f64 {
     let to = light - p;
     let dist = to.length();
@@ -46,7 +49,7 @@ pub fn soft_shadow_reference(
     for j in 0..=10_000 {
         let t = start + (dist - start) * f64::from(j) / 10_000.0;
         let d = eval::distance(root, p + dir * t).abs();
-        if d < eps {
+        if d < threshold(t) {
             return 0.0;
         }
         kd = kd.min(k * d / t);
@@ -67,6 +70,14 @@ fn shadow_errors(
     assert!(points.len() > 3000, "{name}: only {} floor pixels", points.len());
     let lowered = lower(&scene.scene, 0.0, name).expect("lower");
     let gpu_points: Vec<[f32; 3]> = points.iter().map(|p| p.as_vec3().to_array()).collect();
+    let uniforms = marcher::render::frame_uniforms(
+        &scene,
+        settings,
+        &scene.camera().basis().expect("camera"),
+        Some(&lowered.root),
+    );
+    let (eps, cone) = (f64::from(uniforms.eps), f64::from(uniforms.pixel_cone));
+    let threshold = |t: f64| if settings.strategy == Strategy::Plain { eps } else { eps * cone * t };
     let mut out = Vec::new();
     for (li, light) in scene.scene.lights.iter().enumerate() {
         let gpu = ctx.renderer().probe_shadows(&scene, settings, &gpu_points, li as u32).expect("probe");
@@ -80,7 +91,7 @@ fn shadow_errors(
                     DVec3::from_array(light.position),
                     light.shadow_k,
                     f64::from(settings.shadow_start),
-                    f64::from(settings.eps),
+                    threshold,
                 );
                 (f64::from(*g) - r).abs()
             })
@@ -263,7 +274,10 @@ fn analytic_and_sphere_tracing_agree_on_spheres() {
     // Rays grazing the floor far out need hundreds of sphere-tracing steps (the
     // step shrinks with the angle to the floor); at the default cap of 128 those
     // beyond ~80 units are capped and count as misses. Give them room.
-    let base = RenderSettings { max_steps: 2000, ..RenderSettings::new(w, h) };
+    // The lecture's plain loop (absolute eps) against "ray tracing 101".
+    let mut base = RenderSettings::new(w, h);
+    base.set_strategy(Strategy::Plain);
+    base.max_steps = 2000;
     let sphere = ctx.renderer().render(&scene, &base).expect("sphere");
     let settings = RenderSettings { tracer: Tracer::Analytic, ..base };
     let analytic = ctx.renderer().render(&scene, &settings).expect("analytic");
@@ -371,9 +385,11 @@ fn ambient_occlusion_darkens_only_near_other_surfaces() {
         }
     }
     assert!(darker > 20, "AO darkened only {darker} pixels");
-    // The sky and the far floor are untouched.
+    // The sky is untouched; the open floor is too, up to float rounding (the hit
+    // point lies on the floor within a few ulps, below it as often as above).
     assert_eq!(off.color(0, 0), on.color(0, 0));
-    assert_eq!(off.color(2, 52), on.color(2, 52));
+    let (a, b) = (off.color(2, 52), on.color(2, 52));
+    assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() <= 1e-5 * x.abs()), "{a:?} against {b:?}");
 }
 
 #[test]
@@ -482,12 +498,23 @@ fn map_evaluations_are_counted_by_purpose() {
     let Some(ctx) = validated() else { return };
     let scene = sphere_on_ground().expect("scene");
     let base = RenderSettings::new(64, 36);
-    let pixels = 64 * 36_u64;
     for (normals, per_hit) in [(Normals::Forward, 4), (Normals::Central, 6), (Normals::Tetrahedron, 4)] {
         let f = ctx.renderer().render(&scene, &RenderSettings { normals, ..base.clone() }).expect("render");
         let hits = f.pixels.iter().filter(|p| p.depth.is_finite()).count() as u64;
         let e = f.map_evals();
-        assert_eq!(e.primary, f.step_stats().total + pixels, "one evaluation per step, plus the first");
+        // Per pixel: one evaluation per step plus the first, and at most two more
+        // (the secant refinement of a hit); none for a ray that misses the
+        // scene's clip pieces.
+        for p in &f.pixels {
+            let extra = p.evals_primary.checked_sub(p.steps).expect("evals ≥ steps");
+            assert!(
+                (p.evals_primary == 0 && p.steps == 0) || (1..=3).contains(&extra),
+                "{} evaluations for {} steps",
+                p.evals_primary,
+                p.steps
+            );
+        }
+        assert!(f.pixels.iter().any(|p| p.evals_primary == 0), "sky rays are clipped away");
         assert_eq!(e.normal, per_hit * hits, "{normals:?}");
         assert_eq!(e.material, hits);
         assert_eq!(e.ao, 0);

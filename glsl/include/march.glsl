@@ -2,8 +2,8 @@
 #define MARCHER_MARCH_GLSL
 #include "counters.glsl"
 // ---------------------------------------------------------------------------
-// Tracers along a ray: sphere tracing and fixed-step marching. Needs
-// uniforms.glsl and the scene's map() (through counters.glsl).
+// Tracers along a ray: sphere tracing by STRATEGY, and fixed-step marching.
+// Needs uniforms.glsl, options.glsl and the scene's map() (through counters.glsl).
 // ---------------------------------------------------------------------------
 
 struct MarchResult {
@@ -12,19 +12,181 @@ struct MarchResult {
     bool hit;    // the ray met the surface before the step cap and max_dist
 };
 
+// The hit threshold at p, t along a ray: the lecture's absolute eps for the plain
+// strategy; otherwise eps pixel footprints (the pixel's cone grows with t), never
+// below a few float32 ulps of the point's coordinates. Shadow rays use it with
+// t measured from the surface.
+float hit_threshold(vec3 p, float t) {
+    if (STRATEGY == STRATEGY_PLAIN) {
+        return eps;
+    }
+    vec3 a = abs(p);
+    return max(eps * pixel_cone * t, 4.0 * 1.1920929e-7 * max(max(a.x, a.y), max(a.z, t)));
+}
+
+// The part [t0, t1] of the ray inside the hull of the scene's clip pieces, within
+// [0, max_dist]; false where the ray meets none of them.
+bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1) {
+    t0 = 0.0;
+    t1 = max_dist;
+    if (clip_count == 0u) {
+        return true;
+    }
+    float enter = 3.0e38;
+    float leave = -1.0;
+    for (uint i = 0u; i < clip_count; i++) {
+        vec4 a = clip[2u * i];
+        vec4 b = clip[2u * i + 1u];
+        float lo = 0.0;
+        float hi = max_dist;
+        if (a.w == 0.0) {
+            for (int k = 0; k < 3; k++) {
+                if (abs(rd[k]) < 1e-12) {
+                    if (ro[k] < a[k] || ro[k] > b[k]) {
+                        hi = -1.0;
+                    }
+                } else {
+                    float ta = (a[k] - ro[k]) / rd[k];
+                    float tb = (b[k] - ro[k]) / rd[k];
+                    lo = max(lo, min(ta, tb));
+                    hi = min(hi, max(ta, tb));
+                }
+            }
+        } else {
+            // Where the ray comes within the hit threshold of the plane: solving
+            // s + along·t = c + k·t, with the threshold c + k·t doubled for
+            // rounding (c: plain eps; k: the footprint slope of the others).
+            float k = STRATEGY == STRATEGY_PLAIN ? 0.0 : 2.0 * eps * pixel_cone;
+            float c = (STRATEGY == STRATEGY_PLAIN ? 2.0 * eps : 0.0) + 1e-6 * max(max(abs(ro.x), abs(ro.y)), max(abs(ro.z), 1.0));
+            float s = dot(ro, a.xyz) + b.x - c;
+            float along = dot(rd, a.xyz) - k;
+            if (s <= 0.0) {
+                hi = along > 0.0 ? min(hi, -s / along) : hi;
+            } else if (along < 0.0) {
+                lo = max(lo, -s / along);
+            } else {
+                hi = -1.0;
+            }
+        }
+        if (lo <= hi) {
+            enter = min(enter, lo);
+            leave = max(leave, hi);
+        }
+    }
+    t0 = enter;
+    t1 = leave;
+    return enter <= leave;
+}
+
+// Refines a hit by the secant through the last two samples (ta, da), (tb, db)
+// of the distance taken away from the starting side, at most twice and only
+// while |d| exceeds 1/16 of the hit threshold thr, keeping each new point only
+// where |d| shrinks: up to two map calls per hit pixel buy a depth nearly
+// independent of the threshold (exact for a plane, and short of the surface, not
+// past it, where d falls convexly along the ray).
+float refine_hit(vec3 ro, vec3 rd, float side, float ta, float da, float tb, float db, float thr) {
+    for (int i = 0; i < 2 && da > db && da > 0.0 && abs(db) > thr / 16.0; i++) {
+        float tc = tb + db * (tb - ta) / (da - db);
+        float dc = side * map_primary(ro + rd * tc);
+        if (abs(dc) >= abs(db)) {
+            break;
+        }
+        ta = tb;
+        da = db;
+        tb = tc;
+        db = dc;
+    }
+    return tb;
+}
+
 // The lecture's loop: step by d while |d| > eps and steps < max_steps. The point
 // is kept as ro + t·rd rather than accumulated, which loses less precision, and a
-// ray that passes max_dist stops as a miss instead of running to the cap.
-MarchResult march(vec3 ro, vec3 rd) {
-    float t = 0.0;
+// ray that leaves the clip range or passes max_dist stops as a miss. With the
+// relative strategy the threshold grows with t and the step is |d| taken away
+// from the side the ray starts on (so a camera inside a shape finds its inside).
+MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1) {
+    float t = t0;
     uint steps = 0u;
-    float d = map_primary(ro);
-    while (abs(d) > eps && steps < max_steps && t <= max_dist) {
-        t += d;
-        d = map_primary(ro + rd * t);
+    vec3 p = ro + rd * t;
+    float d = map_primary(p);
+    float side = (STRATEGY == STRATEGY_PLAIN || d >= 0.0) ? 1.0 : -1.0;
+    float prev_t = t;
+    float prev_d = 3.0e38;
+    while (abs(d) > hit_threshold(p, t) && steps < max_steps && t <= t1) {
+        prev_t = t;
+        prev_d = side * d;
+        t += side * d;
+        p = ro + rd * t;
+        d = map_primary(p);
         steps++;
     }
-    return MarchResult(t, steps, abs(d) <= eps && t <= max_dist);
+    bool hit = abs(d) <= hit_threshold(p, t) && t <= t1;
+    if (hit && STRATEGY != STRATEGY_PLAIN && steps > 0u) {
+        t = refine_hit(ro, rd, side, prev_t, prev_d, t, side * d, hit_threshold(p, t));
+    }
+    return MarchResult(t, steps, hit);
+}
+
+// Relaxed sphere tracing (Keinert et al. 2014): steps of omega·r, r the distance
+// taken away from the starting side. Where two consecutive spheres no longer
+// overlap (r_prev + r < step) the step may have passed a surface: the ray goes
+// back to the last point and takes its plain step, and stays plain from then on.
+// Hits use the relative threshold. A ray that runs out of steps takes its best
+// candidate, the point of least r / threshold, when that is within 4 thresholds.
+MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1) {
+    float t = t0;
+    uint steps = 0u;
+    vec3 p = ro + rd * t;
+    float d = map_primary(p);
+    float side = d >= 0.0 ? 1.0 : -1.0;
+    float w = omega;
+    float last_t = t;      // where the last step started
+    float last_r = 0.0;    // and its radius
+    float step_len = 0.0;  // the last step's length
+    float best_t = t;
+    float best_err = 3.0e38;
+    while (steps < max_steps && t <= t1) {
+        float r = side * d;
+        if (w > 1.0 && abs(r) + last_r < step_len) {
+            w = 1.0;
+            t = last_t + last_r;
+            step_len = last_r;
+        } else {
+            float thr = hit_threshold(p, t);
+            float err = abs(r) / thr;
+            if (err < best_err) {
+                best_err = err;
+                best_t = t;
+            }
+            if (err <= 1.0) {
+                return MarchResult(steps > 0u ? refine_hit(ro, rd, side, last_t, last_r, t, r, thr) : t, steps, true);
+            }
+            last_t = t;
+            last_r = r;
+            step_len = w * r;
+            t += step_len;
+        }
+        p = ro + rd * t;
+        d = map_primary(p);
+        steps++;
+    }
+    if (steps >= max_steps && best_err <= 4.0) {
+        return MarchResult(best_t, steps, true);
+    }
+    return MarchResult(t, steps, false);
+}
+
+// Sphere tracing by STRATEGY over the clipped part of the ray.
+MarchResult march(vec3 ro, vec3 rd) {
+    float t0;
+    float t1;
+    if (!clip_ray(ro, rd, t0, t1)) {
+        return MarchResult(max_dist, 0u, false);
+    }
+    if (STRATEGY == STRATEGY_RELAXED) {
+        return march_relaxed(ro, rd, t0, t1);
+    }
+    return march_sphere(ro, rd, t0, t1);
 }
 
 // The lecture's alternative: constant steps of fixed_step until a sample lands

@@ -138,8 +138,9 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
     uint steps = 0u;
     float t = shadow_start;
     for (; t < dist && steps < shadow_steps && kd > 0.001;) {
-        float d = abs(map_shadow(pt + t * dir));
-        if (d < eps) {
+        vec3 q = pt + t * dir;
+        float d = abs(map_shadow(q));
+        if (d < hit_threshold(q, t)) {
             return 0.0;
         }
         if (SHADOWS == SHADOWS_SOFT) {

@@ -16,19 +16,24 @@ layout(std140, set = 0, binding = 0) uniform Frame {
     vec4 slice_plane;                 // distance view: the plane dot(p, xyz) + w = 0
     float iPlaneDist;                 // distance from the eye to the viewing plane
     float iTime;                      // the lecture's time, seconds
-    float eps;                        // hit threshold on |d|
+    float eps;                        // hit threshold: on |d| (plain), in pixel footprints (others)
     float max_dist;                   // a ray farther than this is a miss
     uint max_steps;                   // march step cap for primary rays
     uint shadow_steps;                // march step cap for shadow rays
     float shadow_start;               // shadow rays start this far from the surface
     float pixel_cone;                 // width of a pixel's cone per unit of distance
     uint light_count;                 // lights in the Lights buffer (lights.glsl)
-    uint frame_pad3;
+    uint clip_count;                  // pieces in clip[] (0: the ray is not clipped)
     float fixed_step;                 // the fixed-step tracer's step
     float slice_spacing;              // distance view: contour spacing
     float depth_scale;                // depth view: distance shown as mid grey
-    float frame_pad0;
+    float omega;                      // relaxed sphere tracing's over-relaxation factor
     float frame_pad1;
     float frame_pad2;
+    // The scene's bounds as up to 8 pieces; a ray is marched only over the hull
+    // of the parts of it inside them. Piece i: clip[2i].w = 0 for a box from
+    // clip[2i].xyz to clip[2i+1].xyz; 1 for the half-space dot(p, clip[2i].xyz)
+    // + clip[2i+1].x <= 0.
+    vec4 clip[16];
 };
 #endif

@@ -12,7 +12,7 @@ use glam::DVec3;
 use marcher::output::{self, Stats, TimingsMs};
 use marcher::render::{
     bundled_scenes, cache, load_scene, Camera, Frame, Lens, Normals, PipelineKind, RenderSettings, Renderer,
-    RendererDesc, Shadows, Tracer, View, DEFAULT_SCENE,
+    RendererDesc, Shadows, Strategy, Tracer, View, DEFAULT_SCENE,
 };
 use marcher::vk::{list_devices, Instance, InstanceDesc};
 use marcher::Error;
@@ -98,15 +98,27 @@ struct Cli {
     /// The distance view's contour spacing.
     #[arg(long, value_name = "D", default_value_t = 0.25)]
     slice_spacing: f32,
-    /// Hit threshold on |d|.
+    /// How sphere tracing steps and stops (each has its own defaults for --eps,
+    /// --max-steps and --omega).
+    #[arg(long, value_enum, default_value_t = Strategy::default())]
+    strategy: Strategy,
+    /// Hit threshold: on |d| for --strategy plain, in pixel footprints for the others.
     #[arg(long)]
     eps: Option<f32>,
     /// Step cap for primary rays.
     #[arg(long)]
     max_steps: Option<u32>,
-    /// A ray that passes this distance is a miss.
+    /// Relaxed sphere tracing's over-relaxation factor, 1 ≤ ω < 2.
+    #[arg(long)]
+    omega: Option<f32>,
+    /// A ray that passes this distance is a miss (default: the scene's `far`, else 100).
     #[arg(long)]
     max_dist: Option<f32>,
+    /// Also render the CPU f64 reference (cached on disk) and report the error
+    /// against it in --stats (hit mismatches, depth in pixel footprints, normal
+    /// angle, PSNR).
+    #[arg(long)]
+    error: bool,
     /// Render an animation of N frames; the output name needs a frame-number
     /// pattern like out_%04d.png.
     #[arg(long, value_name = "N")]
@@ -265,9 +277,16 @@ fn run(cli: &Cli) -> Result<(), Error> {
     settings.fog = cli.fog;
     settings.slice_plane = cli.slice;
     settings.slice_spacing = cli.slice_spacing;
+    settings.set_strategy(cli.strategy);
     settings.eps = cli.eps.unwrap_or(settings.eps);
     settings.max_steps = cli.max_steps.unwrap_or(settings.max_steps);
-    settings.max_dist = cli.max_dist.unwrap_or(settings.max_dist);
+    settings.omega = cli.omega.unwrap_or(settings.omega);
+    settings.max_dist = cli.max_dist.or(settings.max_dist);
+    if cli.error && (cli.frames.is_some() || cli.view != View::Shaded || cli.samples != 1) {
+        return Err(Error::BadSetting(
+            "--error compares one shaded frame with one sample per pixel against the reference".into(),
+        ));
+    }
     if let Some(n) = cli.frames {
         if n == 0 || n > 100_000 {
             return Err(Error::BadSetting(format!("--frames {n} must lie in 1..=100000")));
@@ -291,6 +310,13 @@ fn run(cli: &Cli) -> Result<(), Error> {
         return animate(cli, &renderer, &scene, &settings, n, format);
     }
     let frame = renderer.render(&scene, &settings)?;
+    let error = if cli.error {
+        let dir = cache::default_dir().unwrap_or_else(std::env::temp_dir);
+        let reference = marcher::reference::Reference::cached(&scene, &settings, &dir)?;
+        Some(marcher::reference::compare(&frame, &reference))
+    } else {
+        None
+    };
     let encode_start = Instant::now();
     let bytes = output::encode(&frame, format, &cli.output)?;
     output::write_atomic(&cli.output, &bytes)?;
@@ -305,6 +331,10 @@ fn run(cli: &Cli) -> Result<(), Error> {
             pipeline: settings.pipeline,
             view: frame.view,
             tracer: settings.tracer,
+            strategy: settings.strategy,
+            eps: settings.eps,
+            omega: settings.omega,
+            max_dist: settings.far(&scene),
             shader_cache: scene.cache.as_str(),
             timings_ms: TimingsMs {
                 init: renderer.init_ms(),
@@ -319,6 +349,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
             map_evals: frame.map_evals(),
             capped: frame.capped(),
             max_steps: frame.max_steps,
+            error,
         };
         let json = serde_json::to_string_pretty(&stats)
             .map_err(|e| Error::BadSetting(format!("cannot serialise stats: {e}")))?;

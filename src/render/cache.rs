@@ -47,18 +47,42 @@ fn path_for(dir: &Path, key: u64, entry: &str) -> PathBuf {
     dir.join(format!("{key:016x}-{entry}.spv"))
 }
 
-/// The cached SPIR-V for `key`, if a whole, uncorrupted entry is there.
+/// The body of a checked entry at `path`: magic, key, length, body, checksum.
+/// `None` unless the whole entry is there and uncorrupted.
 #[must_use]
-pub fn load(dir: &Path, key: u64, entry: &str) -> Option<Vec<u32>> {
-    let bytes = std::fs::read(path_for(dir, key, entry)).ok()?;
+pub fn load_blob(path: &Path, magic: &[u8; 8], key: u64) -> Option<Vec<u8>> {
+    let bytes = std::fs::read(path).ok()?;
     let header = bytes.get(..24)?;
-    if &header[..8] != MAGIC || header[8..16] != key.to_le_bytes() {
+    if &header[..8] != magic || header[8..16] != key.to_le_bytes() {
         return None;
     }
     let count = usize::try_from(u64::from_le_bytes(header[16..24].try_into().ok()?)).ok()?;
-    let body = bytes.get(24..24 + count * 4)?;
-    let check = bytes.get(24 + count * 4..)?;
+    let body = bytes.get(24..24usize.checked_add(count)?)?;
+    let check = bytes.get(24 + count..)?;
     if check.len() != 8 || Fnv::default().feed(body).finish().to_le_bytes() != check {
+        return None;
+    }
+    Some(body.to_vec())
+}
+
+/// Writes a checked entry (atomically). Failing to write only costs recomputing.
+pub fn store_blob(path: &Path, magic: &[u8; 8], key: u64, body: &[u8]) {
+    let mut bytes = Vec::with_capacity(body.len() + 32);
+    bytes.extend_from_slice(magic);
+    bytes.extend_from_slice(&key.to_le_bytes());
+    bytes.extend_from_slice(&(body.len() as u64).to_le_bytes());
+    bytes.extend_from_slice(body);
+    bytes.extend_from_slice(&Fnv::default().feed(body).finish().to_le_bytes());
+    if path.parent().map_or(true, |d| std::fs::create_dir_all(d).is_ok()) {
+        let _ = crate::output::write_atomic(path, &bytes);
+    }
+}
+
+/// The cached SPIR-V for `key`, if a whole, uncorrupted entry is there.
+#[must_use]
+pub fn load(dir: &Path, key: u64, entry: &str) -> Option<Vec<u32>> {
+    let body = load_blob(&path_for(dir, key, entry), MAGIC, key)?;
+    if body.len() % 4 != 0 {
         return None;
     }
     let words: Vec<u32> =
@@ -69,15 +93,7 @@ pub fn load(dir: &Path, key: u64, entry: &str) -> Option<Vec<u32>> {
 /// Stores SPIR-V for `key`. Failing to write only costs a recompile next time.
 pub fn store(dir: &Path, key: u64, entry: &str, words: &[u32]) {
     let body: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
-    let mut bytes = Vec::with_capacity(body.len() + 32);
-    bytes.extend_from_slice(MAGIC);
-    bytes.extend_from_slice(&key.to_le_bytes());
-    bytes.extend_from_slice(&(words.len() as u64).to_le_bytes());
-    bytes.extend_from_slice(&body);
-    bytes.extend_from_slice(&Fnv::default().feed(&body).finish().to_le_bytes());
-    if std::fs::create_dir_all(dir).is_ok() {
-        let _ = crate::output::write_atomic(&path_for(dir, key, entry), &bytes);
-    }
+    store_blob(&path_for(dir, key, entry), MAGIC, key, &body);
 }
 
 #[cfg(test)]

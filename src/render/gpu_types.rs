@@ -43,20 +43,22 @@ pub struct FrameUniforms {
     pub pixel_cone: f32,
     /// Lights in the `Lights` buffer.
     pub light_count: u32,
-    /// Padding.
-    pub frame_pad3: u32,
+    /// Pieces in `clip` (0: rays are not clipped).
+    pub clip_count: u32,
     /// The fixed-step tracer's step.
     pub fixed_step: f32,
     /// The distance view's contour spacing.
     pub slice_spacing: f32,
     /// The depth view's distance shown as mid grey.
     pub depth_scale: f32,
-    /// Padding to a multiple of 16 bytes.
-    pub frame_pad0: f32,
+    /// Relaxed sphere tracing's over-relaxation factor ω.
+    pub omega: f32,
     /// Padding.
     pub frame_pad1: f32,
     /// Padding.
     pub frame_pad2: f32,
+    /// The scene's clip pieces, two vec4 each (see uniforms.glsl).
+    pub clip: [[f32; 4]; 16],
 }
 
 /// One element of the `Lights` buffer of glsl/include/lights.glsl (std430).
@@ -133,13 +135,14 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
         shadow_start,
         pixel_cone,
         light_count,
-        frame_pad3,
+        clip_count,
         fixed_step,
         slice_spacing,
         depth_scale,
-        frame_pad0,
+        omega,
         frame_pad1,
-        frame_pad2
+        frame_pad2,
+        clip
     )
 }
 

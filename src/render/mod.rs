@@ -3,6 +3,7 @@
 
 pub mod cache;
 pub mod camera;
+pub mod clip;
 pub mod gpu_types;
 pub mod options;
 mod probe;
@@ -11,7 +12,7 @@ pub mod scenes;
 
 pub use camera::{Camera, CameraBasis, Lens};
 pub use gpu_types::{FrameUniforms, GpuLight, Pixel};
-pub use options::{Normals, PipelineKind, Shadows, Tracer, View};
+pub use options::{Normals, PipelineKind, Shadows, Strategy, Tracer, View};
 pub use renderer::{
     check_size, frame_uniforms, gpu_lights, srgb8, Frame, MapEvals, RenderSettings, Renderer, RendererDesc,
     StepStats, Timings, BYTES_PER_PIXEL, FRAME_MEMORY_CAP, WORKGROUP,

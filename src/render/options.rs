@@ -76,29 +76,49 @@ pub enum Shadows {
     Improved,
 }
 
+/// How sphere tracing steps and when it stops (every strategy marches only the
+/// part of the ray inside the scene's clip pieces, up to max_dist).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Strategy {
+    /// The lecture's loop: steps of d, hit where |d| < eps (absolute).
+    Plain,
+    /// Steps of |d|; hit where |d| < eps pixel footprints (a cone that grows with t).
+    Relative,
+    /// Keinert et al. 2014: steps of ω·d with their fallback where consecutive
+    /// spheres stop overlapping, the relative threshold, and the best candidate
+    /// for a ray that runs out of steps.
+    #[default]
+    Relaxed,
+}
+
+impl Strategy {
+    /// The default (eps, max_steps, omega) of this strategy, chosen from the
+    /// time-vs-error front (README, "Strategies").
+    #[must_use]
+    pub fn defaults(self) -> (f32, u32, f32) {
+        match self {
+            Self::Plain => (1e-3, 128, 1.0),
+            Self::Relative => (0.25, 128, 1.0),
+            Self::Relaxed => (0.25, 128, 1.6),
+        }
+    }
+}
+
 /// The specialisation constants of render.comp, in constant-id order from 0.
 #[must_use]
-#[allow(clippy::too_many_arguments)]
-pub fn spec_constants(
-    workgroup: [u32; 2],
-    view: View,
-    normals: Normals,
-    shadows: Shadows,
-    ao: bool,
-    tracer: Tracer,
-    samples: u32,
-    shadow_refine: u32,
-) -> [u32; 9] {
+pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings) -> [u32; 10] {
     [
         workgroup[0],
         workgroup[1],
-        view as u32,
-        normals as u32,
-        shadows as u32,
-        u32::from(ao),
-        tracer as u32,
-        samples,
-        shadow_refine,
+        s.view as u32,
+        s.normals as u32,
+        s.shadows as u32,
+        u32::from(s.ao),
+        s.tracer as u32,
+        s.samples,
+        s.shadow_refine,
+        s.strategy as u32,
     ]
 }
 
@@ -113,7 +133,7 @@ macro_rules! names {
         }
     )*};
 }
-names!(View, Tracer, Normals, Shadows, PipelineKind);
+names!(View, Tracer, Normals, Shadows, PipelineKind, Strategy);
 
 #[cfg(test)]
 mod tests {
@@ -135,6 +155,9 @@ mod tests {
             ("SHADOWS_SOFT", Shadows::Soft as u32),
             ("TRACER_ANALYTIC", Tracer::Analytic as u32),
             ("TRACER_FIXED", Tracer::Fixed as u32),
+            ("STRATEGY_PLAIN", Strategy::Plain as u32),
+            ("STRATEGY_RELATIVE", Strategy::Relative as u32),
+            ("STRATEGY_RELAXED", Strategy::Relaxed as u32),
         ] {
             assert!(
                 glsl.contains(&format!("const uint {name} = {value}u;")),
@@ -147,6 +170,7 @@ mod tests {
             (4, "SHADOWS", Shadows::default() as u32),
             (6, "TRACER", Tracer::default() as u32),
             (8, "SHADOW_REFINE", crate::render::RenderSettings::new(1, 1).shadow_refine),
+            (9, "STRATEGY", Strategy::default() as u32),
         ] {
             assert!(
                 glsl.contains(&format!("layout(constant_id = {id}) const uint {name} = {default}u;")),

@@ -37,7 +37,7 @@ impl Renderer {
         }
         let device = self.device();
         let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
-        let uniforms = frame_uniforms(scene, settings, &basis);
+        let uniforms = frame_uniforms(scene, settings, &basis, None);
         let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "probe uniforms")?;
         let params = scene_params_buffer(device, &scene.params(f64::from(settings.time))?)?;
         let lights = lights_buffer(device, scene)?;
@@ -143,16 +143,7 @@ impl Renderer {
             return Err(Error::BadSetting(format!("{} has no light {light}", scene.name)));
         }
         let s = settings;
-        let spec = spec_constants(
-            WORKGROUP,
-            s.view,
-            s.normals,
-            s.shadows,
-            s.ao,
-            s.tracer,
-            s.samples,
-            s.shadow_refine,
-        );
+        let spec = spec_constants(WORKGROUP, s);
         let (pipeline, _) = self.pipeline(scene, SHADOW_PROBE_ENTRY, &PROBE_BINDINGS, &spec)?;
         #[allow(clippy::cast_precision_loss)]
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], light as f32]).collect();

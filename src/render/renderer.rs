@@ -7,10 +7,12 @@ use std::time::Instant;
 use ash::vk;
 
 use super::camera::{Camera, CameraBasis};
+use super::clip::{clip_pieces, clip_uniforms};
 use super::gpu_types::{FrameUniforms, GpuLight, Pixel};
-use super::options::{spec_constants, Normals, PipelineKind, Shadows, Tracer, View};
+use super::options::{spec_constants, Normals, PipelineKind, Shadows, Strategy, Tracer, View};
 use super::scenes::{CompiledScene, FRAGMENT_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
 use crate::error::{Error, Result};
+use crate::scene::LNode;
 use crate::vk::{
     submit_once, Binding, Buffer, BufferDesc, ComputePipeline, Device, GraphicsPipeline, Image, Instance,
     InstanceDesc, Timestamps,
@@ -40,12 +42,19 @@ pub struct RenderSettings {
     pub camera: Option<Camera>,
     /// The lecture's time in seconds.
     pub time: f32,
-    /// Hit threshold on |d| (the lecture's 0.001).
+    /// How sphere tracing steps and stops; [`RenderSettings::set_strategy`] also
+    /// sets its defaults for `eps`, `max_steps` and `omega`.
+    pub strategy: Strategy,
+    /// Hit threshold: on |d| for the plain strategy (the lecture's 0.001), in
+    /// pixel footprints for the others.
     pub eps: f32,
     /// Step cap for primary rays.
     pub max_steps: u32,
-    /// A ray that passes this distance is a miss.
-    pub max_dist: f32,
+    /// Relaxed sphere tracing's over-relaxation factor ω (1 ≤ ω < 2).
+    pub omega: f32,
+    /// A ray that passes this distance is a miss; `None` takes the scene's `far`
+    /// (100 when the scene names none).
+    pub max_dist: Option<f32>,
     /// Step cap for shadow rays.
     pub shadow_steps: u32,
     /// Soft shadows: golden-section steps wherever the sampled d/t dips, to find
@@ -86,9 +95,11 @@ impl RenderSettings {
             height,
             camera: None,
             time: 0.0,
-            eps: 1e-3,
-            max_steps: 128,
-            max_dist: 100.0,
+            strategy: Strategy::default(),
+            eps: Strategy::default().defaults().0,
+            max_steps: Strategy::default().defaults().1,
+            omega: Strategy::default().defaults().2,
+            max_dist: None,
             shadow_steps: 256,
             shadow_refine: 8,
             shadow_start: 0.05,
@@ -106,6 +117,18 @@ impl RenderSettings {
         }
     }
 
+    /// The far distance for `scene`: the setting, else the scene's `far`, else 100.
+    #[must_use]
+    pub fn far(&self, scene: &CompiledScene) -> f64 {
+        self.max_dist.map_or_else(|| scene.scene.max_dist.unwrap_or(100.0), f64::from)
+    }
+
+    /// Chooses the strategy and its default `eps`, `max_steps` and `omega`.
+    pub fn set_strategy(&mut self, strategy: Strategy) {
+        (self.eps, self.max_steps, self.omega) = strategy.defaults();
+        self.strategy = strategy;
+    }
+
     /// Checks every number: sizes against the device's limits and the memory cap,
     /// the rest for being finite and in range.
     ///
@@ -115,7 +138,7 @@ impl RenderSettings {
         check_size(self.width, self.height, device)?;
         let positive = [
             ("eps", self.eps),
-            ("max_dist", self.max_dist),
+            ("max_dist", self.max_dist.unwrap_or(1.0)),
             ("shadow_start", self.shadow_start),
             ("fixed_step", self.fixed_step),
             ("slice_spacing", self.slice_spacing),
@@ -153,11 +176,8 @@ impl RenderSettings {
                 return Err(Error::BadSetting(format!("fog density {density} must be finite and ≥ 0")));
             }
         }
-        if self.tracer == Tracer::Fixed && self.max_dist / self.fixed_step > 1e7 {
-            return Err(Error::BadSetting(format!(
-                "fixed step {} over max_dist {} is more than 10 million steps a ray",
-                self.fixed_step, self.max_dist
-            )));
+        if !(self.omega.is_finite() && (1.0..2.0).contains(&self.omega)) {
+            return Err(Error::BadSetting(format!("omega = {} must lie in [1, 2)", self.omega)));
         }
         Ok(())
     }
@@ -469,16 +489,14 @@ impl Renderer {
                 scene.name
             )));
         }
-        let spec = spec_constants(
-            WORKGROUP,
-            settings.view,
-            settings.normals,
-            settings.shadows,
-            settings.ao,
-            settings.tracer,
-            settings.samples,
-            settings.shadow_refine,
-        );
+        let far = settings.far(scene);
+        if settings.tracer == Tracer::Fixed && far / f64::from(settings.fixed_step) > 1e7 {
+            return Err(Error::BadSetting(format!(
+                "fixed step {} over max_dist {far} is more than 10 million steps a ray",
+                settings.fixed_step
+            )));
+        }
+        let spec = spec_constants(WORKGROUP, settings);
         let fragment = settings.pipeline == PipelineKind::Fragment;
         if fragment && !self.device.limits().fragment_pipeline {
             return Err(Error::BadSetting(format!(
@@ -494,7 +512,8 @@ impl Renderer {
             (Some(c), None, ms)
         };
         let (w, h) = (settings.width, settings.height);
-        let uniforms = frame_uniforms(scene, settings, &basis);
+        let lowered = crate::scene::lower(&scene.scene, f64::from(settings.time), &scene.file)?;
+        let uniforms = frame_uniforms(scene, settings, &basis, Some(&lowered.root));
         let device = &self.device;
 
         let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "frame uniforms")?;
@@ -758,6 +777,7 @@ pub fn frame_uniforms(
     scene: &CompiledScene,
     settings: &RenderSettings,
     basis: &CameraBasis,
+    root: Option<&LNode>,
 ) -> FrameUniforms {
     let (w, h) = (settings.width as f32, settings.height as f32);
     let s = &scene.scene;
@@ -770,6 +790,16 @@ pub fn frame_uniforms(
     let len = a.hypot(b).hypot(c);
     // The depth view's mid grey: the distance to the point the camera looks at.
     let depth_scale = (scene.camera().look_at - basis.origin).length().max(1e-3) as f32;
+    let far = settings.far(scene);
+    let pixel_cone = 2.0 / (f64::from(settings.height) * basis.plane_dist);
+    // The shader's hit_threshold, with room for float32 rounding.
+    let eps = f64::from(settings.eps);
+    let threshold = |t: f64| {
+        let thr = if settings.strategy == Strategy::Plain { eps } else { eps * pixel_cone * t };
+        2.0 * thr + 1e-6 * t.max(basis.origin.abs().max_element())
+    };
+    let (clip, clip_count) =
+        root.map_or(([[0.0; 4]; 16], 0), |r| clip_uniforms(&clip_pieces(r, basis.origin, far, threshold)));
     FrameUniforms {
         iResolution: [w, h, 1.0 / w, 1.0 / h],
         iRayOrigin: vec4(basis.origin, 0.0),
@@ -782,20 +812,21 @@ pub fn frame_uniforms(
         iPlaneDist: basis.plane_dist as f32,
         iTime: settings.time,
         eps: settings.eps,
-        max_dist: settings.max_dist,
+        max_dist: far as f32,
         max_steps: settings.max_steps,
         shadow_steps: settings.shadow_steps,
         shadow_start: settings.shadow_start,
         // The picture spans 2 units over `height` pixels at plane distance iPlaneDist.
-        pixel_cone: (2.0 / (f64::from(settings.height) * basis.plane_dist)) as f32,
+        pixel_cone: pixel_cone as f32,
         light_count: u32::try_from(s.lights.len()).unwrap_or(u32::MAX),
-        frame_pad3: 0,
+        clip_count,
         fixed_step: settings.fixed_step,
         slice_spacing: settings.slice_spacing,
         depth_scale,
-        frame_pad0: 0.0,
+        omega: settings.omega,
         frame_pad1: 0.0,
         frame_pad2: 0.0,
+        clip,
     }
 }
 

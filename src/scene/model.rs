@@ -387,6 +387,8 @@ pub struct Scene {
     pub ambient: [f64; 3],
     /// Optional distance fog.
     pub fog: Option<Fog>,
+    /// The far distance (`far distance=…`): a ray that passes it is a miss.
+    pub max_dist: Option<f64>,
     /// The distance field.
     pub root: Node,
 }
@@ -422,6 +424,7 @@ impl Scene {
             sky: [0.35, 0.5, 0.75],
             ambient: [0.08, 0.09, 0.11],
             fog: None,
+            max_dist: None,
             root,
         }
     }
@@ -457,6 +460,13 @@ impl Scene {
     #[must_use]
     pub fn with_fog(mut self, color: [f64; 3], density: f64) -> Self {
         self.fog = Some(Fog { color, density });
+        self
+    }
+
+    /// Sets the far distance: a ray that passes it is a miss.
+    #[must_use]
+    pub fn with_max_dist(mut self, distance: f64) -> Self {
+        self.max_dist = Some(distance);
         self
     }
 

@@ -626,7 +626,7 @@ impl Builder<'_> {
                 self.nonzero3(&period, "the period")?;
                 Kind::Repeat { period, child: self.one_child(item)? }
             }
-            "camera" | "light" | "material" | "sky" | "ambient" | "fog" => {
+            "camera" | "light" | "material" | "sky" | "ambient" | "fog" | "far" => {
                 return Err(
                     self.err(item.span, format!("{} belongs at the top level of the file", item.name))
                 );
@@ -713,6 +713,7 @@ impl Builder<'_> {
         let mut sky = None;
         let mut ambient = None;
         let mut fog = None;
+        let mut far = None;
         for item in items {
             match item.name.as_str() {
                 "camera" => {
@@ -802,6 +803,19 @@ impl Builder<'_> {
                     fog =
                         Some(Fog { color: self.const3(item, "color")?.unwrap_or([0.5, 0.6, 0.7]), density });
                 }
+                "far" => {
+                    self.check_fields(item, &["distance"], &["distance"])?;
+                    self.no_block(item)?;
+                    let d = self.consts(item, "distance", 1)?.map_or(0.0, |v| v[0]);
+                    if !(d > 0.0 && d.is_finite()) {
+                        let span = self.field(item, "distance").map_or(item.span, |f| f.span);
+                        return Err(self.err(span, format!("far distance must be positive, found {d}")));
+                    }
+                    if far.is_some() {
+                        return Err(self.err(item.span, "a second far distance"));
+                    }
+                    far = Some(d);
+                }
                 "sky" | "ambient" => {
                     self.check_fields(item, &["color"], &["color"])?;
                     self.no_block(item)?;
@@ -833,6 +847,7 @@ impl Builder<'_> {
         scene.sky = sky.unwrap_or(scene.sky);
         scene.ambient = ambient.unwrap_or(scene.ambient);
         scene.fog = fog;
+        scene.max_dist = far;
         self.check_material_names(&scene, &scene.root)?;
         Ok(scene)
     }

@@ -138,6 +138,9 @@ pub fn to_text(scene: &Scene) -> String {
     if let Some(f) = &scene.fog {
         let _ = writeln!(out, "fog color={} density={}", nums(&f.color), Num(f.density));
     }
+    if let Some(d) = scene.max_dist {
+        let _ = writeln!(out, "far distance={}", Num(d));
+    }
     node(&mut out, &scene.root, 0);
     out
 }

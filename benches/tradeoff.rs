@@ -1,0 +1,235 @@
+//! The time-vs-error benchmark: `cargo bench --bench tradeoff [-- --fast]`.
+//!
+//! Sweeps eps, max steps and ω for every strategy (src/reference/sweep.rs) on
+//! every bundled scene, measures GPU time (median dispatch timestamp of warm
+//! runs: pipeline built and JIT-compiled by a first render) and the error against
+//! the CPU reference (cached on disk), and writes under target/tradeoff/:
+//! `tradeoff.csv` (one row per scene and point), `tradeoff.md` (per point, over
+//! all scenes: total time, mean evaluations, worst errors; the Pareto front of
+//! time against worst p99 depth error marked) and `tradeoff.svg` (the plot).
+//! `--fast`: 160×90, seven points, one timed run each; otherwise 640×360, the
+//! full grid, median of five runs. `--size WxH` overrides the size.
+#![allow(clippy::expect_used, clippy::unwrap_used, clippy::cast_precision_loss)]
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use marcher::reference::sweep::{self, SweepPoint};
+use marcher::reference::{compare, ErrorReport, Reference};
+use marcher::render::{bundled_scenes, CompiledScene, RenderSettings, Strategy};
+use plotters::prelude::*;
+
+struct Row {
+    scene: String,
+    point: SweepPoint,
+    gpu_ms: f64,
+    primary_per_px: f64,
+    total_per_px: f64,
+    capped: u64,
+    error: ErrorReport,
+}
+
+struct Aggregate {
+    point: SweepPoint,
+    gpu_ms: f64,
+    primary_per_px: f64,
+    worst_p99: f64,
+    worst_mismatch: f64,
+    worst_psnr: f64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let fast = args.iter().any(|a| a == "--fast");
+    let mut size = if fast { (160, 90) } else { (640, 360) };
+    if let Some(i) = args.iter().position(|a| a == "--size") {
+        let (w, h) = args[i + 1].split_once('x').expect("--size WxH");
+        size = (w.parse().expect("width"), h.parse().expect("height"));
+    }
+    let Some(renderer) = marcher::testing::unvalidated() else {
+        eprintln!("tradeoff: no Vulkan device");
+        std::process::exit(1);
+    };
+    let out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target").join("tradeoff");
+    std::fs::create_dir_all(&out).expect("create target/tradeoff");
+    let points = sweep::grid(fast);
+    let runs = if fast { 1 } else { 5 };
+    let cache = marcher::testing::cache_dir();
+    let mut rows = Vec::new();
+    for info in bundled_scenes() {
+        let scene = CompiledScene::bundled(info.name).expect("bundled");
+        let base = RenderSettings::new(size.0, size.1);
+        let reference = Reference::cached(&scene, &base, &cache).expect("reference");
+        let px = f64::from(size.0 * size.1);
+        for point in &points {
+            let mut settings = base.clone();
+            point.apply(&mut settings);
+            let frame = renderer.render(&scene, &settings).expect("render");
+            let times: Vec<f64> = (0..runs)
+                .map(|_| renderer.render(&scene, &settings).expect("render").timings.dispatch)
+                .collect();
+            let evals = frame.map_evals();
+            rows.push(Row {
+                scene: info.name.to_owned(),
+                point: *point,
+                gpu_ms: median(times),
+                primary_per_px: evals.primary as f64 / px,
+                total_per_px: evals.total as f64 / px,
+                capped: frame.capped(),
+                error: compare(&frame, &reference),
+            });
+        }
+        eprintln!("tradeoff: {} done ({} points)", info.name, points.len());
+    }
+    let agg: Vec<Aggregate> = points
+        .iter()
+        .map(|p| {
+            let mine: Vec<&Row> = rows.iter().filter(|r| r.point == *p).collect();
+            Aggregate {
+                point: *p,
+                gpu_ms: mine.iter().map(|r| r.gpu_ms).sum(),
+                primary_per_px: mine.iter().map(|r| r.primary_per_px).sum::<f64>() / mine.len() as f64,
+                worst_p99: mine.iter().map(|r| r.error.depth_p99).fold(0.0, f64::max),
+                worst_mismatch: mine.iter().map(|r| r.error.mismatch_fraction).fold(0.0, f64::max),
+                worst_psnr: mine.iter().map(|r| r.error.psnr).fold(f64::INFINITY, f64::min),
+            }
+        })
+        .collect();
+    let front = sweep::pareto_front(&agg, |a| a.gpu_ms, |a| a.worst_p99);
+    write_csv(&out, &rows);
+    write_table(&out, &agg, &front, size, fast);
+    plot(&out, &agg, &front, size).expect("plot");
+    println!("tradeoff: wrote {}/tradeoff.{{csv,md,svg}}", out.display());
+}
+
+fn write_csv(out: &std::path::Path, rows: &[Row]) {
+    let mut s = String::from(
+        "scene,strategy,eps,max_steps,omega,gpu_ms,primary_evals_per_px,total_evals_per_px,capped,\
+         mismatch_fraction,grazing,depth_p50,depth_p99,depth_max,normal_p50,normal_p99,psnr\n",
+    );
+    for r in rows {
+        let e = &r.error;
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.6},{},{:.5},{:.5},{:.4},{:.4},{:.4},{:.3}",
+            r.scene,
+            r.point.strategy.name(),
+            r.point.eps,
+            r.point.max_steps,
+            r.point.omega,
+            r.gpu_ms,
+            r.primary_per_px,
+            r.total_per_px,
+            r.capped,
+            e.mismatch_fraction,
+            e.grazing,
+            e.depth_p50,
+            e.depth_p99,
+            e.depth_max,
+            e.normal_p50,
+            e.normal_p99,
+            e.psnr
+        );
+    }
+    std::fs::write(out.join("tradeoff.csv"), s).expect("write csv");
+}
+
+fn is_default(p: &SweepPoint) -> bool {
+    *p == SweepPoint::default_of(p.strategy)
+}
+
+fn write_table(out: &std::path::Path, agg: &[Aggregate], front: &[usize], size: (u32, u32), fast: bool) {
+    let mut order: Vec<usize> = (0..agg.len()).collect();
+    order.sort_by(|&a, &b| agg[a].gpu_ms.total_cmp(&agg[b].gpu_ms));
+    let mut s = format!(
+        "Time against error over all bundled scenes at {}×{}{} (`cargo bench --bench tradeoff{}`).\n\
+         GPU time: the sum over scenes of the median warm dispatch; evaluations: primary-ray map() calls\n\
+         per pixel, averaged over scenes; errors: the worst scene. ★ on the Pareto front of time against\n\
+         p99 depth error; (default) the strategy's default.\n\n\
+         | strategy | eps | max steps | ω | GPU ms | evals/px | worst p99 depth (footprints) | worst mismatch | worst PSNR dB | |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+        size.0,
+        size.1,
+        if fast { ", fast run" } else { "" },
+        if fast { " -- --fast" } else { "" }
+    );
+    for i in order {
+        let a = &agg[i];
+        let mark = match (front.contains(&i), is_default(&a.point)) {
+            (true, true) => "★ (default)",
+            (true, false) => "★",
+            (false, true) => "(default)",
+            _ => "",
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.1} | {:.2} | {:.4} | {:.4}% | {:.2} | {mark} |",
+            a.point.strategy.name(),
+            a.point.eps,
+            a.point.max_steps,
+            a.point.omega,
+            a.gpu_ms,
+            a.primary_per_px,
+            a.worst_p99,
+            100.0 * a.worst_mismatch,
+            a.worst_psnr
+        );
+    }
+    std::fs::write(out.join("tradeoff.md"), s).expect("write table");
+}
+
+fn plot(
+    out: &std::path::Path,
+    agg: &[Aggregate],
+    front: &[usize],
+    size: (u32, u32),
+) -> Result<(), Box<dyn std::error::Error>> {
+    let path = out.join("tradeoff.svg");
+    let root = SVGBackend::new(&path, (960, 600)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let floor = 1e-4;
+    let y = |a: &Aggregate| a.worst_p99.max(floor);
+    let x_max = agg.iter().map(|a| a.gpu_ms).fold(0.0, f64::max) * 1.05;
+    let y_max = agg.iter().map(y).fold(floor, f64::max) * 2.0;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("time against error, all bundled scenes, {}×{}", size.0, size.1), ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..x_max, (floor..y_max).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("GPU time, sum over scenes (ms, warm)")
+        .y_desc("worst p99 depth error (pixel footprints)")
+        .draw()?;
+    let colors = [(Strategy::Plain, RED), (Strategy::Relative, BLUE), (Strategy::Relaxed, GREEN)];
+    for (strategy, color) in colors {
+        let pts: Vec<(f64, f64)> =
+            agg.iter().filter(|a| a.point.strategy == strategy).map(|a| (a.gpu_ms, y(a))).collect();
+        chart
+            .draw_series(pts.iter().map(|p| Circle::new(*p, 3, color.filled())))?
+            .label(strategy.name())
+            .legend(move |(px, py)| Circle::new((px, py), 4, color.filled()));
+    }
+    let line: Vec<(f64, f64)> = front.iter().map(|&i| (agg[i].gpu_ms, y(&agg[i]))).collect();
+    chart
+        .draw_series(LineSeries::new(line, BLACK.stroke_width(2)))?
+        .label("Pareto front")
+        .legend(|(px, py)| PathElement::new(vec![(px - 10, py), (px + 10, py)], BLACK.stroke_width(2)));
+    for a in agg.iter().filter(|a| is_default(&a.point)) {
+        chart.draw_series(std::iter::once(Cross::new((a.gpu_ms, y(a)), 8, BLACK.stroke_width(2))))?;
+        chart.draw_series(std::iter::once(Text::new(
+            format!("default {}", a.point.strategy.name()),
+            (a.gpu_ms, y(a) * 1.4),
+            ("sans-serif", 14),
+        )))?;
+    }
+    chart.configure_series_labels().background_style(WHITE).border_style(BLACK).draw()?;
+    root.present()?;
+    Ok(())
+}

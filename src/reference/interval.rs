@@ -1,0 +1,269 @@
+//! Interval arithmetic over the lowered scene: a range that holds every value the
+//! distance field takes inside an axis-aligned box. The reference renderer uses it
+//! to skip parts of a ray that cannot meet a surface, so it never takes a step
+//! size from the renderer's own Lipschitz analysis.
+//!
+//! Every operation returns a range that contains all results for inputs in its
+//! argument ranges (loose where a variable appears twice, never too narrow).
+#![forbid(unsafe_code)]
+
+use std::f64::consts::{FRAC_PI_2, TAU};
+
+use glam::DVec3;
+
+use crate::scene::lower::{LNode, Op, Slot};
+use crate::scene::sdf;
+
+/// A closed range [lo, hi].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Iv {
+    /// Lower end.
+    pub lo: f64,
+    /// Upper end.
+    pub hi: f64,
+}
+
+/// A box: one range per axis.
+pub type IvVec3 = [Iv; 3];
+
+impl Iv {
+    /// The range [lo, hi].
+    #[must_use]
+    pub const fn new(lo: f64, hi: f64) -> Self {
+        Self { lo, hi }
+    }
+
+    /// The single value x.
+    #[must_use]
+    pub const fn point(x: f64) -> Self {
+        Self { lo: x, hi: x }
+    }
+
+    /// Whether x lies inside.
+    #[must_use]
+    pub fn contains(self, x: f64) -> bool {
+        self.lo <= x && x <= self.hi
+    }
+
+    fn add(self, o: Self) -> Self {
+        Self::new(self.lo + o.lo, self.hi + o.hi)
+    }
+
+    fn sub(self, o: Self) -> Self {
+        Self::new(self.lo - o.hi, self.hi - o.lo)
+    }
+
+    fn neg(self) -> Self {
+        Self::new(-self.hi, -self.lo)
+    }
+
+    fn shift(self, k: f64) -> Self {
+        Self::new(self.lo + k, self.hi + k)
+    }
+
+    fn scale(self, k: f64) -> Self {
+        if k >= 0.0 {
+            Self::new(self.lo * k, self.hi * k)
+        } else {
+            Self::new(self.hi * k, self.lo * k)
+        }
+    }
+
+    fn mul(self, o: Self) -> Self {
+        let p = [self.lo * o.lo, self.lo * o.hi, self.hi * o.lo, self.hi * o.hi];
+        Self::new(
+            p.iter().copied().fold(f64::INFINITY, f64::min),
+            p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        )
+    }
+
+    fn abs(self) -> Self {
+        if self.lo >= 0.0 {
+            self
+        } else if self.hi <= 0.0 {
+            self.neg()
+        } else {
+            Self::new(0.0, self.hi.max(-self.lo))
+        }
+    }
+
+    fn sqr(self) -> Self {
+        let a = self.abs();
+        Self::new(a.lo * a.lo, a.hi * a.hi)
+    }
+
+    fn sqrt(self) -> Self {
+        Self::new(self.lo.max(0.0).sqrt(), self.hi.max(0.0).sqrt())
+    }
+
+    fn min(self, o: Self) -> Self {
+        Self::new(self.lo.min(o.lo), self.hi.min(o.hi))
+    }
+
+    fn max(self, o: Self) -> Self {
+        Self::new(self.lo.max(o.lo), self.hi.max(o.hi))
+    }
+
+    /// Whether some x0 + k·2π lies inside.
+    fn holds_angle(self, x0: f64) -> bool {
+        let k = ((self.lo - x0) / TAU).ceil();
+        x0 + k * TAU <= self.hi
+    }
+
+    fn sin(self) -> Self {
+        if self.hi - self.lo >= TAU {
+            return Self::new(-1.0, 1.0);
+        }
+        let (a, b) = (self.lo.sin(), self.hi.sin());
+        let hi = if self.holds_angle(FRAC_PI_2) { 1.0 } else { a.max(b) };
+        let lo = if self.holds_angle(-FRAC_PI_2) { -1.0 } else { a.min(b) };
+        Self::new(lo, hi)
+    }
+
+    fn cos(self) -> Self {
+        self.shift(FRAC_PI_2).sin()
+    }
+
+    /// A monotone non-decreasing function of two arguments, applied at the ends.
+    fn monotone2(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+        Self::new(f(self.lo, o.lo), f(self.hi, o.hi))
+    }
+}
+
+fn length(v: &[Iv]) -> Iv {
+    v.iter().fold(Iv::point(0.0), |acc, x| acc.add(x.sqr())).sqrt()
+}
+
+/// The box holding both points.
+#[must_use]
+pub fn segment_box(a: DVec3, b: DVec3) -> IvVec3 {
+    [0, 1, 2].map(|i| Iv::new(a[i].min(b[i]), a[i].max(b[i])))
+}
+
+fn linear(m: impl Fn(usize, usize) -> f64, b: &IvVec3, t: [f64; 3]) -> IvVec3 {
+    [0, 1, 2].map(|i| (0..3).fold(Iv::point(t[i]), |acc, j| acc.add(b[j].scale(m(i, j)))))
+}
+
+fn v3(s: &[Slot]) -> [f64; 3] {
+    [s[0].value, s[1].value, s[2].value]
+}
+
+/// A range holding the distance of `node` at every point of `b`.
+#[must_use]
+pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
+    let c = &node.children;
+    let fold = |f: &dyn Fn(Iv, Iv) -> Iv| c[1..].iter().fold(bound(&c[0], b), |acc, k| f(acc, bound(k, b)));
+    match &node.op {
+        Op::Sphere(r) => length(b).shift(-r.value),
+        Op::Box(h) => {
+            let h = v3(h);
+            let q: IvVec3 = [0, 1, 2].map(|i| b[i].abs().shift(-h[i]));
+            let zero = Iv::point(0.0);
+            let outside = length(&q.map(|x| x.max(zero)));
+            let inside = q[0].max(q[1]).max(q[2]).min(zero);
+            outside.add(inside)
+        }
+        Op::Cylinder(s) => length(&[b[0].shift(-s[0].value), b[2].shift(-s[1].value)]).shift(-s[2].value),
+        Op::Torus(t) => {
+            let ring = length(&[b[0], b[2]]).shift(-t[0].value);
+            length(&[ring, b[1]]).shift(-t[1].value)
+        }
+        Op::Plane(n, h) => {
+            let n = v3(n);
+            (0..3).fold(Iv::point(h.value), |acc, i| acc.add(b[i].scale(n[i])))
+        }
+        Op::Union => fold(&Iv::min),
+        Op::Intersection => fold(&Iv::max),
+        Op::Difference => fold(&|a, k| a.max(k.neg())),
+        Op::SmoothUnion(k) => fold(&|a, o| a.monotone2(o, |x, y| sdf::op_smooth_union(x, y, k.value))),
+        Op::PowBlend(k) => fold(&|a, o| a.monotone2(o, |x, y| sdf::op_pow_blend(x, y, k.value))),
+        Op::Translate(t) => {
+            let t = v3(t);
+            bound(&c[0], &[0, 1, 2].map(|i| b[i].shift(-t[i])))
+        }
+        Op::Rotate(m) => bound(&c[0], &linear(|i, j| m[j * 3 + i].value, b, [0.0; 3])),
+        Op::Scale(s) => bound(&c[0], &b.map(|x| x.scale(1.0 / s.value))).scale(s.value),
+        Op::Matrix(m, div) => {
+            let t = [m[12].value, m[13].value, m[14].value];
+            bound(&c[0], &linear(|i, j| m[j * 4 + i].value, b, t)).scale(1.0 / div.value)
+        }
+        Op::Twist(rate, offset, div) => {
+            let angle = b[1].shift(offset.value).scale(rate.value);
+            let (s, co) = (angle.sin(), angle.cos());
+            let q = [b[0].mul(co).sub(b[2].mul(s)), b[1], b[0].mul(s).add(b[2].mul(co))];
+            bound(&c[0], &q).scale(1.0 / div.value)
+        }
+        Op::Repeat(period, gap) => {
+            let mut q = *b;
+            for i in 0..3 {
+                let p = period[i];
+                if p > 0.0 {
+                    let u = b[i].shift(0.5 * p);
+                    let cell = (u.lo / p).floor();
+                    q[i] = if (u.hi / p).floor() == cell {
+                        u.shift(-p * cell - 0.5 * p)
+                    } else {
+                        Iv::new(-0.5 * p, 0.5 * p)
+                    };
+                }
+            }
+            let mut d = bound(&c[0], &q);
+            for i in 0..3 {
+                if period[i] > 0.0 {
+                    d = d.min(q[i].abs().neg().shift(0.5 * period[i] + gap[i]));
+                }
+            }
+            d
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::expect_used)]
+mod tests {
+    use super::*;
+    use crate::render::CompiledScene;
+    use crate::scene::{eval, lower};
+
+    /// Random boxes in each bundled scene: the range holds the value at random
+    /// points of the box.
+    #[test]
+    fn ranges_hold_sampled_values() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for info in crate::render::bundled_scenes() {
+            let scene = CompiledScene::bundled(info.name).expect("bundled");
+            let root = lower(&scene.scene, 0.0, "test").expect("lower").root;
+            for _ in 0..300 {
+                let centre = DVec3::new(rnd() * 12.0 - 6.0, rnd() * 6.0 - 1.0, rnd() * 12.0 - 6.0);
+                let half = DVec3::new(rnd(), rnd(), rnd()) * (if rnd() < 0.5 { 0.05 } else { 2.0 });
+                let b = [0, 1, 2].map(|i| Iv::new(centre[i] - half[i], centre[i] + half[i]));
+                let r = bound(&root, &b);
+                for _ in 0..20 {
+                    let p = centre + (DVec3::new(rnd(), rnd(), rnd()) * 2.0 - 1.0) * half;
+                    let d = eval::distance(&root, p);
+                    assert!(
+                        r.lo - 1e-9 <= d && d <= r.hi + 1e-9,
+                        "{}: {d} outside {r:?} at {p:?}",
+                        info.name
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn trigonometric_ranges() {
+        let s = Iv::new(0.0, 3.0).sin();
+        assert_eq!(s.hi, 1.0);
+        assert!((s.lo - 0.0).abs() < 1e-15);
+        let c = Iv::new(3.0, 3.5).cos();
+        assert_eq!(c.lo, -1.0, "cos reaches −1 at π");
+        assert!(Iv::new(-4.0, 4.0).sin() == Iv::new(-1.0, 1.0));
+    }
+}

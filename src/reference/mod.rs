@@ -1,0 +1,485 @@
+//! The reference renderer: the same scene and camera on the CPU in f64, built so
+//! that it does not trust what it checks.
+//!
+//! - It never steps by the distance value, so a wrong Lipschitz bound in the
+//!   renderer's analysis cannot hide here. Each ray is cut into segments; a segment
+//!   is dropped only where interval arithmetic ([`interval`]) proves the field
+//!   keeps one sign and stays farther than the grazing threshold from zero;
+//!   otherwise it is halved, down to pieces no longer than a quarter of the pixel
+//!   footprint at that distance. A sign change is refined by bisection to f64
+//!   precision.
+//! - A ray that comes within half a pixel footprint of a surface without crossing
+//!   it — it leaves that band again, or passes a closest approach and heads for
+//!   another surface inside the band — is reported as [`RefKind::Grazing`]: the
+//!   pixel's cone touches the surface, either answer is right, and the metrics
+//!   leave such pixels out of the hit/miss count and the depth error.
+//! - Scenes made of spheres, planes and boxes under unions and translations take
+//!   the depth and normal of their hits from analytic intersections.
+//!
+//! The shaded colour follows the shader's shading model (glsl/include/shade.glsl),
+//! in f64. Its shadow term is the quantity the shader estimates — the least k·d/t
+//! along the shadow ray, or 0 where the ray meets a surface — found by half-size
+//! sphere steps and golden-section search around the smallest sample; whether the
+//! shadow ray meets a surface is decided by the same interval tracer.
+//!
+//! Results are cached on disk by scene, camera, size and shading settings.
+#![forbid(unsafe_code)]
+
+pub mod interval;
+pub mod metrics;
+pub mod sweep;
+
+use std::path::Path;
+
+use bytemuck::{Pod, Zeroable};
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::render::cache::{self, Fnv};
+use crate::render::{CameraBasis, CompiledScene, RenderSettings, Shadows};
+use crate::scene::lower::{LNode, Op, Slot};
+use crate::scene::{eval, lower};
+use crate::Result;
+
+pub use metrics::{compare, ErrorReport};
+
+/// Changes whenever the reference's results would change, so old cache entries miss.
+pub const REFERENCE_VERSION: u32 = 3;
+
+/// What a reference ray found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum RefKind {
+    /// Nothing before max_dist.
+    Miss = 0,
+    /// A sign change of the field (or an analytic intersection).
+    Hit = 1,
+    /// |d| fell below half a pixel footprint without a sign change.
+    Grazing = 2,
+}
+
+/// One pixel of the reference.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct RefPixel {
+    /// Distance along the ray to the hit (or to the grazing point); +inf for a miss.
+    pub depth: f64,
+    /// Unit outward normal at the hit (0 for a miss).
+    pub normal: [f32; 3],
+    /// Linear RGB of the shaded pixel.
+    pub color: [f32; 3],
+    /// [`RefKind`] as a number.
+    pub kind: u32,
+    /// Material index at the hit.
+    pub material: u32,
+}
+
+impl RefPixel {
+    /// What the ray found.
+    #[must_use]
+    pub fn kind(&self) -> RefKind {
+        match self.kind {
+            1 => RefKind::Hit,
+            2 => RefKind::Grazing,
+            _ => RefKind::Miss,
+        }
+    }
+}
+
+/// A reference image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reference {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Width of a pixel's cone per unit of distance (as the shader's `pixel_cone`).
+    pub pixel_cone: f64,
+    /// Pixels, row-major from the top.
+    pub pixels: Vec<RefPixel>,
+    /// Whether it came from the disk cache.
+    pub cached: bool,
+}
+
+struct Ctx<'a> {
+    root: &'a LNode,
+    scene: &'a CompiledScene,
+    settings: &'a RenderSettings,
+    basis: CameraBasis,
+    cone: f64,
+    max_dist: f64,
+    analytic: bool,
+}
+
+impl Reference {
+    /// Renders `scene` as `settings` ask (size, camera, time, max_dist, shadows,
+    /// ambient occlusion, fog); the tracer, strategy and their thresholds are the
+    /// renderer's business and play no part.
+    ///
+    /// # Errors
+    /// A bad camera, or a scene value that is not finite at this time.
+    pub fn render(scene: &CompiledScene, settings: &RenderSettings) -> Result<Self> {
+        let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
+        let lowered = lower(&scene.scene, f64::from(settings.time), &scene.file)?;
+        let cx = Ctx {
+            root: &lowered.root,
+            scene,
+            settings,
+            cone: 2.0 / (f64::from(settings.height) * basis.plane_dist),
+            basis,
+            max_dist: settings.far(scene),
+            analytic: analytic_hit(&lowered.root, DVec3::ZERO, DVec3::X).is_some(),
+        };
+        let (w, h) = (settings.width, settings.height);
+        let mut pixels = vec![RefPixel::default(); (w as usize) * (h as usize)];
+        pixels.par_chunks_mut(w as usize).enumerate().for_each(|(y, row)| {
+            for (x, px) in row.iter_mut().enumerate() {
+                #[allow(clippy::cast_possible_truncation)]
+                let rd = cx.basis.ray_dir(w, h, x as u32, y as u32);
+                *px = cx.pixel(rd);
+            }
+        });
+        Ok(Self { width: w, height: h, pixel_cone: cx.cone, pixels, cached: false })
+    }
+
+    /// As [`Reference::render`], through the disk cache in `dir`.
+    ///
+    /// # Errors
+    /// As [`Reference::render`].
+    pub fn cached(scene: &CompiledScene, settings: &RenderSettings, dir: &Path) -> Result<Self> {
+        let key = cache_key(scene, settings);
+        let path = dir.join(format!("reference-{key:016x}.bin"));
+        const MAGIC: &[u8; 8] = b"MRCHREF1";
+        let n = (settings.width as usize) * (settings.height as usize);
+        if let Some(body) = cache::load_blob(&path, MAGIC, key) {
+            if body.len() == n * size_of::<RefPixel>() {
+                let pixels: Vec<RefPixel> = bytemuck::pod_collect_to_vec(&body);
+                let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
+                let pixel_cone = 2.0 / (f64::from(settings.height) * basis.plane_dist);
+                return Ok(Self {
+                    width: settings.width,
+                    height: settings.height,
+                    pixel_cone,
+                    pixels,
+                    cached: true,
+                });
+            }
+        }
+        let r = Self::render(scene, settings)?;
+        cache::store_blob(&path, MAGIC, key, bytemuck::cast_slice(&r.pixels));
+        Ok(r)
+    }
+
+    /// The pixel at (x, y).
+    #[must_use]
+    pub fn at(&self, x: u32, y: u32) -> &RefPixel {
+        &self.pixels[(y as usize) * (self.width as usize) + x as usize]
+    }
+}
+
+fn cache_key(scene: &CompiledScene, s: &RenderSettings) -> u64 {
+    let mut h = Fnv::default();
+    h.feed(&REFERENCE_VERSION.to_le_bytes()).feed(crate::scene::to_text(&scene.scene).as_bytes());
+    let cam = s.camera.unwrap_or_else(|| scene.camera());
+    let lens = match cam.lens {
+        crate::render::Lens::FovY(f) => [0.0, f],
+        crate::render::Lens::PlaneDist(d) => [1.0, d],
+    };
+    for v in [cam.origin, cam.look_at, cam.up].iter().flat_map(|v| v.to_array()).chain(lens) {
+        h.feed(&v.to_le_bytes());
+    }
+    h.feed(&s.width.to_le_bytes()).feed(&s.height.to_le_bytes()).feed(&s.time.to_le_bytes());
+    h.feed(&s.far(scene).to_le_bytes()).feed(&s.shadow_start.to_le_bytes());
+    h.feed(&[s.shadows as u8, u8::from(s.ao)]);
+    h.feed(format!("{:?}", s.fog).as_bytes());
+    h.finish()
+}
+
+impl Ctx<'_> {
+    fn d(&self, p: DVec3) -> f64 {
+        eval::distance(self.root, p)
+    }
+
+    /// Half the pixel footprint at t: nearer than this, a ray grazes.
+    fn graze(&self, t: f64) -> f64 {
+        0.5 * self.cone * t.max(1e-3 * self.max_dist)
+    }
+
+    /// First surface along ro + t·rd for t in [t0, t1]. Inside the grazing band
+    /// (|d| below half a pixel footprint) the search goes on: a sign change is a
+    /// hit; leaving the band again, or rising from a closest approach by a quarter
+    /// of the band (the ray passed one surface and heads for another still inside
+    /// the band), makes the pixel grazing, at the closest approach.
+    fn trace(&self, ro: DVec3, rd: DVec3, t0: f64, t1: f64) -> (RefKind, f64) {
+        let mut stack = vec![(t0, t1)];
+        // The closest approach inside the band so far: (t, |d|).
+        let mut grazed: Option<(f64, f64)> = None;
+        while let Some((a, b)) = stack.pop() {
+            let thr = self.graze(b);
+            let range = interval::bound(self.root, &interval::segment_box(ro + rd * a, ro + rd * b));
+            if range.lo > thr || range.hi < -thr {
+                if let Some((t, _)) = grazed {
+                    return (RefKind::Grazing, t);
+                }
+                continue;
+            }
+            if b - a > 0.5 * self.graze(a) {
+                let mid = 0.5 * (a + b);
+                stack.push((mid, b));
+                stack.push((a, mid));
+                continue;
+            }
+            let ts = [a, 0.5 * (a + b), b];
+            let ds = ts.map(|t| self.d(ro + rd * t));
+            for i in 0..2 {
+                if (ds[i] > 0.0) != (ds[i + 1] > 0.0) {
+                    return (RefKind::Hit, self.bisect(ro, rd, ts[i], ts[i + 1], ds[i] > 0.0));
+                }
+            }
+            for (t, d) in ts.into_iter().zip(ds.map(f64::abs)) {
+                let band = self.graze(t);
+                match grazed {
+                    Some((tg, _)) if d >= band => return (RefKind::Grazing, tg),
+                    Some((tg, dg)) if d > dg + 0.25 * band => return (RefKind::Grazing, tg),
+                    Some((_, dg)) if d < dg => grazed = Some((t, d)),
+                    None if d < band => grazed = Some((t, d)),
+                    _ => {}
+                }
+            }
+        }
+        grazed.map_or((RefKind::Miss, f64::INFINITY), |(t, _)| (RefKind::Grazing, t))
+    }
+
+    fn bisect(&self, ro: DVec3, rd: DVec3, mut lo: f64, mut hi: f64, lo_outside: bool) -> f64 {
+        for _ in 0..64 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if (self.d(ro + rd * mid) > 0.0) == lo_outside {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
+    fn normal(&self, p: DVec3, rd: DVec3) -> DVec3 {
+        let h = 1e-6 * p.abs().max_element().max(1.0);
+        let g = DVec3::new(
+            self.d(p + DVec3::X * h) - self.d(p - DVec3::X * h),
+            self.d(p + DVec3::Y * h) - self.d(p - DVec3::Y * h),
+            self.d(p + DVec3::Z * h) - self.d(p - DVec3::Z * h),
+        );
+        g.try_normalize().unwrap_or(-rd)
+    }
+
+    fn pixel(&self, rd: DVec3) -> RefPixel {
+        let ro = self.basis.origin;
+        // Where the scene allows, the hit is the analytic intersection; the
+        // interval tracer still decides which pixels graze a surface.
+        let hit = match self.trace(ro, rd, 0.0, self.max_dist) {
+            (RefKind::Miss, _) => None,
+            (RefKind::Hit, t) if self.analytic => match analytic_hit(self.root, ro, rd).flatten() {
+                Some((ta, n)) if ta <= self.max_dist => Some((RefKind::Hit, ta, Some(n))),
+                _ => Some((RefKind::Hit, t, None)),
+            },
+            (kind, t) => Some((kind, t, None)),
+        };
+        let sky = self.scene.scene.sky;
+        let Some((kind, t, n)) = hit else {
+            #[allow(clippy::cast_possible_truncation)]
+            return RefPixel { depth: f64::INFINITY, color: sky.map(|c| c as f32), ..RefPixel::default() };
+        };
+        let p = ro + rd * t;
+        let n = n.unwrap_or_else(|| self.normal(p, rd));
+        let (_, material) = eval::eval(self.root, p);
+        let c = self.shade(p, n, rd, material, t);
+        #[allow(clippy::cast_possible_truncation)]
+        RefPixel {
+            depth: t,
+            normal: n.as_vec3().to_array(),
+            color: c.as_vec3().to_array(),
+            kind: kind as u32,
+            material,
+        }
+    }
+
+    fn shade(&self, p: DVec3, n: DVec3, rd: DVec3, material: u32, t: f64) -> DVec3 {
+        let s = &self.scene.scene;
+        let mat = &s.materials[material as usize];
+        let mut ambient = DVec3::from_array(s.ambient);
+        if self.settings.ao {
+            ambient *= self.ambient_occlusion(p, n);
+        }
+        let mut diffuse = DVec3::ZERO;
+        let mut highlight = DVec3::ZERO;
+        for light in &s.lights {
+            let pos = DVec3::from_array(light.position);
+            let (l, dist) = if light.directional {
+                (pos.normalize_or_zero(), self.max_dist)
+            } else {
+                let to = pos - p;
+                (to / to.length(), to.length())
+            };
+            let n_dot_l = n.dot(l);
+            if n_dot_l <= 0.0 {
+                continue;
+            }
+            let c =
+                DVec3::from_array(light.color) * light.intensity * self.shadow(p, l, dist, light.shadow_k);
+            diffuse += c * n_dot_l;
+            if mat.specular > 0.0 {
+                let h = (l - rd).normalize();
+                highlight += c * mat.specular * n.dot(h).max(0.0).powi(32);
+            }
+        }
+        let mut color = DVec3::from_array(mat.color) * (ambient + diffuse) + highlight;
+        let fog = match self.settings.fog {
+            Some((c, d)) => Some((DVec3::from_array(c.map(f64::from)), f64::from(d))),
+            None => s.fog.as_ref().map(|f| (DVec3::from_array(f.color), f.density)),
+        };
+        if let Some((fc, density)) = fog.filter(|f| f.1 > 0.0) {
+            color = fc.lerp(color, (-density * t).exp());
+        }
+        color
+    }
+
+    fn ambient_occlusion(&self, p: DVec3, n: DVec3) -> f64 {
+        let mut occlusion = 0.0;
+        let mut weight = 1.0;
+        for i in 1..=5 {
+            let h = 0.04 * f64::from(i * i);
+            occlusion += weight * (h - self.d(p + n * h)).max(0.0) / h;
+            weight *= 0.6;
+        }
+        (1.0 - 0.45 * occlusion).clamp(0.0, 1.0)
+    }
+
+    /// The shadow factor the shader estimates, computed closely.
+    fn shadow(&self, p: DVec3, l: DVec3, dist: f64, k: f64) -> f64 {
+        let start = f64::from(self.settings.shadow_start);
+        if self.settings.shadows == Shadows::None || dist <= start {
+            return 1.0;
+        }
+        if self.trace(p, l, start, dist).0 == RefKind::Hit {
+            return 0.0;
+        }
+        if self.settings.shadows == Shadows::Hard {
+            return 1.0;
+        }
+        let g = |t: f64| self.d(p + l * t).abs() / t;
+        // Half sphere steps, never shorter than 1e-4 of the distance travelled.
+        let (mut t, mut best, mut best_t, mut prev_t) = (start, f64::INFINITY, start, start);
+        let mut around = (start, start);
+        for _ in 0..20_000 {
+            if t >= dist {
+                break;
+            }
+            let gt = g(t);
+            if gt < best {
+                best = gt;
+                best_t = t;
+                around.0 = prev_t;
+            }
+            let next = (t + (0.5 * gt * t).max(1e-4 * t)).min(dist);
+            if best_t == t {
+                around.1 = next;
+            }
+            prev_t = t;
+            if next <= t {
+                break;
+            }
+            t = next;
+        }
+        // Golden-section search around the smallest sample.
+        let (mut a, mut b) = around;
+        const R: f64 = 0.381_966_011_250_105_1;
+        for _ in 0..60 {
+            let (x, y) = (a + R * (b - a), b - R * (b - a));
+            if g(x) < g(y) {
+                b = y;
+            } else {
+                a = x;
+            }
+        }
+        best = best.min(g(0.5 * (a + b)));
+        (k * best).clamp(0.0, 1.0)
+    }
+}
+
+/// The nearest intersection of a ray with a scene made only of spheres, planes and
+/// boxes under unions and translations: `None` when the scene is anything else,
+/// `Some(None)` for a miss, else the distance and the unit outward normal.
+#[must_use]
+pub fn analytic_hit(node: &LNode, ro: DVec3, rd: DVec3) -> Option<Option<(f64, DVec3)>> {
+    let v = |s: &[Slot]| DVec3::new(s[0].value, s[1].value, s[2].value);
+    Some(match &node.op {
+        Op::Union => {
+            let mut best: Option<(f64, DVec3)> = None;
+            for c in &node.children {
+                if let Some(h) = analytic_hit(c, ro, rd)? {
+                    if best.map_or(true, |b| h.0 < b.0) {
+                        best = Some(h);
+                    }
+                }
+            }
+            best
+        }
+        Op::Translate(t) => analytic_hit(&node.children[0], ro - v(t), rd)?,
+        Op::Sphere(r) => {
+            let b = ro.dot(rd);
+            let disc = b * b - ro.length_squared() + r.value * r.value;
+            if disc < 0.0 {
+                None
+            } else {
+                let root = disc.sqrt();
+                let (t1, t2) = (-b - root, -b + root);
+                let t = if t1 >= 0.0 { t1 } else { t2 };
+                (t >= 0.0).then(|| (t, (ro + rd * t).normalize()))
+            }
+        }
+        Op::Plane(n, h) => {
+            let n = v(n);
+            let s = ro.dot(n) + h.value;
+            let along = rd.dot(n);
+            if s <= 0.0 {
+                Some((0.0, n))
+            } else if along >= 0.0 {
+                None
+            } else {
+                Some((-s / along, n))
+            }
+        }
+        Op::Box(half) => {
+            let half = v(half);
+            let (mut t_in, mut t_out, mut axis) = (f64::NEG_INFINITY, f64::INFINITY, 0);
+            for i in 0..3 {
+                if rd[i] == 0.0 {
+                    if ro[i].abs() > half[i] {
+                        return Some(None);
+                    }
+                    continue;
+                }
+                let (a, b) = ((-half[i] - ro[i]) / rd[i], (half[i] - ro[i]) / rd[i]);
+                let (near, far) = (a.min(b), a.max(b));
+                if near > t_in {
+                    t_in = near;
+                    axis = i;
+                }
+                t_out = t_out.min(far);
+            }
+            if t_in > t_out || t_out < 0.0 {
+                None
+            } else if t_in < 0.0 {
+                Some((0.0, -rd))
+            } else {
+                let mut n = DVec3::ZERO;
+                n[axis] = -rd[axis].signum();
+                Some((t_in, n))
+            }
+        }
+        _ => return None,
+    })
+}
