@@ -7,8 +7,8 @@
 //! `tradeoff.csv` (one row per scene and point), `tradeoff.md` (per point, over
 //! all scenes: total time, mean evaluations, worst errors; the Pareto front of
 //! time against worst p99 depth error marked) and `tradeoff.svg` (the plot).
-//! `--fast`: 160×90, seven points, one timed run each; otherwise 640×360, the
-//! full grid, median of five runs. `--size WxH` overrides the size.
+//! `--fast`: 160×90, seven points; otherwise 640×360, the
+//! full grid; one timed run after the warm one (so times carry run-to-run noise of several percent here). `--size WxH` overrides the size.
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::cast_precision_loss)]
 
 use std::fmt::Write as _;
@@ -58,7 +58,7 @@ fn main() {
     let out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target").join("tradeoff");
     std::fs::create_dir_all(&out).expect("create target/tradeoff");
     let points = sweep::grid(fast);
-    let runs = if fast { 1 } else { 5 };
+    let runs = 1;
     let cache = marcher::testing::cache_dir();
     let mut rows = Vec::new();
     for info in bundled_scenes() {
@@ -101,8 +101,16 @@ fn main() {
         })
         .collect();
     let front = sweep::pareto_front(&agg, |a| a.gpu_ms, |a| a.worst_p99);
+    // The deterministic front: evaluations against error, among the points whose
+    // hit mismatches stay within 0.02% on every scene.
+    let valid: Vec<usize> = (0..agg.len()).filter(|&i| agg[i].worst_mismatch <= 0.0002).collect();
+    let evals_front: Vec<usize> =
+        sweep::pareto_front(&valid, |&i| agg[i].primary_per_px, |&i| agg[i].worst_p99)
+            .into_iter()
+            .map(|k| valid[k])
+            .collect();
     write_csv(&out, &rows);
-    write_table(&out, &agg, &front, size, fast);
+    write_table(&out, &agg, &front, &evals_front, size, fast);
     plot(&out, &agg, &front, size).expect("plot");
     println!("tradeoff: wrote {}/tradeoff.{{csv,md,svg}}", out.display());
 }
@@ -143,14 +151,22 @@ fn is_default(p: &SweepPoint) -> bool {
     *p == SweepPoint::default_of(p.strategy)
 }
 
-fn write_table(out: &std::path::Path, agg: &[Aggregate], front: &[usize], size: (u32, u32), fast: bool) {
+fn write_table(
+    out: &std::path::Path,
+    agg: &[Aggregate],
+    front: &[usize],
+    evals_front: &[usize],
+    size: (u32, u32),
+    fast: bool,
+) {
     let mut order: Vec<usize> = (0..agg.len()).collect();
     order.sort_by(|&a, &b| agg[a].gpu_ms.total_cmp(&agg[b].gpu_ms));
     let mut s = format!(
         "Time against error over all bundled scenes at {}×{}{} (`cargo bench --bench tradeoff{}`).\n\
-         GPU time: the sum over scenes of the median warm dispatch; evaluations: primary-ray map() calls\n\
+         GPU time: the sum over scenes of the warm dispatch; evaluations: primary-ray map() calls\n\
          per pixel, averaged over scenes; errors: the worst scene. ★ on the Pareto front of time against\n\
-         p99 depth error; (default) the strategy's default.\n\n\
+         p99 depth error; ◆ on the front of evaluations against p99 depth error among the points with at\n\
+         most 0.02% mismatches on every scene; (default) the strategy's default.\n\n\
          | strategy | eps | max steps | ω | GPU ms | evals/px | worst p99 depth (footprints) | worst mismatch | worst PSNR dB | |\n\
          |---|---|---|---|---|---|---|---|---|---|\n",
         size.0,
@@ -160,12 +176,13 @@ fn write_table(out: &std::path::Path, agg: &[Aggregate], front: &[usize], size: 
     );
     for i in order {
         let a = &agg[i];
-        let mark = match (front.contains(&i), is_default(&a.point)) {
-            (true, true) => "★ (default)",
-            (true, false) => "★",
-            (false, true) => "(default)",
-            _ => "",
-        };
+        let mark =
+            [(front.contains(&i), "★"), (evals_front.contains(&i), "◆"), (is_default(&a.point), "(default)")]
+                .iter()
+                .filter(|m| m.0)
+                .map(|m| m.1)
+                .collect::<Vec<_>>()
+                .join(" ");
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {:.1} | {:.2} | {:.4} | {:.4}% | {:.2} | {mark} |",

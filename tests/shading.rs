@@ -76,8 +76,7 @@ fn shadow_errors(
         &scene.camera().basis().expect("camera"),
         Some(&lowered.root),
     );
-    let (eps, cone) = (f64::from(uniforms.eps), f64::from(uniforms.pixel_cone));
-    let threshold = |t: f64| if settings.strategy == Strategy::Plain { eps } else { eps * cone * t };
+    let threshold = |t: f64| settings.hit_threshold(f64::from(uniforms.pixel_cone), t);
     let mut out = Vec::new();
     for (li, light) in scene.scene.lights.iter().enumerate() {
         let gpu = ctx.renderer().probe_shadows(&scene, settings, &gpu_points, li as u32).expect("probe");

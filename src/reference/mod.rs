@@ -483,3 +483,49 @@ pub fn analytic_hit(node: &LNode, ro: DVec3, rd: DVec3) -> Option<Option<(f64, D
         _ => return None,
     })
 }
+
+#[cfg(test)]
+#[allow(clippy::expect_used)]
+mod tests {
+    use super::*;
+
+    /// The interval tracer and the analytic intersections are two independent
+    /// answers on `spheres`: wherever the tracer finds a hit, the analytic depth
+    /// agrees to 1e-9 relative; where it reports a miss, so does the analytic one.
+    #[test]
+    fn the_interval_tracer_agrees_with_analytic_intersections() {
+        let scene = CompiledScene::bundled("spheres").expect("bundled");
+        let settings = RenderSettings::new(160, 90);
+        let lowered = lower(&scene.scene, 0.0, "spheres").expect("lower");
+        let basis = scene.camera().basis().expect("camera");
+        let cx = Ctx {
+            root: &lowered.root,
+            scene: &scene,
+            settings: &settings,
+            cone: 2.0 / (90.0 * basis.plane_dist),
+            basis,
+            max_dist: settings.far(&scene),
+            analytic: true,
+        };
+        let (mut hits, mut grazing) = (0, 0);
+        for y in 0..90 {
+            for x in 0..160 {
+                let rd = cx.basis.ray_dir(160, 90, x, y);
+                let analytic = analytic_hit(cx.root, cx.basis.origin, rd).expect("analytic scene");
+                let analytic = analytic.filter(|h| h.0 <= cx.max_dist);
+                match (cx.trace(cx.basis.origin, rd, 0.0, cx.max_dist), analytic) {
+                    ((RefKind::Hit, t), Some((ta, _))) => {
+                        assert!((t - ta).abs() <= 1e-9 * ta, "({x},{y}): traced {t}, analytic {ta}");
+                        hits += 1;
+                    }
+                    ((RefKind::Miss, _), None) => {}
+                    ((RefKind::Grazing, _), _) => grazing += 1,
+                    (traced, analytic) => panic!("({x},{y}): traced {traced:?}, analytic {analytic:?}"),
+                }
+            }
+        }
+        assert!(hits > 7000, "{hits} hits");
+        // The half-footprint band along the silhouettes: 242 of 14,400 when written.
+        assert!(grazing < 400, "{grazing} grazing pixels");
+    }
+}

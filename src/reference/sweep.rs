@@ -63,17 +63,17 @@ pub fn grid(fast: bool) -> Vec<SweepPoint> {
             p(Strategy::Plain, 1e-2, 128, 1.0),
             p(Strategy::Plain, 1e-3, 128, 1.0),
             p(Strategy::Plain, 1e-4, 512, 1.0),
-            p(Strategy::Relative, 0.25, 128, 1.0),
+            p(Strategy::Relative, 0.25, 256, 1.0),
             p(Strategy::Relative, 1.0, 64, 1.0),
-            p(Strategy::Relaxed, 0.25, 128, 1.6),
+            p(Strategy::Relaxed, 0.25, 128, 1.2),
             p(Strategy::Relaxed, 0.5, 64, 1.8),
         ];
     }
     let mut v = plain_grid();
-    for eps in [0.05, 0.1, 0.25, 0.5, 1.0] {
-        for max_steps in [32, 64, 128, 256] {
+    for eps in [0.1, 0.25, 0.5] {
+        for max_steps in [64, 128, 256] {
             v.push(SweepPoint { strategy: Strategy::Relative, eps, max_steps, omega: 1.0 });
-            for omega in [1.2, 1.4, 1.6, 1.8] {
+            for omega in [1.2, 1.6, 1.9] {
                 v.push(SweepPoint { strategy: Strategy::Relaxed, eps, max_steps, omega });
             }
         }

@@ -99,8 +99,8 @@ impl Strategy {
     pub fn defaults(self) -> (f32, u32, f32) {
         match self {
             Self::Plain => (1e-3, 128, 1.0),
-            Self::Relative => (0.25, 128, 1.0),
-            Self::Relaxed => (0.25, 128, 1.6),
+            Self::Relative => (0.25, 256, 1.0),
+            Self::Relaxed => (0.25, 128, 1.2),
         }
     }
 }

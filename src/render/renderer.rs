@@ -123,6 +123,19 @@ impl RenderSettings {
         self.max_dist.map_or_else(|| scene.scene.max_dist.unwrap_or(100.0), f64::from)
     }
 
+    /// The shader's hit threshold at distance t along a ray (glsl/include/march.glsl,
+    /// without its floor of a few float32 ulps): eps for the plain strategy, else
+    /// eps pixel footprints of `pixel_cone` (width per unit of distance).
+    #[must_use]
+    pub fn hit_threshold(&self, pixel_cone: f64, t: f64) -> f64 {
+        let eps = f64::from(self.eps);
+        if self.strategy == Strategy::Plain {
+            eps
+        } else {
+            eps * pixel_cone * t
+        }
+    }
+
     /// Chooses the strategy and its default `eps`, `max_steps` and `omega`.
     pub fn set_strategy(&mut self, strategy: Strategy) {
         (self.eps, self.max_steps, self.omega) = strategy.defaults();
@@ -792,12 +805,9 @@ pub fn frame_uniforms(
     let depth_scale = (scene.camera().look_at - basis.origin).length().max(1e-3) as f32;
     let far = settings.far(scene);
     let pixel_cone = 2.0 / (f64::from(settings.height) * basis.plane_dist);
-    // The shader's hit_threshold, with room for float32 rounding.
-    let eps = f64::from(settings.eps);
-    let threshold = |t: f64| {
-        let thr = if settings.strategy == Strategy::Plain { eps } else { eps * pixel_cone * t };
-        2.0 * thr + 1e-6 * t.max(basis.origin.abs().max_element())
-    };
+    // The shader's hit threshold, with room for float32 rounding.
+    let threshold =
+        |t: f64| 2.0 * settings.hit_threshold(pixel_cone, t) + 1e-6 * t.max(basis.origin.abs().max_element());
     let (clip, clip_count) =
         root.map_or(([[0.0; 4]; 16], 0), |r| clip_uniforms(&clip_pieces(r, basis.origin, far, threshold)));
     FrameUniforms {
