@@ -78,15 +78,26 @@ bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1) {
     return enter <= leave;
 }
 
-// Refines a hit by the secant through the last two samples (ta, da), (tb, db)
-// of the distance taken away from the starting side, at most twice and only
-// while |d| exceeds 1/16 of the hit threshold thr, keeping each new point only
-// where |d| shrinks: up to two map calls per hit pixel buy a depth nearly
-// independent of the threshold (exact for a plane, and short of the surface, not
-// past it, where d falls convexly along the ray).
+// The secant refinement of a hit, shared by both sphere tracers: from the last
+// two samples (ta, da), (tb, db) of the distance taken away from the starting
+// side, the zero of the line through them. Worth a map call only while d falls
+// towards the surface and |db| exceeds 1/16 of the hit threshold thr; a new point
+// is kept only where |d| shrinks. At most two per hit: exact on a plane, and
+// short of (not past) a surface where d falls convexly along the ray, so a loose
+// threshold still gives a depth nearly independent of it.
+const uint REFINE_STEPS = 2u;
+
+bool worth_refining(float da, float db, float thr) {
+    return da > db && da > 0.0 && abs(db) > thr / 16.0;
+}
+
+float secant(float ta, float da, float tb, float db) {
+    return tb + db * (tb - ta) / (da - db);
+}
+
 float refine_hit(vec3 ro, vec3 rd, float side, float ta, float da, float tb, float db, float thr) {
-    for (int i = 0; i < 2 && da > db && da > 0.0 && abs(db) > thr / 16.0; i++) {
-        float tc = tb + db * (tb - ta) / (da - db);
+    for (uint i = 0u; i < REFINE_STEPS && worth_refining(da, db, thr); i++) {
+        float tc = secant(ta, da, tb, db);
         float dc = side * map_primary(ro + rd * tc);
         if (abs(dc) >= abs(db)) {
             break;
@@ -122,7 +133,9 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1) {
     }
     bool hit = abs(d) <= hit_threshold(p, t) && t <= t1;
     if (hit && STRATEGY != STRATEGY_PLAIN && steps > 0u) {
+        // A surface the secant finds beyond the clip range or max_dist is a miss.
         t = refine_hit(ro, rd, side, prev_t, prev_d, t, side * d, hit_threshold(p, t));
+        hit = t <= t1;
     }
     return MarchResult(t, steps, hit);
 }
@@ -131,8 +144,11 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1) {
 // taken away from the starting side. Where two consecutive spheres no longer
 // overlap (r_prev + r < step) the step may have passed a surface: the ray goes
 // back to the last point and takes its plain step, and stays plain from then on.
-// Hits use the relative threshold. A ray that runs out of steps takes its best
-// candidate, the point of least r / threshold, when that is within 4 thresholds.
+// Hits use the relative threshold and the secant refinement, which runs inside
+// the marching loop (not after it), so a lane refining its hit shares map calls
+// with neighbouring lanes still marching rather than making them wait. A ray that
+// runs out of steps takes its best candidate, the point of least r / threshold,
+// when that is within 4 thresholds. A hit the secant moves past t1 is a miss.
 MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1) {
     float t = t0;
     uint steps = 0u;
@@ -145,12 +161,31 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1) {
     float step_len = 0.0;  // the last step's length
     float best_t = t;
     float best_err = 3.0e38;
-    while (steps < max_steps && t <= t1) {
+    uint refined = 0u;     // secant steps taken after the hit (0: still marching)
+    float hit_t = t;       // while refining: the best point so far,
+    float hit_r = 0.0;     // its distance,
+    float hit_thr = 0.0;   // and the threshold at the hit
+    while (refined > 0u || (steps < max_steps && t <= t1)) {
         float r = side * d;
-        if (w > 1.0 && abs(r) + last_r < step_len) {
+        if (refined > 0u) {
+            // d was evaluated at the secant point t.
+            if (abs(r) >= abs(hit_r)) {
+                return MarchResult(hit_t, steps, hit_t <= t1);
+            }
+            last_t = hit_t;
+            last_r = hit_r;
+            hit_t = t;
+            hit_r = r;
+            if (refined == REFINE_STEPS || !worth_refining(last_r, hit_r, hit_thr)) {
+                return MarchResult(hit_t, steps, hit_t <= t1);
+            }
+            refined++;
+            t = secant(last_t, last_r, hit_t, hit_r);
+        } else if (w > 1.0 && abs(r) + last_r < step_len) {
             w = 1.0;
             t = last_t + last_r;
             step_len = last_r;
+            steps++;
         } else {
             float thr = hit_threshold(p, t);
             float err = abs(r) / thr;
@@ -159,16 +194,24 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1) {
                 best_t = t;
             }
             if (err <= 1.0) {
-                return MarchResult(steps > 0u ? refine_hit(ro, rd, side, last_t, last_r, t, r, thr) : t, steps, true);
+                if (steps == 0u || !worth_refining(last_r, r, thr)) {
+                    return MarchResult(t, steps, true);
+                }
+                hit_t = t;
+                hit_r = r;
+                hit_thr = thr;
+                refined = 1u;
+                t = secant(last_t, last_r, t, r);
+            } else {
+                last_t = t;
+                last_r = r;
+                step_len = w * r;
+                t += step_len;
+                steps++;
             }
-            last_t = t;
-            last_r = r;
-            step_len = w * r;
-            t += step_len;
         }
         p = ro + rd * t;
         d = map_primary(p);
-        steps++;
     }
     if (steps >= max_steps && best_err <= 4.0) {
         return MarchResult(best_t, steps, true);
