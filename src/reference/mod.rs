@@ -125,7 +125,7 @@ impl Reference {
             root: &lowered.root,
             scene,
             settings,
-            cone: 2.0 / (f64::from(settings.height) * basis.plane_dist),
+            cone: basis.pixel_cone(settings.height),
             basis,
             max_dist: settings.far(scene),
             analytic: analytic_hit(&lowered.root, DVec3::ZERO, DVec3::X).is_some(),
@@ -155,7 +155,7 @@ impl Reference {
             if body.len() == n * size_of::<RefPixel>() {
                 let pixels: Vec<RefPixel> = bytemuck::pod_collect_to_vec(&body);
                 let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
-                let pixel_cone = 2.0 / (f64::from(settings.height) * basis.plane_dist);
+                let pixel_cone = basis.pixel_cone(settings.height);
                 return Ok(Self {
                     width: settings.width,
                     height: settings.height,
@@ -502,7 +502,7 @@ mod tests {
             root: &lowered.root,
             scene: &scene,
             settings: &settings,
-            cone: 2.0 / (90.0 * basis.plane_dist),
+            cone: basis.pixel_cone(90),
             basis,
             max_dist: settings.far(&scene),
             analytic: true,

@@ -93,6 +93,13 @@ impl Camera {
 }
 
 impl CameraBasis {
+    /// Width of a pixel's cone per unit of distance for a picture `height` pixels
+    /// high: the picture spans 2 units at plane distance `plane_dist`.
+    #[must_use]
+    pub fn pixel_cone(&self, height: u32) -> f64 {
+        2.0 / (f64::from(height) * self.plane_dist)
+    }
+
     /// The lecture's `getRayDir` for pixel (x, y) of a `width`×`height` picture,
     /// row 0 at the top, sampled at the pixel centre: the f64 twin of camera.glsl.
     #[must_use]

@@ -804,7 +804,7 @@ pub fn frame_uniforms(
     // The depth view's mid grey: the distance to the point the camera looks at.
     let depth_scale = (scene.camera().look_at - basis.origin).length().max(1e-3) as f32;
     let far = settings.far(scene);
-    let pixel_cone = 2.0 / (f64::from(settings.height) * basis.plane_dist);
+    let pixel_cone = basis.pixel_cone(settings.height);
     // The shader's hit threshold, with room for float32 rounding.
     let threshold =
         |t: f64| 2.0 * settings.hit_threshold(pixel_cone, t) + 1e-6 * t.max(basis.origin.abs().max_element());
@@ -826,7 +826,6 @@ pub fn frame_uniforms(
         max_steps: settings.max_steps,
         shadow_steps: settings.shadow_steps,
         shadow_start: settings.shadow_start,
-        // The picture spans 2 units over `height` pixels at plane distance iPlaneDist.
         pixel_cone: pixel_cone as f32,
         light_count: u32::try_from(s.lights.len()).unwrap_or(u32::MAX),
         clip_count,
