@@ -37,8 +37,8 @@ use rayon::prelude::*;
 
 use crate::render::cache::{self, Fnv};
 use crate::render::{CameraBasis, CompiledScene, RenderSettings, Shadows};
+use crate::scene::eval;
 use crate::scene::lower::{LNode, Op, Slot};
-use crate::scene::{eval, lower};
 use crate::Result;
 
 pub use metrics::{compare, ErrorReport};
@@ -120,7 +120,7 @@ impl Reference {
     /// A bad camera, or a scene value that is not finite at this time.
     pub fn render(scene: &CompiledScene, settings: &RenderSettings) -> Result<Self> {
         let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
-        let lowered = lower(&scene.scene, f64::from(settings.time), &scene.file)?;
+        let lowered = scene.lower(f64::from(settings.time))?;
         let cx = Ctx {
             root: &lowered.root,
             scene,
@@ -496,7 +496,7 @@ mod tests {
     fn the_interval_tracer_agrees_with_analytic_intersections() {
         let scene = CompiledScene::bundled("spheres").expect("bundled");
         let settings = RenderSettings::new(160, 90);
-        let lowered = lower(&scene.scene, 0.0, "spheres").expect("lower");
+        let lowered = scene.lower(0.0).expect("lower");
         let basis = scene.camera().basis().expect("camera");
         let cx = Ctx {
             root: &lowered.root,

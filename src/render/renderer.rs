@@ -495,7 +495,7 @@ impl Renderer {
     pub fn render(&self, scene: &CompiledScene, settings: &RenderSettings) -> Result<Frame> {
         settings.validate(&self.device)?;
         let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
-        let params = scene.params(f64::from(settings.time))?;
+        let lowered = scene.lower(f64::from(settings.time))?;
         if settings.tracer == Tracer::Analytic && !scene.analytic {
             return Err(Error::BadSetting(format!(
                 "the analytic tracer renders scenes made only of spheres and planes (under unions and translations); {} has other shapes or operations",
@@ -525,12 +525,11 @@ impl Renderer {
             (Some(c), None, ms)
         };
         let (w, h) = (settings.width, settings.height);
-        let lowered = crate::scene::lower(&scene.scene, f64::from(settings.time), &scene.file)?;
         let uniforms = frame_uniforms(scene, settings, &basis, Some(&lowered.root));
         let device = &self.device;
 
         let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "frame uniforms")?;
-        let params_buf = scene_params_buffer(device, &params)?;
+        let params_buf = scene_params_buffer(device, &lowered.params)?;
         let lights_buf = lights_buffer(device, scene)?;
         let extent = vk::Extent2D { width: w, height: h };
         let usage = if fragment {

@@ -298,10 +298,20 @@ impl CompiledScene {
     /// [`Error::Scene`] when a time-dependent value is not finite or breaks a rule
     /// at this time, naming the value's position.
     pub fn params(&self, time: f64) -> Result<Vec<f32>> {
-        match self.code {
-            Code::Bundled { hand_written: true, .. } => Ok(Vec::new()),
-            _ => Ok(scene::lower(&self.scene, time, &self.file)?.params),
+        Ok(self.lower(time)?.params)
+    }
+
+    /// The scene resolved at `time` (bounds for ray clipping, values for the CPU
+    /// evaluator) with its `SceneParams` values, empty for hand-written scenes.
+    ///
+    /// # Errors
+    /// As [`CompiledScene::params`].
+    pub fn lower(&self, time: f64) -> Result<scene::Lowered> {
+        let mut lowered = scene::lower(&self.scene, time, &self.file)?;
+        if matches!(self.code, Code::Bundled { hand_written: true, .. }) {
+            lowered.params.clear();
         }
+        Ok(lowered)
     }
 }
 
