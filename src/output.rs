@@ -231,6 +231,8 @@ pub struct Stats {
     pub device: String,
     /// Which pipeline ran the shaders.
     pub pipeline: crate::render::PipelineKind,
+    /// The compute dispatch's workgroup order, resolved (`null` for the fragment pass).
+    pub workgroup_order: Option<crate::render::WorkgroupOrder>,
     /// What the picture shows.
     pub view: View,
     /// How rays found the surface.

@@ -103,6 +103,8 @@ fn stats_prints_the_schema() {
     assert_eq!(v["width"], 64);
     assert_eq!(v["height"], 36);
     assert_eq!(v["pipeline"], "compute");
+    let auto = if v["device"].as_str().is_some_and(|d| d.contains("llvmpipe")) { "spread" } else { "rows" };
+    assert_eq!(v["workgroup_order"], auto, "auto resolves by device kind");
     assert_eq!(v["view"], "shaded");
     assert_eq!(v["tracer"], "sphere");
     assert_eq!(v["shader_cache"], "bundled");
@@ -157,6 +159,7 @@ fn bad_values_and_names_exit_2() {
         (&["-o", "x.jpg"], "format"),
         (&["-o", "no/such/dir/x.png"], "does not exist"),
         (&["--bogus"], "--bogus"),
+        (&["--workgroup-order", "diagonal"], "diagonal"),
     ];
     for (args, mentions) in cases {
         let o = render(&dir, args);
@@ -361,9 +364,15 @@ fn the_fragment_pipeline_renders_the_same_picture() {
     assert_clean_success(&o);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
     assert_eq!(v["pipeline"], "fragment");
-    assert_clean_success(&render(&dir, &["--size", "48x27", "-o", "c.png"]));
+    assert!(v["workgroup_order"].is_null(), "the fragment pass has no workgroups");
     let read = |n: &str| std::fs::read(dir.join(n)).expect("png");
-    assert!(read("f.png") == read("c.png"), "fragment and compute PNGs differ");
+    for order in ["rows", "spread"] {
+        let o = render(&dir, &["--size", "48x27", "--workgroup-order", order, "--stats", "-o", "c.png"]);
+        assert_clean_success(&o);
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+        assert_eq!(v["workgroup_order"], order);
+        assert!(read("f.png") == read("c.png"), "fragment and compute ({order}) PNGs differ");
+    }
 }
 
 #[test]

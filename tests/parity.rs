@@ -5,8 +5,22 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
 
-use marcher::render::{bundled_scenes, CompiledScene, PipelineKind, RenderSettings, View};
+use marcher::render::{
+    bundled_scenes, CompiledScene, Frame, PipelineKind, RenderSettings, View, WorkgroupOrder,
+};
 use marcher::testing::validated;
+
+/// Pixels whose colour bits or per-pixel data differ between `a` and `b`.
+fn differing(a: &Frame, b: &Frame) -> (usize, usize) {
+    let colour = a
+        .color
+        .iter()
+        .zip(&b.color)
+        .filter(|(x, y)| x.iter().zip(y.iter()).any(|(p, q)| p.to_bits() != q.to_bits()))
+        .count();
+    let data = a.pixels.iter().zip(&b.pixels).filter(|(x, y)| x != y).count();
+    (colour, data)
+}
 
 #[test]
 fn compute_and_fragment_agree_bit_for_bit_on_every_scene_and_view() {
@@ -21,17 +35,43 @@ fn compute_and_fragment_agree_bit_for_bit_on_every_scene_and_view() {
                 .renderer()
                 .render(&scene, &RenderSettings { pipeline: PipelineKind::Fragment, ..base })
                 .expect("fragment");
-            let colour_diff = c
-                .color
-                .iter()
-                .zip(&f.color)
-                .filter(|(a, b)| a.iter().zip(b.iter()).any(|(x, y)| x.to_bits() != y.to_bits()));
-            let n = colour_diff.count();
+            let (n, data_diff) = differing(&c, &f);
             assert_eq!(n, 0, "{} {view:?}: colour differs at {n} pixels", info.name);
-            let data_diff = c.pixels.iter().zip(&f.pixels).filter(|(a, b)| a != b).count();
             assert_eq!(data_diff, 0, "{} {view:?}: per-pixel data differs at {data_diff} pixels", info.name);
             checked += 1;
         }
     }
     assert_eq!(checked, bundled_scenes().len() * 5);
+}
+
+/// The workgroup order changes which thread renders which tile, never a pixel:
+/// rows, spread and the fragment pass agree bit for bit on every scene, at a
+/// size whose tiles (19 × 11 = 209) end in a partial row and a partial run.
+#[test]
+fn every_workgroup_order_renders_the_same_frame() {
+    let Some(ctx) = validated() else { return };
+    let base = RenderSettings::new(150, 86);
+    let expected = if ctx.renderer().device().info().kind == "cpu" {
+        WorkgroupOrder::Spread
+    } else {
+        WorkgroupOrder::Rows
+    };
+    assert_eq!(ctx.renderer().workgroup_order(&base), expected);
+    for info in bundled_scenes() {
+        let scene = CompiledScene::bundled(info.name).expect("bundled");
+        // The spread frame comes first on a device of its own, so its buffers are
+        // fresh memory (zero on lavapipe), not an earlier frame's: a tile it
+        // skipped would keep alpha 0, not the shaders' 1, and differ from rows.
+        let fresh = validated().expect("a second device");
+        let spread = fresh
+            .renderer()
+            .render(&scene, &RenderSettings { workgroup_order: WorkgroupOrder::Spread, ..base.clone() })
+            .expect("spread");
+        let render = |s: RenderSettings| ctx.renderer().render(&scene, &s).expect("render");
+        let rows = render(RenderSettings { workgroup_order: WorkgroupOrder::Rows, ..base.clone() });
+        let fragment = render(RenderSettings { pipeline: PipelineKind::Fragment, ..base.clone() });
+        assert!(spread.color.iter().all(|c| c[3] == 1.0), "{}: a pixel was not rendered", info.name);
+        assert_eq!(differing(&rows, &spread), (0, 0), "{}: rows against spread", info.name);
+        assert_eq!(differing(&rows, &fragment), (0, 0), "{}: rows against fragment", info.name);
+    }
 }

@@ -12,7 +12,7 @@ use glam::DVec3;
 use marcher::output::{self, Stats, TimingsMs};
 use marcher::render::{
     bundled_scenes, cache, load_scene, Camera, Frame, Lens, Normals, PipelineKind, RenderSettings, Renderer,
-    RendererDesc, Shadows, Strategy, Tracer, View, DEFAULT_SCENE,
+    RendererDesc, Shadows, Strategy, Tracer, View, WorkgroupOrder, DEFAULT_SCENE,
 };
 use marcher::vk::{list_devices, Instance, InstanceDesc};
 use marcher::Error;
@@ -64,6 +64,10 @@ struct Cli {
     /// Which pipeline runs the shaders: a compute dispatch or a fullscreen-triangle fragment pass.
     #[arg(long, value_enum, default_value_t = PipelineKind::Compute)]
     pipeline: PipelineKind,
+    /// Compute only: the order of workgroups over the image's 8×8 tiles (auto:
+    /// spread on a CPU device such as lavapipe, rows on a GPU). The image is the same.
+    #[arg(long, value_enum, default_value_t = WorkgroupOrder::Auto)]
+    workgroup_order: WorkgroupOrder,
     /// What the picture shows.
     #[arg(long, value_enum, default_value_t = View::Shaded)]
     view: View,
@@ -265,6 +269,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
         settings.camera = Some(camera);
     }
     settings.pipeline = cli.pipeline;
+    settings.workgroup_order = cli.workgroup_order;
     settings.view = cli.view;
     format.check_view(cli.view)?;
     settings.tracer = cli.tracer;
@@ -329,6 +334,8 @@ fn run(cli: &Cli) -> Result<(), Error> {
             height: frame.height,
             device: renderer.device().info().name.clone(),
             pipeline: settings.pipeline,
+            workgroup_order: (settings.pipeline == PipelineKind::Compute)
+                .then(|| renderer.workgroup_order(&settings)),
             view: frame.view,
             tracer: settings.tracer,
             strategy: settings.strategy,

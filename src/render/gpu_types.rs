@@ -53,8 +53,8 @@ pub struct FrameUniforms {
     pub depth_scale: f32,
     /// Relaxed sphere tracing's over-relaxation factor ω.
     pub omega: f32,
-    /// Padding.
-    pub frame_pad1: f32,
+    /// [`crate::render::WorkgroupOrder::Spread`]'s multiplier; 0: row order.
+    pub tile_stride: u32,
     /// Padding.
     pub frame_pad2: f32,
     /// The scene's clip pieces, two vec4 each (see uniforms.glsl).
@@ -140,7 +140,7 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
         slice_spacing,
         depth_scale,
         omega,
-        frame_pad1,
+        tile_stride,
         frame_pad2,
         clip
     )

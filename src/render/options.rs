@@ -16,6 +16,25 @@ pub enum PipelineKind {
     Fragment,
 }
 
+/// The order in which a compute dispatch's workgroups visit the image's 8×8
+/// tiles. The pixels and their results never change, only which thread of a
+/// CPU driver renders which tile.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WorkgroupOrder {
+    /// `spread` on a CPU device (lavapipe), `rows` on a GPU.
+    #[default]
+    Auto,
+    /// Workgroup (x, y) renders tile (x, y): rows of tiles, top to bottom.
+    Rows,
+    /// Runs of [`crate::render::SPREAD_RUN`] tiles in a golden-ratio order, so any
+    /// contiguous range of workgroups covers the whole image. lavapipe hands each
+    /// of its threads one contiguous range of workgroups: in row order the thread
+    /// that gets the floor does most of the work while the one that got the sky
+    /// waits.
+    Spread,
+}
+
 /// What the picture shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -133,7 +152,7 @@ macro_rules! names {
         }
     )*};
 }
-names!(View, Tracer, Normals, Shadows, PipelineKind, Strategy);
+names!(View, Tracer, Normals, Shadows, PipelineKind, Strategy, WorkgroupOrder);
 
 #[cfg(test)]
 mod tests {

@@ -9,7 +9,9 @@ use ash::vk;
 use super::camera::{Camera, CameraBasis};
 use super::clip::{clip_pieces, clip_uniforms};
 use super::gpu_types::{FrameUniforms, GpuLight, Pixel};
-use super::options::{spec_constants, Normals, PipelineKind, Shadows, Strategy, Tracer, View};
+use super::options::{
+    spec_constants, Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder,
+};
 use super::scenes::{CompiledScene, FRAGMENT_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
 use crate::error::{Error, Result};
 use crate::scene::LNode;
@@ -64,6 +66,8 @@ pub struct RenderSettings {
     pub shadow_start: f32,
     /// Compute dispatch or fullscreen-triangle fragment pass (same GLSL).
     pub pipeline: PipelineKind,
+    /// The order of the compute dispatch's workgroups over the image.
+    pub workgroup_order: WorkgroupOrder,
     /// What the picture shows.
     pub view: View,
     /// How rays find the surface.
@@ -104,6 +108,7 @@ impl RenderSettings {
             shadow_refine: 8,
             shadow_start: 0.05,
             pipeline: PipelineKind::Compute,
+            workgroup_order: WorkgroupOrder::Auto,
             view: View::Shaded,
             tracer: Tracer::Sphere,
             normals: Normals::Tetrahedron,
@@ -404,7 +409,7 @@ impl std::fmt::Debug for Renderer {
 
 const RENDER_BINDINGS: [vk::DescriptorType; 5] = [
     vk::DescriptorType::UNIFORM_BUFFER,
-    vk::DescriptorType::STORAGE_IMAGE,
+    vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::UNIFORM_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
@@ -487,6 +492,17 @@ impl Renderer {
         Ok((pipeline, start.elapsed().as_secs_f64() * 1e3))
     }
 
+    /// The workgroup order a compute render with `settings` uses on this device:
+    /// [`WorkgroupOrder::Auto`] resolved to `Spread` on a CPU device and `Rows` on a GPU.
+    #[must_use]
+    pub fn workgroup_order(&self, settings: &RenderSettings) -> WorkgroupOrder {
+        match settings.workgroup_order {
+            WorkgroupOrder::Auto if self.device.info().kind == "cpu" => WorkgroupOrder::Spread,
+            WorkgroupOrder::Auto => WorkgroupOrder::Rows,
+            order => order,
+        }
+    }
+
     /// Renders `scene` with `settings`.
     ///
     /// # Errors
@@ -525,49 +541,39 @@ impl Renderer {
             (Some(c), None, ms)
         };
         let (w, h) = (settings.width, settings.height);
-        let uniforms = frame_uniforms(scene, settings, &basis, Some(&lowered.root));
+        let mut uniforms = frame_uniforms(scene, settings, &basis, Some(&lowered.root));
+        let (groups, tile_stride) = dispatch_grid(self.workgroup_order(settings), w, h);
+        uniforms.tile_stride = tile_stride;
         let device = &self.device;
 
         let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "frame uniforms")?;
         let params_buf = scene_params_buffer(device, &lowered.params)?;
         let lights_buf = lights_buffer(device, scene)?;
-        let extent = vk::Extent2D { width: w, height: h };
-        let usage = if fragment {
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC
-        } else {
-            vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC
-        };
-        let image = Image::new_2d(device, extent, COLOR_FORMAT, usage, "colour image")?;
-        // The fragment pass writes colour as an attachment; binding 1 (the compute
-        // path's storage image) then holds a 1×1 stand-in so both share one layout.
-        let stand_in = if fragment {
-            let e = vk::Extent2D { width: 1, height: 1 };
-            Some(Image::new_2d(
-                device,
-                e,
-                COLOR_FORMAT,
-                vk::ImageUsageFlags::STORAGE,
-                "unused storage image",
-            )?)
-        } else {
-            None
-        };
-        let storage_image = stand_in.as_ref().unwrap_or(&image);
         let n_pixels = u64::from(w) * u64::from(h);
         let color_bytes = n_pixels * 16;
         let pixel_bytes = n_pixels * size_of::<Pixel>() as u64;
-        let pixel_buf = Buffer::new(
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
+        // Colour: the compute entry writes a storage buffer (an imageStore cost
+        // lavapipe 60 ns a pixel, more than the whole of the fragment pass's
+        // attachment write); the fragment pass writes an attachment, and binding 1
+        // then holds a 16-byte stand-in so both pipelines share one layout.
+        let color_buf = Buffer::new(
             device,
-            &BufferDesc::gpu_only(
-                pixel_bytes,
-                vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
-            ),
-            "pixel data",
+            &BufferDesc::gpu_only(if fragment { 16 } else { color_bytes }, storage),
+            if fragment { "unused colour buffer" } else { "colour" },
         )?;
+        let attachment = if fragment {
+            let extent = vk::Extent2D { width: w, height: h };
+            let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+            Some(Image::new_2d(device, extent, COLOR_FORMAT, usage, "colour attachment")?)
+        } else {
+            None
+        };
+        let pixel_buf = Buffer::new(device, &BufferDesc::gpu_only(pixel_bytes, storage), "pixel data")?;
         let readback = Buffer::new(device, &BufferDesc::readback(color_bytes + pixel_bytes), "readback")?;
         let bindings = [
             Binding::Uniform(&ubo),
-            Binding::StorageImage(storage_image),
+            Binding::Storage(&color_buf),
             Binding::Storage(&pixel_buf),
             Binding::Uniform(&params_buf),
             Binding::Storage(&lights_buf),
@@ -577,83 +583,70 @@ impl Renderer {
             (None, Some(g)) => g.bind(device, &bindings, "render set")?,
             (None, None) => unreachable!("one pipeline kind is chosen above"),
         };
-        // Where the shaders write, by pipeline kind.
-        let (shader_stage, image_stage, image_access, image_layout) = if fragment {
-            (
-                vk::PipelineStageFlags2::FRAGMENT_SHADER,
-                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            )
+        let shader_stage = if fragment {
+            vk::PipelineStageFlags2::FRAGMENT_SHADER
         } else {
-            (
-                vk::PipelineStageFlags2::COMPUTE_SHADER,
-                vk::PipelineStageFlags2::COMPUTE_SHADER,
-                vk::AccessFlags2::SHADER_STORAGE_WRITE,
-                vk::ImageLayout::GENERAL,
-            )
+            vk::PipelineStageFlags2::COMPUTE_SHADER
         };
         let stamps = Timestamps::new(device, 3, "render timestamps")?;
         let raw = device.raw();
         submit_once(device, "render", |cmd| {
             stamps.reset(device, cmd);
-            let mut to_general = vec![vk::ImageMemoryBarrier2::default()
-                .src_stage_mask(vk::PipelineStageFlags2::NONE)
-                .dst_stage_mask(image_stage)
-                .dst_access_mask(image_access)
-                .old_layout(vk::ImageLayout::UNDEFINED)
-                .new_layout(image_layout)
-                .image(image.raw())
-                .subresource_range(Image::color_range())];
-            if let Some(s) = &stand_in {
-                to_general.push(
-                    vk::ImageMemoryBarrier2::default()
-                        .src_stage_mask(vk::PipelineStageFlags2::NONE)
-                        .dst_stage_mask(vk::PipelineStageFlags2::FRAGMENT_SHADER)
-                        .old_layout(vk::ImageLayout::UNDEFINED)
-                        .new_layout(vk::ImageLayout::GENERAL)
-                        .image(s.raw())
-                        .subresource_range(Image::color_range()),
-                );
-            }
-            // SAFETY: cmd is recording; every handle is live until the fence is
-            // waited on, after this closure returns.
-            unsafe {
-                raw.cmd_pipeline_barrier2(
-                    cmd,
-                    &vk::DependencyInfo::default().image_memory_barriers(&to_general),
-                );
-            }
-            stamps.write(device, cmd, 0);
-            match (&compute, &graphics) {
-                (Some(c), _) => {
-                    c.record_dispatch(
-                        device,
+            if let Some(image) = &attachment {
+                let to_attachment = [vk::ImageMemoryBarrier2::default()
+                    .src_stage_mask(vk::PipelineStageFlags2::NONE)
+                    .dst_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
+                    .dst_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
+                    .old_layout(vk::ImageLayout::UNDEFINED)
+                    .new_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .image(image.raw())
+                    .subresource_range(Image::color_range())];
+                // SAFETY: cmd is recording; every handle is live until the fence is
+                // waited on, after this closure returns.
+                unsafe {
+                    raw.cmd_pipeline_barrier2(
                         cmd,
-                        &set,
-                        [w.div_ceil(WORKGROUP[0]), h.div_ceil(WORKGROUP[1]), 1],
+                        &vk::DependencyInfo::default().image_memory_barriers(&to_attachment),
                     );
                 }
-                (None, Some(g)) => g.record_draw(device, cmd, &set, &image),
-                (None, None) => {}
+            }
+            stamps.write(device, cmd, 0);
+            match (&compute, &graphics, &attachment) {
+                (Some(c), _, _) => {
+                    c.record_dispatch(device, cmd, &set, groups);
+                }
+                (None, Some(g), Some(image)) => g.record_draw(device, cmd, &set, image),
+                _ => {}
             }
             stamps.write(device, cmd, 1);
-            let to_src = [vk::ImageMemoryBarrier2::default()
-                .src_stage_mask(image_stage)
-                .src_access_mask(image_access)
-                .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-                .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-                .old_layout(image_layout)
-                .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-                .image(image.raw())
-                .subresource_range(Image::color_range())];
-            let buf_to_src = [vk::BufferMemoryBarrier2::default()
-                .src_stage_mask(shader_stage)
-                .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
-                .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-                .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-                .buffer(pixel_buf.raw())
-                .size(vk::WHOLE_SIZE)];
+            let written = |buffer: &Buffer| {
+                vk::BufferMemoryBarrier2::default()
+                    .src_stage_mask(shader_stage)
+                    .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
+                    .dst_stage_mask(vk::PipelineStageFlags2::COPY)
+                    .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
+                    .buffer(buffer.raw())
+                    .size(vk::WHOLE_SIZE)
+            };
+            let buf_to_src = if fragment {
+                vec![written(&pixel_buf)]
+            } else {
+                vec![written(&color_buf), written(&pixel_buf)]
+            };
+            let to_src: Vec<_> = attachment
+                .iter()
+                .map(|image| {
+                    vk::ImageMemoryBarrier2::default()
+                        .src_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
+                        .src_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
+                        .dst_stage_mask(vk::PipelineStageFlags2::COPY)
+                        .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
+                        .old_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                        .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+                        .image(image.raw())
+                        .subresource_range(Image::color_range())
+                })
+                .collect();
             let region = vk::BufferImageCopy::default()
                 .image_subresource(vk::ImageSubresourceLayers {
                     aspect_mask: vk::ImageAspectFlags::COLOR,
@@ -662,7 +655,8 @@ impl Renderer {
                     layer_count: 1,
                 })
                 .image_extent(vk::Extent3D { width: w, height: h, depth: 1 });
-            let copy = vk::BufferCopy { src_offset: 0, dst_offset: color_bytes, size: pixel_bytes };
+            let color_copy = vk::BufferCopy { src_offset: 0, dst_offset: 0, size: color_bytes };
+            let pixel_copy = vk::BufferCopy { src_offset: 0, dst_offset: color_bytes, size: pixel_bytes };
             let to_host = [vk::BufferMemoryBarrier2::default()
                 .src_stage_mask(vk::PipelineStageFlags2::COPY)
                 .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
@@ -678,14 +672,17 @@ impl Renderer {
                         .image_memory_barriers(&to_src)
                         .buffer_memory_barriers(&buf_to_src),
                 );
-                raw.cmd_copy_image_to_buffer(
-                    cmd,
-                    image.raw(),
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    readback.raw(),
-                    &[region],
-                );
-                raw.cmd_copy_buffer(cmd, pixel_buf.raw(), readback.raw(), &[copy]);
+                match &attachment {
+                    Some(image) => raw.cmd_copy_image_to_buffer(
+                        cmd,
+                        image.raw(),
+                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                        readback.raw(),
+                        &[region],
+                    ),
+                    None => raw.cmd_copy_buffer(cmd, color_buf.raw(), readback.raw(), &[color_copy]),
+                }
+                raw.cmd_copy_buffer(cmd, pixel_buf.raw(), readback.raw(), &[pixel_copy]);
                 raw.cmd_pipeline_barrier2(
                     cmd,
                     &vk::DependencyInfo::default().buffer_memory_barriers(&to_host),
@@ -782,6 +779,50 @@ pub(crate) fn lights_buffer(device: &Arc<Device>, scene: &CompiledScene) -> Resu
     Ok(buf)
 }
 
+/// Tiles per run in [`WorkgroupOrder::Spread`]: runs of 16 tiles (128 pixels)
+/// keep each thread's writes together; the runs are what is spread. Measured
+/// on lavapipe at 1280×720: runs of 160 tiles (whole rows) left `lecture` 6%
+/// behind the fragment pass, 16 and 4 tiles brought it level.
+pub const SPREAD_RUN: u32 = 16;
+
+/// The compute dispatch of a `w`×`h` frame in `order` (resolved, not `Auto`):
+/// the workgroup counts and the shader's `tile_stride` (0: row order).
+#[must_use]
+pub fn dispatch_grid(order: WorkgroupOrder, w: u32, h: u32) -> ([u32; 3], u32) {
+    let rows = [w.div_ceil(WORKGROUP[0]), h.div_ceil(WORKGROUP[1]), 1];
+    let runs = (rows[0] * rows[1]).div_ceil(SPREAD_RUN);
+    match (order, spread_stride(runs)) {
+        (WorkgroupOrder::Spread, s) if s > 0 => ([SPREAD_RUN, runs, 1], s),
+        _ => (rows, 0),
+    }
+}
+
+/// [`WorkgroupOrder::Spread`]'s multiplier for `n` runs: the integer nearest
+/// n·(√5 − 1)/2 that is coprime to n, so that i ↦ i·s mod n permutes the runs.
+/// 0 (row order) for n < 3, where there is nothing to spread, and for n > 65535,
+/// beyond the dispatch limit every device has and where the shader's 32-bit
+/// product could overflow.
+#[must_use]
+#[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+pub fn spread_stride(n: u32) -> u32 {
+    fn gcd(a: u32, b: u32) -> u32 {
+        if b == 0 {
+            a
+        } else {
+            gcd(b, a % b)
+        }
+    }
+    if !(3..=65535).contains(&n) {
+        return 0;
+    }
+    // n - 1 is always coprime to n, so the search ends below n.
+    let mut s = (f64::from(n) * 0.5 * (5f64.sqrt() - 1.0)).round() as u32;
+    while gcd(s, n) != 1 {
+        s += 1;
+    }
+    s
+}
+
 /// The uniform block for one frame.
 #[must_use]
 #[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation)]
@@ -832,7 +873,7 @@ pub fn frame_uniforms(
         slice_spacing: settings.slice_spacing,
         depth_scale,
         omega: settings.omega,
-        frame_pad1: 0.0,
+        tile_stride: 0,
         frame_pad2: 0.0,
         clip,
     }
@@ -842,6 +883,54 @@ pub fn frame_uniforms(
 #[allow(clippy::expect_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_spread_order_visits_every_tile_once() {
+        assert_eq!(spread_stride(2), 0);
+        assert_eq!(spread_stride(65536), 0);
+        assert_eq!(dispatch_grid(WorkgroupOrder::Rows, 1280, 720), ([160, 90, 1], 0));
+        for (w, h) in [(1280, 720), (150, 86), (8, 8), (64, 40), (1000, 1)] {
+            let (groups, s) = dispatch_grid(WorkgroupOrder::Spread, w, h);
+            let across = w.div_ceil(WORKGROUP[0]);
+            let tiles = across * h.div_ceil(WORKGROUP[1]);
+            let mut seen = vec![0_u32; tiles as usize];
+            if s == 0 {
+                assert!(
+                    tiles.div_ceil(SPREAD_RUN) < 3,
+                    "{w}x{h}: row order only where there is nothing to spread"
+                );
+                continue;
+            }
+            let runs = groups[1];
+            assert_eq!((groups[0], groups[2]), (SPREAD_RUN, 1));
+            assert!(runs * SPREAD_RUN >= tiles && (runs - 1) * SPREAD_RUN < tiles);
+            assert!((runs as f64 * 0.618 - s as f64).abs() < 8.0, "{w}x{h}: stride {s} of {runs}");
+            // The shader's mapping, workgroup (x, y) → tile.
+            for y in 0..runs {
+                for x in 0..SPREAD_RUN {
+                    let t = (y * s) % runs * SPREAD_RUN + x;
+                    if t < tiles {
+                        seen[t as usize] += 1;
+                    }
+                }
+            }
+            assert!(seen.iter().all(|&k| k == 1), "{w}x{h}: every tile exactly once");
+            // The first half of the workgroups (one lavapipe thread's share on two
+            // cores) covers each quarter of the image's rows about equally.
+            let first_half: Vec<u32> = (0..runs / 2).map(|y| (y * s) % runs * SPREAD_RUN / across).collect();
+            let rows = h.div_ceil(WORKGROUP[1]);
+            if rows >= 8 && runs >= 40 {
+                for q in 0..4 {
+                    let k = first_half.iter().filter(|&&r| r * 4 / rows == q).count() as f64;
+                    let share = k / first_half.len() as f64;
+                    assert!(
+                        (share - 0.25).abs() < 0.05,
+                        "{w}x{h}: quarter {q} has {share:.3} of the first half"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn srgb_encoding_matches_the_standard_curve() {
