@@ -21,7 +21,7 @@ use crate::vk::{
 };
 
 /// The most memory one frame may use on the device (colour image plus per-pixel
-/// data), and as much again for readback: 1 GiB, about 22 million pixels.
+/// data, 60 bytes a pixel), and as much again for readback: 1 GiB, about 17.9 million pixels.
 pub const FRAME_MEMORY_CAP: u64 = 1 << 30;
 
 /// Bytes of device memory per pixel: an RGBA32F colour and a [`Pixel`].
@@ -904,7 +904,7 @@ mod tests {
             let runs = groups[1];
             assert_eq!((groups[0], groups[2]), (SPREAD_RUN, 1));
             assert!(runs * SPREAD_RUN >= tiles && (runs - 1) * SPREAD_RUN < tiles);
-            assert!((runs as f64 * 0.618 - s as f64).abs() < 8.0, "{w}x{h}: stride {s} of {runs}");
+            assert!((f64::from(runs) * 0.618 - f64::from(s)).abs() < 8.0, "{w}x{h}: stride {s} of {runs}");
             // The shader's mapping, workgroup (x, y) → tile.
             for y in 0..runs {
                 for x in 0..SPREAD_RUN {
