@@ -112,15 +112,16 @@ float refine_hit(vec3 ro, vec3 rd, float side, float ta, float da, float tb, flo
 
 // The lecture's loop: step by d while |d| > eps and steps < max_steps. The point
 // is kept as ro + t·rd rather than accumulated, which loses less precision, and a
-// ray that leaves the clip range or passes max_dist stops as a miss. With the
-// relative strategy the threshold grows with t and the step is |d| taken away
-// from the side the ray starts on (so a camera inside a shape finds its inside).
+// ray that leaves the clip range or passes max_dist stops as a miss. The step is
+// |d|, taken away from the side the ray starts on, so a camera inside a shape
+// finds its inside (the lecture's t += d would walk backwards out of it). With
+// the relative strategy the threshold grows with t.
 MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1) {
     float t = t0;
     uint steps = 0u;
     vec3 p = ro + rd * t;
     float d = map_primary(p);
-    float side = (STRATEGY == STRATEGY_PLAIN || d >= 0.0) ? 1.0 : -1.0;
+    float side = d >= 0.0 ? 1.0 : -1.0;
     float prev_t = t;
     float prev_d = 3.0e38;
     while (abs(d) > hit_threshold(p, t) && steps < max_steps && t <= t1) {
@@ -208,6 +209,14 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1) {
                 step_len = w * r;
                 t += step_len;
                 steps++;
+                if (t > t1 && w > 1.0 && last_t + last_r < t1) {
+                    // A relaxed step out of the clip range may have passed a surface
+                    // that the plain step, still inside it, would reach (a camera
+                    // inside a shape is the common case): take the plain step.
+                    w = 1.0;
+                    t = last_t + last_r;
+                    step_len = last_r;
+                }
             }
         }
         p = ro + rd * t;

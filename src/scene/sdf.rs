@@ -64,7 +64,8 @@ pub fn op_difference(a: f64, b: f64) -> f64 {
 /// Polynomial smooth minimum, blend radius k. A bound.
 #[must_use]
 pub fn op_smooth_union(a: f64, b: f64, k: f64) -> f64 {
-    let h = (k - (a - b).abs()).max(0.0) / k;
+    // k ≤ 0 (the builder does not validate) is the union, as in the shader.
+    let h = if k > 0.0 { (k - (a - b).abs()).max(0.0) / k } else { 0.0 };
     a.min(b) - h * h * k * 0.25
 }
 
