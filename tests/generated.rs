@@ -38,7 +38,13 @@ fn a_scene_of_spheres_generates_only_spheres() {
     for absent in ["op_smooth_union", "op_pow_blend", "p_twist", "p_repeat", "sd_box", "sd_torus"] {
         assert!(!g.glsl.contains(absent), "{absent} in a scene of spheres");
     }
-    assert_eq!(g.param_count, 0, "nothing depends on time");
+    // Nothing depends on time: the only slots are the world-space offsets of the
+    // three spheres (one inserted, two translations), moved per frame when the
+    // camera is far from the origin.
+    assert_eq!(g.param_count, 9, "three offsets:\n{}", g.glsl);
+    let l = lower(&Scene::new(sphere(1.0).union(sphere(0.5).translate(Vec3::X * 2.0))), 0.0, "s").expect("lower");
+    assert_eq!(l.sites.len(), 2);
+    assert_eq!(l.params, vec![0.0, 0.0, 0.0, 2.0, 0.0, 0.0]);
     // One material: material_id() is a constant, with no second tree walk.
     assert!(g.glsl.contains("int material_id(vec3 p) {\n    return 0;\n}"));
 }
@@ -48,14 +54,14 @@ fn time_dependent_numbers_become_uniform_slots() {
     let shape = cube(vec3(1.0, 2.0, 1.0)).twist(Expr::time().sin(), 2.5).translate(vec3(0.0, 1.0, 0.0));
     let scene = Scene::new(shape);
     let g = glsl_for(&scene, "t", "t", &library()).expect("generate");
-    assert_eq!(g.param_count, 2, "rate and its Lipschitz divisor:\n{}", g.glsl);
+    assert_eq!(g.param_count, 5, "rate, its Lipschitz divisor, and the root's offset:\n{}", g.glsl);
     assert!(g.glsl.contains("scene_params[0].x") && g.glsl.contains("scene_params[0].y"));
     for t in [0.0, 0.5, 2.0] {
         let l = lower(&scene, t, "t").expect("lower");
         let rate = t.sin();
         // The box's radius about y is |(1, 1)| = √2.
         let lambda = (1.0 + (rate * 2.0_f64.sqrt()).powi(2)).sqrt();
-        assert_eq!(l.params, vec![rate as f32, lambda as f32]);
+        assert_eq!(l.params, vec![rate as f32, lambda as f32, 0.0, 1.0, 0.0]);
     }
 }
 
@@ -64,7 +70,9 @@ fn the_generated_map_is_1_lipschitz_even_where_the_twist_is_not() {
     let scene =
         Scene::new(cube(vec3(0.7, 1.0, 0.7)).twist(4.0, 0.0).union(sphere(0.5).translate(Vec3::X * 3.0)));
     let l = lower(&scene, 0.0, "t").expect("lower");
-    let twist = &l.root.children[0];
+    // The twist sits under the translation by 0 that marks it as a world-space site.
+    let twist = &l.root.children[0].children[0];
+    assert_eq!(twist.name, "twist");
     let r = 0.7_f64.hypot(0.7); // the builder takes f32: 0.7 arrives as 0.699999988
     let expected = (1.0 + (4.0 * r).powi(2)).sqrt();
     assert!((twist.lipschitz - expected).abs() < 1e-6, "{} vs {expected}", twist.lipschitz);

@@ -75,6 +75,7 @@ fn shadow_errors(
         settings,
         &scene.camera().basis().expect("camera"),
         Some(&lowered.root),
+        DVec3::ZERO,
     );
     let threshold = |t: f64| settings.hit_threshold(f64::from(uniforms.pixel_cone), t);
     let mut out = Vec::new();

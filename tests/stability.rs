@@ -1,10 +1,14 @@
 //! Numerical stability: the ways float32 sphere tracing is known to break, each
-//! with its expected behaviour and a bound, under validation. So far: a camera
-//! inside an object, and degenerate parameters (issue #8 lists the rest).
+//! with its expected behaviour and a bound, under validation. So far: a scene far
+//! from the origin, repetition far from the origin, a camera inside an object,
+//! and degenerate parameters (issue #8 lists the rest).
+//!
+//! "Same image" means: hit masks equal except at most 0.05% of pixels, depth
+//! within 1e-3 relative where both hit, sRGB colour within 2/255.
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::cast_precision_loss)]
 
 use glam::{DVec3, Vec3};
-use marcher::render::{Camera, CompiledScene, Frame, RenderSettings, Strategy};
+use marcher::render::{Camera, CompiledScene, Frame, RenderSettings, Renderer, Strategy};
 use marcher::scene::builder::{cube, ground, sphere};
 use marcher::scene::{Node, Scene};
 use marcher::testing::{cache_dir, validated};
@@ -32,6 +36,107 @@ fn non_finite(frame: &Frame) -> usize {
 
 fn hits(frame: &Frame) -> usize {
     frame.pixels.iter().filter(|p| p.depth.is_finite()).count()
+}
+
+/// How far `b` is from being the same image as `a`: (pixels whose hit differs,
+/// worst relative depth difference where both hit, worst sRGB difference /255).
+fn difference(a: &Frame, b: &Frame) -> (usize, f64, u8) {
+    let mask =
+        a.pixels.iter().zip(&b.pixels).filter(|(p, q)| p.depth.is_finite() != q.depth.is_finite()).count();
+    let depth = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .filter(|(p, q)| p.depth.is_finite() && q.depth.is_finite())
+        .map(|(p, q)| (f64::from(p.depth) - f64::from(q.depth)).abs() / f64::from(p.depth))
+        .fold(0.0, f64::max);
+    let colour = a.to_srgb8().iter().zip(&b.to_srgb8()).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0);
+    (mask, depth, colour)
+}
+
+fn assert_same_image(a: &Frame, b: &Frame, what: &str) {
+    let (mask, depth, colour) = difference(a, b);
+    let limit = (a.pixels.len() as f64 * 0.0005) as usize;
+    assert!(mask <= limit, "{what}: hit masks differ at {mask} pixels (limit {limit})");
+    assert!(depth <= 1e-3, "{what}: depth differs by {depth:.2e} relative");
+    assert!(colour <= 2, "{what}: colour differs by {colour}/255");
+}
+
+/// A small scene with a floor, a blend and a box, moved by `offset` along with its
+/// camera and light.
+fn moved_scene(offset: DVec3) -> (Scene, DVec3, DVec3) {
+    let shape = sphere(1.0)
+        .translate(Vec3::new(0.0, 1.0, 0.0))
+        .smooth_union(cube(Vec3::splat(0.5)).translate(Vec3::new(1.4, 0.5, 0.2)), 0.3)
+        .union(sphere(0.4).translate(Vec3::new(-1.5, 0.4, 0.8)))
+        .union(ground());
+    let eye = DVec3::new(2.0, 2.5, 6.0) + offset;
+    let look = DVec3::new(0.0, 0.6, 0.0) + offset;
+    let light = DVec3::new(4.0, 8.0, 6.0) + offset;
+    let scene = Scene::new(shape.translate_by(offset.to_array().map(Into::into)))
+        .with_camera(eye.to_array(), look.to_array(), 50.0)
+        .with_light(light.to_array(), 8.0);
+    (scene, eye, look)
+}
+
+fn render_moved(renderer: &Renderer, offset: DVec3) -> Frame {
+    let (scene, ..) = moved_scene(offset);
+    let compiled =
+        CompiledScene::from_scene(scene, "moved", "<stability>", Some(&cache_dir())).expect("compiles");
+    renderer.render(&compiled, &RenderSettings::new(160, 90)).expect("render")
+}
+
+/// The same scene and camera moved 1e3 … 1e7 from the origin render the same
+/// image: the frame is evaluated relative to the camera (the host moves the
+/// scene's world-space offsets by −eye in f64), so float32 never sees the offset.
+#[test]
+fn a_scene_far_from_the_origin_renders_the_same_image() {
+    let Some(ctx) = validated() else { return };
+    let near = render_moved(ctx.renderer(), DVec3::ZERO);
+    assert!(hits(&near) > 5000, "the scene is in view");
+    for exponent in 3..=7 {
+        let s = 10f64.powi(exponent);
+        let offset = DVec3::new(s, 0.37 * s, -0.71 * s);
+        let far = render_moved(ctx.renderer(), offset);
+        let (mask, depth, colour) = difference(&near, &far);
+        println!(
+            "offset 1e{exponent}: {mask} hit differences, depth {depth:.2e} relative, colour {colour}/255"
+        );
+        assert_same_image(&near, &far, &format!("offset 1e{exponent}"));
+    }
+}
+
+/// Repetition seen from cell 100,000: the same geometry as from cell 0, no seams
+/// (the host moves the repetition's input by the camera modulo the period).
+#[test]
+fn repetition_far_from_the_origin_has_no_seams() {
+    let Some(ctx) = validated() else { return };
+    let period = 2.0;
+    let render = |cells: f64| {
+        let shift = DVec3::new(cells * period, 0.0, cells * period);
+        let eye = DVec3::new(0.3, 2.0, 0.7) + shift;
+        let look = DVec3::new(3.0, 0.4, 5.0) + shift;
+        let shape =
+            sphere(0.4).translate(Vec3::new(0.0, 0.4, 0.0)).repeat(Vec3::new(2.0, 0.0, 2.0)).union(ground());
+        let scene = Scene::new(shape)
+            .with_camera(eye.to_array(), look.to_array(), 60.0)
+            .with_directional_light([0.4, 1.0, 0.3], 1.0, 8.0);
+        let compiled =
+            CompiledScene::from_scene(scene, "grid", "<stability>", Some(&cache_dir())).expect("compiles");
+        ctx.renderer().render(&compiled, &RenderSettings::new(160, 90)).expect("render")
+    };
+    let home = render(0.0);
+    assert!(hits(&home) > 5000, "the grid is in view");
+    for cells in [1e3, 1e5] {
+        let away = render(cells);
+        let (mask, depth, colour) = difference(&home, &away);
+        println!("cell {cells:e}: {mask} hit differences, depth {depth:.2e} relative, colour {colour}/255");
+        // Geometry only: the soft shadows of far floor points through the grid
+        // hinge on d < threshold tests that a 1-ulp change of the point flips
+        // (measured: up to 148/255 at cell 1e3), so colour is not compared.
+        assert!(mask <= home.pixels.len() / 2000, "cell {cells:e}: hit masks differ at {mask} pixels");
+        assert!(depth <= 1e-3, "cell {cells:e}: depth differs by {depth:.2e} relative");
+    }
 }
 
 /// A camera inside a sphere of radius 2: marching by |d| from the side the ray

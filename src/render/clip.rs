@@ -57,6 +57,18 @@ pub fn clip_pieces(root: &LNode, eye: DVec3, far: f64, threshold: impl Fn(f64) -
         .collect()
 }
 
+impl ClipPiece {
+    /// The piece in coordinates relative to `origin` (camera-relative evaluation).
+    #[must_use]
+    pub fn relative_to(self, origin: DVec3) -> Self {
+        match self {
+            Self::Box(b) => Self::Box(Aabb { min: b.min - origin, max: b.max - origin }),
+            // dot(q + origin, n) + h = dot(q, n) + (h + n·origin).
+            Self::HalfSpace(n, h) => Self::HalfSpace(n, h + n.dot(origin)),
+        }
+    }
+}
+
 /// The pieces as the `Frame` block's `clip` array and count.
 #[must_use]
 #[allow(clippy::cast_possible_truncation)]

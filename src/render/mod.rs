@@ -14,8 +14,8 @@ pub use camera::{Camera, CameraBasis, Lens};
 pub use gpu_types::{FrameUniforms, GpuLight, Pixel};
 pub use options::{Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder};
 pub use renderer::{
-    check_size, dispatch_grid, frame_uniforms, gpu_lights, spread_stride, srgb8, Frame, MapEvals,
-    RenderSettings, Renderer, RendererDesc, StepStats, Timings, BYTES_PER_PIXEL, FRAME_MEMORY_CAP,
+    check_size, dispatch_grid, frame_uniforms, gpu_lights, rebase_origin, spread_stride, srgb8, Frame,
+    MapEvals, RenderSettings, Renderer, RendererDesc, StepStats, Timings, BYTES_PER_PIXEL, FRAME_MEMORY_CAP,
     SPREAD_RUN, WORKGROUP,
 };
 pub use scenes::{bundled_scenes, load_scene, BundledInfo, CompiledScene, ShaderCache, DEFAULT_SCENE};

@@ -37,10 +37,10 @@ impl Renderer {
         }
         let device = self.device();
         let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
-        let uniforms = frame_uniforms(scene, settings, &basis, None);
+        let uniforms = frame_uniforms(scene, settings, &basis, None, glam::DVec3::ZERO);
         let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "probe uniforms")?;
         let params = scene_params_buffer(device, &scene.params(f64::from(settings.time))?)?;
-        let lights = lights_buffer(device, scene)?;
+        let lights = lights_buffer(device, scene, glam::DVec3::ZERO)?;
         let bytes = (input.len() * 16) as u64;
         let mut input_buf = Buffer::new(
             device,

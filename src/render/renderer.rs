@@ -541,14 +541,15 @@ impl Renderer {
             (Some(c), None, ms)
         };
         let (w, h) = (settings.width, settings.height);
-        let mut uniforms = frame_uniforms(scene, settings, &basis, Some(&lowered.root));
+        let origin = rebase_origin(&lowered, basis.origin);
+        let mut uniforms = frame_uniforms(scene, settings, &basis, Some(&lowered.root), origin);
         let (groups, tile_stride) = dispatch_grid(self.workgroup_order(settings), w, h);
         uniforms.tile_stride = tile_stride;
         let device = &self.device;
 
         let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "frame uniforms")?;
-        let params_buf = scene_params_buffer(device, &lowered.params)?;
-        let lights_buf = lights_buffer(device, scene)?;
+        let params_buf = scene_params_buffer(device, &lowered.rebased_params(origin))?;
+        let lights_buf = lights_buffer(device, scene, origin)?;
         let n_pixels = u64::from(w) * u64::from(h);
         let color_bytes = n_pixels * 16;
         let pixel_bytes = n_pixels * size_of::<Pixel>() as u64;
@@ -742,7 +743,7 @@ pub(crate) fn scene_params_buffer(device: &Arc<Device>, params: &[f32]) -> Resul
 /// The scene's lights as the `Lights` buffer holds them.
 #[must_use]
 #[allow(clippy::cast_possible_truncation)]
-pub fn gpu_lights(scene: &CompiledScene) -> Vec<GpuLight> {
+pub fn gpu_lights(scene: &CompiledScene, origin: glam::DVec3) -> Vec<GpuLight> {
     let f3 = |v: [f64; 3], w: f64| [v[0] as f32, v[1] as f32, v[2] as f32, w as f32];
     scene
         .scene
@@ -752,7 +753,7 @@ pub fn gpu_lights(scene: &CompiledScene) -> Vec<GpuLight> {
             let p = if l.directional {
                 glam::DVec3::from_array(l.position).normalize_or_zero().to_array()
             } else {
-                l.position
+                (glam::DVec3::from_array(l.position) - origin).to_array()
             };
             GpuLight {
                 position: f3(p, l.intensity),
@@ -764,8 +765,12 @@ pub fn gpu_lights(scene: &CompiledScene) -> Vec<GpuLight> {
 }
 
 /// The `Lights` storage buffer (at least one element, so it is never empty).
-pub(crate) fn lights_buffer(device: &Arc<Device>, scene: &CompiledScene) -> Result<Buffer> {
-    let mut lights = gpu_lights(scene);
+pub(crate) fn lights_buffer(
+    device: &Arc<Device>,
+    scene: &CompiledScene,
+    origin: glam::DVec3,
+) -> Result<Buffer> {
+    let mut lights = gpu_lights(scene, origin);
     if lights.is_empty() {
         lights.push(GpuLight::default());
     }
@@ -823,7 +828,27 @@ pub fn spread_stride(n: u32) -> u32 {
     s
 }
 
-/// The uniform block for one frame.
+/// Beyond this distance of the camera from the world's origin, a frame is
+/// evaluated relative to the camera: the host moves the scene's world-space
+/// offsets by −eye in f64 ([`crate::scene::Lowered::rebased_params`]), along with
+/// the lights, clip pieces and slice plane, and the rays start at 0. Nearer, the
+/// numbers are the scene's own, so images there do not depend on this.
+pub const REBASE_DISTANCE: f64 = 64.0;
+
+/// The origin a frame with its camera at `eye` is evaluated relative to: `eye`
+/// beyond [`REBASE_DISTANCE`], else the world's origin. Hand-written scenes
+/// (no sites to move) always use the world's origin.
+#[must_use]
+pub fn rebase_origin(lowered: &crate::scene::Lowered, eye: glam::DVec3) -> glam::DVec3 {
+    if !lowered.sites.is_empty() && eye.length() > REBASE_DISTANCE {
+        eye
+    } else {
+        glam::DVec3::ZERO
+    }
+}
+
+/// The uniform block for one frame, with world positions taken relative to
+/// `origin` ([`rebase_origin`]; 0 for none).
 #[must_use]
 #[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation)]
 pub fn frame_uniforms(
@@ -831,6 +856,7 @@ pub fn frame_uniforms(
     settings: &RenderSettings,
     basis: &CameraBasis,
     root: Option<&LNode>,
+    origin: glam::DVec3,
 ) -> FrameUniforms {
     let (w, h) = (settings.width as f32, settings.height as f32);
     let s = &scene.scene;
@@ -841,18 +867,25 @@ pub fn frame_uniforms(
     };
     let [a, b, c, d] = settings.slice_plane;
     let len = a.hypot(b).hypot(c);
+    // dot(q + origin, n) + d, for the slice plane's n = (a, b, c).
+    #[allow(clippy::cast_possible_truncation)]
+    let d = (f64::from(d) + glam::DVec3::new(a.into(), b.into(), c.into()).dot(origin)) as f32;
+    let eye = basis.origin - origin;
     // The depth view's mid grey: the distance to the point the camera looks at.
     let depth_scale = (scene.camera().look_at - basis.origin).length().max(1e-3) as f32;
     let far = settings.far(scene);
     let pixel_cone = basis.pixel_cone(settings.height);
     // The shader's hit threshold, with room for float32 rounding.
     let threshold =
-        |t: f64| 2.0 * settings.hit_threshold(pixel_cone, t) + 1e-6 * t.max(basis.origin.abs().max_element());
-    let (clip, clip_count) =
-        root.map_or(([[0.0; 4]; 16], 0), |r| clip_uniforms(&clip_pieces(r, basis.origin, far, threshold)));
+        |t: f64| 2.0 * settings.hit_threshold(pixel_cone, t) + 1e-6 * t.max(eye.abs().max_element());
+    let (clip, clip_count) = root.map_or(([[0.0; 4]; 16], 0), |r| {
+        let pieces: Vec<_> =
+            clip_pieces(r, basis.origin, far, threshold).into_iter().map(|p| p.relative_to(origin)).collect();
+        clip_uniforms(&pieces)
+    });
     FrameUniforms {
         iResolution: [w, h, 1.0 / w, 1.0 / h],
-        iRayOrigin: vec4(basis.origin, 0.0),
+        iRayOrigin: vec4(eye, 0.0),
         iRayDir: vec4(basis.dir, 0.0),
         iRayUp: vec4(basis.up, 0.0),
         sky_color: f3(s.sky, 1.0),

@@ -310,6 +310,7 @@ impl CompiledScene {
         let mut lowered = scene::lower(&self.scene, time, &self.file)?;
         if matches!(self.code, Code::Bundled { hand_written: true, .. }) {
             lowered.params.clear();
+            lowered.sites.clear();
         }
         Ok(lowered)
     }

@@ -151,6 +151,35 @@ pub struct LNode {
     pub name: &'static str,
 }
 
+/// Where a world-space offset lands in the tree: the first node below the root
+/// that is not a combination (union, intersection, difference, blend). Moving
+/// the scene by a vector changes only the `SceneParams` slots of these sites,
+/// so the host can evaluate the scene relative to the camera in f64 without
+/// recompiling ([`Lowered::rebased_params`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Site {
+    /// A translation by `offset` (slots `index`), explicit or inserted (offset 0)
+    /// above a site of another kind; `periods` are the repetition periods of
+    /// the node below it when that is a repetition (0: none on that axis).
+    Shift {
+        /// Slots of the offset.
+        index: [u32; 3],
+        /// The offset at this time.
+        offset: DVec3,
+        /// Periods of a repetition directly below (0: none).
+        periods: DVec3,
+    },
+    /// A plane dot(p, normal) + h, h in slot `index`.
+    Plane {
+        /// Slot of h.
+        index: u32,
+        /// The unit normal.
+        normal: DVec3,
+        /// The offset at this time.
+        h: f64,
+    },
+}
+
 /// A scene at one time.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Lowered {
@@ -158,6 +187,87 @@ pub struct Lowered {
     pub root: LNode,
     /// Values of the `SceneParams` slots at this time, in slot order.
     pub params: Vec<f32>,
+    /// The world-space sites (empty for hand-written GLSL, which has none).
+    pub sites: Vec<Site>,
+}
+
+impl Lowered {
+    /// The `SceneParams` values with the scene seen from `origin`: the shader
+    /// then evaluates map() at points relative to `origin` (the ray origin
+    /// becomes 0), and each site's offset is moved by −origin here, in f64, so
+    /// far from the world's origin float32 sees only small numbers. An offset
+    /// above a repetition moves by −origin modulo the periods (exact, since the
+    /// repetition does not change under whole periods).
+    #[must_use]
+    #[allow(clippy::cast_possible_truncation)]
+    pub fn rebased_params(&self, origin: DVec3) -> Vec<f32> {
+        let mut out = self.params.clone();
+        for site in &self.sites {
+            match *site {
+                Site::Shift { index, offset, periods } => {
+                    // The child needs p_rel + origin − offset = p_rel − (offset − origin).
+                    let mut d = origin - offset;
+                    for i in 0..3 {
+                        if periods[i] > 0.0 {
+                            d[i] -= periods[i] * (d[i] / periods[i]).round();
+                        }
+                        out[index[i] as usize] = (-d[i]) as f32;
+                    }
+                }
+                Site::Plane { index, normal, h } => out[index as usize] = (h + normal.dot(origin)) as f32,
+            }
+        }
+        out
+    }
+}
+
+/// Marks the world-space sites below `node` (see [`Site`]): their offsets become
+/// `SceneParams` slots, and a node of another kind gets a translation by 0 above it.
+#[allow(clippy::cast_possible_truncation)]
+fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
+    let dynamic = |s: &mut Slot, params: &mut Vec<f32>| -> u32 {
+        if let Some(i) = s.index {
+            return i;
+        }
+        params.push(s.value as f32);
+        let i = u32::try_from(params.len() - 1).unwrap_or(u32::MAX);
+        s.index = Some(i);
+        i
+    };
+    let periods = |n: &LNode| if let Op::Repeat(p, _) = n.op { p } else { DVec3::ZERO };
+    match &mut node.op {
+        Op::Union | Op::Intersection | Op::Difference | Op::SmoothUnion(_) | Op::PowBlend(_) => {
+            for c in &mut node.children {
+                mark_sites(c, params, sites);
+            }
+        }
+        Op::Translate(t) => {
+            let offset = DVec3::new(t[0].value, t[1].value, t[2].value);
+            let index = [dynamic(&mut t[0], params), dynamic(&mut t[1], params), dynamic(&mut t[2], params)];
+            sites.push(Site::Shift { index, offset, periods: periods(&node.children[0]) });
+        }
+        Op::Plane(n, h) => {
+            let normal = DVec3::new(n[0].value, n[1].value, n[2].value);
+            let h_value = h.value;
+            sites.push(Site::Plane { index: dynamic(h, params), normal, h: h_value });
+        }
+        _ => {
+            let zero = Slot { value: 0.0, index: None };
+            let mut t = [zero; 3];
+            let index = [dynamic(&mut t[0], params), dynamic(&mut t[1], params), dynamic(&mut t[2], params)];
+            sites.push(Site::Shift { index, offset: DVec3::ZERO, periods: periods(node) });
+            let inner = node.clone();
+            *node = LNode {
+                op: Op::Translate(t),
+                material: inner.material,
+                bounds: inner.bounds,
+                lipschitz: 1.0,
+                span: inner.span,
+                name: "translate",
+                children: vec![inner],
+            };
+        }
+    }
 }
 
 struct Ctx<'a> {
@@ -454,8 +564,10 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
 /// unbounded shape, or repeated copies that would overlap, each at its span.
 pub fn lower(scene: &Scene, time: f64, file: &str) -> Result<Lowered, SceneError> {
     let mut cx = Ctx { time, params: Vec::new(), file };
-    let root = lower_node(&scene.root, scene, 0, &mut cx)?;
-    Ok(Lowered { root, params: cx.params })
+    let mut root = lower_node(&scene.root, scene, 0, &mut cx)?;
+    let mut sites = Vec::new();
+    mark_sites(&mut root, &mut cx.params, &mut sites);
+    Ok(Lowered { root, params: cx.params, sites })
 }
 
 impl LNode {
