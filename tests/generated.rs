@@ -42,7 +42,8 @@ fn a_scene_of_spheres_generates_only_spheres() {
     // three spheres (one inserted, two translations), moved per frame when the
     // camera is far from the origin.
     assert_eq!(g.param_count, 9, "three offsets:\n{}", g.glsl);
-    let l = lower(&Scene::new(sphere(1.0).union(sphere(0.5).translate(Vec3::X * 2.0))), 0.0, "s").expect("lower");
+    let l =
+        lower(&Scene::new(sphere(1.0).union(sphere(0.5).translate(Vec3::X * 2.0))), 0.0, "s").expect("lower");
     assert_eq!(l.sites.len(), 2);
     assert_eq!(l.params, vec![0.0, 0.0, 0.0, 2.0, 0.0, 0.0]);
     // One material: material_id() is a constant, with no second tree walk.

@@ -8,6 +8,7 @@
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::cast_precision_loss)]
 
 use glam::{DVec3, Vec3};
+use marcher::reference::{compare, Reference};
 use marcher::render::{Camera, CompiledScene, Frame, RenderSettings, Renderer, Strategy};
 use marcher::scene::builder::{cube, ground, sphere};
 use marcher::scene::{Node, Scene};
@@ -62,28 +63,34 @@ fn assert_same_image(a: &Frame, b: &Frame, what: &str) {
     assert!(colour <= 2, "{what}: colour differs by {colour}/255");
 }
 
-/// A small scene with a floor, a blend and a box, moved by `offset` along with its
-/// camera and light.
-fn moved_scene(offset: DVec3) -> (Scene, DVec3, DVec3) {
+/// A small scene with a floor, a blend and a box, scaled by `scale` about the
+/// origin and then moved by `offset`, with its camera, light and far distance.
+fn placed_scene(offset: DVec3, scale: f64) -> Scene {
     let shape = sphere(1.0)
         .translate(Vec3::new(0.0, 1.0, 0.0))
         .smooth_union(cube(Vec3::splat(0.5)).translate(Vec3::new(1.4, 0.5, 0.2)), 0.3)
         .union(sphere(0.4).translate(Vec3::new(-1.5, 0.4, 0.8)))
         .union(ground());
-    let eye = DVec3::new(2.0, 2.5, 6.0) + offset;
-    let look = DVec3::new(0.0, 0.6, 0.0) + offset;
-    let light = DVec3::new(4.0, 8.0, 6.0) + offset;
-    let scene = Scene::new(shape.translate_by(offset.to_array().map(Into::into)))
-        .with_camera(eye.to_array(), look.to_array(), 50.0)
-        .with_light(light.to_array(), 8.0);
-    (scene, eye, look)
+    // Scaled even at 1, so every scale has the same tree (and so the same clip pieces).
+    #[allow(clippy::cast_possible_truncation)]
+    let shape = shape.scale(scale as f32);
+    let place = |p: DVec3| (p * scale + offset).to_array();
+    Scene::new(shape.translate_by(offset.to_array().map(Into::into)))
+        .with_camera(place(DVec3::new(2.0, 2.5, 6.0)), place(DVec3::new(0.0, 0.6, 0.0)), 50.0)
+        .with_light(place(DVec3::new(4.0, 8.0, 6.0)), 8.0)
+        .with_max_dist(100.0 * scale)
 }
 
-fn render_moved(renderer: &Renderer, offset: DVec3) -> Frame {
-    let (scene, ..) = moved_scene(offset);
+fn render_placed(renderer: &Renderer, offset: DVec3, scale: f64) -> Frame {
     let compiled =
-        CompiledScene::from_scene(scene, "moved", "<stability>", Some(&cache_dir())).expect("compiles");
-    renderer.render(&compiled, &RenderSettings::new(160, 90)).expect("render")
+        CompiledScene::from_scene(placed_scene(offset, scale), "placed", "<stability>", Some(&cache_dir()))
+            .expect("compiles");
+    let mut settings = RenderSettings::new(160, 90);
+    // The one length among the settings the default render uses.
+    #[allow(clippy::cast_possible_truncation)]
+    let start = (f64::from(settings.shadow_start) * scale) as f32;
+    settings.shadow_start = start;
+    renderer.render(&compiled, &settings).expect("render")
 }
 
 /// The same scene and camera moved 1e3 … 1e7 from the origin render the same
@@ -92,17 +99,117 @@ fn render_moved(renderer: &Renderer, offset: DVec3) -> Frame {
 #[test]
 fn a_scene_far_from_the_origin_renders_the_same_image() {
     let Some(ctx) = validated() else { return };
-    let near = render_moved(ctx.renderer(), DVec3::ZERO);
+    let near = render_placed(ctx.renderer(), DVec3::ZERO, 1.0);
     assert!(hits(&near) > 5000, "the scene is in view");
     for exponent in 3..=7 {
         let s = 10f64.powi(exponent);
-        let offset = DVec3::new(s, 0.37 * s, -0.71 * s);
-        let far = render_moved(ctx.renderer(), offset);
+        let far = render_placed(ctx.renderer(), DVec3::new(s, 0.37 * s, -0.71 * s), 1.0);
         let (mask, depth, colour) = difference(&near, &far);
         println!(
             "offset 1e{exponent}: {mask} hit differences, depth {depth:.2e} relative, colour {colour}/255"
         );
         assert_same_image(&near, &far, &format!("offset 1e{exponent}"));
+    }
+}
+
+/// The same scene scaled by 1e-4 … 1e4 about the origin, camera, light, far
+/// distance and shadow start scaled alike: the same image (relative thresholds
+/// and difference steps scale with the pixel footprint; float32 is scale-free
+/// away from its range limits).
+#[test]
+fn a_scaled_scene_renders_the_same_image() {
+    let Some(ctx) = validated() else { return };
+    let unit = render_placed(ctx.renderer(), DVec3::ZERO, 1.0);
+    for exponent in [-4, -2, 2, 4] {
+        let scale = 10f64.powi(exponent);
+        let scaled = render_placed(ctx.renderer(), DVec3::ZERO, scale);
+        // Depth compares in the scaled units.
+        let mut rescaled = scaled.clone();
+        for p in &mut rescaled.pixels {
+            #[allow(clippy::cast_possible_truncation)]
+            let d = (f64::from(p.depth) / scale) as f32;
+            p.depth = d;
+        }
+        let (mask, depth, colour) = difference(&unit, &rescaled);
+        println!(
+            "scale 1e{exponent}: {mask} hit differences, depth {depth:.2e} relative, colour {colour}/255"
+        );
+        assert_same_image(&unit, &rescaled, &format!("scale 1e{exponent}"));
+    }
+}
+
+/// Twisted boxes at rates 1, 2 and 4: the twist's Lipschitz divisor keeps every
+/// step safe, so against the f64 reference no ray passes through the surface: no
+/// hit/miss mismatch, and no hit deeper than the reference's by a footprint. (A
+/// ray may stop short where it passes within its threshold of an edge before
+/// reaching the face behind: that is within the default p99 bound.)
+#[test]
+fn twists_up_to_rate_4_never_overshoot() {
+    let Some(ctx) = validated() else { return };
+    for rate in [1.0_f32, 2.0, 4.0] {
+        let shape = cube(Vec3::new(0.5, 1.2, 0.5))
+            .twist(rate, 0.0)
+            .translate(Vec3::new(0.0, 1.2, 0.0))
+            .union(ground());
+        let scene = compile(shape, [2.5, 2.0, 3.5], [0.0, 1.1, 0.0], "twisted");
+        let settings = RenderSettings::new(160, 90);
+        let frame = ctx.renderer().render(&scene, &settings).expect("render");
+        let reference = Reference::cached(&scene, &settings, &cache_dir()).expect("reference");
+        let e = compare(&frame, &reference);
+        let mut overshoots = 0;
+        for y in 0..settings.height {
+            for x in 0..settings.width {
+                let r = reference.at(x, y);
+                let gpu = f64::from(frame.depth(x, y));
+                if r.kind == 1 && gpu.is_finite() && gpu - r.depth > reference.pixel_cone * r.depth {
+                    overshoots += 1;
+                }
+            }
+        }
+        println!(
+            "twist rate {rate}: {} mismatches, {overshoots} overshoots, depth p99 {:.4} max {:.4} footprints, {} capped",
+            e.mismatches,
+            e.depth_p99,
+            e.depth_max,
+            frame.capped()
+        );
+        assert_eq!(e.mismatches, 0, "rate {rate}: rays through the surface or short of it");
+        assert_eq!(overshoots, 0, "rate {rate}: hits beyond the surface");
+        assert!(e.depth_p99 <= 0.1, "rate {rate}: p99 depth error {} footprints", e.depth_p99);
+    }
+}
+
+/// Sphere normals at the default tetrahedron step, with the sphere and camera
+/// 0 … 1e4 from the origin: within 1° of the analytic normal at every hit.
+#[test]
+fn normals_stay_within_a_degree_far_from_the_origin() {
+    let Some(ctx) = validated() else { return };
+    for exponent in [0, 2, 3, 4] {
+        let s = if exponent == 0 { 0.0 } else { 10f64.powi(exponent) };
+        let centre = DVec3::new(s, 0.5 * s, -0.3 * s);
+        let eye = centre + DVec3::new(0.8, 0.6, 3.0);
+        let shape = sphere(1.0).translate_by(centre.to_array().map(Into::into));
+        let scene = compile(shape, eye.to_array(), centre.to_array(), "far sphere");
+        let frame = ctx.renderer().render(&scene, &RenderSettings::new(W, H)).expect("render");
+        let basis = Camera::looking_at(eye, centre, DVec3::Y, 50.0).basis().expect("camera");
+        let mut worst = 0.0_f64;
+        let mut n = 0;
+        for y in 0..H {
+            for x in 0..W {
+                let depth = f64::from(frame.depth(x, y));
+                if !depth.is_finite() {
+                    continue;
+                }
+                let hit = basis.origin + basis.ray_dir(W, H, x, y) * depth;
+                let truth = (hit - centre).normalize();
+                let gpu = DVec3::from_array(frame.normal(x, y).map(f64::from));
+                worst = worst.max(gpu.dot(truth).clamp(-1.0, 1.0).acos().to_degrees());
+                n += 1;
+            }
+        }
+        println!("sphere at offset {s:e}: {n} hits, worst normal error {worst:.3}°");
+        assert!(n > 1000, "the sphere is in view");
+        assert!(worst <= 1.0, "offset {s:e}: normal off by {worst:.3}°");
     }
 }
 

@@ -200,7 +200,7 @@ void light_ray(uint i, vec3 p, out vec3 l, out float dist) {
 }
 
 // Lights the surface at p (normal n, seen along rd).
-vec3 shade_surface(vec3 p, vec3 n, vec3 rd, Material mat) {
+vec3 shade_surface(vec3 p, vec3 shadow_from, vec3 n, vec3 rd, Material mat) {
     vec3 ambient = ambient_color.rgb;
     if (AO != 0u) {
         ambient *= ambient_occlusion(p, n);
@@ -216,7 +216,7 @@ vec3 shade_surface(vec3 p, vec3 n, vec3 rd, Material mat) {
         if (n_dot_l <= 0.0) {
             continue;
         }
-        vec3 light = lights[i].color.rgb * lights[i].position.w * shadow(p, l, dist, lights[i].color.w);
+        vec3 light = lights[i].color.rgb * lights[i].position.w * shadow(shadow_from, l, dist, lights[i].color.w);
         diffuse += light * n_dot_l;
         if (mat.specular > 0.0) {
             vec3 h = normalize(l - rd);
@@ -311,7 +311,12 @@ PixelResult render_ray(vec2 tc) {
     } else if (VIEW == VIEW_NORMALS) {
         color = 0.5 * n + 0.5;
     } else {
-        color = shade_surface(p, n, rd, mat);
+        // Shadow rays leave from a hit threshold off the surface, on the side the
+        // ray came from: a hit refined onto the surface would otherwise start them
+        // where d ≈ 0, and one along a grazing floor then crawls (twice the
+        // evaluations, and its penumbra depends on sub-threshold rounding).
+        vec3 lift = (dot(n, rd) < 0.0 ? n : -n) * hit_threshold(p, m.t);
+        color = shade_surface(p, p + lift, n, rd, mat);
         if (fog.w > 0.0) {
             color = mix(fog.rgb, color, exp(-fog.w * m.t));
         }

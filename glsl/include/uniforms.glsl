@@ -28,7 +28,7 @@ layout(std140, set = 0, binding = 0) uniform Frame {
     float slice_spacing;              // distance view: contour spacing
     float depth_scale;                // depth view: distance shown as mid grey
     float omega;                      // relaxed sphere tracing's over-relaxation factor
-    uint tile_stride;                 // compute: workgroup i renders tile i·tile_stride mod n (0: row order)
+    uint tile_stride;                 // compute: the spread order's multiplier over runs of tiles (0: row order)
     float frame_pad2;
     // The scene's bounds as up to 8 pieces; a ray is marched only over the hull
     // of the parts of it inside them. Piece i: clip[2i].w = 0 for a box from

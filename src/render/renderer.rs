@@ -554,9 +554,9 @@ impl Renderer {
         let color_bytes = n_pixels * 16;
         let pixel_bytes = n_pixels * size_of::<Pixel>() as u64;
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
-        // Colour: the compute entry writes a storage buffer (an imageStore cost
-        // lavapipe 60 ns a pixel, more than the whole of the fragment pass's
-        // attachment write); the fragment pass writes an attachment, and binding 1
+        // Colour: the compute entry writes a storage buffer (an imageStore to an
+        // rgba32f storage image cost lavapipe 52–60 ms of a 382 ms single-thread
+        // 1280×720 frame); the fragment pass writes an attachment, and binding 1
         // then holds a 16-byte stand-in so both pipelines share one layout.
         let color_buf = Buffer::new(
             device,
@@ -740,7 +740,8 @@ pub(crate) fn scene_params_buffer(device: &Arc<Device>, params: &[f32]) -> Resul
     uniform_buffer(device, bytemuck::cast_slice(&padded), "scene params")
 }
 
-/// The scene's lights as the `Lights` buffer holds them.
+/// The scene's lights as the `Lights` buffer holds them, point lights relative
+/// to `origin` ([`rebase_origin`]).
 #[must_use]
 #[allow(clippy::cast_possible_truncation)]
 pub fn gpu_lights(scene: &CompiledScene, origin: glam::DVec3) -> Vec<GpuLight> {
