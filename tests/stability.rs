@@ -55,8 +55,10 @@ fn difference(a: &Frame, b: &Frame) -> (usize, f64, u8) {
     (mask, depth, colour)
 }
 
+/// Prints how far `b` is from `a` and asserts the same image.
 fn assert_same_image(a: &Frame, b: &Frame, what: &str) {
     let (mask, depth, colour) = difference(a, b);
+    println!("{what}: {mask} hit differences, depth {depth:.2e} relative, colour {colour}/255");
     let limit = (a.pixels.len() as f64 * 0.0005) as usize;
     assert!(mask <= limit, "{what}: hit masks differ at {mask} pixels (limit {limit})");
     assert!(depth <= 1e-3, "{what}: depth differs by {depth:.2e} relative");
@@ -104,10 +106,6 @@ fn a_scene_far_from_the_origin_renders_the_same_image() {
     for exponent in 3..=7 {
         let s = 10f64.powi(exponent);
         let far = render_placed(ctx.renderer(), DVec3::new(s, 0.37 * s, -0.71 * s), 1.0);
-        let (mask, depth, colour) = difference(&near, &far);
-        println!(
-            "offset 1e{exponent}: {mask} hit differences, depth {depth:.2e} relative, colour {colour}/255"
-        );
         assert_same_image(&near, &far, &format!("offset 1e{exponent}"));
     }
 }
@@ -130,10 +128,6 @@ fn a_scaled_scene_renders_the_same_image() {
             let d = (f64::from(p.depth) / scale) as f32;
             p.depth = d;
         }
-        let (mask, depth, colour) = difference(&unit, &rescaled);
-        println!(
-            "scale 1e{exponent}: {mask} hit differences, depth {depth:.2e} relative, colour {colour}/255"
-        );
         assert_same_image(&unit, &rescaled, &format!("scale 1e{exponent}"));
     }
 }
