@@ -9,7 +9,7 @@
 
 use glam::{DVec3, Vec3};
 use marcher::reference::{compare, Reference};
-use marcher::render::{Camera, CompiledScene, Frame, RenderSettings, Renderer, Strategy};
+use marcher::render::{Camera, CompiledScene, Frame, RenderSettings, Renderer, Shadows, Strategy};
 use marcher::scene::builder::{cube, ground, sphere};
 use marcher::scene::{Node, Scene};
 use marcher::testing::{cache_dir, validated};
@@ -313,4 +313,38 @@ fn degenerate_parameters_give_finite_images_and_the_stated_results() {
         render(cube(Vec3::splat(0.6)).pow_blend(sphere(0.3), 8.0).union(ground()), "pow blend inside");
     let bare = render(cube(Vec3::splat(0.6)).union(ground()), "box");
     assert_eq!(hits(&inner), hits(&bare), "the pow blend inside both is min");
+}
+
+/// A flat floor under a light 5° above the horizon: no acne. Every floor pixel is
+/// fully lit, so with one material and no highlight every hit has the same
+/// colour, for each shadow method.
+#[test]
+fn a_floor_under_a_grazing_light_shows_no_acne() {
+    let Some(ctx) = validated() else { return };
+    let elevation = 5f64.to_radians();
+    let mut scene = Scene::new(ground().material("matte"))
+        .with_material("matte", [0.6, 0.6, 0.6], 0.0)
+        .with_camera([0.0, 3.0, 8.0], [0.0, 0.0, -4.0], 60.0);
+    scene.lights.clear();
+    let scene = scene.with_directional_light([elevation.cos(), elevation.sin(), 0.0], 1.0, 8.0);
+    let scene =
+        CompiledScene::from_scene(scene, "grazing", "<stability>", Some(&cache_dir())).expect("compiles");
+    for shadows in [Shadows::Hard, Shadows::Soft, Shadows::Improved] {
+        let settings = RenderSettings { shadows, ..RenderSettings::new(160, 90) };
+        let frame = ctx.renderer().render(&scene, &settings).expect("render");
+        let srgb = frame.to_srgb8();
+        let floor: Vec<usize> =
+            (0..frame.pixels.len()).filter(|&i| frame.pixels[i].depth.is_finite()).collect();
+        assert!(floor.len() > 5000, "the floor is in view");
+        let spread = (0..3)
+            .map(|c| {
+                let v: Vec<u8> = floor.iter().map(|&i| srgb[4 * i + c]).collect();
+                v.iter().max().unwrap() - v.iter().min().unwrap()
+            })
+            .max()
+            .unwrap();
+        println!("{shadows:?}: {} floor pixels, colour spread {spread}/255", floor.len());
+
+        assert!(spread <= 1, "{shadows:?}: floor colours spread by {spread}/255 (acne)");
+    }
 }
