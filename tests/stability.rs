@@ -348,3 +348,42 @@ fn a_floor_under_a_grazing_light_shows_no_acne() {
         assert!(spread <= 1, "{shadows:?}: floor colours spread by {spread}/255 (acne)");
     }
 }
+
+/// Rays grazing a floor and the faces of a box (camera 0.05 above the floor,
+/// looking along it past a box whose faces it sees nearly edge-on): no holes
+/// against the f64 reference (no reference hit the renderer misses), and at
+/// most 0.1% of rays capped, for the relative and relaxed strategies. The
+/// lecture's loop (plain: absolute eps, 128 steps) is printed, not asserted: its
+/// grazing rays running out of steps is what the other strategies fix.
+#[test]
+fn grazing_rays_leave_no_holes() {
+    let Some(ctx) = validated() else { return };
+    let shape = cube(Vec3::new(3.0, 0.6, 0.4)).translate(Vec3::new(0.0, 0.6, -6.0)).union(ground());
+    let scene = compile(shape, [0.02, 0.05, 4.0], [0.0, 0.05, -20.0], "grazing");
+    for strategy in [Strategy::Plain, Strategy::Relative, Strategy::Relaxed] {
+        let mut settings = RenderSettings::new(160, 90);
+        settings.set_strategy(strategy);
+        let frame = ctx.renderer().render(&scene, &settings).expect("render");
+        let reference = Reference::cached(&scene, &settings, &cache_dir()).expect("reference");
+        let mut holes = 0;
+        for y in 0..settings.height {
+            for x in 0..settings.width {
+                if reference.at(x, y).kind == 1 && !frame.depth(x, y).is_finite() {
+                    holes += 1;
+                }
+            }
+        }
+        let capped = frame.capped() as f64 / frame.pixels.len() as f64;
+        if strategy == Strategy::Plain {
+            println!("{strategy:?} (not asserted): {holes} holes, {:.3}% capped", 100.0 * capped);
+            continue;
+        }
+        println!(
+            "{strategy:?}: {holes} holes, {:.3}% capped, {} grazing",
+            100.0 * capped,
+            compare(&frame, &reference).grazing
+        );
+        assert_eq!(holes, 0, "{strategy:?}: holes where the reference hits");
+        assert!(capped <= 0.001, "{strategy:?}: {:.3}% of rays capped", 100.0 * capped);
+    }
+}
