@@ -17,9 +17,12 @@ use marcher::testing::{cache_dir, validated};
 const W: u32 = 96;
 const H: u32 = 54;
 
-fn compile(root: Node, eye: [f64; 3], look_at: [f64; 3], name: &str) -> CompiledScene {
-    let scene = Scene::new(root).with_camera(eye, look_at, 50.0);
+fn compile_scene(scene: Scene, name: &str) -> CompiledScene {
     CompiledScene::from_scene(scene, name, "<stability>", Some(&cache_dir())).expect("compiles")
+}
+
+fn compile(root: Node, eye: [f64; 3], look_at: [f64; 3], name: &str) -> CompiledScene {
+    compile_scene(Scene::new(root).with_camera(eye, look_at, 50.0), name)
 }
 
 /// Pixels whose colour, depth or normal is NaN, or whose colour or a hit's depth is infinite.
@@ -84,9 +87,7 @@ fn placed_scene(offset: DVec3, scale: f64) -> Scene {
 }
 
 fn render_placed(renderer: &Renderer, offset: DVec3, scale: f64) -> Frame {
-    let compiled =
-        CompiledScene::from_scene(placed_scene(offset, scale), "placed", "<stability>", Some(&cache_dir()))
-            .expect("compiles");
+    let compiled = compile_scene(placed_scene(offset, scale), "placed");
     let mut settings = RenderSettings::new(160, 90);
     // The one length among the settings the default render uses.
     #[allow(clippy::cast_possible_truncation)]
@@ -222,8 +223,7 @@ fn repetition_far_from_the_origin_has_no_seams() {
         let scene = Scene::new(shape)
             .with_camera(eye.to_array(), look.to_array(), 60.0)
             .with_directional_light([0.4, 1.0, 0.3], 1.0, 8.0);
-        let compiled =
-            CompiledScene::from_scene(scene, "grid", "<stability>", Some(&cache_dir())).expect("compiles");
+        let compiled = compile_scene(scene, "grid");
         ctx.renderer().render(&compiled, &RenderSettings::new(160, 90)).expect("render")
     };
     let home = render(0.0);
@@ -327,8 +327,7 @@ fn a_floor_under_a_grazing_light_shows_no_acne() {
         .with_camera([0.0, 3.0, 8.0], [0.0, 0.0, -4.0], 60.0);
     scene.lights.clear();
     let scene = scene.with_directional_light([elevation.cos(), elevation.sin(), 0.0], 1.0, 8.0);
-    let scene =
-        CompiledScene::from_scene(scene, "grazing", "<stability>", Some(&cache_dir())).expect("compiles");
+    let scene = compile_scene(scene, "grazing");
     for shadows in [Shadows::Hard, Shadows::Soft, Shadows::Improved] {
         let settings = RenderSettings { shadows, ..RenderSettings::new(160, 90) };
         let frame = ctx.renderer().render(&scene, &settings).expect("render");

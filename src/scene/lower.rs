@@ -223,14 +223,9 @@ impl Lowered {
 
 /// Marks the world-space sites below `node` (see [`Site`]): their offsets become
 /// `SceneParams` slots, and a node of another kind gets a translation by 0 above it.
-#[allow(clippy::cast_possible_truncation)]
 fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
     let dynamic = |s: &mut Slot, params: &mut Vec<f32>| -> u32 {
-        if let Some(i) = s.index {
-            return i;
-        }
-        params.push(s.value as f32);
-        let i = u32::try_from(params.len() - 1).unwrap_or(u32::MAX);
+        let i = s.index.unwrap_or_else(|| push_param(params, s.value));
         s.index = Some(i);
         i
     };
@@ -256,18 +251,27 @@ fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
             let mut t = [zero; 3];
             let index = [dynamic(&mut t[0], params), dynamic(&mut t[1], params), dynamic(&mut t[2], params)];
             sites.push(Site::Shift { index, offset: DVec3::ZERO, periods: periods(node) });
-            let inner = node.clone();
-            *node = LNode {
+            // The node moves under the new translation (no copy: lowering runs every frame).
+            let wrapper = LNode {
                 op: Op::Translate(t),
-                material: inner.material,
-                bounds: inner.bounds,
+                material: node.material,
+                bounds: node.bounds,
                 lipschitz: 1.0,
-                span: inner.span,
+                span: node.span,
                 name: "translate",
-                children: vec![inner],
+                children: Vec::new(),
             };
+            let inner = std::mem::replace(node, wrapper);
+            node.children.push(inner);
         }
     }
+}
+
+/// Appends a `SceneParams` value; returns its slot.
+#[allow(clippy::cast_possible_truncation)]
+fn push_param(params: &mut Vec<f32>, value: f64) -> u32 {
+    params.push(value as f32);
+    u32::try_from(params.len() - 1).unwrap_or(u32::MAX)
 }
 
 struct Ctx<'a> {
@@ -286,11 +290,7 @@ impl Ctx<'_> {
         if !value.is_finite() {
             return Err(self.err(span, format!("{what} is {value} at time {}", self.time)));
         }
-        let index = dynamic.then(|| {
-            #[allow(clippy::cast_possible_truncation)]
-            self.params.push(value as f32);
-            u32::try_from(self.params.len() - 1).unwrap_or(u32::MAX)
-        });
+        let index = dynamic.then(|| push_param(&mut self.params, value));
         Ok(Slot { value, index })
     }
 
