@@ -141,3 +141,60 @@ pub fn sphere_on_ground() -> crate::Result<crate::render::CompiledScene> {
         Some(&cache_dir()),
     )
 }
+
+/// Hit points of the floor (material 0, normal up, y ≈ 0) in a frame, on y = 0.
+#[must_use]
+pub fn floor_points(
+    scene: &crate::render::CompiledScene,
+    settings: &crate::render::RenderSettings,
+    frame: &crate::render::Frame,
+) -> Vec<glam::DVec3> {
+    let Ok(basis) = settings.camera.unwrap_or_else(|| scene.camera()).basis() else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for y in 0..frame.height {
+        for x in 0..frame.width {
+            let d = f64::from(frame.depth(x, y));
+            let n = frame.normal(x, y);
+            let material = frame.pixels[(y * frame.width + x) as usize].material;
+            if d.is_finite() && material == 0 && n[1] > 0.999 {
+                let p = basis.origin + basis.ray_dir(frame.width, frame.height, x, y) * d;
+                if p.y.abs() < 0.01 {
+                    out.push(glam::DVec3::new(p.x, 0.0, p.z));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The lecture's soft shadow by `steps` equal tiny steps, in f64: min(k·d/t)
+/// along the segment from `start` to the light, 0 where the ray meets the
+/// surface (|d| below `threshold(t)`, the shader's hit threshold t along the
+/// shadow ray). The field is 1-Lipschitz, so its error is at most k·h/(2t) for
+/// a step h.
+#[must_use]
+pub fn soft_shadow_reference(
+    root: &crate::scene::LNode,
+    p: glam::DVec3,
+    light: glam::DVec3,
+    k: f64,
+    start: f64,
+    steps: u32,
+    threshold: impl Fn(f64) -> f64,
+) -> f64 {
+    let to = light - p;
+    let dist = to.length();
+    let dir = to / dist;
+    let mut kd: f64 = 1.0;
+    for j in 0..=steps {
+        let t = start + (dist - start) * f64::from(j) / f64::from(steps);
+        let d = crate::scene::eval::distance(root, p + dir * t).abs();
+        if d < threshold(t) {
+            return 0.0;
+        }
+        kd = kd.min(k * d / t);
+    }
+    kd
+}

@@ -8,54 +8,8 @@ use marcher::render::{
     Camera, CompiledScene, Frame, Lens, Normals, RenderSettings, Shadows, Strategy, Tracer, View,
 };
 use marcher::scene::builder::*;
-use marcher::scene::{eval, lower, Scene};
-use marcher::testing::{cache_dir, sphere_on_ground, validated};
-
-/// Hit points of the floor (material 0, normal up, y ≈ 0) in a frame.
-pub fn floor_points(scene: &CompiledScene, settings: &RenderSettings, frame: &Frame) -> Vec<DVec3> {
-    let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis().expect("camera");
-    let mut out = Vec::new();
-    for y in 0..frame.height {
-        for x in 0..frame.width {
-            let d = f64::from(frame.depth(x, y));
-            let n = frame.normal(x, y);
-            let material = frame.pixels[(y * frame.width + x) as usize].material;
-            if d.is_finite() && material == 0 && n[1] > 0.999 {
-                let p = basis.origin + basis.ray_dir(frame.width, frame.height, x, y) * d;
-                if p.y.abs() < 0.01 {
-                    out.push(DVec3::new(p.x, 0.0, p.z));
-                }
-            }
-        }
-    }
-    out
-}
-
-/// The lecture's soft shadow with 10,000 tiny steps, in f64: min(k·d/t) along
-/// the segment from `start` to the light, 0 where the ray meets the surface
-/// (|d| below `threshold(t)`, the shader's hit threshold t along the shadow ray).
-pub fn soft_shadow_reference(
-    root: &marcher::scene::LNode,
-    p: DVec3,
-    light: DVec3,
-    k: f64,
-    start: f64,
-    threshold: impl Fn(f64) -> f64,
-) -> f64 {
-    let to = light - p;
-    let dist = to.length();
-    let dir = to / dist;
-    let mut kd: f64 = 1.0;
-    for j in 0..=10_000 {
-        let t = start + (dist - start) * f64::from(j) / 10_000.0;
-        let d = eval::distance(root, p + dir * t).abs();
-        if d < threshold(t) {
-            return 0.0;
-        }
-        kd = kd.min(k * d / t);
-    }
-    kd
-}
+use marcher::scene::{lower, Scene};
+use marcher::testing::{cache_dir, floor_points, soft_shadow_reference, sphere_on_ground, validated};
 
 /// Max |kd − kd_ref| over the floor pixels of a bundled scene, per light, and
 /// the shadow-ray evaluations the frame took.
@@ -91,6 +45,7 @@ fn shadow_errors(
                     DVec3::from_array(light.position),
                     light.shadow_k,
                     f64::from(settings.shadow_start),
+                    10_000,
                     threshold,
                 );
                 (f64::from(*g) - r).abs()

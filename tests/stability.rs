@@ -1,7 +1,9 @@
 //! Numerical stability: the ways float32 sphere tracing is known to break, each
-//! with its expected behaviour and a bound, under validation. So far: a scene far
-//! from the origin, repetition far from the origin, a camera inside an object,
-//! and degenerate parameters (issue #8 lists the rest).
+//! with its expected behaviour and a bound, under validation: a scene far from
+//! the origin and scaled, grazing rays, a camera inside an object, twists,
+//! repetition far from the origin, degenerate parameters, normals far away and
+//! at creases, shadow acne under a low light, and a property test over random
+//! scenes. README's "Numerical stability" table lists the figures.
 //!
 //! "Same image" means: hit masks equal except at most 0.05% of pixels, depth
 //! within 1e-3 relative where both hit, sRGB colour within 2/255.
@@ -9,7 +11,7 @@
 
 use glam::{DVec3, Vec3};
 use marcher::reference::{compare, Reference};
-use marcher::render::{Camera, CompiledScene, Frame, RenderSettings, Renderer, Shadows, Strategy};
+use marcher::render::{Camera, CompiledScene, Frame, Normals, RenderSettings, Renderer, Shadows, Strategy};
 use marcher::scene::builder::{cube, ground, sphere};
 use marcher::scene::{Node, Scene};
 use marcher::testing::{cache_dir, validated};
@@ -208,6 +210,74 @@ fn normals_stay_within_a_degree_far_from_the_origin() {
     }
 }
 
+/// Normals at the creases of a rotated box, against its analytic face normals,
+/// at the default tetrahedron step h (half a pixel footprint at the hit). The
+/// samples lie √3·h from the hit along the world's diagonals, so one of them
+/// sees a neighbouring face only within √6·h of an edge (its depth below one
+/// face plus its offset towards the other): farther from every edge the normal
+/// is within 1°. Nearer, any normal in the crease's normal cone (the unit
+/// vectors a·n1 + b·n2 (+ c·n3 at a corner), a, b, c ≥ 0) is right at the
+/// pixel's scale; the tetrahedron is not symmetric about the edge, so its normal
+/// leaves that cone: the stated bound is 25° from it (12° for central
+/// differences, 6 samples and symmetric per axis; measured worst: README).
+#[test]
+fn normals_at_creases_stay_near_the_crease() {
+    let Some(ctx) = validated() else { return };
+    let half = DVec3::new(0.8, 0.6, 0.5);
+    let (axis, angle) = (DVec3::new(1.0, 1.0, 0.3).normalize(), 0.7);
+    let shape = cube(half.as_vec3()).rotate(axis.as_vec3(), angle as f32);
+    let (eye, look) = (DVec3::new(2.0, 1.6, 2.8), DVec3::ZERO);
+    let scene = compile(shape, eye.to_array(), look.to_array(), "crease");
+    let (w, h) = (160, 90);
+    let basis = Camera::looking_at(eye, look, DVec3::Y, 50.0).basis().expect("camera");
+    let to_object = glam::DMat3::from_axis_angle(axis, angle).transpose();
+    for (normals, bound) in [(Normals::Tetrahedron, 25.0), (Normals::Central, 12.0)] {
+        let settings = RenderSettings { normals, ..RenderSettings::new(w, h) };
+        let frame = ctx.renderer().render(&scene, &settings).expect("render");
+        // [pixels, worst angle to the normal cone] for faces, edges and corners.
+        let mut worst = [(0, 0.0_f64); 3];
+        for y in 0..h {
+            for x in 0..w {
+                let t = f64::from(frame.depth(x, y));
+                if !t.is_finite() {
+                    continue;
+                }
+                let q = to_object * (basis.origin + basis.ray_dir(w, h, x, y) * t);
+                let step = 0.5 * basis.pixel_cone(h) * t;
+                let n = to_object * DVec3::from_array(frame.normal(x, y).map(f64::from));
+                // The face the hit lies on and the faces within √6·h of it.
+                let face = (0..3)
+                    .max_by(|&a, &b| (q[a].abs() / half[a]).total_cmp(&(q[b].abs() / half[b])))
+                    .unwrap();
+                let faces: Vec<usize> =
+                    (0..3).filter(|&i| i == face || half[i] - q[i].abs() < 6f64.sqrt() * step).collect();
+                // The nearest direction of the normal cone: n's components on the
+                // (orthonormal) face normals, the negative ones clamped to 0.
+                let mut nearest = DVec3::ZERO;
+                for &i in &faces {
+                    nearest[i] = (n[i] * q[i].signum()).max(0.0) * q[i].signum();
+                }
+                let off =
+                    nearest.try_normalize().map_or(180.0, |m| n.dot(m).clamp(-1.0, 1.0).acos().to_degrees());
+                let slot = &mut worst[faces.len() - 1];
+                *slot = (slot.0 + 1, slot.1.max(off));
+            }
+        }
+        let [faces, edges, corners] = worst;
+        println!(
+        "crease, {normals:?}: {} face pixels, worst {:.3}°; {} edge pixels, worst {:.2}° from the cone; {} corner pixels, worst {:.2}°",
+        faces.0, faces.1, edges.0, edges.1, corners.0, corners.1
+    );
+        assert!(faces.0 > 1000 && edges.0 > 100, "the box and its edges are in view");
+        assert!(faces.1 <= 1.0, "normal off by {:.3}° away from the creases", faces.1);
+        assert!(
+            edges.1.max(corners.1) <= bound,
+            "{normals:?}: a crease normal {:.2}° from its cone",
+            edges.1.max(corners.1)
+        );
+    }
+}
+
 /// Repetition seen from cell 100,000: the same geometry as from cell 0, no seams
 /// (the host moves the repetition's input by the camera modulo the period).
 #[test]
@@ -384,5 +454,177 @@ fn grazing_rays_leave_no_holes() {
         );
         assert_eq!(holes, 0, "{strategy:?}: holes where the reference hits");
         assert!(capped <= 0.001, "{strategy:?}: {:.3}% of rays capped", 100.0 * capped);
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The property test over random scenes.
+// ---------------------------------------------------------------------------
+
+mod random {
+    use glam::{Vec2, Vec3};
+    use marcher::scene::builder::{cube, cylinder, plane, sphere, torus};
+    use marcher::scene::{lower, Aabb, Kind, MatrixOp, Node, Param, Scene};
+    use proptest::prelude::*;
+
+    fn v3(lo: f32, hi: f32) -> impl Strategy<Value = Vec3> {
+        (lo..hi, lo..hi, lo..hi).prop_map(|(x, y, z)| Vec3::new(x, y, z))
+    }
+
+    /// A unit vector, near-uniform on the sphere.
+    fn unit() -> impl Strategy<Value = Vec3> {
+        v3(-1.0, 1.0).prop_filter("not near zero", |v| v.length() > 0.2).prop_map(Vec3::normalize)
+    }
+
+    fn bounds(n: &Node) -> Aabb {
+        lower(&Scene::new(n.clone()), 0.0, "<random>").map_or(Aabb::INFINITE, |l| l.root.bounds)
+    }
+
+    fn p3(v: Vec3) -> [Param; 3] {
+        v.to_array().map(Param::from)
+    }
+
+    fn leaf() -> impl Strategy<Value = Node> {
+        prop_oneof![
+            3 => (0.15f32..1.0).prop_map(sphere),
+            3 => v3(0.05, 0.9).prop_map(cube),
+            1 => (-0.5f32..0.5, -0.5f32..0.5, 0.1f32..0.6)
+                .prop_map(|(x, z, r)| cylinder(Vec2::new(x, z), r)),
+            2 => (0.3f32..0.9, 0.05f32..1.0).prop_map(|(a, f)| torus(a, a * f * 0.9)),
+            1 => (unit(), -1.0f32..1.0).prop_map(|(n, h)| plane(n, h)),
+        ]
+    }
+
+    /// A twist of `child` at `rate`, where the child is bounded about the y axis
+    /// (the twist's Lipschitz factor needs its radius), else the child itself.
+    fn twisted(child: Node, rate: f32, offset: f32) -> Node {
+        if bounds(&child).radius_about_y().is_finite() {
+            child.twist(rate, offset)
+        } else {
+            child
+        }
+    }
+
+    /// Repetition along the axes in `mask` whose extent is bounded, with a period
+    /// `spacing` times the copy's width, so copies never overlap.
+    fn repeated(child: Node, mask: u8, spacing: f32) -> Node {
+        let b = bounds(&child);
+        let mut period = Vec3::ZERO;
+        for i in 0..3 {
+            #[allow(clippy::cast_possible_truncation)]
+            let extent = b.min[i].abs().max(b.max[i].abs()) as f32;
+            if mask & (1 << i) != 0 && extent.is_finite() {
+                period[i] = 2.0 * extent * spacing;
+            }
+        }
+        if period == Vec3::ZERO {
+            child
+        } else {
+            child.repeat(period)
+        }
+    }
+
+    /// A random scene tree: at most 6 levels, nodes and parameters in the ranges
+    /// the scene format accepts.
+    pub fn tree() -> impl Strategy<Value = Node> {
+        leaf().prop_recursive(5, 32, 3, |inner| {
+            let two = || (inner.clone(), inner.clone());
+            prop_oneof![
+                3 => prop::collection::vec(inner.clone(), 2..=3).prop_map(|c| Node::new(Kind::Union(c))),
+                1 => two().prop_map(|(a, b)| a.intersection(b)),
+                1 => two().prop_map(|(a, b)| a.difference(b)),
+                2 => (two(), 0.02f32..0.8).prop_map(|((a, b), k)| a.smooth_union(b, k)),
+                1 => (two(), 1.0f32..16.0).prop_map(|((a, b), k)| a.pow_blend(b, k)),
+                3 => (inner.clone(), v3(-1.5, 1.5)).prop_map(|(c, by)| c.translate(by)),
+                2 => (inner.clone(), unit(), -3.2f32..3.2).prop_map(|(c, a, t)| c.rotate(a, t)),
+                1 => (inner.clone(), 0.3f32..2.5).prop_map(|(c, s)| c.scale(s)),
+                1 => (inner.clone(), v3(0.4, 2.0), unit(), -3.2f32..3.2, v3(-1.0, 1.0)).prop_map(
+                    |(c, s, axis, angle, t)| {
+                        c.matrix(vec![
+                            MatrixOp::Scale(p3(s)),
+                            MatrixOp::Rotate { axis: p3(axis), angle: angle.into() },
+                            MatrixOp::Translate(p3(t)),
+                        ])
+                    }
+                ),
+                1 => (inner.clone(), 0.0f32..4.0, -1.0f32..1.0).prop_map(|(c, r, o)| twisted(c, r, o)),
+                1 => (inner.clone(), 1u8..8, 1.05f32..2.0).prop_map(|(c, m, s)| repeated(c, m, s)),
+            ]
+        })
+    }
+
+    /// A camera 3 … 10 from the origin in a random direction, looking near it.
+    pub fn camera() -> impl Strategy<Value = ([f64; 3], [f64; 3], f64)> {
+        (unit(), 3.0f64..10.0, v3(-0.5, 0.5), 30.0f64..75.0).prop_map(|(dir, dist, look, fov)| {
+            ((dir.as_dvec3() * dist).to_array(), look.as_dvec3().to_array(), fov)
+        })
+    }
+}
+
+/// 200 random scenes (trees up to 6 levels of every node kind, parameters in
+/// their valid ranges) under random cameras, at 64×36, default settings, against
+/// the f64 reference: no NaN or Inf pixel; at most 1% of rays capped; no hit
+/// where the reference's |d| at the hit point exceeds 10 hit thresholds; hit
+/// masks agree on at least 99.9% of the pixels the reference does not call
+/// grazing. Fixed seed; each scene also goes through the scene format (written
+/// and parsed back), so its values pass the file checks.
+#[test]
+fn random_scenes_trace_without_nan_caps_or_false_hits() {
+    use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
+    use proptest::{prop_assert, prop_assert_eq};
+    let Some(ctx) = validated() else { return };
+    let cases = 200;
+    let config = Config { cases, failure_persistence: None, max_shrink_iters: 64, ..Config::default() };
+    let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]);
+    let mut runner = TestRunner::new_with_rng(config, rng);
+    let (w, h) = (64, 36);
+    let worst = std::cell::RefCell::new((0usize, 0u64, 0.0f64));
+    let result = runner.run(&(random::tree(), random::camera()), |(root, (eye, look, fov))| {
+        let scene = Scene::new(root).with_camera(eye, look, fov);
+        let text = marcher::scene::to_text(&scene);
+        let parsed = marcher::scene::parse(&text, "<random>")
+            .map_err(|e| TestCaseError::fail(format!("{e}\n{text}")))?;
+        prop_assert_eq!(&parsed, &scene, "the scene format keeps the scene");
+        let compiled = CompiledScene::from_scene(scene, "random", "<random>", Some(&cache_dir()))
+            .map_err(|e| TestCaseError::fail(format!("{e}\n{text}")))?;
+        let settings = RenderSettings::new(w, h);
+        let frame = ctx.renderer().render(&compiled, &settings).expect("render");
+        let reference = Reference::cached(&compiled, &settings, &cache_dir()).expect("reference");
+        let lowered = compiled.lower(0.0).expect("lowers");
+        let basis =
+            Camera::looking_at(DVec3::from(eye), DVec3::from(look), DVec3::Y, fov).basis().expect("camera");
+        prop_assert_eq!(non_finite(&frame), 0, "NaN or Inf pixels\n{}", text);
+        let capped = frame.capped();
+        prop_assert!(capped * 100 <= u64::from(w * h), "{} rays capped\n{}", capped, text);
+        let mut false_hits = 0;
+        let mut worst_ratio = 0.0f64;
+        for y in 0..h {
+            for x in 0..w {
+                let t = f64::from(frame.depth(x, y));
+                if !t.is_finite() {
+                    continue;
+                }
+                let p = basis.origin + basis.ray_dir(w, h, x, y) * t;
+                let d = marcher::scene::eval::distance(&lowered.root, p).abs();
+                let eps = settings
+                    .hit_threshold(reference.pixel_cone, t)
+                    .max(4.0 * 1.192_092_9e-7 * p.abs().max_element().max(t));
+                worst_ratio = worst_ratio.max(d / eps);
+                if d > 10.0 * eps {
+                    false_hits += 1;
+                }
+            }
+        }
+        prop_assert_eq!(false_hits, 0, "hits farther than 10 thresholds from the surface\n{}", text);
+        let e = compare(&frame, &reference);
+        prop_assert!(e.mismatches * 1000 <= u64::from(w * h), "{} hit mismatches\n{}", e.mismatches, text);
+        let mut wst = worst.borrow_mut();
+        *wst = (wst.0.max(e.mismatches as usize), wst.1.max(capped), wst.2.max(worst_ratio));
+        Ok(())
+    });
+    let (m, c, r) = *worst.borrow();
+    println!("{cases} random scenes: worst {m} mismatches, {c} capped, |d| {r:.2} thresholds");
+    if let Err(e) = result {
+        panic!("{e}");
     }
 }

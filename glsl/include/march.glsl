@@ -25,21 +25,34 @@ float hit_threshold(vec3 p, float t) {
 }
 
 // The part [t0, t1] of the ray inside the hull of the scene's clip pieces, within
-// [0, max_dist]; false where the ray meets none of them.
-bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1) {
+// [0, max_dist], and tp: where the ray meets a plane of a half-space piece that
+// is known to be the hit, unless something in [t0, t1] comes first (3e38: none).
+// From outside every half-space, tp is the nearest plane crossing: no surface
+// lies beyond it (the union's field is at most the plane's, 0 there), and
+// outside the other pieces the plane is all there is. From inside some, the
+// union is solid until the ray has left them all: where that is beyond max_dist
+// or after it enters another, the ray meets nothing; where it lies outside the
+// other pieces, its plane is the hit, tp, and [t0, t1] is empty; otherwise the
+// ray is marched over the hull with those half-spaces in it, up to where it
+// leaves their threshold band. False where the ray meets nothing.
+bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out float tp) {
     t0 = 0.0;
     t1 = max_dist;
+    tp = 3.0e38;
     if (clip_count == 0u) {
         return true;
     }
-    float enter = 3.0e38;
+    float enter = 3.0e38;        // the hull of the box pieces
     float leave = -1.0;
+    float leave_inside = -1.0;   // the marching range of the half-spaces containing ro
+    float exit_inside = -1.0;    // where the ray has left them all
+    float cross_outside = 3.0e38; // the nearest crossing of the others
     for (uint i = 0u; i < clip_count; i++) {
         vec4 a = clip[2u * i];
         vec4 b = clip[2u * i + 1u];
-        float lo = 0.0;
-        float hi = max_dist;
         if (a.w == 0.0) {
+            float lo = 0.0;
+            float hi = max_dist;
             for (int k = 0; k < 3; k++) {
                 if (abs(rd[k]) < 1e-12) {
                     if (ro[k] < a[k] || ro[k] > b[k]) {
@@ -52,30 +65,47 @@ bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1) {
                     hi = min(hi, max(ta, tb));
                 }
             }
-        } else {
-            // Where the ray comes within the hit threshold of the plane: solving
-            // s + along·t = c + k·t, with the threshold c + k·t doubled for
-            // rounding (c: plain eps; k: the footprint slope of the others).
-            float k = STRATEGY == STRATEGY_PLAIN ? 0.0 : 2.0 * eps * pixel_cone;
-            float c = (STRATEGY == STRATEGY_PLAIN ? 2.0 * eps : 0.0) + 1e-6 * max(max(abs(ro.x), abs(ro.y)), max(abs(ro.z), 1.0));
-            float s = dot(ro, a.xyz) + b.x - c;
-            float along = dot(rd, a.xyz) - k;
-            if (s <= 0.0) {
-                hi = along > 0.0 ? min(hi, -s / along) : hi;
-            } else if (along < 0.0) {
-                lo = max(lo, -s / along);
-            } else {
-                hi = -1.0;
+            if (lo <= hi) {
+                enter = min(enter, lo);
+                leave = max(leave, hi);
             }
+            continue;
         }
-        if (lo <= hi) {
-            enter = min(enter, lo);
-            leave = max(leave, hi);
+        float s = dot(ro, a.xyz) + b.x;
+        float along = dot(rd, a.xyz);
+        if (s > 0.0) {
+            if (along < 0.0) {
+                cross_outside = min(cross_outside, -s / along);
+            }
+            continue;
         }
+        exit_inside = max(exit_inside, along > 0.0 ? -s / along : 3.0e38);
+        // Marching from inside goes up to where the ray leaves the hit
+        // threshold's band around the plane, s + along·t = c + k·t (c: plain
+        // eps; k: the footprint slope of the others), with room for float32
+        // rounding: the threshold's ulp floor and the plane's own rounding.
+        float k = (STRATEGY == STRATEGY_PLAIN ? 0.0 : 1.001 * eps * pixel_cone) + 1e-6;
+        float c = (STRATEGY == STRATEGY_PLAIN ? 1.001 * eps : 0.0) + 1e-6 * max(max(abs(ro.x), abs(ro.y)), max(abs(ro.z), 1.0));
+        leave_inside = max(leave_inside, along > k ? min(max_dist, (c - s) / (along - k)) : max_dist);
     }
-    t0 = enter;
-    t1 = leave;
-    return enter <= leave;
+    if (exit_inside < 0.0) {
+        t0 = enter;
+        t1 = leave;
+        tp = cross_outside;
+        return enter <= leave || tp <= max_dist;
+    }
+    if (exit_inside > max_dist || cross_outside <= exit_inside) {
+        return false;   // inside a half-space all the way: no surface
+    }
+    if (exit_inside < enter || exit_inside > leave) {
+        t0 = 3.0e38;
+        t1 = -1.0;
+        tp = exit_inside;
+        return true;
+    }
+    t0 = 0.0;
+    t1 = max(leave, leave_inside);
+    return true;
 }
 
 // The secant refinement of a hit, shared by both sphere tracers: from the last
@@ -116,12 +146,12 @@ float refine_hit(vec3 ro, vec3 rd, float side, float ta, float da, float tb, flo
 // |d|, taken away from the side the ray starts on, so a camera inside a shape
 // finds its inside (the lecture's t += d would walk backwards out of it). With
 // the relative strategy the threshold grows with t.
-MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1) {
+MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, out float side) {
     float t = t0;
     uint steps = 0u;
     vec3 p = ro + rd * t;
     float d = map_primary(p);
-    float side = d >= 0.0 ? 1.0 : -1.0;
+    side = d >= 0.0 ? 1.0 : -1.0;
     float prev_t = t;
     float prev_d = 3.0e38;
     while (abs(d) > hit_threshold(p, t) && steps < max_steps && t <= t1) {
@@ -133,6 +163,16 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1) {
         steps++;
     }
     bool hit = abs(d) <= hit_threshold(p, t) && t <= t1;
+    if (hit && STRATEGY != STRATEGY_PLAIN && steps == 0u && worth_refining(3.0e38, side * d, hit_threshold(p, t))) {
+        // The first sample (where the ray enters a clip piece) is already within
+        // the threshold: one plain step gives the secant its second sample.
+        prev_t = t;
+        prev_d = side * d;
+        t += side * d;
+        p = ro + rd * t;
+        d = map_primary(p);
+        steps++;
+    }
     if (hit && STRATEGY != STRATEGY_PLAIN && steps > 0u) {
         // A surface the secant finds beyond the clip range or max_dist is a miss.
         t = refine_hit(ro, rd, side, prev_t, prev_d, t, side * d, hit_threshold(p, t));
@@ -149,13 +189,14 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1) {
 // the marching loop (not after it), so a lane refining its hit shares map calls
 // with neighbouring lanes still marching rather than making them wait. A ray that
 // runs out of steps takes its best candidate, the point of least r / threshold,
-// when that is within 4 thresholds. A hit the secant moves past t1 is a miss.
-MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1) {
+// where the pixel's cone touches the surface there (r within half a footprint).
+// A hit the secant moves past t1 is a miss.
+MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) {
     float t = t0;
     uint steps = 0u;
     vec3 p = ro + rd * t;
     float d = map_primary(p);
-    float side = d >= 0.0 ? 1.0 : -1.0;
+    side = d >= 0.0 ? 1.0 : -1.0;
     float w = omega;
     float last_t = t;      // where the last step started
     float last_r = 0.0;    // and its radius
@@ -166,6 +207,8 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1) {
     float hit_t = t;       // while refining: the best point so far,
     float hit_r = 0.0;     // its distance,
     float hit_thr = 0.0;   // and the threshold at the hit
+    float graze_t = t;     // the closest approach within the pixel cone's radius
+    float graze_r = 3.0e38;
     while (refined > 0u || (steps < max_steps && t <= t1)) {
         float r = side * d;
         if (refined > 0u) {
@@ -194,7 +237,16 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1) {
                 best_err = err;
                 best_t = t;
             }
-            if (err <= 1.0) {
+            if (err <= 1.0 && steps == 0u && worth_refining(3.0e38, r, thr)) {
+                // The first sample (where the ray enters a clip piece) is already
+                // within the threshold: one plain step gives the secant its
+                // second sample.
+                last_t = t;
+                last_r = r;
+                step_len = r;
+                t += r;
+                steps++;
+            } else if (err <= 1.0) {
                 if (steps == 0u || !worth_refining(last_r, r, thr)) {
                     return MarchResult(t, steps, true);
                 }
@@ -204,6 +256,19 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1) {
                 refined = 1u;
                 t = secant(last_t, last_r, t, r);
             } else {
+                // Grazing, as the reference defines it: a ray that came within the
+                // pixel cone's radius of a surface (half a footprint) and then
+                // leaves that band, or rises from its closest approach by a
+                // quarter of it, passed the surface with its cone touching it:
+                // a hit at the closest approach.
+                float band = 0.5 * pixel_cone * t;
+                if (graze_r < 3.0e38 && (r >= band || r > graze_r + 0.25 * band)) {
+                    return MarchResult(graze_t, steps, true);
+                }
+                if (r < band && r < graze_r) {
+                    graze_r = r;
+                    graze_t = t;
+                }
                 last_t = t;
                 last_r = r;
                 step_len = w * r;
@@ -222,7 +287,10 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1) {
         p = ro + rd * t;
         d = map_primary(p);
     }
-    if (steps >= max_steps && best_err <= 4.0) {
+    // The best candidate counts where the pixel's cone (radius half a footprint)
+    // touches the surface there, or it is within the threshold.
+    float best_thr = hit_threshold(ro + rd * best_t, best_t);
+    if (steps >= max_steps && best_err * best_thr <= max(best_thr, 0.5 * pixel_cone * best_t)) {
         return MarchResult(best_t, steps, true);
     }
     return MarchResult(t, steps, false);
@@ -232,13 +300,26 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1) {
 MarchResult march(vec3 ro, vec3 rd) {
     float t0;
     float t1;
-    if (!clip_ray(ro, rd, t0, t1)) {
+    float tp;
+    if (!clip_ray(ro, rd, t0, t1, tp)) {
         return MarchResult(max_dist, 0u, false);
     }
-    if (STRATEGY == STRATEGY_RELAXED) {
-        return march_relaxed(ro, rd, t0, t1);
+    // A plane met before every other piece is the hit.
+    if (tp <= t0) {
+        return MarchResult(tp, 0u, true);
     }
-    return march_sphere(ro, rd, t0, t1);
+    // A plane crossing tp comes from outside every half-space. From outside the
+    // other pieces too, nothing lies beyond it; from inside one the ray may be
+    // inside a shape, whose inside surface can lie beyond it.
+    float t_end = t0 > 0.0 ? min(t1, tp) : t1;
+    float side;
+    MarchResult m = STRATEGY == STRATEGY_RELAXED ? march_relaxed(ro, rd, t0, t_end, side)
+                                                 : march_sphere(ro, rd, t0, t_end, side);
+    // Past the other pieces, with steps to spare, from outside: the plane.
+    if (!m.hit && side > 0.0 && m.steps < max_steps && tp <= max_dist) {
+        return MarchResult(tp, m.steps, true);
+    }
+    return m;
 }
 
 // The lecture's alternative: constant steps of fixed_step until a sample lands

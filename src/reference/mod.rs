@@ -44,7 +44,7 @@ use crate::Result;
 pub use metrics::{compare, ErrorReport};
 
 /// Changes whenever the reference's results would change, so old cache entries miss.
-pub const REFERENCE_VERSION: u32 = 3;
+pub const REFERENCE_VERSION: u32 = 4;
 
 /// What a reference ray found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -281,10 +281,12 @@ impl Ctx<'_> {
         // interval tracer still decides which pixels graze a surface.
         let hit = match self.trace(ro, rd, 0.0, self.max_dist) {
             (RefKind::Miss, _) => None,
-            (RefKind::Hit, t) if self.analytic => match analytic_hit(self.root, ro, rd).flatten() {
-                Some((ta, n)) if ta <= self.max_dist => Some((RefKind::Hit, ta, Some(n))),
-                _ => Some((RefKind::Hit, t, None)),
-            },
+            (RefKind::Hit, t) if self.analytic && self.d(ro) > 0.0 => {
+                match analytic_hit(self.root, ro, rd).flatten() {
+                    Some((ta, n)) if ta <= self.max_dist => Some((RefKind::Hit, ta, Some(n))),
+                    _ => Some((RefKind::Hit, t, None)),
+                }
+            }
             (kind, t) => Some((kind, t, None)),
         };
         let sky = self.scene.scene.sky;
@@ -411,7 +413,10 @@ impl Ctx<'_> {
 
 /// The nearest intersection of a ray with a scene made only of spheres, planes and
 /// boxes under unions and translations: `None` when the scene is anything else,
-/// `Some(None)` for a miss, else the distance and the unit outward normal.
+/// `Some(None)` for a miss, else the distance and the unit outward normal. A ray
+/// starting inside one shape meets it where it leaves; inside a union of
+/// overlapping shapes that is not the union's surface, so the reference takes
+/// analytic hits only for rays that start outside the scene.
 #[must_use]
 pub fn analytic_hit(node: &LNode, ro: DVec3, rd: DVec3) -> Option<Option<(f64, DVec3)>> {
     let v = |s: &[Slot]| DVec3::new(s[0].value, s[1].value, s[2].value);
@@ -445,7 +450,8 @@ pub fn analytic_hit(node: &LNode, ro: DVec3, rd: DVec3) -> Option<Option<(f64, D
             let s = ro.dot(n) + h.value;
             let along = rd.dot(n);
             if s <= 0.0 {
-                Some((0.0, n))
+                // From inside, the ray meets the plane where it leaves.
+                (along > 0.0).then(|| (-s / along, n))
             } else if along >= 0.0 {
                 None
             } else {
@@ -454,7 +460,7 @@ pub fn analytic_hit(node: &LNode, ro: DVec3, rd: DVec3) -> Option<Option<(f64, D
         }
         Op::Box(half) => {
             let half = v(half);
-            let (mut t_in, mut t_out, mut axis) = (f64::NEG_INFINITY, f64::INFINITY, 0);
+            let (mut t_in, mut t_out, mut axis, mut out_axis) = (f64::NEG_INFINITY, f64::INFINITY, 0, 0);
             for i in 0..3 {
                 if rd[i] == 0.0 {
                     if ro[i].abs() > half[i] {
@@ -468,12 +474,18 @@ pub fn analytic_hit(node: &LNode, ro: DVec3, rd: DVec3) -> Option<Option<(f64, D
                     t_in = near;
                     axis = i;
                 }
-                t_out = t_out.min(far);
+                if far < t_out {
+                    t_out = far;
+                    out_axis = i;
+                }
             }
             if t_in > t_out || t_out < 0.0 {
                 None
             } else if t_in < 0.0 {
-                Some((0.0, -rd))
+                // From inside, the ray meets the box where it leaves.
+                let mut n = DVec3::ZERO;
+                n[out_axis] = rd[out_axis].signum();
+                Some((t_out, n))
             } else {
                 let mut n = DVec3::ZERO;
                 n[axis] = -rd[axis].signum();

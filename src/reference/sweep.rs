@@ -65,7 +65,7 @@ pub fn grid(fast: bool) -> Vec<SweepPoint> {
             p(Strategy::Plain, 1e-4, 512, 1.0),
             p(Strategy::Relative, 0.25, 256, 1.0),
             p(Strategy::Relative, 1.0, 64, 1.0),
-            p(Strategy::Relaxed, 0.25, 128, 1.2),
+            p(Strategy::Relaxed, 0.25, 256, 1.2),
             p(Strategy::Relaxed, 0.5, 64, 1.8),
         ];
     }

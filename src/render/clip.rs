@@ -6,7 +6,9 @@
 
 use glam::DVec3;
 
-use crate::scene::lower::{Aabb, LNode, Op};
+use glam::{DMat3, DMat4};
+
+use crate::scene::lower::{Aabb, LNode, Op, Slot};
 
 /// The most pieces the `Frame` block holds.
 pub const MAX_PIECES: usize = 8;
@@ -16,7 +18,8 @@ pub const MAX_PIECES: usize = 8;
 pub enum ClipPiece {
     /// An axis-aligned box (sides may be infinite).
     Box(Aabb),
-    /// The half-space dot(p, n) + h ≤ 0.
+    /// The half-space dot(p, n) + h ≤ 0, where dot(p, n) + h is the field of a
+    /// plane (n is not unit where a matrix scales the plane's distance).
     HalfSpace(DVec3, f64),
 }
 
@@ -27,15 +30,9 @@ pub enum ClipPiece {
 /// nothing bounds the scene (rays are then not clipped).
 #[must_use]
 pub fn clip_pieces(root: &LNode, eye: DVec3, far: f64, threshold: impl Fn(f64) -> f64) -> Vec<ClipPiece> {
-    let parts: Vec<&LNode> = if root.op == Op::Union { root.children.iter().collect() } else { vec![root] };
     let mut boxes: Vec<Aabb> = Vec::new();
     let mut planes = Vec::new();
-    for part in parts {
-        match &part.op {
-            Op::Plane(n, h) => planes.push((DVec3::new(n[0].value, n[1].value, n[2].value), h.value)),
-            _ => boxes.push(part.bounds),
-        }
-    }
+    collect(root, Local::WORLD, &mut boxes, &mut planes);
     if boxes.len() + planes.len() > MAX_PIECES {
         boxes = boxes.into_iter().reduce(Aabb::union).into_iter().collect();
     }
@@ -55,6 +52,59 @@ pub fn clip_pieces(root: &LNode, eye: DVec3, far: f64, threshold: impl Fn(f64) -
         .map(|b| ClipPiece::Box(b.expand(threshold(reach(&b)))))
         .chain(planes.into_iter().map(|(n, h)| ClipPiece::HalfSpace(n, h)))
         .collect()
+}
+
+/// The frame a node's field is evaluated in: local = a·world + b, and the
+/// field in world units is `f` times the local one.
+#[derive(Clone, Copy)]
+struct Local {
+    a: DMat3,
+    b: DVec3,
+    f: f64,
+}
+
+impl Local {
+    const WORLD: Self = Self { a: DMat3::IDENTITY, b: DVec3::ZERO, f: 1.0 };
+
+    /// This frame followed by local' = m·local + t, the field times `f`.
+    fn then(self, m: DMat3, t: DVec3, f: f64) -> Self {
+        Self { a: m * self.a, b: m * self.b + t, f: self.f * f }
+    }
+}
+
+/// The pieces of `node`, seen in `frame`, in world coordinates: through unions
+/// and the transforms above them, a plane is a half-space (its field as the
+/// affine function it is) and anything else its bounding box.
+fn collect(node: &LNode, frame: Local, boxes: &mut Vec<Aabb>, planes: &mut Vec<(DVec3, f64)>) {
+    let v = |s: &[Slot]| DVec3::new(s[0].value, s[1].value, s[2].value);
+    let inner = match &node.op {
+        Op::Union => {
+            for c in &node.children {
+                collect(c, frame, boxes, planes);
+            }
+            return;
+        }
+        Op::Translate(t) => frame.then(DMat3::IDENTITY, -v(t), 1.0),
+        Op::Rotate(r) => frame.then(DMat3::from_cols_array(&r.map(|x| x.value)), DVec3::ZERO, 1.0),
+        Op::Scale(s) => frame.then(DMat3::from_diagonal(DVec3::splat(1.0 / s.value)), DVec3::ZERO, s.value),
+        Op::Matrix(m, div) => {
+            let m = DMat4::from_cols_array(&m.map(|x| x.value));
+            frame.then(DMat3::from_mat4(m), m.w_axis.truncate(), 1.0 / div.value)
+        }
+        Op::Plane(n, h) => {
+            // f·(dot(a·p + b, n) + h) = dot(p, f·aᵀ·n) + f·(dot(b, n) + h).
+            let (n, f) = (v(n), frame.f);
+            planes.push((frame.a.transpose() * n * f, f * (frame.b.dot(n) + h.value)));
+            return;
+        }
+        _ => {
+            // p = a⁻¹·(local − b).
+            let inv = frame.a.inverse();
+            boxes.push(node.bounds.transformed(inv, -(inv * frame.b)));
+            return;
+        }
+    };
+    collect(&node.children[0], inner, boxes, planes);
 }
 
 impl ClipPiece {
@@ -88,18 +138,34 @@ pub fn clip_uniforms(pieces: &[ClipPiece]) -> ([[f32; 4]; 16], u32) {
     (out, pieces.len().min(MAX_PIECES) as u32)
 }
 
-/// The f64 twin of the shader's clip_ray with a zero hit threshold: [t0, t1]
-/// within [0, far], or `None`.
+/// What the shader's clip_ray finds along a ray (with a zero hit threshold).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayClip {
+    /// [t0, t1] within [0, far] to march: the hull of the box pieces, and of the
+    /// half-spaces the ray starts inside when `plane` is `None`; `None` where
+    /// there is nothing to march.
+    pub span: Option<(f64, f64)>,
+    /// Where the ray meets a plane that is the hit unless `span` holds an
+    /// earlier one: from outside every half-space, the nearest plane crossing
+    /// (no surface lies beyond it; outside the boxes the plane is all there
+    /// is); from inside some, where the ray has left them all, when that is
+    /// outside the boxes (`span` is then `None`). Both are `None` where the ray
+    /// stays inside half-spaces up to `far`.
+    pub plane: Option<f64>,
+}
+
+/// The f64 twin of the shader's clip_ray with a zero hit threshold.
 #[must_use]
-pub fn clip_ray(pieces: &[ClipPiece], ro: DVec3, rd: DVec3, far: f64) -> Option<(f64, f64)> {
+pub fn clip_ray(pieces: &[ClipPiece], ro: DVec3, rd: DVec3, far: f64) -> RayClip {
     if pieces.is_empty() {
-        return Some((0.0, far));
+        return RayClip { span: Some((0.0, far)), plane: None };
     }
     let mut span: Option<(f64, f64)> = None;
+    let (mut exit_inside, mut leave_inside, mut cross_outside) = (None::<f64>, 0.0_f64, f64::INFINITY);
     for p in pieces {
-        let (mut lo, mut hi) = (0.0_f64, far);
         match p {
             ClipPiece::Box(b) => {
+                let (mut lo, mut hi) = (0.0_f64, far);
                 for k in 0..3 {
                     if rd[k].abs() < 1e-12 {
                         if ro[k] < b.min[k] || ro[k] > b.max[k] {
@@ -111,25 +177,35 @@ pub fn clip_ray(pieces: &[ClipPiece], ro: DVec3, rd: DVec3, far: f64) -> Option<
                         hi = hi.min(ta.max(tb));
                     }
                 }
+                if lo <= hi {
+                    span = Some(span.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
+                }
             }
             ClipPiece::HalfSpace(n, h) => {
                 let (s, along) = (ro.dot(*n) + h, rd.dot(*n));
-                if s <= 0.0 {
-                    if along > 0.0 {
-                        hi = hi.min(-s / along);
+                let cross = if along == 0.0 { f64::INFINITY } else { -s / along };
+                if s > 0.0 {
+                    if along < 0.0 {
+                        cross_outside = cross_outside.min(cross);
                     }
-                } else if along < 0.0 {
-                    lo = lo.max(-s / along);
                 } else {
-                    hi = -1.0;
+                    let exit = if along > 0.0 { cross } else { f64::INFINITY };
+                    exit_inside = Some(exit_inside.map_or(exit, |e| e.max(exit)));
+                    leave_inside = leave_inside.max(exit.min(far));
                 }
             }
         }
-        if lo <= hi {
-            span = Some(span.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
-        }
     }
-    span
+    let Some(exit) = exit_inside else {
+        return RayClip { span, plane: Some(cross_outside).filter(|&t| t <= far) };
+    };
+    if exit > far || cross_outside <= exit {
+        return RayClip { span: None, plane: None };
+    }
+    if span.map_or(true, |(a, b)| exit < a || exit > b) {
+        return RayClip { span: None, plane: Some(exit) };
+    }
+    RayClip { span: Some((0.0, span.map_or(leave_inside, |(_, b)| b.max(leave_inside)))), plane: None }
 }
 
 #[cfg(test)]
@@ -148,13 +224,53 @@ mod tests {
         let pieces = clip_pieces(&root, DVec3::ZERO, 100.0, |_| 0.0);
         assert_eq!(pieces.len(), 2);
         let eye = DVec3::new(0.0, 3.0, 8.0);
-        assert!(clip_ray(&pieces, eye, DVec3::Y, 100.0).is_none(), "a ray to the sky meets nothing");
-        let (t0, _) = clip_ray(&pieces, eye, (DVec3::new(0.0, 1.0, 0.0) - eye).normalize(), 100.0)
-            .expect("a ray at the sphere enters its box");
+        let sky = clip_ray(&pieces, eye, DVec3::Y, 100.0);
+        assert_eq!(sky, RayClip { span: None, plane: None }, "a ray to the sky meets nothing");
+        let at_sphere = clip_ray(&pieces, eye, (DVec3::new(0.0, 1.0, 0.0) - eye).normalize(), 100.0);
+        let (t0, _) = at_sphere.span.expect("a ray at the sphere enters its box");
         assert!(t0 > 6.0 && t0 < 8.0, "{t0}");
-        // A ray downwards enters the floor's half-space at y = 0.
-        let (t0, t1) = clip_ray(&pieces, eye, -DVec3::Y, 100.0).expect("floor");
-        assert!((t0 - 3.0).abs() < 1e-12 && t1 == 100.0, "{t0} {t1}");
+        assert!(at_sphere.plane.is_some_and(|t| t > 12.0 && t < 13.0), "and crosses the floor behind it");
+        // A ray downwards meets the floor at y = 0, and nothing else.
+        let down = clip_ray(&pieces, eye, -DVec3::Y, 100.0);
+        assert_eq!(down, RayClip { span: None, plane: Some(3.0) });
+        // From under the floor, away from the sphere, the floor's plane is the hit.
+        let below = clip_ray(&pieces, DVec3::new(5.0, -1.0, 0.0), DVec3::Y, 100.0);
+        assert_eq!(below, RayClip { span: None, plane: Some(1.0) });
+        // Under the sphere it is marched: the sphere may hold the ray past the plane.
+        let under = clip_ray(&pieces, DVec3::new(0.0, -1.0, 0.0), DVec3::Y, 100.0);
+        assert_eq!(under, RayClip { span: Some((0.0, 3.0)), plane: None });
+        // Down from under the floor the ray never leaves it.
+        let deeper = clip_ray(&pieces, DVec3::new(5.0, -1.0, 0.0), -DVec3::Y, 100.0);
+        assert_eq!(deeper, RayClip { span: None, plane: None });
+    }
+
+    /// A plane under translations, rotations, scales and matrices, inside nested
+    /// unions under a translation, is still a half-space piece, whose field is
+    /// the plane's as the evaluator computes it; the shapes beside it are boxes.
+    #[test]
+    fn transformed_planes_in_nested_unions_are_half_spaces() {
+        use crate::scene::eval::distance;
+        use crate::scene::{Kind, MatrixOp, Node, Param};
+        let tilted = plane(Vec3::new(0.3, 1.0, 0.2).normalize(), 0.4)
+            .rotate(Vec3::new(1.0, 0.0, 1.0), 0.3)
+            .scale(1.7)
+            .translate(vec3(0.5, -0.2, 0.1))
+            .matrix(vec![MatrixOp::Scale([1.3, 0.8, 1.1].map(Param::num))]);
+        let inner = Node::new(Kind::Union(vec![tilted.clone(), sphere(0.5).translate(vec3(3.0, 0.0, 0.0))]));
+        let by = vec3(0.0, 2.0, -1.0);
+        let scene = Scene::new(Node::new(Kind::Union(vec![sphere(1.0), inner.translate(by)])));
+        let root = lower(&scene, 0.0, "test").expect("lower").root;
+        let pieces = clip_pieces(&root, DVec3::ZERO, 100.0, |_| 0.0);
+        let halves: Vec<_> = pieces.iter().filter(|p| matches!(p, ClipPiece::HalfSpace(..))).collect();
+        assert_eq!((pieces.len(), halves.len()), (3, 1), "{pieces:?}");
+        let ClipPiece::HalfSpace(n, h) = *halves[0] else { unreachable!() };
+        let field = lower(&Scene::new(tilted.translate(by)), 0.0, "test").expect("lower").root;
+        for p in [DVec3::new(0.3, 2.0, -1.0), DVec3::new(-4.0, -3.0, 2.5), DVec3::new(7.0, 0.1, 0.0)] {
+            let (affine, exact) = (p.dot(n) + h, distance(&field, p));
+            assert!((affine - exact).abs() < 1e-12, "at {p}: {affine} against {exact}");
+        }
+        let moved = Aabb { min: DVec3::new(2.5, 1.5, -1.5), max: DVec3::new(3.5, 2.5, -0.5) };
+        assert!(pieces.iter().any(|p| matches!(p, ClipPiece::Box(b) if (b.min - moved.min).length() < 1e-12 && (b.max - moved.max).length() < 1e-12)), "{pieces:?}");
     }
 
     #[test]
@@ -163,7 +279,8 @@ mod tests {
         let root = lower(&scene, 0.0, "test").expect("lower").root;
         assert_eq!(root.bounds, Aabb::INFINITE, "the tilted floor's box is all of space");
         let pieces = clip_pieces(&root, DVec3::ZERO, 100.0, |_| 0.0);
-        assert!(clip_ray(&pieces, DVec3::new(0.0, 3.0, 0.0), DVec3::Y, 100.0).is_none());
+        let up = clip_ray(&pieces, DVec3::new(0.0, 3.0, 0.0), DVec3::Y, 100.0);
+        assert_eq!(up, RayClip { span: None, plane: None });
         let lone = Scene::new(cylinder(vec2(0.0, 0.0), 1.0));
         let root = lower(&lone, 0.0, "test").expect("lower").root;
         assert!(

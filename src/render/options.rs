@@ -119,7 +119,7 @@ impl Strategy {
         match self {
             Self::Plain => (1e-3, 128, 1.0),
             Self::Relative => (0.25, 256, 1.0),
-            Self::Relaxed => (0.25, 128, 1.2),
+            Self::Relaxed => (0.25, 256, 1.2),
         }
     }
 }
