@@ -31,7 +31,7 @@ fn shadow_errors(
         Some(&lowered.root),
         DVec3::ZERO,
     );
-    let threshold = |t: f64| settings.hit_threshold(f64::from(uniforms.pixel_cone), t);
+    let cone = f64::from(uniforms.pixel_cone);
     let mut out = Vec::new();
     for (li, light) in scene.scene.lights.iter().enumerate() {
         let gpu = ctx.renderer().probe_shadows(&scene, settings, &gpu_points, li as u32).expect("probe");
@@ -46,7 +46,7 @@ fn shadow_errors(
                     light.shadow_k,
                     f64::from(settings.shadow_start),
                     10_000,
-                    threshold,
+                    |t| settings.shadow_threshold(cone, t, light.shadow_k),
                 );
                 (f64::from(*g) - r).abs()
             })

@@ -278,6 +278,72 @@ fn normals_at_creases_stay_near_the_crease() {
     }
 }
 
+/// Soft shadows under a directional light 5° above the horizon, cast by a box
+/// and a sphere across a floor: on every floor pixel the shadow factor stays
+/// within the shading tests' banding bound, 0.02, of the same soft shadow
+/// computed with 100,000 tiny steps over the first 30 units of the shadow ray
+/// (beyond them the ray is above everything and k·d/t only grows). The light
+/// is directional so the floor's own term, k·sin 5° = 1.39, stays above 1: a
+/// point light seen lower than 3.6° (k = 16) darkens the floor by itself, and
+/// that plateau hides narrow dips from the sampling; and it lies 30° off the
+/// box's faces, since a shadow ray along a face, a step of its tiny distance at
+/// a time, runs out of its 256 steps before the face ends (README, stability
+/// table, for both).
+#[test]
+fn shadows_under_a_grazing_light_do_not_band() {
+    use rayon::prelude::*;
+    let Some(ctx) = validated() else { return };
+    let elevation = 5f64.to_radians();
+    // 30° off the box's faces: a shadow ray along a face runs out of steps (below).
+    let azimuth = 30f64.to_radians();
+    let towards =
+        DVec3::new(elevation.cos() * azimuth.cos(), elevation.sin(), elevation.cos() * azimuth.sin());
+    let shape = cube(Vec3::new(0.5, 0.7, 0.5))
+        .translate(Vec3::new(0.0, 0.7, 0.0))
+        .union(sphere(0.5).translate(Vec3::new(0.3, 0.5, 1.6)))
+        .union(ground());
+    let mut scene = Scene::new(shape).with_camera([-2.0, 5.0, 6.0], [-5.0, 0.0, 0.5], 55.0);
+    scene.lights.clear();
+    let scene = compile_scene(scene.with_directional_light(towards.to_array(), 1.0, 16.0), "low light");
+    let settings = RenderSettings::new(96, 54);
+    let frame = ctx.renderer().render(&scene, &settings).expect("render");
+    let points = marcher::testing::floor_points(&scene, &settings, &frame);
+    assert!(points.len() > 2000, "only {} floor pixels", points.len());
+    let lowered = scene.lower(0.0).expect("lower");
+    let cone = scene.camera().basis().expect("camera").pixel_cone(settings.height);
+    let gpu_points: Vec<[f32; 3]> = points.iter().map(|p| p.as_vec3().to_array()).collect();
+    let reference: Vec<f64> = points
+        .par_iter()
+        .map(|p| {
+            marcher::testing::soft_shadow_reference(
+                &lowered.root,
+                *p,
+                *p + towards * 30.0,
+                16.0,
+                f64::from(settings.shadow_start),
+                100_000,
+                |t| settings.shadow_threshold(cone, t, 16.0),
+            )
+        })
+        .collect();
+    let penumbra = reference.iter().filter(|&&r| r > 0.02 && r < 0.98).count();
+    for shadows in [Shadows::Soft, Shadows::Improved] {
+        for refine in [8, 0] {
+            let s = RenderSettings { shadows, shadow_refine: refine, ..settings.clone() };
+            let gpu = ctx.renderer().probe_shadows(&scene, &s, &gpu_points, 0).expect("probe");
+            let worst =
+                gpu.iter().zip(&reference).map(|(g, r)| (f64::from(*g) - r).abs()).fold(0.0, f64::max);
+            println!(
+                "{shadows:?}, refine {refine}: {penumbra} penumbra pixels, max |kd - kd_ref| {worst:.3}"
+            );
+            if shadows == Shadows::Soft && refine == 8 {
+                assert!(penumbra > 100, "the penumbra is in view ({penumbra} pixels)");
+                assert!(worst <= 0.02, "banding {worst:.3} under a 5° light");
+            }
+        }
+    }
+}
+
 /// Repetition seen from cell 100,000: the same geometry as from cell 0, no seams
 /// (the host moves the repetition's input by the camera modulo the period).
 #[test]

@@ -122,6 +122,14 @@ void remember_dip(inout vec4 lo, inout vec4 hi, inout vec4 g, inout uint count, 
     g[slot] = ga;
 }
 
+// The hit threshold of a shadow ray with penumbra factor k: the camera ray's at
+// t, but never more than 0.005·t/k. Where a shadow ray meets a surface its
+// factor drops from k·d/t to 0, so this bounds that step to 0.005; the camera
+// ray's threshold alone would make it k·eps·pixel_cone, 0.07 at 96×54.
+float shadow_threshold(vec3 q, float t, float k) {
+    return max(min(hit_threshold(q, t), 0.005 * t / k), hit_threshold(q, 0.0));
+}
+
 float shadow(vec3 pt, vec3 dir, float dist, float k) {
     if (SHADOWS == SHADOWS_NONE) {
         return 1.0;
@@ -140,7 +148,7 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
     for (; t < dist && steps < shadow_steps && kd > 0.001;) {
         vec3 q = pt + t * dir;
         float d = abs(map_shadow(q));
-        if (d < hit_threshold(q, t)) {
+        if (d < shadow_threshold(q, t, k)) {
             return 0.0;
         }
         if (SHADOWS == SHADOWS_SOFT) {
@@ -150,7 +158,7 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
             // which bands the penumbra. Where the samples dip (g1 below both
             // neighbours), golden-section search between the neighbours finds
             // the minimum of d/t.
-            if (SHADOW_REFINE > 0u && g1 < g2 && g1 <= g && k * g1 < min(1.5, 1.6 * kd)) {
+            if (SHADOW_REFINE > 0u && g1 < g2 && g1 <= g && k * g1 < 2.0 * kd) {
                 remember_dip(dip_lo, dip_hi, dip_g, dips, t2, t + d, g1);
             }
             t2 = t1; g2 = g1; t1 = t; g1 = g;
@@ -169,7 +177,7 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
         steps++;
     }
     // Still falling at the light: the lowest point may lie in the last two steps.
-    if (SHADOWS == SHADOWS_SOFT && SHADOW_REFINE > 0u && g1 < g2 && kd > 0.001 && k * g1 < min(1.5, 1.6 * kd)) {
+    if (SHADOWS == SHADOWS_SOFT && SHADOW_REFINE > 0u && g1 < g2 && kd > 0.001 && k * g1 < 2.0 * kd) {
         remember_dip(dip_lo, dip_hi, dip_g, dips, t2, min(t, dist), g1);
     }
     for (uint i = 0u; i < dips && kd > 0.001; i++) {

@@ -141,6 +141,17 @@ impl RenderSettings {
         }
     }
 
+    /// The shader's shadow-ray threshold at distance t along a shadow ray with
+    /// penumbra factor `k` (glsl/include/shade.glsl, without the float32 floor):
+    /// the hit threshold, but never more than 0.005·t/k except for the plain
+    /// strategy's absolute eps, so a soft shadow steps down by at most 0.005
+    /// where its ray meets a surface.
+    #[must_use]
+    pub fn shadow_threshold(&self, pixel_cone: f64, t: f64, k: f64) -> f64 {
+        let floor = self.hit_threshold(pixel_cone, 0.0);
+        self.hit_threshold(pixel_cone, t).min(0.005 * t / k).max(floor)
+    }
+
     /// Chooses the strategy and its default `eps`, `max_steps` and `omega`.
     pub fn set_strategy(&mut self, strategy: Strategy) {
         (self.eps, self.max_steps, self.omega) = strategy.defaults();
