@@ -72,6 +72,7 @@ fn vocabulary() -> Vec<(&'static str, Node, f32)> {
         ("matrix", sphere(1.0).matrix(lecture_srt()), 0.0),
         ("matrix(time)", sphere(1.0).matrix(lecture_srt()), 1.1),
         ("twist", cube(vec3(1.0, 2.0, 1.0)).twist(Expr::time().sin(), 2.5), 1.0),
+        ("bend", cube(vec3(1.2, 0.3, 0.5)).bend(Expr::time() * 0.8), 1.0),
         ("repeat", cube(Vec3::ONE).repeat(vec3(4.0, 0.0, 4.0)), 0.0),
     ]
 }

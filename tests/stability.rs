@@ -135,20 +135,23 @@ fn a_scaled_scene_renders_the_same_image() {
     }
 }
 
-/// Twisted boxes at rates 1, 2 and 4: the twist's Lipschitz divisor keeps every
-/// step safe, so against the f64 reference no ray passes through the surface: no
-/// hit/miss mismatch, and no hit deeper than the reference's by a footprint. (A
-/// ray may stop short where it passes within its threshold of an edge before
-/// reaching the face behind: that is within the default p99 bound.)
+/// Twisted and bent boxes at rates 1, 2 and 4: the Lipschitz divisors keep
+/// every step safe, so against the f64 reference no ray passes through the
+/// surface: no hit/miss mismatch, and no hit deeper than the reference's by a
+/// footprint. (A ray may stop short where it passes within its threshold of an
+/// edge before reaching the face behind: that is within the default p99 bound.)
 #[test]
-fn twists_up_to_rate_4_never_overshoot() {
+fn twists_and_bends_up_to_rate_4_never_overshoot() {
     let Some(ctx) = validated() else { return };
-    for rate in [1.0_f32, 2.0, 4.0] {
-        let shape = cube(Vec3::new(0.5, 1.2, 0.5))
-            .twist(rate, 0.0)
-            .translate(Vec3::new(0.0, 1.2, 0.0))
-            .union(ground());
-        let scene = compile(shape, [2.5, 2.0, 3.5], [0.0, 1.1, 0.0], "twisted");
+    let shapes = [1.0_f32, 2.0, 4.0].into_iter().flat_map(|rate| {
+        [
+            ("twist", rate, cube(Vec3::new(0.5, 1.2, 0.5)).twist(rate, 0.0)),
+            ("bend", rate, cube(Vec3::new(0.8, 0.2, 0.4)).bend(rate).translate(Vec3::new(0.0, 0.3, 0.0))),
+        ]
+    });
+    for (kind, rate, shape) in shapes {
+        let shape = shape.translate(Vec3::new(0.0, 1.2, 0.0)).union(ground());
+        let scene = compile(shape, [2.5, 2.0, 3.5], [0.0, 1.1, 0.0], kind);
         let settings = RenderSettings::new(160, 90);
         let frame = ctx.renderer().render(&scene, &settings).expect("render");
         let reference = Reference::cached(&scene, &settings, &cache_dir()).expect("reference");
@@ -164,15 +167,15 @@ fn twists_up_to_rate_4_never_overshoot() {
             }
         }
         println!(
-            "twist rate {rate}: {} mismatches, {overshoots} overshoots, depth p99 {:.4} max {:.4} footprints, {} capped",
+            "{kind} rate {rate}: {} mismatches, {overshoots} overshoots, depth p99 {:.4} max {:.4} footprints, {} capped",
             e.mismatches,
             e.depth_p99,
             e.depth_max,
             frame.capped()
         );
-        assert_eq!(e.mismatches, 0, "rate {rate}: rays through the surface or short of it");
-        assert_eq!(overshoots, 0, "rate {rate}: hits beyond the surface");
-        assert!(e.depth_p99 <= 0.1, "rate {rate}: p99 depth error {} footprints", e.depth_p99);
+        assert_eq!(e.mismatches, 0, "{kind} rate {rate}: rays through the surface or short of it");
+        assert_eq!(overshoots, 0, "{kind} rate {rate}: hits beyond the surface");
+        assert!(e.depth_p99 <= 0.1, "{kind} rate {rate}: p99 depth error {} footprints", e.depth_p99);
     }
 }
 
@@ -571,6 +574,17 @@ mod random {
         }
     }
 
+    /// A bend of `child` at `rate`, where the child is bounded in x and y (the
+    /// bend's Lipschitz factor needs its radius about z), else the child itself.
+    fn bent(child: Node, rate: f32) -> Node {
+        let b = bounds(&child);
+        if b.min.x.is_finite() && b.max.x.is_finite() && b.min.y.is_finite() && b.max.y.is_finite() {
+            child.bend(rate)
+        } else {
+            child
+        }
+    }
+
     /// Repetition along the axes in `mask` whose extent is bounded, with a period
     /// `spacing` times the copy's width, so copies never overlap.
     fn repeated(child: Node, mask: u8, spacing: f32) -> Node {
@@ -614,6 +628,7 @@ mod random {
                     }
                 ),
                 1 => (inner.clone(), 0.0f32..4.0, -1.0f32..1.0).prop_map(|(c, r, o)| twisted(c, r, o)),
+                1 => (inner.clone(), -4.0f32..4.0).prop_map(|(c, r)| bent(c, r)),
                 1 => (inner.clone(), 1u8..8, 1.05f32..2.0).prop_map(|(c, m, s)| repeated(c, m, s)),
             ]
         })

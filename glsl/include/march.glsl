@@ -112,10 +112,12 @@ bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out float tp) {
 // two samples (ta, da), (tb, db) of the distance taken away from the starting
 // side, the zero of the line through them. Worth a map call only while d falls
 // towards the surface and |db| exceeds 1/16 of the hit threshold thr; a new point
-// is kept only where |d| shrinks. At most two per hit: exact on a plane, and
+// is kept only where |d| shrinks. At most four per hit: exact on a plane, and
 // short of (not past) a surface where d falls convexly along the ray, so a loose
-// threshold still gives a depth nearly independent of it.
-const uint REFINE_STEPS = 2u;
+// threshold still gives a depth nearly independent of it. (Two were enough for
+// exact fields; a bent box at rate 4, whose field is divided by a Lipschitz
+// factor of 5.4, kept hits 0.4 footprints short at p99.)
+const uint REFINE_STEPS = 4u;
 
 bool worth_refining(float da, float db, float thr) {
     return da > db && da > 0.0 && abs(db) > thr / 16.0;

@@ -79,6 +79,47 @@ vec3 p_twist(vec3 p, float rate, float offset) {
     return vec3(p.x * c - p.z * s, p.y, p.x * s + p.z * c);
 }
 
+// A twist or bend keeps its Lipschitz factor only within the cylinder of radius
+// r about its axis that holds the shape. Outside it, p moves radially onto the
+// cylinder, the result e is how far it moved, and op_outside gives
+// sqrt(e² + max(d, 0)²) for the child's bound d at the moved point: a bound too,
+// since the nearest surface point o lies in the convex cylinder, so
+// |p − o|² ≥ e² + |p' − o|².
+float onto_cylinder_y(inout vec3 p, float r) {
+    float rho = length(p.xz);
+    float e = max(rho - r, 0.0);
+    if (e > 0.0) {
+        p.xz *= r / rho;
+    }
+    return e;
+}
+
+// As onto_cylinder_y, about the z axis (for the bend's bound).
+float onto_cylinder_z(inout vec3 p, float r) {
+    float rho = length(p.xy);
+    float e = max(rho - r, 0.0);
+    if (e > 0.0) {
+        p.xy *= r / rho;
+    }
+    return e;
+}
+
+// sqrt(e² + max(d, 0)²) outside the cylinder (e > 0), else d: a bound.
+float op_outside(float d, float e) {
+    float o = max(d, 0.0);
+    return e > 0.0 ? sqrt(e * e + o * o) : d;
+}
+
+// Quilez's bend: the xy plane rotated by the angle rate·x. A bound once divided
+// by its Lipschitz factor (lower::bend_lipschitz: the Jacobian's largest
+// singular value within the child's radius about z).
+vec3 p_bend(vec3 p, float rate) {
+    float t = rate * p.x;
+    float c = cos(t);
+    float s = sin(t);
+    return vec3(c * p.x - s * p.y, s * p.x + c * p.y, p.z);
+}
+
 // The lecture's repetition by mod along the axes where period > 0; returns the
 // cell index and leaves p in the cell's frame. A bound once op_repeat_bound runs.
 vec3 p_repeat(inout vec3 p, vec3 period) {

@@ -148,6 +148,21 @@ fn v3(s: &[Slot]) -> [f64; 3] {
     [s[0].value, s[1].value, s[2].value]
 }
 
+/// The range of `sdf::op_outside` over a box whose distance from the axis is
+/// `rho` and where the child's bound inside the cylinder of radius r is
+/// `inside`: that range where the box lies inside; at least the distance to the
+/// cylinder where it lies outside (the value there comes from points off the
+/// box, so no upper end is known); both where it straddles.
+fn outside_cylinder(inside: Iv, rho: Iv, r: f64) -> Iv {
+    if rho.hi <= r {
+        inside
+    } else if rho.lo > r {
+        Iv::new(rho.lo - r, f64::INFINITY)
+    } else {
+        Iv::new(inside.lo.min(0.0), f64::INFINITY)
+    }
+}
+
 /// A range holding the distance of `node` at every point of `b`.
 #[must_use]
 pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
@@ -187,11 +202,17 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             let t = [m[12].value, m[13].value, m[14].value];
             bound(&c[0], &linear(|i, j| m[j * 4 + i].value, b, t)).scale(1.0 / div.value)
         }
-        Op::Twist(rate, offset, div) => {
+        Op::Twist(rate, offset, div, radius) => {
             let angle = b[1].shift(offset.value).scale(rate.value);
             let (s, co) = (angle.sin(), angle.cos());
             let q = [b[0].mul(co).sub(b[2].mul(s)), b[1], b[0].mul(s).add(b[2].mul(co))];
-            bound(&c[0], &q).scale(1.0 / div.value)
+            outside_cylinder(bound(&c[0], &q).scale(1.0 / div.value), length(&[b[0], b[2]]), radius.value)
+        }
+        Op::Bend(rate, div, radius) => {
+            let angle = b[0].scale(rate.value);
+            let (s, co) = (angle.sin(), angle.cos());
+            let q = [b[0].mul(co).sub(b[1].mul(s)), b[0].mul(s).add(b[1].mul(co)), b[2]];
+            outside_cylinder(bound(&c[0], &q).scale(1.0 / div.value), length(&[b[0], b[1]]), radius.value)
         }
         Op::Repeat(period, gap) => {
             let mut q = *b;

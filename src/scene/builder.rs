@@ -113,6 +113,12 @@ impl Node {
         Node::new(Kind::Twist { rate: rate.into(), offset: offset.into(), child: boxed(self) })
     }
 
+    /// Quilez's bend: the xy plane rotated by the angle rate·x.
+    #[must_use]
+    pub fn bend(self, rate: impl Into<Param>) -> Node {
+        Node::new(Kind::Bend { rate: rate.into(), child: boxed(self) })
+    }
+
     /// The lecture's repetition by mod; a zero component leaves that axis alone.
     #[must_use]
     pub fn repeat(self, period: Vec3) -> Node {

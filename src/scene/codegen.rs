@@ -254,11 +254,19 @@ impl Emitter {
                 let c = self.node(&n.children[0], &format!("p{k}"));
                 self.divide(k, c, div)
             }
-            Op::Twist(rate, offset, div) => {
+            Op::Twist(rate, offset, div, radius) => {
+                self.onto_cylinder(k, p, "onto_cylinder_y", radius);
                 let f = self.call("p_twist");
-                self.line(&format!("vec3 p{k} = {f}({p}, {}, {});", slot(rate), slot(offset)));
+                self.line(&format!("p{k} = {f}(p{k}, {}, {});", slot(rate), slot(offset)));
                 let c = self.node(&n.children[0], &format!("p{k}"));
-                self.divide(k, c, div)
+                self.outside(k, c, div)
+            }
+            Op::Bend(rate, div, radius) => {
+                self.onto_cylinder(k, p, "onto_cylinder_z", radius);
+                let f = self.call("p_bend");
+                self.line(&format!("p{k} = {f}(p{k}, {});", slot(rate)));
+                let c = self.node(&n.children[0], &format!("p{k}"));
+                self.outside(k, c, div)
             }
             Op::Repeat(period, gap) => {
                 let f = self.call("p_repeat");
@@ -289,6 +297,21 @@ impl Emitter {
             return c;
         }
         self.line(&format!("float d{k} = d{c} / {};", slot(div)));
+        self.pass_material(k, c);
+        k
+    }
+
+    /// p{k}: `p` moved onto the cylinder of `radius` (by `f`), e{k}: how far.
+    fn onto_cylinder(&mut self, k: u32, p: &str, f: &'static str, radius: &Slot) {
+        let f = self.call(f);
+        self.line(&format!("vec3 p{k} = {p};"));
+        self.line(&format!("float e{k} = {f}(p{k}, {});", slot(radius)));
+    }
+
+    /// d{k}: child c's result divided by `div`, combined with e{k} outside the cylinder.
+    fn outside(&mut self, k: u32, c: u32, div: &Slot) -> u32 {
+        let o = self.call("op_outside");
+        self.line(&format!("float d{k} = {o}(d{c} / {}, e{k});", slot(div)));
         self.pass_material(k, c);
         k
     }

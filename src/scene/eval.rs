@@ -49,9 +49,15 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
             let (d, id) = eval(&c[0], sdf::p_matrix(p, mat4(m)));
             (d / div.value, id)
         }
-        Op::Twist(rate, offset, div) => {
-            let (d, id) = eval(&c[0], sdf::p_twist(p, rate.value, offset.value));
-            (d / div.value, id)
+        Op::Twist(rate, offset, div, radius) => {
+            let (q, e) = sdf::onto_cylinder(p, true, radius.value);
+            let (d, id) = eval(&c[0], sdf::p_twist(q, rate.value, offset.value));
+            (sdf::op_outside(d / div.value, e), id)
+        }
+        Op::Bend(rate, div, radius) => {
+            let (q, e) = sdf::onto_cylinder(p, false, radius.value);
+            let (d, id) = eval(&c[0], sdf::p_bend(q, rate.value));
+            (sdf::op_outside(d / div.value, e), id)
         }
         Op::Repeat(period, gap) => {
             let (q, _) = sdf::p_repeat(p, *period);

@@ -125,8 +125,12 @@ pub enum Op {
     /// world → object affine matrix (column-major 4×4, last row 0 0 0 1) and the
     /// divisor: the largest singular value of its linear part, at least 1.
     Matrix([Slot; 16], Slot),
-    /// rate, offset, divisor sqrt(1 + (rate·r)²).
-    Twist(Slot, Slot, Slot),
+    /// rate, offset, divisor sqrt(1 + (rate·r)²), and r: the radius about y
+    /// within which the divisor holds (outside, `sdf::op_outside`).
+    Twist(Slot, Slot, Slot, Slot),
+    /// rate, divisor [`bend_lipschitz`], and r: the radius about z within
+    /// which it holds.
+    Bend(Slot, Slot, Slot),
     /// Period per axis (0: not repeated) and the gap to the neighbours' copies.
     Repeat(DVec3, DVec3),
 }
@@ -516,16 +520,39 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
         Kind::Twist { rate, offset, .. } => {
             let rs = cx.param(rate, "twist rate")?;
             let os = cx.param(offset, "twist offset")?;
+            let before = cx.params.len();
             let c = kids(cx)?;
+            // The radius follows the child, which may change with time.
+            let child_dynamic = cx.params.len() > before;
+            let dynamic = rate.expr.uses_time() || child_dynamic;
             let r = c[0].bounds.radius_about_y();
             if !r.is_finite() {
                 return Err(cx.err(node.span, "twist needs a shape bounded around the y axis (its Lipschitz factor grows with the radius)"));
             }
             lipschitz = (1.0 + (rs.value * r).powi(2)).sqrt();
-            let div = cx.slot(lipschitz, rate.expr.uses_time(), rate.span, "twist Lipschitz factor")?;
+            let div = cx.slot(lipschitz, dynamic, rate.span, "twist Lipschitz factor")?;
+            let radius = cx.slot(r, child_dynamic, node.span, "twist radius")?;
             let cb = c[0].bounds;
             let b = Aabb { min: DVec3::new(-r, cb.min.y, -r), max: DVec3::new(r, cb.max.y, r) };
-            (Op::Twist(rs, os, div), c, b)
+            (Op::Twist(rs, os, div, radius), c, b)
+        }
+        Kind::Bend { rate, .. } => {
+            let rs = cx.param(rate, "bend rate")?;
+            let before = cx.params.len();
+            let c = kids(cx)?;
+            let child_dynamic = cx.params.len() > before;
+            let dynamic = rate.expr.uses_time() || child_dynamic;
+            let cb = c[0].bounds;
+            let r = cb.min.x.abs().max(cb.max.x.abs()).hypot(cb.min.y.abs().max(cb.max.y.abs()));
+            if !r.is_finite() {
+                return Err(cx.err(node.span, "bend needs a shape bounded in x and y (its Lipschitz factor grows with the distance from the z axis)"));
+            }
+            lipschitz = bend_lipschitz(rs.value, r);
+            let div = cx.slot(lipschitz, dynamic, rate.span, "bend Lipschitz factor")?;
+            let radius = cx.slot(r, child_dynamic, node.span, "bend radius")?;
+            // The bend rotates each point about z, so it stays within r of the axis.
+            let b = Aabb { min: DVec3::new(-r, -r, cb.min.z), max: DVec3::new(r, r, cb.max.z) };
+            (Op::Bend(rs, div, radius), c, b)
         }
         Kind::Repeat { period, .. } => {
             let p = values3(period, t);
@@ -555,6 +582,18 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
         }
     };
     Ok(LNode { op, children, material, bounds, lipschitz, span: node.span, name: node.kind_name() })
+}
+
+/// The Lipschitz factor of the bend q = R(k·x)·(x, y) within radius r of the z
+/// axis: its Jacobian is R(k·x)·M with M's columns (1 − k·y, k·x) and (0, 1),
+/// so it is the largest singular value of M, √((F + √(F² − 4a²)) / 2) with
+/// F = a² + b² + 1, which grows with a = |1 − k·y| and b = |k·x|: at most
+/// a = 1 + |k|·r, b = |k|·r.
+#[must_use]
+pub fn bend_lipschitz(k: f64, r: f64) -> f64 {
+    let (a, b) = (1.0 + k.abs() * r, k.abs() * r);
+    let f = a * a + b * b + 1.0;
+    ((f + (f * f - 4.0 * a * a).max(0.0).sqrt()) / 2.0).sqrt()
 }
 
 /// Resolves `scene` at `time`; `file` names it in errors.

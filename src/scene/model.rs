@@ -185,6 +185,15 @@ pub enum Kind {
         /// What is twisted.
         child: Box<Node>,
     },
+    /// Quilez's bend: the xy plane rotated by the angle rate·x. A bound; divided
+    /// by its Lipschitz factor, the largest singular value of its Jacobian
+    /// within the child's radius r about z (see `lower::bend_lipschitz`).
+    Bend {
+        /// Radians per unit of x.
+        rate: Param,
+        /// What is bent.
+        child: Box<Node>,
+    },
     /// The lecture's repetition by mod along each axis with a non-zero period.
     /// A bound (exact where the own cell's copy is nearest).
     Repeat {
@@ -229,6 +238,7 @@ impl Node {
             | Kind::Scale { child, .. }
             | Kind::Matrix { child, .. }
             | Kind::Twist { child, .. }
+            | Kind::Bend { child, .. }
             | Kind::Repeat { child, .. } => vec![child],
         }
     }
@@ -255,6 +265,7 @@ impl Node {
             | Kind::PowBlend { .. }
             | Kind::Matrix { .. }
             | Kind::Twist { .. }
+            | Kind::Bend { .. }
             | Kind::Repeat { .. } => Bound,
         }
     }
@@ -277,7 +288,8 @@ impl Node {
             Kind::Rotate { .. } => &["p_rotate"],
             Kind::Scale { .. } => &["p_scale", "op_scale"],
             Kind::Matrix { .. } => &["p_matrix"],
-            Kind::Twist { .. } => &["p_twist"],
+            Kind::Twist { .. } => &["p_twist", "onto_cylinder_y", "op_outside"],
+            Kind::Bend { .. } => &["p_bend", "onto_cylinder_z", "op_outside"],
             Kind::Repeat { .. } => &["p_repeat", "op_repeat_bound"],
         }
     }
@@ -301,6 +313,7 @@ impl Node {
             Kind::Scale { .. } => "scale",
             Kind::Matrix { .. } => "matrix",
             Kind::Twist { .. } => "twist",
+            Kind::Bend { .. } => "bend",
             Kind::Repeat { .. } => "repeat",
         }
     }

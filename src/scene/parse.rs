@@ -617,6 +617,11 @@ impl Builder<'_> {
                 let offset = self.param(item, "offset", Scalar)?.unwrap_or_else(|| Param::num(0.0));
                 Kind::Twist { rate, offset, child: self.one_child(item)? }
             }
+            "bend" => {
+                self.check_fields(item, &["rate", m], &["rate"])?;
+                let rate = self.req_param(item, "rate", Scalar)?;
+                Kind::Bend { rate, child: self.one_child(item)? }
+            }
             "repeat" => {
                 self.check_fields(item, &["period", m], &["period"])?;
                 let period = self.req_vec3(item, "period", ConstVector(3))?;
@@ -636,7 +641,7 @@ impl Builder<'_> {
                     item.span,
                     format!(
                         "unknown node {other:?} (known: sphere, box, cylinder, torus, plane, union, intersection, \
-                         difference, smooth_union, pow_blend, translate, rotate, scale, matrix, twist, repeat)"
+                         difference, smooth_union, pow_blend, translate, rotate, scale, matrix, twist, bend, repeat)"
                     ),
                 ));
             }

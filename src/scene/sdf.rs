@@ -117,6 +117,37 @@ pub fn p_twist(p: DVec3, rate: f64, offset: f64) -> DVec3 {
     DVec3::new(p.x * c - p.z * s, p.y, p.x * s + p.z * c)
 }
 
+/// p moved radially onto the cylinder of radius r about the y axis (`about_y`)
+/// or the z axis where it lies outside, and how far it moved (0 inside).
+#[must_use]
+pub fn onto_cylinder(p: DVec3, about_y: bool, r: f64) -> (DVec3, f64) {
+    let (a, b) = if about_y { (p.x, p.z) } else { (p.x, p.y) };
+    let rho = a.hypot(b);
+    let e = (rho - r).max(0.0);
+    if e <= 0.0 {
+        return (p, 0.0);
+    }
+    let f = r / rho;
+    (if about_y { DVec3::new(p.x * f, p.y, p.z * f) } else { DVec3::new(p.x * f, p.y * f, p.z) }, e)
+}
+
+/// sqrt(e² + max(d, 0)²) outside the cylinder (e > 0), else d. A bound.
+#[must_use]
+pub fn op_outside(d: f64, e: f64) -> f64 {
+    if e > 0.0 {
+        e.hypot(d.max(0.0))
+    } else {
+        d
+    }
+}
+
+/// Quilez's bend: the xy plane rotated by the angle rate·x.
+#[must_use]
+pub fn p_bend(p: DVec3, rate: f64) -> DVec3 {
+    let (s, c) = (rate * p.x).sin_cos();
+    DVec3::new(c * p.x - s * p.y, s * p.x + c * p.y, p.z)
+}
+
 /// GLSL's mod: x − y·floor(x / y).
 #[must_use]
 pub fn glsl_mod(x: f64, y: f64) -> f64 {

@@ -83,6 +83,10 @@ fn node(out: &mut String, n: &Node, depth: usize) {
             let _ = write!(out, " rate={} offset={}", expr(&rate.expr), expr(&offset.expr));
             block.push(child);
         }
+        Kind::Bend { rate, child } => {
+            let _ = write!(out, " rate={}", expr(&rate.expr));
+            block.push(child);
+        }
         Kind::Repeat { period, child } => {
             let _ = write!(out, " period={}", params(period));
             block.push(child);
