@@ -348,7 +348,9 @@ fn shadows_under_a_grazing_light_do_not_band() {
 }
 
 /// Repetition seen from cell 100,000: the same geometry as from cell 0, no seams
-/// (the host moves the repetition's input by the camera modulo the period).
+/// (the host moves the repetition's input by the camera modulo the period), and
+/// at cell 0 the depth error against the f64 reference, cell borders included,
+/// within the default bound (p99 ≤ 0.1 footprint).
 #[test]
 fn repetition_far_from_the_origin_has_no_seams() {
     let Some(ctx) = validated() else { return };
@@ -363,17 +365,27 @@ fn repetition_far_from_the_origin_has_no_seams() {
             .with_camera(eye.to_array(), look.to_array(), 60.0)
             .with_directional_light([0.4, 1.0, 0.3], 1.0, 8.0);
         let compiled = compile_scene(scene, "grid");
-        ctx.renderer().render(&compiled, &RenderSettings::new(160, 90)).expect("render")
+        let frame = ctx.renderer().render(&compiled, &RenderSettings::new(160, 90)).expect("render");
+        (compiled, frame)
     };
-    let home = render(0.0);
+    let (grid, home) = render(0.0);
+    let reference = Reference::cached(&grid, &RenderSettings::new(160, 90), &cache_dir()).expect("reference");
+    let e = compare(&home, &reference);
+    println!(
+        "cell 0 against the reference: depth p99 {:.4} footprints, {} mismatches",
+        e.depth_p99, e.mismatches
+    );
+    assert!(e.depth_p99 <= 0.1, "cell 0: p99 depth error {} footprints", e.depth_p99);
+    assert_eq!(e.mismatches, 0, "cell 0: hit mismatches against the reference");
     assert!(hits(&home) > 5000, "the grid is in view");
     for cells in [1e3, 1e5] {
-        let away = render(cells);
+        let (_, away) = render(cells);
         let (mask, depth, colour) = difference(&home, &away);
         println!("cell {cells:e}: {mask} hit differences, depth {depth:.2e} relative, colour {colour}/255");
         // Geometry only: the soft shadows of far floor points through the grid
-        // hinge on d < threshold tests that a 1-ulp change of the point flips
-        // (measured: up to 148/255 at cell 1e3), so colour is not compared.
+        // depend on which dips of d/t the shadow ray's sampling finds, which a
+        // 1-ulp change of the point can change (measured: up to 148/255 at cell
+        // 1e3), so colour is not compared.
         assert!(mask <= home.pixels.len() / 2000, "cell {cells:e}: hit masks differ at {mask} pixels");
         assert!(depth <= 1e-3, "cell {cells:e}: depth differs by {depth:.2e} relative");
     }

@@ -156,7 +156,10 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, out float side) {
     side = d >= 0.0 ? 1.0 : -1.0;
     float prev_t = t;
     float prev_d = 3.0e38;
-    while (abs(d) > hit_threshold(p, t) && steps < max_steps && t <= t1) {
+    // A first sample (where the ray enters a clip piece) already within the
+    // threshold still takes one plain step, so the secant has two samples.
+    bool first = STRATEGY != STRATEGY_PLAIN && worth_refining(3.0e38, side * d, hit_threshold(p, t));
+    while ((abs(d) > hit_threshold(p, t) || (first && steps == 0u)) && steps < max_steps && t <= t1) {
         prev_t = t;
         prev_d = side * d;
         t += side * d;
@@ -165,16 +168,6 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, out float side) {
         steps++;
     }
     bool hit = abs(d) <= hit_threshold(p, t) && t <= t1;
-    if (hit && STRATEGY != STRATEGY_PLAIN && steps == 0u && worth_refining(3.0e38, side * d, hit_threshold(p, t))) {
-        // The first sample (where the ray enters a clip piece) is already within
-        // the threshold: one plain step gives the secant its second sample.
-        prev_t = t;
-        prev_d = side * d;
-        t += side * d;
-        p = ro + rd * t;
-        d = map_primary(p);
-        steps++;
-    }
     if (hit && STRATEGY != STRATEGY_PLAIN && steps > 0u) {
         // A surface the secant finds beyond the clip range or max_dist is a miss.
         t = refine_hit(ro, rd, side, prev_t, prev_d, t, side * d, hit_threshold(p, t));

@@ -81,25 +81,15 @@ vec3 p_twist(vec3 p, float rate, float offset) {
 
 // A twist or bend keeps its Lipschitz factor only within the cylinder of radius
 // r about its axis that holds the shape. Outside it, p moves radially onto the
-// cylinder, the result e is how far it moved, and op_outside gives
-// sqrt(e² + max(d, 0)²) for the child's bound d at the moved point: a bound too,
-// since the nearest surface point o lies in the convex cylinder, so
-// |p − o|² ≥ e² + |p' − o|².
-float onto_cylinder_y(inout vec3 p, float r) {
-    float rho = length(p.xz);
+// cylinder (q: p's coordinates across the axis, moved onto the circle of radius
+// r), the result e is how far it moved, and op_outside gives sqrt(e² + max(d, 0)²)
+// for the child's bound d at the moved point: a bound too, since the nearest
+// surface point o lies in the convex cylinder, so |p − o|² ≥ e² + |p' − o|².
+float onto_circle(inout vec2 q, float r) {
+    float rho = length(q);
     float e = max(rho - r, 0.0);
     if (e > 0.0) {
-        p.xz *= r / rho;
-    }
-    return e;
-}
-
-// As onto_cylinder_y, about the z axis (for the bend's bound).
-float onto_cylinder_z(inout vec3 p, float r) {
-    float rho = length(p.xy);
-    float e = max(rho - r, 0.0);
-    if (e > 0.0) {
-        p.xy *= r / rho;
+        q *= r / rho;
     }
     return e;
 }

@@ -255,14 +255,14 @@ impl Emitter {
                 self.divide(k, c, div)
             }
             Op::Twist(rate, offset, div, radius) => {
-                self.onto_cylinder(k, p, "onto_cylinder_y", radius);
+                self.onto_cylinder(k, p, "xz", radius);
                 let f = self.call("p_twist");
                 self.line(&format!("p{k} = {f}(p{k}, {}, {});", slot(rate), slot(offset)));
                 let c = self.node(&n.children[0], &format!("p{k}"));
                 self.outside(k, c, div)
             }
             Op::Bend(rate, div, radius) => {
-                self.onto_cylinder(k, p, "onto_cylinder_z", radius);
+                self.onto_cylinder(k, p, "xy", radius);
                 let f = self.call("p_bend");
                 self.line(&format!("p{k} = {f}(p{k}, {});", slot(rate)));
                 let c = self.node(&n.children[0], &format!("p{k}"));
@@ -301,11 +301,12 @@ impl Emitter {
         k
     }
 
-    /// p{k}: `p` moved onto the cylinder of `radius` (by `f`), e{k}: how far.
-    fn onto_cylinder(&mut self, k: u32, p: &str, f: &'static str, radius: &Slot) {
-        let f = self.call(f);
+    /// p{k}: `p` moved onto the cylinder of `radius` about the axis across
+    /// the coordinates `across` ("xz": y), e{k}: how far.
+    fn onto_cylinder(&mut self, k: u32, p: &str, across: &str, radius: &Slot) {
+        let f = self.call("onto_circle");
         self.line(&format!("vec3 p{k} = {p};"));
-        self.line(&format!("float e{k} = {f}(p{k}, {});", slot(radius)));
+        self.line(&format!("float e{k} = {f}(p{k}.{across}, {});", slot(radius)));
     }
 
     /// d{k}: child c's result divided by `div`, combined with e{k} outside the cylinder.

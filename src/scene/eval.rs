@@ -50,13 +50,14 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
             (d / div.value, id)
         }
         Op::Twist(rate, offset, div, radius) => {
-            let (q, e) = sdf::onto_cylinder(p, true, radius.value);
+            let (xz, e) = sdf::onto_circle(glam::DVec2::new(p.x, p.z), radius.value);
+            let q = DVec3::new(xz.x, p.y, xz.y);
             let (d, id) = eval(&c[0], sdf::p_twist(q, rate.value, offset.value));
             (sdf::op_outside(d / div.value, e), id)
         }
         Op::Bend(rate, div, radius) => {
-            let (q, e) = sdf::onto_cylinder(p, false, radius.value);
-            let (d, id) = eval(&c[0], sdf::p_bend(q, rate.value));
+            let (xy, e) = sdf::onto_circle(p.truncate(), radius.value);
+            let (d, id) = eval(&c[0], sdf::p_bend(xy.extend(p.z), rate.value));
             (sdf::op_outside(d / div.value, e), id)
         }
         Op::Repeat(period, gap) => {

@@ -288,8 +288,8 @@ impl Node {
             Kind::Rotate { .. } => &["p_rotate"],
             Kind::Scale { .. } => &["p_scale", "op_scale"],
             Kind::Matrix { .. } => &["p_matrix"],
-            Kind::Twist { .. } => &["p_twist", "onto_cylinder_y", "op_outside"],
-            Kind::Bend { .. } => &["p_bend", "onto_cylinder_z", "op_outside"],
+            Kind::Twist { .. } => &["p_twist", "onto_circle", "op_outside"],
+            Kind::Bend { .. } => &["p_bend", "onto_circle", "op_outside"],
             Kind::Repeat { .. } => &["p_repeat", "op_repeat_bound"],
         }
     }

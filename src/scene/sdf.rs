@@ -117,18 +117,17 @@ pub fn p_twist(p: DVec3, rate: f64, offset: f64) -> DVec3 {
     DVec3::new(p.x * c - p.z * s, p.y, p.x * s + p.z * c)
 }
 
-/// p moved radially onto the cylinder of radius r about the y axis (`about_y`)
-/// or the z axis where it lies outside, and how far it moved (0 inside).
+/// q moved onto the circle of radius r where it lies outside, and how far it
+/// moved (0 inside). A bound with [`op_outside`].
 #[must_use]
-pub fn onto_cylinder(p: DVec3, about_y: bool, r: f64) -> (DVec3, f64) {
-    let (a, b) = if about_y { (p.x, p.z) } else { (p.x, p.y) };
-    let rho = a.hypot(b);
+pub fn onto_circle(q: DVec2, r: f64) -> (DVec2, f64) {
+    let rho = q.length();
     let e = (rho - r).max(0.0);
-    if e <= 0.0 {
-        return (p, 0.0);
+    if e > 0.0 {
+        (q * (r / rho), e)
+    } else {
+        (q, 0.0)
     }
-    let f = r / rho;
-    (if about_y { DVec3::new(p.x * f, p.y, p.z * f) } else { DVec3::new(p.x * f, p.y * f, p.z) }, e)
 }
 
 /// sqrt(e² + max(d, 0)²) outside the cylinder (e > 0), else d. A bound.
