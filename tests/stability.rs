@@ -11,7 +11,9 @@
 
 use glam::{DVec3, Vec3};
 use marcher::reference::{compare, Reference};
-use marcher::render::{Camera, CompiledScene, Frame, Normals, RenderSettings, Renderer, Shadows, Strategy};
+use marcher::render::{
+    Camera, CameraBasis, CompiledScene, Frame, Normals, RenderSettings, Renderer, Shadows, Strategy,
+};
 use marcher::scene::builder::{cube, ground, sphere};
 use marcher::scene::{Node, Scene};
 use marcher::testing::{cache_dir, validated};
@@ -38,6 +40,18 @@ fn non_finite(frame: &Frame) -> usize {
         })
         .count();
     colour + data
+}
+
+/// (x, y, depth, hit point) of every pixel that hit, the point on the host's f64 ray.
+fn hit_points<'a>(
+    frame: &'a Frame,
+    basis: &'a CameraBasis,
+) -> impl Iterator<Item = (u32, u32, f64, DVec3)> + 'a {
+    let (w, h) = (frame.width, frame.height);
+    (0..h).flat_map(move |y| (0..w).map(move |x| (x, y))).filter_map(move |(x, y)| {
+        let t = f64::from(frame.depth(x, y));
+        t.is_finite().then(|| (x, y, t, basis.origin + basis.ray_dir(w, h, x, y) * t))
+    })
 }
 
 fn hits(frame: &Frame) -> usize {
@@ -194,18 +208,11 @@ fn normals_stay_within_a_degree_far_from_the_origin() {
         let basis = Camera::looking_at(eye, centre, DVec3::Y, 50.0).basis().expect("camera");
         let mut worst = 0.0_f64;
         let mut n = 0;
-        for y in 0..H {
-            for x in 0..W {
-                let depth = f64::from(frame.depth(x, y));
-                if !depth.is_finite() {
-                    continue;
-                }
-                let hit = basis.origin + basis.ray_dir(W, H, x, y) * depth;
-                let truth = (hit - centre).normalize();
-                let gpu = DVec3::from_array(frame.normal(x, y).map(f64::from));
-                worst = worst.max(gpu.dot(truth).clamp(-1.0, 1.0).acos().to_degrees());
-                n += 1;
-            }
+        for (x, y, _, hit) in hit_points(&frame, &basis) {
+            let truth = (hit - centre).normalize();
+            let gpu = DVec3::from_array(frame.normal(x, y).map(f64::from));
+            worst = worst.max(gpu.dot(truth).clamp(-1.0, 1.0).acos().to_degrees());
+            n += 1;
         }
         println!("sphere at offset {s:e}: {n} hits, worst normal error {worst:.3}°");
         assert!(n > 1000, "the sphere is in view");
@@ -239,38 +246,32 @@ fn normals_at_creases_stay_near_the_crease() {
         let frame = ctx.renderer().render(&scene, &settings).expect("render");
         // [pixels, worst angle to the normal cone] for faces, edges and corners.
         let mut worst = [(0, 0.0_f64); 3];
-        for y in 0..h {
-            for x in 0..w {
-                let t = f64::from(frame.depth(x, y));
-                if !t.is_finite() {
-                    continue;
-                }
-                let q = to_object * (basis.origin + basis.ray_dir(w, h, x, y) * t);
-                let step = 0.5 * basis.pixel_cone(h) * t;
-                let n = to_object * DVec3::from_array(frame.normal(x, y).map(f64::from));
-                // The face the hit lies on and the faces within √6·h of it.
-                let face = (0..3)
-                    .max_by(|&a, &b| (q[a].abs() / half[a]).total_cmp(&(q[b].abs() / half[b])))
-                    .unwrap();
-                let faces: Vec<usize> =
-                    (0..3).filter(|&i| i == face || half[i] - q[i].abs() < 6f64.sqrt() * step).collect();
-                // The nearest direction of the normal cone: n's components on the
-                // (orthonormal) face normals, the negative ones clamped to 0.
-                let mut nearest = DVec3::ZERO;
-                for &i in &faces {
-                    nearest[i] = (n[i] * q[i].signum()).max(0.0) * q[i].signum();
-                }
-                let off =
-                    nearest.try_normalize().map_or(180.0, |m| n.dot(m).clamp(-1.0, 1.0).acos().to_degrees());
-                let slot = &mut worst[faces.len() - 1];
-                *slot = (slot.0 + 1, slot.1.max(off));
+        for (x, y, t, hit) in hit_points(&frame, &basis) {
+            let q = to_object * hit;
+            let step = 0.5 * basis.pixel_cone(h) * t;
+            let n = to_object * DVec3::from_array(frame.normal(x, y).map(f64::from));
+            // The face the hit lies on and the faces within √6·h of it.
+            let face =
+                (0..3).max_by(|&a, &b| (q[a].abs() / half[a]).total_cmp(&(q[b].abs() / half[b]))).unwrap();
+            let faces: Vec<usize> =
+                (0..3).filter(|&i| i == face || half[i] - q[i].abs() < 6f64.sqrt() * step).collect();
+            // The nearest direction of the normal cone: n's components on the
+            // (orthonormal) face normals, the negative ones clamped to 0.
+            let mut nearest = DVec3::ZERO;
+            for &i in &faces {
+                nearest[i] = (n[i] * q[i].signum()).max(0.0) * q[i].signum();
             }
+            let off =
+                nearest.try_normalize().map_or(180.0, |m| n.dot(m).clamp(-1.0, 1.0).acos().to_degrees());
+            let slot = &mut worst[faces.len() - 1];
+            *slot = (slot.0 + 1, slot.1.max(off));
         }
         let [faces, edges, corners] = worst;
         println!(
-        "crease, {normals:?}: {} face pixels, worst {:.3}°; {} edge pixels, worst {:.2}° from the cone; {} corner pixels, worst {:.2}°",
-        faces.0, faces.1, edges.0, edges.1, corners.0, corners.1
-    );
+            "crease, {normals:?}: {} face pixels, worst {:.3}°; {} edge pixels, worst {:.2}° \
+             from the cone; {} corner pixels, worst {:.2}°",
+            faces.0, faces.1, edges.0, edges.1, corners.0, corners.1
+        );
         assert!(faces.0 > 1000 && edges.0 > 100, "the box and its edges are in view");
         assert!(faces.1 <= 1.0, "normal off by {:.3}° away from the creases", faces.1);
         assert!(
@@ -691,21 +692,14 @@ fn random_scenes_trace_without_nan_caps_or_false_hits() {
         prop_assert!(capped * 100 <= u64::from(w * h), "{} rays capped\n{}", capped, text);
         let mut false_hits = 0;
         let mut worst_ratio = 0.0f64;
-        for y in 0..h {
-            for x in 0..w {
-                let t = f64::from(frame.depth(x, y));
-                if !t.is_finite() {
-                    continue;
-                }
-                let p = basis.origin + basis.ray_dir(w, h, x, y) * t;
-                let d = marcher::scene::eval::distance(&lowered.root, p).abs();
-                let eps = settings
-                    .hit_threshold(reference.pixel_cone, t)
-                    .max(4.0 * 1.192_092_9e-7 * p.abs().max_element().max(t));
-                worst_ratio = worst_ratio.max(d / eps);
-                if d > 10.0 * eps {
-                    false_hits += 1;
-                }
+        for (_, _, t, p) in hit_points(&frame, &basis) {
+            let d = marcher::scene::eval::distance(&lowered.root, p).abs();
+            let eps = settings
+                .hit_threshold(reference.pixel_cone, t)
+                .max(4.0 * 1.192_092_9e-7 * p.abs().max_element().max(t));
+            worst_ratio = worst_ratio.max(d / eps);
+            if d > 10.0 * eps {
+                false_hits += 1;
             }
         }
         prop_assert_eq!(false_hits, 0, "hits farther than 10 thresholds from the surface\n{}", text);
