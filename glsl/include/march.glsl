@@ -12,16 +12,21 @@ struct MarchResult {
     bool hit;    // the ray met the surface before the step cap and max_dist
 };
 
+// A few float32 ulps of the point's coordinates and of t: no threshold is below it.
+float ulp_floor(vec3 p, float t) {
+    vec3 a = abs(p);
+    return 4.0 * 1.1920929e-7 * max(max(a.x, a.y), max(a.z, t));
+}
+
 // The hit threshold at p, t along a ray: the lecture's absolute eps for the plain
 // strategy; otherwise eps pixel footprints (the pixel's cone grows with t), never
-// below a few float32 ulps of the point's coordinates. Shadow rays use it with
-// t measured from the surface.
+// below ulp_floor. Shadow rays use shadow_threshold (shade.glsl), with t measured
+// from the surface.
 float hit_threshold(vec3 p, float t) {
     if (STRATEGY == STRATEGY_PLAIN) {
         return eps;
     }
-    vec3 a = abs(p);
-    return max(eps * pixel_cone * t, 4.0 * 1.1920929e-7 * max(max(a.x, a.y), max(a.z, t)));
+    return max(eps * pixel_cone * t, ulp_floor(p, t));
 }
 
 // The part [t0, t1] of the ray inside the hull of the scene's clip pieces, within

@@ -127,7 +127,10 @@ void remember_dip(inout vec4 lo, inout vec4 hi, inout vec4 g, inout uint count, 
 // factor drops from k·d/t to 0, so this bounds that step to 0.005; the camera
 // ray's threshold alone would make it k·eps·pixel_cone, 0.07 at 96×54.
 float shadow_threshold(vec3 q, float t, float k) {
-    return max(min(hit_threshold(q, t), 0.005 * t / k), hit_threshold(q, 0.0));
+    if (STRATEGY == STRATEGY_PLAIN) {
+        return eps;
+    }
+    return max(min(eps * pixel_cone, 0.005 / k) * t, ulp_floor(q, t));
 }
 
 float shadow(vec3 pt, vec3 dir, float dist, float k) {

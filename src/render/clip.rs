@@ -6,9 +6,10 @@
 
 use glam::DVec3;
 
-use glam::{DMat3, DMat4};
+use glam::DMat3;
 
-use crate::scene::lower::{Aabb, LNode, Op, Slot};
+use crate::scene::eval::{mat3, mat4, v3 as v};
+use crate::scene::lower::{Aabb, LNode, Op};
 
 /// The most pieces the `Frame` block holds.
 pub const MAX_PIECES: usize = 8;
@@ -76,7 +77,6 @@ impl Local {
 /// and the transforms above them, a plane is a half-space (its field as the
 /// affine function it is) and anything else its bounding box.
 fn collect(node: &LNode, frame: Local, boxes: &mut Vec<Aabb>, planes: &mut Vec<(DVec3, f64)>) {
-    let v = |s: &[Slot]| DVec3::new(s[0].value, s[1].value, s[2].value);
     let inner = match &node.op {
         Op::Union => {
             for c in &node.children {
@@ -85,10 +85,10 @@ fn collect(node: &LNode, frame: Local, boxes: &mut Vec<Aabb>, planes: &mut Vec<(
             return;
         }
         Op::Translate(t) => frame.then(DMat3::IDENTITY, -v(t), 1.0),
-        Op::Rotate(r) => frame.then(DMat3::from_cols_array(&r.map(|x| x.value)), DVec3::ZERO, 1.0),
+        Op::Rotate(r) => frame.then(mat3(r), DVec3::ZERO, 1.0),
         Op::Scale(s) => frame.then(DMat3::from_diagonal(DVec3::splat(1.0 / s.value)), DVec3::ZERO, s.value),
         Op::Matrix(m, div) => {
-            let m = DMat4::from_cols_array(&m.map(|x| x.value));
+            let m = mat4(m);
             frame.then(DMat3::from_mat4(m), m.w_axis.truncate(), 1.0 / div.value)
         }
         Op::Plane(n, h) => {

@@ -148,8 +148,11 @@ impl RenderSettings {
     /// where its ray meets a surface.
     #[must_use]
     pub fn shadow_threshold(&self, pixel_cone: f64, t: f64, k: f64) -> f64 {
-        let floor = self.hit_threshold(pixel_cone, 0.0);
-        self.hit_threshold(pixel_cone, t).min(0.005 * t / k).max(floor)
+        if self.strategy == Strategy::Plain {
+            f64::from(self.eps)
+        } else {
+            (f64::from(self.eps) * pixel_cone).min(0.005 / k) * t
+        }
     }
 
     /// Chooses the strategy and its default `eps`, `max_steps` and `omega`.

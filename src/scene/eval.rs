@@ -6,15 +6,15 @@ use glam::{DMat3, DMat4, DVec3};
 use super::lower::{LNode, Op, Slot};
 use super::sdf;
 
-fn v3(s: &[Slot]) -> DVec3 {
+pub(crate) fn v3(s: &[Slot]) -> DVec3 {
     DVec3::new(s[0].value, s[1].value, s[2].value)
 }
 
-fn mat3(s: &[Slot; 9]) -> DMat3 {
+pub(crate) fn mat3(s: &[Slot; 9]) -> DMat3 {
     DMat3::from_cols_array(&s.map(|x| x.value))
 }
 
-fn mat4(s: &[Slot; 16]) -> DMat4 {
+pub(crate) fn mat4(s: &[Slot; 16]) -> DMat4 {
     DMat4::from_cols_array(&s.map(|x| x.value))
 }
 
