@@ -253,6 +253,12 @@ pub struct Stats {
     pub steps: StepStats,
     /// map() evaluations by purpose.
     pub map_evals: crate::render::MapEvals,
+    /// Whether table unions skipped children by their bounds (`--no-skip`: false).
+    pub skip: bool,
+    /// Primitive functions evaluated, for every purpose.
+    pub primitive_evals: u64,
+    /// Bounding-box tests in table unions, for every purpose.
+    pub bound_tests: u64,
     /// Primary rays that stopped at the step cap.
     pub capped: u64,
     /// The step cap.

@@ -12,7 +12,7 @@
 use glam::{DVec3, Vec3};
 use marcher::reference::{compare, Reference};
 use marcher::render::{
-    Camera, CameraBasis, CompiledScene, Frame, Normals, RenderSettings, Renderer, Shadows, Strategy,
+    Camera, CameraBasis, CompiledScene, Frame, Normals, Pixel, RenderSettings, Renderer, Shadows, Strategy,
 };
 use marcher::scene::builder::{cube, ground, sphere};
 use marcher::scene::{Node, Scene};
@@ -452,7 +452,14 @@ fn degenerate_parameters_give_finite_images_and_the_stated_results() {
     let ball = || sphere(0.5).translate(Vec3::new(0.0, 0.5, 0.0));
     let one = render(ball().union(ground()), "sphere");
     let twice = render(ball().union(ball()).union(ground()), "sphere twice");
-    assert!(one.pixels == twice.pixels && one.color == twice.color, "a union with itself changes nothing");
+    // Everything but the primitive count (one more sphere per evaluation) is equal.
+    let uncounted =
+        |f: &Frame| -> Vec<Pixel> { f.pixels.iter().map(|p| Pixel { primitive_evals: 0, ..*p }).collect() };
+    assert!(
+        uncounted(&one) == uncounted(&twice) && one.color == twice.color,
+        "a union with itself changes nothing"
+    );
+    assert!(twice.primitive_evals() > one.primitive_evals());
     // The smooth union's blend vanishes as k → 0: k = 1e-30 and k = 0 render the union.
     for k in [1e-30_f32, 0.0] {
         let blended = render(ball().smooth_union(cube(Vec3::splat(0.3)), k).union(ground()), "k to 0");

@@ -15,6 +15,8 @@ struct Pixel {
     uint evals_shadow;
     uint evals_ao;
     uint evals_material;
+    uint primitive_evals;  // primitive functions evaluated, all purposes (the scene's counter)
+    uint bound_tests;      // bounding-box tests in table unions
 };
 
 layout(std430, set = 0, binding = 2) writeonly buffer PixelData {

@@ -5,11 +5,17 @@
 // scene_material().
 #include "sdf_primitives.glsl"
 
+// Primitive evaluations and bounding-box tests of this invocation (--stats):
+// map() and material_id() each evaluate the seven primitives below.
+uint primitive_evals = 0u;
+uint bound_tests = 0u;
+
 const vec3 HAND_COLOR[5] = vec3[5](vec3(0.55, 0.55, 0.5), vec3(0.8, 0.15, 0.1), vec3(0.1, 0.45, 0.8),
                                    vec3(0.15, 0.65, 0.2), vec3(0.85, 0.6, 0.1));
 const float HAND_SPECULAR[5] = float[5](0.0, 0.5, 0.2, 0.0, 0.3);
 
 float map(vec3 p) {
+    primitive_evals += 7u;
     float d = sd_plane(p, vec3(0.0, 1.0, 0.0), 0.0);
     d = min(d, sd_sphere(p - vec3(-3.2, 1.0, 0.0), 1.0));
     d = min(d, sd_box(p - vec3(-0.9, 0.75, 0.4), vec3(0.75, 0.75, 0.75)));
@@ -21,6 +27,7 @@ float map(vec3 p) {
 }
 
 int material_id(vec3 p) {
+    primitive_evals += 7u;
     float best = sd_plane(p, vec3(0.0, 1.0, 0.0), 0.0);
     int id = 0;
     float d = sd_sphere(p - vec3(-3.2, 1.0, 0.0), 1.0);

@@ -21,7 +21,8 @@ use marcher::Error;
 #[derive(Debug, Parser)]
 #[command(name = "render", version, about, long_about = None)]
 struct Cli {
-    /// A bundled scene (see --list-scenes) or a scene file.
+    /// A bundled scene (see --list-scenes), a scene file, or grid:N (the
+    /// benchmark scene of N spheres and boxes on a grid).
     #[arg(default_value = DEFAULT_SCENE)]
     scene: String,
     /// Output image; the extension picks the format: .png (8-bit) or .exr (32-bit float data).
@@ -115,6 +116,11 @@ struct Cli {
     /// Relaxed sphere tracing's over-relaxation factor, 1 ≤ ω < 2.
     #[arg(long)]
     omega: Option<f32>,
+    /// Evaluate every child of a table union (a union of 8 or more bounded
+    /// children) instead of skipping those whose bounding box is no nearer than
+    /// the nearest distance found; for measuring what skipping saves.
+    #[arg(long)]
+    no_skip: bool,
     /// A ray that passes this distance is a miss (default: the scene's `far`, else 100).
     #[arg(long)]
     max_dist: Option<f32>,
@@ -287,6 +293,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
     settings.max_steps = cli.max_steps.unwrap_or(settings.max_steps);
     settings.omega = cli.omega.unwrap_or(settings.omega);
     settings.max_dist = cli.max_dist.or(settings.max_dist);
+    settings.skip = !cli.no_skip;
     if cli.error && (cli.frames.is_some() || cli.view != View::Shaded || cli.samples != 1) {
         return Err(Error::BadSetting(
             "--error compares one shaded frame with one sample per pixel against the reference".into(),
@@ -354,6 +361,9 @@ fn run(cli: &Cli) -> Result<(), Error> {
             },
             steps: frame.step_stats(),
             map_evals: frame.map_evals(),
+            skip: settings.skip,
+            primitive_evals: frame.primitive_evals(),
+            bound_tests: frame.bound_tests(),
             capped: frame.capped(),
             max_steps: frame.max_steps,
             error,

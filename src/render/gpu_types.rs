@@ -109,6 +109,10 @@ pub struct Pixel {
     pub evals_ao: u32,
     /// Material lookups (one tree walk each) at hits.
     pub evals_material: u32,
+    /// Primitive functions evaluated, for every purpose.
+    pub primitive_evals: u32,
+    /// Bounding-box tests in table unions, for every purpose.
+    pub bound_tests: u32,
 }
 
 /// Names and byte offsets of [`FrameUniforms`]' fields, for the layout test.
@@ -163,6 +167,8 @@ pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
         evals_normal,
         evals_shadow,
         evals_ao,
-        evals_material
+        evals_material,
+        primitive_evals,
+        bound_tests
     )
 }

@@ -126,7 +126,7 @@ impl Strategy {
 
 /// The specialisation constants of render.comp, in constant-id order from 0.
 #[must_use]
-pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings) -> [u32; 10] {
+pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings) -> [u32; 11] {
     [
         workgroup[0],
         workgroup[1],
@@ -138,6 +138,7 @@ pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings) ->
         s.samples,
         s.shadow_refine,
         s.strategy as u32,
+        u32::from(s.skip),
     ]
 }
 
@@ -190,6 +191,7 @@ mod tests {
             (6, "TRACER", Tracer::default() as u32),
             (8, "SHADOW_REFINE", crate::render::RenderSettings::new(1, 1).shadow_refine),
             (9, "STRATEGY", Strategy::default() as u32),
+            (10, "SKIP", u32::from(crate::render::RenderSettings::new(1, 1).skip)),
         ] {
             assert!(
                 glsl.contains(&format!("layout(constant_id = {id}) const uint {name} = {default}u;")),

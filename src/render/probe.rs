@@ -7,23 +7,26 @@ use gpu_allocator::MemoryLocation;
 use super::options::spec_constants;
 use super::renderer::WORKGROUP;
 use super::renderer::{
-    frame_uniforms, lights_buffer, scene_params_buffer, uniform_buffer, RenderSettings, Renderer,
+    check_vote, frame_uniforms, lights_buffer, scene_params_buffer, scene_table_buffer, uniform_buffer,
+    RenderSettings, Renderer,
 };
 use super::scenes::{CompiledScene, MAP_PROBE_ENTRY, SHADOW_PROBE_ENTRY};
 use crate::error::{Error, Result};
 use crate::vk::{submit_once, Binding, Buffer, BufferDesc, ComputePipeline};
 
-const PROBE_BINDINGS: [vk::DescriptorType; 5] = [
+const PROBE_BINDINGS: [vk::DescriptorType; 6] = [
     vk::DescriptorType::UNIFORM_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
-    vk::DescriptorType::UNIFORM_BUFFER,
+    vk::DescriptorType::STORAGE_BUFFER,
+    vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
 ];
 
 impl Renderer {
     /// Runs a probe shader: binding 0 the frame uniforms, 1 the `vec4` inputs, 2
-    /// the `vec4` outputs (one per input), 3 the scene parameters, 4 the lights.
+    /// the `vec4` outputs (one per input), 3 the scene parameters, 4 the lights, 5
+    /// the scene table.
     fn run_probe(
         &self,
         pipeline: &ComputePipeline,
@@ -39,7 +42,11 @@ impl Renderer {
         let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
         let uniforms = frame_uniforms(scene, settings, &basis, None, glam::DVec3::ZERO);
         let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "probe uniforms")?;
-        let params = scene_params_buffer(device, &scene.params(f64::from(settings.time))?)?;
+        let lowered = scene.lower(f64::from(settings.time))?;
+        let params = scene_params_buffer(device, &lowered.params)?;
+        let table = scene.table(&lowered, &lowered.params, glam::DVec3::ZERO)?;
+        check_vote(device, &table, vk::ShaderStageFlags::COMPUTE)?;
+        let table = scene_table_buffer(device, &table)?;
         let lights = lights_buffer(device, scene, glam::DVec3::ZERO)?;
         let bytes = (input.len() * 16) as u64;
         let mut input_buf = Buffer::new(
@@ -60,8 +67,9 @@ impl Renderer {
                 Binding::Uniform(&ubo),
                 Binding::Storage(&input_buf),
                 Binding::Storage(&output),
-                Binding::Uniform(&params),
+                Binding::Storage(&params),
                 Binding::Storage(&lights),
+                Binding::Storage(&table),
             ],
             "probe set",
         )?;

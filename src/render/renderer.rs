@@ -88,6 +88,10 @@ pub struct RenderSettings {
     pub slice_plane: [f32; 4],
     /// The distance view's contour spacing.
     pub slice_spacing: f32,
+    /// Skip what a ray cannot reach: a table union's children whose bounding
+    /// box is no nearer than the nearest distance found (`render --no-skip`
+    /// turns it off; ray clipping to the scene's bounds stays either way).
+    pub skip: bool,
 }
 
 impl RenderSettings {
@@ -119,6 +123,7 @@ impl RenderSettings {
             fog: None,
             slice_plane: [0.0, 0.0, 1.0, 0.0],
             slice_spacing: 0.25,
+            skip: true,
         }
     }
 
@@ -364,6 +369,19 @@ impl Frame {
         e
     }
 
+    /// Primitive functions evaluated over the frame, for every purpose (a table
+    /// union evaluates only the children its bound tests do not skip).
+    #[must_use]
+    pub fn primitive_evals(&self) -> u64 {
+        self.pixels.iter().map(|p| u64::from(p.primitive_evals)).sum()
+    }
+
+    /// Bounding-box tests in table unions over the frame, for every purpose.
+    #[must_use]
+    pub fn bound_tests(&self) -> u64 {
+        self.pixels.iter().map(|p| u64::from(p.bound_tests)).sum()
+    }
+
     /// Rays that stopped at the step cap.
     #[must_use]
     pub fn capped(&self) -> u64 {
@@ -421,11 +439,12 @@ impl std::fmt::Debug for Renderer {
     }
 }
 
-const RENDER_BINDINGS: [vk::DescriptorType; 5] = [
+const RENDER_BINDINGS: [vk::DescriptorType; 6] = [
     vk::DescriptorType::UNIFORM_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
-    vk::DescriptorType::UNIFORM_BUFFER,
+    vk::DescriptorType::STORAGE_BUFFER,
+    vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
 ];
 
@@ -562,7 +581,12 @@ impl Renderer {
         let device = &self.device;
 
         let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "frame uniforms")?;
-        let params_buf = scene_params_buffer(device, &lowered.rebased_params(origin))?;
+        let params = lowered.rebased_params(origin);
+        let params_buf = scene_params_buffer(device, &params)?;
+        let table = scene.table(&lowered, &params, origin)?;
+        let stage = if fragment { vk::ShaderStageFlags::FRAGMENT } else { vk::ShaderStageFlags::COMPUTE };
+        check_vote(device, &table, stage)?;
+        let table_buf = scene_table_buffer(device, &table)?;
         let lights_buf = lights_buffer(device, scene, origin)?;
         let n_pixels = u64::from(w) * u64::from(h);
         let color_bytes = n_pixels * 16;
@@ -590,8 +614,9 @@ impl Renderer {
             Binding::Uniform(&ubo),
             Binding::Storage(&color_buf),
             Binding::Storage(&pixel_buf),
-            Binding::Uniform(&params_buf),
+            Binding::Storage(&params_buf),
             Binding::Storage(&lights_buf),
+            Binding::Storage(&table_buf),
         ];
         let set = match (&compute, &graphics) {
             (Some(c), _) => c.bind(device, &bindings, "render set")?,
@@ -752,11 +777,41 @@ pub(crate) fn uniform_buffer(device: &Arc<Device>, bytes: &[u8], name: &str) -> 
     Ok(buf)
 }
 
-/// The `SceneParams` block: the scene's time-dependent numbers, at least one vec4.
+/// The `SceneParams` buffer: the scene's time-dependent numbers, at least one vec4.
 pub(crate) fn scene_params_buffer(device: &Arc<Device>, params: &[f32]) -> Result<Buffer> {
     let mut padded = params.to_vec();
     padded.resize(params.len().div_ceil(4).max(1) * 4, 0.0);
-    uniform_buffer(device, bytemuck::cast_slice(&padded), "scene params")
+    storage_upload(device, bytemuck::cast_slice(&padded), "scene params")
+}
+
+/// A host-visible storage buffer holding `bytes`.
+fn storage_upload(device: &Arc<Device>, bytes: &[u8], name: &str) -> Result<Buffer> {
+    let mut buf = Buffer::new(
+        device,
+        &BufferDesc::upload(bytes.len() as u64, vk::BufferUsageFlags::STORAGE_BUFFER),
+        name,
+    )?;
+    buf.write(bytes)?;
+    Ok(buf)
+}
+
+/// Table unions walk their hierarchy in lockstep with subgroup votes: refuses a
+/// device without them in `stage` when the scene has a table (more than the
+/// one-vec4 stand-in).
+pub(crate) fn check_vote(device: &Device, table: &[[f32; 4]], stage: vk::ShaderStageFlags) -> Result<()> {
+    if table.len() > 1 && !device.limits().subgroup_vote.contains(stage) {
+        return Err(Error::BadSetting(format!(
+            "{} has no subgroup vote operations in the {stage:?} stage, which scenes with a union of {} or more bounded children need",
+            device.info().name,
+            crate::scene::codegen::TABLE_MIN_CHILDREN
+        )));
+    }
+    Ok(())
+}
+
+/// The `SceneTable` buffer (binding 5) holding `table`.
+pub(crate) fn scene_table_buffer(device: &Arc<Device>, table: &[[f32; 4]]) -> Result<Buffer> {
+    storage_upload(device, bytemuck::cast_slice(table), "scene table")
 }
 
 /// The scene's lights as the `Lights` buffer holds them, point lights relative
@@ -794,14 +849,7 @@ pub(crate) fn lights_buffer(
     if lights.is_empty() {
         lights.push(GpuLight::default());
     }
-    let bytes: &[u8] = bytemuck::cast_slice(&lights);
-    let mut buf = Buffer::new(
-        device,
-        &BufferDesc::upload(bytes.len() as u64, vk::BufferUsageFlags::STORAGE_BUFFER),
-        "lights",
-    )?;
-    buf.write(bytes)?;
-    Ok(buf)
+    storage_upload(device, bytemuck::cast_slice(&lights), "lights")
 }
 
 /// Tiles per run in [`WorkgroupOrder::Spread`]: runs of 16 tiles (128 pixels)

@@ -316,6 +316,23 @@ impl CompiledScene {
     }
 }
 
+impl CompiledScene {
+    /// The scene table this frame ([`scene::table`]): `params` are the
+    /// `SceneParams` values sent (rebased to `origin`). One zero vec4 for
+    /// hand-written scenes and scenes without a table union.
+    ///
+    /// # Errors
+    /// [`Error::Scene`] when the hierarchy is deeper than the shader's stack.
+    pub fn table(&self, lowered: &scene::Lowered, params: &[f32], origin: DVec3) -> Result<Vec<[f32; 4]>> {
+        if matches!(self.code, Code::Bundled { hand_written: true, .. }) {
+            return Ok(vec![[0.0; 4]]);
+        }
+        scene::table::build(&lowered.root, params, origin).map_err(|message| {
+            Error::Scene(SceneError { file: self.file.clone(), span: scene::Span::default(), message })
+        })
+    }
+}
+
 /// Compiles `entry` with `scene_glsl` as "scene.glsl", for `file`'s messages.
 fn compile_entry(entry: &str, scene_glsl: &str, file: &str) -> Result<Vec<u32>> {
     let source = entry_source(entry)?;
@@ -336,11 +353,25 @@ fn compile_entry(entry: &str, scene_glsl: &str, file: &str) -> Result<Vec<u32>> 
         .map_err(|m| Error::Shader(format!("{entry} for {file}: {m}")))
 }
 
-/// Renders: a bundled name, or a path to a scene file.
+/// The largest `grid:N` benchmark scene [`load_scene`] makes.
+pub const GRID_MAX: usize = 100_000;
+
+/// Renders: a bundled name, `grid:N` (the benchmark scene of N primitives,
+/// [`scene::builder::grid_scene`], 1 ≤ N ≤ [`GRID_MAX`]), or a path to a scene file.
 ///
 /// # Errors
-/// As [`CompiledScene::bundled`] and [`CompiledScene::from_file`].
+/// As [`CompiledScene::bundled`] and [`CompiledScene::from_file`];
+/// [`Error::BadSetting`] for a grid size out of range.
 pub fn load_scene(name_or_path: &str, cache_dir: Option<&Path>) -> Result<CompiledScene> {
+    if let Some(n) = name_or_path.strip_prefix("grid:") {
+        let count = n.parse::<usize>().ok().filter(|c| (1..=GRID_MAX).contains(c)).ok_or_else(|| {
+            Error::BadSetting(format!(
+                "grid:{n}: the number of primitives must be a whole number in 1..={GRID_MAX}"
+            ))
+        })?;
+        let name = format!("grid-{count}");
+        return CompiledScene::from_scene(scene::builder::grid_scene(count), &name, name_or_path, cache_dir);
+    }
     let looks_like_path = name_or_path.contains(['/', '\\', '.']) || Path::new(name_or_path).exists();
     if looks_like_path && !shaders::BUNDLED.iter().any(|(n, ..)| *n == name_or_path) {
         CompiledScene::from_file(Path::new(name_or_path), cache_dir)

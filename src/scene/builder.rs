@@ -162,3 +162,38 @@ impl Node {
         self
     }
 }
+
+/// A benchmark scene of `n` primitives, spheres and boxes in turn, on a square
+/// grid of spacing 1.5 over the ground (rows of ⌈√n⌉, the last one partial),
+/// like the bundled `many`. The camera and light scale with the grid, so every
+/// primitive is in view and the density of primitives across the image stays
+/// the same from 10 to 10,000.
+#[must_use]
+pub fn grid_scene(n: usize) -> super::Scene {
+    #[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let cols = (n as f64).sqrt().ceil().max(1.0) as usize;
+    let rows = n.div_ceil(cols).max(1);
+    let spacing = 1.5;
+    #[allow(clippy::cast_precision_loss)]
+    let (w, d) = ((cols - 1) as f64 * spacing, (rows - 1) as f64 * spacing);
+    let mut children = vec![ground().material("floor")];
+    for i in 0..n {
+        let (c, r) = (i % cols, i / cols);
+        #[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation)]
+        let (x, z) = ((c as f64 * spacing - w / 2.0) as f32, (r as f64 * spacing - d / 2.0) as f32);
+        children.push(if (c + r) % 2 == 0 {
+            sphere(0.5).translate(Vec3::new(x, 0.5, z)).material("a")
+        } else {
+            cube(Vec3::splat(0.4)).translate(Vec3::new(x, 0.4, z)).material("b")
+        });
+    }
+    // `many` frames a half-width of 10.5 from (0, 17, 15): the same angles.
+    let h = (w.max(d) / 2.0 + 0.5) / 10.5;
+    super::Scene::new(Node::new(Kind::Union(children)))
+        .with_camera([0.0, 17.0 * h, 15.0 * h], [0.0, 0.0, 0.6 * h], 55.0)
+        .with_light([6.0 * h, 18.0 * h, 10.0 * h], 16.0)
+        .with_material("floor", [0.5, 0.5, 0.5], 0.0)
+        .with_material("a", [0.85, 0.35, 0.25], 0.3)
+        .with_material("b", [0.25, 0.55, 0.85], 0.3)
+        .with_max_dist(100.0 * h.max(1.0))
+}

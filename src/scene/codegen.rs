@@ -8,12 +8,12 @@
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
-use super::lower::{LNode, Lowered, Op, Slot};
+use super::lower::{Aabb, LNode, Lowered, Op, Slot};
 use super::model::Scene;
 
 /// Bumped whenever the generated code changes for the same scene (part of the
 /// run-time cache key).
-pub const GENERATOR_VERSION: u32 = 3;
+pub const GENERATOR_VERSION: u32 = 4;
 
 /// The library files generated code draws its functions from, in order.
 pub const LIBRARY_FILES: [&str; 2] = ["sdf_primitives.glsl", "sdf_ops.glsl"];
@@ -175,14 +175,73 @@ fn vec3_lit(v: glam::DVec3) -> String {
     format!("vec3({}, {}, {})", float_lit(v.x), float_lit(v.y), float_lit(v.z))
 }
 
+/// Unions with at least this many children of finite bounds evaluate those
+/// children from the scene table, through a bounding-volume hierarchy walked in
+/// a loop (`table_<u>` in the generated code): the code holds one function per
+/// distinct child shape, not one copy per child, and a child whose box is
+/// farther than the nearest distance found so far is skipped.
+pub const TABLE_MIN_CHILDREN: usize = 8;
+
+/// The `SceneTable` stack depth the traversal loop declares: the host refuses
+/// a hierarchy deeper than this (median splits give ⌈log₂ n⌉ + 1).
+pub const TABLE_STACK: usize = 32;
+
+/// One child of a table union: the shape function that evaluates it, the
+/// numbers it reads from the table (in order), and its bounds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Instance {
+    /// Index of its `table_shape_<i>` function.
+    pub shape: u32,
+    /// Its numbers, read from the table at `base + j` in this order.
+    pub slots: Vec<Slot>,
+    /// Its bounds, in the union's frame.
+    pub bounds: Aabb,
+}
+
+/// A union whose children come from the scene table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TableUnion {
+    /// Its tabled children.
+    pub instances: Vec<Instance>,
+    /// Whether the union is evaluated in the world frame (only combinations
+    /// above it), so its boxes move with the camera-relative origin.
+    pub world: bool,
+}
+
+/// What the table pass collects: shape function bodies (deduplicated by text),
+/// the unions in the order the emitter meets them, and their functions.
+#[derive(Default)]
+struct Tables {
+    shapes: Vec<String>,
+    unions: Vec<TableUnion>,
+    functions: Vec<String>,
+    /// Unions met in the current pass (map and material_id walk alike).
+    met: usize,
+}
+
 struct Emitter {
     out: String,
     next: u32,
     used: BTreeSet<&'static str>,
     ids: bool,
+    /// In a shape function: the numbers read so far (they come from the table).
+    record: Option<Vec<Slot>>,
+    /// Big unions become table unions (not inside shape functions).
+    tables: Option<Tables>,
 }
 
 impl Emitter {
+    fn new(ids: bool, tables: bool) -> Self {
+        Self {
+            out: String::new(),
+            next: 0,
+            used: BTreeSet::new(),
+            ids,
+            record: None,
+            tables: tables.then(Tables::default),
+        }
+    }
+
     fn fresh(&mut self) -> u32 {
         self.next += 1;
         self.next
@@ -199,80 +258,124 @@ impl Emitter {
         self.out.push('\n');
     }
 
+    /// A number: a literal or `SceneParams` slot, or in a shape function the
+    /// next number of the instance's table row.
+    fn slot(&mut self, s: &Slot) -> String {
+        match &mut self.record {
+            Some(r) => {
+                let j = r.len();
+                r.push(*s);
+                format!("scene_table[base + {}u].{}", j / 4, ["x", "y", "z", "w"][j % 4])
+            }
+            None => slot(s),
+        }
+    }
+
+    fn slots(&mut self, s: &[Slot]) -> String {
+        s.iter().map(|x| self.slot(x)).collect::<Vec<_>>().join(", ")
+    }
+
     /// Emits `node` evaluated at point variable `p`; returns the id of the
-    /// variables d<id> (distance) and, with ids, m<id> (material).
-    fn node(&mut self, n: &LNode, p: &str) -> u32 {
+    /// variables d<id> (distance) and, with ids, m<id> (material). `world`:
+    /// only combinations lie above (the point is in the world frame).
+    fn node(&mut self, n: &LNode, p: &str, world: bool) -> u32 {
         let k = self.fresh();
         let leaf = |e: &mut Self, f: &'static str, args: String| {
             let f = e.call(f);
             e.line(&format!("float d{k} = {f}({p}, {args});"));
+            e.line("primitive_evals++;");
             if e.ids {
                 e.line(&format!("int m{k} = {};", n.material));
             }
             k
         };
         match &n.op {
-            Op::Sphere(r) => leaf(self, "sd_sphere", slot(r)),
-            Op::Box(h) => leaf(self, "sd_box", format!("vec3({})", slots(h))),
-            Op::Cylinder(c) => leaf(self, "sd_cylinder", format!("vec3({})", slots(c))),
-            Op::Torus(t) => leaf(self, "sd_torus", format!("vec2({})", slots(t))),
-            Op::Plane(nrm, h) => leaf(self, "sd_plane", format!("vec3({}), {}", slots(nrm), slot(h))),
+            Op::Sphere(r) => {
+                let a = self.slot(r);
+                leaf(self, "sd_sphere", a)
+            }
+            Op::Box(h) => {
+                let a = format!("vec3({})", self.slots(h));
+                leaf(self, "sd_box", a)
+            }
+            Op::Cylinder(c) => {
+                let a = format!("vec3({})", self.slots(c));
+                leaf(self, "sd_cylinder", a)
+            }
+            Op::Torus(t) => {
+                let a = format!("vec2({})", self.slots(t));
+                leaf(self, "sd_torus", a)
+            }
+            Op::Plane(nrm, h) => {
+                let a = format!("vec3({}), {}", self.slots(nrm), self.slot(h));
+                leaf(self, "sd_plane", a)
+            }
+            Op::Union if self.tables.is_some() && tabled(n).len() >= TABLE_MIN_CHILDREN => {
+                self.table_union(n, k, p, world)
+            }
             Op::Union | Op::Intersection | Op::Difference | Op::SmoothUnion(_) | Op::PowBlend(_) => {
-                let first = self.node(&n.children[0], p);
+                let first = self.node(&n.children[0], p, world);
                 self.line(&format!("float d{k} = d{first};"));
                 if self.ids {
                     self.line(&format!("int m{k} = m{first};"));
                 }
                 for c in &n.children[1..] {
-                    let b = self.node(c, p);
+                    let b = self.node(c, p, world);
                     self.combine(&n.op, k, b);
                 }
                 k
             }
             Op::Translate(t) => {
                 let f = self.call("p_translate");
-                self.line(&format!("vec3 p{k} = {f}({p}, vec3({}));", slots(t)));
-                self.node(&n.children[0], &format!("p{k}"))
+                let a = self.slots(t);
+                self.line(&format!("vec3 p{k} = {f}({p}, vec3({a}));"));
+                self.node(&n.children[0], &format!("p{k}"), false)
             }
             Op::Rotate(m) => {
                 let f = self.call("p_rotate");
-                self.line(&format!("vec3 p{k} = {f}({p}, mat3({}));", slots(m)));
-                self.node(&n.children[0], &format!("p{k}"))
+                let a = self.slots(m);
+                self.line(&format!("vec3 p{k} = {f}({p}, mat3({a}));"));
+                self.node(&n.children[0], &format!("p{k}"), false)
             }
             Op::Scale(s) => {
                 let f = self.call("p_scale");
-                self.line(&format!("vec3 p{k} = {f}({p}, {});", slot(s)));
-                let c = self.node(&n.children[0], &format!("p{k}"));
+                let a = self.slot(s);
+                self.line(&format!("vec3 p{k} = {f}({p}, {a});"));
+                let c = self.node(&n.children[0], &format!("p{k}"), false);
                 let g = self.call("op_scale");
-                self.line(&format!("float d{k} = {g}(d{c}, {});", slot(s)));
+                let a = self.slot(s);
+                self.line(&format!("float d{k} = {g}(d{c}, {a});"));
                 self.pass_material(k, c);
                 k
             }
             Op::Matrix(m, div) => {
                 let f = self.call("p_matrix");
-                self.line(&format!("vec3 p{k} = {f}({p}, mat4({}));", slots(m)));
-                let c = self.node(&n.children[0], &format!("p{k}"));
+                let a = self.slots(m);
+                self.line(&format!("vec3 p{k} = {f}({p}, mat4({a}));"));
+                let c = self.node(&n.children[0], &format!("p{k}"), false);
                 self.divide(k, c, div)
             }
             Op::Twist(rate, offset, div, radius) => {
                 self.onto_cylinder(k, p, "xz", radius);
                 let f = self.call("p_twist");
-                self.line(&format!("p{k} = {f}(p{k}, {}, {});", slot(rate), slot(offset)));
-                let c = self.node(&n.children[0], &format!("p{k}"));
+                let (r, o) = (self.slot(rate), self.slot(offset));
+                self.line(&format!("p{k} = {f}(p{k}, {r}, {o});"));
+                let c = self.node(&n.children[0], &format!("p{k}"), false);
                 self.outside(k, c, div)
             }
             Op::Bend(rate, div, radius) => {
                 self.onto_cylinder(k, p, "xy", radius);
                 let f = self.call("p_bend");
-                self.line(&format!("p{k} = {f}(p{k}, {});", slot(rate)));
-                let c = self.node(&n.children[0], &format!("p{k}"));
+                let r = self.slot(rate);
+                self.line(&format!("p{k} = {f}(p{k}, {r});"));
+                let c = self.node(&n.children[0], &format!("p{k}"), false);
                 self.outside(k, c, div)
             }
             Op::Repeat(period, gap) => {
                 let f = self.call("p_repeat");
                 self.line(&format!("vec3 p{k} = {p};"));
                 self.line(&format!("{f}(p{k}, {});", vec3_lit(*period)));
-                let c = self.node(&n.children[0], &format!("p{k}"));
+                let c = self.node(&n.children[0], &format!("p{k}"), false);
                 let g = self.call("op_repeat_bound");
                 self.line(&format!(
                     "float d{k} = {g}(d{c}, p{k}, {}, {});",
@@ -283,6 +386,61 @@ impl Emitter {
                 k
             }
         }
+    }
+
+    /// A union with many children of finite bounds: those come from the table
+    /// (`table_<u>`), the others are emitted in line and folded in after.
+    fn table_union(&mut self, n: &LNode, k: u32, p: &str, world: bool) -> u32 {
+        let mut tables = self.tables.take().unwrap_or_default();
+        let u = tables.met;
+        tables.met += 1;
+        if u == tables.unions.len() {
+            let mut instances = Vec::new();
+            let mut shapes = BTreeSet::new();
+            for c in tabled(n) {
+                let mut sub = Emitter::new(true, false);
+                sub.record = Some(Vec::new());
+                let r = sub.node(c, "p", false);
+                let text = format!("{}    m = m{r};\n    return d{r};\n", sub.out);
+                self.used.extend(sub.used);
+                let shape = match tables.shapes.iter().position(|s| *s == text) {
+                    Some(i) => i,
+                    None => {
+                        tables.shapes.push(text);
+                        tables.shapes.len() - 1
+                    }
+                };
+                let shape = u32::try_from(shape).unwrap_or(u32::MAX);
+                shapes.insert(shape);
+                instances.push(Instance { shape, slots: sub.record.unwrap_or_default(), bounds: c.bounds });
+            }
+            tables.functions.push(table_function(u, &shapes));
+            tables.unions.push(TableUnion { instances, world });
+        }
+        self.tables = Some(tables);
+        // The children left out (unbounded, like a floor) go first: their
+        // distance is where the table's search starts, so it skips more.
+        let mut rest = n.children.iter().filter(|c| !is_tableable(c));
+        if let Some(first) = rest.next() {
+            let f = self.node(first, p, world);
+            self.line(&format!("float d{k} = d{f};"));
+            if self.ids {
+                self.line(&format!("int m{k} = m{f};"));
+            }
+            for c in rest {
+                let b = self.node(c, p, world);
+                self.combine(&n.op, k, b);
+            }
+        } else {
+            self.line(&format!("float d{k} = 3.0e38;"));
+            self.line(&format!("int m{k} = {};", n.material));
+        }
+        if !self.ids {
+            self.line(&format!("int t{k} = 0;"));
+        }
+        let m = if self.ids { format!("m{k}") } else { format!("t{k}") };
+        self.line(&format!("d{k} = table_{u}({p}, d{k}, {m});"));
+        k
     }
 
     fn pass_material(&mut self, k: u32, c: u32) {
@@ -296,7 +454,8 @@ impl Emitter {
         if div.index.is_none() && div.value <= 1.0 {
             return c;
         }
-        self.line(&format!("float d{k} = d{c} / {};", slot(div)));
+        let a = self.slot(div);
+        self.line(&format!("float d{k} = d{c} / {a};"));
         self.pass_material(k, c);
         k
     }
@@ -306,13 +465,15 @@ impl Emitter {
     fn onto_cylinder(&mut self, k: u32, p: &str, across: &str, radius: &Slot) {
         let f = self.call("onto_circle");
         self.line(&format!("vec3 p{k} = {p};"));
-        self.line(&format!("float e{k} = {f}(p{k}.{across}, {});", slot(radius)));
+        let r = self.slot(radius);
+        self.line(&format!("float e{k} = {f}(p{k}.{across}, {r});"));
     }
 
     /// d{k}: child c's result divided by `div`, combined with e{k} outside the cylinder.
     fn outside(&mut self, k: u32, c: u32, div: &Slot) -> u32 {
         let o = self.call("op_outside");
-        self.line(&format!("float d{k} = {o}(d{c} / {}, e{k});", slot(div)));
+        let a = self.slot(div);
+        self.line(&format!("float d{k} = {o}(d{c} / {a}, e{k});"));
         self.pass_material(k, c);
         k
     }
@@ -323,8 +484,8 @@ impl Emitter {
             Op::Union => ("op_union", None),
             Op::Intersection => ("op_intersection", None),
             Op::Difference => ("op_difference", None),
-            Op::SmoothUnion(s) => ("op_smooth_union", Some(slot(s))),
-            Op::PowBlend(s) => ("op_pow_blend", Some(slot(s))),
+            Op::SmoothUnion(s) => ("op_smooth_union", Some(self.slot(s))),
+            Op::PowBlend(s) => ("op_pow_blend", Some(self.slot(s))),
             _ => unreachable!("not a combination"),
         };
         if self.ids {
@@ -344,18 +505,114 @@ impl Emitter {
     }
 }
 
+/// Whether a union's child can come from the table: its bounds are finite.
+fn is_tableable(c: &LNode) -> bool {
+    c.bounds.min.is_finite() && c.bounds.max.is_finite()
+}
+
+/// The children of union `n` that can come from the table.
+fn tabled(n: &LNode) -> Vec<&LNode> {
+    n.children.iter().filter(|c| is_tableable(c)).collect()
+}
+
+/// The traversal of table union `u`: the union of `d` (the distance found so
+/// far, with material `m`) and the table's children. Nearest box first, a stack
+/// of nodes still to visit with their box distances, and a node skipped where
+/// its box is no nearer than the distance found (unless `SKIP` is 0). Leaves
+/// dispatch to the shapes in `shapes`.
+fn table_function(u: usize, shapes: &BTreeSet<u32>) -> String {
+    let mut cases = String::new();
+    for s in shapes {
+        let _ = writeln!(cases, "            case {s}u: di = table_shape_{s}(p, b, mi); break;");
+    }
+    format!(
+        "float table_{u}(vec3 p, float d, inout int m) {{
+    uint n = floatBitsToUint(scene_table[{u}].x);
+    uint end = floatBitsToUint(scene_table[{u}].y);
+    uint resume = 0u;
+    while (n < end) {{
+        vec4 lo = scene_table[n];
+        vec4 hi = scene_table[n + 1u];
+        uint a = floatBitsToUint(lo.w);
+        uint b = floatBitsToUint(hi.w);
+        bool leaf = a >= 0x80000000u;
+        uint next = leaf ? n + 2u : a;
+        // Far: this lane skips the node's subtree (or is inside one it skipped).
+        bool far = true;
+        if (n >= resume) {{
+            far = SKIP != 0u && table_box(p, lo.xyz, hi.xyz) >= d;
+            resume = far ? next : resume;
+        }}
+        if (subgroupAll(far)) {{
+            n = next;
+            continue;
+        }}
+        if (leaf && !far) {{
+            int mi = m;
+            float di = 3.0e38;
+            switch (a & 0x7fffffffu) {{
+{cases}            default: break;
+            }}
+            if (di < d) {{
+                d = di;
+                m = mi;
+            }}
+        }}
+        n += 2u;
+    }}
+    return d;
+}}
+"
+    )
+}
+
+/// The scene table's declaration and box test, in generated code that has table unions.
+const TABLE_PRELUDE: &str = "#include \"options.glsl\"
+#extension GL_KHR_shader_subgroup_vote : require
+
+// Table unions (codegen.rs, table.rs). vec4 u: (root node, end of its nodes);
+// a node is two vec4s in depth-first order, (min, a) and (max, b): an inner
+// node's a is the node after its subtree; a leaf's a is 0x80000000 | shape and
+// its b the index of its first number. The subgroup walks the nodes in
+// lockstep (the node index is the same in every lane, so loads and the shape
+// switch do not diverge) and skips a subtree only where every lane can; each
+// lane tests and evaluates exactly what it would alone, so results and counts
+// do not depend on which pixels share a subgroup.
+layout(std430, set = 0, binding = 5) readonly buffer SceneTable {
+    vec4 scene_table[];
+};
+
+// Distance from p to the box [lo, hi] (0 inside).
+float table_box(vec3 p, vec3 lo, vec3 hi) {
+    bound_tests++;
+    return length(max(max(lo - p, p - hi), vec3(0.0)));
+}
+
+";
+
+/// The table unions of `root` in the order the generated code numbers them.
+#[must_use]
+pub fn table_unions(root: &LNode) -> Vec<TableUnion> {
+    let mut e = Emitter::new(false, true);
+    e.node(root, "p", true);
+    e.tables.map(|t| t.unions).unwrap_or_default()
+}
+
 /// Generates the scene GLSL; `library` is the text of [`LIBRARY_FILES`], in order.
 ///
 /// # Errors
 /// A library function the code needs is missing from `library`.
 pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> Result<Generated, String> {
-    let mut body = Emitter { out: String::new(), next: 0, used: BTreeSet::new(), ids: false };
-    let root = body.node(&lowered.root, "p");
+    let mut body = Emitter::new(false, true);
+    let root = body.node(&lowered.root, "p", true);
     let map_body = std::mem::take(&mut body.out);
     let material_body = if scene.materials.len() > 1 {
         body.ids = true;
         body.next = 0;
-        let r = body.node(&lowered.root, "p");
+        if let Some(t) = &mut body.tables {
+            t.met = 0;
+        }
+        let r = body.node(&lowered.root, "p", true);
         Some((std::mem::take(&mut body.out), r))
     } else {
         None
@@ -387,11 +644,26 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
     );
     let _ = writeln!(
         g,
-        "// Time-dependent numbers, refilled by the host every frame.\n\
-         layout(std140, set = 0, binding = 3) uniform SceneParams {{\n    vec4 scene_params[{}];\n}};\n",
-        param_count.div_ceil(4).max(1)
+        "// Time-dependent numbers, refilled by the host every frame ({param_count}; a\n\
+         // storage buffer, so a scene of thousands of moving parts fits).\n\
+         layout(std430, set = 0, binding = 3) readonly buffer SceneParams {{\n    vec4 scene_params[];\n}};\n"
+    );
+    g.push_str(
+        "// Primitive evaluations and bounding-box tests of this invocation (--stats).\n\
+         uint primitive_evals = 0u;\nuint bound_tests = 0u;\n\n",
     );
     g.push_str(&fn_text);
+    let tables = body.tables.unwrap_or_default();
+    if !tables.unions.is_empty() {
+        g.push_str(TABLE_PRELUDE);
+        for (i, s) in tables.shapes.iter().enumerate() {
+            let _ = writeln!(g, "float table_shape_{i}(vec3 p, uint base, inout int m) {{\n{s}}}\n");
+        }
+        for f in &tables.functions {
+            g.push_str(f);
+            g.push('\n');
+        }
+    }
     let m = scene.materials.len();
     let colors: Vec<String> =
         scene.materials.iter().map(|x| vec3_lit(glam::DVec3::from_array(x.color))).collect();

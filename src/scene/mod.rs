@@ -14,6 +14,7 @@ pub mod lower;
 pub mod model;
 pub mod parse;
 pub mod sdf;
+pub mod table;
 pub mod write;
 
 pub use codegen::{generate, Generated};

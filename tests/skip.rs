@@ -1,0 +1,103 @@
+//! Skipping what a ray cannot reach (table unions: a bounding-volume hierarchy
+//! over a big union's children, walked in lockstep by the subgroup): the image
+//! does not change, and the evaluation goals hold. Counts are deterministic, so
+//! they are asserted; times are not (see `cargo bench --bench skip`).
+
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
+
+use marcher::render::{bundled_scenes, load_scene, CompiledScene, Frame, RenderSettings};
+use marcher::testing::{cache_dir, validated};
+
+/// Worst differences between two frames of the same scene: hit mask
+/// mismatches, depth in pixel footprints, normal components and 8-bit colour.
+fn differences(a: &Frame, b: &Frame, pixel_cone: f64) -> (usize, f64, f32, u8) {
+    let (mut mask, mut depth, mut normal) = (0, 0.0_f64, 0.0_f32);
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        if p.depth.is_finite() != q.depth.is_finite() {
+            mask += 1;
+        } else if p.depth.is_finite() {
+            let footprint = f64::from(p.depth) * pixel_cone;
+            depth = depth.max(f64::from((p.depth - q.depth).abs()) / footprint);
+            for (x, y) in [(p.normal_x, q.normal_x), (p.normal_y, q.normal_y), (p.normal_z, q.normal_z)] {
+                normal = normal.max((x - y).abs());
+            }
+        }
+    }
+    let colour = a.to_srgb8().iter().zip(b.to_srgb8()).map(|(x, y)| x.abs_diff(y)).max().unwrap_or(0);
+    (mask, depth, normal, colour)
+}
+
+#[test]
+fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
+    let Some(ctx) = validated() else { return };
+    let mut scenes: Vec<CompiledScene> =
+        bundled_scenes().iter().map(|i| CompiledScene::bundled(i.name).expect("bundled")).collect();
+    scenes.push(load_scene("grid:100", Some(&cache_dir())).expect("grid"));
+    let mut tabled = 0;
+    for scene in &scenes {
+        let settings = RenderSettings { time: 0.7, ..RenderSettings::new(160, 90) };
+        let on = ctx.renderer().render(scene, &settings).expect("skip");
+        let off = ctx
+            .renderer()
+            .render(scene, &RenderSettings { skip: false, ..settings.clone() })
+            .expect("no skip");
+        let cone = scene.camera().basis().expect("camera").pixel_cone(settings.height);
+        let (mask, depth, normal, colour) = differences(&on, &off, cone);
+        println!(
+            "{}: {mask} hit mismatches, depth {depth:.2e} footprints, normals {normal:.2e}, colour {colour}/255; primitives {} → {}",
+            scene.name,
+            off.primitive_evals(),
+            on.primitive_evals()
+        );
+        assert_eq!(mask, 0, "{}: the hit mask changed", scene.name);
+        assert!(depth <= 0.1, "{}: depth moved {depth} footprints", scene.name);
+        assert!(normal <= 2.0 / 255.0, "{}: a normal moved {normal}", scene.name);
+        assert!(colour <= 2, "{}: colour moved {colour}/255", scene.name);
+        // Skipping never evaluates more; with no table union it changes nothing.
+        assert!(on.primitive_evals() <= off.primitive_evals(), "{}", scene.name);
+        if on.bound_tests() > 0 {
+            tabled += 1;
+        } else {
+            assert_eq!(on.primitive_evals(), off.primitive_evals(), "{}", scene.name);
+        }
+    }
+    assert!(tabled >= 2, "many and the grid have table unions");
+}
+
+#[test]
+fn many_evaluates_five_times_fewer_primitives_and_big_grids_cost_little_more() {
+    let Some(ctx) = validated() else { return };
+    let settings = RenderSettings::new(160, 90);
+    let many = CompiledScene::bundled("many").expect("many");
+    let on = ctx.renderer().render(&many, &settings).expect("skip");
+    let off =
+        ctx.renderer().render(&many, &RenderSettings { skip: false, ..settings.clone() }).expect("no skip");
+    let ratio = off.primitive_evals() as f64 / on.primitive_evals() as f64;
+    println!(
+        "many: {} → {} primitive evaluations ({ratio:.1}× fewer), {} bound tests",
+        off.primitive_evals(),
+        on.primitive_evals(),
+        on.bound_tests()
+    );
+    assert!(ratio >= 5.0, "many: only {ratio:.2}× fewer primitive evaluations");
+
+    let per_pixel = |n: usize| {
+        let scene = load_scene(&format!("grid:{n}"), Some(&cache_dir())).expect("grid");
+        let f = ctx.renderer().render(&scene, &settings).expect("grid");
+        let px = f64::from(settings.width * settings.height);
+        (f.primitive_evals() as f64 / px, f.bound_tests() as f64 / px)
+    };
+    let (small, small_tests) = per_pixel(10);
+    let (big, big_tests) = per_pixel(1000);
+    println!(
+        "grid 10: {small:.1} primitives and {small_tests:.1} bound tests a pixel; grid 1000: {big:.1} and {big_tests:.1} ({:.2}×, {:.2}×)",
+        big / small,
+        big_tests / small_tests
+    );
+    assert!(big <= 5.0 * small, "grid 1000 evaluates {:.2}× the primitives of grid 10", big / small);
+    assert!(
+        big_tests <= 5.0 * small_tests,
+        "grid 1000 tests {:.2}× the boxes of grid 10",
+        big_tests / small_tests
+    );
+}
