@@ -257,7 +257,7 @@ pub struct Stats {
     pub skip: bool,
     /// Primitive functions evaluated, for every purpose.
     pub primitive_evals: u64,
-    /// Bounding-box tests in table unions, for every purpose.
+    /// Bound tests (a subtree's or a table node's box), for every purpose.
     pub bound_tests: u64,
     /// Primary rays that stopped at the step cap.
     pub capped: u64,

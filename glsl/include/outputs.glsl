@@ -16,7 +16,7 @@ struct Pixel {
     uint evals_ao;
     uint evals_material;
     uint primitive_evals;  // primitive functions evaluated, all purposes (the scene's counter)
-    uint bound_tests;      // bounding-box tests in table unions
+    uint bound_tests;      // bound tests (a subtree's or a table node's box)
 };
 
 layout(std430, set = 0, binding = 2) writeonly buffer PixelData {

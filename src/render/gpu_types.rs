@@ -111,7 +111,7 @@ pub struct Pixel {
     pub evals_material: u32,
     /// Primitive functions evaluated, for every purpose.
     pub primitive_evals: u32,
-    /// Bounding-box tests in table unions, for every purpose.
+    /// Bound tests (a subtree's or a table node's box), for every purpose.
     pub bound_tests: u32,
 }
 

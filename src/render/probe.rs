@@ -7,8 +7,8 @@ use gpu_allocator::MemoryLocation;
 use super::options::spec_constants;
 use super::renderer::WORKGROUP;
 use super::renderer::{
-    check_vote, frame_uniforms, lights_buffer, scene_params_buffer, scene_table_buffer, uniform_buffer,
-    RenderSettings, Renderer,
+    frame_uniforms, lights_buffer, scene_params_buffer, scene_table_buffer, uniform_buffer, RenderSettings,
+    Renderer,
 };
 use super::scenes::{CompiledScene, MAP_PROBE_ENTRY, SHADOW_PROBE_ENTRY};
 use crate::error::{Error, Result};
@@ -44,9 +44,7 @@ impl Renderer {
         let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "probe uniforms")?;
         let lowered = scene.lower(f64::from(settings.time))?;
         let params = scene_params_buffer(device, &lowered.params)?;
-        let table = scene.table(&lowered, &lowered.params, glam::DVec3::ZERO)?;
-        check_vote(device, &table, vk::ShaderStageFlags::COMPUTE)?;
-        let table = scene_table_buffer(device, &table)?;
+        let table = scene_table_buffer(device, &scene.table(&lowered, &lowered.params, glam::DVec3::ZERO)?)?;
         let lights = lights_buffer(device, scene, glam::DVec3::ZERO)?;
         let bytes = (input.len() * 16) as u64;
         let mut input_buf = Buffer::new(
@@ -118,7 +116,7 @@ impl Renderer {
     }
 
     /// The generated `map()` and `material_id()` on the GPU at each point, at the
-    /// settings' time: (distance, material index).
+    /// settings' time and with its `skip`: (distance, material index).
     ///
     /// # Errors
     /// As [`Renderer::render`].
@@ -128,7 +126,8 @@ impl Renderer {
         settings: &RenderSettings,
         points: &[[f32; 3]],
     ) -> Result<Vec<(f32, u32)>> {
-        let (pipeline, _) = self.pipeline(scene, MAP_PROBE_ENTRY, &PROBE_BINDINGS, &[])?;
+        let spec = spec_constants(WORKGROUP, settings);
+        let (pipeline, _) = self.pipeline(scene, MAP_PROBE_ENTRY, &PROBE_BINDINGS, &spec)?;
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
         let out = self.run_probe(&pipeline, scene, settings, &input)?;
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]

@@ -376,7 +376,7 @@ impl Frame {
         self.pixels.iter().map(|p| u64::from(p.primitive_evals)).sum()
     }
 
-    /// Bounding-box tests in table unions over the frame, for every purpose.
+    /// Bound tests (a subtree's or a table node's box) over the frame, for every purpose.
     #[must_use]
     pub fn bound_tests(&self) -> u64 {
         self.pixels.iter().map(|p| u64::from(p.bound_tests)).sum()
@@ -583,10 +583,7 @@ impl Renderer {
         let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "frame uniforms")?;
         let params = lowered.rebased_params(origin);
         let params_buf = scene_params_buffer(device, &params)?;
-        let table = scene.table(&lowered, &params, origin)?;
-        let stage = if fragment { vk::ShaderStageFlags::FRAGMENT } else { vk::ShaderStageFlags::COMPUTE };
-        check_vote(device, &table, stage)?;
-        let table_buf = scene_table_buffer(device, &table)?;
+        let table_buf = scene_table_buffer(device, &scene.table(&lowered, &params, origin)?)?;
         let lights_buf = lights_buffer(device, scene, origin)?;
         let n_pixels = u64::from(w) * u64::from(h);
         let color_bytes = n_pixels * 16;
@@ -793,20 +790,6 @@ fn storage_upload(device: &Arc<Device>, bytes: &[u8], name: &str) -> Result<Buff
     )?;
     buf.write(bytes)?;
     Ok(buf)
-}
-
-/// Table unions walk their hierarchy in lockstep with subgroup votes: refuses a
-/// device without them in `stage` when the scene has a table (more than the
-/// one-vec4 stand-in).
-pub(crate) fn check_vote(device: &Device, table: &[[f32; 4]], stage: vk::ShaderStageFlags) -> Result<()> {
-    if table.len() > 1 && !device.limits().subgroup_vote.contains(stage) {
-        return Err(Error::BadSetting(format!(
-            "{} has no subgroup vote operations in the {stage:?} stage, which scenes with a union of {} or more bounded children need",
-            device.info().name,
-            crate::scene::codegen::TABLE_MIN_CHILDREN
-        )));
-    }
-    Ok(())
 }
 
 /// The `SceneTable` buffer (binding 5) holding `table`.

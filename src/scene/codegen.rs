@@ -320,7 +320,10 @@ impl Emitter {
                     self.line(&format!("int m{k} = m{first};"));
                 }
                 for c in &n.children[1..] {
-                    let b = self.node(c, p, world);
+                    let b = match self.guard_margin(&n.op) {
+                        Some(margin) if guard_worth(c) => self.guarded(c, p, world, k, &margin),
+                        _ => self.node(c, p, world),
+                    };
                     self.combine(&n.op, k, b);
                 }
                 k
@@ -443,6 +446,59 @@ impl Emitter {
         k
     }
 
+    /// What a child's box distance is compared with, past the accumulator d<k>,
+    /// in a combination whose result a far child cannot change: the union's min
+    /// (nothing), the smooth union's blend radius (`+ k`: the polynomial blend
+    /// leaves a ≤ b − k alone). None for the others, and in shape functions
+    /// (their boxes would differ per child and split the shared function).
+    fn guard_margin(&mut self, op: &Op) -> Option<String> {
+        if self.record.is_some() {
+            return None;
+        }
+        match op {
+            Op::Union => Some(String::new()),
+            Op::SmoothUnion(k) => Some(format!(" + {}", self.slot(k))),
+            _ => None,
+        }
+    }
+
+    /// Child `c` of a union (accumulator d<k>) behind a bound test: evaluated
+    /// only where its box is nearer than d<k> + margin (or with `SKIP` 0);
+    /// else its distance is 3e38, which leaves the union alone. The box is in
+    /// the union's frame, or in the world frame (which moves with the
+    /// camera-relative origin every frame) below the child's translation.
+    fn guarded(&mut self, c: &LNode, p: &str, world: bool, k: u32, margin: &str) -> u32 {
+        let (target, frame) = if !world {
+            (c, p.to_owned())
+        } else if let Op::Translate(t) = &c.op {
+            let f = self.call("p_translate");
+            let a = self.slots(t);
+            let id = self.fresh();
+            self.line(&format!("vec3 p{id} = {f}({p}, vec3({a}));"));
+            (&c.children[0], format!("p{id}"))
+        } else {
+            return self.node(c, p, world);
+        };
+        if !is_tableable(target) {
+            return self.node(target, &frame, false);
+        }
+        let g = self.fresh();
+        let (lo, hi) = target.bounds.outward_f32();
+        let v = |x: [f32; 3]| vec3_lit(glam::Vec3::from_array(x).as_dvec3());
+        self.line(&format!("float d{g} = 3.0e38;"));
+        if self.ids {
+            self.line(&format!("int m{g} = 0;"));
+        }
+        self.line(&format!("if (SKIP == 0u || bound_box({frame}, {}, {}) < d{k}{margin}) {{", v(lo), v(hi)));
+        let r = self.node(target, &frame, false);
+        self.line(&format!("d{g} = d{r};"));
+        if self.ids {
+            self.line(&format!("m{g} = m{r};"));
+        }
+        self.line("}");
+        g
+    }
+
     fn pass_material(&mut self, k: u32, c: u32) {
         if self.ids {
             self.line(&format!("int m{k} = m{c};"));
@@ -505,6 +561,25 @@ impl Emitter {
     }
 }
 
+/// Whether a bound test in front of `c` pays: it evaluates two primitives or
+/// more, or one through a distortion (the test costs about one box).
+fn guard_worth(c: &LNode) -> bool {
+    let mut cost = 0;
+    c.visit(&mut |n| {
+        cost += match n.op {
+            Op::Sphere(_)
+            | Op::Box(_)
+            | Op::Cylinder(_)
+            | Op::Torus(_)
+            | Op::Plane(..)
+            | Op::Twist(..)
+            | Op::Bend(..) => 1,
+            _ => 0,
+        };
+    });
+    cost >= 2
+}
+
 /// Whether a union's child can come from the table: its bounds are finite.
 fn is_tableable(c: &LNode) -> bool {
     c.bounds.min.is_finite() && c.bounds.max.is_finite()
@@ -516,49 +591,43 @@ fn tabled(n: &LNode) -> Vec<&LNode> {
 }
 
 /// The traversal of table union `u`: the union of `d` (the distance found so
-/// far, with material `m`) and the table's children. Nearest box first, a stack
-/// of nodes still to visit with their box distances, and a node skipped where
-/// its box is no nearer than the distance found (unless `SKIP` is 0). Leaves
-/// dispatch to the shapes in `shapes`.
+/// far, with material `m`) and the table's children, walking the nodes in
+/// depth-first order and jumping past a node's subtree where its box is no
+/// nearer than the distance found (unless `SKIP` is 0). Leaves dispatch to the
+/// shapes in `shapes`.
 fn table_function(u: usize, shapes: &BTreeSet<u32>) -> String {
     let mut cases = String::new();
-    for s in shapes {
-        let _ = writeln!(cases, "            case {s}u: di = table_shape_{s}(p, b, mi); break;");
+    for (i, s) in shapes.iter().enumerate() {
+        let head = if i == 0 { "            " } else { " else " };
+        let _ = write!(
+            cases,
+            "{head}if (shape == {s}u) {{\n                di = table_shape_{s}(p, b, mi);\n            }}"
+        );
     }
+    cases.push('\n');
     format!(
         "float table_{u}(vec3 p, float d, inout int m) {{
     uint n = floatBitsToUint(scene_table[{u}].x);
     uint end = floatBitsToUint(scene_table[{u}].y);
-    uint resume = 0u;
     while (n < end) {{
         vec4 lo = scene_table[n];
         vec4 hi = scene_table[n + 1u];
         uint a = floatBitsToUint(lo.w);
         uint b = floatBitsToUint(hi.w);
         bool leaf = a >= 0x80000000u;
-        uint next = leaf ? n + 2u : a;
-        // Far: this lane skips the node's subtree (or is inside one it skipped).
-        bool far = true;
-        if (n >= resume) {{
-            far = SKIP != 0u && table_box(p, lo.xyz, hi.xyz) >= d;
-            resume = far ? next : resume;
-        }}
-        if (subgroupAll(far)) {{
-            n = next;
-            continue;
-        }}
+        bool far = SKIP != 0u && bound_box(p, lo.xyz, hi.xyz) >= d;
         if (leaf && !far) {{
             int mi = m;
             float di = 3.0e38;
-            switch (a & 0x7fffffffu) {{
-{cases}            default: break;
-            }}
+            uint shape = a & 0x7fffffffu;
+{cases}
             if (di < d) {{
                 d = di;
                 m = mi;
             }}
         }}
-        n += 2u;
+        // A far inner node jumps past its subtree.
+        n = far && !leaf ? a : n + 2u;
     }}
     return d;
 }}
@@ -566,27 +635,27 @@ fn table_function(u: usize, shapes: &BTreeSet<u32>) -> String {
     )
 }
 
-/// The scene table's declaration and box test, in generated code that has table unions.
-const TABLE_PRELUDE: &str = "#include \"options.glsl\"
-#extension GL_KHR_shader_subgroup_vote : require
+/// Bound tests, in every generated scene: `SKIP` and the box distance.
+const BOUND_PRELUDE: &str = "#include \"options.glsl\"
 
-// Table unions (codegen.rs, table.rs). vec4 u: (root node, end of its nodes);
-// a node is two vec4s in depth-first order, (min, a) and (max, b): an inner
-// node's a is the node after its subtree; a leaf's a is 0x80000000 | shape and
-// its b the index of its first number. The subgroup walks the nodes in
-// lockstep (the node index is the same in every lane, so loads and the shape
-// switch do not diverge) and skips a subtree only where every lane can; each
-// lane tests and evaluates exactly what it would alone, so results and counts
-// do not depend on which pixels share a subgroup.
-layout(std430, set = 0, binding = 5) readonly buffer SceneTable {
-    vec4 scene_table[];
-};
-
-// Distance from p to the box [lo, hi] (0 inside).
-float table_box(vec3 p, vec3 lo, vec3 hi) {
+// Distance from p to the box [lo, hi] (0 inside): the bound test in front of a
+// subtree or a table node.
+float bound_box(vec3 p, vec3 lo, vec3 hi) {
     bound_tests++;
     return length(max(max(lo - p, p - hi), vec3(0.0)));
 }
+
+";
+
+/// The scene table's declaration, in generated code that has table unions.
+const TABLE_PRELUDE: &str = "// Table unions (codegen.rs, table.rs). vec4 u: (root node, end of its nodes);
+// a node is two vec4s in depth-first order, (min, a) and (max, b): an inner
+// node's a is the node after its subtree; a leaf's a is 0x80000000 | shape and
+// its b the index of its first number. The walk needs no stack: a node whose
+// box is no nearer than the distance found jumps to the node after its subtree.
+layout(std430, set = 0, binding = 5) readonly buffer SceneTable {
+    vec4 scene_table[];
+};
 
 ";
 
@@ -649,9 +718,10 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
          layout(std430, set = 0, binding = 3) readonly buffer SceneParams {{\n    vec4 scene_params[];\n}};\n"
     );
     g.push_str(
-        "// Primitive evaluations and bounding-box tests of this invocation (--stats).\n\
+        "// Primitive evaluations and bound tests of this invocation (--stats).\n\
          uint primitive_evals = 0u;\nuint bound_tests = 0u;\n\n",
     );
+    g.push_str(BOUND_PRELUDE);
     g.push_str(&fn_text);
     let tables = body.tables.unwrap_or_default();
     if !tables.unions.is_empty() {

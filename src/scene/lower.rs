@@ -84,6 +84,16 @@ impl Aabb {
         Self { min, max }
     }
 
+    /// The box in float32, grown by about ten ulps of its largest coordinate
+    /// so that rounding never shrinks it (bound tests in generated code).
+    #[must_use]
+    #[allow(clippy::cast_possible_truncation)]
+    pub fn outward_f32(self) -> ([f32; 3], [f32; 3]) {
+        let m = self.min.abs().max(self.max.abs()).max_element() * 1e-6;
+        let f = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
+        (f(self.min - m), f(self.max + m))
+    }
+
     /// Largest distance from the y axis of any point inside.
     #[must_use]
     pub fn radius_about_y(&self) -> f64 {

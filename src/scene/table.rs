@@ -117,20 +117,10 @@ fn subtree(leaves: &[Leaf], order: &mut [usize], nodes: &mut Vec<[f32; 4]>) -> R
         let (_, dr) = subtree(leaves, right, nodes)?;
         (index_u32(nodes.len())?, 0, 1 + dl.max(dr))
     };
-    let (min, max) = outward(bounds);
+    let (min, max) = bounds.outward_f32();
     nodes[at] = [min[0], min[1], min[2], f32::from_bits(a)];
     nodes[at + 1] = [max[0], max[1], max[2], f32::from_bits(b)];
     Ok((index, depth))
-}
-
-/// The box in float32, grown by a few ulps of its largest coordinate so that
-/// rounding never shrinks it.
-#[allow(clippy::cast_possible_truncation)]
-fn outward(b: Aabb) -> ([f32; 3], [f32; 3]) {
-    let scale = b.min.abs().max(b.max.abs()).max_element();
-    let m = scale * 1e-6;
-    let f = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
-    (f(b.min - m), f(b.max + m))
 }
 
 /// The shader's walk of table union `u` (generated `table_<u>`) for one lane,

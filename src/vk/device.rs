@@ -123,8 +123,6 @@ pub struct DeviceLimits {
     /// The fragment pipeline can run: a graphics queue, dynamic rendering and
     /// fragment-stage storage writes.
     pub fragment_pipeline: bool,
-    /// Stages where subgroup vote operations work (table unions need them).
-    pub subgroup_vote: vk::ShaderStageFlags,
 }
 
 /// The logical device with its compute queue and memory allocator.
@@ -248,11 +246,6 @@ impl Device {
             subgroup_size: subgroup.subgroup_size.max(1),
             device_local_heap,
             fragment_pipeline: c.dynamic_rendering && c.fragment_stores,
-            subgroup_vote: if subgroup.supported_operations.contains(vk::SubgroupFeatureFlags::VOTE) {
-                subgroup.supported_stages
-            } else {
-                vk::ShaderStageFlags::empty()
-            },
         };
         let debug_utils =
             instance.has_debug_utils().then(|| ash::ext::debug_utils::Device::new(raw_instance, &raw));
