@@ -21,6 +21,7 @@ const SIZE: (u32, u32) = (320, 180);
 
 fn cold_compile(cache: &std::path::Path) -> Option<Renderer> {
     let mesa = cache.join("mesa");
+    std::fs::create_dir_all(&mesa).expect("a Mesa cache folder");
     std::env::set_var("MESA_SHADER_CACHE_DIR", &mesa);
     let renderer = marcher::testing::unvalidated()?;
     let start = std::time::Instant::now();

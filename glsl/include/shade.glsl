@@ -1,5 +1,6 @@
 #ifndef MARCHER_SHADE_GLSL
 #define MARCHER_SHADE_GLSL
+#extension GL_EXT_control_flow_attributes : require
 // ---------------------------------------------------------------------------
 // From pixel to colour: camera ray, tracer, normal, lights, shadows, ambient
 // occlusion, fog, and the debug views. Shared by every entry shader. Needs
@@ -43,9 +44,14 @@ vec3 surface_normal(vec3 p, float t, vec3 rd) {
                  map_normal(vec3(p.x, p.y + h, p.z)) - map_normal(vec3(p.x, p.y - h, p.z)),
                  map_normal(vec3(p.x, p.y, p.z + h)) - map_normal(vec3(p.x, p.y, p.z - h)));
     } else {
-        const vec2 k = vec2(1.0, -1.0);
-        g = k.xyy * map_normal(p + k.xyy * h) + k.yyx * map_normal(p + k.yyx * h)
-          + k.yxy * map_normal(p + k.yxy * h) + k.xxx * map_normal(p + k.xxx * h);
+        // One map() call in a loop the compiler keeps: map() is inlined at each
+        // call site, and a big scene's map is most of the shader's compile time.
+        const vec3 corners[4] = vec3[4](vec3(1.0, -1.0, -1.0), vec3(-1.0, -1.0, 1.0),
+                                        vec3(-1.0, 1.0, -1.0), vec3(1.0, 1.0, 1.0));
+        g = vec3(0.0);
+        [[dont_unroll]] for (int i = 0; i < 4; i++) {
+            g += corners[i] * map_normal(p + corners[i] * h);
+        }
     }
     return safe_normal(g, rd);
 }
@@ -60,17 +66,31 @@ float golden_d_over_t(vec3 pt, vec3 dir, float a, float b) {
     const float r = 0.381966;  // 2 − golden ratio
     float x = a + r * (b - a);
     float y = b - r * (b - a);
-    float gx = abs(map_shadow(pt + x * dir)) / x;
-    float gy = abs(map_shadow(pt + y * dir)) / y;
-    for (uint i = 0u; i < SHADOW_REFINE; i++) {
-        if (gx < gy) {
+    float gx = 1e20, gy = 1e20;
+    // One map() call per pass (map is inlined at every call site): passes 0
+    // and 1 sample x and y, then each of the SHADOW_REFINE steps moves one end
+    // and samples the new point.
+    for (uint i = 0u; i < SHADOW_REFINE + 2u; i++) {
+        bool at_x;
+        if (i == 0u) {
+            at_x = true;
+        } else if (i == 1u) {
+            at_x = false;
+        } else if (gx < gy) {
             b = y; y = x; gy = gx;
             x = a + r * (b - a);
-            gx = abs(map_shadow(pt + x * dir)) / x;
+            at_x = true;
         } else {
             a = x; x = y; gx = gy;
             y = b - r * (b - a);
-            gy = abs(map_shadow(pt + y * dir)) / y;
+            at_x = false;
+        }
+        float s = at_x ? x : y;
+        float g = abs(map_shadow(pt + s * dir)) / s;
+        if (at_x) {
+            gx = g;
+        } else {
+            gy = g;
         }
     }
     return min(gx, gy);
@@ -83,15 +103,14 @@ float golden_d_over_t(vec3 pt, vec3 dir, float a, float b) {
 float min_d_over_t(vec3 pt, vec3 dir, float lo, float hi, float k) {
     const int SCAN = 6;
     float span = (hi - lo) / float(SCAN);
-    // Streaming over the scan, keeping the two points before the current one.
-    float g_prev2 = abs(map_shadow(pt + lo * dir)) / lo;
-    float g_prev = abs(map_shadow(pt + (lo + span) * dir)) / (lo + span);
-    float best = min(g_prev2, g_prev);
-    for (int j = 2; j <= SCAN; j++) {
+    // Streaming over the scan, keeping the two points before the current one
+    // (one map() call: map is inlined at every call site).
+    float g_prev2 = 1e20, g_prev = 1e20, best = 1e20;
+    for (int j = 0; j <= SCAN; j++) {
         float tj = lo + span * float(j);
         float gj = abs(map_shadow(pt + tj * dir)) / tj;
         best = min(best, gj);
-        if (g_prev <= g_prev2 && g_prev <= gj && k * g_prev < 2.0) {
+        if (j >= 2 && g_prev <= g_prev2 && g_prev <= gj && k * g_prev < 2.0) {
             best = min(best, golden_d_over_t(pt, dir, tj - 2.0 * span, tj));
         }
         g_prev2 = g_prev;
