@@ -119,8 +119,29 @@ fn stats_prints_the_schema() {
     assert!((mean - total as f64 / (64.0 * 36.0)).abs() < 1e-9);
     assert!(v["steps"]["max"].as_u64().expect("steps.max") <= v["max_steps"].as_u64().expect("max_steps"));
     assert!(v["capped"].as_u64().is_some());
+    assert_eq!(v["skip"], true);
+    assert!(v["primitive_evals"].as_u64().expect("primitive_evals") > 0);
+    assert_eq!(v["bound_tests"], 0, "spheres has no union big enough for a table");
     let img = image::open(dir.join("s.png")).expect("s.png");
     assert_eq!((img.width(), img.height()), (64, 36));
+    // A grid scene from the command line, with and without skipping.
+    let evals = |extra: &[&str]| {
+        let mut args = vec!["grid:20", "--size", "64x36", "--stats", "-o", "g.png"];
+        args.extend_from_slice(extra);
+        let o = render(&dir, &args);
+        assert_clean_success(&o);
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+        assert_eq!(v["scene"], "grid-20");
+        (
+            v["skip"].as_bool(),
+            v["primitive_evals"].as_u64().expect("primitive_evals"),
+            v["bound_tests"].as_u64(),
+        )
+    };
+    let (on, off) = (evals(&[]), evals(&["--no-skip"]));
+    assert_eq!((on.0, off.0), (Some(true), Some(false)));
+    assert!(on.1 * 3 < off.1, "skipping evaluates {} primitives against {}", on.1, off.1);
+    assert!(on.2 > Some(0) && off.2 == Some(0), "bound tests {:?} and {:?}", on.2, off.2);
 }
 
 #[test]
@@ -160,6 +181,8 @@ fn bad_values_and_names_exit_2() {
         (&["-o", "no/such/dir/x.png"], "does not exist"),
         (&["--bogus"], "--bogus"),
         (&["--workgroup-order", "diagonal"], "diagonal"),
+        (&["grid:0"], "grid:0"),
+        (&["grid:12x"], "whole number"),
     ];
     for (args, mentions) in cases {
         let o = render(&dir, args);

@@ -5,7 +5,7 @@
 // From pixel to colour: camera ray, tracer, normal, lights, shadows, ambient
 // occlusion, fog, and the debug views. Shared by every entry shader. Needs
 // uniforms.glsl, options.glsl, material.glsl and the scene's map() and
-// scene_material(); includes the rest itself.
+// scene_material_of(); includes the rest itself.
 // ---------------------------------------------------------------------------
 #include "camera.glsl"
 #include "march.glsl"
@@ -331,8 +331,10 @@ PixelResult render_ray(vec2 tc) {
     if (TRACER != TRACER_ANALYTIC) {
         n = surface_normal(p, m.t, rd);
     }
-    Material mat = scene_material(p);
-    uint id = uint(material_counted(p));
+    // One tree walk for the material and its index.
+    int mid = material_counted(p);
+    Material mat = scene_material_of(mid);
+    uint id = uint(mid);
     vec3 color;
     if (VIEW == VIEW_STEPS) {
         color = heat(float(m.steps) / float(max_steps));

@@ -45,7 +45,10 @@ int material_id(vec3 p) {
     return id;
 }
 
-Material scene_material(vec3 p) {
-    int id = material_id(p);
+Material scene_material_of(int id) {
     return Material(HAND_COLOR[id], HAND_SPECULAR[id]);
+}
+
+Material scene_material(vec3 p) {
+    return scene_material_of(material_id(p));
 }

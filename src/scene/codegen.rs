@@ -709,7 +709,8 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
     );
     let _ = writeln!(
         g,
-        "// Needs material.glsl and trace.glsl; defines map(), material_id() and scene_material().\n"
+        "// Needs material.glsl and trace.glsl; defines map(), material_id(), scene_material_of()\n\
+         // and scene_material().\n"
     );
     let _ = writeln!(
         g,
@@ -750,8 +751,9 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
         }
     }
     g.push_str(
-        "Material scene_material(vec3 p) {\n    int id = material_id(p);\n    \
-         return Material(MATERIAL_COLOR[id], MATERIAL_SPECULAR[id]);\n}\n",
+        "Material scene_material_of(int id) {\n    \
+         return Material(MATERIAL_COLOR[id], MATERIAL_SPECULAR[id]);\n}\n\n\
+         Material scene_material(vec3 p) {\n    return scene_material_of(material_id(p));\n}\n",
     );
     let analytic = analytic_glsl(&lowered.root);
     if let Some(a) = &analytic {
