@@ -552,7 +552,7 @@ fn grazing_rays_leave_no_holes() {
 
 mod random {
     use glam::{Vec2, Vec3};
-    use marcher::scene::builder::{cube, cylinder, plane, sphere, torus};
+    use marcher::scene::builder::{capsule, cube, cylinder, ellipsoid, plane, round_box, sphere, torus};
     use marcher::scene::{lower, Aabb, Kind, MatrixOp, Node, Param, Scene};
     use proptest::prelude::*;
 
@@ -580,6 +580,9 @@ mod random {
             1 => (-0.5f32..0.5, -0.5f32..0.5, 0.1f32..0.6)
                 .prop_map(|(x, z, r)| cylinder(Vec2::new(x, z), r)),
             2 => (0.3f32..0.9, 0.05f32..1.0).prop_map(|(a, f)| torus(a, a * f * 0.9)),
+            1 => (0.0f32..1.2, 0.1f32..0.5).prop_map(|(h, r)| capsule(h, r)),
+            1 => (v3(0.1, 0.8), 0.0f32..1.0).prop_map(|(b, f)| round_box(b, b.min_element() * f)),
+            1 => v3(0.1, 0.9).prop_map(ellipsoid),
             1 => (unit(), -1.0f32..1.0).prop_map(|(n, h)| plane(n, h)),
         ]
     }

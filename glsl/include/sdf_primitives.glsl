@@ -27,6 +27,28 @@ float sd_torus(vec3 p, vec2 t) {
     return length(q) - t.y;
 }
 
+// Capsule along y: the points within hr.y of the segment of length hr.x
+// centred on the origin. Exact.
+float sd_capsule(vec3 p, vec2 hr) {
+    float h = 0.5 * hr.x;
+    vec3 q = vec3(p.x, p.y - clamp(p.y, -h, h), p.z);
+    return length(q) - hr.y;
+}
+
+// Box with half-extents br.xyz whose edges and corners are rounded by br.w
+// (0 ≤ br.w ≤ the smallest half-extent). Exact.
+float sd_round_box(vec3 p, vec4 br) {
+    vec3 q = abs(p) - br.xyz + br.w;
+    return min(max(q.x, max(q.y, q.z)), 0.0) + length(max(q, 0.0)) - br.w;
+}
+
+// Ellipsoid with semi-axes r: the unit sphere's (|p / r| − 1) times the smallest
+// semi-axis, which makes it 1-Lipschitz. A bound, never below min(r) / max(r)
+// of the distance.
+float sd_ellipsoid(vec3 p, vec3 r) {
+    return (length(p / r) - 1.0) * min(r.x, min(r.y, r.z));
+}
+
 // Half-space below the plane dot(p, n) + h = 0, n of unit length. Exact.
 float sd_plane(vec3 p, vec3 n, float h) {
     return dot(p, n) + h;

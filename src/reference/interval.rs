@@ -183,6 +183,25 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             let ring = length(&[b[0], b[2]]).shift(-t[0].value);
             length(&[ring, b[1]]).shift(-t[1].value)
         }
+        Op::Capsule(c) => {
+            // y − clamp(y, −h, h) does not decrease with y.
+            let h = 0.5 * c[0].value;
+            let off = |y: f64| y - y.clamp(-h, h);
+            let q = [b[0], Iv::new(off(b[1].lo), off(b[1].hi)), b[2]];
+            length(&q).shift(-c[1].value)
+        }
+        Op::RoundBox(s) => {
+            let (h, r) = (v3(&s[..3]), s[3].value);
+            let q: IvVec3 = [0, 1, 2].map(|i| b[i].abs().shift(r - h[i]));
+            let zero = Iv::point(0.0);
+            let outside = length(&q.map(|x| x.max(zero)));
+            let inside = q[0].max(q[1]).max(q[2]).min(zero);
+            outside.add(inside).shift(-r)
+        }
+        Op::Ellipsoid(s) => {
+            let r = v3(s);
+            length(&[0, 1, 2].map(|i| b[i].scale(1.0 / r[i]))).shift(-1.0).scale(r[0].min(r[1]).min(r[2]))
+        }
         Op::Plane(n, h) => {
             let n = v3(n);
             (0..3).fold(Iv::point(h.value), |acc, i| acc.add(b[i].scale(n[i])))

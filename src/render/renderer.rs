@@ -763,15 +763,16 @@ fn vec4(v: glam::DVec3, w: f32) -> [f32; 4] {
     [v.x, v.y, v.z, w]
 }
 
-/// A host-visible uniform buffer holding `bytes`.
-pub(crate) fn uniform_buffer(device: &Arc<Device>, bytes: &[u8], name: &str) -> Result<Buffer> {
-    let mut buf = Buffer::new(
-        device,
-        &BufferDesc::upload(bytes.len() as u64, vk::BufferUsageFlags::UNIFORM_BUFFER),
-        name,
-    )?;
+/// A host-visible buffer for `usage` holding `bytes`.
+fn upload(device: &Arc<Device>, bytes: &[u8], usage: vk::BufferUsageFlags, name: &str) -> Result<Buffer> {
+    let mut buf = Buffer::new(device, &BufferDesc::upload(bytes.len() as u64, usage), name)?;
     buf.write(bytes)?;
     Ok(buf)
+}
+
+/// A host-visible uniform buffer holding `bytes`.
+pub(crate) fn uniform_buffer(device: &Arc<Device>, bytes: &[u8], name: &str) -> Result<Buffer> {
+    upload(device, bytes, vk::BufferUsageFlags::UNIFORM_BUFFER, name)
 }
 
 /// The `SceneParams` buffer: the scene's time-dependent numbers, at least one vec4.
@@ -783,13 +784,7 @@ pub(crate) fn scene_params_buffer(device: &Arc<Device>, params: &[f32]) -> Resul
 
 /// A host-visible storage buffer holding `bytes`.
 fn storage_upload(device: &Arc<Device>, bytes: &[u8], name: &str) -> Result<Buffer> {
-    let mut buf = Buffer::new(
-        device,
-        &BufferDesc::upload(bytes.len() as u64, vk::BufferUsageFlags::STORAGE_BUFFER),
-        name,
-    )?;
-    buf.write(bytes)?;
-    Ok(buf)
+    upload(device, bytes, vk::BufferUsageFlags::STORAGE_BUFFER, name)
 }
 
 /// The `SceneTable` buffer (binding 5) holding `table`.

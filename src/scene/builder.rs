@@ -39,6 +39,25 @@ pub fn torus(major: impl Into<Param>, minor: impl Into<Param>) -> Node {
     Node::new(Kind::Torus { major: major.into(), minor: minor.into() })
 }
 
+/// A capsule along y: within `radius` of the segment of length `height` centred
+/// on the origin.
+#[must_use]
+pub fn capsule(height: impl Into<Param>, radius: impl Into<Param>) -> Node {
+    Node::new(Kind::Capsule { height: height.into(), radius: radius.into() })
+}
+
+/// A box with half-extents `half` whose edges are rounded by `radius`.
+#[must_use]
+pub fn round_box(half: Vec3, radius: impl Into<Param>) -> Node {
+    Node::new(Kind::RoundBox { half: p3(half), radius: radius.into() })
+}
+
+/// An ellipsoid with semi-axes `radii`.
+#[must_use]
+pub fn ellipsoid(radii: Vec3) -> Node {
+    Node::new(Kind::Ellipsoid { radii: p3(radii) })
+}
+
 /// The half-space dot(p, normal) + offset ≤ 0.
 #[must_use]
 pub fn plane(normal: Vec3, offset: impl Into<Param>) -> Node {

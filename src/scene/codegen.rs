@@ -306,6 +306,18 @@ impl Emitter {
                 let a = format!("vec2({})", self.slots(t));
                 leaf(self, "sd_torus", a)
             }
+            Op::Capsule(c) => {
+                let a = format!("vec2({})", self.slots(c));
+                leaf(self, "sd_capsule", a)
+            }
+            Op::RoundBox(b) => {
+                let a = format!("vec4({})", self.slots(b));
+                leaf(self, "sd_round_box", a)
+            }
+            Op::Ellipsoid(r) => {
+                let a = format!("vec3({})", self.slots(r));
+                leaf(self, "sd_ellipsoid", a)
+            }
             Op::Plane(nrm, h) => {
                 let a = format!("vec3({}), {}", self.slots(nrm), self.slot(h));
                 leaf(self, "sd_plane", a)
@@ -392,7 +404,8 @@ impl Emitter {
     }
 
     /// A union with many children of finite bounds: those come from the table
-    /// (`table_<u>`), the others are emitted in line and folded in after.
+    /// (`table_<u>`); the others are emitted in line first, and the walk starts
+    /// from their distance.
     fn table_union(&mut self, n: &LNode, k: u32, p: &str, world: bool) -> u32 {
         let mut tables = self.tables.take().unwrap_or_default();
         let u = tables.met;
@@ -479,7 +492,9 @@ impl Emitter {
         } else {
             return self.node(c, p, world);
         };
-        if !is_tableable(target) {
+        // A box baked into the code must not move: no test where the bounds
+        // follow time (table unions rebuild theirs every frame instead).
+        if !is_tableable(target) || target.dynamic {
             return self.node(target, &frame, false);
         }
         let g = self.fresh();
@@ -571,6 +586,9 @@ fn guard_worth(c: &LNode) -> bool {
             | Op::Box(_)
             | Op::Cylinder(_)
             | Op::Torus(_)
+            | Op::Capsule(_)
+            | Op::RoundBox(_)
+            | Op::Ellipsoid(_)
             | Op::Plane(..)
             | Op::Twist(..)
             | Op::Bend(..) => 1,

@@ -29,6 +29,11 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
         Op::Box(h) => leaf(sdf::sd_box(p, v3(h))),
         Op::Cylinder(s) => leaf(sdf::sd_cylinder(p, v3(s))),
         Op::Torus(t) => leaf(sdf::sd_torus(p, glam::DVec2::new(t[0].value, t[1].value))),
+        Op::Capsule(c) => leaf(sdf::sd_capsule(p, glam::DVec2::new(c[0].value, c[1].value))),
+        Op::RoundBox(b) => {
+            leaf(sdf::sd_round_box(p, DVec3::new(b[0].value, b[1].value, b[2].value), b[3].value))
+        }
+        Op::Ellipsoid(r) => leaf(sdf::sd_ellipsoid(p, DVec3::new(r[0].value, r[1].value, r[2].value))),
         Op::Plane(n, h) => leaf(sdf::sd_plane(p, v3(n), h.value)),
         Op::Union => fold(c, p, |a, b| if b.0 < a.0 { b } else { a }),
         Op::Intersection => fold(c, p, |a, b| if b.0 > a.0 { b } else { a }),

@@ -114,6 +114,12 @@ pub enum Op {
     Cylinder([Slot; 3]),
     /// (major, minor).
     Torus([Slot; 2]),
+    /// (height, radius).
+    Capsule([Slot; 2]),
+    /// Half-extents and rounding radius.
+    RoundBox([Slot; 4]),
+    /// Semi-axes.
+    Ellipsoid([Slot; 3]),
     /// Unit normal and offset.
     Plane([Slot; 3], Slot),
     /// min.
@@ -159,6 +165,9 @@ pub struct LNode {
     /// Lipschitz bound of the node's own value before it divides by its divisor
     /// (1 for nodes that need none); after dividing, every node is 1-Lipschitz.
     pub lipschitz: f64,
+    /// Whether anything in the subtree reads a `SceneParams` slot (depends on
+    /// time), so its bounds change from frame to frame.
+    pub dynamic: bool,
     /// Where the node was written.
     pub span: Span,
     /// The node kind's name.
@@ -267,6 +276,7 @@ fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
             sites.push(Site::Shift { index, offset: DVec3::ZERO, periods: periods(node) });
             // The node moves under the new translation (no copy: lowering runs every frame).
             let wrapper = LNode {
+                dynamic: true,
                 op: Op::Translate(t),
                 material: node.material,
                 bounds: node.bounds,
@@ -393,6 +403,7 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
         None => inherited,
     };
     let t = cx.time;
+    let params_before = cx.params.len();
     let kids = |cx: &mut Ctx<'_>| -> Result<Vec<LNode>, SceneError> {
         node.children().into_iter().map(|c| lower_node(c, scene, material, cx)).collect()
     };
@@ -423,6 +434,22 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
             let (a, b) = (cx.param(major, "major radius")?, cx.param(minor, "minor radius")?);
             let e = a.value + b.value;
             (Op::Torus([a, b]), Vec::new(), Aabb::centred(DVec3::new(e, b.value, e)))
+        }
+        Kind::Capsule { height, radius } => {
+            let h = cx.param(height, "height")?;
+            let r = cx.param(radius, "radius")?;
+            let b = Aabb::centred(DVec3::new(r.value, 0.5 * h.value + r.value, r.value));
+            (Op::Capsule([h, r]), Vec::new(), b)
+        }
+        Kind::RoundBox { half, radius } => {
+            let h = cx.params3(half, "half-extent")?;
+            let r = cx.param(radius, "rounding radius")?;
+            let b = Aabb::centred(DVec3::new(h[0].value, h[1].value, h[2].value));
+            (Op::RoundBox([h[0], h[1], h[2], r]), Vec::new(), b)
+        }
+        Kind::Ellipsoid { radii } => {
+            let r = cx.params3(radii, "semi-axis")?;
+            (Op::Ellipsoid(r), Vec::new(), Aabb::centred(DVec3::new(r[0].value, r[1].value, r[2].value)))
         }
         Kind::Plane { normal, offset } => {
             let n = values3(normal, t);
@@ -591,7 +618,8 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
             (Op::Repeat(p, gap), c, b)
         }
     };
-    Ok(LNode { op, children, material, bounds, lipschitz, span: node.span, name: node.kind_name() })
+    let dynamic = cx.params.len() > params_before;
+    Ok(LNode { op, children, material, bounds, lipschitz, dynamic, span: node.span, name: node.kind_name() })
 }
 
 /// The Lipschitz factor of the bend q = R(k·x)·(x, y) within radius r of the z

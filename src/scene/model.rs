@@ -115,6 +115,27 @@ pub enum Kind {
         /// Tube radius, > 0.
         minor: Param,
     },
+    /// Capsule along y: within `radius` of the segment of length `height`
+    /// centred on the origin. Exact.
+    Capsule {
+        /// Distance between the two cap centres, ≥ 0.
+        height: Param,
+        /// Radius, > 0.
+        radius: Param,
+    },
+    /// Box with half-extents `half` and edges rounded by `radius`. Exact.
+    RoundBox {
+        /// Half-extents, each > 0 (the rounding is inside them).
+        half: Vec3Param,
+        /// Rounding radius, 0 ≤ radius ≤ the smallest half-extent.
+        radius: Param,
+    },
+    /// Ellipsoid with semi-axes `radii`. A bound (at least min/max of the radii
+    /// times the distance).
+    Ellipsoid {
+        /// Semi-axes, each > 0.
+        radii: Vec3Param,
+    },
     /// The half-space dot(p, n) + offset ≤ 0 (n normalised). Exact.
     Plane {
         /// Outward normal, non-zero.
@@ -230,6 +251,9 @@ impl Node {
             | Kind::Box { .. }
             | Kind::Cylinder { .. }
             | Kind::Torus { .. }
+            | Kind::Capsule { .. }
+            | Kind::RoundBox { .. }
+            | Kind::Ellipsoid { .. }
             | Kind::Plane { .. } => Vec::new(),
             Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => c.iter().collect(),
             Kind::SmoothUnion { children, .. } | Kind::PowBlend { children, .. } => children.iter().collect(),
@@ -253,6 +277,8 @@ impl Node {
             | Kind::Box { .. }
             | Kind::Cylinder { .. }
             | Kind::Torus { .. }
+            | Kind::Capsule { .. }
+            | Kind::RoundBox { .. }
             | Kind::Plane { .. }
             | Kind::Translate { .. }
             | Kind::Rotate { .. }
@@ -263,6 +289,7 @@ impl Node {
             | Kind::Difference(_)
             | Kind::SmoothUnion { .. }
             | Kind::PowBlend { .. }
+            | Kind::Ellipsoid { .. }
             | Kind::Matrix { .. }
             | Kind::Twist { .. }
             | Kind::Bend { .. }
@@ -278,6 +305,9 @@ impl Node {
             Kind::Box { .. } => &["sd_box"],
             Kind::Cylinder { .. } => &["sd_cylinder"],
             Kind::Torus { .. } => &["sd_torus"],
+            Kind::Capsule { .. } => &["sd_capsule"],
+            Kind::RoundBox { .. } => &["sd_round_box"],
+            Kind::Ellipsoid { .. } => &["sd_ellipsoid"],
             Kind::Plane { .. } => &["sd_plane"],
             Kind::Union(_) => &["op_union"],
             Kind::Intersection(_) => &["op_intersection"],
@@ -302,6 +332,9 @@ impl Node {
             Kind::Box { .. } => "box",
             Kind::Cylinder { .. } => "cylinder",
             Kind::Torus { .. } => "torus",
+            Kind::Capsule { .. } => "capsule",
+            Kind::RoundBox { .. } => "round_box",
+            Kind::Ellipsoid { .. } => "ellipsoid",
             Kind::Plane { .. } => "plane",
             Kind::Union(_) => "union",
             Kind::Intersection(_) => "intersection",

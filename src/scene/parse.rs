@@ -554,6 +554,45 @@ impl Builder<'_> {
                 self.positive(&minor, "minor radius", false)?;
                 Kind::Torus { major, minor }
             }
+            "capsule" => {
+                self.check_fields(item, &["height", "radius", m], &["height", "radius"])?;
+                self.no_block(item)?;
+                let height = self.req_param(item, "height", Const)?;
+                let radius = self.req_param(item, "radius", Const)?;
+                self.positive(&height, "height", true)?;
+                self.positive(&radius, "radius", false)?;
+                Kind::Capsule { height, radius }
+            }
+            "round_box" => {
+                self.check_fields(item, &["half", "radius", m], &["half", "radius"])?;
+                self.no_block(item)?;
+                let half = self.req_vec3(item, "half", ConstVector(3))?;
+                for h in &half {
+                    self.positive(h, "each half-extent", false)?;
+                }
+                let radius = self.req_param(item, "radius", Const)?;
+                self.positive(&radius, "rounding radius", true)?;
+                let smallest = half.iter().map(|h| h.at(0.0)).fold(f64::INFINITY, f64::min);
+                if radius.at(0.0) > smallest {
+                    return Err(self.err(
+                        radius.span,
+                        format!(
+                            "rounding radius {} is more than the smallest half-extent {smallest}",
+                            radius.at(0.0)
+                        ),
+                    ));
+                }
+                Kind::RoundBox { half, radius }
+            }
+            "ellipsoid" => {
+                self.check_fields(item, &["radii", m], &["radii"])?;
+                self.no_block(item)?;
+                let radii = self.req_vec3(item, "radii", ConstVector(3))?;
+                for r in &radii {
+                    self.positive(r, "each semi-axis", false)?;
+                }
+                Kind::Ellipsoid { radii }
+            }
             "plane" => {
                 self.check_fields(item, &["normal", "offset", m], &["normal"])?;
                 self.no_block(item)?;
@@ -640,8 +679,8 @@ impl Builder<'_> {
                 return Err(self.err(
                     item.span,
                     format!(
-                        "unknown node {other:?} (known: sphere, box, cylinder, torus, plane, union, intersection, \
-                         difference, smooth_union, pow_blend, translate, rotate, scale, matrix, twist, bend, repeat)"
+                        "unknown node {other:?} (known: sphere, box, cylinder, torus, capsule, round_box, ellipsoid, plane, union, \
+                         intersection, difference, smooth_union, pow_blend, translate, rotate, scale, matrix, twist, bend, repeat)"
                     ),
                 ));
             }

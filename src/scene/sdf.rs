@@ -37,6 +37,28 @@ pub fn sd_torus(p: DVec3, t: DVec2) -> f64 {
     DVec2::new(DVec2::new(p.x, p.z).length() - t.x, p.y).length() - t.y
 }
 
+/// Capsule along y: within hr.y of the segment of length hr.x centred on the
+/// origin. Exact.
+#[must_use]
+pub fn sd_capsule(p: DVec3, hr: DVec2) -> f64 {
+    let h = 0.5 * hr.x;
+    DVec3::new(p.x, p.y - p.y.clamp(-h, h), p.z).length() - hr.y
+}
+
+/// Box with half-extents b, edges rounded by r (0 ≤ r ≤ min(b)). Exact.
+#[must_use]
+pub fn sd_round_box(p: DVec3, b: DVec3, r: f64) -> f64 {
+    let q = p.abs() - b + r;
+    q.max_element().min(0.0) + q.max(DVec3::ZERO).length() - r
+}
+
+/// Ellipsoid with semi-axes r: (|p / r| − 1)·min(r). A bound, at least
+/// min(r) / max(r) of the distance.
+#[must_use]
+pub fn sd_ellipsoid(p: DVec3, r: DVec3) -> f64 {
+    ((p / r).length() - 1.0) * r.min_element()
+}
+
 /// Half-space dot(p, n) + h ≤ 0, n unit. Exact.
 #[must_use]
 pub fn sd_plane(p: DVec3, n: DVec3, h: f64) -> f64 {

@@ -46,6 +46,15 @@ fn node(out: &mut String, n: &Node, depth: usize) {
         Kind::Torus { major, minor } => {
             let _ = write!(out, " major={} minor={}", expr(&major.expr), expr(&minor.expr));
         }
+        Kind::Capsule { height, radius } => {
+            let _ = write!(out, " height={} radius={}", expr(&height.expr), expr(&radius.expr));
+        }
+        Kind::RoundBox { half, radius } => {
+            let _ = write!(out, " half={} radius={}", params(half), expr(&radius.expr));
+        }
+        Kind::Ellipsoid { radii } => {
+            let _ = write!(out, " radii={}", params(radii));
+        }
         Kind::Plane { normal, offset } => {
             let _ = write!(out, " normal={} offset={}", params(normal), expr(&offset.expr));
         }

@@ -1,0 +1,306 @@
+//! Each primitive is what its label says, checked by oracles that do not use its
+//! formula: the surface is sampled from its own parametrisation (patches of
+//! spheres, cylinders and planes), and at 10,000 points per primitive the
+//! distance to that sampling (nearest sample, then refined on its patch) is the
+//! reference. "exact": |d| agrees within 1e-3 of the shape's size and the sign
+//! matches an inside test written from the definition; "bound": |d| never
+//! exceeds it and is at least the stated factor of it. Also: every sampled
+//! surface point lies in the node's bounding box, and over 10,000 random pairs
+//! |f(a) − f(b)| / |a − b| stays within the Lipschitz bound the analysis declares.
+//! CPU only (the f64 twins; `tests/agreement.rs` checks the GPU against them).
+
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+use glam::DVec3;
+use marcher::scene::builder::{capsule, cube, ellipsoid, round_box, sphere, torus};
+use marcher::scene::sdf::Label;
+use marcher::scene::{eval, lower, LNode, Node, Scene};
+use rayon::prelude::*;
+
+type Patch = Box<dyn Fn(f64, f64) -> DVec3 + Sync>;
+
+struct Shape {
+    name: &'static str,
+    node: Node,
+    patches: Vec<Patch>,
+    inside: Box<dyn Fn(DVec3) -> bool + Sync>,
+    /// For a bound: the least fraction of the distance it reports.
+    factor: f64,
+}
+
+fn sphere_patch(c: DVec3, r: DVec3, theta: (f64, f64), phi: (f64, f64)) -> Patch {
+    Box::new(move |u, v| {
+        let (t, f) = (theta.0 + u * (theta.1 - theta.0), phi.0 + v * (phi.1 - phi.0));
+        c + r * DVec3::new(t.sin() * f.cos(), t.cos(), t.sin() * f.sin())
+    })
+}
+
+/// The six faces x = ±at.x (and so on), each spanning ±span across.
+fn box_faces(at: DVec3, span: DVec3, out: &mut Vec<Patch>) {
+    for axis in 0..3 {
+        for s in [-1.0, 1.0] {
+            out.push(Box::new(move |u, v| {
+                let (o1, o2) = ((axis + 1) % 3, (axis + 2) % 3);
+                let mut p = DVec3::ZERO;
+                p[axis] = s * at[axis];
+                p[o1] = (2.0 * u - 1.0) * span[o1];
+                p[o2] = (2.0 * v - 1.0) * span[o2];
+                p
+            }));
+        }
+    }
+}
+
+fn shapes() -> Vec<Shape> {
+    let mut v = Vec::new();
+    // Values float32 holds exactly, as the builder takes f32.
+    let r = 0.875;
+    v.push(Shape {
+        name: "sphere",
+        node: sphere(r as f32),
+        patches: vec![sphere_patch(DVec3::ZERO, DVec3::splat(r), (0.0, PI), (0.0, TAU))],
+        inside: Box::new(move |p| p.length() < r),
+        factor: 1.0,
+    });
+    let b = DVec3::new(1.0, 0.5, 0.75);
+    let mut faces = Vec::new();
+    box_faces(b, b, &mut faces);
+    v.push(Shape {
+        name: "box",
+        node: cube(b.as_vec3()),
+        patches: faces,
+        inside: Box::new(move |p| p.abs().cmplt(b).all()),
+        factor: 1.0,
+    });
+    let (big, small) = (1.0, 0.25);
+    v.push(Shape {
+        name: "torus",
+        node: torus(big as f32, small as f32),
+        patches: vec![Box::new(move |u, v| {
+            let (a, c) = (u * TAU, v * TAU);
+            let ring = big + small * c.cos();
+            DVec3::new(ring * a.cos(), small * c.sin(), ring * a.sin())
+        })],
+        inside: Box::new(move |p| (p.x.hypot(p.z) - big).powi(2) + p.y * p.y < small * small),
+        factor: 1.0,
+    });
+    let (h, cr) = (1.25, 0.375);
+    v.push(Shape {
+        name: "capsule",
+        node: capsule(h as f32, cr as f32),
+        patches: vec![
+            Box::new(move |u, v| {
+                let f = v * TAU;
+                DVec3::new(cr * f.cos(), (u - 0.5) * h, cr * f.sin())
+            }),
+            sphere_patch(DVec3::Y * (h / 2.0), DVec3::splat(cr), (0.0, FRAC_PI_2), (0.0, TAU)),
+            sphere_patch(DVec3::Y * (-h / 2.0), DVec3::splat(cr), (FRAC_PI_2, PI), (0.0, TAU)),
+        ],
+        inside: Box::new(move |p| {
+            let nearest = DVec3::new(0.0, p.y.clamp(-h / 2.0, h / 2.0), 0.0);
+            p.distance(nearest) < cr
+        }),
+        factor: 1.0,
+    });
+    let (rb, rr) = (DVec3::new(1.0, 0.5, 0.75), 0.25);
+    let c = rb - rr;
+    let mut patches: Vec<Patch> = Vec::new();
+    // Flat faces: the inner box's faces pushed out by r.
+    box_faces(rb, c, &mut patches);
+    // Edges: quarter cylinders around the inner box's edges.
+    for axis in 0..3 {
+        for s1 in [-1.0, 1.0] {
+            for s2 in [-1.0, 1.0] {
+                patches.push(Box::new(move |u, v| {
+                    let (o1, o2) = ((axis + 1) % 3, (axis + 2) % 3);
+                    let a = v * FRAC_PI_2;
+                    let mut p = DVec3::ZERO;
+                    p[axis] = (2.0 * u - 1.0) * c[axis];
+                    p[o1] = s1 * (c[o1] + rr * a.cos());
+                    p[o2] = s2 * (c[o2] + rr * a.sin());
+                    p
+                }));
+            }
+        }
+    }
+    // Corners: sphere octants around the inner box's corners.
+    for s in 0..8 {
+        let sign = DVec3::new(
+            if s & 1 == 0 { -1.0 } else { 1.0 },
+            if s & 2 == 0 { -1.0 } else { 1.0 },
+            if s & 4 == 0 { -1.0 } else { 1.0 },
+        );
+        patches.push(Box::new(move |u, v| {
+            let (a, b) = (u * FRAC_PI_2, v * FRAC_PI_2);
+            sign * (c + rr * DVec3::new(a.sin() * b.cos(), a.cos(), a.sin() * b.sin()))
+        }));
+    }
+    v.push(Shape {
+        name: "round_box",
+        node: round_box(rb.as_vec3(), rr as f32),
+        patches,
+        inside: Box::new(move |p| p.distance(p.clamp(-c, c)) < rr),
+        factor: 1.0,
+    });
+    let radii = DVec3::new(1.0, 0.5, 0.75);
+    v.push(Shape {
+        name: "ellipsoid",
+        node: ellipsoid(radii.as_vec3()),
+        patches: vec![sphere_patch(DVec3::ZERO, radii, (0.0, PI), (0.0, TAU))],
+        inside: Box::new(move |p| (p / radii).length() < 1.0),
+        factor: radii.min_element() / radii.max_element(),
+    });
+    v
+}
+
+/// Random numbers in [0, 1), from a fixed seed.
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (self.0 >> 11) as f64 / (1_u64 << 53) as f64
+    }
+
+    fn point_in(&mut self, lo: DVec3, hi: DVec3) -> DVec3 {
+        lo + (hi - lo) * DVec3::new(self.next(), self.next(), self.next())
+    }
+}
+
+/// Distance from `p` to the sampled surface: the nearest sample, then a search
+/// on that sample's patch that shrinks around the best (u, v).
+fn surface_distance(patches: &[Patch], samples: &[(usize, f64, f64, DVec3)], step: f64, p: DVec3) -> f64 {
+    let (mut best_d, mut at) = (f64::INFINITY, (0, 0.0, 0.0));
+    for &(k, u, v, q) in samples {
+        let d = p.distance_squared(q);
+        if d < best_d {
+            best_d = d;
+            at = (k, u, v);
+        }
+    }
+    // Refine on every patch whose samples come near (seams between patches).
+    let mut best = best_d.sqrt();
+    let (k, mut u, mut v) = at;
+    let mut h = step;
+    for _ in 0..40 {
+        let mut moved = false;
+        for (du, dv) in [
+            (-1.0, 0.0),
+            (1.0, 0.0),
+            (0.0, -1.0),
+            (0.0, 1.0),
+            (-1.0, -1.0),
+            (1.0, 1.0),
+            (-1.0, 1.0),
+            (1.0, -1.0),
+        ] {
+            let (nu, nv) = ((u + du * h).clamp(0.0, 1.0), (v + dv * h).clamp(0.0, 1.0));
+            let d = p.distance(patches[k](nu, nv));
+            if d < best {
+                best = d;
+                u = nu;
+                v = nv;
+                moved = true;
+            }
+        }
+        if !moved {
+            h *= 0.5;
+        }
+    }
+    best
+}
+
+fn root(shape: &Node) -> LNode {
+    lower(&Scene::new(shape.clone()), 0.0, "oracle").expect("lowers").root
+}
+
+#[test]
+fn every_primitive_is_what_its_label_says() {
+    for shape in shapes() {
+        let node = root(&shape.node);
+        let label = shape.node.label();
+        assert_eq!(label == Label::Exact, shape.factor == 1.0, "{}: label {label:?}", shape.name);
+        let size = (node.bounds.max - node.bounds.min).max_element();
+        // Samples on a grid over each patch, n × n of them.
+        let n = 90;
+        let mut samples = Vec::new();
+        for (k, patch) in shape.patches.iter().enumerate() {
+            for i in 0..=n {
+                for j in 0..=n {
+                    let (u, v) = (f64::from(i) / f64::from(n), f64::from(j) / f64::from(n));
+                    samples.push((k, u, v, patch(u, v)));
+                }
+            }
+        }
+        // Bounds: the sampled surface lies in the node's box.
+        for &(_, _, _, q) in &samples {
+            assert!(
+                node.bounds.contains(q, 1e-9),
+                "{}: surface point {q} outside {:?}",
+                shape.name,
+                node.bounds
+            );
+        }
+        // The surface is the zero set: every sample is at distance ~0.
+        let on = samples.iter().map(|s| eval::distance(&node, s.3).abs()).fold(0.0, f64::max);
+        assert!(on < 1e-9 * size.max(1.0), "{}: |d| = {on} on the surface", shape.name);
+        let mut rng = Lcg(0x5eed ^ shape.name.len() as u64);
+        let (lo, hi) = (node.bounds.min - 0.5 * size, node.bounds.max + 0.5 * size);
+        let points: Vec<DVec3> = (0..10_000).map(|_| rng.point_in(lo, hi)).collect();
+        let tol = 1e-3 * size;
+        let results: Vec<(f64, f64, bool)> = points
+            .par_iter()
+            .map(|&p| {
+                let d = eval::distance(&node, p);
+                (d, surface_distance(&shape.patches, &samples, 1.0 / f64::from(n), p), (shape.inside)(p))
+            })
+            .collect();
+        let (mut worst, mut worst_ratio, mut signs) = (0.0_f64, f64::INFINITY, 0);
+        for (&p, &(d, truth, inside)) in points.iter().zip(&results) {
+            if truth > tol && (d < 0.0) != inside {
+                signs += 1;
+                println!("{}: sign at {p}: d {d}, inside {inside}", shape.name);
+            }
+            assert!(
+                d.abs() <= truth + tol,
+                "{}: |d| = {} exceeds the distance {truth} at {p}",
+                shape.name,
+                d.abs()
+            );
+            if label == Label::Exact {
+                worst = worst.max((d.abs() - truth).abs());
+            } else if truth > tol {
+                worst_ratio = worst_ratio.min(d.abs() / truth);
+            }
+        }
+        let error = if label == Label::Exact {
+            format!("|d| within {worst:.2e} of the distance (tolerance {tol:.1e})")
+        } else {
+            format!("|d| at least {worst_ratio:.3} of the distance (stated {:.3})", shape.factor)
+        };
+        println!("{}: {} surface samples; {error}; {signs} wrong signs", shape.name, samples.len());
+        assert_eq!(signs, 0, "{}: wrong signs", shape.name);
+        if label == Label::Exact {
+            assert!(worst <= tol, "{}: |d| off by {worst}", shape.name);
+        } else {
+            assert!(
+                worst_ratio >= shape.factor - 1e-3,
+                "{}: ratio {worst_ratio} < {}",
+                shape.name,
+                shape.factor
+            );
+        }
+        // Lipschitz: over random pairs, within the declared bound.
+        let declared = node.lipschitz.max(1.0);
+        let mut steepest = 0.0_f64;
+        for _ in 0..10_000 {
+            let (a, b) = (rng.point_in(lo, hi), rng.point_in(lo, hi));
+            let slope = (eval::distance(&node, a) - eval::distance(&node, b)).abs() / a.distance(b);
+            steepest = steepest.max(slope);
+        }
+        println!("{}: steepest slope {steepest:.6} (declared {declared})", shape.name);
+        assert!(steepest <= declared * (1.0 + 1e-9), "{}: slope {steepest} > {declared}", shape.name);
+    }
+}
