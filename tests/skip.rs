@@ -64,6 +64,34 @@ fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
     assert!(tabled >= 2, "many and the grid have table unions");
 }
 
+/// A bound test's box is written into the code: a subtree that moves with time
+/// gets none (its box would stay where it was at time 0), so at a time when the
+/// moving box is far from where it started, skipping still draws it.
+#[test]
+fn a_subtree_that_moves_with_time_is_never_skipped_by_a_stale_box() {
+    let Some(ctx) = validated() else { return };
+    let text = "camera eye=(0, 2, 9) look_at=(0, 1, 0)\n\
+                union {\n plane normal=(0, 1, 0)\n translate by=(-3, 1, 0) { sphere radius=0.8 }\n\
+                translate by=(1, 1, 0) { union {\n sphere radius=0.5\n\
+                translate by=(3 * sin(time), 0, 0) { box half=(0.5, 0.5, 0.5) }\n } }\n}\n";
+    let dir = cache_dir();
+    std::fs::create_dir_all(&dir).expect("cache dir");
+    let file = dir.join("moving.scene");
+    std::fs::write(&file, text).expect("write");
+    let scene = load_scene(file.to_str().expect("utf-8"), Some(&dir)).expect("scene");
+    for time in [0.0_f32, 1.3, -1.3] {
+        let settings = RenderSettings { time, ..RenderSettings::new(160, 90) };
+        let on = ctx.renderer().render(&scene, &settings).expect("skip");
+        let off = ctx
+            .renderer()
+            .render(&scene, &RenderSettings { skip: false, ..settings.clone() })
+            .expect("no skip");
+        let cone = scene.camera().basis().expect("camera").pixel_cone(settings.height);
+        let (mask, depth, _, colour) = differences(&on, &off, cone);
+        assert_eq!((mask, colour), (0, 0), "time {time}: the moving box was skipped ({depth} footprints)");
+    }
+}
+
 #[test]
 fn many_evaluates_five_times_fewer_primitives_and_big_grids_cost_little_more() {
     let Some(ctx) = validated() else { return };
