@@ -14,7 +14,9 @@
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use glam::DVec3;
-use marcher::scene::builder::{capsule, cube, ellipsoid, round_box, sphere, torus};
+use marcher::scene::builder::{
+    box_frame, capped_cylinder, capsule, cube, ellipsoid, octahedron, round_box, sphere, torus,
+};
 use marcher::scene::sdf::Label;
 use marcher::scene::{eval, lower, LNode, Node, Scene};
 use rayon::prelude::*;
@@ -28,6 +30,10 @@ struct Shape {
     inside: Box<dyn Fn(DVec3) -> bool + Sync>,
     /// For a bound: the least fraction of the distance it reports.
     factor: f64,
+    /// Patch points buried inside the shape (where patches overlap) are not surface.
+    buried: Option<Box<dyn Fn(DVec3) -> bool + Sync>>,
+    /// A bound that is exact outside the shape.
+    exact_outside: bool,
 }
 
 fn sphere_patch(c: DVec3, r: DVec3, theta: (f64, f64), phi: (f64, f64)) -> Patch {
@@ -63,6 +69,8 @@ fn shapes() -> Vec<Shape> {
         patches: vec![sphere_patch(DVec3::ZERO, DVec3::splat(r), (0.0, PI), (0.0, TAU))],
         inside: Box::new(move |p| p.length() < r),
         factor: 1.0,
+        buried: None,
+        exact_outside: false,
     });
     let b = DVec3::new(1.0, 0.5, 0.75);
     let mut faces = Vec::new();
@@ -73,6 +81,8 @@ fn shapes() -> Vec<Shape> {
         patches: faces,
         inside: Box::new(move |p| p.abs().cmplt(b).all()),
         factor: 1.0,
+        buried: None,
+        exact_outside: false,
     });
     let (big, small) = (1.0, 0.25);
     v.push(Shape {
@@ -85,6 +95,8 @@ fn shapes() -> Vec<Shape> {
         })],
         inside: Box::new(move |p| (p.x.hypot(p.z) - big).powi(2) + p.y * p.y < small * small),
         factor: 1.0,
+        buried: None,
+        exact_outside: false,
     });
     let (h, cr) = (1.25, 0.375);
     v.push(Shape {
@@ -103,6 +115,8 @@ fn shapes() -> Vec<Shape> {
             p.distance(nearest) < cr
         }),
         factor: 1.0,
+        buried: None,
+        exact_outside: false,
     });
     let (rb, rr) = (DVec3::new(1.0, 0.5, 0.75), 0.25);
     let c = rb - rr;
@@ -143,6 +157,8 @@ fn shapes() -> Vec<Shape> {
         patches,
         inside: Box::new(move |p| p.distance(p.clamp(-c, c)) < rr),
         factor: 1.0,
+        buried: None,
+        exact_outside: false,
     });
     let radii = DVec3::new(1.0, 0.5, 0.75);
     v.push(Shape {
@@ -151,6 +167,92 @@ fn shapes() -> Vec<Shape> {
         patches: vec![sphere_patch(DVec3::ZERO, radii, (0.0, PI), (0.0, TAU))],
         inside: Box::new(move |p| (p / radii).length() < 1.0),
         factor: radii.min_element() / radii.max_element(),
+        buried: None,
+        exact_outside: false,
+    });
+    let (ch, cyr) = (1.25, 0.5);
+    v.push(Shape {
+        name: "capped_cylinder",
+        node: capped_cylinder(ch as f32, cyr as f32),
+        patches: vec![
+            Box::new(move |u, v| {
+                let f = v * TAU;
+                DVec3::new(cyr * f.cos(), (u - 0.5) * ch, cyr * f.sin())
+            }),
+            Box::new(move |u, v| {
+                let f = v * TAU;
+                DVec3::new(u * cyr * f.cos(), ch / 2.0, u * cyr * f.sin())
+            }),
+            Box::new(move |u, v| {
+                let f = v * TAU;
+                DVec3::new(u * cyr * f.cos(), -ch / 2.0, u * cyr * f.sin())
+            }),
+        ],
+        inside: Box::new(move |p| p.x.hypot(p.z) < cyr && p.y.abs() < ch / 2.0),
+        factor: 1.0,
+        buried: None,
+        exact_outside: false,
+    });
+    let size = 1.0;
+    let mut faces: Vec<Patch> = Vec::new();
+    for s in 0..8 {
+        let sign = DVec3::new(
+            if s & 1 == 0 { -1.0 } else { 1.0 },
+            if s & 2 == 0 { -1.0 } else { 1.0 },
+            if s & 4 == 0 { -1.0 } else { 1.0 },
+        );
+        faces.push(Box::new(move |u, v| {
+            let (a, b) = (u, v * (1.0 - u));
+            sign * DVec3::new(a, b, 1.0 - a - b) * size
+        }));
+    }
+    v.push(Shape {
+        name: "octahedron",
+        node: octahedron(size as f32),
+        patches: faces,
+        inside: Box::new(move |p| p.x.abs() + p.y.abs() + p.z.abs() < size),
+        factor: 1.0 / 3.0_f64.sqrt(),
+        buried: None,
+        exact_outside: false,
+    });
+    let (fb, fw) = (DVec3::new(1.0, 0.5, 0.75), 0.25);
+    let e = fw / 2.0;
+    let mut bars: Vec<(DVec3, DVec3)> = Vec::new();
+    for axis in 0..3 {
+        for s1 in [-1.0, 1.0] {
+            for s2 in [-1.0, 1.0] {
+                let (o1, o2) = ((axis + 1) % 3, (axis + 2) % 3);
+                let (mut c, mut h) = (DVec3::ZERO, DVec3::splat(e));
+                c[o1] = s1 * (fb[o1] - e);
+                c[o2] = s2 * (fb[o2] - e);
+                h[axis] = fb[axis];
+                bars.push((c, h));
+            }
+        }
+    }
+    let mut patches: Vec<Patch> = Vec::new();
+    for &(c, h) in &bars {
+        let mut faces = Vec::new();
+        box_faces(h, h, &mut faces);
+        for f in faces {
+            patches.push(Box::new(move |u, v| c + f(u, v)));
+        }
+    }
+    let (in_bars, buried_bars) = (bars.clone(), bars);
+    v.push(Shape {
+        name: "box_frame",
+        node: box_frame(fb.as_vec3(), fw as f32),
+        patches,
+        inside: Box::new(move |p| in_bars.iter().any(|&(c, h)| (p - c).abs().cmplt(h).all())),
+        // Exact outside. Inside a corner, where three bars overlap, the outside
+        // lies where two coordinates leave their bars: with δ₁ ≤ δ₂ ≤ δ₃ the
+        // depths past the inner faces, the depth is √(δ₁² + δ₂²) at most and
+        // the deepest bar's is δ₂, so at least 1/√2 of it.
+        factor: std::f64::consts::FRAC_1_SQRT_2,
+        exact_outside: true,
+        buried: Some(Box::new(move |p| {
+            buried_bars.iter().any(|&(c, h)| (p - c).abs().cmplt(h - 1e-12).all())
+        })),
     });
     v
 }
@@ -169,47 +271,60 @@ impl Lcg {
     }
 }
 
-/// Distance from `p` to the sampled surface: the nearest sample, then a search
-/// on that sample's patch that shrinks around the best (u, v).
-fn surface_distance(patches: &[Patch], samples: &[(usize, f64, f64, DVec3)], step: f64, p: DVec3) -> f64 {
-    let (mut best_d, mut at) = (f64::INFINITY, (0, 0.0, 0.0));
+/// Distance from `p` to the sampled surface: on each patch whose nearest sample
+/// comes within `reach` of the nearest overall, a compass search on (u, v) from
+/// that sample, shrinking its step where it cannot improve.
+fn surface_distance(
+    patches: &[Patch],
+    buried: Option<&(dyn Fn(DVec3) -> bool + Sync)>,
+    samples: &[(usize, f64, f64, DVec3)],
+    step: f64,
+    reach: f64,
+    p: DVec3,
+) -> f64 {
+    let mut nearest = vec![(f64::INFINITY, 0.0, 0.0); patches.len()];
     for &(k, u, v, q) in samples {
-        let d = p.distance_squared(q);
-        if d < best_d {
-            best_d = d;
-            at = (k, u, v);
+        let d = p.distance(q);
+        if d < nearest[k].0 {
+            nearest[k] = (d, u, v);
         }
     }
-    // Refine on every patch whose samples come near (seams between patches).
-    let mut best = best_d.sqrt();
-    let (k, mut u, mut v) = at;
-    let mut h = step;
-    for _ in 0..40 {
-        let mut moved = false;
-        for (du, dv) in [
-            (-1.0, 0.0),
-            (1.0, 0.0),
-            (0.0, -1.0),
-            (0.0, 1.0),
-            (-1.0, -1.0),
-            (1.0, 1.0),
-            (-1.0, 1.0),
-            (1.0, -1.0),
-        ] {
-            let (nu, nv) = ((u + du * h).clamp(0.0, 1.0), (v + dv * h).clamp(0.0, 1.0));
-            let d = p.distance(patches[k](nu, nv));
-            if d < best {
-                best = d;
-                u = nu;
-                v = nv;
-                moved = true;
+    let overall = nearest.iter().map(|n| n.0).fold(f64::INFINITY, f64::min);
+    let mut result = overall;
+    for (k, &(start, mut u, mut v)) in nearest.iter().enumerate() {
+        if start > overall + reach {
+            continue;
+        }
+        let (mut best, mut h) = (start, step);
+        while h > 1e-9 {
+            let mut moved = false;
+            for (du, dv) in [
+                (-1.0, 0.0),
+                (1.0, 0.0),
+                (0.0, -1.0),
+                (0.0, 1.0),
+                (-1.0, -1.0),
+                (1.0, 1.0),
+                (-1.0, 1.0),
+                (1.0, -1.0),
+            ] {
+                let (nu, nv) = ((u + du * h).clamp(0.0, 1.0), (v + dv * h).clamp(0.0, 1.0));
+                let q = patches[k](nu, nv);
+                let d = p.distance(q);
+                if d < best && !buried.is_some_and(|b| b(q)) {
+                    best = d;
+                    u = nu;
+                    v = nv;
+                    moved = true;
+                }
+            }
+            if !moved {
+                h *= 0.5;
             }
         }
-        if !moved {
-            h *= 0.5;
-        }
+        result = result.min(best);
     }
-    best
+    result
 }
 
 fn root(shape: &Node) -> LNode {
@@ -230,7 +345,10 @@ fn every_primitive_is_what_its_label_says() {
             for i in 0..=n {
                 for j in 0..=n {
                     let (u, v) = (f64::from(i) / f64::from(n), f64::from(j) / f64::from(n));
-                    samples.push((k, u, v, patch(u, v)));
+                    let q = patch(u, v);
+                    if !shape.buried.as_ref().is_some_and(|b| b(q)) {
+                        samples.push((k, u, v, q));
+                    }
                 }
             }
         }
@@ -254,7 +372,15 @@ fn every_primitive_is_what_its_label_says() {
             .par_iter()
             .map(|&p| {
                 let d = eval::distance(&node, p);
-                (d, surface_distance(&shape.patches, &samples, 1.0 / f64::from(n), p), (shape.inside)(p))
+                let truth = surface_distance(
+                    &shape.patches,
+                    shape.buried.as_deref(),
+                    &samples,
+                    1.0 / f64::from(n),
+                    0.05 * size,
+                    p,
+                );
+                (d, truth, (shape.inside)(p))
             })
             .collect();
         let (mut worst, mut worst_ratio, mut signs) = (0.0_f64, f64::INFINITY, 0);
@@ -269,22 +395,25 @@ fn every_primitive_is_what_its_label_says() {
                 shape.name,
                 d.abs()
             );
-            if label == Label::Exact {
+            if label == Label::Exact || (shape.exact_outside && !inside) {
                 worst = worst.max((d.abs() - truth).abs());
-            } else if truth > tol {
+            }
+            if label == Label::Bound && truth > tol {
                 worst_ratio = worst_ratio.min(d.abs() / truth);
             }
         }
-        let error = if label == Label::Exact {
-            format!("|d| within {worst:.2e} of the distance (tolerance {tol:.1e})")
-        } else {
-            format!("|d| at least {worst_ratio:.3} of the distance (stated {:.3})", shape.factor)
+        let error = match (label, shape.exact_outside) {
+            (Label::Exact, _) => format!("|d| within {worst:.2e} of the distance (tolerance {tol:.1e})"),
+            (_, false) => format!("|d| at least {worst_ratio:.3} of the distance (stated {:.3})", shape.factor),
+            (_, true) => format!(
+                "outside, |d| within {worst:.2e} of the distance; inside at least {worst_ratio:.3} of it (stated {:.3})",
+                shape.factor
+            ),
         };
         println!("{}: {} surface samples; {error}; {signs} wrong signs", shape.name, samples.len());
         assert_eq!(signs, 0, "{}: wrong signs", shape.name);
-        if label == Label::Exact {
-            assert!(worst <= tol, "{}: |d| off by {worst}", shape.name);
-        } else {
+        assert!(worst <= tol, "{}: |d| off by {worst}", shape.name);
+        if label == Label::Bound {
             assert!(
                 worst_ratio >= shape.factor - 1e-3,
                 "{}: ratio {worst_ratio} < {}",

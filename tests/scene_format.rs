@@ -39,7 +39,10 @@ fn a_builder_scene_with_every_item_round_trips() {
         .union(sphere(0.5).transform(glam::Mat4::from_translation(vec3(1.0, 2.0, 3.0))))
         .union(cube(vec3(1.0, 0.25, 0.5)).bend(0.4))
         .union(capsule(1.5, 0.25).union(round_box(vec3(0.5, 0.25, 0.75), 0.125)))
-        .union(ellipsoid(vec3(1.0, 0.5, 0.25)));
+        .union(ellipsoid(vec3(1.0, 0.5, 0.25)))
+        .union(
+            capped_cylinder(1.5, 0.5).union(octahedron(0.75)).union(box_frame(vec3(1.0, 0.5, 0.75), 0.125)),
+        );
     let scene = Scene::new(shape)
         .with_material("red", [0.9, 0.1, 0.1], 0.5)
         .with_directional_light([0.3, 1.0, -0.2], 0.7, 24.0)
@@ -79,6 +82,13 @@ const BAD: &[(&str, &str, &str)] = &[
     ("round_box half=(0.3, 1, 1) radius=0.5", "1:35", "more than the smallest half-extent 0.3"),
     ("round_box half=(0.3, 1, 1) radius=-0.1", "1:35", "rounding radius must be ≥ 0"),
     ("ellipsoid radii=(1, 0, 1)", "1:17", "each semi-axis must be > 0"),
+    ("capped_cylinder height=0 radius=1", "1:24", "height must be > 0"),
+    ("octahedron size=-1", "1:17", "size must be > 0"),
+    (
+        "box_frame half=(1, 0.2, 1) width=0.5",
+        "1:34",
+        "bar width 0.5 is more than the smallest half-extent 0.2",
+    ),
     ("smooth_union k=0 { sphere radius=1 }", "1:16", "k must be > 0"),
     ("smooth_union k=-2 { sphere radius=1 }", "1:16", "k must be > 0"),
     ("scale factor=0 { sphere radius=1 }", "1:14", "scale factor must be > 0"),

@@ -552,7 +552,10 @@ fn grazing_rays_leave_no_holes() {
 
 mod random {
     use glam::{Vec2, Vec3};
-    use marcher::scene::builder::{capsule, cube, cylinder, ellipsoid, plane, round_box, sphere, torus};
+    use marcher::scene::builder::{
+        box_frame, capped_cylinder, capsule, cube, cylinder, ellipsoid, octahedron, plane, round_box, sphere,
+        torus,
+    };
     use marcher::scene::{lower, Aabb, Kind, MatrixOp, Node, Param, Scene};
     use proptest::prelude::*;
 
@@ -583,6 +586,9 @@ mod random {
             1 => (0.0f32..1.2, 0.1f32..0.5).prop_map(|(h, r)| capsule(h, r)),
             1 => (v3(0.1, 0.8), 0.0f32..1.0).prop_map(|(b, f)| round_box(b, b.min_element() * f)),
             1 => v3(0.1, 0.9).prop_map(ellipsoid),
+            1 => (0.1f32..1.5, 0.1f32..0.7).prop_map(|(h, r)| capped_cylinder(h, r)),
+            1 => (0.2f32..1.0).prop_map(octahedron),
+            1 => (v3(0.2, 0.9), 0.1f32..1.0).prop_map(|(b, f)| box_frame(b, b.min_element() * f)),
             1 => (unit(), -1.0f32..1.0).prop_map(|(n, h)| plane(n, h)),
         ]
     }

@@ -49,6 +49,32 @@ float sd_ellipsoid(vec3 p, vec3 r) {
     return (length(p / r) - 1.0) * min(r.x, min(r.y, r.z));
 }
 
+// Cylinder along y of height hr.x (centred on the origin) and radius hr.y,
+// with flat caps. Exact.
+float sd_capped_cylinder(vec3 p, vec2 hr) {
+    vec2 d = abs(vec2(length(p.xz), p.y)) - vec2(hr.y, 0.5 * hr.x);
+    return min(max(d.x, d.y), 0.0) + length(max(d, 0.0));
+}
+
+// Octahedron |x| + |y| + |z| ≤ s: the distance to the plane of the nearest face,
+// exact over the faces, 1/√3 of the distance towards a vertex. A bound.
+float sd_octahedron(vec3 p, float s) {
+    return (abs(p.x) + abs(p.y) + abs(p.z) - s) * 0.57735027;
+}
+
+// The twelve edges of the box of half-extents bw.xyz as square bars bw.w wide,
+// inside the box: the nearest of three boxes, one per axis, in the folded
+// octant. A bound: exact outside; inside, the depth in the deepest bar.
+float sd_box_frame(vec3 p, vec4 bw) {
+    float e = 0.5 * bw.w;
+    vec3 a = abs(p) - bw.xyz;
+    vec3 q = abs(a + e) - e;
+    float x = length(max(vec3(a.x, q.y, q.z), 0.0)) + min(max(a.x, max(q.y, q.z)), 0.0);
+    float y = length(max(vec3(q.x, a.y, q.z), 0.0)) + min(max(q.x, max(a.y, q.z)), 0.0);
+    float z = length(max(vec3(q.x, q.y, a.z), 0.0)) + min(max(q.x, max(q.y, a.z)), 0.0);
+    return min(x, min(y, z));
+}
+
 // Half-space below the plane dot(p, n) + h = 0, n of unit length. Exact.
 float sd_plane(vec3 p, vec3 n, float h) {
     return dot(p, n) + h;

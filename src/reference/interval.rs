@@ -202,6 +202,22 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             let r = v3(s);
             length(&[0, 1, 2].map(|i| b[i].scale(1.0 / r[i]))).shift(-1.0).scale(r[0].min(r[1]).min(r[2]))
         }
+        Op::CappedCylinder(c) => {
+            let d = [length(&[b[0], b[2]]).shift(-c[1].value), b[1].abs().shift(-0.5 * c[0].value)];
+            let zero = Iv::point(0.0);
+            length(&d.map(|x| x.max(zero))).add(d[0].max(d[1]).min(zero))
+        }
+        Op::Octahedron(s) => {
+            b[0].abs().add(b[1].abs()).add(b[2].abs()).shift(-s.value).scale(0.577_350_269_189_625_8)
+        }
+        Op::BoxFrame(s) => {
+            let (h, e) = (v3(&s[..3]), 0.5 * s[3].value);
+            let a: IvVec3 = [0, 1, 2].map(|i| b[i].abs().shift(-h[i]));
+            let q: IvVec3 = [0, 1, 2].map(|i| a[i].shift(e).abs().shift(-e));
+            let zero = Iv::point(0.0);
+            let bar = |v: IvVec3| length(&v.map(|x| x.max(zero))).add(v[0].max(v[1]).max(v[2]).min(zero));
+            bar([a[0], q[1], q[2]]).min(bar([q[0], a[1], q[2]])).min(bar([q[0], q[1], a[2]]))
+        }
         Op::Plane(n, h) => {
             let n = v3(n);
             (0..3).fold(Iv::point(h.value), |acc, i| acc.add(b[i].scale(n[i])))

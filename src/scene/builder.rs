@@ -58,6 +58,24 @@ pub fn ellipsoid(radii: Vec3) -> Node {
     Node::new(Kind::Ellipsoid { radii: p3(radii) })
 }
 
+/// A cylinder along y with flat caps, `height` tall, centred on the origin.
+#[must_use]
+pub fn capped_cylinder(height: impl Into<Param>, radius: impl Into<Param>) -> Node {
+    Node::new(Kind::CappedCylinder { height: height.into(), radius: radius.into() })
+}
+
+/// The octahedron |x| + |y| + |z| ≤ size.
+#[must_use]
+pub fn octahedron(size: impl Into<Param>) -> Node {
+    Node::new(Kind::Octahedron { size: size.into() })
+}
+
+/// The twelve edges of the box of half-extents `half` as square bars `width` wide.
+#[must_use]
+pub fn box_frame(half: Vec3, width: impl Into<Param>) -> Node {
+    Node::new(Kind::BoxFrame { half: p3(half), width: width.into() })
+}
+
 /// The half-space dot(p, normal) + offset ≤ 0.
 #[must_use]
 pub fn plane(normal: Vec3, offset: impl Into<Param>) -> Node {

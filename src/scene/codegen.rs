@@ -318,6 +318,18 @@ impl Emitter {
                 let a = format!("vec3({})", self.slots(r));
                 leaf(self, "sd_ellipsoid", a)
             }
+            Op::CappedCylinder(c) => {
+                let a = format!("vec2({})", self.slots(c));
+                leaf(self, "sd_capped_cylinder", a)
+            }
+            Op::Octahedron(s) => {
+                let a = self.slot(s);
+                leaf(self, "sd_octahedron", a)
+            }
+            Op::BoxFrame(b) => {
+                let a = format!("vec4({})", self.slots(b));
+                leaf(self, "sd_box_frame", a)
+            }
             Op::Plane(nrm, h) => {
                 let a = format!("vec3({}), {}", self.slots(nrm), self.slot(h));
                 leaf(self, "sd_plane", a)
@@ -589,6 +601,9 @@ fn guard_worth(c: &LNode) -> bool {
             | Op::Capsule(_)
             | Op::RoundBox(_)
             | Op::Ellipsoid(_)
+            | Op::CappedCylinder(_)
+            | Op::Octahedron(_)
+            | Op::BoxFrame(_)
             | Op::Plane(..)
             | Op::Twist(..)
             | Op::Bend(..) => 1,

@@ -34,6 +34,11 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
             leaf(sdf::sd_round_box(p, DVec3::new(b[0].value, b[1].value, b[2].value), b[3].value))
         }
         Op::Ellipsoid(r) => leaf(sdf::sd_ellipsoid(p, DVec3::new(r[0].value, r[1].value, r[2].value))),
+        Op::CappedCylinder(c) => leaf(sdf::sd_capped_cylinder(p, glam::DVec2::new(c[0].value, c[1].value))),
+        Op::Octahedron(s) => leaf(sdf::sd_octahedron(p, s.value)),
+        Op::BoxFrame(b) => {
+            leaf(sdf::sd_box_frame(p, DVec3::new(b[0].value, b[1].value, b[2].value), b[3].value))
+        }
         Op::Plane(n, h) => leaf(sdf::sd_plane(p, v3(n), h.value)),
         Op::Union => fold(c, p, |a, b| if b.0 < a.0 { b } else { a }),
         Op::Intersection => fold(c, p, |a, b| if b.0 > a.0 { b } else { a }),

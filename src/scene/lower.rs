@@ -120,6 +120,12 @@ pub enum Op {
     RoundBox([Slot; 4]),
     /// Semi-axes.
     Ellipsoid([Slot; 3]),
+    /// (height, radius).
+    CappedCylinder([Slot; 2]),
+    /// Centre-to-vertex size.
+    Octahedron(Slot),
+    /// Half-extents and bar width.
+    BoxFrame([Slot; 4]),
     /// Unit normal and offset.
     Plane([Slot; 3], Slot),
     /// min.
@@ -450,6 +456,21 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
         Kind::Ellipsoid { radii } => {
             let r = cx.params3(radii, "semi-axis")?;
             (Op::Ellipsoid(r), Vec::new(), Aabb::centred(DVec3::new(r[0].value, r[1].value, r[2].value)))
+        }
+        Kind::CappedCylinder { height, radius } => {
+            let (h, r) = (cx.param(height, "height")?, cx.param(radius, "radius")?);
+            let b = Aabb::centred(DVec3::new(r.value, 0.5 * h.value, r.value));
+            (Op::CappedCylinder([h, r]), Vec::new(), b)
+        }
+        Kind::Octahedron { size } => {
+            let s = cx.param(size, "size")?;
+            (Op::Octahedron(s), Vec::new(), Aabb::centred(DVec3::splat(s.value)))
+        }
+        Kind::BoxFrame { half, width } => {
+            let h = cx.params3(half, "half-extent")?;
+            let w = cx.param(width, "bar width")?;
+            let b = Aabb::centred(DVec3::new(h[0].value, h[1].value, h[2].value));
+            (Op::BoxFrame([h[0], h[1], h[2], w]), Vec::new(), b)
         }
         Kind::Plane { normal, offset } => {
             let n = values3(normal, t);

@@ -136,6 +136,27 @@ pub enum Kind {
         /// Semi-axes, each > 0.
         radii: Vec3Param,
     },
+    /// Cylinder along y with flat caps, `height` tall, centred on the origin. Exact.
+    CappedCylinder {
+        /// Height, > 0.
+        height: Param,
+        /// Radius, > 0.
+        radius: Param,
+    },
+    /// Octahedron |x| + |y| + |z| ≤ size. A bound (at least 1/√3 of the distance).
+    Octahedron {
+        /// Distance from the centre to a vertex, > 0.
+        size: Param,
+    },
+    /// The twelve edges of a box as square bars `width` wide, inside `half`: the
+    /// union of three boxes in the folded octant, so exact outside and a bound
+    /// inside (the depth in the deepest bar, at least 1/√2 of the true depth).
+    BoxFrame {
+        /// Half-extents of the outer box, each > 0.
+        half: Vec3Param,
+        /// Bar width, 0 < width ≤ the smallest half-extent.
+        width: Param,
+    },
     /// The half-space dot(p, n) + offset ≤ 0 (n normalised). Exact.
     Plane {
         /// Outward normal, non-zero.
@@ -254,6 +275,9 @@ impl Node {
             | Kind::Capsule { .. }
             | Kind::RoundBox { .. }
             | Kind::Ellipsoid { .. }
+            | Kind::CappedCylinder { .. }
+            | Kind::Octahedron { .. }
+            | Kind::BoxFrame { .. }
             | Kind::Plane { .. } => Vec::new(),
             Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => c.iter().collect(),
             Kind::SmoothUnion { children, .. } | Kind::PowBlend { children, .. } => children.iter().collect(),
@@ -279,6 +303,7 @@ impl Node {
             | Kind::Torus { .. }
             | Kind::Capsule { .. }
             | Kind::RoundBox { .. }
+            | Kind::CappedCylinder { .. }
             | Kind::Plane { .. }
             | Kind::Translate { .. }
             | Kind::Rotate { .. }
@@ -290,6 +315,8 @@ impl Node {
             | Kind::SmoothUnion { .. }
             | Kind::PowBlend { .. }
             | Kind::Ellipsoid { .. }
+            | Kind::Octahedron { .. }
+            | Kind::BoxFrame { .. }
             | Kind::Matrix { .. }
             | Kind::Twist { .. }
             | Kind::Bend { .. }
@@ -308,6 +335,9 @@ impl Node {
             Kind::Capsule { .. } => &["sd_capsule"],
             Kind::RoundBox { .. } => &["sd_round_box"],
             Kind::Ellipsoid { .. } => &["sd_ellipsoid"],
+            Kind::CappedCylinder { .. } => &["sd_capped_cylinder"],
+            Kind::Octahedron { .. } => &["sd_octahedron"],
+            Kind::BoxFrame { .. } => &["sd_box_frame"],
             Kind::Plane { .. } => &["sd_plane"],
             Kind::Union(_) => &["op_union"],
             Kind::Intersection(_) => &["op_intersection"],
@@ -335,6 +365,9 @@ impl Node {
             Kind::Capsule { .. } => "capsule",
             Kind::RoundBox { .. } => "round_box",
             Kind::Ellipsoid { .. } => "ellipsoid",
+            Kind::CappedCylinder { .. } => "capped_cylinder",
+            Kind::Octahedron { .. } => "octahedron",
+            Kind::BoxFrame { .. } => "box_frame",
             Kind::Plane { .. } => "plane",
             Kind::Union(_) => "union",
             Kind::Intersection(_) => "intersection",

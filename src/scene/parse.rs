@@ -480,6 +480,18 @@ impl Builder<'_> {
         }
     }
 
+    /// Checks `p` ≤ the smallest of `half` at time 0, pointing at the value.
+    fn within_half(&self, p: &Param, half: &Vec3Param, what: &str) -> Result<(), SceneError> {
+        let smallest = half.iter().map(|h| h.at(0.0)).fold(f64::INFINITY, f64::min);
+        if p.at(0.0) > smallest {
+            return Err(self.err(
+                p.span,
+                format!("{what} {} is more than the smallest half-extent {smallest}", p.at(0.0)),
+            ));
+        }
+        Ok(())
+    }
+
     fn nonzero3(&self, v: &Vec3Param, what: &str) -> Result<(), SceneError> {
         if v.iter().all(|p| p.at(0.0) == 0.0) {
             return Err(self.err(v[0].span, format!("{what} must not be zero")));
@@ -572,17 +584,36 @@ impl Builder<'_> {
                 }
                 let radius = self.req_param(item, "radius", Const)?;
                 self.positive(&radius, "rounding radius", true)?;
-                let smallest = half.iter().map(|h| h.at(0.0)).fold(f64::INFINITY, f64::min);
-                if radius.at(0.0) > smallest {
-                    return Err(self.err(
-                        radius.span,
-                        format!(
-                            "rounding radius {} is more than the smallest half-extent {smallest}",
-                            radius.at(0.0)
-                        ),
-                    ));
-                }
+                self.within_half(&radius, &half, "rounding radius")?;
                 Kind::RoundBox { half, radius }
+            }
+            "capped_cylinder" => {
+                self.check_fields(item, &["height", "radius", m], &["height", "radius"])?;
+                self.no_block(item)?;
+                let height = self.req_param(item, "height", Const)?;
+                let radius = self.req_param(item, "radius", Const)?;
+                self.positive(&height, "height", false)?;
+                self.positive(&radius, "radius", false)?;
+                Kind::CappedCylinder { height, radius }
+            }
+            "octahedron" => {
+                self.check_fields(item, &["size", m], &["size"])?;
+                self.no_block(item)?;
+                let size = self.req_param(item, "size", Const)?;
+                self.positive(&size, "size", false)?;
+                Kind::Octahedron { size }
+            }
+            "box_frame" => {
+                self.check_fields(item, &["half", "width", m], &["half", "width"])?;
+                self.no_block(item)?;
+                let half = self.req_vec3(item, "half", ConstVector(3))?;
+                for h in &half {
+                    self.positive(h, "each half-extent", false)?;
+                }
+                let width = self.req_param(item, "width", Const)?;
+                self.positive(&width, "bar width", false)?;
+                self.within_half(&width, &half, "bar width")?;
+                Kind::BoxFrame { half, width }
             }
             "ellipsoid" => {
                 self.check_fields(item, &["radii", m], &["radii"])?;
@@ -679,7 +710,8 @@ impl Builder<'_> {
                 return Err(self.err(
                     item.span,
                     format!(
-                        "unknown node {other:?} (known: sphere, box, cylinder, torus, capsule, round_box, ellipsoid, plane, union, \
+                        "unknown node {other:?} (known: sphere, box, cylinder, torus, capsule, round_box, ellipsoid, \
+                         capped_cylinder, octahedron, box_frame, plane, union, \
                          intersection, difference, smooth_union, pow_blend, translate, rotate, scale, matrix, twist, bend, repeat)"
                     ),
                 ));

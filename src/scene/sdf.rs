@@ -59,6 +59,31 @@ pub fn sd_ellipsoid(p: DVec3, r: DVec3) -> f64 {
     ((p / r).length() - 1.0) * r.min_element()
 }
 
+/// Cylinder along y of height hr.x centred on the origin, radius hr.y, flat caps. Exact.
+#[must_use]
+pub fn sd_capped_cylinder(p: DVec3, hr: DVec2) -> f64 {
+    let d = DVec2::new(DVec2::new(p.x, p.z).length(), p.y).abs() - DVec2::new(hr.y, 0.5 * hr.x);
+    d.max_element().min(0.0) + d.max(DVec2::ZERO).length()
+}
+
+/// Octahedron |x| + |y| + |z| ≤ s: (|x| + |y| + |z| − s)/√3. A bound, at least
+/// 1/√3 of the distance.
+#[must_use]
+pub fn sd_octahedron(p: DVec3, s: f64) -> f64 {
+    (p.x.abs() + p.y.abs() + p.z.abs() - s) * 0.577_350_269_189_625_8
+}
+
+/// The twelve edges of the box of half-extents b as square bars `w` wide inside
+/// it. A bound: exact outside, inside the depth in the deepest bar.
+#[must_use]
+pub fn sd_box_frame(p: DVec3, b: DVec3, w: f64) -> f64 {
+    let e = 0.5 * w;
+    let a = p.abs() - b;
+    let q = (a + e).abs() - e;
+    let bar = |v: DVec3| v.max(DVec3::ZERO).length() + v.max_element().min(0.0);
+    bar(DVec3::new(a.x, q.y, q.z)).min(bar(DVec3::new(q.x, a.y, q.z))).min(bar(DVec3::new(q.x, q.y, a.z)))
+}
+
 /// Half-space dot(p, n) + h ≤ 0, n unit. Exact.
 #[must_use]
 pub fn sd_plane(p: DVec3, n: DVec3, h: f64) -> f64 {

@@ -55,6 +55,15 @@ fn node(out: &mut String, n: &Node, depth: usize) {
         Kind::Ellipsoid { radii } => {
             let _ = write!(out, " radii={}", params(radii));
         }
+        Kind::CappedCylinder { height, radius } => {
+            let _ = write!(out, " height={} radius={}", expr(&height.expr), expr(&radius.expr));
+        }
+        Kind::Octahedron { size } => {
+            let _ = write!(out, " size={}", expr(&size.expr));
+        }
+        Kind::BoxFrame { half, width } => {
+            let _ = write!(out, " half={} width={}", params(half), expr(&width.expr));
+        }
         Kind::Plane { normal, offset } => {
             let _ = write!(out, " normal={} offset={}", params(normal), expr(&offset.expr));
         }
