@@ -322,7 +322,7 @@ impl CompiledScene {
     /// hand-written scenes and scenes without a table union.
     ///
     /// # Errors
-    /// [`Error::Scene`] when the hierarchy is deeper than the shader's stack.
+    /// [`Error::Scene`] when the table would hold 2³¹ vec4s or more.
     pub fn table(&self, lowered: &scene::Lowered, params: &[f32], origin: DVec3) -> Result<Vec<[f32; 4]>> {
         if matches!(self.code, Code::Bundled { hand_written: true, .. }) {
             return Ok(vec![[0.0; 4]]);

@@ -182,10 +182,6 @@ fn vec3_lit(v: glam::DVec3) -> String {
 /// farther than the nearest distance found so far is skipped.
 pub const TABLE_MIN_CHILDREN: usize = 8;
 
-/// The `SceneTable` stack depth the traversal loop declares: the host refuses
-/// a hierarchy deeper than this (median splits give ⌈log₂ n⌉ + 1).
-pub const TABLE_STACK: usize = 32;
-
 /// One child of a table union: the shape function that evaluates it, the
 /// numbers it reads from the table (in order), and its bounds.
 #[derive(Clone, Debug, PartialEq)]

@@ -4,15 +4,16 @@
 //! frame from the lowered scene, so time-dependent children and the
 //! camera-relative origin need no recompile.
 //!
-//! Layout, in vec4s: one per union (x: its root node's index, as bits); then
-//! the nodes, two vec4s each, (min, a) and (max, b): an inner node's a and b
-//! are its children's indices, a leaf's a is 0x80000000 | its shape function
-//! and b the index of its first number; then the numbers, each child's padded
-//! to whole vec4s.
+//! Layout, in vec4s: one per union (x: its root node's index, y: the index
+//! past its last node, as bits); then the nodes in depth-first order, two vec4s
+//! each, (min, a) and (max, b): an inner node's a is the index of the node after
+//! its subtree (where the walk jumps when the box is far), a leaf's a is
+//! 0x80000000 | its shape function and b the index of its first number; then
+//! the numbers, each child's padded to whole vec4s.
 
 use glam::DVec3;
 
-use super::codegen::{self, TableUnion, TABLE_STACK};
+use super::codegen::{self, TableUnion};
 use super::lower::{Aabb, LNode};
 
 const LEAF: u32 = 0x8000_0000;
@@ -22,8 +23,7 @@ const LEAF: u32 = 0x8000_0000;
 /// vec4 when the scene has no table union, so the binding is never empty.
 ///
 /// # Errors
-/// A hierarchy deeper than the shader's stack (not reachable with median splits
-/// below 2³¹ children).
+/// A table of 2³¹ vec4s or more (its indices would reach the leaf bit).
 pub fn build(root: &LNode, params: &[f32], origin: DVec3) -> Result<Vec<[f32; 4]>, String> {
     let unions = codegen::table_unions(root);
     build_from(&unions, params, origin)
@@ -61,14 +61,9 @@ pub fn build_from(unions: &[TableUnion], params: &[f32], origin: DVec3) -> Resul
             leaves.push(Leaf { bounds: b, shape: inst.shape, base: index_u32(base)? });
         }
         let mut order: Vec<usize> = (0..leaves.len()).collect();
-        let (root, depth) = subtree(&leaves, &mut order, &mut nodes)?;
-        nodes[u][1] = f32::from_bits(index_u32(nodes.len())?);
-        if depth >= TABLE_STACK {
-            return Err(format!(
-                "a table union's hierarchy is {depth} deep; the shader's stack holds {TABLE_STACK}"
-            ));
-        }
+        let root = subtree(&leaves, &mut order, &mut nodes)?;
         nodes[u][0] = f32::from_bits(root);
+        nodes[u][1] = f32::from_bits(index_u32(nodes.len())?);
     }
     debug_assert_eq!(nodes.len(), numbers_start);
     nodes.extend(numbers);
@@ -86,17 +81,17 @@ fn index_u32(i: usize) -> Result<u32, String> {
 }
 
 /// Appends the hierarchy over `leaves[order]`: median split of the centres
-/// along their widest axis. Returns its root's index and its depth in inner nodes.
-fn subtree(leaves: &[Leaf], order: &mut [usize], nodes: &mut Vec<[f32; 4]>) -> Result<(u32, usize), String> {
+/// along their widest axis, depth first. Returns its root's index.
+fn subtree(leaves: &[Leaf], order: &mut [usize], nodes: &mut Vec<[f32; 4]>) -> Result<u32, String> {
     let at = nodes.len();
     let index = index_u32(at)?;
     nodes.push([0.0; 4]);
     nodes.push([0.0; 4]);
     // Never empty: the root holds every child and each split halves a run of two or more.
     let bounds = order.iter().fold(leaves[order[0]].bounds, |acc, &i| acc.union(leaves[i].bounds));
-    let (a, b, depth) = if let [only] = order {
+    let (a, b) = if let [only] = order {
         let leaf = &leaves[*only];
-        (LEAF | leaf.shape, leaf.base, 0)
+        (LEAF | leaf.shape, leaf.base)
     } else {
         let centre = |i: usize| (leaves[i].bounds.min + leaves[i].bounds.max) * 0.5;
         let (lo, hi) = order.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &i| {
@@ -113,14 +108,15 @@ fn subtree(leaves: &[Leaf], order: &mut [usize], nodes: &mut Vec<[f32; 4]>) -> R
         let mid = order.len() / 2;
         order.select_nth_unstable_by(mid, |&i, &j| centre(i)[axis].total_cmp(&centre(j)[axis]));
         let (left, right) = order.split_at_mut(mid);
-        let (_, dl) = subtree(leaves, left, nodes)?;
-        let (_, dr) = subtree(leaves, right, nodes)?;
-        (index_u32(nodes.len())?, 0, 1 + dl.max(dr))
+        subtree(leaves, left, nodes)?;
+        subtree(leaves, right, nodes)?;
+        // An inner node's a: the node after its subtree.
+        (index_u32(nodes.len())?, 0)
     };
     let (min, max) = bounds.outward_f32();
     nodes[at] = [min[0], min[1], min[2], f32::from_bits(a)];
     nodes[at + 1] = [max[0], max[1], max[2], f32::from_bits(b)];
-    Ok((index, depth))
+    Ok(index)
 }
 
 /// The shader's walk of table union `u` (generated `table_<u>`) for one lane,
