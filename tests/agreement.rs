@@ -66,6 +66,24 @@ fn vocabulary() -> Vec<(&'static str, Node, f32)> {
         ("intersection", sphere(1.0).material("a").intersection(cube(Vec3::splat(0.8)).material("b")), 0.0),
         ("difference", cube(Vec3::splat(0.8)).material("a").difference(sphere(1.0).material("b")), 0.0),
         ("smooth_union", su_a.smooth_union(su_b, 0.5), 0.0),
+        (
+            "smooth_intersection",
+            sphere(1.0).material("a").smooth_intersection(cube(Vec3::splat(0.8)).material("b"), 0.3),
+            0.0,
+        ),
+        (
+            "smooth_difference",
+            cube(Vec3::splat(0.8)).material("a").smooth_difference(sphere(1.0).material("b"), 0.3),
+            0.0,
+        ),
+        (
+            "exp_smooth_union",
+            sphere(0.8)
+                .translate(Vec3::X * -0.5)
+                .material("a")
+                .exp_smooth_union(cube(Vec3::splat(0.6)).translate(Vec3::X * 0.5).material("b"), 0.3),
+            0.0,
+        ),
         ("pow_blend", pb_a.pow_blend(pb_b, 8.0), 0.0),
         ("translate", sphere(0.7).translate(vec3(1.0, 2.0, -0.5)), 0.0),
         ("rotate", cube(vec3(1.0, 0.3, 0.5)).rotate(vec3(1.0, 1.0, 0.0), 0.7), 0.0),

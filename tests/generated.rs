@@ -217,7 +217,10 @@ fn labels_agree_with_the_glsl_comments_and_the_generated_calls() {
                matrix { translate by=(1, 0, 0)\n sphere radius=1 }\n twist rate=1 { sphere radius=1 }\n \
                repeat period=(4, 0, 0) { sphere radius=1 }\n bend rate=0.5 { box half=(1, 0.2, 0.2) }\n \
                capsule height=1 radius=0.3\n round_box half=(1, 1, 1) radius=0.2\n ellipsoid radii=(1, 0.5, 0.7)\n \
-               capped_cylinder height=1 radius=0.5\n octahedron size=1\n box_frame half=(1, 1, 1) width=0.1\n}";
+               capped_cylinder height=1 radius=0.5\n octahedron size=1\n box_frame half=(1, 1, 1) width=0.1\n \
+               smooth_intersection k=0.1 { sphere radius=1\n sphere radius=0.5 }\n \
+               smooth_difference k=0.1 { sphere radius=1\n sphere radius=0.5 }\n \
+               exp_smooth_union k=0.1 { sphere radius=1\n sphere radius=0.5 }\n}";
     let scene = parse(all, "all").expect("parse");
     let mut kinds = Vec::new();
     let mut stack = vec![&scene.root];
@@ -247,5 +250,5 @@ fn labels_agree_with_the_glsl_comments_and_the_generated_calls() {
             }
         }
     }
-    assert_eq!(kinds.len(), 23, "{kinds:?}");
+    assert_eq!(kinds.len(), 26, "{kinds:?}");
 }

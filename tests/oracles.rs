@@ -433,3 +433,55 @@ fn every_primitive_is_what_its_label_says() {
         assert!(steepest <= declared * (1.0 + 1e-9), "{}: slope {steepest} > {declared}", shape.name);
     }
 }
+
+/// Combinations, transforms and distortions: over 10,000 random pairs each
+/// (half of them close together, where a steep spot would show), the slope
+/// |f(a) − f(b)| / |a − b| of the node's value never exceeds 1, the bound every
+/// node keeps after dividing by its Lipschitz factor.
+#[test]
+fn every_combination_transform_and_distortion_is_1_lipschitz() {
+    use glam::{vec3, Vec3};
+    use marcher::scene::MatrixOp;
+    let (a, b) =
+        (|| sphere(0.8).translate(Vec3::X * -0.4), || cube(Vec3::splat(0.6)).translate(Vec3::X * 0.4));
+    let nodes: Vec<(&str, Node)> = vec![
+        ("union", a().union(b())),
+        ("intersection", a().intersection(b())),
+        ("difference", a().difference(b())),
+        ("smooth_union", a().smooth_union(b(), 0.4)),
+        ("smooth_intersection", a().smooth_intersection(b(), 0.4)),
+        ("smooth_difference", a().smooth_difference(b(), 0.4)),
+        ("exp_smooth_union", a().exp_smooth_union(b(), 0.4)),
+        ("pow_blend", a().pow_blend(b(), 8.0)),
+        ("rotate", b().rotate(vec3(1.0, 1.0, 0.0), 0.7)),
+        ("scale", torus(1.0, 0.25).scale(1.7)),
+        (
+            "matrix",
+            sphere(1.0).matrix(vec![
+                MatrixOp::Scale([2.0.into(), 1.0.into(), 0.5.into()]),
+                MatrixOp::Rotate { axis: [0.0.into(), 0.0.into(), 1.0.into()], angle: 0.6.into() },
+            ]),
+        ),
+        ("twist", cube(vec3(1.0, 2.0, 0.5)).twist(2.0, 0.3)),
+        ("bend", cube(vec3(1.2, 0.2, 0.4)).bend(1.5)),
+        ("repeat", cube(Vec3::splat(0.5)).translate(Vec3::X * 0.3).repeat(vec3(2.0, 0.0, 2.5))),
+    ];
+    let mut rng = Lcg(77);
+    for (name, shape) in nodes {
+        let node = root(&shape);
+        let mut steepest = 0.0_f64;
+        for i in 0..10_000 {
+            let p = rng.point_in(DVec3::splat(-3.0), DVec3::splat(3.0));
+            let q = if i % 2 == 0 {
+                rng.point_in(DVec3::splat(-3.0), DVec3::splat(3.0))
+            } else {
+                let dir = rng.point_in(DVec3::splat(-1.0), DVec3::splat(1.0)).normalize_or(DVec3::X);
+                p + dir * (1e-3 + 0.1 * rng.next())
+            };
+            let slope = (eval::distance(&node, p) - eval::distance(&node, q)).abs() / p.distance(q);
+            steepest = steepest.max(slope);
+        }
+        println!("{name}: steepest slope {steepest:.6}");
+        assert!(steepest <= 1.0 + 1e-9, "{name}: slope {steepest}");
+    }
+}

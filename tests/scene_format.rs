@@ -42,7 +42,9 @@ fn a_builder_scene_with_every_item_round_trips() {
         .union(ellipsoid(vec3(1.0, 0.5, 0.25)))
         .union(
             capped_cylinder(1.5, 0.5).union(octahedron(0.75)).union(box_frame(vec3(1.0, 0.5, 0.75), 0.125)),
-        );
+        )
+        .union(sphere(1.0).smooth_intersection(cube(Vec3::ONE), 0.25))
+        .union(cube(Vec3::ONE).smooth_difference(sphere(1.2), 0.25).exp_smooth_union(sphere(0.5), 0.5));
     let scene = Scene::new(shape)
         .with_material("red", [0.9, 0.1, 0.1], 0.5)
         .with_directional_light([0.3, 1.0, -0.2], 0.7, 24.0)
@@ -91,6 +93,7 @@ const BAD: &[(&str, &str, &str)] = &[
     ),
     ("smooth_union k=0 { sphere radius=1 }", "1:16", "k must be > 0"),
     ("smooth_union k=-2 { sphere radius=1 }", "1:16", "k must be > 0"),
+    ("exp_smooth_union k=0 { sphere radius=1 }", "1:20", "k must be > 0"),
     ("scale factor=0 { sphere radius=1 }", "1:14", "scale factor must be > 0"),
     ("union {\n}", "1:1", "union is empty"),
     ("union", "1:1", "needs a block"),

@@ -29,6 +29,30 @@ float op_smooth_union(float a, float b, float k) {
     return min(a, b) - h * h * k * 0.25;
 }
 
+// Polynomial smooth maximum, the smooth union's mirror: blend radius k in
+// distance units. A bound: it raises max(a, b) by at most k/4 (so its surface
+// lies inside the intersection's), and stays 1-Lipschitz.
+float op_smooth_intersection(float a, float b, float k) {
+    float h = k > 0.0 ? max(k - abs(a - b), 0.0) / k : 0.0;
+    return max(a, b) + h * h * k * 0.25;
+}
+
+// a minus b with a blended seam: the smooth intersection of a and −b. A bound.
+float op_smooth_difference(float a, float b, float k) {
+    return op_smooth_intersection(a, -b, k);
+}
+
+// Exponential smooth minimum −k·ln(e^(−a/k) + e^(−b/k)), written from min(a, b)
+// so it cannot overflow; blend radius k in distance units (k > 0). A bound: it
+// lowers min(a, b) by at most k·ln 2, and stays 1-Lipschitz (a weighted mean of
+// the two gradients).
+float op_exp_smooth_union(float a, float b, float k) {
+    if (k <= 0.0) {
+        return min(a, b);
+    }
+    return min(a, b) - k * log(1.0 + exp(-abs(a - b) / k));
+}
+
 // The lecture's blend pow((a^k·b^k)/(a^k + b^k), 1/k), written as
 // min·(1 + (min/max)^k)^(−1/k) so that it cannot overflow. Defined only where
 // both distances are positive; elsewhere it is min(a, b), which it meets

@@ -226,6 +226,14 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
         Op::Intersection => fold(&Iv::max),
         Op::Difference => fold(&|a, k| a.max(k.neg())),
         Op::SmoothUnion(k) => fold(&|a, o| a.monotone2(o, |x, y| sdf::op_smooth_union(x, y, k.value))),
+        Op::SmoothIntersection(k) => {
+            fold(&|a, o| a.monotone2(o, |x, y| sdf::op_smooth_intersection(x, y, k.value)))
+        }
+        // Rising in a, falling in b: the smooth maximum of a and −b.
+        Op::SmoothDifference(k) => {
+            fold(&|a, o| a.monotone2(o.neg(), |x, y| sdf::op_smooth_intersection(x, y, k.value)))
+        }
+        Op::ExpSmoothUnion(k) => fold(&|a, o| a.monotone2(o, |x, y| sdf::op_exp_smooth_union(x, y, k.value))),
         Op::PowBlend(k) => fold(&|a, o| a.monotone2(o, |x, y| sdf::op_pow_blend(x, y, k.value))),
         Op::Translate(t) => {
             let t = v3(t);

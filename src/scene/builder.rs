@@ -186,6 +186,24 @@ impl Node {
         Node::new(Kind::SmoothUnion { k: k.into(), children: vec![self, other] })
     }
 
+    /// Polynomial smooth intersection with blend radius `k` (distance units).
+    #[must_use]
+    pub fn smooth_intersection(self, other: Node, k: impl Into<Param>) -> Node {
+        Node::new(Kind::SmoothIntersection { k: k.into(), children: vec![self, other] })
+    }
+
+    /// `self` minus `other` with a seam blended over `k` (distance units).
+    #[must_use]
+    pub fn smooth_difference(self, other: Node, k: impl Into<Param>) -> Node {
+        Node::new(Kind::SmoothDifference { k: k.into(), children: vec![self, other] })
+    }
+
+    /// Exponential smooth union with blend radius `k` (distance units).
+    #[must_use]
+    pub fn exp_smooth_union(self, other: Node, k: impl Into<Param>) -> Node {
+        Node::new(Kind::ExpSmoothUnion { k: k.into(), children: vec![self, other] })
+    }
+
     /// The lecture's pow blend with exponent `k`.
     #[must_use]
     pub fn pow_blend(self, other: Node, k: impl Into<Param>) -> Node {

@@ -333,7 +333,14 @@ impl Emitter {
             Op::Union if self.tables.is_some() && tabled(n).len() >= TABLE_MIN_CHILDREN => {
                 self.table_union(n, k, p, world)
             }
-            Op::Union | Op::Intersection | Op::Difference | Op::SmoothUnion(_) | Op::PowBlend(_) => {
+            Op::Union
+            | Op::Intersection
+            | Op::Difference
+            | Op::SmoothUnion(_)
+            | Op::PowBlend(_)
+            | Op::SmoothIntersection(_)
+            | Op::SmoothDifference(_)
+            | Op::ExpSmoothUnion(_) => {
                 let first = self.node(&n.children[0], p, world);
                 self.line(&format!("float d{k} = d{first};"));
                 if self.ids {
@@ -564,14 +571,20 @@ impl Emitter {
             Op::Intersection => ("op_intersection", None),
             Op::Difference => ("op_difference", None),
             Op::SmoothUnion(s) => ("op_smooth_union", Some(self.slot(s))),
+            Op::SmoothIntersection(s) => ("op_smooth_intersection", Some(self.slot(s))),
+            Op::SmoothDifference(s) => {
+                self.call("op_smooth_intersection");
+                ("op_smooth_difference", Some(self.slot(s)))
+            }
+            Op::ExpSmoothUnion(s) => ("op_exp_smooth_union", Some(self.slot(s))),
             Op::PowBlend(s) => ("op_pow_blend", Some(self.slot(s))),
             _ => unreachable!("not a combination"),
         };
         if self.ids {
             // The material follows whichever input decides the result.
             let cond = match op {
-                Op::Intersection => format!("d{b} > d{k}"),
-                Op::Difference => format!("-d{b} > d{k}"),
+                Op::Intersection | Op::SmoothIntersection(_) => format!("d{b} > d{k}"),
+                Op::Difference | Op::SmoothDifference(_) => format!("-d{b} > d{k}"),
                 _ => format!("d{b} < d{k}"),
             };
             self.line(&format!("m{k} = ({cond}) ? m{b} : m{k};"));

@@ -46,6 +46,15 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
         Op::SmoothUnion(k) => {
             fold(c, p, |a, b| (sdf::op_smooth_union(a.0, b.0, k.value), if b.0 < a.0 { b.1 } else { a.1 }))
         }
+        Op::SmoothIntersection(k) => fold(c, p, |a, b| {
+            (sdf::op_smooth_intersection(a.0, b.0, k.value), if b.0 > a.0 { b.1 } else { a.1 })
+        }),
+        Op::SmoothDifference(k) => fold(c, p, |a, b| {
+            (sdf::op_smooth_difference(a.0, b.0, k.value), if -b.0 > a.0 { b.1 } else { a.1 })
+        }),
+        Op::ExpSmoothUnion(k) => fold(c, p, |a, b| {
+            (sdf::op_exp_smooth_union(a.0, b.0, k.value), if b.0 < a.0 { b.1 } else { a.1 })
+        }),
         Op::PowBlend(k) => {
             fold(c, p, |a, b| (sdf::op_pow_blend(a.0, b.0, k.value), if b.0 < a.0 { b.1 } else { a.1 }))
         }

@@ -137,6 +137,12 @@ pub enum Op {
     /// k.
     SmoothUnion(Slot),
     /// k.
+    SmoothIntersection(Slot),
+    /// k.
+    SmoothDifference(Slot),
+    /// k.
+    ExpSmoothUnion(Slot),
+    /// k.
     PowBlend(Slot),
     /// Offset.
     Translate([Slot; 3]),
@@ -174,6 +180,11 @@ pub struct LNode {
     /// Whether anything in the subtree reads a `SceneParams` slot (depends on
     /// time), so its bounds change from frame to frame.
     pub dynamic: bool,
+    /// (α, β): wherever the node's value is at most δ ≥ 0, the point lies
+    /// within α·δ + β (Euclidean) of `bounds`. Exact fields have (1, 0); a
+    /// bound that reports less than the distance needs α > 1. Blends use it to
+    /// place the surface they move outward.
+    pub reach: [f64; 2],
     /// Where the node was written.
     pub span: Span,
     /// The node kind's name.
@@ -260,7 +271,14 @@ fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
     };
     let periods = |n: &LNode| if let Op::Repeat(p, _) = n.op { p } else { DVec3::ZERO };
     match &mut node.op {
-        Op::Union | Op::Intersection | Op::Difference | Op::SmoothUnion(_) | Op::PowBlend(_) => {
+        Op::Union
+        | Op::Intersection
+        | Op::Difference
+        | Op::SmoothUnion(_)
+        | Op::PowBlend(_)
+        | Op::SmoothIntersection(_)
+        | Op::SmoothDifference(_)
+        | Op::ExpSmoothUnion(_) => {
             for c in &mut node.children {
                 mark_sites(c, params, sites);
             }
@@ -283,6 +301,7 @@ fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
             // The node moves under the new translation (no copy: lowering runs every frame).
             let wrapper = LNode {
                 dynamic: true,
+                reach: node.reach,
                 op: Op::Translate(t),
                 material: node.material,
                 bounds: node.bounds,
@@ -512,15 +531,36 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
             };
             (op, c, b)
         }
-        Kind::SmoothUnion { k, .. } | Kind::PowBlend { k, .. } => {
+        Kind::SmoothIntersection { k, .. } | Kind::SmoothDifference { k, .. } => {
+            let ks = cx.param(k, "k")?;
+            let c = kids(cx)?;
+            // The smooth maximum is at least the maximum: its surface lies inside
+            // the intersection's (of the first child's, for a difference).
+            if matches!(node.kind, Kind::SmoothIntersection { .. }) {
+                let b = c.iter().fold(c[0].bounds, |acc, n| acc.intersection(n.bounds));
+                (Op::SmoothIntersection(ks), c, b)
+            } else {
+                let b = c[0].bounds;
+                (Op::SmoothDifference(ks), c, b)
+            }
+        }
+        Kind::SmoothUnion { k, .. } | Kind::PowBlend { k, .. } | Kind::ExpSmoothUnion { k, .. } => {
             let ks = cx.param(k, "k")?;
             let c = kids(cx)?;
             let b = c.iter().fold(c[0].bounds, |acc, n| acc.union(n.bounds));
-            if matches!(node.kind, Kind::SmoothUnion { .. }) {
-                // The polynomial blend lowers the field by at most k/4.
-                (Op::SmoothUnion(ks), c, b.expand(ks.value * 0.25))
-            } else {
-                (Op::PowBlend(ks), c, b)
+            // A blend lowers the field by at most `lowers` (polynomial k/4,
+            // exponential k·ln 2): its surface lies where a child's value is at
+            // most that, within α·lowers + β of the children's boxes.
+            let [alpha, beta] = widest_reach(&c);
+            match node.kind {
+                Kind::SmoothUnion { .. } => {
+                    (Op::SmoothUnion(ks), c, b.expand(beta + alpha * ks.value * 0.25))
+                }
+                Kind::ExpSmoothUnion { .. } => {
+                    let lowers = ks.value * std::f64::consts::LN_2;
+                    (Op::ExpSmoothUnion(ks), c, b.expand(beta + alpha * lowers))
+                }
+                _ => (Op::PowBlend(ks), c, b),
             }
         }
         Kind::Translate { by, .. } => {
@@ -640,7 +680,69 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
         }
     };
     let dynamic = cx.params.len() > params_before;
-    Ok(LNode { op, children, material, bounds, lipschitz, dynamic, span: node.span, name: node.kind_name() })
+    let reach = reach_of(&op, &children, lipschitz);
+    Ok(LNode {
+        op,
+        children,
+        material,
+        bounds,
+        lipschitz,
+        dynamic,
+        reach,
+        span: node.span,
+        name: node.kind_name(),
+    })
+}
+
+/// The largest (α, β) of `children` (see [`LNode::reach`]).
+fn widest_reach(children: &[LNode]) -> [f64; 2] {
+    children.iter().fold([1.0, 0.0], |acc, n| [acc[0].max(n.reach[0]), acc[1].max(n.reach[1])])
+}
+
+/// A node's (α, β) from its children's (see [`LNode::reach`]).
+fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
+    match op {
+        Op::Ellipsoid(r) => {
+            let r = DVec3::new(r[0].value, r[1].value, r[2].value);
+            [r.max_element() / r.min_element(), 0.0]
+        }
+        Op::Octahedron(_) => [3.0_f64.sqrt(), 0.0],
+        Op::Sphere(_)
+        | Op::Box(_)
+        | Op::Cylinder(_)
+        | Op::Torus(_)
+        | Op::Capsule(_)
+        | Op::RoundBox(_)
+        | Op::CappedCylinder(_)
+        | Op::BoxFrame(_)
+        | Op::Plane(..) => [1.0, 0.0],
+        // Where the value is at most δ, so is some child's (union), or the
+        // first child's (difference), or every child's (intersection: within ρ
+        // of every box is within ρ of their intersection in each axis, so
+        // within √3·ρ of it).
+        Op::Union => widest_reach(c),
+        Op::Intersection | Op::SmoothIntersection(_) => widest_reach(c).map(|x| x * 3.0_f64.sqrt()),
+        Op::Difference | Op::SmoothDifference(_) => c[0].reach,
+        // Their boxes already hold the moved surface; a child is at most δ + lowers.
+        Op::SmoothUnion(_) | Op::ExpSmoothUnion(_) => [widest_reach(c)[0], 0.0],
+        // At least 2^(−1/k) of the smaller child's value.
+        Op::PowBlend(k) => {
+            let [alpha, beta] = widest_reach(c);
+            [alpha * 2.0_f64.powf(1.0 / k.value), beta]
+        }
+        Op::Translate(_) | Op::Rotate(_) | Op::Repeat(..) => c[0].reach,
+        Op::Scale(s) => [c[0].reach[0], c[0].reach[1] * s.value],
+        // The child is at most div·δ at the point mapped back, within α·div·δ + β
+        // of its box there; the forward map stretches that by at most its norm.
+        Op::Matrix(m, div) => {
+            let inv = DMat4::from_cols_array(&m.map(|s| s.value));
+            let stretch = spectral_norm(DMat3::from_mat4(inv.inverse()));
+            [stretch * div.value * c[0].reach[0], stretch * c[0].reach[1]]
+        }
+        // Divided by L; the map keeps heights and distances from the axis, which
+        // is what the node's box is made of.
+        Op::Twist(..) | Op::Bend(..) => [lipschitz * c[0].reach[0], c[0].reach[1]],
+    }
 }
 
 /// The Lipschitz factor of the bend q = R(k·x)·(x, y) within radius r of the z

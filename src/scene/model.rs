@@ -177,6 +177,28 @@ pub enum Kind {
         /// Children, folded left to right.
         children: Vec<Node>,
     },
+    /// Polynomial smooth maximum with blend radius `k`. A bound.
+    SmoothIntersection {
+        /// Blend radius, > 0.
+        k: Param,
+        /// Children, folded left to right.
+        children: Vec<Node>,
+    },
+    /// The first child minus the others with blended seams: the smooth
+    /// intersection with each one's complement. A bound.
+    SmoothDifference {
+        /// Blend radius, > 0.
+        k: Param,
+        /// Children, folded left to right.
+        children: Vec<Node>,
+    },
+    /// Exponential smooth minimum with blend radius `k`. A bound.
+    ExpSmoothUnion {
+        /// Blend radius, > 0.
+        k: Param,
+        /// Children, folded left to right.
+        children: Vec<Node>,
+    },
     /// The lecture's blend pow((a^k·b^k)/(a^k + b^k), 1/k), defined where both
     /// distances are positive; min(a, b) elsewhere. A bound.
     PowBlend {
@@ -280,7 +302,11 @@ impl Node {
             | Kind::BoxFrame { .. }
             | Kind::Plane { .. } => Vec::new(),
             Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => c.iter().collect(),
-            Kind::SmoothUnion { children, .. } | Kind::PowBlend { children, .. } => children.iter().collect(),
+            Kind::SmoothUnion { children, .. }
+            | Kind::PowBlend { children, .. }
+            | Kind::SmoothIntersection { children, .. }
+            | Kind::SmoothDifference { children, .. }
+            | Kind::ExpSmoothUnion { children, .. } => children.iter().collect(),
             Kind::Translate { child, .. }
             | Kind::Rotate { child, .. }
             | Kind::Scale { child, .. }
@@ -313,6 +339,9 @@ impl Node {
             | Kind::Intersection(_)
             | Kind::Difference(_)
             | Kind::SmoothUnion { .. }
+            | Kind::SmoothIntersection { .. }
+            | Kind::SmoothDifference { .. }
+            | Kind::ExpSmoothUnion { .. }
             | Kind::PowBlend { .. }
             | Kind::Ellipsoid { .. }
             | Kind::Octahedron { .. }
@@ -343,6 +372,9 @@ impl Node {
             Kind::Intersection(_) => &["op_intersection"],
             Kind::Difference(_) => &["op_difference"],
             Kind::SmoothUnion { .. } => &["op_smooth_union"],
+            Kind::SmoothIntersection { .. } => &["op_smooth_intersection"],
+            Kind::SmoothDifference { .. } => &["op_smooth_difference", "op_smooth_intersection"],
+            Kind::ExpSmoothUnion { .. } => &["op_exp_smooth_union"],
             Kind::PowBlend { .. } => &["op_pow_blend"],
             Kind::Translate { .. } => &["p_translate"],
             Kind::Rotate { .. } => &["p_rotate"],
@@ -373,6 +405,9 @@ impl Node {
             Kind::Intersection(_) => "intersection",
             Kind::Difference(_) => "difference",
             Kind::SmoothUnion { .. } => "smooth_union",
+            Kind::SmoothIntersection { .. } => "smooth_intersection",
+            Kind::SmoothDifference { .. } => "smooth_difference",
+            Kind::ExpSmoothUnion { .. } => "exp_smooth_union",
             Kind::PowBlend { .. } => "pow_blend",
             Kind::Translate { .. } => "translate",
             Kind::Rotate { .. } => "rotate",

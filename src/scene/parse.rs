@@ -646,15 +646,21 @@ impl Builder<'_> {
                     _ => Kind::Difference(c),
                 }
             }
-            "smooth_union" | "pow_blend" => {
+            "smooth_union"
+            | "pow_blend"
+            | "smooth_intersection"
+            | "smooth_difference"
+            | "exp_smooth_union" => {
                 self.check_fields(item, &["k", m], &["k"])?;
                 let k = self.req_param(item, "k", Const)?;
                 self.positive(&k, "k", false)?;
                 let children = self.children(item)?;
-                if item.name == "smooth_union" {
-                    Kind::SmoothUnion { k, children }
-                } else {
-                    Kind::PowBlend { k, children }
+                match item.name.as_str() {
+                    "smooth_union" => Kind::SmoothUnion { k, children },
+                    "smooth_intersection" => Kind::SmoothIntersection { k, children },
+                    "smooth_difference" => Kind::SmoothDifference { k, children },
+                    "exp_smooth_union" => Kind::ExpSmoothUnion { k, children },
+                    _ => Kind::PowBlend { k, children },
                 }
             }
             "translate" => {
@@ -712,7 +718,8 @@ impl Builder<'_> {
                     format!(
                         "unknown node {other:?} (known: sphere, box, cylinder, torus, capsule, round_box, ellipsoid, \
                          capped_cylinder, octahedron, box_frame, plane, union, \
-                         intersection, difference, smooth_union, pow_blend, translate, rotate, scale, matrix, twist, bend, repeat)"
+                         intersection, difference, smooth_union, smooth_intersection, smooth_difference, exp_smooth_union, \
+                         pow_blend, translate, rotate, scale, matrix, twist, bend, repeat)"
                     ),
                 ));
             }

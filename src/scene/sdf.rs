@@ -116,6 +116,28 @@ pub fn op_smooth_union(a: f64, b: f64, k: f64) -> f64 {
     a.min(b) - h * h * k * 0.25
 }
 
+/// Polynomial smooth maximum, blend radius k. A bound.
+#[must_use]
+pub fn op_smooth_intersection(a: f64, b: f64, k: f64) -> f64 {
+    let h = if k > 0.0 { (k - (a - b).abs()).max(0.0) / k } else { 0.0 };
+    a.max(b) + h * h * k * 0.25
+}
+
+/// a minus b, smoothly: the smooth intersection of a and −b. A bound.
+#[must_use]
+pub fn op_smooth_difference(a: f64, b: f64, k: f64) -> f64 {
+    op_smooth_intersection(a, -b, k)
+}
+
+/// Exponential smooth minimum −k·ln(e^(−a/k) + e^(−b/k)). A bound.
+#[must_use]
+pub fn op_exp_smooth_union(a: f64, b: f64, k: f64) -> f64 {
+    if k <= 0.0 {
+        return a.min(b);
+    }
+    a.min(b) - k * (-(a - b).abs() / k).exp().ln_1p()
+}
+
 /// The lecture's pow blend, min(a, b) where either is ≤ 0. A bound.
 #[must_use]
 pub fn op_pow_blend(a: f64, b: f64, k: f64) -> f64 {

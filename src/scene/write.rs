@@ -68,7 +68,11 @@ fn node(out: &mut String, n: &Node, depth: usize) {
             let _ = write!(out, " normal={} offset={}", params(normal), expr(&offset.expr));
         }
         Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => block.extend(c),
-        Kind::SmoothUnion { k, children } | Kind::PowBlend { k, children } => {
+        Kind::SmoothUnion { k, children }
+        | Kind::PowBlend { k, children }
+        | Kind::SmoothIntersection { k, children }
+        | Kind::SmoothDifference { k, children }
+        | Kind::ExpSmoothUnion { k, children } => {
             let _ = write!(out, " k={}", expr(&k.expr));
             block.extend(children);
         }
