@@ -44,6 +44,14 @@ fn sphere_patch(c: DVec3, r: DVec3, theta: (f64, f64), phi: (f64, f64)) -> Patch
 }
 
 /// The six faces x = ±at.x (and so on), each spanning ±span across.
+/// The side of the cylinder along y of height h and radius r, centred on the origin.
+fn cylinder_side(h: f64, r: f64) -> Patch {
+    Box::new(move |u, v| {
+        let f = v * TAU;
+        DVec3::new(r * f.cos(), (u - 0.5) * h, r * f.sin())
+    })
+}
+
 fn box_faces(at: DVec3, span: DVec3, out: &mut Vec<Patch>) {
     for axis in 0..3 {
         for s in [-1.0, 1.0] {
@@ -103,10 +111,7 @@ fn shapes() -> Vec<Shape> {
         name: "capsule",
         node: capsule(h as f32, cr as f32),
         patches: vec![
-            Box::new(move |u, v| {
-                let f = v * TAU;
-                DVec3::new(cr * f.cos(), (u - 0.5) * h, cr * f.sin())
-            }),
+            cylinder_side(h, cr),
             sphere_patch(DVec3::Y * (h / 2.0), DVec3::splat(cr), (0.0, FRAC_PI_2), (0.0, TAU)),
             sphere_patch(DVec3::Y * (-h / 2.0), DVec3::splat(cr), (FRAC_PI_2, PI), (0.0, TAU)),
         ],
@@ -175,10 +180,7 @@ fn shapes() -> Vec<Shape> {
         name: "capped_cylinder",
         node: capped_cylinder(ch as f32, cyr as f32),
         patches: vec![
-            Box::new(move |u, v| {
-                let f = v * TAU;
-                DVec3::new(cyr * f.cos(), (u - 0.5) * ch, cyr * f.sin())
-            }),
+            cylinder_side(ch, cyr),
             Box::new(move |u, v| {
                 let f = v * TAU;
                 DVec3::new(u * cyr * f.cos(), ch / 2.0, u * cyr * f.sin())

@@ -602,22 +602,9 @@ impl Emitter {
 fn guard_worth(c: &LNode) -> bool {
     let mut cost = 0;
     c.visit(&mut |n| {
-        cost += match n.op {
-            Op::Sphere(_)
-            | Op::Box(_)
-            | Op::Cylinder(_)
-            | Op::Torus(_)
-            | Op::Capsule(_)
-            | Op::RoundBox(_)
-            | Op::Ellipsoid(_)
-            | Op::CappedCylinder(_)
-            | Op::Octahedron(_)
-            | Op::BoxFrame(_)
-            | Op::Plane(..)
-            | Op::Twist(..)
-            | Op::Bend(..) => 1,
-            _ => 0,
-        };
+        if n.op.is_primitive() || matches!(n.op, Op::Twist(..) | Op::Bend(..)) {
+            cost += 1;
+        }
     });
     cost >= 2
 }

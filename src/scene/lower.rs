@@ -163,6 +163,27 @@ pub enum Op {
     Repeat(DVec3, DVec3),
 }
 
+impl Op {
+    /// Whether the node is a primitive (a leaf).
+    #[must_use]
+    pub fn is_primitive(&self) -> bool {
+        matches!(
+            self,
+            Self::Sphere(_)
+                | Self::Box(_)
+                | Self::Cylinder(_)
+                | Self::Torus(_)
+                | Self::Capsule(_)
+                | Self::RoundBox(_)
+                | Self::Ellipsoid(_)
+                | Self::CappedCylinder(_)
+                | Self::Octahedron(_)
+                | Self::BoxFrame(_)
+                | Self::Plane(..)
+        )
+    }
+}
+
 /// A resolved node.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LNode {
@@ -707,6 +728,8 @@ fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
             [r.max_element() / r.min_element(), 0.0]
         }
         Op::Octahedron(_) => [3.0_f64.sqrt(), 0.0],
+        // The other primitives are exact (the box frame outside, which is what
+        // counts here). Listed, not `is_primitive`, so a new kind must choose.
         Op::Sphere(_)
         | Op::Box(_)
         | Op::Cylinder(_)
