@@ -13,7 +13,7 @@ layout(constant_id = 6) const uint TRACER = 0u;   // 0 sphere tracing, 1 analyti
 layout(constant_id = 7) const uint SAMPLES = 1u;  // samples per pixel
 layout(constant_id = 8) const uint SHADOW_REFINE = 8u;  // soft shadows: golden-section steps per dip (0: none)
 layout(constant_id = 9) const uint STRATEGY = 2u;  // sphere tracing: 0 plain, 1 relative, 2 relaxed
-layout(constant_id = 10) const uint SKIP = 1u;     // 1: table unions skip children whose box is farther than the nearest found
+layout(constant_id = 10) const uint SKIP = 1u;     // 1: bound tests (table nodes, guarded union children) skip what is no nearer than the distance found
 
 const uint VIEW_SHADED = 0u;
 const uint VIEW_STEPS = 1u;

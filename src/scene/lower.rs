@@ -164,6 +164,23 @@ pub enum Op {
 }
 
 impl Op {
+    /// Whether the node combines its children's distances (union, intersection,
+    /// difference and the blends), with no transform of the point.
+    #[must_use]
+    pub fn is_combination(&self) -> bool {
+        matches!(
+            self,
+            Self::Union
+                | Self::Intersection
+                | Self::Difference
+                | Self::SmoothUnion(_)
+                | Self::PowBlend(_)
+                | Self::SmoothIntersection(_)
+                | Self::SmoothDifference(_)
+                | Self::ExpSmoothUnion(_)
+        )
+    }
+
     /// Whether the node is a primitive (a leaf).
     #[must_use]
     pub fn is_primitive(&self) -> bool {
@@ -292,14 +309,7 @@ fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
     };
     let periods = |n: &LNode| if let Op::Repeat(p, _) = n.op { p } else { DVec3::ZERO };
     match &mut node.op {
-        Op::Union
-        | Op::Intersection
-        | Op::Difference
-        | Op::SmoothUnion(_)
-        | Op::PowBlend(_)
-        | Op::SmoothIntersection(_)
-        | Op::SmoothDifference(_)
-        | Op::ExpSmoothUnion(_) => {
+        op if op.is_combination() => {
             for c in &mut node.children {
                 mark_sites(c, params, sites);
             }
