@@ -220,7 +220,11 @@ fn labels_agree_with_the_glsl_comments_and_the_generated_calls() {
                capped_cylinder height=1 radius=0.5\n octahedron size=1\n box_frame half=(1, 1, 1) width=0.1\n \
                smooth_intersection k=0.1 { sphere radius=1\n sphere radius=0.5 }\n \
                smooth_difference k=0.1 { sphere radius=1\n sphere radius=0.5 }\n \
-               exp_smooth_union k=0.1 { sphere radius=1\n sphere radius=0.5 }\n}";
+               exp_smooth_union k=0.1 { sphere radius=1\n sphere radius=0.5 }\n \
+               capped_cone height=1 bottom=0.5 top=0.2\n round_cone height=1 bottom=0.5 top=0.2\n \
+               hex_prism radius=0.5 height=1\n tri_prism radius=0.5 height=1\n \
+               capped_torus major=1 minor=0.2 angle=2\n link length=1 major=0.5 minor=0.1\n \
+               solid_angle angle=0.7 radius=1\n}";
     let scene = parse(all, "all").expect("parse");
     let mut kinds = Vec::new();
     let mut stack = vec![&scene.root];
@@ -250,5 +254,5 @@ fn labels_agree_with_the_glsl_comments_and_the_generated_calls() {
             }
         }
     }
-    assert_eq!(kinds.len(), 26, "{kinds:?}");
+    assert_eq!(kinds.len(), 33, "{kinds:?}");
 }

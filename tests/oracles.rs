@@ -6,7 +6,9 @@
 //! matches an inside test written from the definition; "bound": |d| never
 //! exceeds it and is at least the stated factor of it. Also: every sampled
 //! surface point lies in the node's bounding box, and over 10,000 random pairs
-//! |f(a) − f(b)| / |a − b| stays within the Lipschitz bound the analysis declares.
+//! |f(a) − f(b)| / |a − b| stays within the Lipschitz bound the analysis declares,
+//! and the reference renderer's interval bound holds the values sampled in
+//! random boxes.
 //! CPU only (the f64 twins; `tests/agreement.rs` checks the GPU against them).
 
 #![allow(clippy::expect_used, clippy::unwrap_used)]
@@ -14,8 +16,10 @@
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use glam::DVec3;
+use marcher::reference::interval::{self, Iv};
 use marcher::scene::builder::{
-    box_frame, capped_cylinder, capsule, cube, ellipsoid, octahedron, round_box, sphere, torus,
+    box_frame, capped_cone, capped_cylinder, capped_torus, capsule, cube, ellipsoid, hex_prism, link,
+    octahedron, round_box, round_cone, solid_angle, sphere, torus, tri_prism,
 };
 use marcher::scene::sdf::Label;
 use marcher::scene::{eval, lower, LNode, Node, Scene};
@@ -65,6 +69,99 @@ fn box_faces(at: DVec3, span: DVec3, out: &mut Vec<Patch>) {
             }));
         }
     }
+}
+
+/// The disc of radius r about the y axis at height y.
+fn disc(r: f64, y: f64) -> Patch {
+    Box::new(move |u, v| {
+        let f = v * TAU;
+        DVec3::new(u * r * f.cos(), y, u * r * f.sin())
+    })
+}
+
+/// The surface swept by revolving the segment a → b of the (distance from the
+/// axis, y) plane about the y axis.
+fn revolved(a: (f64, f64), b: (f64, f64)) -> Patch {
+    Box::new(move |u, v| {
+        let (r, y) = (a.0 + u * (b.0 - a.0), a.1 + u * (b.1 - a.1));
+        let f = v * TAU;
+        DVec3::new(r * f.cos(), y, r * f.sin())
+    })
+}
+
+/// The prism along y, `h` tall, over the convex polygon `corners` (x, z in
+/// order): its side rectangles and the triangles of its two caps.
+fn prism(corners: &[(f64, f64)], h: f64, out: &mut Vec<Patch>) {
+    let n = corners.len();
+    let centre = corners.iter().fold((0.0, 0.0), |a, c| (a.0 + c.0 / n as f64, a.1 + c.1 / n as f64));
+    for i in 0..n {
+        let (a, b) = (corners[i], corners[(i + 1) % n]);
+        out.push(Box::new(move |u, v| {
+            DVec3::new(a.0 + u * (b.0 - a.0), (v - 0.5) * h, a.1 + u * (b.1 - a.1))
+        }));
+        for y in [-0.5 * h, 0.5 * h] {
+            out.push(Box::new(move |u, v| {
+                let (ex, ez) = (a.0 + v * (b.0 - a.0), a.1 + v * (b.1 - a.1));
+                DVec3::new(centre.0 + u * (ex - centre.0), y, centre.1 + u * (ez - centre.1))
+            }));
+        }
+    }
+}
+
+/// Inside the prism along y, `h` tall, over the convex polygon `corners`
+/// (counter-clockwise in x, z): on the inner side of every edge.
+fn in_prism(corners: &[(f64, f64)], h: f64, p: DVec3) -> bool {
+    let n = corners.len();
+    p.y.abs() < 0.5 * h
+        && (0..n).all(|i| {
+            let (a, b) = (corners[i], corners[(i + 1) % n]);
+            (b.0 - a.0) * (p.z - a.1) - (b.1 - a.1) * (p.x - a.0) > 0.0
+        })
+}
+
+/// The regular polygon of `n` corners at distance `circum`, the first at angle `start`.
+fn polygon(n: usize, circum: f64, start: f64) -> Vec<(f64, f64)> {
+    (0..n)
+        .map(|i| {
+            let a = start + TAU * i as f64 / n as f64;
+            (circum * a.cos(), circum * a.sin())
+        })
+        .collect()
+}
+
+/// Distance from p to the segment a → b.
+fn to_segment(p: DVec3, a: DVec3, b: DVec3) -> f64 {
+    let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+    p.distance(a + t * (b - a))
+}
+
+/// The least of a convex function on [0, 1], by golden-section search.
+fn convex_min(f: impl Fn(f64) -> f64) -> f64 {
+    let (mut a, mut b) = (0.0, 1.0);
+    let g = 0.618_033_988_749_894_8;
+    for _ in 0..100 {
+        let (c, d) = (b - g * (b - a), a + g * (b - a));
+        if f(c) < f(d) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    f(0.5 * (a + b)).min(f(0.0)).min(f(1.0))
+}
+
+/// A tube of radius r around the curve `spine` (t in [0, 1]) whose unit
+/// directions across it are `n` and `b` (both perpendicular to the curve).
+fn tube(
+    spine: impl Fn(f64) -> DVec3 + Sync + Send + 'static,
+    n: impl Fn(f64) -> DVec3 + Sync + Send + 'static,
+    b: DVec3,
+    r: f64,
+) -> Patch {
+    Box::new(move |u, v| {
+        let a = v * TAU;
+        spine(u) + r * (a.cos() * n(u) + a.sin() * b)
+    })
 }
 
 fn shapes() -> Vec<Shape> {
@@ -256,6 +353,153 @@ fn shapes() -> Vec<Shape> {
             buried_bars.iter().any(|&(c, h)| (p - c).abs().cmplt(h - 1e-12).all())
         })),
     });
+    // Capped cone: radius 0.75 at the bottom, 0.25 at the top, 1.25 tall.
+    let (kh, kb, kt) = (1.25, 0.75, 0.25);
+    v.push(Shape {
+        name: "capped_cone",
+        node: capped_cone(kh as f32, kb as f32, kt as f32),
+        patches: vec![revolved((kb, -kh / 2.0), (kt, kh / 2.0)), disc(kb, -kh / 2.0), disc(kt, kh / 2.0)],
+        inside: Box::new(move |p| {
+            let f = (p.y + kh / 2.0) / kh;
+            (0.0..1.0).contains(&f) && p.x.hypot(p.z) < kb + f * (kt - kb)
+        }),
+        factor: 1.0,
+        buried: None,
+        exact_outside: false,
+    });
+    // Round cone: spheres of radius 0.5 (bottom) and 0.25 (top) 1 apart.
+    let (rh, r1, r2): (f64, f64, f64) = (1.0, 0.5, 0.25);
+    let alpha = ((r1 - r2) / rh).asin();
+    let (lo, hi) = (DVec3::Y * (-rh / 2.0), DVec3::Y * (rh / 2.0));
+    let tilt = FRAC_PI_2 - alpha;
+    v.push(Shape {
+        name: "round_cone",
+        node: round_cone(rh as f32, r1 as f32, r2 as f32),
+        patches: vec![
+            sphere_patch(lo, DVec3::splat(r1), (tilt, PI), (0.0, TAU)),
+            sphere_patch(hi, DVec3::splat(r2), (0.0, tilt), (0.0, TAU)),
+            revolved(
+                (r1 * alpha.cos(), -rh / 2.0 + r1 * alpha.sin()),
+                (r2 * alpha.cos(), rh / 2.0 + r2 * alpha.sin()),
+            ),
+        ],
+        // The union of the spheres about the segment, radii in between.
+        inside: Box::new(move |p| convex_min(|s| p.distance(lo.lerp(hi, s)) - (r1 + s * (r2 - r1))) < 0.0),
+        factor: 1.0,
+        buried: None,
+        exact_outside: false,
+    });
+    // Hexagonal prism: sides 0.5 from the centre, vertices on x, 1.25 tall.
+    let (hr, hh) = (0.5, 1.25);
+    let hex = polygon(6, 2.0 * hr / 3.0_f64.sqrt(), 0.0);
+    let mut patches = Vec::new();
+    prism(&hex, hh, &mut patches);
+    v.push(Shape {
+        name: "hex_prism",
+        node: hex_prism(hr as f32, hh as f32),
+        patches,
+        inside: Box::new(move |p| in_prism(&hex, hh, p)),
+        factor: 1.0,
+        buried: None,
+        exact_outside: false,
+    });
+    // Triangular prism: sides 0.375 from the centre, a vertex on +z, 1 tall.
+    let (tr, th) = (0.375, 1.0);
+    let tri = polygon(3, 2.0 * tr, FRAC_PI_2);
+    let mut patches = Vec::new();
+    prism(&tri, th, &mut patches);
+    v.push(Shape {
+        name: "tri_prism",
+        node: tri_prism(tr as f32, th as f32),
+        patches,
+        inside: Box::new(move |p| in_prism(&tri, th, p)),
+        factor: 1.0,
+        buried: None,
+        exact_outside: false,
+    });
+    // Capped torus: the arc of radius 1 within 2 radians of +z, tube 0.25.
+    let (ca, cb, ct): (f64, f64, f64) = (1.0, 0.25, 2.0);
+    let arc = move |phi: f64| DVec3::new(phi.sin(), 0.0, phi.cos());
+    let mut patches: Vec<Patch> =
+        vec![tube(move |u| ca * arc(-ct + 2.0 * ct * u), move |u| arc(-ct + 2.0 * ct * u), DVec3::Y, cb)];
+    // The ends: half spheres facing along the arc, away from it.
+    for s in [-1.0, 1.0] {
+        let end = ca * arc(s * ct);
+        let ahead = s * DVec3::new((s * ct).cos(), 0.0, -(s * ct).sin());
+        let across = arc(s * ct);
+        patches.push(Box::new(move |u, v| {
+            let (t, f) = (u * FRAC_PI_2, v * TAU);
+            end + cb * (t.cos() * ahead + t.sin() * (f.cos() * across + f.sin() * DVec3::Y))
+        }));
+    }
+    v.push(Shape {
+        name: "capped_torus",
+        node: capped_torus(ca as f32, cb as f32, ct as f32),
+        patches,
+        // Nearest on the arc: the circle's point at p's angle, clamped to the arc.
+        inside: Box::new(move |p| p.distance(ca * arc(p.x.atan2(p.z).clamp(-ct, ct))) < cb),
+        factor: 1.0,
+        buried: None,
+        exact_outside: false,
+    });
+    // Link: straight tubes 0.75 long between half circles of radius 0.5, tube 0.125.
+    let (ll, la, lb) = (0.75, 0.5, 0.125);
+    let e = ll / 2.0;
+    let mut patches: Vec<Patch> = Vec::new();
+    for s in [-1.0, 1.0] {
+        // A straight tube at z = ±la along x, and a half circle at x = ±e.
+        patches.push(tube(
+            move |u| DVec3::new((2.0 * u - 1.0) * e, 0.0, s * la),
+            move |_| DVec3::Z * s,
+            DVec3::Y,
+            lb,
+        ));
+        let dir = move |u: f64| {
+            let a = (u - 0.5) * PI;
+            DVec3::new(s * a.cos(), 0.0, a.sin())
+        };
+        patches.push(tube(move |u| DVec3::X * (s * e) + la * dir(u), dir, DVec3::Y, lb));
+    }
+    v.push(Shape {
+        name: "link",
+        node: link(ll as f32, la as f32, lb as f32),
+        patches,
+        inside: Box::new(move |p| {
+            let straight =
+                [-1.0, 1.0].map(|s| to_segment(p, DVec3::new(-e, 0.0, s * la), DVec3::new(e, 0.0, s * la)));
+            // A half circle: its point at p's angle about its centre, or an end.
+            let round = [-1.0, 1.0].map(|s| {
+                let c = DVec3::X * (s * e);
+                let q = p - c;
+                let (ends, dir) = ([c + DVec3::Z * la, c - DVec3::Z * la], DVec3::new(q.x, 0.0, q.z));
+                if q.x * s > 0.0 && dir.length() > 0.0 {
+                    q.distance(la * dir.normalize())
+                } else {
+                    p.distance(ends[0]).min(p.distance(ends[1]))
+                }
+            });
+            straight.into_iter().chain(round).fold(f64::INFINITY, f64::min) < lb
+        }),
+        factor: 1.0,
+        buried: None,
+        exact_outside: false,
+    });
+    // Solid angle: the ball of radius 1 within 0.6 and within 2.2 radians of +y.
+    for (name, sa) in [("solid_angle", 0.625_f64), ("solid_angle (obtuse)", 2.25)] {
+        let sr = 1.0;
+        v.push(Shape {
+            name,
+            node: solid_angle(sa as f32, sr as f32),
+            patches: vec![
+                sphere_patch(DVec3::ZERO, DVec3::splat(sr), (0.0, sa), (0.0, TAU)),
+                revolved((0.0, 0.0), (sr * sa.sin(), sr * sa.cos())),
+            ],
+            inside: Box::new(move |p| p.length() < sr && (p.y / p.length()).acos() < sa),
+            factor: 1.0,
+            buried: None,
+            exact_outside: false,
+        });
+    }
     v
 }
 
@@ -422,6 +666,23 @@ fn every_primitive_is_what_its_label_says() {
                 shape.name,
                 shape.factor
             );
+        }
+        // The reference's interval bound holds every value in a box, boxes
+        // small (near the surface) and large.
+        for i in 0..400 {
+            let centre = rng.point_in(lo, hi);
+            let half = rng.point_in(DVec3::ZERO, DVec3::ONE) * size * if i % 2 == 0 { 0.02 } else { 0.5 };
+            let range =
+                interval::bound(&node, &[0, 1, 2].map(|k| Iv::new(centre[k] - half[k], centre[k] + half[k])));
+            for _ in 0..20 {
+                let p = centre + (rng.point_in(DVec3::ZERO, DVec3::ONE) * 2.0 - 1.0) * half;
+                let d = eval::distance(&node, p);
+                assert!(
+                    range.lo - 1e-12 <= d && d <= range.hi + 1e-12,
+                    "{}: {d} at {p} outside the interval {range:?}",
+                    shape.name
+                );
+            }
         }
         // Lipschitz: over random pairs, within the declared bound.
         let declared = node.lipschitz.max(1.0);

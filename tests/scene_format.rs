@@ -43,6 +43,9 @@ fn a_builder_scene_with_every_item_round_trips() {
         .union(
             capped_cylinder(1.5, 0.5).union(octahedron(0.75)).union(box_frame(vec3(1.0, 0.5, 0.75), 0.125)),
         )
+        .union(capped_cone(1.0, 0.5, 0.25).union(round_cone(1.0, 0.5, 0.25)).union(hex_prism(0.5, 1.0)))
+        .union(tri_prism(0.5, 1.0).union(capped_torus(1.0, 0.25, 2.0)).union(link(0.5, 0.5, 0.125)))
+        .union(solid_angle(0.75, 1.0))
         .union(sphere(1.0).smooth_intersection(cube(Vec3::ONE), 0.25))
         .union(cube(Vec3::ONE).smooth_difference(sphere(1.2), 0.25).exp_smooth_union(sphere(0.5), 0.5));
     let scene = Scene::new(shape)
@@ -91,6 +94,17 @@ const BAD: &[(&str, &str, &str)] = &[
         "1:34",
         "bar width 0.5 is more than the smallest half-extent 0.2",
     ),
+    ("capped_cone height=1 bottom=0 top=0", "1:35", "the bottom and top radii cannot both be 0"),
+    (
+        "round_cone height=0.2 bottom=0.5 top=0.1",
+        "1:19",
+        "height 0.2 must exceed the difference of the radii 0.4",
+    ),
+    ("hex_prism radius=0 height=1", "1:18", "radius must be > 0"),
+    ("tri_prism radius=1 height=-1", "1:27", "height must be > 0"),
+    ("capped_torus major=1 minor=0.2 angle=4", "1:38", "angle must be > 0 and ≤ π"),
+    ("solid_angle angle=3.2 radius=1", "1:19", "angle must be > 0 and < π"),
+    ("link length=-1 major=1 minor=0.1", "1:13", "length must be ≥ 0"),
     ("smooth_union k=0 { sphere radius=1 }", "1:16", "k must be > 0"),
     ("smooth_union k=-2 { sphere radius=1 }", "1:16", "k must be > 0"),
     ("exp_smooth_union k=0 { sphere radius=1 }", "1:20", "k must be > 0"),
@@ -142,4 +156,29 @@ fn every_bad_input_names_file_line_and_column() {
 fn a_top_level_list_is_an_implicit_union() {
     let s = parse("sphere radius=1\nbox half=(1, 1, 1)", "u").expect("parse");
     assert!(matches!(&s.root.kind, marcher::scene::Kind::Union(c) if c.len() == 2));
+}
+
+/// README's scene-file example parses and lowers, and shows every primitive of
+/// its vocabulary table.
+#[test]
+fn the_readme_scene_example_parses_and_shows_every_primitive() {
+    let readme = include_str!("../README.md");
+    let from = readme.find("## Scene files").expect("section");
+    let block = &readme[from..];
+    let start = block.find("```text\n").expect("example") + "```text\n".len();
+    let text = &block[start..start + block[start..].find("```").expect("end")];
+    let scene = parse(text, "README.md").unwrap_or_else(|e| panic!("{e}"));
+    marcher::scene::lower(&scene, 0.0, "README.md").expect("lowers");
+    let mut kinds = Vec::new();
+    let mut stack = vec![&scene.root];
+    while let Some(n) = stack.pop() {
+        stack.extend(n.children());
+        kinds.push(n.kind_name());
+    }
+    // The table's rows whose GLSL function is an sd_ primitive.
+    for row in readme.lines().filter(|l| l.starts_with("| `") && l.contains("| `sd_")) {
+        let name = row[3..].split('`').next().expect("name");
+        let name = name.split(' ').next().expect("name");
+        assert!(kinds.contains(&name), "README's example has no {name}");
+    }
 }

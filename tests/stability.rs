@@ -553,8 +553,8 @@ fn grazing_rays_leave_no_holes() {
 mod random {
     use glam::{Vec2, Vec3};
     use marcher::scene::builder::{
-        box_frame, capped_cylinder, capsule, cube, cylinder, ellipsoid, octahedron, plane, round_box, sphere,
-        torus,
+        box_frame, capped_cone, capped_cylinder, capped_torus, capsule, cube, cylinder, ellipsoid, hex_prism,
+        link, octahedron, plane, round_box, round_cone, solid_angle, sphere, torus, tri_prism,
     };
     use marcher::scene::{lower, Aabb, Kind, MatrixOp, Node, Param, Scene};
     use proptest::prelude::*;
@@ -589,6 +589,14 @@ mod random {
             1 => (0.1f32..1.5, 0.1f32..0.7).prop_map(|(h, r)| capped_cylinder(h, r)),
             1 => (0.2f32..1.0).prop_map(octahedron),
             1 => (v3(0.2, 0.9), 0.1f32..1.0).prop_map(|(b, f)| box_frame(b, b.min_element() * f)),
+            1 => (0.1f32..1.2, 0.0f32..0.7, 0.05f32..0.7).prop_map(|(h, a, b)| capped_cone(h, a, b)),
+            1 => (0.2f32..1.2, 0.05f32..0.5, 0.0f32..0.95)
+                .prop_map(|(h, a, f)| round_cone(h, a, (a - f * h).max(0.02))),
+            1 => (0.1f32..0.7, 0.1f32..1.2).prop_map(|(r, h)| hex_prism(r, h)),
+            1 => (0.1f32..0.6, 0.1f32..1.2).prop_map(|(r, h)| tri_prism(r, h)),
+            1 => (0.3f32..0.9, 0.05f32..0.9, 0.2f32..std::f32::consts::PI).prop_map(|(a, f, t)| capped_torus(a, a * f * 0.5, t)),
+            1 => (0.0f32..1.0, 0.2f32..0.6, 0.05f32..0.9).prop_map(|(l, a, f)| link(l, a, a * f * 0.5)),
+            1 => (0.1f32..3.0, 0.2f32..1.0).prop_map(|(t, r)| solid_angle(t, r)),
             1 => (unit(), -1.0f32..1.0).prop_map(|(n, h)| plane(n, h)),
         ]
     }

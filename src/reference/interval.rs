@@ -163,6 +163,94 @@ fn outside_cylinder(inside: Iv, rho: Iv, r: f64) -> Iv {
     }
 }
 
+/// `d` where a point is surely outside (`inside` is `Some(false)`), `−d` where
+/// surely inside, and either where it may be both.
+fn signed(d: Iv, inside: Option<bool>) -> Iv {
+    match inside {
+        Some(false) => d,
+        Some(true) => d.neg(),
+        None => Iv::new(-d.hi, d.hi),
+    }
+}
+
+/// Whether every value of `x` is > 0 (`Some(true)`), every one ≤ 0 (`Some(false)`), or neither.
+fn positive(x: Iv) -> Option<bool> {
+    if x.lo > 0.0 {
+        Some(true)
+    } else if x.hi <= 0.0 {
+        Some(false)
+    } else {
+        None
+    }
+}
+
+/// The smallest range holding both.
+fn hull(a: Iv, b: Iv) -> Iv {
+    Iv::new(a.lo.min(b.lo), a.hi.max(b.hi))
+}
+
+/// The range of one of three values picked by where `x` lies: `below` for
+/// x < 0, `above` for x > `end`, `between` otherwise.
+fn by_range(x: Iv, end: f64, below: impl Fn() -> Iv, between: impl Fn() -> Iv, above: impl Fn() -> Iv) -> Iv {
+    let mut out: Option<Iv> = None;
+    let mut add = |v: Iv| out = Some(out.map_or(v, |o| hull(o, v)));
+    if x.lo < 0.0 {
+        add(below());
+    }
+    if x.hi >= 0.0 && x.lo <= end {
+        add(between());
+    }
+    if x.hi > end {
+        add(above());
+    }
+    out.unwrap_or_else(between)
+}
+
+/// Dot product of a 2D range with a fixed vector.
+fn dot2(q: [Iv; 2], e: [f64; 2]) -> Iv {
+    q[0].scale(e[0]).add(q[1].scale(e[1]))
+}
+
+/// The squared distance from q to the segment a → a + e.
+fn segment_sqr(q: [Iv; 2], a: [f64; 2], e: [f64; 2]) -> Iv {
+    let w = [q[0].shift(-a[0]), q[1].shift(-a[1])];
+    let ee = e[0] * e[0] + e[1] * e[1];
+    let t = dot2(w, e).scale(1.0 / ee);
+    let t = Iv::new(t.lo.clamp(0.0, 1.0), t.hi.clamp(0.0, 1.0));
+    w[0].sub(t.scale(e[0])).sqr().add(w[1].sub(t.scale(e[1])).sqr())
+}
+
+/// The reflection q − 2·max(q·m, 0)·m of a 2D range.
+fn fold2(q: [Iv; 2], m: [f64; 2]) -> [Iv; 2] {
+    let k = dot2(q, m).max(Iv::point(0.0)).scale(2.0);
+    [q[0].sub(k.scale(m[0])), q[1].sub(k.scale(m[1]))]
+}
+
+/// `sdf::polygon_edge` over a range.
+fn polygon_edge(q: [Iv; 2], r: f64, half_edge: f64) -> Iv {
+    let (c30, s30) = (0.866_025_403_784_438_6, 0.5);
+    let u = dot2(q, [-s30, c30]);
+    let v = dot2(q, [c30, s30]).shift(-r);
+    // u − clamp(u, −h, h) does not decrease with u.
+    let off = |x: f64| x - x.clamp(-half_edge, half_edge);
+    // sign(v)·length: 0 where v = 0, so surely inside only where v < 0 throughout.
+    let inside = if v.lo > 0.0 {
+        Some(false)
+    } else if v.hi < 0.0 {
+        Some(true)
+    } else {
+        None
+    };
+    signed(length(&[Iv::new(off(u.lo), off(u.hi)), v]), inside)
+}
+
+/// `sdf::op_extrude` over a range.
+fn extrude(d: Iv, y: Iv, h: f64) -> Iv {
+    let w = [d, y.abs().shift(-0.5 * h)];
+    let zero = Iv::point(0.0);
+    length(&w.map(|x| x.max(zero))).add(w[0].max(w[1]).min(zero))
+}
+
 /// A range holding the distance of `node` at every point of `b`.
 #[must_use]
 pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
@@ -217,6 +305,77 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             let zero = Iv::point(0.0);
             let bar = |v: IvVec3| length(&v.map(|x| x.max(zero))).add(v[0].max(v[1]).max(v[2]).min(zero));
             bar([a[0], q[1], q[2]]).min(bar([q[0], a[1], q[2]])).min(bar([q[0], q[1], a[2]]))
+        }
+        Op::CappedCone(c) => {
+            let (hh, rb, rt) = (0.5 * c[0].value, c[1].value, c[2].value);
+            let q = [length(&[b[0], b[2]]), b[1]];
+            let e = [rt - rb, c[0].value];
+            let side = segment_sqr(q, [rb, -hh], e);
+            let cap = |r: f64, y: f64| q[0].shift(-r).max(Iv::point(0.0)).sqr().add(q[1].shift(-y).sqr());
+            let d = side.min(cap(rb, -hh)).min(cap(rt, hh)).sqrt();
+            let w = [q[0].shift(-rb), q[1].shift(hh)];
+            let cross = w[1].scale(e[0]).sub(w[0].scale(e[1]));
+            let within = positive(q[1].abs().shift(-hh).neg());
+            let inside = match (within, positive(cross)) {
+                (Some(true), Some(true)) => Some(true),
+                (Some(false), _) | (_, Some(false)) => Some(false),
+                _ => None,
+            };
+            signed(d, inside)
+        }
+        Op::RoundCone(c) => {
+            let (h, rb, rt) = (c[0].value, c[1].value, c[2].value);
+            let q = [length(&[b[0], b[2]]), b[1]];
+            let s = (rb - rt) / h;
+            let n = [(1.0 - s * s).sqrt(), s];
+            let w = [q[0], q[1].shift(0.5 * h)];
+            let along = dot2(w, [-n[1], n[0]]);
+            by_range(
+                along,
+                h * n[0],
+                || length(&w).shift(-rb),
+                || dot2(w, n).shift(-rb),
+                || length(&[q[0], q[1].shift(-0.5 * h)]).shift(-rt),
+            )
+        }
+        Op::HexPrism(c) => {
+            let q = fold2([b[0].abs(), b[2].abs()], [-0.866_025_403_784_438_6, 0.5]);
+            extrude(polygon_edge(q, c[0].value, c[0].value / 3.0_f64.sqrt()), b[1], c[1].value)
+        }
+        Op::TriPrism(c) => {
+            let q = fold2([b[0].abs(), b[2]], [-0.5, -0.866_025_403_784_438_6]);
+            extrude(polygon_edge(q, c[0].value, c[0].value * 3.0_f64.sqrt()), b[1], c[1].value)
+        }
+        Op::CappedTorus(t) => {
+            let (ra, rb, sin, cos) = (t[0].value, t[1].value, t[2].value, t[3].value);
+            let q = [b[0].abs(), b[1], b[2]];
+            let l = length(&[q[0], q[2]]);
+            let on_arc = || length(&[l.shift(-ra), q[1]]);
+            let to_end = || length(&[q[0].shift(-ra * sin), q[1], q[2].shift(-ra * cos)]);
+            let d = match positive(q[2].sub(l.scale(cos))) {
+                Some(true) => on_arc(),
+                Some(false) => to_end(),
+                None => hull(on_arc(), to_end()),
+            };
+            d.shift(-rb)
+        }
+        Op::Link(l) => {
+            // max(|x| − length/2, 0) does not decrease with |x|.
+            let x = b[0].abs().shift(-0.5 * l[0].value).max(Iv::point(0.0));
+            length(&[length(&[x, b[2]]).shift(-l[1].value), b[1]]).shift(-l[2].value)
+        }
+        Op::SolidAngle(c) => {
+            let (sin, cos, r) = (c[0].value, c[1].value, c[2].value);
+            let q = [length(&[b[0], b[2]]), b[1]];
+            let l = length(&q).shift(-r);
+            let m = segment_sqr(q, [0.0, 0.0], [sin * r, cos * r]).sqrt();
+            let side = q[0].scale(cos).sub(q[1].scale(sin));
+            let m = match positive(side) {
+                Some(true) => m,
+                Some(false) => m.neg(),
+                None => hull(m, m.neg()),
+            };
+            l.max(m)
         }
         Op::Plane(n, h) => {
             let n = v3(n);

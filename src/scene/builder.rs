@@ -70,6 +70,48 @@ pub fn octahedron(size: impl Into<Param>) -> Node {
     Node::new(Kind::Octahedron { size: size.into() })
 }
 
+/// A cone along y cut flat at y = ±height/2, radius `bottom` below and `top` above.
+#[must_use]
+pub fn capped_cone(height: impl Into<Param>, bottom: impl Into<Param>, top: impl Into<Param>) -> Node {
+    Node::new(Kind::CappedCone { height: height.into(), bottom: bottom.into(), top: top.into() })
+}
+
+/// The hull of two spheres on the y axis `height` apart, radius `bottom` below and `top` above.
+#[must_use]
+pub fn round_cone(height: impl Into<Param>, bottom: impl Into<Param>, top: impl Into<Param>) -> Node {
+    Node::new(Kind::RoundCone { height: height.into(), bottom: bottom.into(), top: top.into() })
+}
+
+/// A prism along y over the regular hexagon in xz with sides `radius` from the centre.
+#[must_use]
+pub fn hex_prism(radius: impl Into<Param>, height: impl Into<Param>) -> Node {
+    Node::new(Kind::HexPrism { radius: radius.into(), height: height.into() })
+}
+
+/// A prism along y over the equilateral triangle in xz with sides `radius` from the centre.
+#[must_use]
+pub fn tri_prism(radius: impl Into<Param>, height: impl Into<Param>) -> Node {
+    Node::new(Kind::TriPrism { radius: radius.into(), height: height.into() })
+}
+
+/// A torus in the xz plane kept within `angle` radians of +z either way, ends rounded.
+#[must_use]
+pub fn capped_torus(major: impl Into<Param>, minor: impl Into<Param>, angle: impl Into<Param>) -> Node {
+    Node::new(Kind::CappedTorus { major: major.into(), minor: minor.into(), angle: angle.into() })
+}
+
+/// A chain link in the xz plane: straight tubes `length` long between rounded ends.
+#[must_use]
+pub fn link(length: impl Into<Param>, major: impl Into<Param>, minor: impl Into<Param>) -> Node {
+    Node::new(Kind::Link { length: length.into(), major: major.into(), minor: minor.into() })
+}
+
+/// The part of the ball of `radius` within `angle` radians of +y, apex at the origin.
+#[must_use]
+pub fn solid_angle(angle: impl Into<Param>, radius: impl Into<Param>) -> Node {
+    Node::new(Kind::SolidAngle { angle: angle.into(), radius: radius.into() })
+}
+
 /// The twelve edges of the box of half-extents `half` as square bars `width` wide.
 #[must_use]
 pub fn box_frame(half: Vec3, width: impl Into<Param>) -> Node {

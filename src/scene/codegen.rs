@@ -326,6 +326,33 @@ impl Emitter {
                 let a = format!("vec4({})", self.slots(b));
                 leaf(self, "sd_box_frame", a)
             }
+            Op::CappedCone(c) => {
+                let a = format!("vec3({})", self.slots(c));
+                leaf(self, "sd_capped_cone", a)
+            }
+            Op::RoundCone(c) => {
+                let a = format!("vec3({})", self.slots(c));
+                leaf(self, "sd_round_cone", a)
+            }
+            Op::HexPrism(c) | Op::TriPrism(c) => {
+                let a = format!("vec2({})", self.slots(c));
+                self.call("polygon_edge");
+                self.call("op_extrude");
+                let f = if matches!(n.op, Op::HexPrism(_)) { "sd_hex_prism" } else { "sd_tri_prism" };
+                leaf(self, f, a)
+            }
+            Op::CappedTorus(c) => {
+                let a = format!("vec4({})", self.slots(c));
+                leaf(self, "sd_capped_torus", a)
+            }
+            Op::Link(c) => {
+                let a = format!("vec3({})", self.slots(c));
+                leaf(self, "sd_link", a)
+            }
+            Op::SolidAngle(c) => {
+                let a = format!("vec3({})", self.slots(c));
+                leaf(self, "sd_solid_angle", a)
+            }
             Op::Plane(nrm, h) => {
                 let a = format!("vec3({}), {}", self.slots(nrm), self.slot(h));
                 leaf(self, "sd_plane", a)

@@ -36,6 +36,15 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
         Op::Ellipsoid(r) => leaf(sdf::sd_ellipsoid(p, DVec3::new(r[0].value, r[1].value, r[2].value))),
         Op::CappedCylinder(c) => leaf(sdf::sd_capped_cylinder(p, glam::DVec2::new(c[0].value, c[1].value))),
         Op::Octahedron(s) => leaf(sdf::sd_octahedron(p, s.value)),
+        Op::CappedCone(c) => leaf(sdf::sd_capped_cone(p, v3(c))),
+        Op::RoundCone(c) => leaf(sdf::sd_round_cone(p, v3(c))),
+        Op::HexPrism(c) => leaf(sdf::sd_hex_prism(p, glam::DVec2::new(c[0].value, c[1].value))),
+        Op::TriPrism(c) => leaf(sdf::sd_tri_prism(p, glam::DVec2::new(c[0].value, c[1].value))),
+        Op::CappedTorus(c) => {
+            leaf(sdf::sd_capped_torus(p, glam::DVec4::new(c[0].value, c[1].value, c[2].value, c[3].value)))
+        }
+        Op::Link(c) => leaf(sdf::sd_link(p, v3(c))),
+        Op::SolidAngle(c) => leaf(sdf::sd_solid_angle(p, v3(c))),
         Op::BoxFrame(b) => {
             leaf(sdf::sd_box_frame(p, DVec3::new(b[0].value, b[1].value, b[2].value), b[3].value))
         }

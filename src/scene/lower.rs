@@ -5,6 +5,8 @@
 //! Codegen and the CPU evaluator both read this tree, so the GPU and the CPU
 //! compute from the same numbers.
 
+use std::f64::consts::FRAC_PI_2;
+
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
 use super::model::{Kind, MatrixOp, Node, Param, Scene, Span};
@@ -126,6 +128,20 @@ pub enum Op {
     Octahedron(Slot),
     /// Half-extents and bar width.
     BoxFrame([Slot; 4]),
+    /// (height, bottom radius, top radius).
+    CappedCone([Slot; 3]),
+    /// (height, bottom radius, top radius).
+    RoundCone([Slot; 3]),
+    /// (centre-to-side distance, height).
+    HexPrism([Slot; 2]),
+    /// (centre-to-side distance, height).
+    TriPrism([Slot; 2]),
+    /// (major, minor, sin angle, cos angle).
+    CappedTorus([Slot; 4]),
+    /// (straight length, major, minor).
+    Link([Slot; 3]),
+    /// (sin angle, cos angle, radius).
+    SolidAngle([Slot; 3]),
     /// Unit normal and offset.
     Plane([Slot; 3], Slot),
     /// min.
@@ -196,6 +212,13 @@ impl Op {
                 | Self::CappedCylinder(_)
                 | Self::Octahedron(_)
                 | Self::BoxFrame(_)
+                | Self::CappedCone(_)
+                | Self::RoundCone(_)
+                | Self::HexPrism(_)
+                | Self::TriPrism(_)
+                | Self::CappedTorus(_)
+                | Self::Link(_)
+                | Self::SolidAngle(_)
                 | Self::Plane(..)
         )
     }
@@ -522,6 +545,70 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
             let b = Aabb::centred(DVec3::new(h[0].value, h[1].value, h[2].value));
             (Op::BoxFrame([h[0], h[1], h[2], w]), Vec::new(), b)
         }
+        Kind::CappedCone { height, bottom, top } => {
+            let h = cx.param(height, "height")?;
+            let (b, t) = (cx.param(bottom, "bottom radius")?, cx.param(top, "top radius")?);
+            let r = b.value.max(t.value);
+            (Op::CappedCone([h, b, t]), Vec::new(), Aabb::centred(DVec3::new(r, 0.5 * h.value, r)))
+        }
+        Kind::RoundCone { height, bottom, top } => {
+            let h = cx.param(height, "height")?;
+            let (b, t) = (cx.param(bottom, "bottom radius")?, cx.param(top, "top radius")?);
+            let r = b.value.max(t.value);
+            let bounds = Aabb {
+                min: DVec3::new(-r, -0.5 * h.value - b.value, -r),
+                max: DVec3::new(r, 0.5 * h.value + t.value, r),
+            };
+            (Op::RoundCone([h, b, t]), Vec::new(), bounds)
+        }
+        Kind::HexPrism { radius, height } => {
+            let (r, h) = (cx.param(radius, "radius")?, cx.param(height, "height")?);
+            // Vertices on the x axis, 2r/√3 from the centre; sides r from it along z.
+            let b = Aabb::centred(DVec3::new(2.0 * r.value / 3.0_f64.sqrt(), 0.5 * h.value, r.value));
+            (Op::HexPrism([r, h]), Vec::new(), b)
+        }
+        Kind::TriPrism { radius, height } => {
+            let (r, h) = (cx.param(radius, "radius")?, cx.param(height, "height")?);
+            // A vertex at z = 2r, the opposite side at z = −r, the other vertices at x = ±√3·r.
+            let (x, y) = (3.0_f64.sqrt() * r.value, 0.5 * h.value);
+            let b = Aabb { min: DVec3::new(-x, -y, -r.value), max: DVec3::new(x, y, 2.0 * r.value) };
+            (Op::TriPrism([r, h]), Vec::new(), b)
+        }
+        Kind::CappedTorus { major, minor, angle } => {
+            let (a, b) = (cx.param(major, "major radius")?, cx.param(minor, "minor radius")?);
+            let theta = angle.at(t);
+            let dynamic = angle.expr.uses_time();
+            let sin = cx.slot(theta.sin(), dynamic, angle.span, "angle")?;
+            let cos = cx.slot(theta.cos(), dynamic, angle.span, "angle")?;
+            // The arc runs through angles within θ of +z in xz.
+            let (ra, rb) = (a.value, b.value);
+            let x = if theta >= FRAC_PI_2 { ra } else { ra * theta.sin() };
+            let bounds = Aabb {
+                min: DVec3::new(-x - rb, -rb, ra * theta.cos() - rb),
+                max: DVec3::new(x + rb, rb, ra + rb),
+            };
+            (Op::CappedTorus([a, b, sin, cos]), Vec::new(), bounds)
+        }
+        Kind::Link { length, major, minor } => {
+            let l = cx.param(length, "length")?;
+            let (a, b) = (cx.param(major, "major radius")?, cx.param(minor, "minor radius")?);
+            let e = a.value + b.value;
+            (Op::Link([l, a, b]), Vec::new(), Aabb::centred(DVec3::new(0.5 * l.value + e, b.value, e)))
+        }
+        Kind::SolidAngle { angle, radius } => {
+            let theta = angle.at(t);
+            let dynamic = angle.expr.uses_time();
+            let sin = cx.slot(theta.sin(), dynamic, angle.span, "angle")?;
+            let cos = cx.slot(theta.cos(), dynamic, angle.span, "angle")?;
+            let r = cx.param(radius, "radius")?;
+            // Apex at the origin, the cap up to y = r, the rim at y = r·cos θ.
+            let side = if theta >= FRAC_PI_2 { r.value } else { r.value * theta.sin() };
+            let bounds = Aabb {
+                min: DVec3::new(-side, (r.value * theta.cos()).min(0.0), -side),
+                max: DVec3::new(side, r.value, side),
+            };
+            (Op::SolidAngle([sin, cos, r]), Vec::new(), bounds)
+        }
         Kind::Plane { normal, offset } => {
             let n = values3(normal, t);
             let Some(n) = n.try_normalize() else {
@@ -748,6 +835,13 @@ fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
         | Op::RoundBox(_)
         | Op::CappedCylinder(_)
         | Op::BoxFrame(_)
+        | Op::CappedCone(_)
+        | Op::RoundCone(_)
+        | Op::HexPrism(_)
+        | Op::TriPrism(_)
+        | Op::CappedTorus(_)
+        | Op::Link(_)
+        | Op::SolidAngle(_)
         | Op::Plane(..) => [1.0, 0.0],
         // Where the value is at most δ, so is some child's (union), or the
         // first child's (difference), or every child's (intersection: within ρ

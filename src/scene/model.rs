@@ -157,6 +157,70 @@ pub enum Kind {
         /// Bar width, 0 < width ≤ the smallest half-extent.
         width: Param,
     },
+    /// Cone along y cut flat at y = ±height/2, radius `bottom` at the bottom and
+    /// `top` at the top. Exact.
+    CappedCone {
+        /// Height, > 0.
+        height: Param,
+        /// Radius at y = −height/2, ≥ 0.
+        bottom: Param,
+        /// Radius at y = height/2, ≥ 0 (not both 0).
+        top: Param,
+    },
+    /// The hull of two spheres on the y axis `height` apart: radius `bottom` at
+    /// y = −height/2, `top` at y = height/2. Exact.
+    RoundCone {
+        /// Distance between the centres, > |bottom − top|.
+        height: Param,
+        /// Radius of the lower sphere, ≥ 0.
+        bottom: Param,
+        /// Radius of the upper sphere, ≥ 0 (not both 0).
+        top: Param,
+    },
+    /// Prism along y over a regular hexagon in xz with its sides `radius` from
+    /// the centre (vertices on the x axis). Exact.
+    HexPrism {
+        /// Centre-to-side distance, > 0.
+        radius: Param,
+        /// Height, > 0.
+        height: Param,
+    },
+    /// Prism along y over an equilateral triangle in xz with its sides `radius`
+    /// from the centre (a vertex on +z). Exact.
+    TriPrism {
+        /// Centre-to-side distance, > 0.
+        radius: Param,
+        /// Height, > 0.
+        height: Param,
+    },
+    /// A torus in the xz plane kept within `angle` of +z either way, its ends
+    /// rounded. Exact.
+    CappedTorus {
+        /// Radius of the arc, > 0.
+        major: Param,
+        /// Tube radius, > 0.
+        minor: Param,
+        /// Half the arc's angle in radians, 0 < angle ≤ π.
+        angle: Param,
+    },
+    /// A chain link in the xz plane: a torus cut at x = 0 with its halves moved
+    /// `length` apart along x and joined by straight tubes. Exact.
+    Link {
+        /// Length of the straight tubes, ≥ 0.
+        length: Param,
+        /// Radius of the rounded ends, > 0.
+        major: Param,
+        /// Tube radius, > 0.
+        minor: Param,
+    },
+    /// The part of the ball of `radius` about the origin within `angle` of +y:
+    /// a cone with a spherical cap, apex at the origin. Exact.
+    SolidAngle {
+        /// Half-angle of the cone in radians, 0 < angle < π.
+        angle: Param,
+        /// Radius of the ball, > 0.
+        radius: Param,
+    },
     /// The half-space dot(p, n) + offset ≤ 0 (n normalised). Exact.
     Plane {
         /// Outward normal, non-zero.
@@ -300,6 +364,13 @@ impl Node {
             | Kind::CappedCylinder { .. }
             | Kind::Octahedron { .. }
             | Kind::BoxFrame { .. }
+            | Kind::CappedCone { .. }
+            | Kind::RoundCone { .. }
+            | Kind::HexPrism { .. }
+            | Kind::TriPrism { .. }
+            | Kind::CappedTorus { .. }
+            | Kind::Link { .. }
+            | Kind::SolidAngle { .. }
             | Kind::Plane { .. } => Vec::new(),
             Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => c.iter().collect(),
             Kind::SmoothUnion { children, .. }
@@ -330,6 +401,13 @@ impl Node {
             | Kind::Capsule { .. }
             | Kind::RoundBox { .. }
             | Kind::CappedCylinder { .. }
+            | Kind::CappedCone { .. }
+            | Kind::RoundCone { .. }
+            | Kind::HexPrism { .. }
+            | Kind::TriPrism { .. }
+            | Kind::CappedTorus { .. }
+            | Kind::Link { .. }
+            | Kind::SolidAngle { .. }
             | Kind::Plane { .. }
             | Kind::Translate { .. }
             | Kind::Rotate { .. }
@@ -367,6 +445,13 @@ impl Node {
             Kind::CappedCylinder { .. } => &["sd_capped_cylinder"],
             Kind::Octahedron { .. } => &["sd_octahedron"],
             Kind::BoxFrame { .. } => &["sd_box_frame"],
+            Kind::CappedCone { .. } => &["sd_capped_cone"],
+            Kind::RoundCone { .. } => &["sd_round_cone"],
+            Kind::HexPrism { .. } => &["sd_hex_prism", "polygon_edge", "op_extrude"],
+            Kind::TriPrism { .. } => &["sd_tri_prism", "polygon_edge", "op_extrude"],
+            Kind::CappedTorus { .. } => &["sd_capped_torus"],
+            Kind::Link { .. } => &["sd_link"],
+            Kind::SolidAngle { .. } => &["sd_solid_angle"],
             Kind::Plane { .. } => &["sd_plane"],
             Kind::Union(_) => &["op_union"],
             Kind::Intersection(_) => &["op_intersection"],
@@ -400,6 +485,13 @@ impl Node {
             Kind::CappedCylinder { .. } => "capped_cylinder",
             Kind::Octahedron { .. } => "octahedron",
             Kind::BoxFrame { .. } => "box_frame",
+            Kind::CappedCone { .. } => "capped_cone",
+            Kind::RoundCone { .. } => "round_cone",
+            Kind::HexPrism { .. } => "hex_prism",
+            Kind::TriPrism { .. } => "tri_prism",
+            Kind::CappedTorus { .. } => "capped_torus",
+            Kind::Link { .. } => "link",
+            Kind::SolidAngle { .. } => "solid_angle",
             Kind::Plane { .. } => "plane",
             Kind::Union(_) => "union",
             Kind::Intersection(_) => "intersection",

@@ -480,6 +480,32 @@ impl Builder<'_> {
         }
     }
 
+    /// A primitive's constant numbers, every one of `keys` required (with an
+    /// optional material), no block.
+    fn numbers<const N: usize>(&self, item: &Item, keys: [&str; N]) -> Result<[Param; N], SceneError> {
+        let mut allowed = keys.to_vec();
+        allowed.push("material");
+        self.check_fields(item, &allowed, &keys)?;
+        self.no_block(item)?;
+        let mut out = Vec::with_capacity(N);
+        for k in keys {
+            out.push(self.req_param(item, k, Want::Const)?);
+        }
+        out.try_into().map_err(|_| self.err(item.span, "internal: wrong number of fields"))
+    }
+
+    /// Checks 0 < angle < max (≤ max where `inclusive`), in radians.
+    fn angle_within(&self, angle: &Param, max: f64, inclusive: bool) -> Result<(), SceneError> {
+        let a = angle.at(0.0);
+        let ok = a > 0.0 && if inclusive { a <= max } else { a < max };
+        if ok {
+            Ok(())
+        } else {
+            let op = if inclusive { "≤" } else { "<" };
+            Err(self.err(angle.span, format!("angle must be > 0 and {op} π ({max:.6}) radians, found {a}")))
+        }
+    }
+
     /// Checks `p` ≤ the smallest of `half` at time 0, pointing at the value.
     fn within_half(&self, p: &Param, half: &Vec3Param, what: &str) -> Result<(), SceneError> {
         let smallest = half.iter().map(|h| h.at(0.0)).fold(f64::INFINITY, f64::min);
@@ -595,6 +621,60 @@ impl Builder<'_> {
                 self.positive(&height, "height", false)?;
                 self.positive(&radius, "radius", false)?;
                 Kind::CappedCylinder { height, radius }
+            }
+            "capped_cone" | "round_cone" => {
+                let [height, bottom, top] = self.numbers(item, ["height", "bottom", "top"])?;
+                self.positive(&height, "height", false)?;
+                self.positive(&bottom, "bottom radius", true)?;
+                self.positive(&top, "top radius", true)?;
+                if bottom.at(0.0) + top.at(0.0) <= 0.0 {
+                    return Err(self.err(top.span, "the bottom and top radii cannot both be 0"));
+                }
+                if item.name == "capped_cone" {
+                    Kind::CappedCone { height, bottom, top }
+                } else {
+                    let gap = (bottom.at(0.0) - top.at(0.0)).abs();
+                    if gap >= height.at(0.0) {
+                        return Err(self.err(
+                            height.span,
+                            format!(
+                                "height {} must exceed the difference of the radii {gap} (one sphere would hold the other)",
+                                height.at(0.0)
+                            ),
+                        ));
+                    }
+                    Kind::RoundCone { height, bottom, top }
+                }
+            }
+            "hex_prism" | "tri_prism" => {
+                let [radius, height] = self.numbers(item, ["radius", "height"])?;
+                self.positive(&radius, "radius", false)?;
+                self.positive(&height, "height", false)?;
+                if item.name == "hex_prism" {
+                    Kind::HexPrism { radius, height }
+                } else {
+                    Kind::TriPrism { radius, height }
+                }
+            }
+            "capped_torus" => {
+                let [major, minor, angle] = self.numbers(item, ["major", "minor", "angle"])?;
+                self.positive(&major, "major radius", false)?;
+                self.positive(&minor, "minor radius", false)?;
+                self.angle_within(&angle, std::f64::consts::PI, true)?;
+                Kind::CappedTorus { major, minor, angle }
+            }
+            "link" => {
+                let [length, major, minor] = self.numbers(item, ["length", "major", "minor"])?;
+                self.positive(&length, "length", true)?;
+                self.positive(&major, "major radius", false)?;
+                self.positive(&minor, "minor radius", false)?;
+                Kind::Link { length, major, minor }
+            }
+            "solid_angle" => {
+                let [angle, radius] = self.numbers(item, ["angle", "radius"])?;
+                self.angle_within(&angle, std::f64::consts::PI, false)?;
+                self.positive(&radius, "radius", false)?;
+                Kind::SolidAngle { angle, radius }
             }
             "octahedron" => {
                 self.check_fields(item, &["size", m], &["size"])?;
@@ -717,7 +797,8 @@ impl Builder<'_> {
                     item.span,
                     format!(
                         "unknown node {other:?} (known: sphere, box, cylinder, torus, capsule, round_box, ellipsoid, \
-                         capped_cylinder, octahedron, box_frame, plane, union, \
+                         capped_cylinder, octahedron, box_frame, capped_cone, round_cone, hex_prism, tri_prism, \
+                         capped_torus, link, solid_angle, plane, union, \
                          intersection, difference, smooth_union, smooth_intersection, smooth_difference, exp_smooth_union, \
                          pow_blend, translate, rotate, scale, matrix, twist, bend, repeat)"
                     ),

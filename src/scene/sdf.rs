@@ -84,6 +84,122 @@ pub fn sd_box_frame(p: DVec3, b: DVec3, w: f64) -> f64 {
     bar(DVec3::new(a.x, q.y, q.z)).min(bar(DVec3::new(q.x, a.y, q.z))).min(bar(DVec3::new(q.x, q.y, a.z)))
 }
 
+/// Cone along y cut at y = ±c.x/2, radius c.y at the bottom and c.z at the top.
+/// Exact.
+#[must_use]
+pub fn sd_capped_cone(p: DVec3, c: DVec3) -> f64 {
+    let h = 0.5 * c.x;
+    let q = DVec2::new(DVec2::new(p.x, p.z).length(), p.y);
+    let a = DVec2::new(c.y, -h);
+    let e = DVec2::new(c.z - c.y, c.x);
+    let w = q - a;
+    let side = w - e * (w.dot(e) / e.dot(e)).clamp(0.0, 1.0);
+    let bottom = DVec2::new((q.x - c.y).max(0.0), q.y + h);
+    let top = DVec2::new((q.x - c.z).max(0.0), q.y - h);
+    let d = side.length_squared().min(bottom.length_squared()).min(top.length_squared()).sqrt();
+    let inside = q.y.abs() < h && e.x * w.y - e.y * w.x > 0.0;
+    if inside {
+        -d
+    } else {
+        d
+    }
+}
+
+/// The hull of two spheres on the y axis: radius c.y at y = −c.x/2, c.z at
+/// y = c.x/2 (|c.y − c.z| < c.x). Exact.
+#[must_use]
+pub fn sd_round_cone(p: DVec3, c: DVec3) -> f64 {
+    let h = 0.5 * c.x;
+    let q = DVec2::new(DVec2::new(p.x, p.z).length(), p.y);
+    let s = (c.y - c.z) / c.x;
+    let n = DVec2::new((1.0 - s * s).sqrt(), s);
+    let w = q - DVec2::new(0.0, -h);
+    let along = w.dot(DVec2::new(-n.y, n.x));
+    if along < 0.0 {
+        w.length() - c.y
+    } else if along > c.x * n.x {
+        (q - DVec2::new(0.0, h)).length() - c.z
+    } else {
+        w.dot(n) - c.y
+    }
+}
+
+/// Signed distance to a regular polygon's edge at distance r along the 30°
+/// normal, `half_edge` each way, for a point folded into its sector. Exact there.
+#[must_use]
+pub fn polygon_edge(q: DVec2, r: f64, half_edge: f64) -> f64 {
+    let (c30, s30) = (0.866_025_403_784_438_6, 0.5);
+    let u = q.dot(DVec2::new(-s30, c30));
+    let v = q.dot(DVec2::new(c30, s30)) - r;
+    let off = u - u.clamp(-half_edge, half_edge);
+    // sign(v) · length, with sign(0) = 0 as in GLSL.
+    let sign = if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    };
+    sign * DVec2::new(off, v).length()
+}
+
+/// A plane shape of signed distance d in xz, extruded along y over ±h/2. Exact where d is.
+#[must_use]
+pub fn op_extrude(d: f64, y: f64, h: f64) -> f64 {
+    let w = DVec2::new(d, y.abs() - 0.5 * h);
+    w.max_element().min(0.0) + w.max(DVec2::ZERO).length()
+}
+
+fn fold(q: DVec2, m: DVec2) -> DVec2 {
+    q - 2.0 * q.dot(m).max(0.0) * m
+}
+
+/// Hexagonal prism along y, rh.y tall, sides rh.x from the centre, vertices on x. Exact.
+#[must_use]
+pub fn sd_hex_prism(p: DVec3, rh: DVec2) -> f64 {
+    let q = fold(DVec2::new(p.x.abs(), p.z.abs()), DVec2::new(-0.866_025_403_784_438_6, 0.5));
+    op_extrude(polygon_edge(q, rh.x, rh.x / 3.0_f64.sqrt()), p.y, rh.y)
+}
+
+/// Triangular prism along y, rh.y tall, sides rh.x from the centre, a vertex on +z. Exact.
+#[must_use]
+pub fn sd_tri_prism(p: DVec3, rh: DVec2) -> f64 {
+    let q = fold(DVec2::new(p.x.abs(), p.z), DVec2::new(-0.5, -0.866_025_403_784_438_6));
+    op_extrude(polygon_edge(q, rh.x, rh.x * 3.0_f64.sqrt()), p.y, rh.y)
+}
+
+/// Torus in xz (major t.x, minor t.y) kept within angle a of +z either way
+/// (t.z = sin a, t.w = cos a), ends rounded. Exact.
+#[must_use]
+pub fn sd_capped_torus(p: DVec3, t: glam::DVec4) -> f64 {
+    let q = DVec3::new(p.x.abs(), p.y, p.z);
+    let l = DVec2::new(q.x, q.z).length();
+    let d = if q.z > l * t.w {
+        DVec2::new(l - t.x, q.y).length()
+    } else {
+        (q - t.x * DVec3::new(t.z, 0.0, t.w)).length()
+    };
+    d - t.y
+}
+
+/// Chain link in xz: a torus (major l.y, minor l.z) cut at x = 0, halves l.x apart. Exact.
+#[must_use]
+pub fn sd_link(p: DVec3, l: DVec3) -> f64 {
+    let q = DVec3::new((p.x.abs() - 0.5 * l.x).max(0.0), p.y, p.z);
+    DVec2::new(DVec2::new(q.x, q.z).length() - l.y, q.y).length() - l.z
+}
+
+/// The ball of radius c.z within angle a of +y (c.x = sin a, c.y = cos a). Exact.
+#[must_use]
+pub fn sd_solid_angle(p: DVec3, c: DVec3) -> f64 {
+    let q = DVec2::new(DVec2::new(p.x, p.z).length(), p.y);
+    let e = DVec2::new(c.x, c.y);
+    let l = q.length() - c.z;
+    let m = (q - e * q.dot(e).clamp(0.0, c.z)).length();
+    let outside_cone = c.y * q.x - c.x * q.y > 0.0;
+    l.max(if outside_cone { m } else { -m })
+}
+
 /// Half-space dot(p, n) + h ≤ 0, n unit. Exact.
 #[must_use]
 pub fn sd_plane(p: DVec3, n: DVec3, h: f64) -> f64 {

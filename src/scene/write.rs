@@ -55,6 +55,24 @@ fn node(out: &mut String, n: &Node, depth: usize) {
         Kind::Ellipsoid { radii } => {
             let _ = write!(out, " radii={}", params(radii));
         }
+        Kind::CappedCone { height, bottom, top } | Kind::RoundCone { height, bottom, top } => {
+            let (h, b, t) = (expr(&height.expr), expr(&bottom.expr), expr(&top.expr));
+            let _ = write!(out, " height={h} bottom={b} top={t}");
+        }
+        Kind::HexPrism { radius, height } | Kind::TriPrism { radius, height } => {
+            let _ = write!(out, " radius={} height={}", expr(&radius.expr), expr(&height.expr));
+        }
+        Kind::CappedTorus { major, minor, angle } => {
+            let (a, b, t) = (expr(&major.expr), expr(&minor.expr), expr(&angle.expr));
+            let _ = write!(out, " major={a} minor={b} angle={t}");
+        }
+        Kind::Link { length, major, minor } => {
+            let (l, a, b) = (expr(&length.expr), expr(&major.expr), expr(&minor.expr));
+            let _ = write!(out, " length={l} major={a} minor={b}");
+        }
+        Kind::SolidAngle { angle, radius } => {
+            let _ = write!(out, " angle={} radius={}", expr(&angle.expr), expr(&radius.expr));
+        }
         Kind::CappedCylinder { height, radius } => {
             let _ = write!(out, " height={} radius={}", expr(&height.expr), expr(&radius.expr));
         }
