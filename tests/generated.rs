@@ -224,7 +224,9 @@ fn labels_agree_with_the_glsl_comments_and_the_generated_calls() {
                capped_cone height=1 bottom=0.5 top=0.2\n round_cone height=1 bottom=0.5 top=0.2\n \
                hex_prism radius=0.5 height=1\n tri_prism radius=0.5 height=1\n \
                capped_torus major=1 minor=0.2 angle=2\n link length=1 major=0.5 minor=0.1\n \
-               solid_angle angle=0.7 radius=1\n}";
+               solid_angle angle=0.7 radius=1\n mirror normal=(1, 0, 0) { sphere radius=1 }\n \
+               round radius=0.1 { box half=(1, 1, 1) }\n onion thickness=0.1 { sphere radius=1 }\n \
+               elongate by=(1, 0, 0) { sphere radius=1 }\n}";
     let scene = parse(all, "all").expect("parse");
     let mut kinds = Vec::new();
     let mut stack = vec![&scene.root];
@@ -254,5 +256,5 @@ fn labels_agree_with_the_glsl_comments_and_the_generated_calls() {
             }
         }
     }
-    assert_eq!(kinds.len(), 33, "{kinds:?}");
+    assert_eq!(kinds.len(), 37, "{kinds:?}");
 }

@@ -25,7 +25,7 @@ use marcher::scene::sdf::Label;
 use marcher::scene::{eval, lower, LNode, Node, Scene};
 use rayon::prelude::*;
 
-type Patch = Box<dyn Fn(f64, f64) -> DVec3 + Sync>;
+type Patch = Box<dyn Fn(f64, f64) -> DVec3 + Sync + Send>;
 
 struct Shape {
     name: &'static str,
@@ -162,6 +162,118 @@ fn tube(
         let a = v * TAU;
         spine(u) + r * (a.cos() * n(u) + a.sin() * b)
     })
+}
+
+type Map = std::sync::Arc<dyn Fn(DVec3) -> DVec3 + Sync + Send>;
+
+/// `shape` under a transform or modifier: the node made from its node by
+/// `wrap`, its surface each patch moved by each of `forward` (several where
+/// the result has copies), inside where `inside` says from the original's
+/// inside test, with the stated `factor`.
+fn wrapped(
+    shape: Shape,
+    name: &'static str,
+    wrap: impl Fn(Node) -> Node,
+    forward: &[Map],
+    inside: impl Fn(&(dyn Fn(DVec3) -> bool + Sync), DVec3) -> bool + Sync + 'static,
+    factor: f64,
+) -> Shape {
+    let original = shape.inside;
+    let patches: Vec<std::sync::Arc<Patch>> = shape.patches.into_iter().map(std::sync::Arc::new).collect();
+    let mut moved: Vec<Patch> = Vec::new();
+    for f in forward {
+        for patch in &patches {
+            let (f, patch) = (f.clone(), patch.clone());
+            moved.push(Box::new(move |u, v| f(patch(u, v))));
+        }
+    }
+    Shape {
+        name,
+        node: wrap(shape.node),
+        patches: moved,
+        inside: Box::new(move |p| inside(&*original, p)),
+        factor,
+        buried: None,
+        exact_outside: false,
+    }
+}
+
+/// Transforms and modifiers over primitives, where the result's surface is
+/// known from the primitive's: rotation by Euler angles (exact), per-axis
+/// scale (a bound, min/max of the factors), the mirror of a shape on the kept
+/// side (exact there), a dilated box (the rounded box's surface), a shell about
+/// a sphere (two spheres) and an elongated sphere (the capsule's surface).
+fn wrapped_shapes() -> Vec<Shape> {
+    use glam::vec3;
+    use std::sync::Arc;
+    let take = |name: &str| shapes().into_iter().find(|s| s.name == name).expect("a primitive");
+    let same: Map = Arc::new(|p| p);
+    let mut v = Vec::new();
+    let angles = vec3(0.4, -1.1, 2.0);
+    let a = angles.as_dvec3();
+    let r = glam::DMat3::from_rotation_z(a.z)
+        * glam::DMat3::from_rotation_y(a.y)
+        * glam::DMat3::from_rotation_x(a.x);
+    v.push(wrapped(
+        take("box"),
+        "rotate euler (box)",
+        |n| n.rotate_euler(angles),
+        &[Arc::new(move |p| r * p)],
+        move |inside, p| inside(r.transpose() * p),
+        1.0,
+    ));
+    let s = vec3(1.5, 0.625, 1.125);
+    let sd = s.as_dvec3();
+    v.push(wrapped(
+        take("capsule"),
+        "scale per axis (capsule)",
+        |n| n.scale_xyz(s),
+        &[Arc::new(move |p| p * sd)],
+        move |inside, p| inside(p / sd),
+        sd.min_element() / sd.max_element(),
+    ));
+    // The sphere (radius 0.875) moved to x = 1 and mirrored about x = 0.125:
+    // the child wholly on the kept side, its copy centred at x = −0.75.
+    let mirror = |p: DVec3| DVec3::new(0.25 - p.x, p.y, p.z);
+    v.push(wrapped(
+        take("sphere"),
+        "mirror (sphere)",
+        |n| n.translate(vec3(1.0, 0.0, 0.0)).mirror(vec3(1.0, 0.0, 0.0), -0.125),
+        &[Arc::new(|p| p + DVec3::X), Arc::new(move |p| mirror(p + DVec3::X))],
+        move |inside, p| inside(if p.x < 0.125 { mirror(p) } else { p } - DVec3::X),
+        1.0,
+    ));
+    // The rounded box of half-extents (1, 0.5, 0.75) and radius 0.25 is the
+    // box of half-extents (0.75, 0.25, 0.5) dilated by 0.25.
+    v.push(wrapped(
+        take("round_box"),
+        "round (box)",
+        |_| cube(vec3(0.75, 0.25, 0.5)).round(0.25),
+        std::slice::from_ref(&same),
+        |inside, p| inside(p),
+        1.0,
+    ));
+    // A shell 0.125 either side of the sphere of radius 0.875.
+    let (sr, t) = (0.875, 0.125);
+    v.push(wrapped(
+        take("sphere"),
+        "onion (sphere)",
+        |n| n.onion(t as f32),
+        &[Arc::new(move |p| p * ((sr + t) / sr)), Arc::new(move |p| p * ((sr - t) / sr))],
+        move |_, p| (p.length() - sr).abs() < t,
+        1.0,
+    ));
+    // The capsule (height 1.25, radius 0.375) is the sphere of radius 0.375
+    // elongated by 0.625 along y.
+    v.push(wrapped(
+        take("capsule"),
+        "elongate (sphere)",
+        |_| sphere(0.375).elongate(vec3(0.0, 0.625, 0.0)),
+        &[same],
+        |inside, p| inside(p),
+        1.0,
+    ));
+    v
 }
 
 fn shapes() -> Vec<Shape> {
@@ -579,10 +691,14 @@ fn root(shape: &Node) -> LNode {
 
 #[test]
 fn every_primitive_is_what_its_label_says() {
-    for shape in shapes() {
+    for shape in shapes().into_iter().chain(wrapped_shapes()) {
         let node = root(&shape.node);
         let label = shape.node.label();
-        assert_eq!(label == Label::Exact, shape.factor == 1.0, "{}: label {label:?}", shape.name);
+        // A primitive's stated factor is 1 exactly when it is labelled exact; a
+        // transform or modifier labelled a bound may still be exact on its child.
+        if node.op.is_primitive() {
+            assert_eq!(label == Label::Exact, shape.factor == 1.0, "{}: label {label:?}", shape.name);
+        }
         let size = (node.bounds.max - node.bounds.min).max_element();
         // Samples on a grid over each patch, n × n of them.
         let n = 90;
@@ -630,6 +746,9 @@ fn every_primitive_is_what_its_label_says() {
             })
             .collect();
         let (mut worst, mut worst_ratio, mut signs) = (0.0_f64, f64::INFINITY, 0);
+        // How far |d| falls below factor × distance, at worst (the sampled
+        // distance runs up to the tolerance long, so that is what is allowed).
+        let mut shortfall = f64::NEG_INFINITY;
         for (&p, &(d, truth, inside)) in points.iter().zip(&results) {
             if truth > tol && (d < 0.0) != inside {
                 signs += 1;
@@ -641,15 +760,16 @@ fn every_primitive_is_what_its_label_says() {
                 shape.name,
                 d.abs()
             );
-            if label == Label::Exact || (shape.exact_outside && !inside) {
+            if label == Label::Exact || shape.factor == 1.0 || (shape.exact_outside && !inside) {
                 worst = worst.max((d.abs() - truth).abs());
             }
             if label == Label::Bound && truth > tol {
                 worst_ratio = worst_ratio.min(d.abs() / truth);
+                shortfall = shortfall.max(shape.factor * truth - d.abs());
             }
         }
         let error = match (label, shape.exact_outside) {
-            (Label::Exact, _) => format!("|d| within {worst:.2e} of the distance (tolerance {tol:.1e})"),
+            _ if shape.factor == 1.0 => format!("|d| within {worst:.2e} of the distance (tolerance {tol:.1e})"),
             (_, false) => format!("|d| at least {worst_ratio:.3} of the distance (stated {:.3})", shape.factor),
             (_, true) => format!(
                 "outside, |d| within {worst:.2e} of the distance; inside at least {worst_ratio:.3} of it (stated {:.3})",
@@ -661,8 +781,8 @@ fn every_primitive_is_what_its_label_says() {
         assert!(worst <= tol, "{}: |d| off by {worst}", shape.name);
         if label == Label::Bound {
             assert!(
-                worst_ratio >= shape.factor - 1e-3,
-                "{}: ratio {worst_ratio} < {}",
+                shortfall <= tol,
+                "{}: |d| falls {shortfall} below {} of the distance (ratio {worst_ratio})",
                 shape.name,
                 shape.factor
             );
@@ -700,9 +820,10 @@ fn every_primitive_is_what_its_label_says() {
 /// Combinations, transforms and distortions: over 10,000 random pairs each
 /// (half of them close together, where a steep spot would show), the slope
 /// |f(a) − f(b)| / |a − b| of the node's value never exceeds 1, the bound every
-/// node keeps after dividing by its Lipschitz factor.
+/// node keeps after dividing by its Lipschitz factor; and every surface point
+/// found along 2,000 random segments lies in the node's bounding box.
 #[test]
-fn every_combination_transform_and_distortion_is_1_lipschitz() {
+fn every_combination_transform_and_distortion_is_1_lipschitz_and_in_its_box() {
     use glam::{vec3, Vec3};
     use marcher::scene::MatrixOp;
     let (a, b) =
@@ -717,6 +838,12 @@ fn every_combination_transform_and_distortion_is_1_lipschitz() {
         ("exp_smooth_union", a().exp_smooth_union(b(), 0.4)),
         ("pow_blend", a().pow_blend(b(), 8.0)),
         ("rotate", b().rotate(vec3(1.0, 1.0, 0.0), 0.7)),
+        ("rotate euler", b().rotate_euler(vec3(0.4, -1.1, 2.0))),
+        ("scale (per axis)", torus(1.0, 0.25).scale_xyz(vec3(1.7, 0.6, 1.1))),
+        ("mirror", a().union(b()).mirror(vec3(1.0, 0.5, 0.0), -0.2)),
+        ("round", cube(vec3(0.8, 0.3, 0.5)).round(0.2)),
+        ("onion", a().union(b()).onion(0.1)),
+        ("elongate", torus(0.6, 0.2).elongate(vec3(0.5, 0.0, 0.3))),
         ("scale", torus(1.0, 0.25).scale(1.7)),
         (
             "matrix",
@@ -744,7 +871,43 @@ fn every_combination_transform_and_distortion_is_1_lipschitz() {
             let slope = (eval::distance(&node, p) - eval::distance(&node, q)).abs() / p.distance(q);
             steepest = steepest.max(slope);
         }
-        println!("{name}: steepest slope {steepest:.6}");
+        // Bounds: the surface, found where the value changes sign along random
+        // segments (steps of 0.01, then bisection), lies in the node's box.
+        let mut found = 0;
+        for _ in 0..2_000 {
+            let (a, b) = (
+                rng.point_in(DVec3::splat(-3.0), DVec3::splat(3.0)),
+                rng.point_in(DVec3::splat(-3.0), DVec3::splat(3.0)),
+            );
+            let steps = (a.distance(b) / 0.01).ceil() as usize;
+            let at = |t: f64| a.lerp(b, t);
+            let mut prev = eval::distance(&node, a);
+            for i in 1..=steps {
+                let t = i as f64 / steps as f64;
+                let now = eval::distance(&node, at(t));
+                if (prev < 0.0) != (now < 0.0) {
+                    let (mut lo, mut hi) = ((i - 1) as f64 / steps as f64, t);
+                    for _ in 0..60 {
+                        let mid = 0.5 * (lo + hi);
+                        if (eval::distance(&node, at(mid)) < 0.0) == (prev < 0.0) {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    let q = at(0.5 * (lo + hi));
+                    assert!(
+                        node.bounds.contains(q, 1e-9),
+                        "{name}: surface point {q} outside {:?}",
+                        node.bounds
+                    );
+                    found += 1;
+                }
+                prev = now;
+            }
+        }
+        println!("{name}: steepest slope {steepest:.6}; {found} surface points in its box");
         assert!(steepest <= 1.0 + 1e-9, "{name}: slope {steepest}");
+        assert!(found > 100, "{name}: only {found} surface points found");
     }
 }

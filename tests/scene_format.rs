@@ -46,6 +46,9 @@ fn a_builder_scene_with_every_item_round_trips() {
         .union(capped_cone(1.0, 0.5, 0.25).union(round_cone(1.0, 0.5, 0.25)).union(hex_prism(0.5, 1.0)))
         .union(tri_prism(0.5, 1.0).union(capped_torus(1.0, 0.25, 2.0)).union(link(0.5, 0.5, 0.125)))
         .union(solid_angle(0.75, 1.0))
+        .union(cube(Vec3::ONE).rotate_euler(vec3(0.5, 0.25, 1.0)).scale_xyz(vec3(2.0, 1.0, 0.5)))
+        .union(sphere(0.5).translate(Vec3::X).mirror(vec3(1.0, 0.0, 0.0), 0.25).round(0.125))
+        .union(torus(1.0, 0.25).onion(0.0625).elongate(vec3(0.5, 0.0, 0.25)))
         .union(sphere(1.0).smooth_intersection(cube(Vec3::ONE), 0.25))
         .union(cube(Vec3::ONE).smooth_difference(sphere(1.2), 0.25).exp_smooth_union(sphere(0.5), 0.5));
     let scene = Scene::new(shape)
@@ -105,6 +108,12 @@ const BAD: &[(&str, &str, &str)] = &[
     ("capped_torus major=1 minor=0.2 angle=4", "1:38", "angle must be > 0 and ≤ π"),
     ("solid_angle angle=3.2 radius=1", "1:19", "angle must be > 0 and < π"),
     ("link length=-1 major=1 minor=0.1", "1:13", "length must be ≥ 0"),
+    ("scale factor=(1, 0, 1) { sphere radius=1 }", "1:14", "each scale factor must be > 0"),
+    ("mirror normal=(0, 0, 0) { sphere radius=1 }", "1:15", "the mirror's normal must not be zero"),
+    ("round radius=0 { sphere radius=1 }", "1:14", "radius must be > 0"),
+    ("onion thickness=-1 { sphere radius=1 }", "1:17", "thickness must be > 0"),
+    ("elongate by=(1, -1, 0) { sphere radius=1 }", "1:13", "each elongation must be ≥ 0"),
+    ("rotate euler=(1, 2) { sphere radius=1 }", "1:14", "euler needs 3 components"),
     ("smooth_union k=0 { sphere radius=1 }", "1:16", "k must be > 0"),
     ("smooth_union k=-2 { sphere radius=1 }", "1:16", "k must be > 0"),
     ("exp_smooth_union k=0 { sphere radius=1 }", "1:20", "k must be > 0"),

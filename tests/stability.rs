@@ -667,6 +667,12 @@ mod random {
                         ])
                     }
                 ),
+                1 => (inner.clone(), v3(-3.2, 3.2)).prop_map(|(c, a)| c.rotate_euler(a)),
+                1 => (inner.clone(), v3(0.4, 2.0)).prop_map(|(c, s)| c.scale_xyz(s)),
+                1 => (inner.clone(), unit(), -1.0f32..1.0).prop_map(|(c, n, h)| c.mirror(n, h)),
+                1 => (inner.clone(), 0.01f32..0.3).prop_map(|(c, r)| c.round(r)),
+                1 => (inner.clone(), 0.01f32..0.2).prop_map(|(c, t)| c.onion(t)),
+                1 => (inner.clone(), v3(0.0, 0.8)).prop_map(|(c, h)| c.elongate(h)),
                 1 => (inner.clone(), 0.0f32..4.0, -1.0f32..1.0).prop_map(|(c, r, o)| twisted(c, r, o)),
                 1 => (inner.clone(), -4.0f32..4.0).prop_map(|(c, r)| bent(c, r)),
                 1 => (inner.clone(), 1u8..8, 1.05f32..2.0).prop_map(|(c, m, s)| repeated(c, m, s)),

@@ -87,6 +87,44 @@ float op_scale(float d, float s) {
     return d * s;
 }
 
+// Non-uniform scale by s: evaluate at p / s (p_stretch), then multiply the
+// distance by the smallest factor (op_stretch), which keeps it 1-Lipschitz.
+// A bound, at least min(s) / max(s) of the distance; exact when uniform.
+vec3 p_stretch(vec3 p, vec3 s) {
+    return p / s;
+}
+
+// The distance of a shape evaluated at p_stretch(p, s), rescaled. A bound.
+float op_stretch(float d, vec3 s) {
+    return d * min(s.x, min(s.y, s.z));
+}
+
+// Mirror symmetry about dot(p, n) + h = 0 (n of unit length): a point on the
+// far side is reflected to the side n points to. A bound; exact where the
+// shape lies on that side (a reflected copy is never nearer than the original).
+vec3 p_mirror(vec3 p, vec3 n, float h) {
+    float s = dot(p, n) + h;
+    return s < 0.0 ? p - 2.0 * s * n : p;
+}
+
+// Dilation by r: rounds edges and corners outward. A bound (exact outside
+// where d is exact).
+float op_round(float d, float r) {
+    return d - r;
+}
+
+// A shell of half-thickness t about the surface. A bound.
+float op_onion(float d, float t) {
+    return abs(d) - t;
+}
+
+// Elongation: the shape's centre slab of half-widths h is stretched out, the
+// point moved back by what lies within ±h. A bound (exact outside where the
+// shape is exact).
+vec3 p_elongate(vec3 p, vec3 h) {
+    return p - clamp(p, -h, h);
+}
+
 // General affine transform: the inverse matrix applied to the point, as the
 // lecture does. The caller divides the distance by the inverse's largest singular
 // value where that exceeds 1. Exact for rigid motions, a bound otherwise.

@@ -400,6 +400,40 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
         }
         Op::Rotate(m) => bound(&c[0], &linear(|i, j| m[j * 3 + i].value, b, [0.0; 3])),
         Op::Scale(s) => bound(&c[0], &b.map(|x| x.scale(1.0 / s.value))).scale(s.value),
+        Op::Stretch(f) => {
+            let s = v3(f);
+            let smallest = s[0].min(s[1]).min(s[2]);
+            bound(&c[0], &[0, 1, 2].map(|i| b[i].scale(1.0 / s[i]))).scale(smallest)
+        }
+        Op::Mirror(n, h) => {
+            let n = v3(n);
+            let side = (0..3).fold(Iv::point(h.value), |acc, i| acc.add(b[i].scale(n[i])));
+            // p − 2(p·n + h)n for the points on the far side.
+            let reflected = || {
+                bound(
+                    &c[0],
+                    &linear(
+                        |i, j| if i == j { 1.0 } else { 0.0 } - 2.0 * n[i] * n[j],
+                        b,
+                        [0, 1, 2].map(|i| -2.0 * h.value * n[i]),
+                    ),
+                )
+            };
+            match positive(side) {
+                Some(true) => bound(&c[0], b),
+                // Where p·n + h = 0 the reflection leaves the point alone.
+                Some(false) => reflected(),
+                None => hull(bound(&c[0], b), reflected()),
+            }
+        }
+        Op::Round(r) => bound(&c[0], b).shift(-r.value),
+        Op::Onion(t) => bound(&c[0], b).abs().shift(-t.value),
+        Op::Elongate(h) => {
+            let h = v3(h);
+            // x − clamp(x, −h, h) does not decrease with x.
+            let off = |x: f64, i: usize| x - x.clamp(-h[i], h[i]);
+            bound(&c[0], &[0, 1, 2].map(|i| Iv::new(off(b[i].lo, i), off(b[i].hi, i))))
+        }
         Op::Matrix(m, div) => {
             let t = [m[12].value, m[13].value, m[14].value];
             bound(&c[0], &linear(|i, j| m[j * 4 + i].value, b, t)).scale(1.0 / div.value)

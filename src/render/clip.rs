@@ -87,6 +87,10 @@ fn collect(node: &LNode, frame: Local, boxes: &mut Vec<Aabb>, planes: &mut Vec<(
         Op::Translate(t) => frame.then(DMat3::IDENTITY, -v(t), 1.0),
         Op::Rotate(r) => frame.then(mat3(r), DVec3::ZERO, 1.0),
         Op::Scale(s) => frame.then(DMat3::from_diagonal(DVec3::splat(1.0 / s.value)), DVec3::ZERO, s.value),
+        Op::Stretch(f) => {
+            let s = v(f);
+            frame.then(DMat3::from_diagonal(1.0 / s), DVec3::ZERO, s.min_element())
+        }
         Op::Matrix(m, div) => {
             let m = mat4(m);
             frame.then(DMat3::from_mat4(m), m.w_axis.truncate(), 1.0 / div.value)

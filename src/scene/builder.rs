@@ -173,6 +173,42 @@ impl Node {
         Node::new(Kind::Scale { factor: factor.into(), child: boxed(self) })
     }
 
+    /// Rotates by Euler angles (radians) about x, then y, then z.
+    #[must_use]
+    pub fn rotate_euler(self, angles: Vec3) -> Node {
+        Node::new(Kind::Euler { angles: p3(angles), child: boxed(self) })
+    }
+
+    /// Scales by `factor` per axis (a bound unless uniform).
+    #[must_use]
+    pub fn scale_xyz(self, factor: Vec3) -> Node {
+        Node::new(Kind::Stretch { factor: p3(factor), child: boxed(self) })
+    }
+
+    /// Mirror symmetry about dot(p, normal) + offset = 0, keeping the side `normal` points to.
+    #[must_use]
+    pub fn mirror(self, normal: Vec3, offset: impl Into<Param>) -> Node {
+        Node::new(Kind::Mirror { normal: p3(normal), offset: offset.into(), child: boxed(self) })
+    }
+
+    /// Dilates by `radius` (rounds edges and corners, grows the shape).
+    #[must_use]
+    pub fn round(self, radius: impl Into<Param>) -> Node {
+        Node::new(Kind::Round { radius: radius.into(), child: boxed(self) })
+    }
+
+    /// A shell of half-thickness `thickness` about the surface.
+    #[must_use]
+    pub fn onion(self, thickness: impl Into<Param>) -> Node {
+        Node::new(Kind::Onion { thickness: thickness.into(), child: boxed(self) })
+    }
+
+    /// Inserts `by` (half-lengths) along each axis at the shape's centre.
+    #[must_use]
+    pub fn elongate(self, by: Vec3) -> Node {
+        Node::new(Kind::Elongate { by: p3(by), child: boxed(self) })
+    }
+
     /// Applies an object → world matrix (its inverse is applied to the point).
     #[must_use]
     pub fn transform(self, object_to_world: Mat4) -> Node {

@@ -405,6 +405,37 @@ impl Emitter {
                 self.pass_material(k, c);
                 k
             }
+            Op::Stretch(f3) => {
+                let f = self.call("p_stretch");
+                let a = self.slots(f3);
+                self.line(&format!("vec3 p{k} = {f}({p}, vec3({a}));"));
+                let c = self.node(&n.children[0], &format!("p{k}"), false);
+                let g = self.call("op_stretch");
+                let a = self.slots(f3);
+                self.line(&format!("float d{k} = {g}(d{c}, vec3({a}));"));
+                self.pass_material(k, c);
+                k
+            }
+            Op::Mirror(nrm, h) => {
+                let f = self.call("p_mirror");
+                let a = format!("vec3({}), {}", self.slots(nrm), self.slot(h));
+                self.line(&format!("vec3 p{k} = {f}({p}, {a});"));
+                self.node(&n.children[0], &format!("p{k}"), false)
+            }
+            Op::Round(r) | Op::Onion(r) => {
+                let c = self.node(&n.children[0], p, false);
+                let g = self.call(if matches!(n.op, Op::Round(_)) { "op_round" } else { "op_onion" });
+                let a = self.slot(r);
+                self.line(&format!("float d{k} = {g}(d{c}, {a});"));
+                self.pass_material(k, c);
+                k
+            }
+            Op::Elongate(h) => {
+                let f = self.call("p_elongate");
+                let a = self.slots(h);
+                self.line(&format!("vec3 p{k} = {f}({p}, vec3({a}));"));
+                self.node(&n.children[0], &format!("p{k}"), false)
+            }
             Op::Matrix(m, div) => {
                 let f = self.call("p_matrix");
                 let a = self.slots(m);

@@ -88,6 +88,20 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
             let (d, id) = eval(&c[0], sdf::p_bend(xy.extend(p.z), rate.value));
             (sdf::op_outside(d / div.value, e), id)
         }
+        Op::Stretch(f) => {
+            let (d, id) = eval(&c[0], sdf::p_stretch(p, v3(f)));
+            (sdf::op_stretch(d, v3(f)), id)
+        }
+        Op::Mirror(n, h) => eval(&c[0], sdf::p_mirror(p, v3(n), h.value)),
+        Op::Round(r) => {
+            let (d, id) = eval(&c[0], p);
+            (sdf::op_round(d, r.value), id)
+        }
+        Op::Onion(t) => {
+            let (d, id) = eval(&c[0], p);
+            (sdf::op_onion(d, t.value), id)
+        }
+        Op::Elongate(h) => eval(&c[0], sdf::p_elongate(p, v3(h))),
         Op::Repeat(period, gap) => {
             let (q, _) = sdf::p_repeat(p, *period);
             let (d, id) = eval(&c[0], q);

@@ -166,6 +166,16 @@ pub enum Op {
     Rotate([Slot; 9]),
     /// Factor.
     Scale(Slot),
+    /// Factors per axis.
+    Stretch([Slot; 3]),
+    /// Unit normal of the kept side and offset.
+    Mirror([Slot; 3], Slot),
+    /// Dilation radius.
+    Round(Slot),
+    /// Shell half-thickness.
+    Onion(Slot),
+    /// Half-widths inserted per axis.
+    Elongate([Slot; 3]),
     /// world → object affine matrix (column-major 4×4, last row 0 0 0 1) and the
     /// divisor: the largest singular value of its linear part, at least 1.
     Matrix([Slot; 16], Slot),
@@ -712,6 +722,64 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
             let b = c[0].bounds.transformed(DMat3::from_diagonal(DVec3::splat(f.value)), DVec3::ZERO);
             (Op::Scale(f), c, b)
         }
+        Kind::Euler { angles, .. } => {
+            let a = values3(angles, t);
+            let r = DMat3::from_rotation_z(a.z) * DMat3::from_rotation_y(a.y) * DMat3::from_rotation_x(a.x);
+            let dynamic = uses_time3(angles);
+            let inv = r.transpose().to_cols_array();
+            let mut s = [Slot { value: 0.0, index: None }; 9];
+            for (i, v) in inv.iter().enumerate() {
+                s[i] = cx.slot(*v, dynamic, angles[0].span, "rotation")?;
+            }
+            let c = kids(cx)?;
+            let b = c[0].bounds.transformed(r, DVec3::ZERO);
+            (Op::Rotate(s), c, b)
+        }
+        Kind::Stretch { factor, .. } => {
+            let f = cx.params3(factor, "scale factor")?;
+            if let Some(bad) = f.iter().position(|x| x.value <= 0.0) {
+                return Err(cx.err(
+                    factor[bad].span,
+                    format!("the scale factor is {} at time {t}: it must stay > 0", f[bad].value),
+                ));
+            }
+            let c = kids(cx)?;
+            let s = DVec3::new(f[0].value, f[1].value, f[2].value);
+            let b = c[0].bounds.transformed(DMat3::from_diagonal(s), DVec3::ZERO);
+            (Op::Stretch(f), c, b)
+        }
+        Kind::Mirror { normal, offset, .. } => {
+            let Some(n) = values3(normal, t).try_normalize() else {
+                return Err(cx.err(normal[0].span, "the mirror's normal is zero"));
+            };
+            let ns = [
+                cx.slot(n.x, false, normal[0].span, "normal")?,
+                cx.slot(n.y, false, normal[1].span, "normal")?,
+                cx.slot(n.z, false, normal[2].span, "normal")?,
+            ];
+            let h = cx.param(offset, "offset")?;
+            let c = kids(cx)?;
+            // The child's box and its reflection p ↦ (I − 2nnᵀ)p − 2hn.
+            let reflect = DMat3::IDENTITY - 2.0 * DMat3::from_cols(n * n.x, n * n.y, n * n.z);
+            let b = c[0].bounds.union(c[0].bounds.transformed(reflect, -2.0 * h.value * n));
+            (Op::Mirror(ns, h), c, b)
+        }
+        Kind::Round { radius, .. } | Kind::Onion { thickness: radius, .. } => {
+            let r = cx.param(radius, "radius")?;
+            let c = kids(cx)?;
+            // Where the value is r, the child's is at most r: within α·r + β of its box.
+            let [alpha, beta] = c[0].reach;
+            let b = c[0].bounds.expand(alpha * r.value + beta);
+            let op = if matches!(node.kind, Kind::Round { .. }) { Op::Round(r) } else { Op::Onion(r) };
+            (op, c, b)
+        }
+        Kind::Elongate { by, .. } => {
+            let h = cx.params3(by, "elongation")?;
+            let c = kids(cx)?;
+            let e = DVec3::new(h[0].value, h[1].value, h[2].value);
+            let b = Aabb { min: c[0].bounds.min - e, max: c[0].bounds.max + e };
+            (Op::Elongate(h), c, b)
+        }
         Kind::Matrix { ops, .. } => {
             let m = matrix_of(ops, t);
             let linear = DMat3::from_mat4(m);
@@ -857,7 +925,16 @@ fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
             let [alpha, beta] = widest_reach(c);
             [alpha * 2.0_f64.powf(1.0 / k.value), beta]
         }
-        Op::Translate(_) | Op::Rotate(_) | Op::Repeat(..) => c[0].reach,
+        Op::Translate(_) | Op::Rotate(_) | Op::Repeat(..) | Op::Mirror(..) | Op::Elongate(_) => c[0].reach,
+        // The child is at most δ/min(s) at p/s, within α·δ/min(s) + β of its
+        // box there; scaling back stretches that by at most max(s).
+        Op::Stretch(f) => {
+            let s = DVec3::new(f[0].value, f[1].value, f[2].value);
+            let k = s.max_element() / s.min_element();
+            [c[0].reach[0] * k, c[0].reach[1] * s.max_element()]
+        }
+        // Their boxes already hold the child's box grown by α·r + β.
+        Op::Round(_) | Op::Onion(_) => [c[0].reach[0], 0.0],
         Op::Scale(s) => [c[0].reach[0], c[0].reach[1] * s.value],
         // The child is at most div·δ at the point mapped back, within α·div·δ + β
         // of its box there; the forward map stretches that by at most its norm.

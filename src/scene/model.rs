@@ -294,6 +294,57 @@ pub enum Kind {
         /// What is scaled.
         child: Box<Node>,
     },
+    /// Rotates the child by Euler angles in radians: about x, then y, then z
+    /// (object → world, R = Rz·Ry·Rx). Exact.
+    Euler {
+        /// Angles about x, y and z.
+        angles: Vec3Param,
+        /// What is rotated.
+        child: Box<Node>,
+    },
+    /// Non-uniform scale by `factor` per axis: the child at p / factor, its
+    /// distance times the smallest factor. A bound (exact when uniform), at
+    /// least min/max of the factors times the distance.
+    Stretch {
+        /// Factors, each > 0.
+        factor: Vec3Param,
+        /// What is scaled.
+        child: Box<Node>,
+    },
+    /// Mirror symmetry about the plane dot(p, n) + offset = 0: the child's part
+    /// on the side n points to, and its reflection on the other. A bound (exact
+    /// where the child lies on the kept side).
+    Mirror {
+        /// The kept side's normal, non-zero (normalised on use).
+        normal: Vec3Param,
+        /// Offset of the plane along the normal.
+        offset: Param,
+        /// What is mirrored.
+        child: Box<Node>,
+    },
+    /// Dilates the child by `radius`: its distance minus the radius. A bound
+    /// (exact outside where the child is exact).
+    Round {
+        /// Radius, > 0.
+        radius: Param,
+        /// What is rounded.
+        child: Box<Node>,
+    },
+    /// A shell `thickness` thick about the child's surface: |d| − thickness. A bound.
+    Onion {
+        /// Half the shell's thickness, > 0.
+        thickness: Param,
+        /// What is hollowed.
+        child: Box<Node>,
+    },
+    /// Stretches the child by inserting `by` along each axis at its centre: the
+    /// child at p − clamp(p, −by, by). A bound (exact outside where the child is).
+    Elongate {
+        /// Half-lengths inserted per axis, each ≥ 0.
+        by: Vec3Param,
+        /// What is elongated.
+        child: Box<Node>,
+    },
     /// A general affine matrix; its inverse is applied to the point, as the
     /// lecture does, and the result divided by the inverse's largest singular
     /// value where that exceeds 1. Exact for rigid motions, a bound otherwise.
@@ -381,6 +432,12 @@ impl Node {
             Kind::Translate { child, .. }
             | Kind::Rotate { child, .. }
             | Kind::Scale { child, .. }
+            | Kind::Euler { child, .. }
+            | Kind::Stretch { child, .. }
+            | Kind::Mirror { child, .. }
+            | Kind::Round { child, .. }
+            | Kind::Onion { child, .. }
+            | Kind::Elongate { child, .. }
             | Kind::Matrix { child, .. }
             | Kind::Twist { child, .. }
             | Kind::Bend { child, .. }
@@ -411,6 +468,7 @@ impl Node {
             | Kind::Plane { .. }
             | Kind::Translate { .. }
             | Kind::Rotate { .. }
+            | Kind::Euler { .. }
             | Kind::Scale { .. } => Exact,
             // A union of exact distances is exact outside, a bound inside.
             Kind::Union(_)
@@ -425,6 +483,11 @@ impl Node {
             | Kind::Octahedron { .. }
             | Kind::BoxFrame { .. }
             | Kind::Matrix { .. }
+            | Kind::Stretch { .. }
+            | Kind::Mirror { .. }
+            | Kind::Round { .. }
+            | Kind::Onion { .. }
+            | Kind::Elongate { .. }
             | Kind::Twist { .. }
             | Kind::Bend { .. }
             | Kind::Repeat { .. } => Bound,
@@ -465,6 +528,12 @@ impl Node {
             Kind::Rotate { .. } => &["p_rotate"],
             Kind::Scale { .. } => &["p_scale", "op_scale"],
             Kind::Matrix { .. } => &["p_matrix"],
+            Kind::Euler { .. } => &["p_rotate"],
+            Kind::Stretch { .. } => &["op_stretch", "p_stretch"],
+            Kind::Mirror { .. } => &["p_mirror"],
+            Kind::Round { .. } => &["op_round"],
+            Kind::Onion { .. } => &["op_onion"],
+            Kind::Elongate { .. } => &["p_elongate"],
             Kind::Twist { .. } => &["p_twist", "onto_circle", "op_outside"],
             Kind::Bend { .. } => &["p_bend", "onto_circle", "op_outside"],
             Kind::Repeat { .. } => &["p_repeat", "op_repeat_bound"],
@@ -505,6 +574,12 @@ impl Node {
             Kind::Rotate { .. } => "rotate",
             Kind::Scale { .. } => "scale",
             Kind::Matrix { .. } => "matrix",
+            Kind::Euler { .. } => "rotate",
+            Kind::Stretch { .. } => "scale",
+            Kind::Mirror { .. } => "mirror",
+            Kind::Round { .. } => "round",
+            Kind::Onion { .. } => "onion",
+            Kind::Elongate { .. } => "elongate",
             Kind::Twist { .. } => "twist",
             Kind::Bend { .. } => "bend",
             Kind::Repeat { .. } => "repeat",

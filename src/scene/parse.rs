@@ -747,8 +747,12 @@ impl Builder<'_> {
                 self.check_fields(item, &["by", m], &["by"])?;
                 Kind::Translate { by: self.req_vec3(item, "by", Vector(3))?, child: self.one_child(item)? }
             }
+            "rotate" if self.field(item, "euler").is_some() => {
+                self.check_fields(item, &["euler", m], &["euler"])?;
+                Kind::Euler { angles: self.req_vec3(item, "euler", Vector(3))?, child: self.one_child(item)? }
+            }
             "rotate" => {
-                self.check_fields(item, &["axis", "angle", m], &["axis", "angle"])?;
+                self.check_fields(item, &["axis", "angle", "euler", m], &["axis", "angle"])?;
                 let axis = self.req_vec3(item, "axis", ConstVector(3))?;
                 self.nonzero3(&axis, "the rotation axis")?;
                 Kind::Rotate {
@@ -756,6 +760,41 @@ impl Builder<'_> {
                     angle: self.req_param(item, "angle", Scalar)?,
                     child: self.one_child(item)?,
                 }
+            }
+            "scale" if matches!(self.field(item, "factor"), Some(Field { value: Value::Vector(_), .. })) => {
+                self.check_fields(item, &["factor", m], &["factor"])?;
+                let factor = self.req_vec3(item, "factor", Vector(3))?;
+                for f in &factor {
+                    self.positive(f, "each scale factor", false)?;
+                }
+                Kind::Stretch { factor, child: self.one_child(item)? }
+            }
+            "mirror" => {
+                self.check_fields(item, &["normal", "offset", m], &["normal"])?;
+                let normal = self.req_vec3(item, "normal", ConstVector(3))?;
+                self.nonzero3(&normal, "the mirror's normal")?;
+                let offset = self.param(item, "offset", Const)?.unwrap_or_else(|| Param::num(0.0));
+                Kind::Mirror { normal, offset, child: self.one_child(item)? }
+            }
+            "round" | "onion" => {
+                let key = if item.name == "round" { "radius" } else { "thickness" };
+                self.check_fields(item, &[key, m], &[key])?;
+                let value = self.req_param(item, key, Const)?;
+                self.positive(&value, key, false)?;
+                let child = self.one_child(item)?;
+                if item.name == "round" {
+                    Kind::Round { radius: value, child }
+                } else {
+                    Kind::Onion { thickness: value, child }
+                }
+            }
+            "elongate" => {
+                self.check_fields(item, &["by", m], &["by"])?;
+                let by = self.req_vec3(item, "by", ConstVector(3))?;
+                for b in &by {
+                    self.positive(b, "each elongation", true)?;
+                }
+                Kind::Elongate { by, child: self.one_child(item)? }
             }
             "scale" => {
                 self.check_fields(item, &["factor", m], &["factor"])?;
@@ -800,7 +839,7 @@ impl Builder<'_> {
                          capped_cylinder, octahedron, box_frame, capped_cone, round_cone, hex_prism, tri_prism, \
                          capped_torus, link, solid_angle, plane, union, \
                          intersection, difference, smooth_union, smooth_intersection, smooth_difference, exp_smooth_union, \
-                         pow_blend, translate, rotate, scale, matrix, twist, bend, repeat)"
+                         pow_blend, translate, rotate, scale, mirror, round, onion, elongate, matrix, twist, bend, repeat)"
                     ),
                 ));
             }

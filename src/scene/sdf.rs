@@ -288,6 +288,47 @@ pub fn op_scale(d: f64, s: f64) -> f64 {
     d * s
 }
 
+/// Non-uniform scale: the point divided by s. A bound with op_stretch.
+#[must_use]
+pub fn p_stretch(p: DVec3, s: DVec3) -> DVec3 {
+    p / s
+}
+
+/// The stretched distance times the smallest factor. A bound.
+#[must_use]
+pub fn op_stretch(d: f64, s: DVec3) -> f64 {
+    d * s.min_element()
+}
+
+/// Mirror about dot(p, n) + h = 0: the far side reflected to the near. A bound.
+#[must_use]
+pub fn p_mirror(p: DVec3, n: DVec3, h: f64) -> DVec3 {
+    let s = p.dot(n) + h;
+    if s < 0.0 {
+        p - 2.0 * s * n
+    } else {
+        p
+    }
+}
+
+/// Dilation by r. A bound.
+#[must_use]
+pub fn op_round(d: f64, r: f64) -> f64 {
+    d - r
+}
+
+/// A shell of half-thickness t. A bound.
+#[must_use]
+pub fn op_onion(d: f64, t: f64) -> f64 {
+    d.abs() - t
+}
+
+/// Elongation by half-widths h. A bound.
+#[must_use]
+pub fn p_elongate(p: DVec3, h: DVec3) -> DVec3 {
+    p - p.clamp(-h, h)
+}
+
 /// (world_to_object · (p, 1)).xyz.
 #[must_use]
 pub fn p_matrix(p: DVec3, world_to_object: DMat4) -> DVec3 {

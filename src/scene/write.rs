@@ -106,6 +106,30 @@ fn node(out: &mut String, n: &Node, depth: usize) {
             let _ = write!(out, " factor={}", expr(&factor.expr));
             block.push(child);
         }
+        Kind::Euler { angles, child } => {
+            let _ = write!(out, " euler={}", params(angles));
+            block.push(child);
+        }
+        Kind::Stretch { factor, child } => {
+            let _ = write!(out, " factor={}", params(factor));
+            block.push(child);
+        }
+        Kind::Mirror { normal, offset, child } => {
+            let _ = write!(out, " normal={} offset={}", params(normal), expr(&offset.expr));
+            block.push(child);
+        }
+        Kind::Round { radius, child } => {
+            let _ = write!(out, " radius={}", expr(&radius.expr));
+            block.push(child);
+        }
+        Kind::Onion { thickness, child } => {
+            let _ = write!(out, " thickness={}", expr(&thickness.expr));
+            block.push(child);
+        }
+        Kind::Elongate { by, child } => {
+            let _ = write!(out, " by={}", params(by));
+            block.push(child);
+        }
         Kind::Matrix { ops, child } => {
             for op in ops {
                 steps.push(match op {
