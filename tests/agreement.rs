@@ -7,7 +7,7 @@
 use glam::{vec2, vec3, DVec3, Vec3};
 use marcher::render::{CompiledScene, RenderSettings};
 use marcher::scene::builder::*;
-use marcher::scene::{eval, lower, Expr, MatrixOp, Node, Param, Scene};
+use marcher::scene::{eval, lower, Expr, MatrixOp, Node, Param, RepeatOptions, Scene};
 use marcher::testing::{cache_dir, validated};
 
 /// A small deterministic generator (xorshift64*), so failures reproduce.
@@ -111,6 +111,26 @@ fn vocabulary() -> Vec<(&'static str, Node, f32)> {
         ("twist", cube(vec3(1.0, 2.0, 1.0)).twist(Expr::time().sin(), 2.5), 1.0),
         ("bend", cube(vec3(1.2, 0.3, 0.5)).bend(Expr::time() * 0.8), 1.0),
         ("repeat", cube(Vec3::ONE).repeat(vec3(4.0, 0.0, 4.0)), 0.0),
+        (
+            "repeat counted",
+            cube(Vec3::splat(0.5)).repeat_with(
+                vec3(1.5, 0.0, 2.0),
+                RepeatOptions { count: [3, 0, 2], ..RepeatOptions::default() },
+            ),
+            0.0,
+        ),
+        (
+            "repeat by cell",
+            sphere(0.6).union(cube(Vec3::splat(0.3)).translate(Vec3::Y * 0.5).material("b")).repeat_with(
+                vec3(1.6, 1.6, 0.0),
+                RepeatOptions {
+                    count: [4, 3, 0],
+                    materials: vec!["a".into(), "default".into()],
+                    sizes: [0.5, 1.0],
+                },
+            ),
+            0.0,
+        ),
     ]
 }
 
@@ -217,4 +237,36 @@ fn the_lecture_transform_is_an_ellipsoid_2_1_1_at_3_3_3_at_time_0() {
     for (p, (d, _)) in pts.iter().zip(gpu) {
         assert!(d.abs() < 1e-5, "GPU: {p:?} at distance {d}");
     }
+}
+
+/// Counted repetition stops at its last copy; copies take the listed materials
+/// in turn by the sum of their cell numbers and their sizes from a hash of them.
+#[test]
+fn repetition_by_cell_numbers_its_copies_and_tells_them_apart() {
+    let options =
+        RepeatOptions { count: [3, 0, 2], materials: vec!["a".into(), "b".into()], sizes: [0.5, 1.0] };
+    let scene = scene_of(sphere(0.5).repeat_with(vec3(2.0, 0.0, 2.0), options));
+    let root = lower(&scene, 0.0, "cells").expect("lower").root;
+    let (a, b) = (scene.material_index("a").expect("a"), scene.material_index("b").expect("b"));
+    let mut radii = Vec::new();
+    for (i, x) in [-2.0, 0.0, 2.0].into_iter().enumerate() {
+        for (j, z) in [-1.0, 1.0].into_iter().enumerate() {
+            let (d, m) = eval::eval(&root, DVec3::new(x, 0.0, z));
+            // The distance at a sphere's centre is minus its radius.
+            let r = -d;
+            assert!((0.25..=0.5).contains(&r), "copy ({i}, {j}) has radius {r}");
+            let want = if (i + j) % 2 == 0 { a } else { b };
+            assert_eq!(m as usize, want, "copy ({i}, {j}) takes material {m}");
+            radii.push(r);
+        }
+    }
+    radii.sort_by(f64::total_cmp);
+    radii.dedup_by(|p, q| (*p - *q).abs() < 1e-6);
+    assert!(radii.len() >= 4, "six copies, only {} sizes: {radii:?}", radii.len());
+    // Where a fourth copy along x would stand, the nearest is the last one, 2 away.
+    let d = eval::distance(&root, DVec3::new(4.0, 0.0, -1.0));
+    assert!(d >= 1.5, "a copy past the end: distance {d}");
+    // Endless along z is not counted: beyond the two rows, nothing.
+    let far = eval::distance(&root, DVec3::new(0.0, 0.0, 7.0));
+    assert!(far >= 5.5, "a copy past the rows along z: {far}");
 }

@@ -820,8 +820,9 @@ fn every_primitive_is_what_its_label_says() {
 /// Combinations, transforms and distortions: over 10,000 random pairs each
 /// (half of them close together, where a steep spot would show), the slope
 /// |f(a) − f(b)| / |a − b| of the node's value never exceeds 1, the bound every
-/// node keeps after dividing by its Lipschitz factor; and every surface point
-/// found along 2,000 random segments lies in the node's bounding box.
+/// node keeps after dividing by its Lipschitz factor; every surface point found
+/// along 2,000 random segments lies in the node's bounding box; and the
+/// reference's interval bound holds the values sampled in 400 random boxes.
 #[test]
 fn every_combination_transform_and_distortion_is_1_lipschitz_and_in_its_box() {
     use glam::{vec3, Vec3};
@@ -855,6 +856,13 @@ fn every_combination_transform_and_distortion_is_1_lipschitz_and_in_its_box() {
         ("twist", cube(vec3(1.0, 2.0, 0.5)).twist(2.0, 0.3)),
         ("bend", cube(vec3(1.2, 0.2, 0.4)).bend(1.5)),
         ("repeat", cube(Vec3::splat(0.5)).translate(Vec3::X * 0.3).repeat(vec3(2.0, 0.0, 2.5))),
+        (
+            "repeat (counted, sizes by cell)",
+            torus(0.5, 0.2).translate(Vec3::X * 0.2).repeat_with(
+                vec3(1.9, 0.0, 1.6),
+                marcher::scene::RepeatOptions { count: [3, 0, 2], sizes: [0.4, 1.0], ..Default::default() },
+            ),
+        ),
     ];
     let mut rng = Lcg(77);
     for (name, shape) in nodes {
@@ -904,6 +912,21 @@ fn every_combination_transform_and_distortion_is_1_lipschitz_and_in_its_box() {
                     found += 1;
                 }
                 prev = now;
+            }
+        }
+        // The reference's interval bound holds the values sampled in random boxes.
+        for i in 0..400 {
+            let centre = rng.point_in(DVec3::splat(-3.0), DVec3::splat(3.0));
+            let half = rng.point_in(DVec3::ZERO, DVec3::ONE) * if i % 2 == 0 { 0.05 } else { 1.5 };
+            let range =
+                interval::bound(&node, &[0, 1, 2].map(|k| Iv::new(centre[k] - half[k], centre[k] + half[k])));
+            for _ in 0..20 {
+                let p = centre + (rng.point_in(DVec3::ZERO, DVec3::ONE) * 2.0 - 1.0) * half;
+                let d = eval::distance(&node, p);
+                assert!(
+                    range.lo - 1e-12 <= d && d <= range.hi + 1e-12,
+                    "{name}: {d} at {p} outside the interval {range:?}"
+                );
             }
         }
         println!("{name}: steepest slope {steepest:.6}; {found} surface points in its box");

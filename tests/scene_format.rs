@@ -5,7 +5,7 @@
 
 use glam::{vec2, vec3, Vec3};
 use marcher::scene::builder::*;
-use marcher::scene::{parse, to_text, Expr, MatrixOp, Param, Scene};
+use marcher::scene::{parse, to_text, Expr, MatrixOp, Param, RepeatOptions, Scene};
 
 #[test]
 fn every_bundled_scene_round_trips() {
@@ -49,6 +49,14 @@ fn a_builder_scene_with_every_item_round_trips() {
         .union(cube(Vec3::ONE).rotate_euler(vec3(0.5, 0.25, 1.0)).scale_xyz(vec3(2.0, 1.0, 0.5)))
         .union(sphere(0.5).translate(Vec3::X).mirror(vec3(1.0, 0.0, 0.0), 0.25).round(0.125))
         .union(torus(1.0, 0.25).onion(0.0625).elongate(vec3(0.5, 0.0, 0.25)))
+        .union(sphere(0.5).repeat_with(
+            vec3(2.0, 0.0, 3.0),
+            RepeatOptions {
+                count: [3, 0, 0],
+                materials: vec!["red".into(), "default".into()],
+                sizes: [0.5, 1.0],
+            },
+        ))
         .union(sphere(1.0).smooth_intersection(cube(Vec3::ONE), 0.25))
         .union(cube(Vec3::ONE).smooth_difference(sphere(1.2), 0.25).exp_smooth_union(sphere(0.5), 0.5));
     let scene = Scene::new(shape)
@@ -114,6 +122,32 @@ const BAD: &[(&str, &str, &str)] = &[
     ("onion thickness=-1 { sphere radius=1 }", "1:17", "thickness must be > 0"),
     ("elongate by=(1, -1, 0) { sphere radius=1 }", "1:13", "each elongation must be ≥ 0"),
     ("rotate euler=(1, 2) { sphere radius=1 }", "1:14", "euler needs 3 components"),
+    (
+        "repeat period=(2, 0, 2) count=(2.5, 0, 1) { sphere radius=0.5 }",
+        "1:31",
+        "each count must be a whole number",
+    ),
+    (
+        "repeat period=(2, 0, 2) count=(1, 3, 1) { sphere radius=0.5 }",
+        "1:31",
+        "a count along y needs a period along it",
+    ),
+    (
+        "repeat period=(2, 0, 2) sizes=(1, 0.5) { sphere radius=0.5 }",
+        "1:31",
+        "sizes needs 0 < smallest ≤ largest",
+    ),
+    (
+        "repeat period=(2, 0, 2) materials=(1, 2) { sphere radius=0.5 }",
+        "1:35",
+        "materials needs a list of names",
+    ),
+    (
+        "repeat period=(2, 0, 2) materials=(red, blue) { sphere radius=0.5 }",
+        "1:1",
+        "no material called \"red\"",
+    ),
+    ("repeat period=(2, 0, 2) sizes=(0.5, 3) { sphere radius=0.5 }", "1:15", "more than half the period"),
     ("smooth_union k=0 { sphere radius=1 }", "1:16", "k must be > 0"),
     ("smooth_union k=-2 { sphere radius=1 }", "1:16", "k must be > 0"),
     ("exp_smooth_union k=0 { sphere radius=1 }", "1:20", "k must be > 0"),
@@ -189,5 +223,25 @@ fn the_readme_scene_example_parses_and_shows_every_primitive() {
         let name = row[3..].split('`').next().expect("name");
         let name = name.split(' ').next().expect("name");
         assert!(kinds.contains(&name), "README's example has no {name}");
+    }
+}
+
+/// Every row of README's vocabulary table shows a picture that exists, one per row.
+#[test]
+fn every_vocabulary_row_has_its_picture() {
+    let readme = include_str!("../README.md");
+    let from = readme.find("| node | fields | GLSL | label | picture |").expect("the table");
+    let rows: Vec<&str> = readme[from..].lines().skip(2).take_while(|l| l.starts_with('|')).collect();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/vocabulary");
+    let pictures = std::fs::read_dir(&dir)
+        .expect("docs/vocabulary")
+        .filter(|e| e.as_ref().is_ok_and(|e| e.path().extension().is_some_and(|x| x == "png")))
+        .count();
+    assert_eq!(rows.len(), pictures, "one picture per row");
+    for row in rows {
+        let src = row.split("<img src=\"").nth(1).and_then(|r| r.split('"').next());
+        let src = src.unwrap_or_else(|| panic!("no picture in {row}"));
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(src);
+        assert!(path.is_file(), "{} is missing", path.display());
     }
 }

@@ -556,7 +556,7 @@ mod random {
         box_frame, capped_cone, capped_cylinder, capped_torus, capsule, cube, cylinder, ellipsoid, hex_prism,
         link, octahedron, plane, round_box, round_cone, solid_angle, sphere, torus, tri_prism,
     };
-    use marcher::scene::{lower, Aabb, Kind, MatrixOp, Node, Param, Scene};
+    use marcher::scene::{lower, Aabb, Kind, MatrixOp, Node, Param, RepeatOptions, Scene};
     use proptest::prelude::*;
 
     fn v3(lo: f32, hi: f32) -> impl Strategy<Value = Vec3> {
@@ -623,8 +623,10 @@ mod random {
     }
 
     /// Repetition along the axes in `mask` whose extent is bounded, with a period
-    /// `spacing` times the copy's width, so copies never overlap.
-    fn repeated(child: Node, mask: u8, spacing: f32) -> Node {
+    /// `spacing` times the copy's width, so copies never overlap; where `count`
+    /// is not 0, that many copies along each such axis, sized by cell from half
+    /// to full.
+    fn repeated(child: Node, mask: u8, spacing: f32, count: u32) -> Node {
         let b = bounds(&child);
         let mut period = Vec3::ZERO;
         for i in 0..3 {
@@ -636,6 +638,12 @@ mod random {
         }
         if period == Vec3::ZERO {
             child
+        } else if count > 0 {
+            let counts = [0, 1, 2].map(|i| if period[i] > 0.0 { count } else { 0 });
+            child.repeat_with(
+                period,
+                RepeatOptions { count: counts, sizes: [0.5, 1.0], ..RepeatOptions::default() },
+            )
         } else {
             child.repeat(period)
         }
@@ -675,7 +683,7 @@ mod random {
                 1 => (inner.clone(), v3(0.0, 0.8)).prop_map(|(c, h)| c.elongate(h)),
                 1 => (inner.clone(), 0.0f32..4.0, -1.0f32..1.0).prop_map(|(c, r, o)| twisted(c, r, o)),
                 1 => (inner.clone(), -4.0f32..4.0).prop_map(|(c, r)| bent(c, r)),
-                1 => (inner.clone(), 1u8..8, 1.05f32..2.0).prop_map(|(c, m, s)| repeated(c, m, s)),
+                1 => (inner.clone(), 1u8..8, 1.05f32..2.0, 0u32..4).prop_map(|(c, m, s, n)| repeated(c, m, s, n)),
             ]
         })
     }

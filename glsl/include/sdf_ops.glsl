@@ -185,16 +185,75 @@ vec3 p_repeat(inout vec3 p, vec3 period) {
     return cell;
 }
 
-// Makes the repeated distance a bound: every other copy lies beyond a cell wall,
-// at least gap past it, so min(d, wall distance + gap) never exceeds the distance
-// to the nearest copy. Exact where the own copy is nearest.
-float op_repeat_bound(float d, vec3 p_cell, vec3 period, vec3 gap) {
-    float bound = d;
+// Repetition with counted copies where count[i] > 0 (count[i] copies along
+// axis i, centred on the origin, numbered 0 … count − 1 from the negative end;
+// a point beyond the last copy stays in its cell) and the lecture's endless
+// repetition where count[i] = 0 (numbered 0 at the origin). Returns the cell
+// numbers and leaves p in the cell's frame. A bound once
+// op_repeat_bound runs.
+vec3 p_repeat_count(inout vec3 p, vec3 period, vec3 count) {
+    vec3 cell = vec3(0.0);
     for (int i = 0; i < 3; i++) {
         if (period[i] > 0.0) {
-            bound = min(bound, 0.5 * period[i] - abs(p_cell[i]) + gap[i]);
+            if (count[i] > 0.0) {
+                float o = 0.5 * (count[i] - 1.0);
+                cell[i] = clamp(floor(p[i] / period[i] + o + 0.5), 0.0, count[i] - 1.0);
+                p[i] -= (cell[i] - o) * period[i];
+            } else {
+                cell[i] = floor((p[i] + 0.5 * period[i]) / period[i]);
+                p[i] = mod(p[i] + 0.5 * period[i], period[i]) - 0.5 * period[i];
+            }
         }
     }
-    return bound;
+    return cell;
+}
+
+// Makes the repeated distance d (of the own cell's copy, at p_cell in its
+// frame) a bound: every other copy lies past a cell wall with a copy beyond it
+// (all for endless axes; none past either end of a counted row, count > 0), by
+// at least gap, and inside the row's box: the child's box lo … hi along axes
+// not repeated, from the first copy's to the last along counted ones, all of
+// an endless axis. So min(d, max(wall distance + gap, distance to the row's
+// box)) never exceeds the distance to the nearest copy. Exact where the own
+// copy is nearest.
+float op_repeat_bound(float d, vec3 p_cell, vec3 cell, vec3 period, vec3 count, vec3 gap, vec3 lo, vec3 hi) {
+    float wall = 3.0e38;
+    vec3 out_of_row = vec3(0.0);
+    for (int i = 0; i < 3; i++) {
+        if (period[i] > 0.0) {
+            if (count[i] == 0.0 || cell[i] > 0.0) {
+                wall = min(wall, 0.5 * period[i] + p_cell[i] + gap[i]);
+            }
+            if (count[i] == 0.0 || cell[i] < count[i] - 1.0) {
+                wall = min(wall, 0.5 * period[i] - p_cell[i] + gap[i]);
+            }
+            if (count[i] > 0.0) {
+                float first = lo[i] - cell[i] * period[i];
+                float last = hi[i] + (count[i] - 1.0 - cell[i]) * period[i];
+                out_of_row[i] = max(max(first - p_cell[i], p_cell[i] - last), 0.0);
+            }
+        } else {
+            out_of_row[i] = max(max(lo[i] - p_cell[i], p_cell[i] - hi[i]), 0.0);
+        }
+    }
+    return min(d, max(wall, length(out_of_row)));
+}
+
+// A number in [0, 1) from a cell's numbers: an integer hash of the three.
+float cell_hash(vec3 cell) {
+    uvec3 c = uvec3(ivec3(cell));
+    uint h = c.x * 0x8da6b343u ^ c.y * 0xd8163841u ^ c.z * 0xcb1ab31fu;
+    h ^= h >> 16;
+    h *= 0x7feb352du;
+    h ^= h >> 15;
+    h *= 0x846ca68bu;
+    h ^= h >> 16;
+    return float(h >> 8) * (1.0 / 16777216.0);
+}
+
+// Which of n materials a cell takes: the sum of its numbers, modulo n.
+int cell_pick(vec3 cell, int n) {
+    int s = int(cell.x + cell.y + cell.z);
+    return ((s % n) + n) % n;
 }
 #endif

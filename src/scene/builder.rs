@@ -9,7 +9,7 @@
 
 use glam::{Mat4, Vec2, Vec3};
 
-use super::model::{Kind, MatrixOp, Node, Param};
+use super::model::{Kind, MatrixOp, Node, Param, RepeatOptions};
 
 fn p3(v: Vec3) -> [Param; 3] {
     v.to_array().map(Param::from)
@@ -237,7 +237,13 @@ impl Node {
     /// The lecture's repetition by mod; a zero component leaves that axis alone.
     #[must_use]
     pub fn repeat(self, period: Vec3) -> Node {
-        Node::new(Kind::Repeat { period: p3(period), child: boxed(self) })
+        Node::new(Kind::Repeat { period: p3(period), options: RepeatOptions::default(), child: boxed(self) })
+    }
+
+    /// Repetition with counted copies or copies that differ by cell (see [`RepeatOptions`]).
+    #[must_use]
+    pub fn repeat_with(self, period: Vec3, options: RepeatOptions) -> Node {
+        Node::new(Kind::Repeat { period: p3(period), options, child: boxed(self) })
     }
 
     /// Union (min).

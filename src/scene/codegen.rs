@@ -8,7 +8,7 @@
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
-use super::lower::{Aabb, LNode, Lowered, Op, Slot};
+use super::lower::{Aabb, LNode, Lowered, Op, Repetition, Slot, CELL_MATERIAL};
 use super::model::Scene;
 
 /// Bumped whenever the generated code changes for the same scene (part of the
@@ -459,21 +459,63 @@ impl Emitter {
                 let c = self.node(&n.children[0], &format!("p{k}"), false);
                 self.outside(k, c, div)
             }
-            Op::Repeat(period, gap) => {
+            Op::Repeat(r) if r.is_plain() => {
                 let f = self.call("p_repeat");
                 self.line(&format!("vec3 p{k} = {p};"));
-                self.line(&format!("{f}(p{k}, {});", vec3_lit(*period)));
+                self.line(&format!("{f}(p{k}, {});", vec3_lit(r.period)));
                 let c = self.node(&n.children[0], &format!("p{k}"), false);
-                let g = self.call("op_repeat_bound");
-                self.line(&format!(
-                    "float d{k} = {g}(d{c}, p{k}, {}, {});",
-                    vec3_lit(*period),
-                    vec3_lit(*gap)
-                ));
+                let bound = self.repeat_bound(r, c, k, "vec3(0.0)", "vec3(0.0)");
+                self.line(&bound);
                 self.pass_material(k, c);
                 k
             }
+            Op::Repeat(r) => {
+                let f = self.call("p_repeat_count");
+                let (period, count) = (vec3_lit(r.period), vec3_lit(r.counts()));
+                self.line(&format!("vec3 p{k} = {p};"));
+                self.line(&format!("vec3 cell{k} = {f}(p{k}, {period}, {count});"));
+                let scaled = r.sizes != [1.0, 1.0];
+                let c = if scaled {
+                    let h = self.call("cell_hash");
+                    let (lo, hi) = (float_lit(r.sizes[0]), float_lit(r.sizes[1]));
+                    self.line(&format!("float s{k} = mix({lo}, {hi}, {h}(cell{k}));"));
+                    self.line(&format!("vec3 q{k} = p{k} / s{k};"));
+                    let c = self.node(&n.children[0], &format!("q{k}"), false);
+                    self.line(&format!("d{c} *= s{k};"));
+                    c
+                } else {
+                    self.node(&n.children[0], &format!("p{k}"), false)
+                };
+                let bound = self.repeat_bound(r, c, k, &format!("cell{k}"), &count);
+                self.line(&bound);
+                if self.ids && !r.materials.is_empty() {
+                    let pick = self.call("cell_pick");
+                    let list = r.materials.iter().map(u32::to_string).collect::<Vec<_>>().join(", ");
+                    let n = r.materials.len();
+                    self.line(&format!("int cm{k}[{n}] = int[{n}]({list});"));
+                    self.line(&format!(
+                        "int m{k} = m{c} == {CELL_MATERIAL} ? cm{k}[{pick}(cell{k}, {n})] : m{c};"
+                    ));
+                } else {
+                    self.pass_material(k, c);
+                }
+                k
+            }
         }
+    }
+
+    /// `float d<k> = op_repeat_bound(…)` for repetition `r` over child `c`.
+    fn repeat_bound(&mut self, r: &Repetition, c: u32, k: u32, cell: &str, count: &str) -> String {
+        let g = self.call("op_repeat_bound");
+        // Infinite sides of the copy's box as a large finite number GLSL can write.
+        let clamp = |v: glam::DVec3| vec3_lit(v.clamp(glam::DVec3::splat(-1e30), glam::DVec3::splat(1e30)));
+        format!(
+            "float d{k} = {g}(d{c}, p{k}, {cell}, {}, {count}, {}, {}, {});",
+            vec3_lit(r.period),
+            vec3_lit(r.gap),
+            clamp(r.copy.min),
+            clamp(r.copy.max)
+        )
     }
 
     /// A union with many children of finite bounds: those come from the table

@@ -3,7 +3,7 @@
 
 use glam::{DMat3, DMat4, DVec3};
 
-use super::lower::{LNode, Op, Slot};
+use super::lower::{LNode, Op, Slot, CELL_MATERIAL};
 use super::sdf;
 
 pub(crate) fn v3(s: &[Slot]) -> DVec3 {
@@ -102,10 +102,23 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
             (sdf::op_onion(d, t.value), id)
         }
         Op::Elongate(h) => eval(&c[0], sdf::p_elongate(p, v3(h))),
-        Op::Repeat(period, gap) => {
-            let (q, _) = sdf::p_repeat(p, *period);
+        Op::Repeat(r) if r.is_plain() => {
+            let (q, _) = sdf::p_repeat(p, r.period);
             let (d, id) = eval(&c[0], q);
-            (sdf::op_repeat_bound(d, q, *period, *gap), id)
+            let zero = DVec3::ZERO;
+            (sdf::op_repeat_bound(d, q, zero, r.period, zero, r.gap, r.copy.min, r.copy.max), id)
+        }
+        Op::Repeat(r) => {
+            let (q, cell) = sdf::p_repeat_count(p, r.period, r.counts());
+            let s = r.sizes[0] + (r.sizes[1] - r.sizes[0]) * sdf::cell_hash(cell);
+            let (d, id) = eval(&c[0], q / s);
+            let d = sdf::op_repeat_bound(d * s, q, cell, r.period, r.counts(), r.gap, r.copy.min, r.copy.max);
+            let id = if id == CELL_MATERIAL && !r.materials.is_empty() {
+                r.materials[sdf::cell_pick(cell, r.materials.len())]
+            } else {
+                id
+            };
+            (d, id)
         }
     }
 }

@@ -186,7 +186,7 @@ pub enum Op {
     /// which it holds.
     Bend(Slot, Slot, Slot),
     /// Period per axis (0: not repeated) and the gap to the neighbours' copies.
-    Repeat(DVec3, DVec3),
+    Repeat(Box<Repetition>),
 }
 
 impl Op {
@@ -231,6 +231,45 @@ impl Op {
                 | Self::SolidAngle(_)
                 | Self::Plane(..)
         )
+    }
+}
+
+/// The material index a repetition's child takes where the repetition picks
+/// its materials by cell: the repetition replaces it with the cell's.
+pub const CELL_MATERIAL: u32 = 0x7fff_fff0;
+
+/// A repetition's resolved numbers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Repetition {
+    /// Cell size per axis (0: not repeated).
+    pub period: DVec3,
+    /// How far past a cell wall the nearest other copy lies, at least.
+    pub gap: DVec3,
+    /// Copies per axis (0: without end).
+    pub count: [u32; 3],
+    /// Material indices the copies take in turn (empty: the child's).
+    pub materials: Vec<u32>,
+    /// The least and greatest scale of a copy.
+    pub sizes: [f64; 2],
+    /// Every copy's box in its cell's frame (the child's, over all sizes),
+    /// for the bound's distance out of the row. All of space for a plain
+    /// repetition: with the row's box its larger values made `repeat`'s soft
+    /// shadows, sampled by sphere steps, drift from the reference (PSNR 29.86 →
+    /// 27.11 dB at the same evaluations).
+    pub copy: Aabb,
+}
+
+impl Repetition {
+    /// Whether this is the lecture's plain repetition (endless, copies alike).
+    #[must_use]
+    pub fn is_plain(&self) -> bool {
+        self.count == [0; 3] && self.materials.is_empty() && self.sizes == [1.0, 1.0]
+    }
+
+    /// The counts as floats (for GLSL and the twins).
+    #[must_use]
+    pub fn counts(&self) -> DVec3 {
+        DVec3::new(f64::from(self.count[0]), f64::from(self.count[1]), f64::from(self.count[2]))
     }
 }
 
@@ -340,7 +379,11 @@ fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
         s.index = Some(i);
         i
     };
-    let periods = |n: &LNode| if let Op::Repeat(p, _) = n.op { p } else { DVec3::ZERO };
+    // A shift by whole periods leaves only a plain repetition unchanged.
+    let periods = |n: &LNode| match &n.op {
+        Op::Repeat(r) if r.is_plain() => r.period,
+        _ => DVec3::ZERO,
+    };
     match &mut node.op {
         op if op.is_combination() => {
             for c in &mut node.children {
@@ -838,10 +881,28 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
             let b = Aabb { min: DVec3::new(-r, -r, cb.min.z), max: DVec3::new(r, r, cb.max.z) };
             (Op::Bend(rs, div, radius), c, b)
         }
-        Kind::Repeat { period, .. } => {
+        Kind::Repeat { period, options, child } => {
             let p = values3(period, t);
-            let c = kids(cx)?;
+            // Where the repetition picks materials by cell, the child's own
+            // default is the cell's.
+            let inner = if options.materials.is_empty() { material } else { CELL_MATERIAL };
+            let c = vec![lower_node(child, scene, inner, cx)?];
+            let materials = options
+                .materials
+                .iter()
+                .map(|name| {
+                    scene
+                        .material_index(name)
+                        .and_then(|i| u32::try_from(i).ok())
+                        .ok_or_else(|| cx.err(node.span, format!("no material called {name:?}")))
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            // The child scaled by any factor in [lo, hi] lies in the union of its
+            // box scaled by each end.
+            let [lo, hi] = options.sizes;
             let cb = c[0].bounds;
+            let cb = Aabb { min: cb.min * lo, max: cb.max * lo }
+                .union(Aabb { min: cb.min * hi, max: cb.max * hi });
             let mut gap = DVec3::ZERO;
             let mut b = cb;
             for i in 0..3 {
@@ -858,11 +919,22 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
                             ),
                         ));
                     }
-                    b.min[i] = f64::NEG_INFINITY;
-                    b.max[i] = f64::INFINITY;
+                    if options.count[i] > 0 {
+                        let reach = 0.5 * f64::from(options.count[i] - 1) * p[i];
+                        b.min[i] = cb.min[i] - reach;
+                        b.max[i] = cb.max[i] + reach;
+                    } else {
+                        b.min[i] = f64::NEG_INFINITY;
+                        b.max[i] = f64::INFINITY;
+                    }
                 }
             }
-            (Op::Repeat(p, gap), c, b)
+            // The row's box helps a counted row's bound; the lecture's plain
+            // repetition keeps its wall bound alone (see `Repetition::copy`).
+            let copy = if options.is_plain() { Aabb::INFINITE } else { cb };
+            let r =
+                Repetition { period: p, gap, count: options.count, materials, sizes: options.sizes, copy };
+            (Op::Repeat(Box::new(r)), c, b)
         }
     };
     let dynamic = cx.params.len() > params_before;

@@ -373,14 +373,47 @@ pub enum Kind {
         /// What is bent.
         child: Box<Node>,
     },
-    /// The lecture's repetition by mod along each axis with a non-zero period.
+    /// The lecture's repetition by mod along each axis with a non-zero period,
+    /// optionally a counted number of copies, and copies that differ by cell.
     /// A bound (exact where the own cell's copy is nearest).
     Repeat {
         /// Cell size per axis; 0 leaves the axis alone.
         period: Vec3Param,
+        /// Counts, cell materials and sizes.
+        options: RepeatOptions,
         /// What is repeated.
         child: Box<Node>,
     },
+}
+
+/// How a repetition's copies are counted and told apart. Copies are numbered
+/// along each repeated axis: 0 … count − 1 from the negative end where counted,
+/// and 0 at the origin (negative below it) where not.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RepeatOptions {
+    /// Copies per axis, centred on the origin; 0 repeats without end.
+    pub count: [u32; 3],
+    /// Materials the copies take in turn by the sum of their cell numbers
+    /// (parts of the child that name their own material keep it); empty: the
+    /// child's own.
+    pub materials: Vec<String>,
+    /// Each copy is scaled by a factor from `sizes[0]` to `sizes[1]` picked by
+    /// a hash of its cell numbers (1 to 1: all alike).
+    pub sizes: [f64; 2],
+}
+
+impl Default for RepeatOptions {
+    fn default() -> Self {
+        Self { count: [0; 3], materials: Vec::new(), sizes: [1.0, 1.0] }
+    }
+}
+
+impl RepeatOptions {
+    /// Whether this is the lecture's plain repetition: endless, all copies alike.
+    #[must_use]
+    pub fn is_plain(&self) -> bool {
+        self.count == [0; 3] && self.materials.is_empty() && self.sizes == [1.0, 1.0]
+    }
 }
 
 /// A node of the scene tree.
@@ -536,6 +569,7 @@ impl Node {
             Kind::Elongate { .. } => &["p_elongate"],
             Kind::Twist { .. } => &["p_twist", "onto_circle", "op_outside"],
             Kind::Bend { .. } => &["p_bend", "onto_circle", "op_outside"],
+            Kind::Repeat { options, .. } if !options.is_plain() => &["p_repeat_count", "op_repeat_bound"],
             Kind::Repeat { .. } => &["p_repeat", "op_repeat_bound"],
         }
     }

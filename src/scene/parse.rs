@@ -24,7 +24,9 @@
 //! (`+ - * /`, `pi`, `sin cos abs sqrt`), vectors `(x, y, z)` or names.
 
 use super::expr::{BinOp, Expr, Func};
-use super::model::{CameraSpec, Fog, Kind, Light, Material, MatrixOp, Node, Param, Scene, Span, Vec3Param};
+use super::model::{
+    CameraSpec, Fog, Kind, Light, Material, MatrixOp, Node, Param, RepeatOptions, Scene, Span, Vec3Param,
+};
 use super::SceneError;
 
 #[derive(Clone, Debug, PartialEq)]
@@ -123,6 +125,7 @@ enum Value {
     Expr(Expr),
     Vector(Vec<Expr>),
     Name(String),
+    Names(Vec<String>),
 }
 
 #[derive(Clone, Debug)]
@@ -251,6 +254,31 @@ impl Parser<'_> {
             if !is_expr {
                 self.pos += 1;
                 return Ok(Value::Name(name.clone()));
+            }
+        }
+        // A list of names: (a, b, …).
+        if t.tok == Tok::Sym('(') {
+            if let Some(Tok::Ident(first)) = self.toks.get(self.pos + 1).map(|t| &t.tok) {
+                let is_expr = first == "time" || first == "pi" || Func::from_name(first).is_some();
+                if !is_expr {
+                    self.pos += 1;
+                    let mut names = Vec::new();
+                    loop {
+                        let t = self.peek().clone();
+                        let Tok::Ident(name) = &t.tok else {
+                            return Err(self.err(t.span, "expected a name in the list"));
+                        };
+                        names.push(name.clone());
+                        self.pos += 1;
+                        if self.peek().tok == Tok::Sym(',') {
+                            self.pos += 1;
+                        } else {
+                            break;
+                        }
+                    }
+                    self.expect_sym(')', "to close the list of names")?;
+                    return Ok(Value::Names(names));
+                }
             }
         }
         if t.tok == Tok::Sym('(') && self.has_top_level_comma() {
@@ -411,6 +439,9 @@ impl Builder<'_> {
             (Value::Vector(_), _) => {
                 return Err(self.err(f.span, format!("{key} needs one number, not a vector")))
             }
+            (Value::Names(_), _) => {
+                return Err(self.err(f.span, format!("{key} needs numbers, not a list of names")));
+            }
             (Value::Name(n), _) => {
                 return Err(self.err(f.span, format!("{key} needs a number, found the name {n:?}")));
             }
@@ -465,6 +496,16 @@ impl Builder<'_> {
             None => Ok(None),
             Some(Field { value: Value::Name(n), .. }) => Ok(Some(n.clone())),
             Some(f) => Err(self.err(f.span, format!("{key} needs a name"))),
+        }
+    }
+
+    /// A list of names `(a, b, …)` (one name alone is a list of one).
+    fn names(&self, item: &Item, key: &str) -> Result<Option<Vec<String>>, SceneError> {
+        match self.field(item, key) {
+            None => Ok(None),
+            Some(Field { value: Value::Names(n), .. }) => Ok(Some(n.clone())),
+            Some(Field { value: Value::Name(n), .. }) => Ok(Some(vec![n.clone()])),
+            Some(f) => Err(self.err(f.span, format!("{key} needs a list of names like (red, blue)"))),
         }
     }
 
@@ -818,13 +859,48 @@ impl Builder<'_> {
                 Kind::Bend { rate, child: self.one_child(item)? }
             }
             "repeat" => {
-                self.check_fields(item, &["period", m], &["period"])?;
+                self.check_fields(item, &["period", "count", "materials", "sizes", m], &["period"])?;
                 let period = self.req_vec3(item, "period", ConstVector(3))?;
                 for p in &period {
                     self.positive(p, "each period (0 leaves an axis alone)", true)?;
                 }
                 self.nonzero3(&period, "the period")?;
-                Kind::Repeat { period, child: self.one_child(item)? }
+                let mut options = RepeatOptions::default();
+                if let Some(count) = self.vec3(item, "count", ConstVector(3))? {
+                    for (i, c) in count.iter().enumerate() {
+                        let n = c.at(0.0);
+                        if n < 0.0 || n.fract() != 0.0 || n > 1e6 {
+                            return Err(self.err(
+                                c.span,
+                                format!("each count must be a whole number from 0 to 1000000, found {n}"),
+                            ));
+                        }
+                        if n > 0.0 && period[i].at(0.0) == 0.0 {
+                            return Err(self.err(
+                                c.span,
+                                format!("a count along {} needs a period along it", ["x", "y", "z"][i]),
+                            ));
+                        }
+                        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                        {
+                            options.count[i] = n as u32;
+                        }
+                    }
+                }
+                if let Some(names) = self.names(item, "materials")? {
+                    options.materials = names;
+                }
+                if let Some(sizes) = self.consts(item, "sizes", 2)? {
+                    if !(sizes[0] > 0.0 && sizes[0] <= sizes[1]) {
+                        let span = self.field(item, "sizes").map_or(item.span, |f| f.span);
+                        return Err(self.err(
+                            span,
+                            format!("sizes needs 0 < smallest ≤ largest, found ({}, {})", sizes[0], sizes[1]),
+                        ));
+                    }
+                    options.sizes = [sizes[0], sizes[1]];
+                }
+                Kind::Repeat { period, options, child: self.one_child(item)? }
             }
             "camera" | "light" | "material" | "sky" | "ambient" | "fog" | "far" => {
                 return Err(

@@ -393,14 +393,77 @@ pub fn p_repeat(p: DVec3, period: DVec3) -> (DVec3, DVec3) {
     (q, cell)
 }
 
-/// min(d, wall distance + gap) over the repeated axes. A bound.
+/// Counted repetition where count[i] > 0, endless where 0: the point in its
+/// cell's frame and the cell numbers (see `glsl/include/sdf_ops.glsl`).
 #[must_use]
-pub fn op_repeat_bound(d: f64, p_cell: DVec3, period: DVec3, gap: DVec3) -> f64 {
-    let mut bound = d;
+pub fn p_repeat_count(p: DVec3, period: DVec3, count: DVec3) -> (DVec3, DVec3) {
+    let (mut q, mut cell) = p_repeat(p, period);
     for i in 0..3 {
-        if period[i] > 0.0 {
-            bound = bound.min(0.5 * period[i] - p_cell[i].abs() + gap[i]);
+        if period[i] > 0.0 && count[i] > 0.0 {
+            let o = 0.5 * (count[i] - 1.0);
+            cell[i] = (p[i] / period[i] + o + 0.5).floor().clamp(0.0, count[i] - 1.0);
+            q[i] = p[i] - (cell[i] - o) * period[i];
         }
     }
-    bound
+    (q, cell)
+}
+
+/// A repeated distance made a bound: other copies lie past a wall with a copy
+/// beyond it by at least `gap`, and inside the row's box (from the copy's box
+/// `lo` … `hi`; see `glsl/include/sdf_ops.glsl`).
+#[must_use]
+#[allow(clippy::too_many_arguments)]
+pub fn op_repeat_bound(
+    d: f64,
+    p_cell: DVec3,
+    cell: DVec3,
+    period: DVec3,
+    count: DVec3,
+    gap: DVec3,
+    lo: DVec3,
+    hi: DVec3,
+) -> f64 {
+    let mut wall = f64::INFINITY;
+    let mut out_of_row = DVec3::ZERO;
+    for i in 0..3 {
+        if period[i] > 0.0 {
+            if count[i] == 0.0 || cell[i] > 0.0 {
+                wall = wall.min(0.5 * period[i] + p_cell[i] + gap[i]);
+            }
+            if count[i] == 0.0 || cell[i] < count[i] - 1.0 {
+                wall = wall.min(0.5 * period[i] - p_cell[i] + gap[i]);
+            }
+            if count[i] > 0.0 {
+                let first = lo[i] - cell[i] * period[i];
+                let last = hi[i] + (count[i] - 1.0 - cell[i]) * period[i];
+                out_of_row[i] = (first - p_cell[i]).max(p_cell[i] - last).max(0.0);
+            }
+        } else {
+            out_of_row[i] = (lo[i] - p_cell[i]).max(p_cell[i] - hi[i]).max(0.0);
+        }
+    }
+    d.min(wall.max(out_of_row.length()))
+}
+
+/// A number in [0, 1) from a cell's numbers, bit for bit the GLSL `cell_hash`.
+#[must_use]
+#[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+pub fn cell_hash(cell: DVec3) -> f64 {
+    let c = [cell.x, cell.y, cell.z].map(|v| v as i32 as u32);
+    let mut h =
+        c[0].wrapping_mul(0x8da6_b343) ^ c[1].wrapping_mul(0xd816_3841) ^ c[2].wrapping_mul(0xcb1a_b31f);
+    h ^= h >> 16;
+    h = h.wrapping_mul(0x7feb_352d);
+    h ^= h >> 15;
+    h = h.wrapping_mul(0x846c_a68b);
+    h ^= h >> 16;
+    f64::from(h >> 8) / 16_777_216.0
+}
+
+/// Which of n materials a cell takes: the sum of its numbers, modulo n.
+#[must_use]
+#[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
+pub fn cell_pick(cell: DVec3, n: usize) -> usize {
+    let s = (cell.x + cell.y + cell.z) as i64;
+    s.rem_euclid(n as i64) as usize
 }

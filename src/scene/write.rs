@@ -151,8 +151,19 @@ fn node(out: &mut String, n: &Node, depth: usize) {
             let _ = write!(out, " rate={}", expr(&rate.expr));
             block.push(child);
         }
-        Kind::Repeat { period, child } => {
+        Kind::Repeat { period, options, child } => {
             let _ = write!(out, " period={}", params(period));
+            if options.count != [0; 3] {
+                let [x, y, z] = options.count;
+                let _ = write!(out, " count=({x}, {y}, {z})");
+            }
+            if !options.materials.is_empty() {
+                let _ = write!(out, " materials=({})", options.materials.join(", "));
+            }
+            if options.sizes != [1.0, 1.0] {
+                let [lo, hi] = options.sizes;
+                let _ = write!(out, " sizes=({lo}, {hi})");
+            }
             block.push(child);
         }
     }
