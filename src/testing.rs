@@ -198,3 +198,18 @@ pub fn soft_shadow_reference(
     }
     kd
 }
+
+/// A height map of 17 × 13 samples: two hills on a slope (tests of the
+/// height field share it).
+///
+/// # Panics
+/// Never: its size is valid.
+#[must_use]
+#[allow(clippy::missing_panics_doc, clippy::expect_used)]
+pub fn hills() -> crate::scene::HeightMap {
+    crate::scene::HeightMap::from_fn(17, 13, |u, v| {
+        let bump = |cu: f64, cv: f64, r: f64| (-((u - cu).powi(2) + (v - cv).powi(2)) / r).exp();
+        0.15 + 0.2 * u + 0.5 * bump(0.3, 0.4, 0.03) + 0.3 * bump(0.7, 0.7, 0.05)
+    })
+    .expect("a valid map")
+}

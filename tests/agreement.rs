@@ -69,6 +69,11 @@ fn vocabulary() -> Vec<(&'static str, Node, f32)> {
         ("link", link(0.8, 0.5, 0.15), 0.0),
         ("solid_angle", solid_angle(0.7, 1.0), 0.0),
         ("plane", plane(vec3(0.3, 1.0, 0.2), 0.5), 0.0),
+        (
+            "height_field",
+            height_field(marcher::testing::hills(), vec2(3.0, 2.0), 1.2).translate(vec3(0.0, -0.5, 0.0)),
+            0.0,
+        ),
         ("rotate euler", cube(vec3(1.0, 0.5, 0.3)).material("a").rotate_euler(vec3(0.3, -0.7, 1.2)), 0.0),
         ("scale per axis", torus(0.8, 0.3).material("a").scale_xyz(vec3(1.5, 0.7, 1.0)), 0.0),
         ("mirror", su_a.clone().union(su_b.clone()).mirror(vec3(1.0, 0.3, 0.0), 0.1), 0.0),

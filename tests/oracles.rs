@@ -596,6 +596,64 @@ fn shapes() -> Vec<Shape> {
         buried: None,
         exact_outside: false,
     });
+    // Height field: the test's hills over a 2.5 × 1.75 block, 1.25 tall.
+    let (fx, fz, fh) = (2.5, 1.75, 1.25);
+    let map = std::sync::Arc::new(marcher::testing::hills());
+    // The terrain from its definition: bilinear between the samples, which
+    // run corner to corner over the block.
+    let terrain = {
+        let m = std::sync::Arc::clone(&map);
+        move |x: f64, z: f64| {
+            let gx = ((x / fx + 0.5) * f64::from(m.width - 1)).clamp(0.0, f64::from(m.width - 1));
+            let gz = ((z / fz + 0.5) * f64::from(m.depth - 1)).clamp(0.0, f64::from(m.depth - 1));
+            let (i, j) = ((gx.floor() as u32).min(m.width - 2), (gz.floor() as u32).min(m.depth - 2));
+            let (a, b) = (gx - f64::from(i), gz - f64::from(j));
+            let row = |j: u32| m.at(i, j) * (1.0 - a) + m.at(i + 1, j) * a;
+            fh * (row(j) * (1.0 - b) + row(j + 1) * b)
+        }
+    };
+    let t = terrain.clone();
+    let mut patches: Vec<Patch> = vec![
+        Box::new(move |u, v| {
+            let (x, z) = ((u - 0.5) * fx, (v - 0.5) * fz);
+            DVec3::new(x, t(x, z), z)
+        }),
+        Box::new(move |u, v| DVec3::new((u - 0.5) * fx, 0.0, (v - 0.5) * fz)),
+    ];
+    // The four sides, from the floor up to the terrain's edge.
+    for (axis, s) in [(0, -1.0), (0, 1.0), (2, -1.0), (2, 1.0)] {
+        let t = terrain.clone();
+        patches.push(Box::new(move |u, v| {
+            let (x, z) =
+                if axis == 0 { (s * fx / 2.0, (u - 0.5) * fz) } else { ((u - 0.5) * fx, s * fz / 2.0) };
+            DVec3::new(x, v * t(x, z), z)
+        }));
+    }
+    let node =
+        marcher::scene::builder::height_field((*map).clone(), glam::vec2(fx as f32, fz as f32), fh as f32);
+    // The stated factor, from the analysis's c = 1/√(1 + L²): beside the block,
+    // below its top but above the terrain's edge, the value is max(g, c·v) (g
+    // out from the side, v above the edge) and the distance up to √(g² + v²),
+    // at worst c/√(1 + c²) = 1/√(2 + L²) of it; elsewhere c of it at worst.
+    let mut slope_factor = 0.0;
+    root(&node).visit(&mut |n| {
+        if let lower::Op::HeightField(h) = &n.op {
+            let c = h.s[3].value;
+            slope_factor = c / (1.0 + c * c).sqrt();
+        }
+    });
+    let t = terrain;
+    v.push(Shape {
+        name: "height_field",
+        node,
+        patches,
+        inside: Box::new(move |p| {
+            p.x.abs() < fx / 2.0 && p.z.abs() < fz / 2.0 && p.y > 0.0 && p.y < t(p.x, p.z)
+        }),
+        factor: slope_factor,
+        buried: None,
+        exact_outside: false,
+    });
     // Solid angle: the ball of radius 1 within 0.6 and within 2.2 radians of +y.
     for (name, sa) in [("solid_angle", 0.625_f64), ("solid_angle (obtuse)", 2.25)] {
         let sr = 1.0;

@@ -148,6 +148,23 @@ const BAD: &[(&str, &str, &str)] = &[
         "no material called \"red\"",
     ),
     ("repeat period=(2, 0, 2) sizes=(0.5, 3) { sphere radius=0.5 }", "1:15", "more than half the period"),
+    ("height_field image=terrain size=(1, 1) height=1", "1:20", "image needs a file name in quotes"),
+    ("height_field image=\"t.png\" size=(0, 1) height=1", "1:33", "each size must be > 0"),
+    ("height_field image=\"t.png\" size=(1, 1)", "1:1", "needs the field \"height\""),
+    ("height_field image=\"t.png", "1:20", "the string has no closing"),
+    ("height_field size=(1, 1) height=1", "1:1", "needs \"image\" or \"function\""),
+    (
+        "height_field image=\"t.png\" function=x size=(1, 1) height=1",
+        "1:28",
+        "an image or a function, not both",
+    ),
+    ("height_field function=sqrt(x) size=(2, 2) height=1", "1:23", "the function is NaN at x = -1"),
+    (
+        "height_field function=x samples=(1, 9) size=(2, 2) height=1",
+        "1:33",
+        "samples must be whole numbers from 2",
+    ),
+    ("sphere radius=x", "1:15", "needs a number, found the name \"x\""),
     ("smooth_union k=0 { sphere radius=1 }", "1:16", "k must be > 0"),
     ("smooth_union k=-2 { sphere radius=1 }", "1:16", "k must be > 0"),
     ("exp_smooth_union k=0 { sphere radius=1 }", "1:20", "k must be > 0"),
@@ -210,7 +227,9 @@ fn the_readme_scene_example_parses_and_shows_every_primitive() {
     let block = &readme[from..];
     let start = block.find("```text\n").expect("example") + "```text\n".len();
     let text = &block[start..start + block[start..].find("```").expect("end")];
-    let scene = parse(text, "README.md").unwrap_or_else(|e| panic!("{e}"));
+    let mut scene = parse(text, "README.md").unwrap_or_else(|e| panic!("{e}"));
+    // Its height map is docs/terrain.png, named relative to the scene file.
+    marcher::render::heights::load_height_maps(&mut scene.root, "docs/README.scene").expect("loads");
     marcher::scene::lower(&scene, 0.0, "README.md").expect("lowers");
     let mut kinds = Vec::new();
     let mut stack = vec![&scene.root];
@@ -244,4 +263,39 @@ fn every_vocabulary_row_has_its_picture() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(src);
         assert!(path.is_file(), "{} is missing", path.display());
     }
+}
+
+/// A height field's image that is missing or not an image is named, at the
+/// place it was written, in one line; a loaded one round-trips through the text.
+#[test]
+fn height_map_files_load_or_say_why_not() {
+    use marcher::render::heights::load_height_maps;
+    for (image, words) in
+        [("missing.png", "cannot read the height map \"missing.png\""), ("../README.md", "cannot read")]
+    {
+        let text = format!("height_field image=\"{image}\" size=(2, 2) height=1");
+        let mut scene = parse(&text, "docs/bad.scene").expect("parses");
+        let err = load_height_maps(&mut scene.root, "docs/bad.scene").expect_err("no map").to_string();
+        assert!(err.starts_with("docs/bad.scene:1:20: "), "{err}");
+        assert!(err.contains(words), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err:?}");
+    }
+    // A function of x and z, sampled into a map when parsed, round-trips too.
+    let text =
+        "height_field function=0.5 + 0.25 * sin(2 * x) * cos(3 * z) samples=(33, 17) size=(4, 2) height=1";
+    let scene = parse(text, "f.scene").expect("parses");
+    let written = to_text(&scene);
+    assert_eq!(parse(&written, "f.scene").expect("parses back"), scene, "{written}");
+    let root = marcher::scene::lower(&scene, 0.0, "f").expect("lowers").root;
+    let at = |x: f64, z: f64| marcher::scene::eval::distance(&root, glam::DVec3::new(x, 2.0, z));
+    // Above the block at a sample, the value is the vertical distance to the
+    // function's height times the slope's factor: it falls where the terrain rises.
+    assert!(at(0.0, 0.0) > at(0.75, 0.375), "{} vs {}", at(0.0, 0.0), at(0.75, 0.375));
+    let text = "height_field image=\"terrain.png\" size=(2, 3) height=1.5";
+    let mut scene = parse(text, "docs/ok.scene").expect("parses");
+    let written = to_text(&scene);
+    assert_eq!(parse(&written, "docs/ok.scene").expect("parses back"), scene, "{written}");
+    load_height_maps(&mut scene.root, "docs/ok.scene").expect("docs/terrain.png loads");
+    let root = marcher::scene::lower(&scene, 0.0, "ok").expect("lowers").root;
+    assert!((root.bounds.max.y - 1.5).abs() < 1e-12, "{:?}", root.bounds);
 }

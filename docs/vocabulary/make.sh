@@ -7,6 +7,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 render=${1:-"$here/../../target/release/render"}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+cp "$here/../terrain.png" "$work/"
 
 picture() { # name, shape lifted so it stands on the floor at y = 0
     cat > "$work/$1.scene" <<SCENE
@@ -44,6 +45,7 @@ picture tri_prism 'translate by=(0, 0.5, 0) { tri_prism radius=0.45 height=1 }'
 picture capped_torus 'translate by=(0, 0.25, 0) { capped_torus major=0.75 minor=0.25 angle=2.3 }'
 picture link 'translate by=(0, 0.2, 0) { link length=0.8 major=0.45 minor=0.18 }'
 picture solid_angle 'translate by=(0, 0.1, 0) { solid_angle angle=0.7 radius=1.1 }'
+picture height_field 'height_field image="terrain.png" size=(2.2, 2.2) height=1'
 picture plane 'plane normal=(0.3, 1, 0.2) offset=-0.3'
 two='translate by=(-0.35, 0.7, 0) { sphere radius=0.6 }
         translate by=(0.35, 0.55, 0.1) { box half=(0.5, 0.5, 0.5) material=other }'

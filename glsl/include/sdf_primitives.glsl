@@ -184,6 +184,36 @@ float sd_solid_angle(vec3 p, vec3 c) {
     return max(l, outside_cone ? m : -m);
 }
 
+// The scene's height maps (binding 6), for code that includes this file
+// whole; generated code declares it itself when it calls sd_height_field.
+layout(set = 0, binding = 6) uniform sampler2D height_maps;
+
+// A height field: the block |x| ≤ s.x / 2, |z| ≤ s.y / 2, 0 ≤ y ≤ s.z below the
+// terrain y = s.z·h(x, z), h bilinear between the samples of a height map of
+// m.x × m.y samples spread corner to corner over the block (rows m.z … of
+// height_maps, declared by the generated code that calls this). The terrain's
+// vertical distance times s.w = 1/√(1 + L²), L the bilinear surface's steepest
+// slope, is 1-Lipschitz and never more than the distance; the larger of it and
+// the block's distance is a bound, at least 1/√(2 + L²) of the distance (the
+// worst beside the block, above the terrain's edge; tests/oracles.rs). The
+// four samples are fetched, not filtered,
+// so that the f64 twin computes the same surface (hardware filtering's
+// sub-texel precision is the implementation's choice).
+float sd_height_field(vec3 p, vec4 s, ivec3 m) {
+    vec3 half_block = vec3(0.5 * s.x, 0.5 * s.z, 0.5 * s.y);
+    float block = sd_box(p - vec3(0.0, half_block.y, 0.0), half_block);
+    vec2 last = vec2(m.xy - 1);
+    vec2 g = clamp((p.xz / s.xy + 0.5) * last, vec2(0.0), last);
+    ivec2 i = min(ivec2(g), m.xy - 2);
+    vec2 f = g - vec2(i);
+    float h00 = texelFetch(height_maps, ivec2(i.x, m.z + i.y), 0).r;
+    float h10 = texelFetch(height_maps, ivec2(i.x + 1, m.z + i.y), 0).r;
+    float h01 = texelFetch(height_maps, ivec2(i.x, m.z + i.y + 1), 0).r;
+    float h11 = texelFetch(height_maps, ivec2(i.x + 1, m.z + i.y + 1), 0).r;
+    float h = mix(mix(h00, h10, f.x), mix(h01, h11, f.x), f.y);
+    return max(block, (p.y - s.z * h) * s.w);
+}
+
 // Half-space below the plane dot(p, n) + h = 0, n of unit length. Exact.
 float sd_plane(vec3 p, vec3 n, float h) {
     return dot(p, n) + h;

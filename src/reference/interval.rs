@@ -377,6 +377,33 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             };
             l.max(m)
         }
+        Op::HeightField(hf) => {
+            let [sx, sz, height, inv] = hf.s.map(|s| s.value);
+            let half = [0.5 * sx, 0.5 * height, 0.5 * sz];
+            let q: IvVec3 =
+                [0, 1, 2].map(|i| b[i].shift(if i == 1 { -half[1] } else { 0.0 }).abs().shift(-half[i]));
+            let zero = Iv::point(0.0);
+            let block = length(&q.map(|x| x.max(zero))).add(q[0].max(q[1]).max(q[2]).min(zero));
+            // The bilinear surface over the box lies between the least and the
+            // greatest sample of the cells the box covers.
+            let map = &hf.map;
+            let cells = |v: Iv, size: f64, n: u32| {
+                let last = f64::from(n - 1);
+                let g = |x: f64| ((x / size + 0.5) * last).clamp(0.0, last);
+                #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                let (lo, hi) = (g(v.lo).floor() as u32, (g(v.hi).ceil() as u32).min(n - 1));
+                lo..=hi
+            };
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for j in cells(b[2], sz, map.depth) {
+                for i in cells(b[0], sx, map.width) {
+                    lo = lo.min(map.at(i, j));
+                    hi = hi.max(map.at(i, j));
+                }
+            }
+            let terrain = b[1].sub(Iv::new(height * lo, height * hi)).scale(inv);
+            block.max(terrain)
+        }
         Op::Plane(n, h) => {
             let n = v3(n);
             (0..3).fold(Iv::point(h.value), |acc, i| acc.add(b[i].scale(n[i])))

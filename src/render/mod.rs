@@ -5,6 +5,7 @@ pub mod cache;
 pub mod camera;
 pub mod clip;
 pub mod gpu_types;
+pub mod heights;
 pub mod options;
 mod probe;
 mod renderer;

@@ -4,6 +4,7 @@
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+use super::heights::HeightTexture;
 use super::options::spec_constants;
 use super::renderer::WORKGROUP;
 use super::renderer::{
@@ -14,19 +15,20 @@ use super::scenes::{CompiledScene, MAP_PROBE_ENTRY, SHADOW_PROBE_ENTRY};
 use crate::error::{Error, Result};
 use crate::vk::{submit_once, Binding, Buffer, BufferDesc, ComputePipeline};
 
-const PROBE_BINDINGS: [vk::DescriptorType; 6] = [
+const PROBE_BINDINGS: [vk::DescriptorType; 7] = [
     vk::DescriptorType::UNIFORM_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
+    vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
 ];
 
 impl Renderer {
     /// Runs a probe shader: binding 0 the frame uniforms, 1 the `vec4` inputs, 2
     /// the `vec4` outputs (one per input), 3 the scene parameters, 4 the lights, 5
-    /// the scene table.
+    /// the scene table, 6 the height maps.
     fn run_probe(
         &self,
         pipeline: &ComputePipeline,
@@ -46,6 +48,7 @@ impl Renderer {
         let params = scene_params_buffer(device, &lowered.params)?;
         let table = scene_table_buffer(device, &scene.table(&lowered, &lowered.params, glam::DVec3::ZERO)?)?;
         let lights = lights_buffer(device, scene, glam::DVec3::ZERO)?;
+        let heights = HeightTexture::new(device, &lowered.height_maps)?;
         let bytes = (input.len() * 16) as u64;
         let mut input_buf = Buffer::new(
             device,
@@ -68,6 +71,7 @@ impl Renderer {
                 Binding::Storage(&params),
                 Binding::Storage(&lights),
                 Binding::Storage(&table),
+                heights.binding(),
             ],
             "probe set",
         )?;

@@ -9,6 +9,7 @@ use ash::vk;
 use super::camera::{Camera, CameraBasis};
 use super::clip::{clip_pieces, clip_uniforms};
 use super::gpu_types::{FrameUniforms, GpuLight, Pixel};
+use super::heights::HeightTexture;
 use super::options::{
     spec_constants, Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder,
 };
@@ -439,13 +440,14 @@ impl std::fmt::Debug for Renderer {
     }
 }
 
-const RENDER_BINDINGS: [vk::DescriptorType; 6] = [
+const RENDER_BINDINGS: [vk::DescriptorType; 7] = [
     vk::DescriptorType::UNIFORM_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
+    vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
 ];
 
 impl Renderer {
@@ -585,6 +587,7 @@ impl Renderer {
         let params_buf = scene_params_buffer(device, &params)?;
         let table_buf = scene_table_buffer(device, &scene.table(&lowered, &params, origin)?)?;
         let lights_buf = lights_buffer(device, scene, origin)?;
+        let heights = HeightTexture::new(device, &lowered.height_maps)?;
         let n_pixels = u64::from(w) * u64::from(h);
         let color_bytes = n_pixels * 16;
         let pixel_bytes = n_pixels * size_of::<Pixel>() as u64;
@@ -614,6 +617,7 @@ impl Renderer {
             Binding::Storage(&params_buf),
             Binding::Storage(&lights_buf),
             Binding::Storage(&table_buf),
+            heights.binding(),
         ];
         let set = match (&compute, &graphics) {
             (Some(c), _) => c.bind(device, &bindings, "render set")?,

@@ -190,7 +190,8 @@ impl CompiledScene {
     ///
     /// # Errors
     /// As [`Self::from_file`].
-    pub fn from_scene(scene: Scene, name: &str, file: &str, cache_dir: Option<&Path>) -> Result<Self> {
+    pub fn from_scene(mut scene: Scene, name: &str, file: &str, cache_dir: Option<&Path>) -> Result<Self> {
+        super::heights::load_height_maps(&mut scene.root, file)?;
         let generated = scene::glsl_for(&scene, file, name, &library())?;
         let mut key = Fnv::default();
         key.feed(env!("CARGO_PKG_VERSION").as_bytes())

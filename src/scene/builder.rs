@@ -9,7 +9,7 @@
 
 use glam::{Mat4, Vec2, Vec3};
 
-use super::model::{Kind, MatrixOp, Node, Param, RepeatOptions};
+use super::model::{HeightMap, Kind, MatrixOp, Node, Param, RepeatOptions};
 
 fn p3(v: Vec3) -> [Param; 3] {
     v.to_array().map(Param::from)
@@ -110,6 +110,21 @@ pub fn link(length: impl Into<Param>, major: impl Into<Param>, minor: impl Into<
 #[must_use]
 pub fn solid_angle(angle: impl Into<Param>, radius: impl Into<Param>) -> Node {
     Node::new(Kind::SolidAngle { angle: angle.into(), radius: radius.into() })
+}
+
+/// A height field over the block of `size` (x, z), `height` tall, its terrain
+/// the bilinear surface of `map`'s samples (made in code: it has no file, so
+/// [`to_text`](crate::scene::to_text) writes an empty image name).
+#[must_use]
+pub fn height_field(map: HeightMap, size: Vec2, height: impl Into<Param>) -> Node {
+    Node::new(Kind::HeightField {
+        image: String::new(),
+        function: None,
+        image_span: super::model::Span::default(),
+        map: Some(std::sync::Arc::new(map)),
+        size: [size.x.into(), size.y.into()],
+        height: height.into(),
+    })
 }
 
 /// The twelve edges of the box of half-extents `half` as square bars `width` wide.

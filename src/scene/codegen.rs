@@ -353,6 +353,12 @@ impl Emitter {
                 let a = format!("vec3({})", self.slots(c));
                 leaf(self, "sd_solid_angle", a)
             }
+            Op::HeightField(h) => {
+                self.call("sd_box");
+                let s = self.slots(&h.s);
+                let a = format!("vec4({s}), ivec3({}, {}, {})", h.map.width, h.map.depth, h.row);
+                leaf(self, "sd_height_field", a)
+            }
             Op::Plane(nrm, h) => {
                 let a = format!("vec3({}), {}", self.slots(nrm), self.slot(h));
                 leaf(self, "sd_plane", a)
@@ -852,6 +858,15 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
          uint primitive_evals = 0u;\nuint bound_tests = 0u;\n\n",
     );
     g.push_str(BOUND_PRELUDE);
+    if body.used.contains("sd_height_field") {
+        g.push_str(
+            "// The scene's height maps, stacked along z (texel (i, row + j): column i,
+             // row j of a map), read texel by texel.
+             layout(set = 0, binding = 6) uniform sampler2D height_maps;
+
+",
+        );
+    }
     g.push_str(&fn_text);
     let tables = body.tables.unwrap_or_default();
     if !tables.unions.is_empty() {

@@ -1,4 +1,5 @@
-//! Numeric expressions of the lecture's `time`, evaluated on the host per frame.
+//! Numeric expressions of the lecture's `time` (and, in a height field's
+//! function, of x and z), evaluated on the host.
 
 use std::fmt;
 
@@ -9,6 +10,10 @@ pub enum Expr {
     Num(f64),
     /// The lecture's `time`, in seconds.
     Time,
+    /// x across a height field's block (only in its `function`).
+    X,
+    /// z across a height field's block (only in its `function`).
+    Z,
     /// π.
     Pi,
     /// −a.
@@ -94,22 +99,41 @@ impl Expr {
     pub fn uses_time(&self) -> bool {
         match self {
             Self::Time => true,
-            Self::Num(_) | Self::Pi => false,
+            Self::Num(_) | Self::Pi | Self::X | Self::Z => false,
             Self::Neg(a) | Self::Call(_, a) => a.uses_time(),
             Self::Bin(_, a, b) => a.uses_time() || b.uses_time(),
         }
     }
 
-    /// The value at `time`.
+    /// Whether it reads x or z (a height field's function).
+    #[must_use]
+    pub fn uses_xz(&self) -> bool {
+        match self {
+            Self::X | Self::Z => true,
+            Self::Num(_) | Self::Pi | Self::Time => false,
+            Self::Neg(a) | Self::Call(_, a) => a.uses_xz(),
+            Self::Bin(_, a, b) => a.uses_xz() || b.uses_xz(),
+        }
+    }
+
+    /// The value at `time` (x and z read as 0).
     #[must_use]
     pub fn eval(&self, time: f64) -> f64 {
+        self.eval_at(time, 0.0, 0.0)
+    }
+
+    /// The value at `time` and the point (x, z).
+    #[must_use]
+    pub fn eval_at(&self, time: f64, x: f64, z: f64) -> f64 {
         match self {
             Self::Num(v) => *v,
             Self::Time => time,
+            Self::X => x,
+            Self::Z => z,
             Self::Pi => std::f64::consts::PI,
-            Self::Neg(a) => -a.eval(time),
+            Self::Neg(a) => -a.eval_at(time, x, z),
             Self::Bin(op, a, b) => {
-                let (a, b) = (a.eval(time), b.eval(time));
+                let (a, b) = (a.eval_at(time, x, z), b.eval_at(time, x, z));
                 match op {
                     BinOp::Add => a + b,
                     BinOp::Sub => a - b,
@@ -118,7 +142,7 @@ impl Expr {
                 }
             }
             Self::Call(f, a) => {
-                let a = a.eval(time);
+                let a = a.eval_at(time, x, z);
                 match f {
                     Func::Sin => a.sin(),
                     Func::Cos => a.cos(),
@@ -199,6 +223,8 @@ impl fmt::Display for Expr {
             }
             Self::Num(v) => fmt_num(f, *v),
             Self::Time => f.write_str("time"),
+            Self::X => f.write_str("x"),
+            Self::Z => f.write_str("z"),
             Self::Pi => f.write_str("pi"),
             Self::Neg(a) => {
                 f.write_str("-")?;

@@ -9,7 +9,9 @@ use std::f64::consts::FRAC_PI_2;
 
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
-use super::model::{Kind, MatrixOp, Node, Param, Scene, Span};
+use std::sync::Arc;
+
+use super::model::{HeightMap, Kind, MatrixOp, Node, Param, Scene, Span};
 use super::SceneError;
 
 /// A number that is either a literal in the generated code, or (when it depends
@@ -142,6 +144,8 @@ pub enum Op {
     Link([Slot; 3]),
     /// (sin angle, cos angle, radius).
     SolidAngle([Slot; 3]),
+    /// A height field.
+    HeightField(Box<HeightLeaf>),
     /// Unit normal and offset.
     Plane([Slot; 3], Slot),
     /// min.
@@ -229,6 +233,7 @@ impl Op {
                 | Self::CappedTorus(_)
                 | Self::Link(_)
                 | Self::SolidAngle(_)
+                | Self::HeightField(_)
                 | Self::Plane(..)
         )
     }
@@ -271,6 +276,17 @@ impl Repetition {
     pub fn counts(&self) -> DVec3 {
         DVec3::new(f64::from(self.count[0]), f64::from(self.count[1]), f64::from(self.count[2]))
     }
+}
+
+/// A height field's resolved numbers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeightLeaf {
+    /// Its samples.
+    pub map: Arc<HeightMap>,
+    /// Its first row in the height-map texture.
+    pub row: u32,
+    /// (size x, size z, height, 1/√(1 + L²)).
+    pub s: [Slot; 4],
 }
 
 /// A resolved node.
@@ -339,6 +355,9 @@ pub struct Lowered {
     pub params: Vec<f32>,
     /// The world-space sites (empty for hand-written GLSL, which has none).
     pub sites: Vec<Site>,
+    /// The scene's distinct height maps, stacked in this order (rows along z)
+    /// in the height-map texture (binding 6).
+    pub height_maps: Vec<Arc<HeightMap>>,
 }
 
 impl Lowered {
@@ -434,6 +453,8 @@ struct Ctx<'a> {
     time: f64,
     params: Vec<f32>,
     file: &'a str,
+    /// The distinct height maps met so far, in atlas order.
+    maps: Vec<Arc<HeightMap>>,
 }
 
 impl Ctx<'_> {
@@ -661,6 +682,37 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
                 max: DVec3::new(side, r.value, side),
             };
             (Op::SolidAngle([sin, cos, r]), Vec::new(), bounds)
+        }
+        Kind::HeightField { image, image_span, map, size, height, .. } => {
+            let Some(map) = map else {
+                return Err(cx.err(*image_span, format!("the height map {image:?} is not loaded")));
+            };
+            let (sx, sz) = (cx.param(&size[0], "size")?, cx.param(&size[1], "size")?);
+            let h = cx.param(height, "height")?;
+            // The bilinear surface's slope along x is at most the largest step
+            // between neighbours over their spacing, and likewise along z.
+            let (step_x, step_z) = map.steepest_steps();
+            let lx = h.value * step_x * f64::from(map.width - 1) / sx.value;
+            let lz = h.value * step_z * f64::from(map.depth - 1) / sz.value;
+            let dynamic = size.iter().chain([height]).any(|p| p.expr.uses_time());
+            let inv = cx.slot(1.0 / (1.0 + lx * lx + lz * lz).sqrt(), dynamic, height.span, "slope")?;
+            let row = match cx.maps.iter().position(|m| Arc::ptr_eq(m, map)) {
+                Some(k) => cx.maps[..k].iter().map(|m| m.depth).sum(),
+                None => {
+                    let row = cx.maps.iter().map(|m| m.depth).sum();
+                    cx.maps.push(Arc::clone(map));
+                    row
+                }
+            };
+            let b = Aabb {
+                min: DVec3::new(-0.5 * sx.value, 0.0, -0.5 * sz.value),
+                max: DVec3::new(0.5 * sx.value, h.value, 0.5 * sz.value),
+            };
+            (
+                Op::HeightField(Box::new(HeightLeaf { map: Arc::clone(map), row, s: [sx, sz, h, inv] })),
+                Vec::new(),
+                b,
+            )
         }
         Kind::Plane { normal, offset } => {
             let n = values3(normal, t);
@@ -982,6 +1034,7 @@ fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
         | Op::CappedTorus(_)
         | Op::Link(_)
         | Op::SolidAngle(_)
+        | Op::HeightField(_)
         | Op::Plane(..) => [1.0, 0.0],
         // Where the value is at most δ, so is some child's (union), or the
         // first child's (difference), or every child's (intersection: within ρ
@@ -1039,11 +1092,11 @@ pub fn bend_lipschitz(k: f64, r: f64) -> f64 {
 /// A value that is not finite at this time, a singular matrix, a twist of an
 /// unbounded shape, or repeated copies that would overlap, each at its span.
 pub fn lower(scene: &Scene, time: f64, file: &str) -> Result<Lowered, SceneError> {
-    let mut cx = Ctx { time, params: Vec::new(), file };
+    let mut cx = Ctx { time, params: Vec::new(), file, maps: Vec::new() };
     let mut root = lower_node(&scene.root, scene, 0, &mut cx)?;
     let mut sites = Vec::new();
     mark_sites(&mut root, &mut cx.params, &mut sites);
-    Ok(Lowered { root, params: cx.params, sites })
+    Ok(Lowered { root, params: cx.params, sites, height_maps: cx.maps })
 }
 
 impl LNode {

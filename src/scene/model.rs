@@ -221,6 +221,27 @@ pub enum Kind {
         /// Radius of the ball, > 0.
         radius: Param,
     },
+    /// A height field: the block |x| ≤ size.x/2, |z| ≤ size.y/2, 0 ≤ y ≤ height
+    /// below the terrain y = height·h(x, z), h bilinear between the samples of
+    /// a height map (corner to corner over the block). A bound: the terrain's
+    /// vertical distance divided by √(1 + L²), L its steepest slope, and the
+    /// block's distance, the larger; at least 1/√(2 + L²) of the distance.
+    HeightField {
+        /// The image file the map came from, as written (relative to the scene
+        /// file); empty for a map made in code or from `function`.
+        image: String,
+        /// The function of x and z the map was sampled from, if any, and
+        /// the samples along x and z.
+        function: Option<(Expr, [u32; 2])>,
+        /// Where the file name was written, for its errors.
+        image_span: Span,
+        /// The samples, once loaded.
+        map: Option<std::sync::Arc<HeightMap>>,
+        /// Extent along x and z, each > 0.
+        size: [Param; 2],
+        /// Height of a sample of 1, > 0.
+        height: Param,
+    },
     /// The half-space dot(p, n) + offset ≤ 0 (n normalised). Exact.
     Plane {
         /// Outward normal, non-zero.
@@ -455,6 +476,7 @@ impl Node {
             | Kind::CappedTorus { .. }
             | Kind::Link { .. }
             | Kind::SolidAngle { .. }
+            | Kind::HeightField { .. }
             | Kind::Plane { .. } => Vec::new(),
             Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => c.iter().collect(),
             Kind::SmoothUnion { children, .. }
@@ -475,6 +497,32 @@ impl Node {
             | Kind::Twist { child, .. }
             | Kind::Bend { child, .. }
             | Kind::Repeat { child, .. } => vec![child],
+        }
+    }
+
+    /// The node's children, to change them.
+    pub fn children_mut(&mut self) -> Vec<&mut Node> {
+        match &mut self.kind {
+            Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => c.iter_mut().collect(),
+            Kind::SmoothUnion { children, .. }
+            | Kind::PowBlend { children, .. }
+            | Kind::SmoothIntersection { children, .. }
+            | Kind::SmoothDifference { children, .. }
+            | Kind::ExpSmoothUnion { children, .. } => children.iter_mut().collect(),
+            Kind::Translate { child, .. }
+            | Kind::Rotate { child, .. }
+            | Kind::Scale { child, .. }
+            | Kind::Euler { child, .. }
+            | Kind::Stretch { child, .. }
+            | Kind::Mirror { child, .. }
+            | Kind::Round { child, .. }
+            | Kind::Onion { child, .. }
+            | Kind::Elongate { child, .. }
+            | Kind::Matrix { child, .. }
+            | Kind::Twist { child, .. }
+            | Kind::Bend { child, .. }
+            | Kind::Repeat { child, .. } => vec![child],
+            _ => Vec::new(),
         }
     }
 
@@ -516,6 +564,7 @@ impl Node {
             | Kind::Octahedron { .. }
             | Kind::BoxFrame { .. }
             | Kind::Matrix { .. }
+            | Kind::HeightField { .. }
             | Kind::Stretch { .. }
             | Kind::Mirror { .. }
             | Kind::Round { .. }
@@ -549,6 +598,7 @@ impl Node {
             Kind::Link { .. } => &["sd_link"],
             Kind::SolidAngle { .. } => &["sd_solid_angle"],
             Kind::Plane { .. } => &["sd_plane"],
+            Kind::HeightField { .. } => &["sd_height_field", "sd_box"],
             Kind::Union(_) => &["op_union"],
             Kind::Intersection(_) => &["op_intersection"],
             Kind::Difference(_) => &["op_difference"],
@@ -596,6 +646,7 @@ impl Node {
             Kind::Link { .. } => "link",
             Kind::SolidAngle { .. } => "solid_angle",
             Kind::Plane { .. } => "plane",
+            Kind::HeightField { .. } => "height_field",
             Kind::Union(_) => "union",
             Kind::Intersection(_) => "intersection",
             Kind::Difference(_) => "difference",
@@ -800,5 +851,85 @@ impl Scene {
     #[must_use]
     pub fn material_index(&self, name: &str) -> Option<usize> {
         self.materials.iter().position(|m| m.name == name)
+    }
+}
+
+/// A grid of heights in [0, 1]: `width` samples along x by `depth` along z,
+/// row by row (z outer), spread corner to corner over a height field's block.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeightMap {
+    /// Samples along x, ≥ 2.
+    pub width: u32,
+    /// Samples along z, ≥ 2.
+    pub depth: u32,
+    /// `width × depth` heights in [0, 1].
+    pub heights: Vec<f32>,
+}
+
+impl HeightMap {
+    /// The largest maps accepted, per side.
+    pub const MAX_SIDE: u32 = 4096;
+
+    /// A map of `width × depth` samples from `h(u, v)` at u, v in [0, 1]
+    /// (clamped to [0, 1]).
+    ///
+    /// # Errors
+    /// Fewer than 2 or more than [`Self::MAX_SIDE`] samples along a side.
+    pub fn from_fn(width: u32, depth: u32, h: impl Fn(f64, f64) -> f64) -> Result<Self, String> {
+        let mut heights = Vec::with_capacity(width as usize * depth as usize);
+        for j in 0..depth {
+            for i in 0..width {
+                let (u, v) =
+                    (f64::from(i) / f64::from(width.max(2) - 1), f64::from(j) / f64::from(depth.max(2) - 1));
+                #[allow(clippy::cast_possible_truncation)]
+                heights.push(h(u, v).clamp(0.0, 1.0) as f32);
+            }
+        }
+        Self::new(width, depth, heights)
+    }
+
+    /// A map from its samples.
+    ///
+    /// # Errors
+    /// A side of fewer than 2 or more than [`Self::MAX_SIDE`] samples, a sample
+    /// count other than width × depth, or a sample outside [0, 1].
+    pub fn new(width: u32, depth: u32, heights: Vec<f32>) -> Result<Self, String> {
+        let sides = 2..=Self::MAX_SIDE;
+        if !sides.contains(&width) || !sides.contains(&depth) {
+            return Err(format!(
+                "a height map needs 2 to {} samples a side, found {width} × {depth}",
+                Self::MAX_SIDE
+            ));
+        }
+        if heights.len() != width as usize * depth as usize {
+            return Err(format!("{} heights for a {width} × {depth} map", heights.len()));
+        }
+        if let Some(h) = heights.iter().find(|h| !(0.0..=1.0).contains(*h)) {
+            return Err(format!("a height map's samples lie in [0, 1], found {h}"));
+        }
+        Ok(Self { width, depth, heights })
+    }
+
+    /// The sample at column i (x), row j (z).
+    #[must_use]
+    pub fn at(&self, i: u32, j: u32) -> f64 {
+        f64::from(self.heights[(j * self.width + i) as usize])
+    }
+
+    /// The largest change between neighbouring samples along x and along z.
+    #[must_use]
+    pub fn steepest_steps(&self) -> (f64, f64) {
+        let (mut x, mut z) = (0.0_f64, 0.0_f64);
+        for j in 0..self.depth {
+            for i in 0..self.width {
+                if i + 1 < self.width {
+                    x = x.max((self.at(i + 1, j) - self.at(i, j)).abs());
+                }
+                if j + 1 < self.depth {
+                    z = z.max((self.at(i, j + 1) - self.at(i, j)).abs());
+                }
+            }
+        }
+        (x, z)
     }
 }

@@ -25,7 +25,8 @@
 
 use super::expr::{BinOp, Expr, Func};
 use super::model::{
-    CameraSpec, Fog, Kind, Light, Material, MatrixOp, Node, Param, RepeatOptions, Scene, Span, Vec3Param,
+    CameraSpec, Fog, HeightMap, Kind, Light, Material, MatrixOp, Node, Param, RepeatOptions, Scene, Span,
+    Vec3Param,
 };
 use super::SceneError;
 
@@ -33,6 +34,7 @@ use super::SceneError;
 enum Tok {
     Ident(String),
     Num(f64),
+    Str(String),
     Sym(char),
     Newline,
     Eof,
@@ -110,6 +112,25 @@ fn lex(text: &str, err: &dyn Fn(Span, String) -> SceneError) -> Result<Vec<Token
                 }
                 out.push(Token { tok: Tok::Ident(text[start..end].to_owned()), span });
             }
+            '"' => {
+                let mut text = String::new();
+                loop {
+                    match lx.chars.next() {
+                        Some((_, '"')) => {
+                            lx.col += 1;
+                            break;
+                        }
+                        Some((_, '\n')) | None => {
+                            return Err(err(span, "the string has no closing \"".into()))
+                        }
+                        Some((_, c)) => {
+                            lx.col += 1;
+                            text.push(c);
+                        }
+                    }
+                }
+                out.push(Token { tok: Tok::Str(text), span });
+            }
             '(' | ')' | '{' | '}' | ',' | '=' | ';' | '+' | '-' | '*' | '/' => {
                 out.push(Token { tok: Tok::Sym(c), span });
             }
@@ -126,6 +147,7 @@ enum Value {
     Vector(Vec<Expr>),
     Name(String),
     Names(Vec<String>),
+    Str(String),
 }
 
 #[derive(Clone, Debug)]
@@ -149,6 +171,8 @@ struct Parser<'a> {
     toks: Vec<Token>,
     pos: usize,
     file: &'a str,
+    /// Inside a height field's `function`, where x and z are variables.
+    xz: bool,
 }
 
 impl Parser<'_> {
@@ -170,6 +194,7 @@ impl Parser<'_> {
         match tok {
             Tok::Ident(s) => format!("{s:?}"),
             Tok::Num(v) => format!("the number {v}"),
+            Tok::Str(s) => format!("the string \"{s}\""),
             Tok::Sym(c) => format!("{c:?}"),
             Tok::Newline => "the end of the line".into(),
             Tok::Eof => "the end of the file".into(),
@@ -227,7 +252,10 @@ impl Parser<'_> {
                         return Err(self.err(t.span, format!("{} has {key:?} twice", item.name)));
                     }
                     let span = self.peek().span;
-                    let value = self.value()?;
+                    self.xz = key == "function";
+                    let value = self.value();
+                    self.xz = false;
+                    let value = value?;
                     item.fields.push(Field { key, key_span: t.span, value, span });
                 }
                 Tok::Sym('{') => {
@@ -249,8 +277,13 @@ impl Parser<'_> {
 
     fn value(&mut self) -> Result<Value, SceneError> {
         let t = self.peek().clone();
+        if let Tok::Str(text) = &t.tok {
+            self.pos += 1;
+            return Ok(Value::Str(text.clone()));
+        }
         if let Tok::Ident(name) = &t.tok {
-            let is_expr = name == "time" || name == "pi" || Func::from_name(name).is_some();
+            let variable = self.xz && (name == "x" || name == "z");
+            let is_expr = variable || name == "time" || name == "pi" || Func::from_name(name).is_some();
             if !is_expr {
                 self.pos += 1;
                 return Ok(Value::Name(name.clone()));
@@ -259,7 +292,9 @@ impl Parser<'_> {
         // A list of names: (a, b, …).
         if t.tok == Tok::Sym('(') {
             if let Some(Tok::Ident(first)) = self.toks.get(self.pos + 1).map(|t| &t.tok) {
-                let is_expr = first == "time" || first == "pi" || Func::from_name(first).is_some();
+                let variable = self.xz && (first == "x" || first == "z");
+                let is_expr =
+                    variable || first == "time" || first == "pi" || Func::from_name(first).is_some();
                 if !is_expr {
                     self.pos += 1;
                     let mut names = Vec::new();
@@ -357,6 +392,8 @@ impl Parser<'_> {
                 Ok(e)
             }
             Tok::Ident(name) if name == "time" => Ok(Expr::Time),
+            Tok::Ident(name) if self.xz && name == "x" => Ok(Expr::X),
+            Tok::Ident(name) if self.xz && name == "z" => Ok(Expr::Z),
             Tok::Ident(name) if name == "pi" => Ok(Expr::Pi),
             Tok::Ident(name) => {
                 let Some(f) = Func::from_name(&name) else {
@@ -438,6 +475,9 @@ impl Builder<'_> {
             }
             (Value::Vector(_), _) => {
                 return Err(self.err(f.span, format!("{key} needs one number, not a vector")))
+            }
+            (Value::Str(_), _) => {
+                return Err(self.err(f.span, format!("{key} needs numbers, not a string")));
             }
             (Value::Names(_), _) => {
                 return Err(self.err(f.span, format!("{key} needs numbers, not a list of names")));
@@ -662,6 +702,98 @@ impl Builder<'_> {
                 self.positive(&height, "height", false)?;
                 self.positive(&radius, "radius", false)?;
                 Kind::CappedCylinder { height, radius }
+            }
+            "height_field" => {
+                self.check_fields(
+                    item,
+                    &["image", "function", "samples", "size", "height", m],
+                    &["size", "height"],
+                )?;
+                self.no_block(item)?;
+                let size = self.exprs(item, "size", ConstVector(2))?.map(|(v, span)| {
+                    let mut it = v.into_iter().map(|expr| Param { expr, span });
+                    [(); 2].map(|()| it.next().unwrap_or_else(|| Param::num(1.0)))
+                });
+                let size = size.ok_or_else(|| self.err(item.span, "height_field needs \"size\""))?;
+                for s in &size {
+                    self.positive(s, "each size", false)?;
+                }
+                let height = self.req_param(item, "height", Const)?;
+                self.positive(&height, "height", false)?;
+                match (self.field(item, "image"), self.field(item, "function")) {
+                    (Some(_), Some(f)) => {
+                        return Err(
+                            self.err(f.key_span, "a height field takes an image or a function, not both")
+                        );
+                    }
+                    (None, None) => {
+                        return Err(self.err(item.span, "height_field needs \"image\" or \"function\""));
+                    }
+                    (Some(f), None) => {
+                        let Value::Str(image) = &f.value else {
+                            return Err(
+                                self.err(f.span, "image needs a file name in quotes, like \"terrain.png\"")
+                            );
+                        };
+                        if image.is_empty() {
+                            return Err(
+                                self.err(f.span, "image needs a file name in quotes, like \"terrain.png\"")
+                            );
+                        }
+                        if self.field(item, "samples").is_some() {
+                            return Err(self.err(item.span, "samples belongs with a function, not an image"));
+                        }
+                        let (image, image_span) = (image.clone(), f.span);
+                        Kind::HeightField { image, function: None, image_span, map: None, size, height }
+                    }
+                    (None, Some(f)) => {
+                        let function = self.req_param(item, "function", Const)?;
+                        let mut samples = [129_u32; 2];
+                        if let Some(n) = self.consts(item, "samples", 2)? {
+                            let span = self.field(item, "samples").map_or(item.span, |f| f.span);
+                            for (k, v) in n.iter().enumerate() {
+                                if v.fract() != 0.0 || !(2.0..=f64::from(HeightMap::MAX_SIDE)).contains(v) {
+                                    return Err(self.err(
+                                        span,
+                                        format!(
+                                            "samples must be whole numbers from 2 to {}, found {v}",
+                                            HeightMap::MAX_SIDE
+                                        ),
+                                    ));
+                                }
+                                #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                                {
+                                    samples[k] = *v as u32;
+                                }
+                            }
+                        }
+                        // Sampled once, here: x and z across the block, the value
+                        // the fraction of the height (clamped to [0, 1]).
+                        let (sx, sz) = (size[0].at(0.0), size[1].at(0.0));
+                        let e = &function.expr;
+                        let bad = std::cell::Cell::new(None);
+                        let map = HeightMap::from_fn(samples[0], samples[1], |u, v| {
+                            let (x, z) = ((u - 0.5) * sx, (v - 0.5) * sz);
+                            let h = e.eval_at(0.0, x, z);
+                            if !h.is_finite() && bad.get().is_none() {
+                                bad.set(Some((x, z, h)));
+                            }
+                            h
+                        });
+                        if let Some((x, z, h)) = bad.get() {
+                            return Err(self.err(f.span, format!("the function is {h} at x = {x}, z = {z}")));
+                        }
+                        let map = map.map_err(|e| self.err(f.span, e))?;
+                        Kind::HeightField {
+                            image: String::new(),
+                            function: Some((function.expr, samples)),
+                            image_span: f.span,
+                            map: Some(std::sync::Arc::new(map)),
+                            size,
+                            height,
+                        }
+                    }
+                }
             }
             "capped_cone" | "round_cone" => {
                 let [height, bottom, top] = self.numbers(item, ["height", "bottom", "top"])?;
@@ -913,7 +1045,7 @@ impl Builder<'_> {
                     format!(
                         "unknown node {other:?} (known: sphere, box, cylinder, torus, capsule, round_box, ellipsoid, \
                          capped_cylinder, octahedron, box_frame, capped_cone, round_cone, hex_prism, tri_prism, \
-                         capped_torus, link, solid_angle, plane, union, \
+                         capped_torus, link, solid_angle, height_field, plane, union, \
                          intersection, difference, smooth_union, smooth_intersection, smooth_difference, exp_smooth_union, \
                          pow_blend, translate, rotate, scale, mirror, round, onion, elongate, matrix, twist, bend, repeat)"
                     ),
@@ -1149,7 +1281,7 @@ pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
     let err = |span, message| SceneError { file: file.to_owned(), span, message };
     let toks = lex(text, &err)?;
     let end = toks.last().map_or(Span { line: 1, col: 1 }, |t| t.span);
-    let mut parser = Parser { toks, pos: 0, file };
+    let mut parser = Parser { toks, pos: 0, file, xz: false };
     let items = parser.items(false)?;
     Builder { file }.scene(&items, end)
 }

@@ -73,6 +73,17 @@ fn node(out: &mut String, n: &Node, depth: usize) {
         Kind::SolidAngle { angle, radius } => {
             let _ = write!(out, " angle={} radius={}", expr(&angle.expr), expr(&radius.expr));
         }
+        Kind::HeightField { image, function, size, height, .. } => {
+            match function {
+                Some((f, [n, m])) => {
+                    let _ = write!(out, " function={} samples=({n}, {m})", expr(f));
+                }
+                None => {
+                    let _ = write!(out, " image=\"{image}\"");
+                }
+            }
+            let _ = write!(out, " size={} height={}", params(size), expr(&height.expr));
+        }
         Kind::CappedCylinder { height, radius } => {
             let _ = write!(out, " height={} radius={}", expr(&height.expr), expr(&radius.expr));
         }

@@ -20,7 +20,7 @@ pub use device::{list_devices, Device, DeviceInfo, DeviceLimits};
 pub use image::Image;
 pub use instance::{Instance, InstanceDesc, Validation};
 pub use owned::{
-    CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Pipeline, PipelineLayout, QueryPool,
+    CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Pipeline, PipelineLayout, QueryPool, Sampler,
     ShaderModule,
 };
 pub use pipeline::{Binding, BoundSet, ComputePipeline, GraphicsPipeline};

@@ -71,6 +71,30 @@ owned_handle!(
 owned_handle!(
     /// A query pool.
     QueryPool, vk::QueryPool, destroy_query_pool);
+owned_handle!(
+    /// A sampler.
+    Sampler, vk::Sampler, destroy_sampler);
+
+impl Sampler {
+    /// A nearest-texel sampler clamped to the edge (for texel fetches, which
+    /// ignore it, and plain lookups).
+    ///
+    /// # Errors
+    /// A Vulkan error.
+    pub fn nearest(device: &Arc<Device>, name: &str) -> Result<Self> {
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::NEAREST)
+            .min_filter(vk::Filter::NEAREST)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .max_lod(0.0);
+        // SAFETY: valid device and create info.
+        let raw = unsafe { device.raw().create_sampler(&info, None) }.vk("vkCreateSampler")?;
+        Ok(Self::own(device, raw, name))
+    }
+}
 
 impl ShaderModule {
     /// A shader module from SPIR-V words.

@@ -7,7 +7,7 @@ use ash::vk;
 use super::buffer::Buffer;
 use super::device::Device;
 use super::image::Image;
-use super::owned::{DescriptorPool, DescriptorSetLayout, Pipeline, PipelineLayout, ShaderModule};
+use super::owned::{DescriptorPool, DescriptorSetLayout, Pipeline, PipelineLayout, Sampler, ShaderModule};
 use crate::error::{Result, VkResultExt as _};
 
 /// A resource bound at one binding of set 0.
@@ -19,6 +19,8 @@ pub enum Binding<'a> {
     Storage(&'a Buffer),
     /// A storage image in GENERAL layout.
     StorageImage(&'a Image),
+    /// An image in SHADER_READ_ONLY_OPTIMAL layout with its sampler.
+    Sampled(&'a Image, &'a Sampler),
 }
 
 impl Binding<'_> {
@@ -27,6 +29,7 @@ impl Binding<'_> {
             Self::Uniform(_) => vk::DescriptorType::UNIFORM_BUFFER,
             Self::Storage(_) => vk::DescriptorType::STORAGE_BUFFER,
             Self::StorageImage(_) => vk::DescriptorType::STORAGE_IMAGE,
+            Self::Sampled(..) => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
         }
     }
 }
@@ -207,7 +210,7 @@ fn bind_set(
             Binding::Uniform(buf) | Binding::Storage(buf) => {
                 vk::DescriptorBufferInfo { buffer: buf.raw(), offset: 0, range: vk::WHOLE_SIZE }
             }
-            Binding::StorageImage(_) => vk::DescriptorBufferInfo::default(),
+            Binding::StorageImage(_) | Binding::Sampled(..) => vk::DescriptorBufferInfo::default(),
         })
         .collect();
     let image_infos: Vec<_> = bindings
@@ -217,6 +220,11 @@ fn bind_set(
                 sampler: vk::Sampler::null(),
                 image_view: img.view(),
                 image_layout: vk::ImageLayout::GENERAL,
+            },
+            Binding::Sampled(img, sampler) => vk::DescriptorImageInfo {
+                sampler: sampler.raw(),
+                image_view: img.view(),
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
             },
             _ => vk::DescriptorImageInfo::default(),
         })
@@ -230,7 +238,9 @@ fn bind_set(
                 .descriptor_type(b.descriptor_type());
             let k = i as usize;
             match b {
-                Binding::StorageImage(_) => w.image_info(std::slice::from_ref(&image_infos[k])),
+                Binding::StorageImage(_) | Binding::Sampled(..) => {
+                    w.image_info(std::slice::from_ref(&image_infos[k]))
+                }
                 _ => w.buffer_info(std::slice::from_ref(&buffer_infos[k])),
             }
         })

@@ -1,0 +1,103 @@
+//! The scene's height maps as one texture (binding 6): each map's rows follow
+//! the previous map's (`Lowered::height_maps` gives the order, and generated
+//! code each map's first row), all as wide as the widest map.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+use crate::scene::{HeightMap, Kind, Node, SceneError};
+use crate::vk::{Binding, Device, Image, Sampler};
+
+/// The height-map texture and its sampler.
+pub(crate) struct HeightTexture {
+    image: Image,
+    sampler: Sampler,
+}
+
+impl HeightTexture {
+    /// The texture of `maps`; a 2 × 2 texture of zeros when there are none, so
+    /// the binding is never empty.
+    ///
+    /// # Errors
+    /// Maps that stack higher or wider than the device's largest 2D image, or
+    /// a Vulkan error.
+    pub(crate) fn new(device: &Arc<Device>, maps: &[Arc<HeightMap>]) -> Result<Self> {
+        let width = maps.iter().map(|m| m.width).max().unwrap_or(2);
+        let rows = maps.iter().map(|m| u64::from(m.depth)).sum::<u64>().max(2);
+        let limit = device.limits().max_image_dimension_2d;
+        let height = u32::try_from(rows).ok().filter(|&r| r <= limit && width <= limit).ok_or_else(|| {
+            Error::BadSetting(format!(
+                "the scene's height maps need a {width} × {rows} texture; {} allows at most {limit} a side",
+                device.info().name
+            ))
+        })?;
+        let mut texels = vec![0.0_f32; width as usize * height as usize];
+        let mut row = 0_usize;
+        for m in maps {
+            for j in 0..m.depth as usize {
+                let from = &m.heights[j * m.width as usize..(j + 1) * m.width as usize];
+                let at = (row + j) * width as usize;
+                texels[at..at + from.len()].copy_from_slice(from);
+            }
+            row += m.depth as usize;
+        }
+        let image = Image::sampled_r32f(device, vk::Extent2D { width, height }, &texels, "height maps")?;
+        Ok(Self { image, sampler: Sampler::nearest(device, "height maps sampler")? })
+    }
+
+    /// Its binding.
+    pub(crate) fn binding(&self) -> Binding<'_> {
+        Binding::Sampled(&self.image, &self.sampler)
+    }
+}
+
+/// Loads every height map of the tree below `node` that is not loaded yet,
+/// from its image file relative to the folder of `file` (the scene file): a
+/// grayscale (or colour, taken as luminance) 8- or 16-bit image, its samples
+/// scaled to [0, 1]. One file named twice is read once.
+///
+/// # Errors
+/// A file that cannot be read or decoded, or an image too small or too large
+/// for a height map, at the place its name was written.
+pub fn load_height_maps(node: &mut Node, file: &str) -> Result<()> {
+    let dir = Path::new(file).parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut loaded = HashMap::new();
+    load_below(node, file, &dir, &mut loaded)
+}
+
+fn load_below(
+    node: &mut Node,
+    file: &str,
+    dir: &Path,
+    loaded: &mut HashMap<PathBuf, Arc<HeightMap>>,
+) -> Result<()> {
+    if let Kind::HeightField { image, image_span, map: map @ None, .. } = &mut node.kind {
+        let path = dir.join(&*image);
+        let fail =
+            |message: String| Error::Scene(SceneError { file: file.to_owned(), span: *image_span, message });
+        let m = match loaded.get(&path) {
+            Some(m) => Arc::clone(m),
+            None => {
+                let img = image::open(&path)
+                    .map_err(|e| fail(format!("cannot read the height map {image:?}: {e}")))?;
+                let gray = img.to_luma16();
+                let heights = gray.pixels().map(|p| f32::from(p.0[0]) / 65535.0).collect();
+                let m = HeightMap::new(gray.width(), gray.height(), heights)
+                    .map_err(|e| fail(format!("the height map {image:?}: {e}")))?;
+                let m = Arc::new(m);
+                loaded.insert(path, Arc::clone(&m));
+                m
+            }
+        };
+        *map = Some(m);
+    }
+    for c in node.children_mut() {
+        load_below(c, file, dir, loaded)?;
+    }
+    Ok(())
+}
