@@ -275,3 +275,28 @@ fn repetition_by_cell_numbers_its_copies_and_tells_them_apart() {
     let far = eval::distance(&root, DVec3::new(0.0, 0.0, 7.0));
     assert!(far >= 5.5, "a copy past the rows along z: {far}");
 }
+
+/// Every vocabulary item renders from the builder through the whole pipeline
+/// (validated): a camera looking at its box from outside sees it.
+#[test]
+fn every_item_renders_from_the_builder() {
+    use marcher::render::camera::Camera;
+    let Some(ctx) = validated() else { return };
+    for (name, shape, time) in vocabulary() {
+        let scene = scene_of(shape);
+        let b = lower(&scene, f64::from(time), name).expect("lower").root.bounds;
+        // Infinite sides (planes, endless repetition) are looked at near the origin.
+        let (lo, hi) = (b.min.max(DVec3::splat(-2.0)), b.max.min(DVec3::splat(2.0)));
+        let centre = 0.5 * (lo + hi);
+        let eye = centre + DVec3::new(1.0, 0.8, 1.3).normalize() * (3.0 * (hi - lo).length().max(1.0));
+        let compiled = CompiledScene::from_scene(scene, name, name, Some(&cache_dir())).expect("compile");
+        let settings = RenderSettings {
+            time,
+            camera: Some(Camera::looking_at(eye, centre, DVec3::Y, 40.0)),
+            ..RenderSettings::new(24, 24)
+        };
+        let frame = ctx.renderer().render(&compiled, &settings).expect("render");
+        let hits = frame.pixels.iter().filter(|p| p.depth.is_finite()).count();
+        assert!(hits >= 10, "{name}: {hits} of 576 pixels hit");
+    }
+}

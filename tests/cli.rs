@@ -276,7 +276,10 @@ fn bad_scene_files_exit_2_naming_the_place() {
     std::fs::write(dir.join("negative.scene"), "sphere radius=-1\n").expect("write");
     std::fs::write(dir.join("binary.scene"), [0x89_u8, 0x50, 0x4e, 0x47, 0, 0xff, 0xfe]).expect("write");
     std::fs::create_dir_all(dir.join("folder.scene")).expect("dir");
+    std::fs::write(dir.join("heightless.scene"), "height_field image=\"nope.png\" size=(2, 2) height=1\n")
+        .expect("write");
     let cases: &[(&str, &str)] = &[
+        ("heightless.scene", "heightless.scene:1:20: cannot read the height map \"nope.png\""),
         ("typo.scene", "typo.scene:3:5: unknown node \"spere\""),
         ("negative.scene", "negative.scene:1:15: radius must be > 0"),
         ("binary.scene", "not a text scene file"),
@@ -433,4 +436,27 @@ fn strategies_and_the_error_against_the_reference_from_the_command_line() {
     assert_refused(&o, 2, "omega");
     let o = render(&dir, &["--error", "--view", "depth", "--size", "8x8", "-o", "d.png"]);
     assert_refused(&o, 2, "--error");
+}
+
+#[test]
+fn a_height_field_renders_from_the_image_beside_its_scene_file() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/terrain.png"), dir.join("hills.png"))
+        .expect("copy");
+    let camera = "camera eye=(3, 3, 4) look_at=(0, 0.4, 0)\n";
+    std::fs::write(
+        dir.join("land.scene"),
+        format!("{camera}height_field image=\"hills.png\" size=(3, 3) height=1\n"),
+    )
+    .expect("write");
+    std::fs::write(dir.join("flat.scene"), format!("{camera}box half=(1.5, 0.01, 1.5)\n")).expect("write");
+    for (scene, out) in [("land.scene", "land.png"), ("flat.scene", "flat.png")] {
+        assert_clean_success(&render(&dir, &[scene, "--size", "48x27", "-o", out]));
+    }
+    let (land, flat) =
+        (image::open(dir.join("land.png")).expect("png"), image::open(dir.join("flat.png")).expect("png"));
+    assert_ne!(land.to_rgb8().into_raw(), flat.to_rgb8().into_raw(), "the terrain shows no relief");
 }

@@ -896,6 +896,7 @@ fn every_combination_transform_and_distortion_is_1_lipschitz_and_in_its_box() {
         ("smooth_difference", a().smooth_difference(b(), 0.4)),
         ("exp_smooth_union", a().exp_smooth_union(b(), 0.4)),
         ("pow_blend", a().pow_blend(b(), 8.0)),
+        ("translate", torus(0.8, 0.3).translate(vec3(0.5, -0.7, 0.2))),
         ("rotate", b().rotate(vec3(1.0, 1.0, 0.0), 0.7)),
         ("rotate euler", b().rotate_euler(vec3(0.4, -1.1, 2.0))),
         ("scale (per axis)", torus(1.0, 0.25).scale_xyz(vec3(1.7, 0.6, 1.1))),

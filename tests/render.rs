@@ -135,3 +135,24 @@ fn bad_settings_are_refused_before_any_gpu_work() {
     let err = r.render(&scene, &settings(8, 8, parallel)).expect_err("parallel up");
     assert!(err.to_string().contains("parallel"), "{err}");
 }
+
+/// README's scene-file example (every primitive, the newer transforms and
+/// modifiers, counted repetition by cell, a height field) renders cleanly from
+/// its text, and its shapes fill a good part of the picture.
+#[test]
+fn the_readme_scene_example_renders() {
+    let Some(ctx) = validated() else { return };
+    let readme = include_str!("../README.md");
+    let block = &readme[readme.find("## Scene files").expect("section")..];
+    let start = block.find("```text\n").expect("example") + "```text\n".len();
+    let text = &block[start..start + block[start..].find("```").expect("end")];
+    // Named as if it lay in docs/, beside the terrain.png it names.
+    let scene = marcher::scene::parse(text, "docs/README.scene").expect("parses");
+    let compiled = CompiledScene::from_scene(scene, "readme", "docs/README.scene", None).expect("compiles");
+    let frame = ctx.renderer().render(&compiled, &RenderSettings::new(96, 54)).expect("renders");
+    let materials: std::collections::BTreeSet<u32> = frame.pixels.iter().map(|p| p.material).collect();
+    // Both of its materials show: the floor (the default) and red.
+    assert_eq!(materials.len(), compiled.scene.materials.len(), "materials seen: {materials:?}");
+    let hits = frame.pixels.iter().filter(|p| p.depth.is_finite()).count();
+    assert!(hits * 2 > frame.pixels.len(), "{hits} of {} pixels hit", frame.pixels.len());
+}
