@@ -501,34 +501,25 @@ fn shapes() -> Vec<Shape> {
         buried: None,
         exact_outside: false,
     });
-    // Hexagonal prism: sides 0.5 from the centre, vertices on x, 1.25 tall.
-    let (hr, hh) = (0.5, 1.25);
-    let hex = polygon(6, 2.0 * hr / 3.0_f64.sqrt(), 0.0);
-    let mut patches = Vec::new();
-    prism(&hex, hh, &mut patches);
-    v.push(Shape {
-        name: "hex_prism",
-        node: hex_prism(hr as f32, hh as f32),
-        patches,
-        inside: Box::new(move |p| in_prism(&hex, hh, p)),
-        factor: 1.0,
-        buried: None,
-        exact_outside: false,
-    });
-    // Triangular prism: sides 0.375 from the centre, a vertex on +z, 1 tall.
-    let (tr, th) = (0.375, 1.0);
-    let tri = polygon(3, 2.0 * tr, FRAC_PI_2);
-    let mut patches = Vec::new();
-    prism(&tri, th, &mut patches);
-    v.push(Shape {
-        name: "tri_prism",
-        node: tri_prism(tr as f32, th as f32),
-        patches,
-        inside: Box::new(move |p| in_prism(&tri, th, p)),
-        factor: 1.0,
-        buried: None,
-        exact_outside: false,
-    });
+    // Hexagonal prism: sides 0.5 from the centre, vertices on x, 1.25 tall;
+    // triangular prism: sides 0.375 from the centre, a vertex on +z, 1 tall.
+    let (hr, hh, tr, th) = (0.5, 1.25, 0.375, 1.0);
+    for (name, node, corners, h) in [
+        ("hex_prism", hex_prism(hr as f32, hh as f32), polygon(6, 2.0 * hr / 3.0_f64.sqrt(), 0.0), hh),
+        ("tri_prism", tri_prism(tr as f32, th as f32), polygon(3, 2.0 * tr, FRAC_PI_2), th),
+    ] {
+        let mut patches = Vec::new();
+        prism(&corners, h, &mut patches);
+        v.push(Shape {
+            name,
+            node,
+            patches,
+            inside: Box::new(move |p| in_prism(&corners, h, p)),
+            factor: 1.0,
+            buried: None,
+            exact_outside: false,
+        });
+    }
     // Capped torus: the arc of radius 1 within 2 radians of +z, tube 0.25.
     let (ca, cb, ct): (f64, f64, f64) = (1.0, 0.25, 2.0);
     let arc = move |phi: f64| DVec3::new(phi.sin(), 0.0, phi.cos());

@@ -634,17 +634,6 @@ impl Renderer {
         submit_once(device, "render", |cmd| {
             stamps.reset(device, cmd);
             // The colour attachment's layout changes: before the draw and before the copy.
-            let attachment_barrier = |image: &Image, from: ImageUse, to: ImageUse| {
-                vk::ImageMemoryBarrier2::default()
-                    .src_stage_mask(from.0)
-                    .src_access_mask(from.1)
-                    .old_layout(from.2)
-                    .dst_stage_mask(to.0)
-                    .dst_access_mask(to.1)
-                    .new_layout(to.2)
-                    .image(image.raw())
-                    .subresource_range(Image::color_range())
-            };
             let drawn = (
                 vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
                 vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
@@ -653,7 +642,7 @@ impl Renderer {
             if let Some(image) = &attachment {
                 let unused =
                     (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED);
-                let to_attachment = [attachment_barrier(image, unused, drawn)];
+                let to_attachment = [image.barrier(unused, drawn)];
                 // SAFETY: cmd is recording; every handle is live until the fence is
                 // waited on, after this closure returns.
                 unsafe {
@@ -691,8 +680,7 @@ impl Renderer {
                 vk::AccessFlags2::TRANSFER_READ,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
             );
-            let to_src: Vec<_> =
-                attachment.iter().map(|image| attachment_barrier(image, drawn, copied)).collect();
+            let to_src: Vec<_> = attachment.iter().map(|image| image.barrier(drawn, copied)).collect();
             let region = vk::BufferImageCopy::default()
                 .image_subresource(vk::ImageSubresourceLayers {
                     aspect_mask: vk::ImageAspectFlags::COLOR,
@@ -877,9 +865,6 @@ pub fn spread_stride(n: u32) -> u32 {
     }
     s
 }
-
-/// How an image is used at one end of a barrier: stage, access, layout.
-type ImageUse = (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout);
 
 /// Beyond this distance of the camera from the world's origin, a frame is
 /// evaluated relative to the camera: the host moves the scene's world-space

@@ -448,17 +448,11 @@ pub struct Node {
     pub span: Span,
 }
 
-impl Node {
-    /// A node of `kind`, with no material and no span.
-    #[must_use]
-    pub fn new(kind: Kind) -> Self {
-        Self { kind, material: None, span: Span::default() }
-    }
-
-    /// The node's children.
-    #[must_use]
-    pub fn children(&self) -> Vec<&Node> {
-        match &self.kind {
+/// The children of a node kind, by reference (`iter`, `as_ref`) or to change
+/// (`iter_mut`, `as_mut`): one list of which kinds have children for both.
+macro_rules! children_of {
+    ($kind:expr, $iter:ident, $as:ident) => {
+        match $kind {
             Kind::Sphere { .. }
             | Kind::Box { .. }
             | Kind::Cylinder { .. }
@@ -478,12 +472,12 @@ impl Node {
             | Kind::SolidAngle { .. }
             | Kind::HeightField { .. }
             | Kind::Plane { .. } => Vec::new(),
-            Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => c.iter().collect(),
+            Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => c.$iter().collect(),
             Kind::SmoothUnion { children, .. }
             | Kind::PowBlend { children, .. }
             | Kind::SmoothIntersection { children, .. }
             | Kind::SmoothDifference { children, .. }
-            | Kind::ExpSmoothUnion { children, .. } => children.iter().collect(),
+            | Kind::ExpSmoothUnion { children, .. } => children.$iter().collect(),
             Kind::Translate { child, .. }
             | Kind::Rotate { child, .. }
             | Kind::Scale { child, .. }
@@ -496,34 +490,27 @@ impl Node {
             | Kind::Matrix { child, .. }
             | Kind::Twist { child, .. }
             | Kind::Bend { child, .. }
-            | Kind::Repeat { child, .. } => vec![child],
+            | Kind::Repeat { child, .. } => vec![child.$as()],
         }
+    };
+}
+
+impl Node {
+    /// A node of `kind`, with no material and no span.
+    #[must_use]
+    pub fn new(kind: Kind) -> Self {
+        Self { kind, material: None, span: Span::default() }
+    }
+
+    /// The node's children.
+    #[must_use]
+    pub fn children(&self) -> Vec<&Node> {
+        children_of!(&self.kind, iter, as_ref)
     }
 
     /// The node's children, to change them.
     pub fn children_mut(&mut self) -> Vec<&mut Node> {
-        match &mut self.kind {
-            Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => c.iter_mut().collect(),
-            Kind::SmoothUnion { children, .. }
-            | Kind::PowBlend { children, .. }
-            | Kind::SmoothIntersection { children, .. }
-            | Kind::SmoothDifference { children, .. }
-            | Kind::ExpSmoothUnion { children, .. } => children.iter_mut().collect(),
-            Kind::Translate { child, .. }
-            | Kind::Rotate { child, .. }
-            | Kind::Scale { child, .. }
-            | Kind::Euler { child, .. }
-            | Kind::Stretch { child, .. }
-            | Kind::Mirror { child, .. }
-            | Kind::Round { child, .. }
-            | Kind::Onion { child, .. }
-            | Kind::Elongate { child, .. }
-            | Kind::Matrix { child, .. }
-            | Kind::Twist { child, .. }
-            | Kind::Bend { child, .. }
-            | Kind::Repeat { child, .. } => vec![child],
-            _ => Vec::new(),
-        }
+        children_of!(&mut self.kind, iter_mut, as_mut)
     }
 
     /// Whether the node's value is an exact distance or only a bound, given

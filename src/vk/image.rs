@@ -11,6 +11,10 @@ use super::commands::submit_once;
 use super::device::Device;
 use crate::error::{Error, Result, VkResultExt as _};
 
+/// How an image is used at a point of a command buffer: the stage, the access
+/// and the layout.
+pub type ImageUse = (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout);
+
 /// A 2D image, its memory and a view of it.
 pub struct Image {
     view: vk::ImageView,
@@ -114,19 +118,6 @@ impl Image {
         staging.write(bytes)?;
         let raw = device.raw();
         submit_once(device, &format!("{name} upload"), |cmd| {
-            let barrier =
-                |from: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
-                 to: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout)| {
-                    vk::ImageMemoryBarrier2::default()
-                        .src_stage_mask(from.0)
-                        .src_access_mask(from.1)
-                        .old_layout(from.2)
-                        .dst_stage_mask(to.0)
-                        .dst_access_mask(to.1)
-                        .new_layout(to.2)
-                        .image(image.raw)
-                        .subresource_range(Self::color_range())
-                };
             let copy = (
                 vk::PipelineStageFlags2::COPY,
                 vk::AccessFlags2::TRANSFER_WRITE,
@@ -151,7 +142,7 @@ impl Image {
             unsafe {
                 raw.cmd_pipeline_barrier2(
                     cmd,
-                    &vk::DependencyInfo::default().image_memory_barriers(&[barrier(unused, copy)]),
+                    &vk::DependencyInfo::default().image_memory_barriers(&[image.barrier(unused, copy)]),
                 );
                 raw.cmd_copy_buffer_to_image(
                     cmd,
@@ -162,12 +153,26 @@ impl Image {
                 );
                 raw.cmd_pipeline_barrier2(
                     cmd,
-                    &vk::DependencyInfo::default().image_memory_barriers(&[barrier(copy, read)]),
+                    &vk::DependencyInfo::default().image_memory_barriers(&[image.barrier(copy, read)]),
                 );
             }
             Ok(())
         })?;
         Ok(image)
+    }
+
+    /// A barrier moving the whole image from one use (stage, access, layout)
+    /// to another.
+    pub fn barrier(&self, from: ImageUse, to: ImageUse) -> vk::ImageMemoryBarrier2<'static> {
+        vk::ImageMemoryBarrier2::default()
+            .src_stage_mask(from.0)
+            .src_access_mask(from.1)
+            .old_layout(from.2)
+            .dst_stage_mask(to.0)
+            .dst_access_mask(to.1)
+            .new_layout(to.2)
+            .image(self.raw)
+            .subresource_range(Self::color_range())
     }
 
     /// The whole colour subresource.

@@ -17,7 +17,7 @@ pub use buffer::{Buffer, BufferDesc};
 pub use commands::{submit_once, Timestamps};
 pub use debug::{MessageRecorder, ValidationMessage};
 pub use device::{list_devices, Device, DeviceInfo, DeviceLimits};
-pub use image::Image;
+pub use image::{Image, ImageUse};
 pub use instance::{Instance, InstanceDesc, Validation};
 pub use owned::{
     CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Pipeline, PipelineLayout, QueryPool, Sampler,
