@@ -2,12 +2,11 @@
 //! the previous map's (`Lowered::height_maps` gives the order, and generated
 //! code each map's first row), all as wide as the widest map.
 
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use ash::vk;
-
-use std::collections::HashMap;
-use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::scene::{HeightMap, Kind, Node, SceneError};

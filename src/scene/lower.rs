@@ -6,10 +6,9 @@
 //! compute from the same numbers.
 
 use std::f64::consts::FRAC_PI_2;
+use std::sync::Arc;
 
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
-
-use std::sync::Arc;
 
 use super::model::{HeightMap, Kind, MatrixOp, Node, Param, Scene, Span};
 use super::SceneError;
@@ -471,6 +470,15 @@ impl Ctx<'_> {
         Ok(Slot { value, index })
     }
 
+    /// The slots of the world → object matrix (the transpose) of rotation `r`.
+    fn rotation(&mut self, r: DMat3, dynamic: bool, span: Span) -> Result<[Slot; 9], SceneError> {
+        let mut s = [Slot { value: 0.0, index: None }; 9];
+        for (i, v) in r.transpose().to_cols_array().iter().enumerate() {
+            s[i] = self.slot(*v, dynamic, span, "rotation")?;
+        }
+        Ok(s)
+    }
+
     fn param(&mut self, p: &Param, what: &str) -> Result<Slot, SceneError> {
         self.slot(p.at(self.time), p.expr.uses_time(), p.span, what)
     }
@@ -796,11 +804,7 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
             let a = values3(axis, t).normalize();
             let r = DMat3::from_axis_angle(a, angle.at(t));
             let dynamic = angle.expr.uses_time() || uses_time3(axis);
-            let inv = r.transpose().to_cols_array();
-            let mut s = [Slot { value: 0.0, index: None }; 9];
-            for (i, v) in inv.iter().enumerate() {
-                s[i] = cx.slot(*v, dynamic, angle.span, "rotation")?;
-            }
+            let s = cx.rotation(r, dynamic, angle.span)?;
             let c = kids(cx)?;
             let b = c[0].bounds.transformed(r, DVec3::ZERO);
             (Op::Rotate(s), c, b)
@@ -821,11 +825,7 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
             let a = values3(angles, t);
             let r = DMat3::from_rotation_z(a.z) * DMat3::from_rotation_y(a.y) * DMat3::from_rotation_x(a.x);
             let dynamic = uses_time3(angles);
-            let inv = r.transpose().to_cols_array();
-            let mut s = [Slot { value: 0.0, index: None }; 9];
-            for (i, v) in inv.iter().enumerate() {
-                s[i] = cx.slot(*v, dynamic, angles[0].span, "rotation")?;
-            }
+            let s = cx.rotation(r, dynamic, angles[0].span)?;
             let c = kids(cx)?;
             let b = c[0].bounds.transformed(r, DVec3::ZERO);
             (Op::Rotate(s), c, b)
