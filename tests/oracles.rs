@@ -734,6 +734,26 @@ fn surface_distance(
     result
 }
 
+/// In 400 random boxes centred in `region`, their half-extents up to the
+/// small and the large size in turn, the reference's interval bound holds the
+/// node's value at 20 random points each.
+fn interval_holds(node: &LNode, name: &str, rng: &mut Lcg, region: (DVec3, DVec3), sizes: [f64; 2]) {
+    for i in 0..400 {
+        let centre = rng.point_in(region.0, region.1);
+        let half = rng.point_in(DVec3::ZERO, DVec3::ONE) * sizes[i % 2];
+        let range =
+            interval::bound(node, &[0, 1, 2].map(|k| Iv::new(centre[k] - half[k], centre[k] + half[k])));
+        for _ in 0..20 {
+            let p = centre + (rng.point_in(DVec3::ZERO, DVec3::ONE) * 2.0 - 1.0) * half;
+            let d = eval::distance(node, p);
+            assert!(
+                range.lo - 1e-12 <= d && d <= range.hi + 1e-12,
+                "{name}: {d} at {p} outside the interval {range:?}"
+            );
+        }
+    }
+}
+
 fn root(shape: &Node) -> LNode {
     lower(&Scene::new(shape.clone()), 0.0, "oracle").expect("lowers").root
 }
@@ -838,21 +858,7 @@ fn every_primitive_is_what_its_label_says() {
         }
         // The reference's interval bound holds every value in a box, boxes
         // small (near the surface) and large.
-        for i in 0..400 {
-            let centre = rng.point_in(lo, hi);
-            let half = rng.point_in(DVec3::ZERO, DVec3::ONE) * size * if i % 2 == 0 { 0.02 } else { 0.5 };
-            let range =
-                interval::bound(&node, &[0, 1, 2].map(|k| Iv::new(centre[k] - half[k], centre[k] + half[k])));
-            for _ in 0..20 {
-                let p = centre + (rng.point_in(DVec3::ZERO, DVec3::ONE) * 2.0 - 1.0) * half;
-                let d = eval::distance(&node, p);
-                assert!(
-                    range.lo - 1e-12 <= d && d <= range.hi + 1e-12,
-                    "{}: {d} at {p} outside the interval {range:?}",
-                    shape.name
-                );
-            }
-        }
+        interval_holds(&node, shape.name, &mut rng, (lo, hi), [0.02 * size, 0.5 * size]);
         // Lipschitz: over random pairs, within the declared bound.
         let declared = node.lipschitz.max(1.0);
         let mut steepest = 0.0_f64;
@@ -965,20 +971,7 @@ fn every_combination_transform_and_distortion_is_1_lipschitz_and_in_its_box() {
             }
         }
         // The reference's interval bound holds the values sampled in random boxes.
-        for i in 0..400 {
-            let centre = rng.point_in(DVec3::splat(-3.0), DVec3::splat(3.0));
-            let half = rng.point_in(DVec3::ZERO, DVec3::ONE) * if i % 2 == 0 { 0.05 } else { 1.5 };
-            let range =
-                interval::bound(&node, &[0, 1, 2].map(|k| Iv::new(centre[k] - half[k], centre[k] + half[k])));
-            for _ in 0..20 {
-                let p = centre + (rng.point_in(DVec3::ZERO, DVec3::ONE) * 2.0 - 1.0) * half;
-                let d = eval::distance(&node, p);
-                assert!(
-                    range.lo - 1e-12 <= d && d <= range.hi + 1e-12,
-                    "{name}: {d} at {p} outside the interval {range:?}"
-                );
-            }
-        }
+        interval_holds(&node, name, &mut rng, (DVec3::splat(-3.0), DVec3::splat(3.0)), [0.05, 1.5]);
         println!("{name}: steepest slope {steepest:.6}; {found} surface points in its box");
         assert!(steepest <= 1.0 + 1e-9, "{name}: slope {steepest}");
         assert!(found > 100, "{name}: only {found} surface points found");

@@ -681,14 +681,6 @@ impl Renderer {
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
             );
             let to_src: Vec<_> = attachment.iter().map(|image| image.barrier(drawn, copied)).collect();
-            let region = vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D { width: w, height: h, depth: 1 });
             let color_copy = vk::BufferCopy { src_offset: 0, dst_offset: 0, size: color_bytes };
             let pixel_copy = vk::BufferCopy { src_offset: 0, dst_offset: color_bytes, size: pixel_bytes };
             let to_host = [vk::BufferMemoryBarrier2::default()
@@ -712,7 +704,7 @@ impl Renderer {
                         image.raw(),
                         vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                         readback.raw(),
-                        &[region],
+                        &[image.whole_copy()],
                     ),
                     None => raw.cmd_copy_buffer(cmd, color_buf.raw(), readback.raw(), &[color_copy]),
                 }

@@ -129,14 +129,7 @@ impl Image {
                 vk::AccessFlags2::SHADER_SAMPLED_READ,
                 vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
             );
-            let region = vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
+            let region = image.whole_copy();
             // SAFETY: cmd is recording; the image and the staging buffer live
             // until submit_once has waited for the submission.
             unsafe {
@@ -173,6 +166,18 @@ impl Image {
             .new_layout(to.2)
             .image(self.raw)
             .subresource_range(Self::color_range())
+    }
+
+    /// A buffer ↔ image copy of the whole image, the buffer tightly packed.
+    pub fn whole_copy(&self) -> vk::BufferImageCopy {
+        vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D { width: self.extent.width, height: self.extent.height, depth: 1 })
     }
 
     /// The whole colour subresource.
