@@ -180,6 +180,9 @@ impl Reference {
 fn cache_key(scene: &CompiledScene, s: &RenderSettings) -> u64 {
     let mut h = Fnv::default();
     h.feed(&REFERENCE_VERSION.to_le_bytes()).feed(crate::scene::to_text(&scene.scene).as_bytes());
+    // The text names a height map's file (or nothing, for a map made in code),
+    // not its samples: those go in too.
+    feed_height_maps(&mut h, &scene.scene.root);
     let cam = s.camera.unwrap_or_else(|| scene.camera());
     let lens = match cam.lens {
         crate::render::Lens::FovY(f) => [0.0, f],
@@ -193,6 +196,15 @@ fn cache_key(scene: &CompiledScene, s: &RenderSettings) -> u64 {
     h.feed(&[s.shadows as u8, u8::from(s.ao)]);
     h.feed(format!("{:?}", s.fog).as_bytes());
     h.finish()
+}
+
+fn feed_height_maps(h: &mut Fnv, node: &crate::scene::Node) {
+    if let crate::scene::Kind::HeightField { map: Some(m), .. } = &node.kind {
+        h.feed(&m.width.to_le_bytes()).feed(&m.depth.to_le_bytes()).feed(bytemuck::cast_slice(&m.heights));
+    }
+    for c in node.children() {
+        feed_height_maps(h, c);
+    }
 }
 
 impl Ctx<'_> {
@@ -539,5 +551,21 @@ mod tests {
         assert!(hits > 7000, "{hits} hits");
         // The half-footprint band along the silhouettes: 242 of 14,400 when written.
         assert!(grazing < 400, "{grazing} grazing pixels");
+    }
+
+    /// Two height fields made in code (written alike as text) keep apart in
+    /// the reference cache.
+    #[test]
+    fn height_maps_reach_the_cache_key() {
+        use crate::scene::builder::height_field;
+        use crate::scene::{HeightMap, Scene};
+        let key = |level: f64| {
+            let map = HeightMap::from_fn(4, 4, |_, _| level).expect("a map");
+            let scene = Scene::new(height_field(map, glam::Vec2::splat(2.0), 1.0));
+            let compiled = CompiledScene::from_scene(scene, "h", "h", None).expect("compiles");
+            cache_key(&compiled, &RenderSettings::new(8, 8))
+        };
+        assert_eq!(key(0.25), key(0.25));
+        assert_ne!(key(0.25), key(0.75));
     }
 }
