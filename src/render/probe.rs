@@ -4,7 +4,6 @@
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use super::heights::HeightTexture;
 use super::options::spec_constants;
 use super::renderer::WORKGROUP;
 use super::renderer::{
@@ -48,7 +47,7 @@ impl Renderer {
         let params = scene_params_buffer(device, &lowered.params)?;
         let table = scene_table_buffer(device, &scene.table(&lowered, &lowered.params, glam::DVec3::ZERO)?)?;
         let lights = lights_buffer(device, scene, glam::DVec3::ZERO)?;
-        let heights = HeightTexture::new(device, &lowered.height_maps)?;
+        let heights = self.height_texture(&lowered.height_maps)?;
         let bytes = (input.len() * 16) as u64;
         let mut input_buf = Buffer::new(
             device,

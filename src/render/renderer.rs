@@ -15,7 +15,7 @@ use super::options::{
 };
 use super::scenes::{CompiledScene, FRAGMENT_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
 use crate::error::{Error, Result};
-use crate::scene::LNode;
+use crate::scene::{HeightMap, LNode};
 use crate::vk::{
     submit_once, Binding, Buffer, BufferDesc, ComputePipeline, Device, GraphicsPipeline, Image, Instance,
     InstanceDesc, Timestamps,
@@ -430,6 +430,8 @@ pub struct RendererDesc {
 pub struct Renderer {
     pipelines: Mutex<HashMap<String, Arc<ComputePipeline>>>,
     graphics: Mutex<HashMap<String, Arc<GraphicsPipeline>>>,
+    /// The height-map texture of scenes without height fields, made once.
+    no_heights: Mutex<Option<Arc<HeightTexture>>>,
     device: Arc<Device>,
     init_ms: f64,
 }
@@ -465,7 +467,28 @@ impl Renderer {
     /// A renderer on a device created elsewhere (tests share one).
     #[must_use]
     pub fn with_device(device: Arc<Device>, init_ms: f64) -> Self {
-        Self { pipelines: Mutex::default(), graphics: Mutex::default(), device, init_ms }
+        Self {
+            pipelines: Mutex::default(),
+            graphics: Mutex::default(),
+            no_heights: Mutex::default(),
+            device,
+            init_ms,
+        }
+    }
+
+    /// The height-map texture (binding 6) for `maps`: made for each frame
+    /// where there are maps, the renderer's one stand-in where there are none.
+    pub(crate) fn height_texture(&self, maps: &[Arc<HeightMap>]) -> Result<Arc<HeightTexture>> {
+        if !maps.is_empty() {
+            return Ok(Arc::new(HeightTexture::new(&self.device, maps)?));
+        }
+        let mut cached = self.no_heights.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(t) = cached.as_ref() {
+            return Ok(Arc::clone(t));
+        }
+        let t = Arc::new(HeightTexture::new(&self.device, &[])?);
+        *cached = Some(Arc::clone(&t));
+        Ok(t)
     }
 
     /// The device.
@@ -587,7 +610,7 @@ impl Renderer {
         let params_buf = scene_params_buffer(device, &params)?;
         let table_buf = scene_table_buffer(device, &scene.table(&lowered, &params, origin)?)?;
         let lights_buf = lights_buffer(device, scene, origin)?;
-        let heights = HeightTexture::new(device, &lowered.height_maps)?;
+        let heights = self.height_texture(&lowered.height_maps)?;
         let n_pixels = u64::from(w) * u64::from(h);
         let color_bytes = n_pixels * 16;
         let pixel_bytes = n_pixels * size_of::<Pixel>() as u64;

@@ -147,6 +147,18 @@ fn library_functions(library: &str) -> Vec<LibFn> {
     out
 }
 
+/// Whether GLSL function text `text` calls `name` in its code (the name
+/// followed by "(", not the tail of a longer name; comments do not count).
+fn calls(text: &str, name: &str) -> bool {
+    text.lines().map(|l| l.split("//").next().unwrap_or_default()).any(|code| {
+        code.match_indices(name).any(|(i, _)| {
+            let before = code[..i].chars().next_back();
+            let starts = !before.is_some_and(|c| c.is_alphanumeric() || c == '_');
+            starts && code[i + name.len()..].starts_with('(')
+        })
+    })
+}
+
 /// A float literal GLSL reads back as the same f32.
 #[must_use]
 #[allow(clippy::cast_possible_truncation)]
@@ -218,7 +230,7 @@ struct Tables {
 struct Emitter {
     out: String,
     next: u32,
-    used: BTreeSet<&'static str>,
+    used: BTreeSet<String>,
     ids: bool,
     /// In a shape function: the numbers read so far (they come from the table).
     record: Option<Vec<Slot>>,
@@ -244,7 +256,7 @@ impl Emitter {
     }
 
     fn call(&mut self, f: &'static str) -> &'static str {
-        self.used.insert(f);
+        self.used.insert(f.to_owned());
         f
     }
 
@@ -336,8 +348,6 @@ impl Emitter {
             }
             Op::HexPrism(c) | Op::TriPrism(c) => {
                 let a = format!("vec2({})", self.slots(c));
-                self.call("polygon_edge");
-                self.call("op_extrude");
                 let f = if matches!(n.op, Op::HexPrism(_)) { "sd_hex_prism" } else { "sd_tri_prism" };
                 leaf(self, f, a)
             }
@@ -354,7 +364,6 @@ impl Emitter {
                 leaf(self, "sd_solid_angle", a)
             }
             Op::HeightField(h) => {
-                self.call("sd_box");
                 let s = self.slots(&h.s);
                 let a = format!("vec4({s}), ivec3({}, {}, {})", h.map.width, h.map.depth, h.row);
                 leaf(self, "sd_height_field", a)
@@ -414,11 +423,11 @@ impl Emitter {
             Op::Stretch(f3) => {
                 let f = self.call("p_stretch");
                 let a = self.slots(f3);
-                self.line(&format!("vec3 p{k} = {f}({p}, vec3({a}));"));
+                self.line(&format!("vec3 s{k} = vec3({a});"));
+                self.line(&format!("vec3 p{k} = {f}({p}, s{k});"));
                 let c = self.node(&n.children[0], &format!("p{k}"), false);
                 let g = self.call("op_stretch");
-                let a = self.slots(f3);
-                self.line(&format!("float d{k} = {g}(d{c}, vec3({a}));"));
+                self.line(&format!("float d{k} = {g}(d{c}, s{k});"));
                 self.pass_material(k, c);
                 k
             }
@@ -678,10 +687,7 @@ impl Emitter {
             Op::Difference => ("op_difference", None),
             Op::SmoothUnion(s) => ("op_smooth_union", Some(self.slot(s))),
             Op::SmoothIntersection(s) => ("op_smooth_intersection", Some(self.slot(s))),
-            Op::SmoothDifference(s) => {
-                self.call("op_smooth_intersection");
-                ("op_smooth_difference", Some(self.slot(s)))
-            }
+            Op::SmoothDifference(s) => ("op_smooth_difference", Some(self.slot(s))),
             Op::ExpSmoothUnion(s) => ("op_exp_smooth_union", Some(self.slot(s))),
             Op::PowBlend(s) => ("op_pow_blend", Some(self.slot(s))),
             _ => unreachable!("not a combination"),
@@ -823,10 +829,25 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
     };
 
     let lib = library_functions(library);
+    // Library functions that call others (a prism's polygon_edge, a height
+    // field's sd_box) bring them along, until nothing new is called.
+    loop {
+        let more: Vec<String> = lib
+            .iter()
+            .filter(|f| body.used.contains(&f.name))
+            .flat_map(|f| lib.iter().filter(move |g| g.name != f.name && calls(&f.text, &g.name)))
+            .map(|g| g.name.clone())
+            .filter(|n| !body.used.contains(n))
+            .collect();
+        if more.is_empty() {
+            break;
+        }
+        body.used.extend(more);
+    }
     let mut functions = Vec::new();
     let mut fn_text = String::new();
     for f in &lib {
-        if body.used.contains(f.name.as_str()) {
+        if body.used.contains(&f.name) {
             functions.push(f.name.clone());
             fn_text.push_str(&f.text);
             fn_text.push_str("\n\n");

@@ -638,9 +638,7 @@ impl Builder<'_> {
         let m = "material";
         let kind = match item.name.as_str() {
             "sphere" => {
-                self.check_fields(item, &["radius", m], &["radius"])?;
-                self.no_block(item)?;
-                let radius = self.req_param(item, "radius", Const)?;
+                let [radius] = self.numbers(item, ["radius"])?;
                 self.positive(&radius, "radius", false)?;
                 Kind::Sphere { radius }
             }
@@ -665,19 +663,13 @@ impl Builder<'_> {
                 Kind::Cylinder { center, radius }
             }
             "torus" => {
-                self.check_fields(item, &["major", "minor", m], &["major", "minor"])?;
-                self.no_block(item)?;
-                let major = self.req_param(item, "major", Const)?;
-                let minor = self.req_param(item, "minor", Const)?;
+                let [major, minor] = self.numbers(item, ["major", "minor"])?;
                 self.positive(&major, "major radius", false)?;
                 self.positive(&minor, "minor radius", false)?;
                 Kind::Torus { major, minor }
             }
             "capsule" => {
-                self.check_fields(item, &["height", "radius", m], &["height", "radius"])?;
-                self.no_block(item)?;
-                let height = self.req_param(item, "height", Const)?;
-                let radius = self.req_param(item, "radius", Const)?;
+                let [height, radius] = self.numbers(item, ["height", "radius"])?;
                 self.positive(&height, "height", true)?;
                 self.positive(&radius, "radius", false)?;
                 Kind::Capsule { height, radius }
@@ -695,10 +687,7 @@ impl Builder<'_> {
                 Kind::RoundBox { half, radius }
             }
             "capped_cylinder" => {
-                self.check_fields(item, &["height", "radius", m], &["height", "radius"])?;
-                self.no_block(item)?;
-                let height = self.req_param(item, "height", Const)?;
-                let radius = self.req_param(item, "radius", Const)?;
+                let [height, radius] = self.numbers(item, ["height", "radius"])?;
                 self.positive(&height, "height", false)?;
                 self.positive(&radius, "radius", false)?;
                 Kind::CappedCylinder { height, radius }
@@ -850,9 +839,7 @@ impl Builder<'_> {
                 Kind::SolidAngle { angle, radius }
             }
             "octahedron" => {
-                self.check_fields(item, &["size", m], &["size"])?;
-                self.no_block(item)?;
-                let size = self.req_param(item, "size", Const)?;
+                let [size] = self.numbers(item, ["size"])?;
                 self.positive(&size, "size", false)?;
                 Kind::Octahedron { size }
             }

@@ -462,7 +462,7 @@ pub fn op_repeat_bound(
                 let last = hi[i] + (count[i] - 1.0 - cell[i]) * period[i];
                 out_of_row[i] = (first - p_cell[i]).max(p_cell[i] - last).max(0.0);
             }
-        } else {
+        } else if hi[i] < 1e30 {
             out_of_row[i] = (lo[i] - p_cell[i]).max(p_cell[i] - hi[i]).max(0.0);
         }
     }
