@@ -24,7 +24,7 @@ fn steps(c: &mut Criterion) {
             .warm_up_time(Duration::from_millis(500));
         for info in bundled_scenes() {
             let scene = CompiledScene::bundled(info.name).expect("bundled");
-            for strategy in [Strategy::Plain, Strategy::Relative, Strategy::Relaxed] {
+            for strategy in Strategy::ALL {
                 let mut settings = RenderSettings::new(w, h);
                 settings.set_strategy(strategy);
                 let warm = renderer.render(&scene, &settings).expect("render");

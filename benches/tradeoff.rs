@@ -224,7 +224,12 @@ fn plot(
         .x_desc("GPU time, sum over scenes (ms, warm)")
         .y_desc("worst p99 depth error (pixel footprints)")
         .draw()?;
-    let colors = [(Strategy::Plain, RED), (Strategy::Relative, BLUE), (Strategy::Relaxed, GREEN)];
+    let colors = [
+        (Strategy::Plain, RED),
+        (Strategy::Relative, BLUE),
+        (Strategy::Relaxed, GREEN),
+        (Strategy::Enhanced, MAGENTA),
+    ];
     for (strategy, color) in colors {
         let pts: Vec<(f64, f64)> =
             agg.iter().filter(|a| a.point.strategy == strategy).map(|a| (a.gpu_ms, y(a))).collect();

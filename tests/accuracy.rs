@@ -1,6 +1,6 @@
 //! Accuracy of the default strategy against the CPU f64 reference (src/reference),
-//! on every bundled scene at 640×360, and its cost against the `plain` points of
-//! the time-vs-error sweep. Evaluation counts and errors are deterministic; no
+//! on every bundled scene at 640×360, and its cost on each scene against the
+//! `plain` points of the time-vs-error sweep. Evaluation counts and errors are deterministic; no
 //! time is asserted. References are cached on disk (testing::cache_dir()).
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::cast_precision_loss)]
 
@@ -27,7 +27,7 @@ fn measure(renderer: &Renderer, case: &Case, point: &SweepPoint) -> (f64, ErrorR
 }
 
 #[test]
-fn the_default_strategy_meets_its_error_bounds_with_fewer_evaluations_than_plain() {
+fn on_every_scene_the_default_meets_its_error_bounds_with_a_quarter_fewer_evaluations_than_plain() {
     let Some(ctx) = validated() else { return };
     let renderer = ctx.renderer();
     let cases: Vec<Case> = bundled_scenes()
@@ -40,12 +40,12 @@ fn the_default_strategy_meets_its_error_bounds_with_fewer_evaluations_than_plain
         })
         .collect();
     let default = SweepPoint::default_of(RenderSettings::new(1, 1).strategy);
-    let mut default_evals = 0.0;
-    let (mut worst_p99, mut worst_mismatch) = (0.0_f64, 0.0_f64);
+    let grid = plain_grid();
+    let mut failures = Vec::new();
     for case in &cases {
         let (evals, e) = measure(renderer, case, &default);
         println!(
-            "{}: {evals:.2} evals/px, p99 depth {:.4} footprints, mismatches {} ({:.4}%), grazing {}, normal p99 {:.2}°, PSNR {:.2} dB",
+            "{}: {evals:.3} evals/px, p99 depth {:.4} footprints, mismatches {} ({:.4}%), grazing {}, normal p99 {:.2}°, PSNR {:.2} dB",
             case.name,
             e.depth_p99,
             e.mismatches,
@@ -56,50 +56,63 @@ fn the_default_strategy_meets_its_error_bounds_with_fewer_evaluations_than_plain
         );
         assert!(e.depth_p99 <= 0.1, "{}: p99 depth error {} footprints", case.name, e.depth_p99);
         assert!(e.mismatch_fraction <= 0.0002, "{}: {} hit mismatches", case.name, e.mismatches);
-        default_evals += evals / cases.len() as f64;
-        worst_p99 = worst_p99.max(e.depth_p99);
-        worst_mismatch = worst_mismatch.max(e.mismatch_fraction);
+        // The plain points of the sweep on this scene; the one to beat is the
+        // cheapest whose p99 depth error and mismatch fraction are no worse than
+        // the default's. For each step cap, thresholds run from loose to tight
+        // and stop at the first that qualifies (with the same cap a tighter one
+        // takes the same steps and more). Where none is that accurate, the
+        // default is more accurate than every plain point, and is measured
+        // against the most accurate of those with no more mismatches.
+        let mut plain: Vec<(SweepPoint, f64, ErrorReport)> = Vec::new();
+        let mut as_accurate: Option<usize> = None;
+        for cap in caps(&grid) {
+            let mut chain: Vec<&SweepPoint> = grid.iter().filter(|p| p.max_steps == cap).collect();
+            chain.sort_by(|a, b| b.eps.total_cmp(&a.eps));
+            for point in chain {
+                let (n, pe) = measure(renderer, case, point);
+                let qualifies = pe.depth_p99 <= e.depth_p99 && pe.mismatch_fraction <= e.mismatch_fraction;
+                plain.push((*point, n, pe));
+                if qualifies {
+                    if as_accurate.map_or(true, |i| n < plain[i].1) {
+                        as_accurate = Some(plain.len() - 1);
+                    }
+                    break;
+                }
+            }
+        }
+        let (against, how) = match as_accurate {
+            Some(i) => (&plain[i], "the cheapest plain point as accurate"),
+            None => (
+                plain
+                    .iter()
+                    .filter(|(_, _, pe)| pe.mismatch_fraction <= e.mismatch_fraction)
+                    .min_by(|a, b| a.2.depth_p99.total_cmp(&b.2.depth_p99))
+                    .expect("some plain point has no more mismatches"),
+                "no plain point is as accurate; the most accurate",
+            ),
+        };
+        let (point, plain_evals, pe) = against;
+        println!(
+            "   {how}: {} at {plain_evals:.3} evals/px, p99 {:.4}: the default takes {:.1}% fewer",
+            point.label(),
+            pe.depth_p99,
+            100.0 * (1.0 - evals / plain_evals)
+        );
+        if evals > 0.75 * *plain_evals {
+            failures.push(format!(
+                "{}: {evals:.3} evals/px against {plain_evals:.3} ({})",
+                case.name,
+                point.label()
+            ));
+        }
     }
-    // The cheapest plain point whose worst p99 depth error and worst mismatch
-    // fraction over the scenes are no worse than the default's. For each step cap,
-    // thresholds run from loose to tight and stop at the first that qualifies
-    // (a tighter one only costs more); a point is dropped at its first scene
-    // that is worse.
-    let mut cheapest: Option<(f64, SweepPoint)> = None;
-    let grid = plain_grid();
+    assert!(failures.is_empty(), "not 25% fewer evaluations than plain: {failures:?}");
+}
+
+/// The step caps of `grid`, ascending.
+fn caps(grid: &[SweepPoint]) -> Vec<u32> {
     let mut caps: Vec<u32> = grid.iter().map(|p| p.max_steps).collect();
     caps.sort_unstable();
     caps.dedup();
-    for cap in caps {
-        let mut by_eps: Vec<&SweepPoint> = grid.iter().filter(|p| p.max_steps == cap).collect();
-        by_eps.sort_by(|a, b| b.eps.total_cmp(&a.eps));
-        for point in by_eps {
-            let mut evals = 0.0;
-            let qualifies = cases.iter().all(|case| {
-                let (n, e) = measure(renderer, case, point);
-                evals += n / cases.len() as f64;
-                e.depth_p99 <= worst_p99 && e.mismatch_fraction <= worst_mismatch
-            });
-            if qualifies {
-                println!("plain qualifies: {} at {evals:.2} evals/px", point.label());
-                if cheapest.map_or(true, |(c, _)| evals < c) {
-                    cheapest = Some((evals, *point));
-                }
-                break;
-            }
-        }
-    }
-    let (plain_evals, point) = cheapest.expect("some plain point is as accurate as the default");
-    println!(
-        "default {}: {default_evals:.2} evals/px, worst p99 {worst_p99:.4}, worst mismatch {:.4}%; \
-         cheapest plain as accurate: {} at {plain_evals:.2} ({:.1}% fewer)",
-        default.label(),
-        100.0 * worst_mismatch,
-        point.label(),
-        100.0 * (1.0 - default_evals / plain_evals)
-    );
-    assert!(
-        default_evals <= 0.75 * plain_evals,
-        "the default takes {default_evals:.2} evaluations a pixel, the cheapest plain point as accurate {plain_evals:.2}"
-    );
+    caps
 }

@@ -55,14 +55,31 @@ fn time_dependent_numbers_become_uniform_slots() {
     let shape = cube(vec3(1.0, 2.0, 1.0)).twist(Expr::time().sin(), 2.5).translate(vec3(0.0, 1.0, 0.0));
     let scene = Scene::new(shape);
     let g = glsl_for(&scene, "t", "t", &library()).expect("generate");
-    assert_eq!(g.param_count, 5, "rate, its Lipschitz divisor, and the root's offset:\n{}", g.glsl);
+    assert_eq!(
+        g.param_count, 6,
+        "rate, its Lipschitz divisor and guard radius, and the root's offset:\n{}",
+        g.glsl
+    );
     assert!(g.glsl.contains("scene_params[0].x") && g.glsl.contains("scene_params[0].y"));
     for t in [0.0, 0.5, 2.0] {
         let l = lower(&scene, t, "t").expect("lower");
         let rate = t.sin();
-        // The box's radius about y is |(1, 1)| = √2.
-        let lambda = (1.0 + (rate * 2.0_f64.sqrt()).powi(2)).sqrt();
-        assert_eq!(l.params, vec![rate as f32, lambda as f32, 0.0, 1.0, 0.0]);
+        // The box's radius about y is |(1, 1)| = √2; the twist's factor at radius
+        // ρ is (u + √(u² + 4))/2 with u = |rate|·ρ, and it divides by the factor
+        // at the radius R (at most 2r) where that is 65/64 of the one at r.
+        let factor = |rho: f64| {
+            let u = rate.abs() * rho;
+            0.5 * (u + (u * u + 4.0).sqrt())
+        };
+        let r = 2.0_f64.sqrt();
+        let big = (0..=4000)
+            .map(|i| r * (1.0 + f64::from(i) / 4000.0))
+            .filter(|&x| factor(x) <= factor(r) * 65.0 / 64.0 + 1e-12)
+            .fold(r, f64::max);
+        let got = (l.params[1], l.params[2]);
+        assert!((f64::from(got.1) - big).abs() < 1e-3 * r, "t = {t}: guard radius {} against {big}", got.1);
+        assert!((f64::from(got.0) - factor(f64::from(got.1))).abs() < 1e-6, "t = {t}: divisor {}", got.0);
+        assert_eq!([l.params[0], l.params[3], l.params[4], l.params[5]], [rate as f32, 0.0, 1.0, 0.0]);
     }
 }
 
@@ -75,7 +92,10 @@ fn the_generated_map_is_1_lipschitz_even_where_the_twist_is_not() {
     let twist = &l.root.children[0].children[0];
     assert_eq!(twist.name, "twist");
     let r = 0.7_f64.hypot(0.7); // the builder takes f32: 0.7 arrives as 0.699999988
-    let expected = (1.0 + (4.0 * r).powi(2)).sqrt();
+                                // The shear's largest singular value at u = 4r, times the 65/64 the guard
+                                // radius allows (at rate 4 it stays inside 2r).
+    let u = 4.0 * r;
+    let expected = 0.5 * (u + (u * u + 4.0).sqrt()) * 65.0 / 64.0;
     assert!((twist.lipschitz - expected).abs() < 1e-6, "{} vs {expected}", twist.lipschitz);
     let mut state = 1_u64;
     let mut rnd = || {

@@ -977,3 +977,43 @@ fn every_combination_transform_and_distortion_is_1_lipschitz_and_in_its_box() {
         assert!(found > 100, "{name}: only {found} surface points found");
     }
 }
+
+/// Twists and bends of shapes whose gradients the distortion stretches most: a
+/// radial fin (a twist's shear is largest for a gradient with parts both around
+/// the axis and along it, above the fin's top edge) and boxes off the axis. At
+/// 40,000 random points within twice each child's radius of the axis (where
+/// the twist takes the factor at the point's own radius) the central-difference
+/// gradient of the divided field is at most 1. With the factor √(1 + (k·r)²)
+/// the fin's reached 1.109 (measured in the session that fixed it).
+#[test]
+fn twists_and_bends_stretch_no_gradient_past_their_factor() {
+    use glam::{vec3, Vec3};
+    let fin = || cube(vec3(0.7, 1.0, 0.05)).translate(Vec3::X * 0.7);
+    let nodes: Vec<(&str, Node, f64)> = vec![
+        ("twisted fin, rate 1", fin().twist(1.0, 0.0), 1.4),
+        ("twisted fin, rate 3", fin().twist(3.0, 0.4), 1.4),
+        ("twisted box, rate 2", cube(vec3(1.0, 2.0, 0.5)).twist(2.0, 0.3), 1.2),
+        ("twisted box, rate 0", cube(vec3(1.0, 2.0, 1.0)).twist(0.0, 2.5), 1.5),
+        ("bent fin, rate 1.5", cube(vec3(1.2, 0.05, 0.6)).translate(Vec3::Y * 0.3).bend(1.5), 1.4),
+        ("bent box, rate 0.8", cube(vec3(1.2, 0.2, 0.4)).bend(0.8), 1.3),
+    ];
+    let mut rng = Lcg(1234);
+    for (name, shape, r) in nodes {
+        let node = root(&shape);
+        let f = |p: DVec3| eval::distance(&node, p);
+        let h = 1e-6;
+        let mut steepest = 0.0_f64;
+        for _ in 0..40_000 {
+            let p = rng.point_in(DVec3::splat(-2.0 * r), DVec3::splat(2.0 * r));
+            let g = DVec3::new(
+                f(p + DVec3::X * h) - f(p - DVec3::X * h),
+                f(p + DVec3::Y * h) - f(p - DVec3::Y * h),
+                f(p + DVec3::Z * h) - f(p - DVec3::Z * h),
+            ) / (2.0 * h);
+            steepest = steepest.max(g.length());
+        }
+        println!("{name}: steepest gradient {steepest:.6}");
+        assert!(steepest <= 1.0 + 1e-6, "{name}: gradient {steepest}");
+        assert!(steepest > 0.9, "{name}: the samples found no steep spot ({steepest})");
+    }
+}

@@ -108,8 +108,9 @@ fn eps_and_step_cap_reach_the_shader() {
     // A looser eps must stop rays earlier: fewer total steps, same picture size.
     let Some(ctx) = validated() else { return };
     let scene = CompiledScene::bundled("lecture").expect("bundled");
-    let tight = ctx.renderer().render(&scene, &RenderSettings::new(80, 45)).expect("render");
-    let loose = RenderSettings { eps: 0.05, ..RenderSettings::new(80, 45) };
+    let tight = RenderSettings { eps: 0.05, ..RenderSettings::new(80, 45) };
+    let tight = ctx.renderer().render(&scene, &tight).expect("render");
+    let loose = RenderSettings { eps: 1.0, ..RenderSettings::new(80, 45) };
     let loose = ctx.renderer().render(&scene, &loose).expect("render");
     assert!(loose.step_stats().total < tight.step_stats().total);
     let capped = RenderSettings { max_steps: 4, ..RenderSettings::new(80, 45) };

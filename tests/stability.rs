@@ -402,7 +402,7 @@ fn a_camera_inside_a_sphere_sees_its_inside_surface() {
     let scene = compile(sphere(2.0), eye, look, "inside");
     let camera = Camera::looking_at(DVec3::from(eye), DVec3::from(look), DVec3::Y, 50.0);
     let basis = camera.basis().expect("camera");
-    for strategy in [Strategy::Plain, Strategy::Relative, Strategy::Relaxed] {
+    for strategy in Strategy::ALL {
         let mut settings = RenderSettings::new(W, H);
         settings.set_strategy(strategy);
         let frame = ctx.renderer().render(&scene, &settings).expect("render");
@@ -518,7 +518,7 @@ fn grazing_rays_leave_no_holes() {
     let Some(ctx) = validated() else { return };
     let shape = cube(Vec3::new(3.0, 0.6, 0.4)).translate(Vec3::new(0.0, 0.6, -6.0)).union(ground());
     let scene = compile(shape, [0.02, 0.05, 4.0], [0.0, 0.05, -20.0], "grazing");
-    for strategy in [Strategy::Plain, Strategy::Relative, Strategy::Relaxed] {
+    for strategy in Strategy::ALL {
         let mut settings = RenderSettings::new(160, 90);
         settings.set_strategy(strategy);
         let frame = ctx.renderer().render(&scene, &settings).expect("render");

@@ -181,6 +181,32 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, out float side) {
     return MarchResult(t, steps, hit);
 }
 
+// The enhanced strategy's next step from r (after Bálint & Valasek 2018): the
+// surface taken as the plane through the last two samples, r changing by
+// m = (r - r_prev) / step_prev per unit along the ray. The next sphere just
+// touches this one after a step of 2r / (1 - m), a factor of 1 + (1 + m)/(1 - m);
+// the step takes 9/10 of the excess, at most omega: 1 where the ray meets a plane
+// head-on (m = -1), omega where it runs along one. Where d falls convexly along
+// the ray (outside a convex shape) the plane underestimates the next distance
+// and the spheres overlap; elsewhere the overlap test catches the overshoot.
+// On the final approach, where the step to the plane's zero, r / -m, leaves at
+// most 2 thresholds of the ray uncovered by the two spheres, the step goes
+// there instead (gap: that length, which the overlap test then allows): a
+// surface it could pass lies within 2 thresholds of the one it reaches.
+float enhanced_step(float r_prev, float r, float step_prev, float thr, out float gap) {
+    float m = clamp((r - r_prev) / max(step_prev, 1e-30), -1.0, 1.0);
+    float w = min(omega, 1.0 + 0.9 * (1.0 + m) / max(1.0 - m, 1e-6));
+    gap = 0.0;
+    if (m < 0.0) {
+        float to_zero = r / -m;
+        if (to_zero > w * r && to_zero <= omega * r && to_zero - r <= 2.0 * thr) {
+            gap = to_zero - r;
+            return to_zero;
+        }
+    }
+    return w * r;
+}
+
 // Relaxed sphere tracing (Keinert et al. 2014): steps of omega·r, r the distance
 // taken away from the starting side. Where two consecutive spheres no longer
 // overlap (r_prev + r < step) the step may have passed a surface: the ray goes
@@ -201,6 +227,7 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
     float last_t = t;      // where the last step started
     float last_r = 0.0;    // and its radius
     float step_len = 0.0;  // the last step's length
+    float gap = 0.0;       // and how much of it the overlap test allows uncovered
     float best_t = t;
     float best_err = 3.0e38;
     uint refined = 0u;     // secant steps taken after the hit (0: still marching)
@@ -225,8 +252,10 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
             }
             refined++;
             t = secant(last_t, last_r, hit_t, hit_r);
-        } else if (w > 1.0 && abs(r) + last_r < step_len) {
+        } else if (w > 1.0 && abs(r) + last_r + gap < step_len) {
+            // (The enhanced strategy chooses its next factor afresh.)
             w = 1.0;
+            gap = 0.0;
             t = last_t + last_r;
             step_len = last_r;
             steps++;
@@ -269,9 +298,13 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
                     graze_r = r;
                     graze_t = t;
                 }
+                step_len = w * r;
+                if (STRATEGY == STRATEGY_ENHANCED) {
+                    step_len = steps == 0u ? r : enhanced_step(last_r, r, t - last_t, thr, gap);
+                    w = step_len / r;
+                }
                 last_t = t;
                 last_r = r;
-                step_len = w * r;
                 t += step_len;
                 steps++;
                 if (t > t1 && w > 1.0 && last_t + last_r < t1) {
@@ -279,6 +312,7 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
                     // that the plain step, still inside it, would reach (a camera
                     // inside a shape is the common case): take the plain step.
                     w = 1.0;
+                    gap = 0.0;
                     t = last_t + last_r;
                     step_len = last_r;
                 }
@@ -313,7 +347,7 @@ MarchResult march(vec3 ro, vec3 rd) {
     // inside a shape, whose inside surface can lie beyond it.
     float t_end = t0 > 0.0 ? min(t1, tp) : t1;
     float side;
-    MarchResult m = STRATEGY == STRATEGY_RELAXED ? march_relaxed(ro, rd, t0, t_end, side)
+    MarchResult m = STRATEGY >= STRATEGY_RELAXED ? march_relaxed(ro, rd, t0, t_end, side)
                                                  : march_sphere(ro, rd, t0, t_end, side);
     // Past the other pieces, with steps to spare, from outside: the plane.
     if (!m.hit && side > 0.0 && m.steps < max_steps && tp <= max_dist) {

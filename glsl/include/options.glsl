@@ -12,7 +12,7 @@ layout(constant_id = 5) const uint AO = 0u;       // 1: ambient occlusion on
 layout(constant_id = 6) const uint TRACER = 0u;   // 0 sphere tracing, 1 analytic, 2 fixed step
 layout(constant_id = 7) const uint SAMPLES = 1u;  // samples per pixel
 layout(constant_id = 8) const uint SHADOW_REFINE = 8u;  // soft shadows: golden-section steps per dip (0: none)
-layout(constant_id = 9) const uint STRATEGY = 2u;  // sphere tracing: 0 plain, 1 relative, 2 relaxed
+layout(constant_id = 9) const uint STRATEGY = 3u;  // sphere tracing: 0 plain, 1 relative, 2 relaxed, 3 enhanced
 layout(constant_id = 10) const uint SKIP = 1u;     // 1: bound tests (table nodes, guarded union children) skip what is no nearer than the distance found
 
 const uint VIEW_SHADED = 0u;
@@ -30,4 +30,5 @@ const uint TRACER_FIXED = 2u;
 const uint STRATEGY_PLAIN = 0u;
 const uint STRATEGY_RELATIVE = 1u;
 const uint STRATEGY_RELAXED = 2u;
+const uint STRATEGY_ENHANCED = 3u;
 #endif

@@ -133,7 +133,7 @@ vec3 p_matrix(vec3 p, mat4 world_to_object) {
 }
 
 // The lecture's twist about y: the angle (y + offset)·rate. A bound once divided
-// by its Lipschitz factor sqrt(1 + (rate·r)²).
+// by its Lipschitz factor (u + sqrt(u² + 4))/2, u = |rate|·r (lower::twist_lipschitz).
 vec3 p_twist(vec3 p, float rate, float offset) {
     float t = (p.y + offset) * rate;
     float c = cos(t);

@@ -113,7 +113,8 @@ struct Cli {
     /// Step cap for primary rays.
     #[arg(long)]
     max_steps: Option<u32>,
-    /// Relaxed sphere tracing's over-relaxation factor, 1 ≤ ω < 2.
+    /// The over-relaxation factor of --strategy relaxed, and the largest factor
+    /// of --strategy enhanced, 1 ≤ ω < 2.
     #[arg(long)]
     omega: Option<f32>,
     /// Evaluate every child of a table union (a union of 8 or more bounded

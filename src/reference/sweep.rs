@@ -67,6 +67,8 @@ pub fn grid(fast: bool) -> Vec<SweepPoint> {
             p(Strategy::Relative, 1.0, 64, 1.0),
             p(Strategy::Relaxed, 0.25, 256, 1.2),
             p(Strategy::Relaxed, 0.5, 64, 1.8),
+            p(Strategy::Enhanced, 0.25, 256, 1.9),
+            p(Strategy::Enhanced, 0.5, 64, 1.6),
         ];
     }
     let mut v = plain_grid();
@@ -75,6 +77,9 @@ pub fn grid(fast: bool) -> Vec<SweepPoint> {
             v.push(SweepPoint { strategy: Strategy::Relative, eps, max_steps, omega: 1.0 });
             for omega in [1.2, 1.6, 1.9] {
                 v.push(SweepPoint { strategy: Strategy::Relaxed, eps, max_steps, omega });
+            }
+            for omega in [1.6, 1.9] {
+                v.push(SweepPoint { strategy: Strategy::Enhanced, eps, max_steps, omega });
             }
         }
     }
@@ -112,7 +117,7 @@ mod tests {
     #[test]
     fn every_default_is_in_the_full_grid() {
         let g = grid(false);
-        for s in [Strategy::Plain, Strategy::Relative, Strategy::Relaxed] {
+        for s in Strategy::ALL {
             assert!(g.contains(&SweepPoint::default_of(s)), "{s:?}");
         }
     }

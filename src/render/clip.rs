@@ -48,11 +48,40 @@ pub fn clip_pieces(root: &LNode, eye: DVec3, far: f64, threshold: impl Fn(f64) -
         let corner = DVec3::select((eye - b.min).abs().cmpgt((eye - b.max).abs()), b.min, b.max);
         (corner - eye).length().min(far)
     };
+    // A box is cut to the outside of the half-spaces first, so its reach (and the
+    // threshold it grows by) is that of the part that can hold a surface: a post
+    // standing on the floor, unbounded below, would otherwise grow by the
+    // threshold at max_dist.
+    let within = |b: Aabb| {
+        let cut = outside_planes(b, &planes, threshold(far));
+        let m = threshold(reach(&cut));
+        outside_planes(b, &planes, m).expand(m)
+    };
     boxes
         .into_iter()
-        .map(|b| ClipPiece::Box(b.expand(threshold(reach(&b)))))
-        .chain(planes.into_iter().map(|(n, h)| ClipPiece::HalfSpace(n, h)))
+        .map(|b| ClipPiece::Box(within(b)))
+        .chain(planes.iter().map(|&(n, h)| ClipPiece::HalfSpace(n, h)))
         .collect()
+}
+
+/// The part of `b` where every axis-aligned half-space of `planes` is at least
+/// `-margin`: a union's field is at most each member's, so where a ray stops
+/// (|field| within the threshold `margin`) no plane's field is below −margin.
+/// Tilted planes leave the box as it is.
+fn outside_planes(mut b: Aabb, planes: &[(DVec3, f64)], margin: f64) -> Aabb {
+    for (n, h) in planes {
+        let axes: Vec<usize> = (0..3).filter(|&k| n[k] != 0.0).collect();
+        if let [k] = axes[..] {
+            // n_k·x_k + h ≥ −margin.
+            let bound = (-margin - h) / n[k];
+            if n[k] > 0.0 {
+                b.min[k] = b.min[k].max(bound);
+            } else {
+                b.max[k] = b.max[k].min(bound);
+            }
+        }
+    }
+    b
 }
 
 /// The frame a node's field is evaluated in: local = a·world + b, and the
@@ -275,6 +304,35 @@ mod tests {
         }
         let moved = Aabb { min: DVec3::new(2.5, 1.5, -1.5), max: DVec3::new(3.5, 2.5, -0.5) };
         assert!(pieces.iter().any(|p| matches!(p, ClipPiece::Box(b) if (b.min - moved.min).length() < 1e-12 && (b.max - moved.max).length() < 1e-12)), "{pieces:?}");
+    }
+
+    /// A post unbounded below (a cylinder under a plane) standing on the floor:
+    /// its box is cut at the floor less the threshold, and grows by the
+    /// threshold at its own far corner, not at max_dist.
+    #[test]
+    fn a_post_on_the_floor_is_cut_at_the_floor() {
+        let post = cylinder(vec2(-2.0, 0.0), 0.2).intersection(plane(Vec3::Y, -3.0));
+        let root = lower(&Scene::new(ground().union(post)), 0.0, "test").expect("lower").root;
+        let eye = DVec3::new(0.0, 5.0, 11.0);
+        let pieces = clip_pieces(&root, eye, 100.0, |t| 1e-3 * t);
+        let [ClipPiece::Box(b), ClipPiece::HalfSpace(..)] = pieces[..] else { panic!("{pieces:?}") };
+        // The far corner of the box first cut with the threshold at max_dist.
+        let reach = (DVec3::new(-2.2, -0.1, -0.2) - eye).length();
+        let m = 1e-3 * reach;
+        assert!(
+            (b.min.y + 2.0 * m).abs() < 1e-4 * m,
+            "{b:?}: cut at the floor less the threshold, and grown by it"
+        );
+        assert!((b.max.y - (3.0 + m)).abs() < 1e-12 && (b.min.x - (-2.2 - m)).abs() < 1e-12, "{b:?}");
+        // Without the floor the post reaches max_dist downwards.
+        let lone = lower(
+            &Scene::new(cylinder(vec2(-2.0, 0.0), 0.2).intersection(plane(Vec3::Y, -3.0))),
+            0.0,
+            "test",
+        );
+        let pieces = clip_pieces(&lone.expect("lower").root, eye, 100.0, |t| 1e-3 * t);
+        let [ClipPiece::Box(b)] = pieces[..] else { panic!("{pieces:?}") };
+        assert!((b.min.x - (-2.2 - 0.1)).abs() < 1e-12, "{b:?}");
     }
 
     #[test]

@@ -51,7 +51,7 @@ pub struct FrameUniforms {
     pub slice_spacing: f32,
     /// The depth view's distance shown as mid grey.
     pub depth_scale: f32,
-    /// Relaxed sphere tracing's over-relaxation factor ω.
+    /// The relaxed strategy's over-relaxation factor ω, the enhanced one's largest.
     pub omega: f32,
     /// [`crate::render::WorkgroupOrder::Spread`]'s multiplier; 0: row order.
     pub tile_stride: u32,

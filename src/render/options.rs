@@ -107,11 +107,20 @@ pub enum Strategy {
     /// Keinert et al. 2014: steps of ω·d with their fallback where consecutive
     /// spheres stop overlapping, the relative threshold, and the best candidate
     /// for a ray that runs out of steps.
-    #[default]
     Relaxed,
+    /// After Bálint & Valasek 2018: relaxed steps whose factor each step takes
+    /// from the slope of the last two distances (the surface as the plane
+    /// through them), at most ω, and on the final approach the step to that
+    /// plane; the same fallback, after which it goes on adapting, threshold,
+    /// refinement and best candidate as `relaxed`.
+    #[default]
+    Enhanced,
 }
 
 impl Strategy {
+    /// Every strategy, in the order of their spec-constant values.
+    pub const ALL: [Self; 4] = [Self::Plain, Self::Relative, Self::Relaxed, Self::Enhanced];
+
     /// The default (eps, max_steps, omega) of this strategy, chosen from the
     /// time-vs-error front (README, "Strategies").
     #[must_use]
@@ -120,6 +129,7 @@ impl Strategy {
             Self::Plain => (1e-3, 128, 1.0),
             Self::Relative => (0.25, 256, 1.0),
             Self::Relaxed => (0.25, 256, 1.2),
+            Self::Enhanced => (0.25, 256, 1.9),
         }
     }
 }
@@ -178,6 +188,7 @@ mod tests {
             ("STRATEGY_PLAIN", Strategy::Plain as u32),
             ("STRATEGY_RELATIVE", Strategy::Relative as u32),
             ("STRATEGY_RELAXED", Strategy::Relaxed as u32),
+            ("STRATEGY_ENHANCED", Strategy::Enhanced as u32),
         ] {
             assert!(
                 glsl.contains(&format!("const uint {name} = {value}u;")),

@@ -53,7 +53,7 @@ pub struct RenderSettings {
     pub eps: f32,
     /// Step cap for primary rays.
     pub max_steps: u32,
-    /// Relaxed sphere tracing's over-relaxation factor ω (1 ≤ ω < 2).
+    /// The relaxed strategy's over-relaxation factor ω, the enhanced one's largest (1 ≤ ω < 2).
     pub omega: f32,
     /// A ray that passes this distance is a miss; `None` takes the scene's `far`
     /// (100 when the scene names none).

@@ -182,8 +182,9 @@ pub enum Op {
     /// world → object affine matrix (column-major 4×4, last row 0 0 0 1) and the
     /// divisor: the largest singular value of its linear part, at least 1.
     Matrix([Slot; 16], Slot),
-    /// rate, offset, divisor sqrt(1 + (rate·r)²), and r: the radius about y
-    /// within which the divisor holds (outside, `sdf::op_outside`).
+    /// rate, offset, divisor [`twist_lipschitz`] at R, and R: the radius about y
+    /// within which the divisor holds (outside, `sdf::op_outside`), at least the
+    /// child's ([`twist_guard_radius`]).
     Twist(Slot, Slot, Slot, Slot),
     /// rate, divisor [`bend_lipschitz`], and r: the radius about z within
     /// which it holds.
@@ -908,9 +909,10 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
             if !r.is_finite() {
                 return Err(cx.err(node.span, "twist needs a shape bounded around the y axis (its Lipschitz factor grows with the radius)"));
             }
-            lipschitz = (1.0 + (rs.value * r).powi(2)).sqrt();
+            let guard = twist_guard_radius(rs.value, r);
+            lipschitz = twist_lipschitz(rs.value, guard);
             let div = cx.slot(lipschitz, dynamic, rate.span, "twist Lipschitz factor")?;
-            let radius = cx.slot(r, child_dynamic, node.span, "twist radius")?;
+            let radius = cx.slot(guard, dynamic, node.span, "twist radius")?;
             let cb = c[0].bounds;
             let b = Aabb { min: DVec3::new(-r, cb.min.y, -r), max: DVec3::new(r, cb.max.y, r) };
             (Op::Twist(rs, os, div, radius), c, b)
@@ -1071,6 +1073,34 @@ fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
         // Divided by L; the map keeps heights and distances from the axis, which
         // is what the node's box is made of.
         Op::Twist(..) | Op::Bend(..) => [lipschitz * c[0].reach[0], c[0].reach[1]],
+    }
+}
+
+/// The Lipschitz factor of the twist (x, z) rotated by k·(y + offset) within
+/// radius r of the y axis: its Jacobian is a rotation times I + e_y·uᵀ, a shear
+/// by u ⊥ e_y with |u| = |k|·ρ, whose largest singular value is
+/// (u + √(u² + 4)) / 2 (not √(1 + u²): a gradient with parts both along u and
+/// along y, as above the top edge of a radial fin, is stretched by more).
+#[must_use]
+pub fn twist_lipschitz(k: f64, r: f64) -> f64 {
+    let u = k.abs() * r;
+    0.5 * (u + (u * u + 4.0).sqrt())
+}
+
+/// The radius R ≥ r of the cylinder within which a twist of rate k divides its
+/// child by the factor at R (outside it, `sdf::onto_circle` guards): as far as
+/// 2r while that factor stays within 1/64 of the one at r. A slow twist (at
+/// rate 0, the identity) is then its child's exact field out to 2r, past the
+/// corners of its clip box, instead of the guard's weaker bound there.
+#[must_use]
+pub fn twist_guard_radius(k: f64, r: f64) -> f64 {
+    let l = twist_lipschitz(k, r) * (1.0 + 1.0 / 64.0);
+    // λ = (u + √(u² + 4))/2 solves λ² − u·λ − 1 = 0: u = λ − 1/λ.
+    let u = l - 1.0 / l;
+    if k == 0.0 {
+        2.0 * r
+    } else {
+        (u / k.abs()).clamp(r, 2.0 * r)
     }
 }
 

@@ -376,7 +376,7 @@ pub enum Kind {
         child: Box<Node>,
     },
     /// The lecture's twist about y: angle (y + offset)·rate. A bound; divided by
-    /// its Lipschitz factor sqrt(1 + (rate·r)²), r the child's radius about y.
+    /// its Lipschitz factor (u + √(u² + 4))/2, u = |rate|·r, r the child's radius about y.
     Twist {
         /// Radians per unit of y.
         rate: Param,
