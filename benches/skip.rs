@@ -15,7 +15,7 @@
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use marcher::render::{load_scene, CompiledScene, RenderSettings, Renderer};
+use marcher::render::{load_scene, CompiledScene, Lanes, RenderSettings, Renderer};
 
 const SIZE: (u32, u32) = (320, 180);
 
@@ -51,30 +51,39 @@ fn skip(c: &mut Criterion) {
     let (w, h) = SIZE;
     let mut group = c.benchmark_group(format!("skip_{w}x{h}"));
     group.sample_size(10).measurement_time(Duration::from_secs(2)).warm_up_time(Duration::from_millis(200));
-    let mut cases: Vec<(CompiledScene, bool)> = Vec::new();
-    for skip in [true, false] {
-        cases.push((CompiledScene::bundled("many").expect("many"), skip));
+    // (scene, skipping, lanes): `many` and grid:1000 also with each SIMD row of
+    // lanes on a row of pixels rather than a 4×2 block.
+    let mut cases: Vec<(CompiledScene, bool, Lanes)> = Vec::new();
+    for (skip, lanes) in [(true, Lanes::Blocks), (false, Lanes::Blocks), (true, Lanes::Rows)] {
+        cases.push((CompiledScene::bundled("many").expect("many"), skip, lanes));
     }
     for n in [10, 100, 1000, 10_000] {
-        cases.push((load_scene(&format!("grid:{n}"), Some(&cache.join("marcher"))).expect("grid"), true));
+        let grid = || load_scene(&format!("grid:{n}"), Some(&cache.join("marcher"))).expect("grid");
+        cases.push((grid(), true, Lanes::Blocks));
+        if n == 1000 {
+            cases.push((grid(), true, Lanes::Rows));
+        }
     }
-    for (scene, skip) in &cases {
-        let settings = RenderSettings { skip: *skip, ..RenderSettings::new(w, h) };
+    for (scene, skip, lanes) in &cases {
+        let settings = RenderSettings { skip: *skip, lanes: *lanes, ..RenderSettings::new(w, h) };
         let warm = renderer.render(scene, &settings).expect("render");
         let px = f64::from(w * h);
+        let (skips, whole) = warm.skips();
         println!(
-            "{w}x{h} {} {}: primitive evals {} ({:.1}/px), bound tests {} ({:.1}/px), map evals {} ({:.1}/px)",
+            "{w}x{h} {} {} lanes={}: primitive evals {} ({:.1}/px), bound tests {} ({:.1}/px), skips {skips}, by the whole subgroup {whole} ({:.1}%), map evals {} ({:.1}/px)",
             scene.name,
             if *skip { "skip" } else { "no-skip" },
+            lanes.name(),
             warm.primitive_evals(),
             warm.primitive_evals() as f64 / px,
             warm.bound_tests(),
             warm.bound_tests() as f64 / px,
+            100.0 * whole as f64 / skips.max(1) as f64,
             warm.map_evals().total,
             warm.map_evals().total as f64 / px,
         );
         group.throughput(Throughput::Elements(warm.primitive_evals()));
-        let id = format!("{}/{}", scene.name, if *skip { "skip" } else { "no-skip" });
+        let id = format!("{}/{}/{}", scene.name, if *skip { "skip" } else { "no-skip" }, lanes.name());
         group.bench_function(id, |b| {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;

@@ -1,4 +1,5 @@
 #version 460
+#extension GL_KHR_shader_subgroup_vote : require  // skips() counts the skips a whole subgroup makes
 // Probe: the scene's map() and material_id() at given points, for testing the
 // generated code against the CPU evaluator.
 layout(local_size_x = 64) in;

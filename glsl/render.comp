@@ -1,4 +1,5 @@
 #version 460
+#extension GL_KHR_shader_subgroup_vote : require  // skips() counts the skips a whole subgroup makes
 // Compute entry: one invocation per pixel. The workgroup size comes from
 // specialisation constants 0 and 1, chosen by the host.
 layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
@@ -41,8 +42,9 @@ void main() {
     // of the 8×8 workgroup onto a 4×2 block of pixels (as its fragment shader's
     // two quads), so the lanes march neighbouring rays. A 32-wide GPU subgroup
     // then covers an 8×4 block, as in row order.
+    // (--lanes rows: each row of 8 invocations a row of pixels.)
     uvec2 l = gl_LocalInvocationID.xy;
-    uvec2 inner = uvec2((l.x & 3u) + 4u * (l.y & 1u), (l.x >> 2u) + 2u * (l.y >> 1u));
+    uvec2 inner = LANE_BLOCKS == 0u ? l : uvec2((l.x & 3u) + 4u * (l.y & 1u), (l.x >> 2u) + 2u * (l.y >> 1u));
     uvec2 pixel = workgroup_tile() * gl_WorkGroupSize.xy + inner;
     uvec2 size = uvec2(iResolution.xy);
     if (pixel.x >= size.x || pixel.y >= size.y) {

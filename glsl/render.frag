@@ -1,4 +1,5 @@
 #version 460
+#extension GL_KHR_shader_subgroup_vote : require  // skips() counts the skips a whole subgroup makes
 // Fragment entry: the same shade code as render.comp, one fragment per pixel of
 // a fullscreen triangle. gl_FragCoord has its origin at the top-left in Vulkan,
 // so row 0 is the top of the picture, as in compute.

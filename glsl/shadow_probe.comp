@@ -1,4 +1,5 @@
 #version 460
+#extension GL_KHR_shader_subgroup_vote : require  // skips() counts the skips a whole subgroup makes
 // Probe: the shadow factor towards a light at given points, for testing the
 // shadow functions against a reference computed on the CPU.
 layout(local_size_x = 64) in;

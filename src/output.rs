@@ -233,6 +233,8 @@ pub struct Stats {
     pub pipeline: crate::render::PipelineKind,
     /// The compute dispatch's workgroup order, resolved (`null` for the fragment pass).
     pub workgroup_order: Option<crate::render::WorkgroupOrder>,
+    /// The compute dispatch's lanes (`null` for the fragment pass).
+    pub lanes: Option<crate::render::Lanes>,
     /// What the picture shows.
     pub view: View,
     /// How rays found the surface.
@@ -259,6 +261,11 @@ pub struct Stats {
     pub primitive_evals: u64,
     /// Bound tests (a subtree's or a table node's box), for every purpose.
     pub bound_tests: u64,
+    /// Bound tests that skipped.
+    pub skips: u64,
+    /// Skips that every lane of the subgroup testing a box at that moment made
+    /// too: on a SIMD device only those save work.
+    pub coherent_skips: u64,
     /// Primary rays that stopped at the step cap.
     pub capped: u64,
     /// The step cap.

@@ -139,6 +139,14 @@ fn stats_prints_the_schema() {
         )
     };
     let (on, off) = (evals(&[]), evals(&["--no-skip"]));
+    // The skips a whole subgroup makes, and the lane layout, in the stats.
+    let o = render(&dir, &["grid:20", "--size", "64x36", "--stats", "--lanes", "rows", "-o", "r.png"]);
+    assert_clean_success(&o);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(v["lanes"], "rows");
+    let (skips, coherent) =
+        (v["skips"].as_u64().expect("skips"), v["coherent_skips"].as_u64().expect("coherent"));
+    assert!(coherent <= skips && skips > 0 && skips <= v["bound_tests"].as_u64().expect("bound tests"));
     assert_eq!((on.0, off.0), (Some(true), Some(false)));
     assert!(on.1 * 3 < off.1, "skipping evaluates {} primitives against {}", on.1, off.1);
     assert!(on.2 > Some(0) && off.2 == Some(0), "bound tests {:?} and {:?}", on.2, off.2);

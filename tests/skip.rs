@@ -5,7 +5,7 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
 
-use marcher::render::{bundled_scenes, load_scene, CompiledScene, Frame, RenderSettings};
+use marcher::render::{bundled_scenes, load_scene, CompiledScene, Frame, Lanes, RenderSettings};
 use marcher::testing::{cache_dir, validated};
 
 /// Worst differences between two frames of the same scene: hit mask
@@ -128,4 +128,47 @@ fn many_evaluates_five_times_fewer_primitives_and_big_grids_cost_little_more() {
         "grid 1000 tests {:.2}× the boxes of grid 10",
         big_tests / small_tests
     );
+}
+
+/// llvmpipe runs 8 lanes under one mask, so a bound test's skip saves work only
+/// where every lane testing then skips too. The renderer counts those skips
+/// (subgroupAll); laying each SIMD row onto a 4×2 block of pixels instead of a
+/// row of 8 makes more of the skips whole-subgroup ones on `many` and a
+/// 1,000-primitive grid, and changes no pixel. Counts on one device are
+/// deterministic; the fractions depend on its subgroup size.
+#[test]
+fn skips_made_by_the_whole_subgroup_are_counted_and_blocks_of_lanes_make_more() {
+    let Some(ctx) = validated() else { return };
+    for scene in [
+        CompiledScene::bundled("many").expect("many"),
+        load_scene("grid:1000", Some(&cache_dir())).expect("grid"),
+    ] {
+        let frame = |lanes| {
+            let settings = RenderSettings { lanes, ..RenderSettings::new(160, 90) };
+            ctx.renderer().render(&scene, &settings).expect("render")
+        };
+        let (blocks, rows) = (frame(Lanes::Blocks), frame(Lanes::Rows));
+        let (bs, bc) = blocks.skips();
+        let (rs, rc) = rows.skips();
+        let (fb, fr) = (bc as f64 / bs as f64, rc as f64 / rs as f64);
+        println!(
+            "{}: blocks {bc} of {bs} skips by the whole subgroup ({:.1}%), rows {rc} of {rs} ({:.1}%); bound tests {} and {}",
+            scene.name,
+            100.0 * fb,
+            100.0 * fr,
+            blocks.bound_tests(),
+            rows.bound_tests()
+        );
+        assert!(bs > 0 && bc <= bs && rc <= rs && bs <= blocks.bound_tests(), "{}", scene.name);
+        assert!(
+            blocks
+                .pixels
+                .iter()
+                .zip(&rows.pixels)
+                .all(|(a, b)| a.depth == b.depth && a.primitive_evals == b.primitive_evals),
+            "{}: the lanes changed a pixel",
+            scene.name
+        );
+        assert!(fb > fr, "{}: blocks {fb:.3} against rows {fr:.3}", scene.name);
+    }
 }

@@ -17,6 +17,8 @@ struct Pixel {
     uint evals_material;
     uint primitive_evals;  // primitive functions evaluated, all purposes (the scene's counter)
     uint bound_tests;      // bound tests (a subtree's or a table node's box)
+    uint skips;            // bound tests that skipped
+    uint coherent_skips;   // ... with every lane of the subgroup testing then skipping too
 };
 
 layout(std430, set = 0, binding = 2) writeonly buffer PixelData {

@@ -9,6 +9,8 @@
 // map() and material_id() each evaluate the seven primitives below.
 uint primitive_evals = 0u;
 uint bound_tests = 0u;
+uint skip_count = 0u;      // (no bound tests here)
+uint coherent_skips = 0u;
 
 const vec3 HAND_COLOR[5] = vec3[5](vec3(0.55, 0.55, 0.5), vec3(0.8, 0.15, 0.1), vec3(0.1, 0.45, 0.8),
                                    vec3(0.15, 0.65, 0.2), vec3(0.85, 0.6, 0.1));

@@ -11,8 +11,8 @@ use clap::Parser;
 use glam::DVec3;
 use marcher::output::{self, Stats, TimingsMs};
 use marcher::render::{
-    bundled_scenes, cache, load_scene, Camera, Frame, Lens, Normals, PipelineKind, RenderSettings, Renderer,
-    RendererDesc, Shadows, Strategy, Tracer, View, WorkgroupOrder, DEFAULT_SCENE,
+    bundled_scenes, cache, load_scene, Camera, Frame, Lanes, Lens, Normals, PipelineKind, RenderSettings,
+    Renderer, RendererDesc, Shadows, Strategy, Tracer, View, WorkgroupOrder, DEFAULT_SCENE,
 };
 use marcher::vk::{list_devices, Instance, InstanceDesc};
 use marcher::Error;
@@ -69,6 +69,11 @@ struct Cli {
     /// spread on a CPU device such as lavapipe, rows on a GPU). The image is the same.
     #[arg(long, value_enum, default_value_t = WorkgroupOrder::Auto)]
     workgroup_order: WorkgroupOrder,
+    /// Compute only: the pixels each SIMD row of 8 invocations marches (blocks:
+    /// a 4×2 block; rows: a row of 8). The image is the same; `--stats` shows how
+    /// many bound-test skips a whole subgroup makes.
+    #[arg(long, value_enum, default_value_t = Lanes::Blocks)]
+    lanes: Lanes,
     /// What the picture shows.
     #[arg(long, value_enum, default_value_t = View::Shaded)]
     view: View,
@@ -277,6 +282,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
     }
     settings.pipeline = cli.pipeline;
     settings.workgroup_order = cli.workgroup_order;
+    settings.lanes = cli.lanes;
     settings.view = cli.view;
     format.check_view(cli.view)?;
     settings.tracer = cli.tracer;
@@ -344,6 +350,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
             pipeline: settings.pipeline,
             workgroup_order: (settings.pipeline == PipelineKind::Compute)
                 .then(|| renderer.workgroup_order(&settings)),
+            lanes: (settings.pipeline == PipelineKind::Compute).then_some(settings.lanes),
             view: frame.view,
             tracer: settings.tracer,
             strategy: settings.strategy,
@@ -365,6 +372,8 @@ fn run(cli: &Cli) -> Result<(), Error> {
             skip: settings.skip,
             primitive_evals: frame.primitive_evals(),
             bound_tests: frame.bound_tests(),
+            skips: frame.skips().0,
+            coherent_skips: frame.skips().1,
             capped: frame.capped(),
             max_steps: frame.max_steps,
             error,

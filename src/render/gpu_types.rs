@@ -113,6 +113,11 @@ pub struct Pixel {
     pub primitive_evals: u32,
     /// Bound tests (a subtree's or a table node's box), for every purpose.
     pub bound_tests: u32,
+    /// Bound tests that skipped their subtree or node.
+    pub skips: u32,
+    /// Skips in which every lane of the subgroup testing a box at that moment
+    /// skipped too (on a SIMD device, the skips that save work).
+    pub coherent_skips: u32,
 }
 
 /// Names and byte offsets of [`FrameUniforms`]' fields, for the layout test.
@@ -169,6 +174,8 @@ pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
         evals_ao,
         evals_material,
         primitive_evals,
-        bound_tests
+        bound_tests,
+        skips,
+        coherent_skips
     )
 }

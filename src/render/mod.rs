@@ -13,7 +13,7 @@ pub mod scenes;
 
 pub use camera::{Camera, CameraBasis, Lens};
 pub use gpu_types::{FrameUniforms, GpuLight, Pixel};
-pub use options::{Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder};
+pub use options::{Lanes, Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder};
 pub use renderer::{
     check_size, dispatch_grid, frame_uniforms, gpu_lights, rebase_origin, spread_stride, srgb8, Frame,
     MapEvals, RenderSettings, Renderer, RendererDesc, StepStats, Timings, BYTES_PER_PIXEL, FRAME_MEMORY_CAP,

@@ -35,6 +35,20 @@ pub enum WorkgroupOrder {
     Spread,
 }
 
+/// Which pixels a compute workgroup's SIMD rows march: llvmpipe runs 8
+/// invocations along x as one vector under one mask, so a bound test skips work
+/// only where all 8 of its rays skip. The pixels and results never change.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Lanes {
+    /// Each row of 8 invocations of the 8×8 workgroup a 4×2 block of pixels (as
+    /// the fragment pass's two 2×2 quads): neighbouring rays, in both directions.
+    #[default]
+    Blocks,
+    /// Each row of 8 invocations a row of 8 pixels.
+    Rows,
+}
+
 /// What the picture shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -136,7 +150,7 @@ impl Strategy {
 
 /// The specialisation constants of render.comp, in constant-id order from 0.
 #[must_use]
-pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings) -> [u32; 11] {
+pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings) -> [u32; 12] {
     [
         workgroup[0],
         workgroup[1],
@@ -149,6 +163,7 @@ pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings) ->
         s.shadow_refine,
         s.strategy as u32,
         u32::from(s.skip),
+        u32::from(s.lanes == Lanes::Blocks),
     ]
 }
 
@@ -163,7 +178,7 @@ macro_rules! names {
         }
     )*};
 }
-names!(View, Tracer, Normals, Shadows, PipelineKind, Strategy, WorkgroupOrder);
+names!(View, Tracer, Normals, Shadows, PipelineKind, Strategy, WorkgroupOrder, Lanes);
 
 #[cfg(test)]
 mod tests {
@@ -203,6 +218,7 @@ mod tests {
             (8, "SHADOW_REFINE", crate::render::RenderSettings::new(1, 1).shadow_refine),
             (9, "STRATEGY", Strategy::default() as u32),
             (10, "SKIP", u32::from(crate::render::RenderSettings::new(1, 1).skip)),
+            (11, "LANE_BLOCKS", u32::from(crate::render::RenderSettings::new(1, 1).lanes == Lanes::Blocks)),
         ] {
             assert!(
                 glsl.contains(&format!("layout(constant_id = {id}) const uint {name} = {default}u;")),

@@ -11,7 +11,7 @@ use super::clip::{clip_pieces, clip_uniforms};
 use super::gpu_types::{FrameUniforms, GpuLight, Pixel};
 use super::heights::HeightTexture;
 use super::options::{
-    spec_constants, Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder,
+    spec_constants, Lanes, Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder,
 };
 use super::scenes::{CompiledScene, FRAGMENT_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
 use crate::error::{Error, Result};
@@ -69,6 +69,8 @@ pub struct RenderSettings {
     pub pipeline: PipelineKind,
     /// The order of the compute dispatch's workgroups over the image.
     pub workgroup_order: WorkgroupOrder,
+    /// Which pixels each SIMD row of a compute workgroup marches.
+    pub lanes: Lanes,
     /// What the picture shows.
     pub view: View,
     /// How rays find the surface.
@@ -114,6 +116,7 @@ impl RenderSettings {
             shadow_start: 0.05,
             pipeline: PipelineKind::Compute,
             workgroup_order: WorkgroupOrder::Auto,
+            lanes: Lanes::Blocks,
             view: View::Shaded,
             tracer: Tracer::Sphere,
             normals: Normals::Tetrahedron,
@@ -381,6 +384,13 @@ impl Frame {
     #[must_use]
     pub fn bound_tests(&self) -> u64 {
         self.pixels.iter().map(|p| u64::from(p.bound_tests)).sum()
+    }
+
+    /// Bound tests that skipped, and of those the ones in which every lane of the
+    /// subgroup testing a box at that moment skipped too, over the frame.
+    #[must_use]
+    pub fn skips(&self) -> (u64, u64) {
+        self.pixels.iter().fold((0, 0), |(a, b), p| (a + u64::from(p.skips), b + u64::from(p.coherent_skips)))
     }
 
     /// Rays that stopped at the step cap.

@@ -634,7 +634,7 @@ impl Emitter {
         if self.ids {
             self.line(&format!("int m{g} = 0;"));
         }
-        self.line(&format!("if (SKIP == 0u || bound_box({frame}, {}, {}) < d{k}{margin}) {{", v(lo), v(hi)));
+        self.line(&format!("if (!skips({frame}, {}, {}, d{k}{margin})) {{", v(lo), v(hi)));
         let r = self.node(target, &frame, false);
         self.line(&format!("d{g} = d{r};"));
         if self.ids {
@@ -756,7 +756,7 @@ fn table_function(u: usize, shapes: &BTreeSet<u32>) -> String {
         uint a = floatBitsToUint(lo.w);
         uint b = floatBitsToUint(hi.w);
         bool leaf = a >= 0x80000000u;
-        bool far = SKIP != 0u && bound_box(p, lo.xyz, hi.xyz) >= d;
+        bool far = skips(p, lo.xyz, hi.xyz, d);
         if (leaf && !far) {{
             int mi = m;
             float di = 3.0e38;
@@ -779,11 +779,27 @@ fn table_function(u: usize, shapes: &BTreeSet<u32>) -> String {
 /// Bound tests, in every generated scene: `SKIP` and the box distance.
 const BOUND_PRELUDE: &str = "#include \"options.glsl\"
 
-// Distance from p to the box [lo, hi] (0 inside): the bound test in front of a
-// subtree or a table node.
+// Distance from p to the box [lo, hi] (0 inside).
 float bound_box(vec3 p, vec3 lo, vec3 hi) {
     bound_tests++;
     return length(max(max(lo - p, p - hi), vec3(0.0)));
+}
+
+// The bound test in front of a subtree or a table node: whether to skip it,
+// its box [lo, hi] being no nearer than d (never with SKIP 0, which tests no
+// box). Counts the skips, and those that every lane of the subgroup testing a
+// box at the same moment makes too: on a SIMD device (llvmpipe runs 8 lanes
+// under one mask) only those save work; a lane that skips while another
+// evaluates waits for it.
+bool skips(vec3 p, vec3 lo, vec3 hi, float d) {
+    if (SKIP == 0u) {
+        return false;
+    }
+    bool s = bound_box(p, lo, hi) >= d;
+    bool all = subgroupAll(s);
+    skip_count += s ? 1u : 0u;
+    coherent_skips += all ? 1u : 0u;
+    return s;
 }
 
 ";
@@ -876,7 +892,7 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
     );
     g.push_str(
         "// Primitive evaluations and bound tests of this invocation (--stats).\n\
-         uint primitive_evals = 0u;\nuint bound_tests = 0u;\n\n",
+         uint primitive_evals = 0u;\nuint bound_tests = 0u;\nuint skip_count = 0u;\nuint coherent_skips = 0u;\n\n",
     );
     g.push_str(BOUND_PRELUDE);
     if body.used.contains("sd_height_field") {

@@ -29,6 +29,8 @@ struct Candidate {
     rank: u32,
     queue_family: u32,
     dynamic_rendering: bool,
+    /// Fragment-stage storage writes and subgroup votes: what the fragment
+    /// pipeline needs besides dynamic rendering.
     fragment_stores: bool,
 }
 
@@ -69,6 +71,17 @@ fn candidates(instance: &Instance) -> Result<Vec<Candidate>> {
             unsafe { raw.get_physical_device_features2(physical, &mut features) };
         }
         let fragment_stores = features.features.fragment_stores_and_atomics == vk::TRUE;
+        // The bound tests count the skips a whole subgroup makes (subgroupAll).
+        let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+        if v >= vk::API_VERSION_1_3 {
+            let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut subgroup);
+            // SAFETY: as above.
+            unsafe { raw.get_physical_device_properties2(physical, &mut props2) };
+        }
+        let votes = |stage| {
+            subgroup.supported_operations.contains(vk::SubgroupFeatureFlags::VOTE)
+                && subgroup.supported_stages.contains(stage)
+        };
         let dynamic_rendering = v13.dynamic_rendering == vk::TRUE;
         let unusable = if v < vk::API_VERSION_1_3 {
             Some(format!("Vulkan {api_version} < 1.3"))
@@ -78,6 +91,8 @@ fn candidates(instance: &Instance) -> Result<Vec<Candidate>> {
             Some("no maintenance4".to_owned())
         } else if v13.synchronization2 == vk::FALSE {
             Some("no synchronization2".to_owned())
+        } else if !votes(vk::ShaderStageFlags::COMPUTE) {
+            Some("no subgroup vote in compute shaders".to_owned())
         } else {
             None
         };
@@ -89,7 +104,7 @@ fn candidates(instance: &Instance) -> Result<Vec<Candidate>> {
             rank,
             queue_family: u32::try_from(queue_family.unwrap_or(0)).unwrap_or(0),
             dynamic_rendering: graphics && dynamic_rendering,
-            fragment_stores: graphics && fragment_stores,
+            fragment_stores: graphics && fragment_stores && votes(vk::ShaderStageFlags::FRAGMENT),
         });
     }
     Ok(out)
