@@ -47,7 +47,8 @@ fn pipelines(c: &mut Criterion) {
         let first = compute_renderer.render(&scene, &compute).expect("compute");
         for (kind, settings, renderer) in &variants[1..] {
             let f = renderer.render(&scene, settings).expect(kind);
-            assert!(f.color == first.color && f.pixels == first.pixels, "{}: {kind} differs", info.name);
+            let same = f.pixels.iter().zip(&first.pixels).all(|(a, b)| a.own() == b.own());
+            assert!(f.color == first.color && same, "{}: {kind} differs", info.name);
         }
         for (kind, settings, renderer) in [variants[0], variants[2]] {
             group.bench_function(format!("{}/{kind}", info.name), |bench| {

@@ -6,15 +6,13 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
 
 use marcher::render::{
-    bundled_scenes, CompiledScene, Frame, PipelineKind, Pixel, RenderSettings, View, WorkgroupOrder,
+    bundled_scenes, CompiledScene, Frame, PipelineKind, RenderSettings, View, WorkgroupOrder,
 };
 use marcher::testing::validated;
 
-/// Pixels whose colour bits or per-pixel data differ between `a` and `b`. The
-/// one count left out is `coherent_skips`: a skip counts there when every lane
-/// of the subgroup testing a box at that moment skips too, which depends on
-/// which pixels share a subgroup (compute: a 4×2 block per SIMD row; fragment:
-/// whichever quads the driver packs together), not on the pixel.
+/// Pixels whose colour bits or per-pixel data differ between `a` and `b`, all
+/// but the count of whole-subgroup skips (`Pixel::own`), which depends on which
+/// pixels share a subgroup, not on the pixel.
 fn differing(a: &Frame, b: &Frame) -> (usize, usize) {
     let colour = a
         .color
@@ -22,12 +20,7 @@ fn differing(a: &Frame, b: &Frame) -> (usize, usize) {
         .zip(&b.color)
         .filter(|(x, y)| x.iter().zip(y.iter()).any(|(p, q)| p.to_bits() != q.to_bits()))
         .count();
-    let data = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .filter(|(x, y)| Pixel { coherent_skips: 0, ..**x } != Pixel { coherent_skips: 0, ..**y })
-        .count();
+    let data = a.pixels.iter().zip(&b.pixels).filter(|(x, y)| x.own() != y.own()).count();
     (colour, data)
 }
 

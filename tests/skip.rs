@@ -161,11 +161,8 @@ fn skips_made_by_the_whole_subgroup_are_counted_and_blocks_of_lanes_make_more() 
         );
         assert!(bs > 0 && bc <= bs && rc <= rs && bs <= blocks.bound_tests(), "{}", scene.name);
         assert!(
-            blocks
-                .pixels
-                .iter()
-                .zip(&rows.pixels)
-                .all(|(a, b)| a.depth == b.depth && a.primitive_evals == b.primitive_evals),
+            blocks.color == rows.color
+                && blocks.pixels.iter().zip(&rows.pixels).all(|(a, b)| a.own() == b.own()),
             "{}: the lanes changed a pixel",
             scene.name
         );

@@ -155,6 +155,17 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
     )
 }
 
+impl Pixel {
+    /// This pixel's data without `coherent_skips`, which depends on which pixels
+    /// share a subgroup (compute: `Lanes`; fragment: whichever quads the driver
+    /// packs together), not on the pixel: what pipelines and lane layouts must
+    /// agree on.
+    #[must_use]
+    pub fn own(self) -> Self {
+        Self { coherent_skips: 0, ..self }
+    }
+}
+
 /// Names and byte offsets of [`Pixel`]'s fields, for the layout test.
 #[must_use]
 pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
