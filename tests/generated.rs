@@ -91,9 +91,10 @@ fn the_generated_map_is_1_lipschitz_even_where_the_twist_is_not() {
     // The twist sits under the translation by 0 that marks it as a world-space site.
     let twist = &l.root.children[0].children[0];
     assert_eq!(twist.name, "twist");
-    let r = 0.7_f64.hypot(0.7); // the builder takes f32: 0.7 arrives as 0.699999988
-                                // The shear's largest singular value at u = 4r, times the 65/64 the guard
-                                // radius allows (at rate 4 it stays inside 2r).
+    // The builder takes f32: 0.7 arrives as 0.699999988.
+    let r = 0.7_f64.hypot(0.7);
+    // The shear's largest singular value at u = 4r, times the 65/64 the guard
+    // radius allows (at rate 4 the radius stays inside 2r).
     let u = 4.0 * r;
     let expected = 0.5 * (u + (u * u + 4.0).sqrt()) * 65.0 / 64.0;
     assert!((twist.lipschitz - expected).abs() < 1e-6, "{} vs {expected}", twist.lipschitz);

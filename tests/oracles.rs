@@ -981,10 +981,11 @@ fn every_combination_transform_and_distortion_is_1_lipschitz_and_in_its_box() {
 /// Twists and bends of shapes whose gradients the distortion stretches most: a
 /// radial fin (a twist's shear is largest for a gradient with parts both around
 /// the axis and along it, above the fin's top edge) and boxes off the axis. At
-/// 40,000 random points within twice each child's radius of the axis (where
-/// the twist takes the factor at the point's own radius) the central-difference
-/// gradient of the divided field is at most 1. With the factor √(1 + (k·r)²)
-/// the fin's reached 1.109 (measured in the session that fixed it).
+/// 40,000 random points in the cube of twice each child's radius about the
+/// origin (inside and outside the guard cylinder, which for a slow twist is
+/// wider than the child) the central-difference gradient of the divided field
+/// is at most 1. With the factor √(1 + (k·r)²) the twisted fin at rate 1
+/// reached 1.056 here (measured when it was fixed).
 #[test]
 fn twists_and_bends_stretch_no_gradient_past_their_factor() {
     use glam::{vec3, Vec3};
