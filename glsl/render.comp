@@ -12,6 +12,7 @@ layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 #include "scene.glsl"
 #include "shade.glsl"
 #include "store.glsl"
+#include "cone.glsl"
 
 // Linear RGBA per pixel, row-major. A storage buffer, not a storage image: on
 // lavapipe an imageStore to rgba32f took about 15% of a single-thread frame.
@@ -50,7 +51,12 @@ void main() {
     if (pixel.x >= size.x || pixel.y >= size.y) {
         return;
     }
+    march_start = cone_start(pixel);
     PixelResult r = render_pixel(pixel);
+    uvec3 c = cone_counts(pixel);
+    evals_primary += c.x;
+    primitive_evals += c.y;
+    bound_tests += c.z;
     colors[pixel.y * size.x + pixel.x] = vec4(r.color, 1.0);
     store_pixel(pixel, r);
 }

@@ -12,12 +12,18 @@
 #include "scene.glsl"
 #include "shade.glsl"
 #include "store.glsl"
+#include "cone.glsl"
 
 layout(location = 0) out vec4 out_color;
 
 void main() {
     uvec2 pixel = uvec2(gl_FragCoord.xy);
+    march_start = cone_start(pixel);
     PixelResult r = render_pixel(pixel);
+    uvec3 c = cone_counts(pixel);
+    evals_primary += c.x;
+    primitive_evals += c.y;
+    bound_tests += c.z;
     out_color = vec4(r.color, 1.0);
     store_pixel(pixel, r);
 }

@@ -257,6 +257,8 @@ pub struct Stats {
     pub map_evals: crate::render::MapEvals,
     /// Whether table unions skipped children by their bounds (`--no-skip`: false).
     pub skip: bool,
+    /// Whether the cone pre-pass ran (`--cone`).
+    pub cone: bool,
     /// Primitive functions evaluated, for every purpose.
     pub primitive_evals: u64,
     /// Bound tests (a subtree's or a table node's box), for every purpose.

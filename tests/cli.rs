@@ -140,10 +140,14 @@ fn stats_prints_the_schema() {
     };
     let (on, off) = (evals(&[]), evals(&["--no-skip"]));
     // The skips a whole subgroup makes, and the lane layout, in the stats.
-    let o = render(&dir, &["grid:20", "--size", "64x36", "--stats", "--lanes", "rows", "-o", "r.png"]);
+    let o =
+        render(&dir, &["grid:20", "--size", "64x36", "--stats", "--lanes", "rows", "--cone", "-o", "r.png"]);
     assert_clean_success(&o);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
-    assert_eq!(v["lanes"], "rows");
+    assert_eq!(
+        (&v["lanes"], &v["cone"], &on.0),
+        (&serde_json::json!("rows"), &serde_json::json!(true), &Some(true))
+    );
     let (skips, coherent) =
         (v["skips"].as_u64().expect("skips"), v["coherent_skips"].as_u64().expect("coherent"));
     assert!(coherent <= skips && skips > 0 && skips <= v["bound_tests"].as_u64().expect("bound tests"));

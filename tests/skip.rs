@@ -5,7 +5,9 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
 
-use marcher::render::{bundled_scenes, load_scene, CompiledScene, Frame, Lanes, RenderSettings};
+use marcher::render::{
+    bundled_scenes, load_scene, CompiledScene, Frame, Lanes, PipelineKind, RenderSettings,
+};
 use marcher::testing::{cache_dir, validated};
 
 /// Worst differences between two frames of the same scene: hit mask
@@ -167,5 +169,57 @@ fn skips_made_by_the_whole_subgroup_are_counted_and_blocks_of_lanes_make_more() 
             scene.name
         );
         assert!(fb > fr, "{}: blocks {fb:.3} against rows {fr:.3}", scene.name);
+    }
+}
+
+/// The cone pre-pass (`RenderSettings::cone`, `render --cone`): on every
+/// bundled scene the same hit mask as without it, and against the f64
+/// reference the default's error bounds (p99 depth ≤ 0.1 footprint, hit
+/// mismatches ≤ 0.02%). It is not compared pixel by pixel with the frame
+/// without it: a later start moves where a grazing ray's closest approach is
+/// sampled, and with it that pixel's depth along the silhouette (up to 85
+/// footprints on `transform` at 160×90; with the start halved, no pixel
+/// changed). Its evaluations count with the primary ones; it does not pay on
+/// any bundled scene (README), so it is off by default.
+#[test]
+fn the_cone_pre_pass_keeps_every_bundled_scene_within_the_error_bounds() {
+    use marcher::reference::{compare, Reference};
+    let Some(ctx) = validated() else { return };
+    for info in bundled_scenes() {
+        let scene = CompiledScene::bundled(info.name).expect("bundled");
+        let settings = RenderSettings::new(160, 90);
+        let off = ctx.renderer().render(&scene, &settings).expect("no cone");
+        let on =
+            ctx.renderer().render(&scene, &RenderSettings { cone: true, ..settings.clone() }).expect("cone");
+        let reference = Reference::cached(&scene, &settings, &cache_dir()).expect("reference");
+        let e = compare(&on, &reference);
+        let mask = on
+            .pixels
+            .iter()
+            .zip(&off.pixels)
+            .filter(|(a, b)| a.depth.is_finite() != b.depth.is_finite())
+            .count();
+        println!(
+            "{}: {mask} hit mask changes; against the reference p99 depth {:.4} footprints, {} mismatches; primary evaluations {} → {} with the cone",
+            info.name,
+            e.depth_p99,
+            e.mismatches,
+            off.map_evals().primary,
+            on.map_evals().primary
+        );
+        assert_eq!(mask, 0, "{}: the hit mask changed", info.name);
+        assert!(e.depth_p99 <= 0.1, "{}: p99 depth error {} footprints", info.name, e.depth_p99);
+        assert!(e.mismatch_fraction <= 0.0002, "{}: {} mismatches", info.name, e.mismatches);
+        // Each 8×8 tile's cone evaluates map() at least once.
+        assert!(on.map_evals().primary >= off.map_evals().primary / 2 + 20 * 12, "{}", info.name);
+        // The fragment pass reads the same starts (in its own stage, after the
+        // same barrier): bit-identical to compute with the cone.
+        let fragment = RenderSettings { cone: true, pipeline: PipelineKind::Fragment, ..settings.clone() };
+        let f = ctx.renderer().render(&scene, &fragment).expect("fragment with the cone");
+        assert!(
+            f.color == on.color && f.pixels.iter().zip(&on.pixels).all(|(a, b)| a.own() == b.own()),
+            "{}: fragment and compute differ with the cone",
+            info.name
+        );
     }
 }

@@ -330,6 +330,10 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
     return MarchResult(t, steps, false);
 }
 
+// Where a primary ray may start: the cone pre-pass's distance for its tile
+// (cone.comp; 0 without it), before which its cone holds no surface.
+float march_start = 0.0;
+
 // Sphere tracing by STRATEGY over the clipped part of the ray.
 MarchResult march(vec3 ro, vec3 rd) {
     float t0;
@@ -338,6 +342,7 @@ MarchResult march(vec3 ro, vec3 rd) {
     if (!clip_ray(ro, rd, t0, t1, tp)) {
         return MarchResult(max_dist, 0u, false);
     }
+    t0 = max(t0, march_start);
     // A plane met before every other piece is the hit.
     if (tp <= t0) {
         return MarchResult(tp, 0u, true);

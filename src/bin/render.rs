@@ -74,6 +74,11 @@ struct Cli {
     /// many bound-test skips a whole subgroup makes.
     #[arg(long, value_enum, default_value_t = Lanes::Blocks)]
     lanes: Lanes,
+    /// The cone pre-pass: one cone per 8×8 tile of pixels finds how far its
+    /// rays meet no surface, and they start there (its evaluations count as the
+    /// tile's first pixel's primary ones).
+    #[arg(long)]
+    cone: bool,
     /// What the picture shows.
     #[arg(long, value_enum, default_value_t = View::Shaded)]
     view: View,
@@ -283,6 +288,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
     settings.pipeline = cli.pipeline;
     settings.workgroup_order = cli.workgroup_order;
     settings.lanes = cli.lanes;
+    settings.cone = cli.cone;
     settings.view = cli.view;
     format.check_view(cli.view)?;
     settings.tracer = cli.tracer;
@@ -370,6 +376,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
             steps: frame.step_stats(),
             map_evals: frame.map_evals(),
             skip: settings.skip,
+            cone: settings.cone,
             primitive_evals: frame.primitive_evals(),
             bound_tests: frame.bound_tests(),
             skips: frame.skips().0,

@@ -150,7 +150,7 @@ impl Strategy {
 
 /// The specialisation constants of render.comp, in constant-id order from 0.
 #[must_use]
-pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings) -> [u32; 12] {
+pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings) -> [u32; 13] {
     [
         workgroup[0],
         workgroup[1],
@@ -164,6 +164,7 @@ pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings) ->
         s.strategy as u32,
         u32::from(s.skip),
         u32::from(s.lanes == Lanes::Blocks),
+        u32::from(s.cone),
     ]
 }
 
@@ -219,6 +220,7 @@ mod tests {
             (9, "STRATEGY", Strategy::default() as u32),
             (10, "SKIP", u32::from(crate::render::RenderSettings::new(1, 1).skip)),
             (11, "LANE_BLOCKS", u32::from(crate::render::RenderSettings::new(1, 1).lanes == Lanes::Blocks)),
+            (12, "CONE", u32::from(crate::render::RenderSettings::new(1, 1).cone)),
         ] {
             assert!(
                 glsl.contains(&format!("layout(constant_id = {id}) const uint {name} = {default}u;")),

@@ -78,13 +78,10 @@ impl Renderer {
             .map_err(|_| Error::BadSetting("too many probes".into()))?;
         let raw = device.raw();
         submit_once(device, "probe", |cmd| {
-            let to_host = [vk::BufferMemoryBarrier2::default()
-                .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
-                .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
-                .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-                .dst_access_mask(vk::AccessFlags2::HOST_READ)
-                .buffer(output.raw())
-                .size(vk::WHOLE_SIZE)];
+            let to_host = [output.barrier(
+                (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
+                (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
+            )];
             pipeline.record_dispatch(device, cmd, &set, [groups, 1, 1]);
             // SAFETY: cmd is recording; all handles live until the fence is waited on.
             unsafe {

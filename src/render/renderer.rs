@@ -13,7 +13,7 @@ use super::heights::HeightTexture;
 use super::options::{
     spec_constants, Lanes, Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder,
 };
-use super::scenes::{CompiledScene, FRAGMENT_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
+use super::scenes::{CompiledScene, CONE_ENTRY, FRAGMENT_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
 use crate::error::{Error, Result};
 use crate::scene::{HeightMap, LNode};
 use crate::vk::{
@@ -71,6 +71,9 @@ pub struct RenderSettings {
     pub workgroup_order: WorkgroupOrder,
     /// Which pixels each SIMD row of a compute workgroup marches.
     pub lanes: Lanes,
+    /// The cone pre-pass (`glsl/cone.comp`): one cone per 8×8 tile of pixels
+    /// finds how far its rays meet no surface, and they start there.
+    pub cone: bool,
     /// What the picture shows.
     pub view: View,
     /// How rays find the surface.
@@ -117,6 +120,7 @@ impl RenderSettings {
             pipeline: PipelineKind::Compute,
             workgroup_order: WorkgroupOrder::Auto,
             lanes: Lanes::Blocks,
+            cone: false,
             view: View::Shaded,
             tracer: Tracer::Sphere,
             normals: Normals::Tetrahedron,
@@ -452,7 +456,7 @@ impl std::fmt::Debug for Renderer {
     }
 }
 
-const RENDER_BINDINGS: [vk::DescriptorType; 7] = [
+const RENDER_BINDINGS: [vk::DescriptorType; 8] = [
     vk::DescriptorType::UNIFORM_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
@@ -460,6 +464,8 @@ const RENDER_BINDINGS: [vk::DescriptorType; 7] = [
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+    // The cone pre-pass's results (glsl/include/cone.glsl).
+    vk::DescriptorType::STORAGE_BUFFER,
 ];
 
 impl Renderer {
@@ -642,6 +648,21 @@ impl Renderer {
             None
         };
         let pixel_buf = Buffer::new(device, &BufferDesc::gpu_only(pixel_bytes, storage), "pixel data")?;
+        // One vec4 per 8×8 tile for the cone pre-pass; a stand-in without it.
+        let tiles = u64::from(w.div_ceil(8)) * u64::from(h.div_ceil(8));
+        let cone_pipeline = if settings.cone {
+            Some(self.pipeline(scene, CONE_ENTRY, &RENDER_BINDINGS, &spec)?.0)
+        } else {
+            None
+        };
+        let cone_buf = Buffer::new(
+            device,
+            &BufferDesc::gpu_only(
+                if settings.cone { tiles * 16 } else { 16 },
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+            ),
+            "cone starts",
+        )?;
         let readback = Buffer::new(device, &BufferDesc::readback(color_bytes + pixel_bytes), "readback")?;
         let bindings = [
             Binding::Uniform(&ubo),
@@ -651,7 +672,9 @@ impl Renderer {
             Binding::Storage(&lights_buf),
             Binding::Storage(&table_buf),
             heights.binding(),
+            Binding::Storage(&cone_buf),
         ];
+        let cone_set = cone_pipeline.as_ref().map(|c| c.bind(device, &bindings, "cone set")).transpose()?;
         let set = match (&compute, &graphics) {
             (Some(c), _) => c.bind(device, &bindings, "render set")?,
             (None, Some(g)) => g.bind(device, &bindings, "render set")?,
@@ -686,6 +709,21 @@ impl Renderer {
                 }
             }
             stamps.write(device, cmd, 0);
+            if let (Some(c), Some(s)) = (&cone_pipeline, &cone_set) {
+                #[allow(clippy::cast_possible_truncation)]
+                c.record_dispatch(device, cmd, s, [tiles.div_ceil(64) as u32, 1, 1]);
+                let ready = [cone_buf.barrier(
+                    (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
+                    (shader_stage, vk::AccessFlags2::SHADER_STORAGE_READ),
+                )];
+                // SAFETY: as above.
+                unsafe {
+                    raw.cmd_pipeline_barrier2(
+                        cmd,
+                        &vk::DependencyInfo::default().buffer_memory_barriers(&ready),
+                    );
+                }
+            }
             match (&compute, &graphics, &attachment) {
                 (Some(c), _, _) => {
                     c.record_dispatch(device, cmd, &set, groups);
@@ -695,13 +733,10 @@ impl Renderer {
             }
             stamps.write(device, cmd, 1);
             let written = |buffer: &Buffer| {
-                vk::BufferMemoryBarrier2::default()
-                    .src_stage_mask(shader_stage)
-                    .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
-                    .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-                    .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-                    .buffer(buffer.raw())
-                    .size(vk::WHOLE_SIZE)
+                buffer.barrier(
+                    (shader_stage, vk::AccessFlags2::SHADER_STORAGE_WRITE),
+                    (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ),
+                )
             };
             let buf_to_src = if fragment {
                 vec![written(&pixel_buf)]
@@ -716,13 +751,10 @@ impl Renderer {
             let to_src: Vec<_> = attachment.iter().map(|image| image.barrier(drawn, copied)).collect();
             let color_copy = vk::BufferCopy { src_offset: 0, dst_offset: 0, size: color_bytes };
             let pixel_copy = vk::BufferCopy { src_offset: 0, dst_offset: color_bytes, size: pixel_bytes };
-            let to_host = [vk::BufferMemoryBarrier2::default()
-                .src_stage_mask(vk::PipelineStageFlags2::COPY)
-                .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-                .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-                .dst_access_mask(vk::AccessFlags2::HOST_READ)
-                .buffer(readback.raw())
-                .size(vk::WHOLE_SIZE)];
+            let to_host = [readback.barrier(
+                (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE),
+                (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
+            )];
             // SAFETY: as above.
             unsafe {
                 raw.cmd_pipeline_barrier2(

@@ -116,6 +116,8 @@ pub const RENDER_ENTRY: &str = "render.comp";
 pub const FRAGMENT_ENTRY: &str = "render.frag";
 /// The fullscreen-triangle vertex shader; it takes no scene.
 pub const VERTEX_ENTRY: &str = "fullscreen.vert";
+/// The cone pre-pass's entry shader.
+pub const CONE_ENTRY: &str = "cone.comp";
 /// The entry shader that evaluates map() at given points.
 pub const MAP_PROBE_ENTRY: &str = "map_probe.comp";
 /// The entry shader that evaluates the shadow factor at given points.
@@ -135,6 +137,7 @@ const ENTRY_SOURCES: &[(&str, &str)] = &[
     (FRAGMENT_ENTRY, include_str!("../../glsl/render.frag")),
     (MAP_PROBE_ENTRY, include_str!("../../glsl/map_probe.comp")),
     (SHADOW_PROBE_ENTRY, include_str!("../../glsl/shadow_probe.comp")),
+    (CONE_ENTRY, include_str!("../../glsl/cone.comp")),
 ];
 
 impl CompiledScene {

@@ -94,6 +94,21 @@ impl Buffer {
         self.raw
     }
 
+    /// A barrier over the whole buffer from one use (stage, access) to another.
+    pub fn barrier(
+        &self,
+        from: (vk::PipelineStageFlags2, vk::AccessFlags2),
+        to: (vk::PipelineStageFlags2, vk::AccessFlags2),
+    ) -> vk::BufferMemoryBarrier2<'static> {
+        vk::BufferMemoryBarrier2::default()
+            .src_stage_mask(from.0)
+            .src_access_mask(from.1)
+            .dst_stage_mask(to.0)
+            .dst_access_mask(to.1)
+            .buffer(self.raw)
+            .size(vk::WHOLE_SIZE)
+    }
+
     /// Size in bytes.
     #[must_use]
     pub fn size(&self) -> u64 {

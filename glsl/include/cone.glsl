@@ -1,0 +1,32 @@
+#ifndef MARCHER_CONE_GLSL
+#define MARCHER_CONE_GLSL
+// ---------------------------------------------------------------------------
+// The cone pre-pass's results (cone.comp writes them, the render entries read
+// them when CONE is 1): per 8×8 tile of pixels, (x) a distance along every ray
+// of the tile before which it meets no surface, and the map() evaluations (y),
+// primitive evaluations (z) and bound tests (w) the tile's cone took, as uint
+// bits, counted in the tile's first pixel. Needs options.glsl and uniforms.glsl.
+// ---------------------------------------------------------------------------
+layout(std430, set = 0, binding = 7) buffer ConeStarts {
+    vec4 cone[];
+};
+
+const uint CONE_TILE = 8u;
+
+uint cone_tile(uvec2 pixel) {
+    uint across = (uint(iResolution.x) + CONE_TILE - 1u) / CONE_TILE;
+    return (pixel.y / CONE_TILE) * across + pixel.x / CONE_TILE;
+}
+
+// Where the pixel's primary rays may start (0 without the pre-pass).
+float cone_start(uvec2 pixel) {
+    return CONE == 0u ? 0.0 : cone[cone_tile(pixel)].x;
+}
+
+// The cone's map() evaluations, primitive evaluations and bound tests, for the
+// tile's first pixel (0 for the others).
+uvec3 cone_counts(uvec2 pixel) {
+    bool first = pixel.x % CONE_TILE == 0u && pixel.y % CONE_TILE == 0u;
+    return CONE == 0u || !first ? uvec3(0u) : floatBitsToUint(cone[cone_tile(pixel)].yzw);
+}
+#endif
