@@ -53,10 +53,7 @@ void main() {
     }
     march_start = cone_start(pixel);
     PixelResult r = render_pixel(pixel);
-    uvec3 c = cone_counts(pixel);
-    evals_primary += c.x;
-    primitive_evals += c.y;
-    bound_tests += c.z;
+    count_cone(pixel);
     colors[pixel.y * size.x + pixel.x] = vec4(r.color, 1.0);
     store_pixel(pixel, r);
 }

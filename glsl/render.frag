@@ -20,10 +20,7 @@ void main() {
     uvec2 pixel = uvec2(gl_FragCoord.xy);
     march_start = cone_start(pixel);
     PixelResult r = render_pixel(pixel);
-    uvec3 c = cone_counts(pixel);
-    evals_primary += c.x;
-    primitive_evals += c.y;
-    bound_tests += c.z;
+    count_cone(pixel);
     out_color = vec4(r.color, 1.0);
     store_pixel(pixel, r);
 }

@@ -23,10 +23,15 @@ float cone_start(uvec2 pixel) {
     return CONE == 0u ? 0.0 : cone[cone_tile(pixel)].x;
 }
 
-// The cone's map() evaluations, primitive evaluations and bound tests, for the
-// tile's first pixel (0 for the others).
-uvec3 cone_counts(uvec2 pixel) {
-    bool first = pixel.x % CONE_TILE == 0u && pixel.y % CONE_TILE == 0u;
-    return CONE == 0u || !first ? uvec3(0u) : floatBitsToUint(cone[cone_tile(pixel)].yzw);
+// Adds the cone's map() evaluations, primitive evaluations and bound tests to
+// the counts of the tile's first pixel (needs the scene's counters).
+void count_cone(uvec2 pixel) {
+    if (CONE == 0u || pixel.x % CONE_TILE != 0u || pixel.y % CONE_TILE != 0u) {
+        return;
+    }
+    uvec3 c = floatBitsToUint(cone[cone_tile(pixel)].yzw);
+    evals_primary += c.x;
+    primitive_evals += c.y;
+    bound_tests += c.z;
 }
 #endif

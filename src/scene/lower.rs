@@ -1097,11 +1097,8 @@ pub fn twist_guard_radius(k: f64, r: f64) -> f64 {
     let l = twist_lipschitz(k, r) * (1.0 + 1.0 / 64.0);
     // λ = (u + √(u² + 4))/2 solves λ² − u·λ − 1 = 0: u = λ − 1/λ.
     let u = l - 1.0 / l;
-    if k == 0.0 {
-        2.0 * r
-    } else {
-        (u / k.abs()).clamp(r, 2.0 * r)
-    }
+    // At rate 0, u / 0 = ∞: 2r.
+    (u / k.abs()).clamp(r, 2.0 * r)
 }
 
 /// The Lipschitz factor of the bend q = R(k·x)·(x, y) within radius r of the z
