@@ -457,13 +457,15 @@ fn map_evaluations_are_counted_by_purpose() {
         let f = ctx.renderer().render(&scene, &RenderSettings { normals, ..base.clone() }).expect("render");
         let hits = f.pixels.iter().filter(|p| p.depth.is_finite()).count() as u64;
         let e = f.map_evals();
-        // Per pixel: one evaluation per step plus the first, and at most four more
-        // (the secant refinement of a hit); none for a ray that misses the
-        // scene's clip pieces or meets the floor's plane outside the sphere's box.
+        // Per pixel: one evaluation per step plus the first, and at most six more
+        // for the secant refinement of a hit, or for a ray that grazes, twelve of
+        // the closest-approach search and six for a crossing it finds (march.glsl);
+        // none for a ray that misses the scene's clip pieces or meets the
+        // floor's plane outside the sphere's box.
         for p in &f.pixels {
             let extra = p.evals_primary.checked_sub(p.steps).expect("evals ≥ steps");
             assert!(
-                (p.evals_primary == 0 && p.steps == 0) || (1..=5).contains(&extra),
+                (p.evals_primary == 0 && p.steps == 0) || (1..=19).contains(&extra),
                 "{} evaluations for {} steps",
                 p.evals_primary,
                 p.steps

@@ -10,23 +10,42 @@ use marcher::render::{
 };
 use marcher::testing::{cache_dir, validated};
 
-/// Worst differences between two frames of the same scene: hit mask
-/// mismatches, depth in pixel footprints, normal components and 8-bit colour.
-fn differences(a: &Frame, b: &Frame, pixel_cone: f64) -> (usize, f64, f32, u8) {
-    let (mut mask, mut depth, mut normal) = (0, 0.0_f64, 0.0_f32);
-    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+/// How far apart two frames of the same scene are: hit mask mismatches, the
+/// worst depth (in pixel footprints), normal component and 8-bit colour
+/// differences, and the pixels beyond the bounds of the image-unchanged test:
+/// depth 0.1 footprint, normals and colour 2/255 (normals as the normals view
+/// shows them, 0.5·n + 0.5, so 4/255 of a component).
+struct Differences {
+    mask: usize,
+    depth: f64,
+    normal: f32,
+    colour: u8,
+    beyond: Vec<usize>,
+}
+
+fn differences(a: &Frame, b: &Frame, pixel_cone: f64) -> Differences {
+    let (sa, sb) = (a.to_srgb8(), b.to_srgb8());
+    let mut d = Differences { mask: 0, depth: 0.0, normal: 0.0, colour: 0, beyond: Vec::new() };
+    for (i, (p, q)) in a.pixels.iter().zip(&b.pixels).enumerate() {
+        let colour = (0..4).map(|c| sa[4 * i + c].abs_diff(sb[4 * i + c])).max().unwrap_or(0);
+        let (mut depth, mut normal) = (0.0_f64, 0.0_f32);
         if p.depth.is_finite() != q.depth.is_finite() {
-            mask += 1;
+            d.mask += 1;
         } else if p.depth.is_finite() {
             let footprint = f64::from(p.depth) * pixel_cone;
-            depth = depth.max(f64::from((p.depth - q.depth).abs()) / footprint);
+            depth = f64::from((p.depth - q.depth).abs()) / footprint;
             for (x, y) in [(p.normal_x, q.normal_x), (p.normal_y, q.normal_y), (p.normal_z, q.normal_z)] {
                 normal = normal.max((x - y).abs());
             }
         }
+        if depth > 0.1 || normal > 4.0 / 255.0 || colour > 2 {
+            d.beyond.push(i);
+        }
+        d.depth = d.depth.max(depth);
+        d.normal = d.normal.max(normal);
+        d.colour = d.colour.max(colour);
     }
-    let colour = a.to_srgb8().iter().zip(b.to_srgb8()).map(|(x, y)| x.abs_diff(y)).max().unwrap_or(0);
-    (mask, depth, normal, colour)
+    d
 }
 
 #[test]
@@ -44,17 +63,29 @@ fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
             .render(scene, &RenderSettings { skip: false, ..settings.clone() })
             .expect("no skip");
         let cone = scene.camera().basis().expect("camera").pixel_cone(settings.height);
-        let (mask, depth, normal, colour) = differences(&on, &off, cone);
+        let Differences { mask, depth, normal, colour, beyond } = differences(&on, &off, cone);
         println!(
             "{}: {mask} hit mismatches, depth {depth:.2e} footprints, normals {normal:.2e}, colour {colour}/255; primitives {} → {}",
             scene.name,
             off.primitive_evals(),
             on.primitive_evals()
         );
+        // A skipped subtree could not have lowered the distance: depths and
+        // normals are bit-identical.
         assert_eq!(mask, 0, "{}: the hit mask changed", scene.name);
-        assert!(depth <= 0.1, "{}: depth moved {depth} footprints", scene.name);
-        assert!(normal <= 2.0 / 255.0, "{}: a normal moved {normal}", scene.name);
-        assert!(colour <= 2, "{}: colour moved {colour}/255", scene.name);
+        assert_eq!((depth, normal), (0.0, 0.0), "{}: a depth or normal moved", scene.name);
+        // Colour may move beyond 2/255 at one pixel (measured: one of `many`, by
+        // 4/255, at the foot of a box): its soft shadow differs although map()
+        // is bit-identical at 250,000 points along its shadow ray. The shader
+        // with SKIP 0 is another program (a specialisation constant), and its
+        // shadow arithmetic rounds differently where the ray ties at its
+        // threshold.
+        assert!(
+            beyond.len() <= 1,
+            "{}: {} pixels changed colour (up to {colour}/255)",
+            scene.name,
+            beyond.len()
+        );
         // Skipping never evaluates more; with no table union it changes nothing.
         assert!(on.primitive_evals() <= off.primitive_evals(), "{}", scene.name);
         if on.bound_tests() > 0 {
@@ -89,8 +120,13 @@ fn a_subtree_that_moves_with_time_is_never_skipped_by_a_stale_box() {
             .render(&scene, &RenderSettings { skip: false, ..settings.clone() })
             .expect("no skip");
         let cone = scene.camera().basis().expect("camera").pixel_cone(settings.height);
-        let (mask, depth, _, colour) = differences(&on, &off, cone);
-        assert_eq!((mask, colour), (0, 0), "time {time}: the moving box was skipped ({depth} footprints)");
+        let d = differences(&on, &off, cone);
+        assert_eq!(
+            (d.mask, d.colour),
+            (0, 0),
+            "time {time}: the moving box was skipped ({} footprints)",
+            d.depth
+        );
     }
 }
 
@@ -173,17 +209,25 @@ fn skips_made_by_the_whole_subgroup_are_counted_and_blocks_of_lanes_make_more() 
 }
 
 /// The cone pre-pass (`RenderSettings::cone`, `render --cone`): on every
-/// bundled scene the same hit mask as without it, and against the f64
-/// reference the default's error bounds (p99 depth ≤ 0.1 footprint, hit
-/// mismatches ≤ 0.02%). It is not compared pixel by pixel with the frame
-/// without it: a later start moves where a grazing ray's closest approach is
-/// sampled, and with it that pixel's depth along the silhouette (up to 85
-/// footprints on `transform` at 160×90; with the start halved, no pixel
-/// changed). Its evaluations count with the primary ones; it does not pay on
-/// any bundled scene (README), so it is off by default.
+/// bundled scene the same hit mask as without it, and every pixel within the
+/// bounds of the skipping test above but for at most four per scene (0.03%),
+/// each one the f64 reference calls grazing. A ray started farther along
+/// itself takes other samples; its hits and grazes converge on points of the
+/// ray (march.glsl), so those hardly move. A grazing pixel's point lies in the
+/// air beside a silhouette or an edge, where the normal turns fast, so moving
+/// it by 0.06 footprints turned the normal by more than 4/255 at four pixels
+/// of `twist` (measured at 160×90; colour within 2/255). And a ray whose
+/// samples pass between two surfaces, within half a footprint of the first
+/// and then on the second's threshold, with no sample between to see it rise
+/// from the first, grazes the first from one start and hits the second from
+/// the other: two pixels of `spheres`, 1.14 and 0.47 footprints apart, colour
+/// 8/255 and 0. (Before the grazes and hits converged, 193 pixels over the
+/// bundled scenes moved, up to 85 footprints and 135/255.) Its evaluations
+/// count with the primary ones; it does not pay on any bundled scene
+/// (README), so it is off by default.
 #[test]
-fn the_cone_pre_pass_keeps_every_bundled_scene_within_the_error_bounds() {
-    use marcher::reference::{compare, Reference};
+fn the_cone_pre_pass_leaves_every_bundled_scene_unchanged_but_for_a_few_grazing_pixels() {
+    use marcher::reference::{RefKind, Reference};
     let Some(ctx) = validated() else { return };
     for info in bundled_scenes() {
         let scene = CompiledScene::bundled(info.name).expect("bundled");
@@ -192,24 +236,26 @@ fn the_cone_pre_pass_keeps_every_bundled_scene_within_the_error_bounds() {
         let on =
             ctx.renderer().render(&scene, &RenderSettings { cone: true, ..settings.clone() }).expect("cone");
         let reference = Reference::cached(&scene, &settings, &cache_dir()).expect("reference");
-        let e = compare(&on, &reference);
-        let mask = on
-            .pixels
-            .iter()
-            .zip(&off.pixels)
-            .filter(|(a, b)| a.depth.is_finite() != b.depth.is_finite())
-            .count();
+        let d = differences(&on, &off, reference.pixel_cone);
+        let grazing = d.beyond.iter().filter(|&&i| reference.pixels[i].kind() == RefKind::Grazing).count();
         println!(
-            "{}: {mask} hit mask changes; against the reference p99 depth {:.4} footprints, {} mismatches; primary evaluations {} → {} with the cone",
+            "{}: {} hit mask changes, {} pixels beyond the bounds ({grazing} grazing; worst depth {:.2} footprints, colour {}/255); primary evaluations {} → {} with the cone",
             info.name,
-            e.depth_p99,
-            e.mismatches,
+            d.mask,
+            d.beyond.len(),
+            d.depth,
+            d.colour,
             off.map_evals().primary,
             on.map_evals().primary
         );
-        assert_eq!(mask, 0, "{}: the hit mask changed", info.name);
-        assert!(e.depth_p99 <= 0.1, "{}: p99 depth error {} footprints", info.name, e.depth_p99);
-        assert!(e.mismatch_fraction <= 0.0002, "{}: {} mismatches", info.name, e.mismatches);
+        assert_eq!(d.mask, 0, "{}: the hit mask changed", info.name);
+        assert_eq!(
+            grazing,
+            d.beyond.len(),
+            "{}: a pixel the reference calls a hit or a miss moved",
+            info.name
+        );
+        assert!(grazing <= 4, "{}: {grazing} grazing pixels moved", info.name);
         // Each 8×8 tile's cone evaluates map() at least once.
         assert!(on.map_evals().primary >= off.map_evals().primary / 2 + 20 * 12, "{}", info.name);
         // The fragment pass reads the same starts (in its own stage, after the

@@ -116,16 +116,18 @@ bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out float tp) {
 // The secant refinement of a hit, shared by both sphere tracers: from the last
 // two samples (ta, da), (tb, db) of the distance taken away from the starting
 // side, the zero of the line through them. Worth a map call only while d falls
-// towards the surface and |db| exceeds 1/16 of the hit threshold thr; a new point
-// is kept only where |d| shrinks. At most four per hit: exact on a plane, and
+// towards the surface and |db| exceeds 1/32 of the hit threshold thr; a new point
+// is kept only where |d| shrinks. At most six per hit: exact on a plane, and
 // short of (not past) a surface where d falls convexly along the ray, so a loose
 // threshold still gives a depth nearly independent of it. (Two were enough for
 // exact fields; a bent box at rate 4, whose field is divided by a Lipschitz
-// factor of 5.4, kept hits 0.4 footprints short at p99.)
-const uint REFINE_STEPS = 4u;
+// factor of 5.4, kept hits 0.4 footprints short at p99. 1/16 and four left
+// hits on silhouettes, where d falls slowly, up to 0.15 footprints apart for
+// two starts of the same ray; march_relaxed's bracket, below, needs the six.)
+const uint REFINE_STEPS = 6u;
 
 bool worth_refining(float da, float db, float thr) {
-    return da > db && da > 0.0 && abs(db) > thr / 16.0;
+    return da > db && da > 0.0 && abs(db) > thr / 32.0;
 }
 
 float secant(float ta, float da, float tb, float db) {
@@ -145,6 +147,78 @@ float refine_hit(vec3 ro, vec3 rd, float side, float ta, float da, float tb, flo
         db = dc;
     }
     return tb;
+}
+
+// A grazing ray's closest approach to the surface, from three of its samples
+// (t, r) at a < b < c with r(b) at most r(a) and r(c) (r: the distance taken
+// away from the starting side): up to GRAZE_STEPS steps of a parabola through
+// the three (the vertex where it lies inside and clear of the ends, a
+// golden-section step into the larger part otherwise), each keeping the
+// bracket around the least r found, until it is GRAZE_TOLERANCE footprints
+// wide. It leaves b at the minimum, wherever the samples fell, so whether and
+// where a ray grazes does not depend on where marching started. It stops early
+// where r, which changes by at most 1 per unit along the ray, cannot fall below
+// the grazing band anywhere in the bracket (its width at c: false, no graze).
+// A sample with r at or below 0 means the ray crosses the surface: true, with
+// the crossing between the last sample outside and it in a and c.
+const uint GRAZE_STEPS = 12u;
+const float GRAZE_TOLERANCE = 0.02;
+
+bool closest_approach(vec3 ro, vec3 rd, float side, inout vec2 a, inout vec2 b, inout vec2 c) {
+    float tol = 0.5 * GRAZE_TOLERANCE * pixel_cone * b.x;
+    for (uint i = 0u; i < GRAZE_STEPS && c.x - a.x > 2.0 * tol; i++) {
+        if (0.5 * min(a.y + b.y - (b.x - a.x), b.y + c.y - (c.x - b.x)) >= 0.5 * pixel_cone * c.x) {
+            return false;
+        }
+        float p = (b.x - a.x) * (b.y - c.y);
+        float q = (b.x - c.x) * (b.y - a.y);
+        float u = b.x - 0.5 * ((b.x - a.x) * p - (b.x - c.x) * q) / (p - q);
+        bool far_side = c.x - b.x > b.x - a.x;
+        if (!(u >= a.x + tol && u <= c.x - tol)) {
+            u = far_side ? b.x + 0.381966 * (c.x - b.x) : b.x - 0.381966 * (b.x - a.x);
+        } else if (abs(u - b.x) < tol) {
+            // The vertex is at b already: a sample a tolerance away closes
+            // the bracket on the wider side.
+            u = far_side ? b.x + tol : b.x - tol;
+        }
+        vec2 s = vec2(u, side * map_primary(ro + rd * u));
+        if (s.y <= 0.0) {
+            a = u < b.x ? a : b;
+            c = s;
+            return true;
+        }
+        if (s.y < b.y) {
+            if (u < b.x) {
+                c = b;
+            } else {
+                a = b;
+            }
+            b = s;
+        } else if (u < b.x) {
+            a = s;
+        } else {
+            c = s;
+        }
+    }
+    return false;
+}
+
+// Samples within GRAZE_MARGIN grazing bands of the surface start a graze
+// search: near a silhouette the closest approach between two samples lies
+// within a factor of them, so whether a ray grazes depends on where it comes
+// closest, not on where its samples fell.
+const float GRAZE_MARGIN = 1.5;
+
+// Whether a graze search around the samples a < b < c ends on the surface: a
+// crossing (the secant's point) or a closest approach within the grazing band
+// (the pixel cone's radius, half a footprint), at t.
+bool resolve_graze(vec3 ro, vec3 rd, float side, vec2 a, vec2 b, vec2 c, out float t) {
+    if (closest_approach(ro, rd, side, a, b, c)) {
+        t = refine_hit(ro, rd, side, a.x, a.y, c.x, c.y, hit_threshold(ro + rd * c.x, c.x));
+        return true;
+    }
+    t = b.x;
+    return b.y < 0.5 * pixel_cone * b.x;
 }
 
 // The lecture's loop: step by d while |d| > eps and steps < max_steps. The point
@@ -213,10 +287,15 @@ float enhanced_step(float r_prev, float r, float step_prev, float thr, out float
 // back to the last point and takes its plain step, and stays plain from then on.
 // Hits use the relative threshold and the secant refinement, which runs inside
 // the marching loop (not after it), so a lane refining its hit shares map calls
-// with neighbouring lanes still marching rather than making them wait. A ray that
-// runs out of steps takes its best candidate, the point of least r / threshold,
-// where the pixel's cone touches the surface there (r within half a footprint).
-// A hit the secant moves past t1 is a miss.
+// with neighbouring lanes still marching rather than making them wait; once it
+// has samples on both sides of the surface it keeps to that bracket. A ray that
+// passes a surface within half a footprint grazes it, at its closest approach
+// (closest_approach). Both converge on a point of the ray itself, not on where
+// its samples fell, so a ray started elsewhere along itself (the cone pre-pass)
+// ends at the same point. A ray that runs out of steps takes its best
+// candidate, the point of least r / threshold, where the pixel's cone touches
+// the surface there (r within half a footprint). A hit the secant moves past t1
+// is a miss.
 MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) {
     float t = t0;
     uint steps = 0u;
@@ -234,24 +313,60 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
     float hit_t = t;       // while refining: the best point so far,
     float hit_r = 0.0;     // its distance,
     float hit_thr = 0.0;   // and the threshold at the hit
-    float graze_t = t;     // the closest approach within the pixel cone's radius
-    float graze_r = 3.0e38;
+    vec2 outside = vec2(t, 0.0); // while refining: the nearest sample (t, r) with r > 0,
+    vec2 inside = vec2(t, 1.0);  // and with r < 0 (r 1: none yet)
+    int kept = 0;          // how many times in a row one end of that bracket stayed
+    // A graze search's samples (t, r): the least r within GRAZE_MARGIN bands
+    // (b; r 3e38: none), the sample before it (a) and the one after (c; r < 0:
+    // none yet).
+    vec2 graze_a = vec2(t, 0.0);
+    vec2 graze_b = vec2(t, 3.0e38);
+    vec2 graze_c = vec2(t, -1.0);
+    float graze_at;
     while (refined > 0u || (steps < max_steps && t <= t1)) {
         float r = side * d;
         if (refined > 0u) {
             // d was evaluated at the secant point t.
-            if (abs(r) >= abs(hit_r)) {
+            if (r > 0.0 && inside.y > 0.0 && r >= hit_r && last_t < hit_t && hit_t < t && last_r >= hit_r) {
+                // The secant ran past a minimum of r that does not reach the
+                // surface: the hit is the closest approach (or a crossing the
+                // search finds), not wherever the samples fell.
+                resolve_graze(ro, rd, side, vec2(last_t, last_r), vec2(hit_t, hit_r), vec2(t, r), graze_at);
+                return MarchResult(graze_at, steps, graze_at <= t1);
+            }
+            // Once samples lie on both sides of the surface, the steps are false
+            // position inside that bracket (Illinois: an end kept twice in a
+            // row counts half), so the hit converges to the crossing, not to
+            // where the samples happened to fall.
+            if (inside.y < 0.0) {
+                kept = r > 0.0 ? max(kept, 0) + 1 : min(kept, 0) - 1;
+            }
+            if (r > 0.0) {
+                outside = vec2(t, r);
+            } else if (r < 0.0) {
+                inside = vec2(t, r);
+            }
+            if (abs(r) < abs(hit_r)) {
+                last_t = hit_t;
+                last_r = hit_r;
+                hit_t = t;
+                hit_r = r;
+            } else if (inside.y > 0.0) {
                 return MarchResult(hit_t, steps, hit_t <= t1);
             }
-            last_t = hit_t;
-            last_r = hit_r;
-            hit_t = t;
-            hit_r = r;
-            if (refined == REFINE_STEPS || !worth_refining(last_r, hit_r, hit_thr)) {
+            if (refined == REFINE_STEPS || abs(hit_r) <= hit_thr / 32.0 || r == 0.0) {
+                return MarchResult(hit_t, steps, hit_t <= t1);
+            }
+            if (inside.y < 0.0) {
+                float weight_out = kept <= -2 ? 0.5 : 1.0;
+                float weight_in = kept >= 2 ? 0.5 : 1.0;
+                t = secant(outside.x, outside.y * weight_out, inside.x, inside.y * weight_in);
+            } else if (worth_refining(last_r, hit_r, hit_thr)) {
+                t = secant(last_t, last_r, hit_t, hit_r);
+            } else {
                 return MarchResult(hit_t, steps, hit_t <= t1);
             }
             refined++;
-            t = secant(last_t, last_r, hit_t, hit_r);
         } else if (w > 1.0 && abs(r) + last_r + gap < step_len) {
             // (The enhanced strategy chooses its next factor afresh.)
             w = 1.0;
@@ -282,21 +397,31 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
                 hit_t = t;
                 hit_r = r;
                 hit_thr = thr;
+                outside = r > 0.0 ? vec2(t, r) : vec2(last_t, last_r);
+                inside = vec2(t, r < 0.0 ? r : 1.0);
+                kept = 0;
                 refined = 1u;
                 t = secant(last_t, last_r, t, r);
             } else {
-                // Grazing, as the reference defines it: a ray that came within the
-                // pixel cone's radius of a surface (half a footprint) and then
-                // leaves that band, or rises from its closest approach by a
-                // quarter of it, passed the surface with its cone touching it:
-                // a hit at the closest approach.
+                // Grazing, as the reference defines it: a ray that comes within
+                // the pixel cone's radius of a surface (half a footprint, the
+                // band) and passes it touches it with its cone: a hit at the
+                // closest approach. Samples that come within GRAZE_MARGIN bands
+                // and then leave them, or rise from their least by a quarter
+                // band, start the search for the closest approach.
                 float band = 0.5 * pixel_cone * t;
-                if (graze_r < 3.0e38 && (r >= band || r > graze_r + 0.25 * band)) {
-                    return MarchResult(graze_t, steps, true);
+                if (graze_b.y < 3.0e38 && (r >= GRAZE_MARGIN * band || r > graze_b.y + 0.25 * band)) {
+                    if (resolve_graze(ro, rd, side, graze_a, graze_b, graze_c.y < 0.0 ? vec2(t, r) : graze_c, graze_at)) {
+                        return MarchResult(graze_at, steps, graze_at <= t1);
+                    }
+                    graze_b.y = 3.0e38;
                 }
-                if (r < band && r < graze_r) {
-                    graze_r = r;
-                    graze_t = t;
+                if (r < GRAZE_MARGIN * band && r < graze_b.y) {
+                    graze_a = steps == 0u ? vec2(t, r) : vec2(last_t, last_r);
+                    graze_b = vec2(t, r);
+                    graze_c.y = -1.0;
+                } else if (graze_b.y < 3.0e38 && graze_c.y < 0.0) {
+                    graze_c = vec2(t, r);
                 }
                 step_len = w * r;
                 if (STRATEGY == STRATEGY_ENHANCED) {
@@ -320,6 +445,16 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
         }
         p = ro + rd * t;
         d = map_primary(p);
+    }
+    // A graze search still open where the ray left the clip range or ran out
+    // of steps ends with the samples it has, where r rose after its least (a
+    // ray still closing in, on a plane's clip end, grazes nothing).
+    vec2 last = vec2(t, side * d);
+    if (graze_b.y < 3.0e38 && (graze_c.y >= 0.0 || last.y > graze_b.y)) {
+        vec2 c = graze_c.y >= 0.0 ? graze_c : last;
+        if (resolve_graze(ro, rd, side, graze_a, graze_b, c, graze_at) && graze_at <= t1) {
+            return MarchResult(graze_at, steps, true);
+        }
     }
     // The best candidate counts where the pixel's cone (radius half a footprint)
     // touches the surface there, or it is within the threshold.
