@@ -322,51 +322,76 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
     vec2 graze_a = vec2(t, 0.0);
     vec2 graze_b = vec2(t, 3.0e38);
     vec2 graze_c = vec2(t, -1.0);
+    // A graze search to run before the next sample (one call site, as map() is
+    // inlined at each): its samples, and what its outcome means (SEARCH_*).
+    const uint SEARCH_NONE = 0u;
+    const uint SEARCH_HIT = 1u;      // the ray ends at its point either way
+    const uint SEARCH_MARCHING = 2u; // a graze ends the ray; otherwise it marches on
+    const uint SEARCH_LAST = 3u;     // a graze within t1 ends the ray; otherwise it stops
+    uint search = SEARCH_NONE;
+    vec2 search_a, search_b, search_c;
+    uint search_steps = 0u;
     float graze_at;
-    while (refined > 0u || (steps < max_steps && t <= t1)) {
+    while (true) {
         float r = side * d;
+        bool stop = false;
         if (refined > 0u) {
             // d was evaluated at the secant point t.
             if (r > 0.0 && inside.y > 0.0 && r >= hit_r && last_t < hit_t && hit_t < t && last_r >= hit_r) {
                 // The secant ran past a minimum of r that does not reach the
                 // surface: the hit is the closest approach (or a crossing the
                 // search finds), not wherever the samples fell.
-                resolve_graze(ro, rd, side, vec2(last_t, last_r), vec2(hit_t, hit_r), vec2(t, r), graze_at);
-                return MarchResult(graze_at, steps, graze_at <= t1);
-            }
-            // Once samples lie on both sides of the surface, the steps are false
-            // position inside that bracket (Illinois: an end kept twice in a
-            // row counts half), so the hit converges to the crossing, not to
-            // where the samples happened to fall.
-            if (inside.y < 0.0) {
-                kept = r > 0.0 ? max(kept, 0) + 1 : min(kept, 0) - 1;
-            }
-            if (r > 0.0) {
-                outside = vec2(t, r);
-            } else if (r < 0.0) {
-                inside = vec2(t, r);
-            }
-            if (abs(r) < abs(hit_r)) {
-                last_t = hit_t;
-                last_r = hit_r;
-                hit_t = t;
-                hit_r = r;
-            } else if (inside.y > 0.0) {
-                return MarchResult(hit_t, steps, hit_t <= t1);
-            }
-            if (refined == REFINE_STEPS || abs(hit_r) <= hit_thr / 32.0 || r == 0.0) {
-                return MarchResult(hit_t, steps, hit_t <= t1);
-            }
-            if (inside.y < 0.0) {
-                float weight_out = kept <= -2 ? 0.5 : 1.0;
-                float weight_in = kept >= 2 ? 0.5 : 1.0;
-                t = secant(outside.x, outside.y * weight_out, inside.x, inside.y * weight_in);
-            } else if (worth_refining(last_r, hit_r, hit_thr)) {
-                t = secant(last_t, last_r, hit_t, hit_r);
+                search = SEARCH_HIT;
+                search_a = vec2(last_t, last_r);
+                search_b = vec2(hit_t, hit_r);
+                search_c = vec2(t, r);
             } else {
-                return MarchResult(hit_t, steps, hit_t <= t1);
+                // Once samples lie on both sides of the surface, the steps are false
+                // position inside that bracket (Illinois: an end kept twice in a
+                // row counts half), so the hit converges to the crossing, not to
+                // where the samples happened to fall.
+                if (inside.y < 0.0) {
+                    kept = r > 0.0 ? max(kept, 0) + 1 : min(kept, 0) - 1;
+                }
+                if (r > 0.0) {
+                    outside = vec2(t, r);
+                } else if (r < 0.0) {
+                    inside = vec2(t, r);
+                }
+                if (abs(r) < abs(hit_r)) {
+                    last_t = hit_t;
+                    last_r = hit_r;
+                    hit_t = t;
+                    hit_r = r;
+                } else if (inside.y > 0.0) {
+                    return MarchResult(hit_t, steps, hit_t <= t1);
+                }
+                if (refined == REFINE_STEPS || abs(hit_r) <= hit_thr / 32.0 || r == 0.0) {
+                    return MarchResult(hit_t, steps, hit_t <= t1);
+                }
+                if (inside.y < 0.0) {
+                    float weight_out = kept <= -2 ? 0.5 : 1.0;
+                    float weight_in = kept >= 2 ? 0.5 : 1.0;
+                    t = secant(outside.x, outside.y * weight_out, inside.x, inside.y * weight_in);
+                } else if (worth_refining(last_r, hit_r, hit_thr)) {
+                    t = secant(last_t, last_r, hit_t, hit_r);
+                } else {
+                    return MarchResult(hit_t, steps, hit_t <= t1);
+                }
+                refined++;
             }
-            refined++;
+        } else if (steps >= max_steps || t > t1) {
+            // The ray left the clip range or ran out of steps. A graze search
+            // still open ends with the samples it has, where r rose after its
+            // least (a ray still closing in, on a plane's clip end, grazes
+            // nothing).
+            if (graze_b.y < 3.0e38 && (graze_c.y >= 0.0 || r > graze_b.y)) {
+                search = SEARCH_LAST;
+                search_a = graze_a;
+                search_b = graze_b;
+                search_c = graze_c.y >= 0.0 ? graze_c : vec2(t, r);
+            }
+            stop = true;
         } else if (w > 1.0 && abs(r) + last_r + gap < step_len) {
             // (The enhanced strategy chooses its next factor afresh.)
             w = 1.0;
@@ -411,9 +436,11 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
                 // band, start the search for the closest approach.
                 float band = 0.5 * pixel_cone * t;
                 if (graze_b.y < 3.0e38 && (r >= GRAZE_MARGIN * band || r > graze_b.y + 0.25 * band)) {
-                    if (resolve_graze(ro, rd, side, graze_a, graze_b, graze_c.y < 0.0 ? vec2(t, r) : graze_c, graze_at)) {
-                        return MarchResult(graze_at, steps, graze_at <= t1);
-                    }
+                    search = SEARCH_MARCHING;
+                    search_a = graze_a;
+                    search_b = graze_b;
+                    search_c = graze_c.y < 0.0 ? vec2(t, r) : graze_c;
+                    search_steps = steps;
                     graze_b.y = 3.0e38;
                 }
                 if (r < GRAZE_MARGIN * band && r < graze_b.y) {
@@ -443,18 +470,24 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
                 }
             }
         }
+        if (search != SEARCH_NONE) {
+            bool grazes = resolve_graze(ro, rd, side, search_a, search_b, search_c, graze_at);
+            if (search == SEARCH_HIT) {
+                return MarchResult(graze_at, steps, graze_at <= t1);
+            }
+            if (search == SEARCH_MARCHING && grazes) {
+                return MarchResult(graze_at, search_steps, graze_at <= t1);
+            }
+            if (search == SEARCH_LAST && grazes && graze_at <= t1) {
+                return MarchResult(graze_at, steps, true);
+            }
+            search = SEARCH_NONE;
+        }
+        if (stop) {
+            break;
+        }
         p = ro + rd * t;
         d = map_primary(p);
-    }
-    // A graze search still open where the ray left the clip range or ran out
-    // of steps ends with the samples it has, where r rose after its least (a
-    // ray still closing in, on a plane's clip end, grazes nothing).
-    vec2 last = vec2(t, side * d);
-    if (graze_b.y < 3.0e38 && (graze_c.y >= 0.0 || last.y > graze_b.y)) {
-        vec2 c = graze_c.y >= 0.0 ? graze_c : last;
-        if (resolve_graze(ro, rd, side, graze_a, graze_b, c, graze_at) && graze_at <= t1) {
-            return MarchResult(graze_at, steps, true);
-        }
     }
     // The best candidate counts where the pixel's cone (radius half a footprint)
     // touches the surface there, or it is within the threshold.
