@@ -149,56 +149,64 @@ float refine_hit(vec3 ro, vec3 rd, float side, float ta, float da, float tb, flo
     return tb;
 }
 
-// A grazing ray's closest approach to the surface, from three of its samples
-// (t, r) at a < b < c with r(b) at most r(a) and r(c) (r: the distance taken
-// away from the starting side): up to GRAZE_STEPS steps of a parabola through
-// the three (the vertex where it lies inside and clear of the ends, a
-// golden-section step into the larger part otherwise), each keeping the
-// bracket around the least r found, until it is GRAZE_TOLERANCE footprints
-// wide. It leaves b at the minimum, wherever the samples fell, so whether and
-// where a ray grazes does not depend on where marching started. It stops early
-// where r, which changes by at most 1 per unit along the ray, cannot fall below
-// the grazing band anywhere in the bracket (its width at c: false, no graze).
-// A sample with r at or below 0 means the ray crosses the surface: true, with
-// the crossing between the last sample outside and it in a and c.
+// The graze search: a grazing ray's closest approach to the surface, from
+// three of its samples (t, r) at a < b < c with r(b) at most r(a) and r(c) (r:
+// the distance taken away from the starting side): up to GRAZE_STEPS steps of
+// a parabola through the three (the vertex where it lies inside and clear of
+// the ends, a golden-section step into the larger part otherwise), each
+// keeping the bracket around the least r found, until it is GRAZE_TOLERANCE
+// footprints wide. It leaves b at the minimum, wherever the samples fell, so
+// whether and where a ray grazes does not depend on where marching started.
+// It stops early where r, which changes by at most 1 per unit along the ray,
+// cannot fall below the grazing band anywhere in the bracket (its width at c:
+// no graze). A sample with r at or below 0 means the ray crosses the surface,
+// between the last sample outside and it (a and c). march_relaxed runs it.
 const uint GRAZE_STEPS = 12u;
 const float GRAZE_TOLERANCE = 0.02;
 
-bool closest_approach(vec3 ro, vec3 rd, float side, inout vec2 a, inout vec2 b, inout vec2 c) {
-    float tol = 0.5 * GRAZE_TOLERANCE * pixel_cone * b.x;
-    for (uint i = 0u; i < GRAZE_STEPS && c.x - a.x > 2.0 * tol; i++) {
-        if (0.5 * min(a.y + b.y - (b.x - a.x), b.y + c.y - (c.x - b.x)) >= 0.5 * pixel_cone * c.x) {
-            return false;
-        }
-        float p = (b.x - a.x) * (b.y - c.y);
-        float q = (b.x - c.x) * (b.y - a.y);
-        float u = b.x - 0.5 * ((b.x - a.x) * p - (b.x - c.x) * q) / (p - q);
-        bool far_side = c.x - b.x > b.x - a.x;
-        if (!(u >= a.x + tol && u <= c.x - tol)) {
-            u = far_side ? b.x + 0.381966 * (c.x - b.x) : b.x - 0.381966 * (b.x - a.x);
-        } else if (abs(u - b.x) < tol) {
-            // The vertex is at b already: a sample a tolerance away closes
-            // the bracket on the wider side.
-            u = far_side ? b.x + tol : b.x - tol;
-        }
-        vec2 s = vec2(u, side * map_primary(ro + rd * u));
-        if (s.y <= 0.0) {
-            a = u < b.x ? a : b;
-            c = s;
-            return true;
-        }
-        if (s.y < b.y) {
-            if (u < b.x) {
-                c = b;
-            } else {
-                a = b;
-            }
-            b = s;
-        } else if (u < b.x) {
-            a = s;
+// The search's next point u after i steps (tol: half of GRAZE_TOLERANCE
+// footprints at b when it began); false where it is done.
+bool graze_next(vec2 a, vec2 b, vec2 c, uint i, float tol, out float u) {
+    u = b.x;
+    if (i >= GRAZE_STEPS || c.x - a.x <= 2.0 * tol) {
+        return false;
+    }
+    if (0.5 * min(a.y + b.y - (b.x - a.x), b.y + c.y - (c.x - b.x)) >= 0.5 * pixel_cone * c.x) {
+        return false;
+    }
+    float p = (b.x - a.x) * (b.y - c.y);
+    float q = (b.x - c.x) * (b.y - a.y);
+    u = b.x - 0.5 * ((b.x - a.x) * p - (b.x - c.x) * q) / (p - q);
+    bool far_side = c.x - b.x > b.x - a.x;
+    if (!(u >= a.x + tol && u <= c.x - tol)) {
+        u = far_side ? b.x + 0.381966 * (c.x - b.x) : b.x - 0.381966 * (b.x - a.x);
+    } else if (abs(u - b.x) < tol) {
+        // The vertex is at b already: a sample a tolerance away closes the
+        // bracket on the wider side.
+        u = far_side ? b.x + tol : b.x - tol;
+    }
+    return true;
+}
+
+// Takes the search's sample s into the bracket; true where r ≤ 0 there (the
+// ray crosses the surface between a and c).
+bool graze_take(inout vec2 a, inout vec2 b, inout vec2 c, vec2 s) {
+    if (s.y <= 0.0) {
+        a = s.x < b.x ? a : b;
+        c = s;
+        return true;
+    }
+    if (s.y < b.y) {
+        if (s.x < b.x) {
+            c = b;
         } else {
-            c = s;
+            a = b;
         }
+        b = s;
+    } else if (s.x < b.x) {
+        a = s;
+    } else {
+        c = s;
     }
     return false;
 }
@@ -208,18 +216,6 @@ bool closest_approach(vec3 ro, vec3 rd, float side, inout vec2 a, inout vec2 b, 
 // within a factor of them, so whether a ray grazes depends on where it comes
 // closest, not on where its samples fell.
 const float GRAZE_MARGIN = 1.5;
-
-// Whether a graze search around the samples a < b < c ends on the surface: a
-// crossing (the secant's point) or a closest approach within the grazing band
-// (the pixel cone's radius, half a footprint), at t.
-bool resolve_graze(vec3 ro, vec3 rd, float side, vec2 a, vec2 b, vec2 c, out float t) {
-    if (closest_approach(ro, rd, side, a, b, c)) {
-        t = refine_hit(ro, rd, side, a.x, a.y, c.x, c.y, hit_threshold(ro + rd * c.x, c.x));
-        return true;
-    }
-    t = b.x;
-    return b.y < 0.5 * pixel_cone * b.x;
-}
 
 // The lecture's loop: step by d while |d| > eps and steps < max_steps. The point
 // is kept as ro + t·rd rather than accumulated, which loses less precision, and a
@@ -290,7 +286,7 @@ float enhanced_step(float r_prev, float r, float step_prev, float thr, out float
 // with neighbouring lanes still marching rather than making them wait; once it
 // has samples on both sides of the surface it keeps to that bracket. A ray that
 // passes a surface within half a footprint grazes it, at its closest approach
-// (closest_approach). Both converge on a point of the ray itself, not on where
+// (the graze search). Both converge on a point of the ray itself, not on where
 // its samples fell, so a ray started elsewhere along itself (the cone pre-pass)
 // ends at the same point. A ray that runs out of steps takes its best
 // candidate, the point of least r / threshold, where the pixel's cone touches
@@ -322,20 +318,63 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
     vec2 graze_a = vec2(t, 0.0);
     vec2 graze_b = vec2(t, 3.0e38);
     vec2 graze_c = vec2(t, -1.0);
-    // A graze search to run before the next sample (one call site, as map() is
-    // inlined at each): its samples, and what its outcome means (SEARCH_*).
+    // A graze search (graze_next, graze_take): what its outcome means
+    // (SEARCH_*), its samples, its steps, and where marching resumes after it.
+    // It runs inside the marching loop, as the secant does, so its map() calls
+    // are shared with neighbouring lanes still marching.
     const uint SEARCH_NONE = 0u;
     const uint SEARCH_HIT = 1u;      // the ray ends at its point either way
     const uint SEARCH_MARCHING = 2u; // a graze ends the ray; otherwise it marches on
     const uint SEARCH_LAST = 3u;     // a graze within t1 ends the ray; otherwise it stops
     uint search = SEARCH_NONE;
+    bool searching = false;          // begun: d was evaluated at its point t
     vec2 search_a, search_b, search_c;
+    uint search_i = 0u;
+    float search_tol = 0.0;
     uint search_steps = 0u;
-    float graze_at;
+    float resume_t = t;
     while (true) {
         float r = side * d;
         bool stop = false;
-        if (refined > 0u) {
+        if (search != SEARCH_NONE) {
+            bool crossed = false;
+            if (searching) {
+                crossed = graze_take(search_a, search_b, search_c, vec2(t, r));
+                search_i++;
+            } else {
+                searching = true;
+                search_i = 0u;
+                search_tol = 0.5 * GRAZE_TOLERANCE * pixel_cone * search_b.x;
+            }
+            float u;
+            if (!crossed && graze_next(search_a, search_b, search_c, search_i, search_tol, u)) {
+                t = u;
+            } else {
+                // A crossing (the secant's point), or the closest approach:
+                // a graze where it lies within the band.
+                bool grazes = true;
+                float at = search_b.x;
+                if (crossed) {
+                    at = refine_hit(ro, rd, side, search_a.x, search_a.y, search_c.x, search_c.y,
+                                    hit_threshold(ro + rd * search_c.x, search_c.x));
+                } else {
+                    grazes = search_b.y < 0.5 * pixel_cone * search_b.x;
+                }
+                if (search == SEARCH_HIT) {
+                    return MarchResult(at, steps, at <= t1);
+                }
+                if (search == SEARCH_MARCHING && grazes) {
+                    return MarchResult(at, search_steps, at <= t1);
+                }
+                if (search == SEARCH_LAST && grazes && at <= t1) {
+                    return MarchResult(at, steps, true);
+                }
+                stop = search == SEARCH_LAST;
+                search = SEARCH_NONE;
+                searching = false;
+                t = resume_t;
+            }
+        } else if (refined > 0u) {
             // d was evaluated at the secant point t.
             if (r > 0.0 && inside.y > 0.0 && r >= hit_r && last_t < hit_t && hit_t < t && last_r >= hit_r) {
                 // The secant ran past a minimum of r that does not reach the
@@ -390,8 +429,9 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
                 search_a = graze_a;
                 search_b = graze_b;
                 search_c = graze_c.y >= 0.0 ? graze_c : vec2(t, r);
+            } else {
+                stop = true;
             }
-            stop = true;
         } else if (w > 1.0 && abs(r) + last_r + gap < step_len) {
             // (The enhanced strategy chooses its next factor afresh.)
             w = 1.0;
@@ -470,18 +510,10 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
                 }
             }
         }
-        if (search != SEARCH_NONE) {
-            bool grazes = resolve_graze(ro, rd, side, search_a, search_b, search_c, graze_at);
-            if (search == SEARCH_HIT) {
-                return MarchResult(graze_at, steps, graze_at <= t1);
-            }
-            if (search == SEARCH_MARCHING && grazes) {
-                return MarchResult(graze_at, search_steps, graze_at <= t1);
-            }
-            if (search == SEARCH_LAST && grazes && graze_at <= t1) {
-                return MarchResult(graze_at, steps, true);
-            }
-            search = SEARCH_NONE;
+        if (search != SEARCH_NONE && !searching) {
+            // A search set above begins before the next sample.
+            resume_t = t;
+            continue;
         }
         if (stop) {
             break;
