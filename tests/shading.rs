@@ -457,11 +457,12 @@ fn map_evaluations_are_counted_by_purpose() {
         let f = ctx.renderer().render(&scene, &RenderSettings { normals, ..base.clone() }).expect("render");
         let hits = f.pixels.iter().filter(|p| p.depth.is_finite()).count() as u64;
         let e = f.map_evals();
-        // Per pixel: one evaluation per step plus the first, and at most six more
-        // for the secant refinement of a hit, or for a ray that grazes, twelve of
-        // the closest-approach search and six for a crossing it finds (march.glsl);
-        // none for a ray that misses the scene's clip pieces or meets the
-        // floor's plane outside the sphere's box.
+        // Per pixel: one evaluation per step plus the first, and more for the
+        // secant refinement of a hit (at most six) and for graze searches near
+        // silhouettes (at most twelve each, and six for a crossing one finds;
+        // march.glsl): on this scene never more than 19 in all; none for a ray
+        // that misses the scene's clip pieces or meets the floor's plane outside
+        // the sphere's box.
         for p in &f.pixels {
             let extra = p.evals_primary.checked_sub(p.steps).expect("evals ≥ steps");
             assert!(
