@@ -75,11 +75,13 @@ fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
         assert_eq!(mask, 0, "{}: the hit mask changed", scene.name);
         assert_eq!((depth, normal), (0.0, 0.0), "{}: a depth or normal moved", scene.name);
         // Colour may move beyond 2/255 at one pixel (measured: one of `many`, by
-        // 4/255, at the foot of a box): its soft shadow differs although map()
-        // is bit-identical at 250,000 points along its shadow ray. The shader
-        // with SKIP 0 is another program (a specialisation constant), and its
-        // shadow arithmetic rounds differently where the ray ties at its
-        // threshold.
+        // 4/255, at the foot of a box): its soft shadow differs (0 against
+        // 0.0089, probed alone or among other points alike) although map() is
+        // bit-identical at 250,000 points along its shadow ray and at each of
+        // that ray's sphere-traced samples, which crawl into a box face for
+        // some 200 steps (d shrinking 2% a step). The two specialisations of
+        // the shader (SKIP is a specialisation constant) part there; why is not
+        // explained yet (README).
         assert!(
             beyond.len() <= 1,
             "{}: {} pixels changed colour (up to {colour}/255)",
