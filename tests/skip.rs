@@ -78,10 +78,12 @@ fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
         // 4/255, at the foot of a box): its soft shadow differs (0 against
         // 0.0089, probed alone or among other points alike) although map() is
         // bit-identical at 250,000 points along its shadow ray and at each of
-        // that ray's sphere-traced samples, which crawl into a box face for
-        // some 200 steps (d shrinking 2% a step). The two specialisations of
-        // the shader (SKIP is a specialisation constant) part there; why is not
-        // explained yet (README).
+        // that ray's sphere-traced samples. The ray leaves nearly parallel to a
+        // box face: with skipping it crawls into the face (192 evaluations, d
+        // shrinking 2% a step), without it it passes the face and reaches the
+        // light (140, the same with 4× the step cap). The two specialisations of
+        // the shader (SKIP is a specialisation constant) round its points
+        // differently, and at that knife edge the rounding decides.
         assert!(
             beyond.len() <= 1,
             "{}: {} pixels changed colour (up to {colour}/255)",
