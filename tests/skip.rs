@@ -81,9 +81,11 @@ fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
         // that ray's sphere-traced samples. The ray leaves nearly parallel to a
         // box face: with skipping it crawls into the face (192 evaluations, d
         // shrinking 2% a step), without it it passes the face and reaches the
-        // light (140, the same with 4× the step cap). The two specialisations of
-        // the shader (SKIP is a specialisation constant) round its points
-        // differently, and at that knife edge the rounding decides.
+        // light (140, the same with 4× the step cap). Since map() agrees at the
+        // same points, the two specialisations of the shader (SKIP is a
+        // specialisation constant) must sample different points: most likely
+        // they round the ray's arithmetic differently, which at that knife edge
+        // decides.
         assert!(
             beyond.len() <= 1,
             "{}: {} pixels changed colour (up to {colour}/255)",
