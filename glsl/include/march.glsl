@@ -126,8 +126,12 @@ bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out float tp) {
 // two starts of the same ray; march_relaxed's bracket, below, needs the six.)
 const uint REFINE_STEPS = 6u;
 
+// How close to the surface a refined hit needs to be, as a fraction of the
+// threshold.
+const float REFINE_TOLERANCE = 1.0 / 32.0;
+
 bool worth_refining(float da, float db, float thr) {
-    return da > db && da > 0.0 && abs(db) > thr / 32.0;
+    return da > db && da > 0.0 && abs(db) > thr * REFINE_TOLERANCE;
 }
 
 float secant(float ta, float da, float tb, float db) {
@@ -147,6 +151,13 @@ float refine_hit(vec3 ro, vec3 rd, float side, float ta, float da, float tb, flo
         db = dc;
     }
     return tb;
+}
+
+// The grazing band at t along a primary ray: the pixel cone's radius, half a
+// footprint. A ray that passes a surface nearer than this touches it with
+// its cone.
+float graze_band(float t) {
+    return 0.5 * pixel_cone * t;
 }
 
 // The graze search: a grazing ray's closest approach to the surface, from
@@ -171,7 +182,7 @@ bool graze_next(vec2 a, vec2 b, vec2 c, uint i, float tol, out float u) {
     if (i >= GRAZE_STEPS || c.x - a.x <= 2.0 * tol) {
         return false;
     }
-    if (0.5 * min(a.y + b.y - (b.x - a.x), b.y + c.y - (c.x - b.x)) >= 0.5 * pixel_cone * c.x) {
+    if (0.5 * min(a.y + b.y - (b.x - a.x), b.y + c.y - (c.x - b.x)) >= graze_band(c.x)) {
         return false;
     }
     float p = (b.x - a.x) * (b.y - c.y);
@@ -358,7 +369,7 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
                     at = refine_hit(ro, rd, side, search_a.x, search_a.y, search_c.x, search_c.y,
                                     hit_threshold(ro + rd * search_c.x, search_c.x));
                 } else {
-                    grazes = search_b.y < 0.5 * pixel_cone * search_b.x;
+                    grazes = search_b.y < graze_band(search_b.x);
                 }
                 if (search == SEARCH_HIT) {
                     return MarchResult(at, steps, at <= t1);
@@ -405,7 +416,7 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
                 } else if (inside.y > 0.0) {
                     return MarchResult(hit_t, steps, hit_t <= t1);
                 }
-                if (refined == REFINE_STEPS || abs(hit_r) <= hit_thr / 32.0 || r == 0.0) {
+                if (refined == REFINE_STEPS || abs(hit_r) <= hit_thr * REFINE_TOLERANCE || r == 0.0) {
                     return MarchResult(hit_t, steps, hit_t <= t1);
                 }
                 if (inside.y < 0.0) {
@@ -474,7 +485,7 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
                 // closest approach. Samples that come within GRAZE_MARGIN bands
                 // and then leave them, or rise from their least by a quarter
                 // band, start the search for the closest approach.
-                float band = 0.5 * pixel_cone * t;
+                float band = graze_band(t);
                 if (graze_b.y < 3.0e38 && (r >= GRAZE_MARGIN * band || r > graze_b.y + 0.25 * band)) {
                     search = SEARCH_MARCHING;
                     search_a = graze_a;
@@ -524,7 +535,7 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
     // The best candidate counts where the pixel's cone (radius half a footprint)
     // touches the surface there, or it is within the threshold.
     float best_thr = hit_threshold(ro + rd * best_t, best_t);
-    if (steps >= max_steps && best_err * best_thr <= max(best_thr, 0.5 * pixel_cone * best_t)) {
+    if (steps >= max_steps && best_err * best_thr <= max(best_thr, graze_band(best_t))) {
         return MarchResult(best_t, steps, true);
     }
     return MarchResult(t, steps, false);

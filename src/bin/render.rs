@@ -348,6 +348,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
     let encode_ms = encode_start.elapsed().as_secs_f64() * 1e3;
     if cli.stats {
         let t = frame.timings;
+        let (skips, coherent_skips) = frame.skips();
         let stats = Stats {
             scene: scene.name.clone(),
             width: frame.width,
@@ -379,8 +380,8 @@ fn run(cli: &Cli) -> Result<(), Error> {
             cone: settings.cone,
             primitive_evals: frame.primitive_evals(),
             bound_tests: frame.bound_tests(),
-            skips: frame.skips().0,
-            coherent_skips: frame.skips().1,
+            skips,
+            coherent_skips,
             capped: frame.capped(),
             max_steps: frame.max_steps,
             error,
