@@ -9,13 +9,16 @@
 //! made) and an empty marcher cache; the JIT is the first dispatch's time less a
 //! warm one's. Criterion then times the dispatch from GPU timestamps
 //! (`iter_custom`, no validation), warm: each case renders once before timing.
-//! Counts are deterministic and printed beside the scene.
+//! Counts are deterministic and printed beside the scene. Where the driver's
+//! loop limit cut pixels short (lavapipe without skipping: `Error::CutShort`),
+//! the bench says how many: the counts and time are then lower bounds.
 #![allow(clippy::expect_used)]
 
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use marcher::render::{load_scene, CompiledScene, Lanes, RenderSettings, Renderer};
+use marcher::testing::render_even_if_cut;
 
 const SIZE: (u32, u32) = (320, 180);
 
@@ -66,11 +69,11 @@ fn skip(c: &mut Criterion) {
     }
     for (scene, skip, lanes) in &cases {
         let settings = RenderSettings { skip: *skip, lanes: *lanes, ..RenderSettings::new(w, h) };
-        let warm = renderer.render(scene, &settings).expect("render");
+        let (warm, cut) = render_even_if_cut(&renderer, scene, &settings).expect("render");
         let px = f64::from(w * h);
         let (skips, whole) = warm.skips();
         println!(
-            "{w}x{h} {} {} lanes={}: primitive evals {} ({:.1}/px), bound tests {} ({:.1}/px), skips {skips}, by the whole subgroup {whole} ({:.1}%), map evals {} ({:.1}/px)",
+            "{w}x{h} {} {} lanes={} cut short {cut}: primitive evals {} ({:.1}/px), bound tests {} ({:.1}/px), skips {skips}, by the whole subgroup {whole} ({:.1}%), map evals {} ({:.1}/px)",
             scene.name,
             if *skip { "skip" } else { "no-skip" },
             lanes.name(),
@@ -88,7 +91,7 @@ fn skip(c: &mut Criterion) {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
                 for _ in 0..iters {
-                    let frame = renderer.render(scene, &settings).expect("render");
+                    let (frame, _) = render_even_if_cut(&renderer, scene, &settings).expect("render");
                     total += Duration::from_secs_f64(frame.timings.dispatch / 1e3);
                 }
                 total

@@ -54,6 +54,8 @@ void main() {
     vec3 ro = iRayOrigin.xyz;
     float t = 0.0;
     uint evals = 0u;
+    // Every step is safe, so a march a driver's loop limit cuts short (llvmpipe:
+    // store.glsl) leaves t short of where it would stop: still a safe start.
     for (uint i = 0u; i < CONE_STEPS && t < max_dist; i++) {
         float d = map(ro + axis * t);
         evals++;

@@ -85,6 +85,22 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// The driver ended a shader invocation's loops before they were done, so the
+    /// frame is wrong where it says so ([`crate::render::Frame::cut_short`]).
+    /// llvmpipe (lavapipe) ends every loop of an invocation, a SIMD vector of 8
+    /// pixels, once they have run 65,535 iterations in all (a fixed-step march
+    /// measured on it stopped at 32,768 steps), and reports nothing.
+    #[error(
+        "{device} cut the loops of {pixels} pixels short (llvmpipe ends all loops of a shader invocation of 8 pixels after 65,535 iterations in all), so the frame would be wrong there; lower --max-steps, coarsen --step, leave out --no-skip, or render on a GPU"
+    )]
+    CutShort {
+        /// The device's name.
+        device: String,
+        /// Pixels marked as cut short.
+        pixels: usize,
+        /// The frame, wrong at those pixels.
+        frame: Box<crate::render::Frame>,
+    },
     /// Encoding an output image failed.
     #[error("encoding {}: {message}", path.display())]
     Encode {
@@ -108,6 +124,7 @@ impl Error {
                 | Self::UnknownScene { .. }
                 | Self::NoMatchingDevice { .. }
                 | Self::Scene(_)
+                | Self::CutShort { .. }
         )
     }
 }

@@ -156,6 +156,24 @@ fn stats_prints_the_schema() {
     assert!(on.2 > Some(0) && off.2 == Some(0), "bound tests {:?} and {:?}", on.2, off.2);
 }
 
+/// A frame the driver's loop limit cut short (llvmpipe: see
+/// tests/render.rs) is refused with one line naming it, and no file is written.
+#[test]
+fn a_frame_the_driver_cut_short_exits_2_with_one_line_and_no_file() {
+    let Some(renderer) = marcher::testing::unvalidated() else { return };
+    let llvmpipe = renderer.device().info().name.contains("llvmpipe");
+    drop(renderer);
+    let dir = temp_dir();
+    let o =
+        render(&dir, &["lecture", "--tracer", "fixed", "--step", "0.003", "--size", "32x18", "-o", "f.png"]);
+    if llvmpipe {
+        assert_refused(&o, 2, "cut the loops of");
+        assert!(!dir.join("f.png").exists(), "a refused frame was written");
+    } else {
+        assert_clean_success(&o);
+    }
+}
+
 #[test]
 fn bad_sizes_exit_2_with_one_line_and_no_file() {
     let vulkan = has_vulkan();

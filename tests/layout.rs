@@ -74,7 +74,7 @@ fn pixel_matches_the_compiled_struct() {
     let spirv = marcher::shaders::spirv("render.comp", "lecture").expect("embedded");
     let layouts = struct_layouts(&spirv);
     assert_eq!(layouts["Pixel"], rust_layout(pixel_offsets()));
-    assert_eq!(size_of::<Pixel>(), 60);
+    assert_eq!(size_of::<Pixel>(), 64);
 }
 
 #[test]

@@ -3,8 +3,9 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
 
 use glam::DVec3;
-use marcher::render::{Camera, CompiledScene, Lens, RenderSettings};
+use marcher::render::{Camera, CompiledScene, Lens, RenderSettings, Tracer};
 use marcher::testing::{sphere_on_ground, validated};
+use marcher::Error;
 
 /// Nearest t ≥ 0 where the ray o + t·d (d unit) meets the sphere (c, r), in f64.
 fn ray_sphere(o: DVec3, d: DVec3, c: DVec3, r: f64) -> Option<f64> {
@@ -117,6 +118,38 @@ fn eps_and_step_cap_reach_the_shader() {
     let capped = ctx.renderer().render(&scene, &capped).expect("render");
     assert_eq!(capped.step_stats().max, 4);
     assert!(capped.capped() > 0);
+}
+
+/// llvmpipe ends every loop of a shader invocation (8 pixels) once its loops
+/// have run 65,535 iterations in all, and says nothing; the renderer marks the
+/// pixels and refuses the frame. The fixed-step tracer on `lecture` needs 33,334
+/// steps of 0.003 to reach max_dist 100 and 25,000 of 0.004: on llvmpipe a ray
+/// into the sky is cut at the finer step (measured: it stops at 32,768), so
+/// every miss, and whole vectors of 8 pixels, are marked, and the frame comes
+/// inside `Error::CutShort`; at the coarser step nothing is. Elsewhere nothing is.
+#[test]
+fn frames_the_drivers_loop_limit_cut_short_are_marked_and_refused() {
+    let Some(ctx) = validated() else { return };
+    let scene = CompiledScene::bundled("lecture").expect("bundled");
+    let fixed =
+        |fixed_step| RenderSettings { tracer: Tracer::Fixed, fixed_step, ..RenderSettings::new(32, 18) };
+    let coarse = ctx.renderer().render(&scene, &fixed(0.004)).expect("25,000 steps are not cut short");
+    assert_eq!(coarse.cut_short(), 0);
+    assert_eq!(coarse.step_stats().max, 25_000, "a ray into the sky runs every step");
+    let fine = ctx.renderer().render(&scene, &fixed(0.003));
+    let device = ctx.renderer().device().info().name.clone();
+    if device.contains("llvmpipe") {
+        let Err(Error::CutShort { device: named, pixels, frame }) = fine else {
+            panic!("llvmpipe renders 33,334 steps without cutting them short: {fine:?}")
+        };
+        let misses = frame.pixels.iter().filter(|p| !p.depth.is_finite()).count();
+        println!("{pixels} of {} pixels cut short, {misses} misses", frame.pixels.len());
+        assert_eq!((named, pixels), (device, frame.cut_short()));
+        assert!(misses > 0 && frame.pixels.iter().all(|p| p.depth.is_finite() || p.cut_short != 0));
+        assert!(pixels % 8 == 0 && pixels < frame.pixels.len(), "{pixels}: whole vectors, not every one");
+    } else {
+        assert_eq!(fine.expect("no loop limit").cut_short(), 0);
+    }
 }
 
 #[test]

@@ -8,14 +8,16 @@
 use marcher::render::{
     bundled_scenes, load_scene, CompiledScene, Frame, Lanes, PipelineKind, RenderSettings,
 };
-use marcher::testing::{cache_dir, validated};
+use marcher::testing::{cache_dir, render_even_if_cut, validated};
 
 /// How far apart two frames of the same scene are: hit mask mismatches, the
 /// worst depth (in pixel footprints), normal component and 8-bit colour
 /// differences, and the pixels beyond the bounds of the image-unchanged test:
 /// depth 0.1 footprint, normals and colour 2/255 (normals as the normals view
-/// shows them, 0.5·n + 0.5, so 4/255 of a component).
+/// shows them, 0.5·n + 0.5, so 4/255 of a component). Pixels that the
+/// driver's loop limit cut short in either frame are left out, and counted.
 struct Differences {
+    cut: usize,
     mask: usize,
     depth: f64,
     normal: f32,
@@ -25,8 +27,12 @@ struct Differences {
 
 fn differences(a: &Frame, b: &Frame, pixel_cone: f64) -> Differences {
     let (sa, sb) = (a.to_srgb8(), b.to_srgb8());
-    let mut d = Differences { mask: 0, depth: 0.0, normal: 0.0, colour: 0, beyond: Vec::new() };
+    let mut d = Differences { cut: 0, mask: 0, depth: 0.0, normal: 0.0, colour: 0, beyond: Vec::new() };
     for (i, (p, q)) in a.pixels.iter().zip(&b.pixels).enumerate() {
+        if p.cut_short != 0 || q.cut_short != 0 {
+            d.cut += 1;
+            continue;
+        }
         let colour = (0..4).map(|c| sa[4 * i + c].abs_diff(sb[4 * i + c])).max().unwrap_or(0);
         let (mut depth, mut normal) = (0.0_f64, 0.0_f32);
         if p.depth.is_finite() != q.depth.is_finite() {
@@ -58,40 +64,39 @@ fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
     for scene in &scenes {
         let settings = RenderSettings { time: 0.7, ..RenderSettings::new(160, 90) };
         let on = ctx.renderer().render(scene, &settings).expect("skip");
-        let off = ctx
-            .renderer()
-            .render(scene, &RenderSettings { skip: false, ..settings.clone() })
-            .expect("no skip");
+        let (off, _) =
+            render_even_if_cut(ctx.renderer(), scene, &RenderSettings { skip: false, ..settings.clone() })
+                .expect("no skip");
         let cone = scene.camera().basis().expect("camera").pixel_cone(settings.height);
-        let Differences { mask, depth, normal, colour, beyond } = differences(&on, &off, cone);
+        let Differences { cut, mask, depth, normal, colour, beyond } = differences(&on, &off, cone);
         println!(
-            "{}: {mask} hit mismatches, depth {depth:.2e} footprints, normals {normal:.2e}, colour {colour}/255; primitives {} → {}",
+            "{}: {cut} pixels cut short without skipping, {mask} hit mismatches, depth {depth:.2e} footprints, normals {normal:.2e}, colour {colour}/255; primitives {} → {}",
             scene.name,
             off.primitive_evals(),
             on.primitive_evals()
         );
+        // Without skipping, a table union's walk visits every node at every
+        // map(): on lavapipe, whose loop limit ends all loops of an 8-pixel
+        // invocation after 65,535 iterations in all, two such invocations of
+        // `many` are cut short (measured: 16 pixels; none on a GPU). Those are
+        // left out; the skipped frame is never cut (render() would refuse it).
+        assert!(cut <= 16, "{}: {cut} pixels cut short", scene.name);
         // A skipped subtree could not have lowered the distance: depths and
         // normals are bit-identical.
         assert_eq!(mask, 0, "{}: the hit mask changed", scene.name);
         assert_eq!((depth, normal), (0.0, 0.0), "{}: a depth or normal moved", scene.name);
-        // Colour may move beyond 2/255 at one pixel (measured: one of `many`, by
-        // 4/255, at the foot of a box): its soft shadow differs (0 against
-        // 0.0089, probed alone or among other points alike) although map() is
-        // bit-identical at 250,000 points along its shadow ray and at each of
-        // that ray's sphere-traced samples. The ray leaves nearly parallel to a
-        // box face: with skipping it crawls into the face (192 evaluations, d
-        // shrinking 2% a step), without it it passes the face and reaches the
-        // light (140, the same with 4× the step cap). Since map() agrees at the
-        // same points, the two specialisations of the shader (SKIP is a
-        // specialisation constant) must sample different points: most likely
-        // they round the ray's arithmetic differently, which at that knife edge
-        // decides.
-        assert!(
-            beyond.len() <= 1,
-            "{}: {} pixels changed colour (up to {colour}/255)",
-            scene.name,
-            beyond.len()
-        );
+        // And so is the colour, to the bit, wherever neither frame was cut
+        // short. (Before the renderer marked cut pixels, one pixel of `many`
+        // moved by 4/255 here: its shadow ray, cut short without skipping,
+        // ended early.)
+        let moved = on
+            .color
+            .iter()
+            .zip(&off.color)
+            .zip(&off.pixels)
+            .filter(|((a, b), p)| p.cut_short == 0 && a.map(f32::to_bits) != b.map(f32::to_bits))
+            .count();
+        assert_eq!((moved, colour, beyond.len()), (0, 0, 0), "{}: the colour moved", scene.name);
         // Skipping never evaluates more; with no table union it changes nothing.
         assert!(on.primitive_evals() <= off.primitive_evals(), "{}", scene.name);
         if on.bound_tests() > 0 {
@@ -142,11 +147,15 @@ fn many_evaluates_five_times_fewer_primitives_and_big_grids_cost_little_more() {
     let settings = RenderSettings::new(160, 90);
     let many = CompiledScene::bundled("many").expect("many");
     let on = ctx.renderer().render(&many, &settings).expect("skip");
-    let off =
-        ctx.renderer().render(&many, &RenderSettings { skip: false, ..settings.clone() }).expect("no skip");
+    // On lavapipe the loop limit cuts 16 of the unskipped frame's pixels short
+    // (see above): they count fewer evaluations than they need, so the ratio
+    // is a lower bound there.
+    let (off, cut) =
+        render_even_if_cut(ctx.renderer(), &many, &RenderSettings { skip: false, ..settings.clone() })
+            .expect("no skip");
     let ratio = off.primitive_evals() as f64 / on.primitive_evals() as f64;
     println!(
-        "many: {} → {} primitive evaluations ({ratio:.1}× fewer), {} bound tests",
+        "many: {} → {} primitive evaluations ({ratio:.1}× fewer; {cut} pixels cut short without skipping), {} bound tests",
         off.primitive_evals(),
         on.primitive_evals(),
         on.bound_tests()

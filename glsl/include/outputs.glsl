@@ -19,6 +19,7 @@ struct Pixel {
     uint bound_tests;      // bound tests (a subtree's or a table node's box)
     uint skips;            // bound tests that skipped
     uint coherent_skips;   // ... with every lane of the subgroup testing then skipping too
+    uint cut_short;        // 1: the driver's loop limit may have ended this pixel's loops early (store.glsl)
 };
 
 layout(std430, set = 0, binding = 2) writeonly buffer PixelData {

@@ -29,7 +29,7 @@ layout(std140, set = 0, binding = 0) uniform Frame {
     float depth_scale;                // depth view: distance shown as mid grey
     float omega;                      // relaxed sphere tracing's over-relaxation factor
     uint tile_stride;                 // compute: the spread order's multiplier over runs of tiles (0: row order)
-    float frame_pad2;
+    uint loop_probe;                  // 2: the trip count of the loop-limit probe (store.glsl), from the host so that no compiler unrolls it
     // The scene's bounds as up to 8 pieces; a ray is marched only over the hull
     // of the parts of it inside them. Piece i: clip[2i].w = 0 for a box from
     // clip[2i].xyz to clip[2i+1].xyz; 1 for the half-space dot(p, clip[2i].xyz)

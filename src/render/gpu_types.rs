@@ -55,8 +55,8 @@ pub struct FrameUniforms {
     pub omega: f32,
     /// [`crate::render::WorkgroupOrder::Spread`]'s multiplier; 0: row order.
     pub tile_stride: u32,
-    /// Padding.
-    pub frame_pad2: f32,
+    /// 2: the trip count of the loop-limit probe (glsl/include/store.glsl).
+    pub loop_probe: u32,
     /// The scene's clip pieces, two vec4 each (see uniforms.glsl).
     pub clip: [[f32; 4]; 16],
 }
@@ -118,6 +118,11 @@ pub struct Pixel {
     /// Skips in which every lane of the subgroup testing a box at that moment
     /// skipped too (on a SIMD device, the skips that save work).
     pub coherent_skips: u32,
+    /// 1 where the driver's loop limit may have ended the pixel's loops early
+    /// (llvmpipe: 65,535 loop iterations in all per SIMD vector of 8 pixels;
+    /// glsl/include/store.glsl). [`crate::render::Renderer::render`] refuses
+    /// such a frame.
+    pub cut_short: u32,
 }
 
 /// Names and byte offsets of [`FrameUniforms`]' fields, for the layout test.
@@ -150,19 +155,19 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
         depth_scale,
         omega,
         tile_stride,
-        frame_pad2,
+        loop_probe,
         clip
     )
 }
 
 impl Pixel {
-    /// This pixel's data without `coherent_skips`, which depends on which pixels
-    /// share a subgroup (compute: `Lanes`; fragment: whichever quads the driver
-    /// packs together), not on the pixel: what pipelines and lane layouts must
-    /// agree on.
+    /// This pixel's data without `coherent_skips` and `cut_short`, which depend
+    /// on which pixels share a subgroup (compute: `Lanes`; fragment: whichever
+    /// quads the driver packs together), not on the pixel: what pipelines and
+    /// lane layouts must agree on.
     #[must_use]
     pub fn own(self) -> Self {
-        Self { coherent_skips: 0, ..self }
+        Self { coherent_skips: 0, cut_short: 0, ..self }
     }
 }
 
@@ -187,6 +192,7 @@ pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
         primitive_evals,
         bound_tests,
         skips,
-        coherent_skips
+        coherent_skips,
+        cut_short
     )
 }

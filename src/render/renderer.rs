@@ -21,8 +21,9 @@ use crate::vk::{
     InstanceDesc, Timestamps,
 };
 
-/// The most memory one frame may use on the device (colour image plus per-pixel
-/// data, 60 bytes a pixel), and as much again for readback: 1 GiB, about 17.9 million pixels.
+/// The most memory one frame may use on the device (colour plus per-pixel data,
+/// [`BYTES_PER_PIXEL`]: 80 bytes a pixel), and as much again for readback: 1 GiB,
+/// about 13.4 million pixels.
 pub const FRAME_MEMORY_CAP: u64 = 1 << 30;
 
 /// Bytes of device memory per pixel: an RGBA32F colour and a [`Pixel`].
@@ -395,6 +396,14 @@ impl Frame {
     #[must_use]
     pub fn skips(&self) -> (u64, u64) {
         self.pixels.iter().fold((0, 0), |(a, b), p| (a + u64::from(p.skips), b + u64::from(p.coherent_skips)))
+    }
+
+    /// Pixels whose loops the driver's loop limit may have ended early
+    /// ([`Pixel::cut_short`]); [`Renderer::render`] returns such a frame only
+    /// inside [`Error::CutShort`].
+    #[must_use]
+    pub fn cut_short(&self) -> usize {
+        self.pixels.iter().filter(|p| p.cut_short != 0).count()
     }
 
     /// Rays that stopped at the step cap.
@@ -790,7 +799,7 @@ impl Renderer {
         let color: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes[..split]);
         let pixels: Vec<Pixel> = bytemuck::pod_collect_to_vec(&bytes[split..]);
         let readback_ms = copies + start.elapsed().as_secs_f64() * 1e3;
-        Ok(Frame {
+        let frame = Frame {
             width: w,
             height: h,
             color,
@@ -803,7 +812,15 @@ impl Renderer {
                 dispatch,
                 readback: readback_ms,
             },
-        })
+        };
+        match frame.cut_short() {
+            0 => Ok(frame),
+            pixels => Err(Error::CutShort {
+                device: self.device.info().name.clone(),
+                pixels,
+                frame: Box::new(frame),
+            }),
+        }
     }
 }
 
@@ -1002,7 +1019,7 @@ pub fn frame_uniforms(
         depth_scale,
         omega: settings.omega,
         tile_stride: 0,
-        frame_pad2: 0.0,
+        loop_probe: 2,
         clip,
     }
 }
