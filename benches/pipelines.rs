@@ -6,7 +6,8 @@
 //! drifts between one benchmark and the next by more than the differences
 //! measured here, so the bench also prints a paired comparison: per scene, 11
 //! rounds that each render compute (default workgroup order), compute in row
-//! order and the fragment pass one after the other, and the median of each.
+//! order and the fragment pass one after the other, the median of each, and
+//! the median and quartiles of each round's compute / fragment ratio.
 //!
 //! Each pipeline kind gets a device of its own: on lavapipe, a compute dispatch
 //! recorded after a draw on the same queue reports a near-zero timestamp span
@@ -68,14 +69,21 @@ fn pipelines(c: &mut Criterion) {
                 t.push(renderer.render(&scene, settings).expect("render").timings.dispatch);
             }
         }
-        paired.push((info.name, times.map(median)));
+        // Each round's own ratio, so that a drift of the machine's speed
+        // between rounds cancels: the median and the range of the middle half.
+        let mut ratios: Vec<f64> = times[0].iter().zip(&times[2]).map(|(c, f)| c / f).collect();
+        ratios.sort_by(f64::total_cmp);
+        let quartiles = (ratios[ROUNDS / 4], ratios[ROUNDS / 2], ratios[3 * ROUNDS / 4]);
+        paired.push((info.name, times.map(median), quartiles));
     }
     group.finish();
     println!("\npaired medians over {ROUNDS} rounds (ms; compute = the default workgroup order):");
-    println!("| scene | compute | compute, rows | fragment | compute / fragment |");
-    println!("|---|---|---|---|---|");
-    for (name, [c, r, f]) in paired {
-        println!("| `{name}` | {c:.1} | {r:.1} | {f:.1} | {:.3} |", c / f);
+    println!(
+        "| scene | compute | compute, rows | fragment | compute / fragment | per round: median (quartiles) |"
+    );
+    println!("|---|---|---|---|---|---|");
+    for (name, [c, r, f], (q1, q2, q3)) in paired {
+        println!("| `{name}` | {c:.1} | {r:.1} | {f:.1} | {:.3} | {q2:.3} ({q1:.3}–{q3:.3}) |", c / f);
     }
 }
 
