@@ -283,7 +283,7 @@ pub struct Timings {
 }
 
 /// A rendered frame: linear colour and per-pixel data, row 0 at the top.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct Frame {
     /// Width in pixels.
     pub width: u32,
@@ -299,6 +299,20 @@ pub struct Frame {
     pub view: View,
     /// Where the time went.
     pub timings: Timings,
+}
+
+/// Shows the size, not a million pixels (a frame travels in
+/// [`Error::CutShort`], which `expect` prints).
+impl std::fmt::Debug for Frame {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Frame")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .field("view", &self.view)
+            .field("max_steps", &self.max_steps)
+            .field("timings", &self.timings)
+            .finish_non_exhaustive()
+    }
 }
 
 /// map() evaluations of a frame, by purpose. Deterministic for a scene,
@@ -1028,6 +1042,27 @@ pub fn frame_uniforms(
 #[allow(clippy::expect_used)]
 mod tests {
     use super::*;
+
+    /// A cut-short frame travels in an error that `expect` prints with Debug:
+    /// the frame shows its size, not its pixels, and the error counts them.
+    #[test]
+    fn a_cut_short_error_prints_in_a_line_not_a_frame() {
+        let n = 1280 * 720;
+        let frame = Frame {
+            width: 1280,
+            height: 720,
+            color: vec![[0.0; 4]; n],
+            pixels: vec![Pixel { cut_short: 1, ..Pixel::default() }; n],
+            max_steps: 256,
+            view: View::Shaded,
+            timings: Timings::default(),
+        };
+        assert_eq!(frame.cut_short(), n);
+        let err = Error::CutShort { device: "llvmpipe".into(), pixels: n, frame: Box::new(frame) };
+        let (shown, debug) = (err.to_string(), format!("{err:?}"));
+        assert!(shown.starts_with("llvmpipe cut the loops of 921600 pixels short"), "{shown}");
+        assert!(debug.contains("width: 1280") && debug.len() < 400, "{debug}");
+    }
 
     #[test]
     fn the_spread_order_visits_every_tile_once() {
