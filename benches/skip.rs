@@ -1,5 +1,5 @@
 //! What skipping saves: primitive evaluations, bound tests and GPU time per
-//! frame on `many` (with and without skipping) and on the benchmark grids of
+//! frame, with and without skipping, on `many` and on the benchmark grids of
 //! 10, 100, 1,000 and 10,000 primitives (`grid:N`), at 320×180; and the cold
 //! compile time of the 1,000-primitive grid (shaderc, pipeline creation and the
 //! driver's JIT in the first dispatch).
@@ -54,8 +54,9 @@ fn skip(c: &mut Criterion) {
     let (w, h) = SIZE;
     let mut group = c.benchmark_group(format!("skip_{w}x{h}"));
     group.sample_size(10).measurement_time(Duration::from_secs(2)).warm_up_time(Duration::from_millis(200));
-    // (scene, skipping, lanes): `many` and grid:1000 also with each SIMD row of
-    // lanes on a row of pixels rather than a 4×2 block.
+    // (scene, skipping, lanes): every scene with and without skipping; `many`
+    // and grid:1000 also with each SIMD row of lanes on a row of pixels rather
+    // than a 4×2 block.
     let mut cases: Vec<(CompiledScene, bool, Lanes)> = Vec::new();
     for (skip, lanes) in [(true, Lanes::Blocks), (false, Lanes::Blocks), (true, Lanes::Rows)] {
         cases.push((CompiledScene::bundled("many").expect("many"), skip, lanes));
@@ -63,6 +64,7 @@ fn skip(c: &mut Criterion) {
     for n in [10, 100, 1000, 10_000] {
         let grid = || load_scene(&format!("grid:{n}"), Some(&cache.join("marcher"))).expect("grid");
         cases.push((grid(), true, Lanes::Blocks));
+        cases.push((grid(), false, Lanes::Blocks));
         if n == 1000 {
             cases.push((grid(), true, Lanes::Rows));
         }
