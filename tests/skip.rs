@@ -12,7 +12,7 @@ use marcher::testing::{cache_dir, render_even_if_cut, validated};
 
 /// How far apart two frames of the same scene are: hit mask mismatches, the
 /// worst depth (in pixel footprints), normal component and 8-bit colour
-/// differences, and the pixels beyond the bounds of the image-unchanged test:
+/// differences, the pixels whose colour differs in any bit, and the pixels beyond the bounds of the image-unchanged test:
 /// depth 0.1 footprint, normals and colour 2/255 (normals as the normals view
 /// shows them, 0.5·n + 0.5, so 4/255 of a component). Pixels that the
 /// driver's loop limit cut short in either frame are left out, and counted.
@@ -22,18 +22,21 @@ struct Differences {
     depth: f64,
     normal: f32,
     colour: u8,
+    moved: usize,
     beyond: Vec<usize>,
 }
 
 fn differences(a: &Frame, b: &Frame, pixel_cone: f64) -> Differences {
     let (sa, sb) = (a.to_srgb8(), b.to_srgb8());
-    let mut d = Differences { cut: 0, mask: 0, depth: 0.0, normal: 0.0, colour: 0, beyond: Vec::new() };
+    let mut d =
+        Differences { cut: 0, mask: 0, depth: 0.0, normal: 0.0, colour: 0, moved: 0, beyond: Vec::new() };
     for (i, (p, q)) in a.pixels.iter().zip(&b.pixels).enumerate() {
         if p.cut_short != 0 || q.cut_short != 0 {
             d.cut += 1;
             continue;
         }
         let colour = (0..4).map(|c| sa[4 * i + c].abs_diff(sb[4 * i + c])).max().unwrap_or(0);
+        d.moved += usize::from(a.color[i].map(f32::to_bits) != b.color[i].map(f32::to_bits));
         let (mut depth, mut normal) = (0.0_f64, 0.0_f32);
         if p.depth.is_finite() != q.depth.is_finite() {
             d.mask += 1;
@@ -68,7 +71,7 @@ fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
             render_even_if_cut(ctx.renderer(), scene, &RenderSettings { skip: false, ..settings.clone() })
                 .expect("no skip");
         let cone = scene.camera().basis().expect("camera").pixel_cone(settings.height);
-        let Differences { cut, mask, depth, normal, colour, beyond } = differences(&on, &off, cone);
+        let Differences { cut, mask, depth, normal, colour, moved, beyond } = differences(&on, &off, cone);
         println!(
             "{}: {cut} pixels cut short without skipping, {mask} hit mismatches, depth {depth:.2e} footprints, normals {normal:.2e}, colour {colour}/255; primitives {} → {}",
             scene.name,
@@ -89,13 +92,6 @@ fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
         // short. (Before the renderer marked cut pixels, one pixel of `many`
         // moved by 4/255 here: its shadow ray, cut short without skipping,
         // ended early.)
-        let moved = on
-            .color
-            .iter()
-            .zip(&off.color)
-            .zip(&off.pixels)
-            .filter(|((a, b), p)| p.cut_short == 0 && a.map(f32::to_bits) != b.map(f32::to_bits))
-            .count();
         assert_eq!((moved, colour, beyond.len()), (0, 0, 0), "{}: the colour moved", scene.name);
         // Skipping never evaluates more; with no table union it changes nothing.
         assert!(on.primitive_evals() <= off.primitive_evals(), "{}", scene.name);
