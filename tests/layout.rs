@@ -17,43 +17,64 @@ fn string(words: &[u32]) -> String {
     String::from_utf8(bytes).expect("utf-8 name")
 }
 
-/// Member (name, offset) lists of every struct type named in the module.
-fn struct_layouts(spirv: &[u32]) -> HashMap<String, Vec<(String, u32)>> {
+/// What the module says about its struct types: type names, member names and
+/// member Offset decorations, keyed by (type id, member index).
+struct Structs {
+    names: HashMap<u32, String>,
+    members: HashMap<(u32, u32), String>,
+    offsets: HashMap<(u32, u32), u32>,
+}
+
+fn structs(spirv: &[u32]) -> Structs {
     assert_eq!(spirv[0], 0x0723_0203, "SPIR-V magic");
-    let mut names = HashMap::new();
-    let mut members: HashMap<(u32, u32), String> = HashMap::new();
-    let mut offsets: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut s = Structs { names: HashMap::new(), members: HashMap::new(), offsets: HashMap::new() };
     let mut i = 5;
     while i < spirv.len() {
         let (count, op) = ((spirv[i] >> 16) as usize, spirv[i] & 0xffff);
         let ins = &spirv[i + 1..i + count];
         match op {
             OP_NAME => {
-                names.insert(ins[0], string(&ins[1..]));
+                s.names.insert(ins[0], string(&ins[1..]));
             }
             OP_MEMBER_NAME => {
-                members.insert((ins[0], ins[1]), string(&ins[2..]));
+                s.members.insert((ins[0], ins[1]), string(&ins[2..]));
             }
             OP_MEMBER_DECORATE if ins[2] == DECORATION_OFFSET => {
-                offsets.insert((ins[0], ins[1]), ins[3]);
+                s.offsets.insert((ins[0], ins[1]), ins[3]);
             }
             _ => {}
         }
         i += count;
     }
-    let mut out: HashMap<String, Vec<(String, u32)>> = HashMap::new();
-    for ((ty, member), offset) in offsets {
-        let Some(ty_name) = names.get(&ty) else { continue };
-        let name = members.get(&(ty, member)).cloned().unwrap_or_default();
-        out.entry(ty_name.clone()).or_default().push((member.to_string() + ":" + &name, offset));
+    s
+}
+
+/// Member (name, offset) lists of every named struct type with explicit
+/// offsets (those in buffer blocks), in member order.
+fn struct_layouts(spirv: &[u32]) -> HashMap<String, Vec<(String, u32)>> {
+    let s = structs(spirv);
+    let mut out: HashMap<String, Vec<(u32, String, u32)>> = HashMap::new();
+    for ((ty, member), offset) in &s.offsets {
+        let Some(ty_name) = s.names.get(ty) else { continue };
+        let name = s.members.get(&(*ty, *member)).cloned().unwrap_or_default();
+        out.entry(ty_name.clone()).or_default().push((*member, name, *offset));
     }
-    for v in out.values_mut() {
-        v.sort_by_key(|(m, _)| m.split(':').next().and_then(|n| n.parse::<u32>().ok()));
-        for (m, _) in v.iter_mut() {
-            *m = m.split_once(':').map(|(_, n)| n.to_owned()).unwrap_or_default();
-        }
-    }
-    out
+    out.into_iter()
+        .map(|(ty, mut v)| {
+            v.sort_by_key(|(m, _, _)| *m);
+            (ty, v.into_iter().map(|(_, n, o)| (n, o)).collect())
+        })
+        .collect()
+}
+
+/// The member names of the struct type called `ty`, in member order.
+fn member_names(spirv: &[u32], ty: &str) -> Vec<String> {
+    let s = structs(spirv);
+    let id = s.names.iter().find(|(_, n)| *n == ty).map(|(id, _)| *id).expect("struct named in the module");
+    let mut v: Vec<(u32, String)> =
+        s.members.iter().filter(|((t, _), _)| *t == id).map(|((_, m), n)| (*m, n.clone())).collect();
+    v.sort_by_key(|(m, _)| *m);
+    v.into_iter().map(|(_, n)| n).collect()
 }
 
 fn rust_layout(fields: Vec<(&str, usize)>) -> Vec<(String, u32)> {
@@ -69,11 +90,20 @@ fn frame_uniforms_match_the_compiled_block() {
     assert_eq!(size_of::<FrameUniforms>(), 16 * (4 + 4 + 4 + 16), "std140 block size");
 }
 
+/// The shaders write a pixel's record as four uvec4s holding Pixel's members
+/// in order (write_pixel in glsl/include/outputs.glsl), so the Rust mirror
+/// must have the GLSL struct's members in the same order, each 32 bits wide,
+/// with no padding.
 #[test]
 fn pixel_matches_the_compiled_struct() {
-    let spirv = marcher::shaders::spirv("render.comp", "lecture").expect("embedded");
-    let layouts = struct_layouts(&spirv);
-    assert_eq!(layouts["Pixel"], rust_layout(pixel_offsets()));
+    for entry in ["render.comp", "render.frag"] {
+        let spirv = marcher::shaders::spirv(entry, "lecture").expect("embedded");
+        let rust = pixel_offsets();
+        let names: Vec<&str> = rust.iter().map(|(n, _)| *n).collect();
+        assert_eq!(member_names(&spirv, "Pixel"), names, "{entry}");
+        let packed: Vec<usize> = (0..rust.len()).map(|i| 4 * i).collect();
+        assert_eq!(rust.iter().map(|(_, o)| *o).collect::<Vec<_>>(), packed);
+    }
     assert_eq!(size_of::<Pixel>(), 64);
 }
 

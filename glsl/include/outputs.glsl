@@ -22,7 +22,22 @@ struct Pixel {
     uint cut_short;        // 1: the driver's loop limit may have ended this pixel's loops early (store.glsl)
 };
 
+// The record of pixel i is words 4i..4i+3 of this buffer: Pixel's sixteen
+// 32-bit members in order (its std430 layout; tests/layout.rs checks the
+// order), written as four vec4 stores. llvmpipe stores to a storage buffer
+// lane by lane, in a loop per store instruction: a struct store, which SPIR-V
+// → NIR splits into one store per member, ran sixteen such loops. Four cut a
+// `hand` frame at 1280×720 by 4.3% of its instructions in either pipeline
+// (cachegrind), and the code after the last loop from 8.9% to 6.5% of the
+// compute shader's samples (perf).
 layout(std430, set = 0, binding = 2) writeonly buffer PixelData {
-    Pixel pixels[];
+    uvec4 pixel_words[];
 };
+
+void write_pixel(uint i, Pixel p) {
+    pixel_words[4u * i] = uvec4(floatBitsToUint(p.depth), p.steps, floatBitsToUint(p.normal_x), floatBitsToUint(p.normal_y));
+    pixel_words[4u * i + 1u] = uvec4(floatBitsToUint(p.normal_z), p.material, p.evals_primary, p.evals_normal);
+    pixel_words[4u * i + 2u] = uvec4(p.evals_shadow, p.evals_ao, p.evals_material, p.primitive_evals);
+    pixel_words[4u * i + 3u] = uvec4(p.bound_tests, p.skips, p.coherent_skips, p.cut_short);
+}
 #endif

@@ -19,8 +19,8 @@ uint cut_short() {
 // last, after every loop of the pixel. Needs outputs.glsl, shade.glsl and
 // counters.glsl.
 void store_pixel(uvec2 pixel, PixelResult r) {
-    pixels[pixel.y * uint(iResolution.x) + pixel.x] = Pixel(r.depth, r.steps, r.normal.x, r.normal.y, r.normal.z,
+    write_pixel(pixel.y * uint(iResolution.x) + pixel.x, Pixel(r.depth, r.steps, r.normal.x, r.normal.y, r.normal.z,
         r.material, evals_primary, evals_normal, evals_shadow, evals_ao, evals_material, primitive_evals, bound_tests,
-        skip_count, coherent_skips, cut_short());
+        skip_count, coherent_skips, cut_short()));
 }
 #endif
