@@ -127,3 +127,30 @@ fn odd_sizes_and_a_single_pixel_render_cleanly() {
         assert!(frame.color.iter().all(|c| c.iter().all(|v| v.is_finite())), "{w}x{h}: non-finite colour");
     }
 }
+
+/// The renderer keeps a frame's output buffers for the next frame of the same
+/// size and pipeline: a frame drawn into buffers another frame has filled is
+/// the frame drawn into fresh ones, and the reuse passes synchronization
+/// validation.
+#[test]
+fn frames_in_reused_buffers_match_frames_in_fresh_ones() {
+    let Some(ctx) = validated() else { return };
+    let renderer = ctx.renderer();
+    let lecture = CompiledScene::bundled("lecture").expect("bundled");
+    let spheres = CompiledScene::bundled("spheres").expect("bundled");
+    let compute = RenderSettings::new(64, 36);
+    let fragment = RenderSettings { pipeline: marcher::render::PipelineKind::Fragment, ..compute.clone() };
+    let small = RenderSettings::new(48, 27);
+    let first = [&lecture, &spheres].map(|s| renderer.render(s, &compute).expect("render"));
+    assert!(first[0].color != first[1].color, "the two scenes must differ for this test to mean anything");
+    for (scene, settings) in
+        [(&spheres, &fragment), (&lecture, &small), (&spheres, &small), (&lecture, &fragment)]
+    {
+        renderer.render(scene, settings).expect("render");
+    }
+    for (scene, want) in [&lecture, &spheres, &lecture].into_iter().zip([&first[0], &first[1], &first[0]]) {
+        let again = renderer.render(scene, &compute).expect("render");
+        assert!(again.color == want.color, "{}: colour differs in reused buffers", scene.name);
+        assert!(again.pixels.iter().zip(&want.pixels).all(|(a, b)| a.own() == b.own()), "{}", scene.name);
+    }
+}

@@ -463,12 +463,18 @@ pub struct RendererDesc {
     pub device_name: Option<String>,
 }
 
-/// Owns the Vulkan device and the pipelines made on it.
+/// Owns the Vulkan device and the pipelines made on it, and keeps the last
+/// frame's output buffers (160 bytes a pixel: colour and pixel data on the
+/// device, and their host copy) for the next frame of the same size and
+/// pipeline kind.
 pub struct Renderer {
     pipelines: Mutex<HashMap<String, Arc<ComputePipeline>>>,
     graphics: Mutex<HashMap<String, Arc<GraphicsPipeline>>>,
     /// The height-map texture of scenes without height fields, made once.
     no_heights: Mutex<Option<Arc<HeightTexture>>>,
+    /// The last frame's output buffers, for the next frame of the same size and
+    /// pipeline kind.
+    outputs: Mutex<Option<Outputs>>,
     device: Arc<Device>,
     init_ms: f64,
 }
@@ -476,6 +482,53 @@ pub struct Renderer {
 impl std::fmt::Debug for Renderer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Renderer").field("device", &self.device).finish_non_exhaustive()
+    }
+}
+
+/// A frame's colour and pixel data on the device and the host buffer they are
+/// copied to. Kept from one frame to the next of the same size and pipeline
+/// kind: lavapipe's device memory is fresh pages from the operating system,
+/// which the shaders then fault in one by one while they run, and the copies
+/// into the readback buffer do the same.
+struct Outputs {
+    key: (u32, u32, bool),
+    /// The compute entry's colour (a 16-byte stand-in in the fragment pass, so
+    /// that both pipelines share one layout).
+    color: Buffer,
+    /// The fragment pass's colour attachment.
+    attachment: Option<Image>,
+    pixels: Buffer,
+    readback: Buffer,
+}
+
+impl Outputs {
+    /// Bytes of colour and of pixel data in a `w`×`h` frame.
+    fn sizes(w: u32, h: u32) -> (u64, u64) {
+        let n = u64::from(w) * u64::from(h);
+        (n * 16, n * size_of::<Pixel>() as u64)
+    }
+
+    fn new(device: &Arc<Device>, w: u32, h: u32, fragment: bool) -> Result<Self> {
+        let (color_bytes, pixel_bytes) = Self::sizes(w, h);
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
+        // Colour: the compute entry writes a storage buffer (an imageStore to an
+        // rgba32f storage image cost lavapipe 52–60 ms of a 382 ms single-thread
+        // 1280×720 frame); the fragment pass writes an attachment.
+        let color = Buffer::new(
+            device,
+            &BufferDesc::gpu_only(if fragment { 16 } else { color_bytes }, storage),
+            if fragment { "unused colour buffer" } else { "colour" },
+        )?;
+        let attachment = if fragment {
+            let extent = vk::Extent2D { width: w, height: h };
+            let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+            Some(Image::new_2d(device, extent, COLOR_FORMAT, usage, "colour attachment")?)
+        } else {
+            None
+        };
+        let pixels = Buffer::new(device, &BufferDesc::gpu_only(pixel_bytes, storage), "pixel data")?;
+        let readback = Buffer::new(device, &BufferDesc::readback(color_bytes + pixel_bytes), "readback")?;
+        Ok(Self { key: (w, h, fragment), color, attachment, pixels, readback })
     }
 }
 
@@ -510,6 +563,7 @@ impl Renderer {
             pipelines: Mutex::default(),
             graphics: Mutex::default(),
             no_heights: Mutex::default(),
+            outputs: Mutex::default(),
             device,
             init_ms,
         }
@@ -589,6 +643,20 @@ impl Renderer {
         Ok((pipeline, start.elapsed().as_secs_f64() * 1e3))
     }
 
+    /// Output buffers for a `w`×`h` frame in the fragment pipeline or not: the
+    /// last frame's where they fit, else new ones (the old ones freed first).
+    fn outputs(&self, w: u32, h: u32, fragment: bool) -> Result<Outputs> {
+        let mut cached = self.outputs.lock().unwrap_or_else(PoisonError::into_inner);
+        match cached.take() {
+            Some(o) if o.key == (w, h, fragment) => Ok(o),
+            old => {
+                drop(old);
+                drop(cached);
+                Outputs::new(&self.device, w, h, fragment)
+            }
+        }
+    }
+
     /// The workgroup order a compute render with `settings` uses on this device:
     /// [`WorkgroupOrder::Auto`] resolved to `Spread` on a CPU device and `Rows` on a GPU.
     #[must_use]
@@ -650,27 +718,10 @@ impl Renderer {
         let table_buf = scene_table_buffer(device, &scene.table(&lowered, &params, origin)?)?;
         let lights_buf = lights_buffer(device, scene, origin)?;
         let heights = self.height_texture(&lowered.height_maps)?;
-        let n_pixels = u64::from(w) * u64::from(h);
-        let color_bytes = n_pixels * 16;
-        let pixel_bytes = n_pixels * size_of::<Pixel>() as u64;
-        let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
-        // Colour: the compute entry writes a storage buffer (an imageStore to an
-        // rgba32f storage image cost lavapipe 52–60 ms of a 382 ms single-thread
-        // 1280×720 frame); the fragment pass writes an attachment, and binding 1
-        // then holds a 16-byte stand-in so both pipelines share one layout.
-        let color_buf = Buffer::new(
-            device,
-            &BufferDesc::gpu_only(if fragment { 16 } else { color_bytes }, storage),
-            if fragment { "unused colour buffer" } else { "colour" },
-        )?;
-        let attachment = if fragment {
-            let extent = vk::Extent2D { width: w, height: h };
-            let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-            Some(Image::new_2d(device, extent, COLOR_FORMAT, usage, "colour attachment")?)
-        } else {
-            None
-        };
-        let pixel_buf = Buffer::new(device, &BufferDesc::gpu_only(pixel_bytes, storage), "pixel data")?;
+        let outputs = self.outputs(w, h, fragment)?;
+        let (color_bytes, pixel_bytes) = Outputs::sizes(w, h);
+        let (color_buf, pixel_buf, readback) = (&outputs.color, &outputs.pixels, &outputs.readback);
+        let attachment = outputs.attachment.as_ref();
         // One vec4 per 8×8 tile for the cone pre-pass; a stand-in without it.
         let tiles = u64::from(w.div_ceil(8)) * u64::from(h.div_ceil(8));
         let cone_pipeline = if settings.cone {
@@ -686,11 +737,10 @@ impl Renderer {
             ),
             "cone starts",
         )?;
-        let readback = Buffer::new(device, &BufferDesc::readback(color_bytes + pixel_bytes), "readback")?;
         let bindings = [
             Binding::Uniform(&ubo),
-            Binding::Storage(&color_buf),
-            Binding::Storage(&pixel_buf),
+            Binding::Storage(color_buf),
+            Binding::Storage(pixel_buf),
             Binding::Storage(&params_buf),
             Binding::Storage(&lights_buf),
             Binding::Storage(&table_buf),
@@ -718,7 +768,7 @@ impl Renderer {
                 vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
                 vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
             );
-            if let Some(image) = &attachment {
+            if let Some(image) = attachment {
                 let unused =
                     (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED);
                 let to_attachment = [image.barrier(unused, drawn)];
@@ -747,7 +797,7 @@ impl Renderer {
                     );
                 }
             }
-            match (&compute, &graphics, &attachment) {
+            match (&compute, &graphics, attachment) {
                 (Some(c), _, _) => {
                     c.record_dispatch(device, cmd, &set, groups);
                 }
@@ -762,9 +812,9 @@ impl Renderer {
                 )
             };
             let buf_to_src = if fragment {
-                vec![written(&pixel_buf)]
+                vec![written(pixel_buf)]
             } else {
-                vec![written(&color_buf), written(&pixel_buf)]
+                vec![written(color_buf), written(pixel_buf)]
             };
             let copied = (
                 vk::PipelineStageFlags2::COPY,
@@ -786,7 +836,7 @@ impl Renderer {
                         .image_memory_barriers(&to_src)
                         .buffer_memory_barriers(&buf_to_src),
                 );
-                match &attachment {
+                match attachment {
                     Some(image) => raw.cmd_copy_image_to_buffer(
                         cmd,
                         image.raw(),
@@ -813,6 +863,7 @@ impl Renderer {
         let color: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes[..split]);
         let pixels: Vec<Pixel> = bytemuck::pod_collect_to_vec(&bytes[split..]);
         let readback_ms = copies + start.elapsed().as_secs_f64() * 1e3;
+        *self.outputs.lock().unwrap_or_else(PoisonError::into_inner) = Some(outputs);
         let frame = Frame {
             width: w,
             height: h,
