@@ -26,8 +26,11 @@ use crate::vk::{
 /// about 13.4 million pixels.
 pub const FRAME_MEMORY_CAP: u64 = 1 << 30;
 
+/// Bytes of an RGBA32F colour.
+const COLOR_BYTES_PER_PIXEL: u64 = 16;
+
 /// Bytes of device memory per pixel: an RGBA32F colour and a [`Pixel`].
-pub const BYTES_PER_PIXEL: u64 = 16 + size_of::<Pixel>() as u64;
+pub const BYTES_PER_PIXEL: u64 = COLOR_BYTES_PER_PIXEL + size_of::<Pixel>() as u64;
 
 /// The colour image's format: linear float RGBA, storage image or attachment.
 pub const COLOR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
@@ -243,8 +246,8 @@ pub fn check_size(width: u32, height: u32, device: &Device) -> Result<()> {
     if width > max_dim || height > max_dim {
         return bad(format!("the device allows at most {max_dim} pixels per side"));
     }
-    let pixels = u64::from(width) * u64::from(height);
-    let bytes = pixels * BYTES_PER_PIXEL;
+    let (color_bytes, pixel_bytes) = Outputs::sizes(width, height);
+    let bytes = color_bytes + pixel_bytes;
     let cap = FRAME_MEMORY_CAP.min(limits.device_local_heap / 2).max(1);
     if bytes > cap {
         return bad(format!(
@@ -253,7 +256,6 @@ pub fn check_size(width: u32, height: u32, device: &Device) -> Result<()> {
             cap >> 20
         ));
     }
-    let pixel_bytes = pixels * size_of::<Pixel>() as u64;
     if pixel_bytes > u64::from(limits.max_storage_buffer_range) {
         return bad(format!(
             "per-pixel data exceeds maxStorageBufferRange ({})",
@@ -505,7 +507,7 @@ impl Outputs {
     /// Bytes of colour and of pixel data in a `w`×`h` frame.
     fn sizes(w: u32, h: u32) -> (u64, u64) {
         let n = u64::from(w) * u64::from(h);
-        (n * 16, n * size_of::<Pixel>() as u64)
+        (n * COLOR_BYTES_PER_PIXEL, n * size_of::<Pixel>() as u64)
     }
 
     fn new(device: &Arc<Device>, w: u32, h: u32, fragment: bool) -> Result<Self> {
