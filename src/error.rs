@@ -91,7 +91,7 @@ pub enum Error {
     /// pixels, once they have run 65,535 iterations in all (a fixed-step march
     /// measured on it stopped at 32,768 steps), and reports nothing.
     #[error(
-        "{device} cut the loops of {pixels} pixels short (llvmpipe ends all loops of a shader invocation of 8 pixels after 65,535 iterations in all), so the frame would be wrong there; lower --max-steps, coarsen --step, leave out --no-skip, or render on a GPU"
+        "{device} cut the loops of {pixels} pixels short (llvmpipe ends all loops of a shader invocation of 8 pixels after 65,535 iterations in all), so the frame would be wrong there; lower max_steps (--max-steps), coarsen fixed_step (--step), keep skip on (no --no-skip), or render on a GPU"
     )]
     CutShort {
         /// The device's name.
