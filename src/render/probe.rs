@@ -8,21 +8,14 @@ use super::options::spec_constants;
 use super::renderer::WORKGROUP;
 use super::renderer::{
     frame_uniforms, lights_buffer, scene_params_buffer, scene_table_buffer, uniform_buffer, RenderSettings,
-    Renderer,
+    Renderer, RENDER_BINDINGS,
 };
 use super::scenes::{CompiledScene, MAP_PROBE_ENTRY, SHADOW_PROBE_ENTRY};
 use crate::error::{Error, Result};
 use crate::vk::{submit_once, Binding, Buffer, BufferDesc, ComputePipeline};
 
-const PROBE_BINDINGS: [vk::DescriptorType; 7] = [
-    vk::DescriptorType::UNIFORM_BUFFER,
-    vk::DescriptorType::STORAGE_BUFFER,
-    vk::DescriptorType::STORAGE_BUFFER,
-    vk::DescriptorType::STORAGE_BUFFER,
-    vk::DescriptorType::STORAGE_BUFFER,
-    vk::DescriptorType::STORAGE_BUFFER,
-    vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-];
+// The render pass's bindings but the cone pre-pass's results (binding 7).
+const PROBE_BINDINGS: &[vk::DescriptorType] = RENDER_BINDINGS.split_at(7).0;
 
 impl Renderer {
     /// Runs a probe shader: binding 0 the frame uniforms, 1 the `vec4` inputs, 2
@@ -108,7 +101,7 @@ impl Renderer {
     ) -> Result<Vec<[f32; 3]>> {
         let words = crate::shaders::spirv("camera_probe.comp", "")
             .ok_or_else(|| Error::Shader("camera_probe.comp is not embedded".into()))?;
-        let pipeline = ComputePipeline::new(self.device(), &words, &PROBE_BINDINGS, &[], "camera probe")?;
+        let pipeline = ComputePipeline::new(self.device(), &words, PROBE_BINDINGS, &[], "camera probe")?;
         let input: Vec<[f32; 4]> =
             pixels.iter().map(|p| [f32::from_bits(p[0]), f32::from_bits(p[1]), 0.0, 0.0]).collect();
         let out = self.run_probe(&pipeline, scene, settings, &input)?;
@@ -127,7 +120,7 @@ impl Renderer {
         points: &[[f32; 3]],
     ) -> Result<Vec<(f32, u32)>> {
         let spec = spec_constants(WORKGROUP, settings);
-        let (pipeline, _) = self.pipeline(scene, MAP_PROBE_ENTRY, &PROBE_BINDINGS, &spec)?;
+        let (pipeline, _) = self.pipeline(scene, MAP_PROBE_ENTRY, PROBE_BINDINGS, &spec)?;
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
         let out = self.run_probe(&pipeline, scene, settings, &input)?;
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
@@ -151,7 +144,7 @@ impl Renderer {
         }
         let s = settings;
         let spec = spec_constants(WORKGROUP, s);
-        let (pipeline, _) = self.pipeline(scene, SHADOW_PROBE_ENTRY, &PROBE_BINDINGS, &spec)?;
+        let (pipeline, _) = self.pipeline(scene, SHADOW_PROBE_ENTRY, PROBE_BINDINGS, &spec)?;
         #[allow(clippy::cast_precision_loss)]
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], light as f32]).collect();
         Ok(self.run_probe(&pipeline, scene, settings, &input)?.iter().map(|v| v[0]).collect())

@@ -534,7 +534,7 @@ impl Outputs {
     }
 }
 
-const RENDER_BINDINGS: [vk::DescriptorType; 8] = [
+pub(super) const RENDER_BINDINGS: [vk::DescriptorType; 8] = [
     vk::DescriptorType::UNIFORM_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
