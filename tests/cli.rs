@@ -213,6 +213,12 @@ fn bad_values_and_names_exit_2() {
         (&["--workgroup-order", "diagonal"], "diagonal"),
         (&["grid:0"], "grid:0"),
         (&["grid:12x"], "whole number"),
+        // A negative number is a value, checked as any other, not a flag.
+        (&["--fov", "-5"], "field of view -5"),
+        (&["--eps", "-1"], "eps = -1"),
+        (&["--max-steps", "-3"], "--max-steps"),
+        // An option that means nothing alone names what it needs.
+        (&["--fps", "30"], "--frames"),
     ];
     for (args, mentions) in cases {
         let o = render(&dir, args);
@@ -231,14 +237,18 @@ fn bad_values_and_names_exit_2() {
 #[test]
 fn no_vulkan_driver_is_a_clear_error() {
     let dir = temp_dir();
-    let o = Command::new(env!("CARGO_BIN_EXE_render"))
-        .args(["--size", "8x8"])
-        .current_dir(&dir)
-        .env("VK_ICD_FILENAMES", dir.join("none.json"))
-        .env("VK_DRIVER_FILES", dir.join("none.json"))
-        .output()
-        .expect("run render");
-    assert_refused(&o, 1, "vulkan");
+    let without_driver = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_render"))
+            .args(args)
+            .current_dir(&dir)
+            .env("VK_ICD_FILENAMES", dir.join("none.json"))
+            .env("VK_DRIVER_FILES", dir.join("none.json"))
+            .output()
+            .expect("run render")
+    };
+    assert_refused(&without_driver(&["--size", "8x8"]), 1, "vulkan");
+    // A bad value is still a bad request (exit 2), found before any device.
+    assert_refused(&without_driver(&["--size", "8x8", "--eps", "-1"]), 2, "eps = -1");
     assert!(pngs_in(&dir).is_empty());
 }
 

@@ -56,11 +56,11 @@ struct Cli {
     #[arg(long, value_parser = parse_vec3, allow_negative_numbers = true)]
     up: Option<DVec3>,
     /// Vertical field of view in degrees (default: the scene's).
-    #[arg(long, conflicts_with = "plane_dist")]
+    #[arg(long, conflicts_with = "plane_dist", allow_negative_numbers = true)]
     fov: Option<f64>,
     /// The lecture's iPlaneDist instead of a field of view: the viewing plane's
     /// distance, on which the picture spans −1..1 vertically.
-    #[arg(long, value_name = "D")]
+    #[arg(long, value_name = "D", allow_negative_numbers = true)]
     plane_dist: Option<f64>,
     /// Which pipeline runs the shaders: a compute dispatch or a fullscreen-triangle fragment pass.
     #[arg(long, value_enum, default_value_t = PipelineKind::Compute)]
@@ -86,7 +86,7 @@ struct Cli {
     #[arg(long, value_enum, default_value_t = Tracer::Sphere)]
     tracer: Tracer,
     /// The fixed-step tracer's step length.
-    #[arg(long, value_name = "S", default_value_t = 0.05)]
+    #[arg(long, value_name = "S", default_value_t = 0.05, allow_negative_numbers = true)]
     step: f32,
     /// How normals are estimated.
     #[arg(long, value_enum, default_value_t = Normals::Tetrahedron)]
@@ -96,36 +96,36 @@ struct Cli {
     shadows: Shadows,
     /// Soft shadows: golden-section steps at each dip of d/t along a shadow ray,
     /// which finds the closest approach sphere steps pass (0: the lecture's plain samples).
-    #[arg(long, value_name = "N", default_value_t = 8)]
+    #[arg(long, value_name = "N", default_value_t = 8, allow_negative_numbers = true)]
     shadow_refine: u32,
     /// Ambient occlusion from the distance field.
     #[arg(long)]
     ao: bool,
     /// Samples per pixel (1..=64): the rotated grid for 4, the R2 sequence otherwise; box-filtered.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     samples: u32,
     /// Distance fog: density per unit, optionally with a colour DENSITY[,R,G,B] (0 turns the scene's off).
-    #[arg(long, value_name = "DENSITY[,R,G,B]", value_parser = parse_fog)]
+    #[arg(long, value_name = "DENSITY[,R,G,B]", value_parser = parse_fog, allow_negative_numbers = true)]
     fog: Option<([f32; 3], f32)>,
     /// The distance view's slice plane A,B,C,D: A·x + B·y + C·z + D = 0.
     #[arg(long, value_name = "A,B,C,D", value_parser = parse_plane, allow_negative_numbers = true, default_value = "0,0,1,0")]
     slice: [f32; 4],
     /// The distance view's contour spacing.
-    #[arg(long, value_name = "D", default_value_t = 0.25)]
+    #[arg(long, value_name = "D", default_value_t = 0.25, allow_negative_numbers = true)]
     slice_spacing: f32,
     /// How sphere tracing steps and stops (each has its own defaults for --eps,
     /// --max-steps and --omega).
     #[arg(long, value_enum, default_value_t = Strategy::default())]
     strategy: Strategy,
     /// Hit threshold: on |d| for --strategy plain, in pixel footprints for the others.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     eps: Option<f32>,
     /// Step cap for primary rays.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     max_steps: Option<u32>,
     /// The over-relaxation factor of --strategy relaxed, and the largest factor
     /// of --strategy enhanced, 1 ≤ ω < 2.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     omega: Option<f32>,
     /// Evaluate every child of a table union (a union of 8 or more bounded
     /// children) instead of skipping those whose bounding box is no nearer than
@@ -133,7 +133,7 @@ struct Cli {
     #[arg(long)]
     no_skip: bool,
     /// A ray that passes this distance is a miss (default: the scene's `far`, else 100).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     max_dist: Option<f32>,
     /// Also render the CPU f64 reference (cached on disk) and report the error
     /// against it in --stats (hit mismatches, depth in pixel footprints, normal
@@ -142,10 +142,16 @@ struct Cli {
     error: bool,
     /// Render an animation of N frames; the output name needs a frame-number
     /// pattern like out_%04d.png.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     frames: Option<u32>,
     /// Frames per second of an animation: frame i is at time T + i / F.
-    #[arg(long, value_name = "F", default_value_t = 24.0)]
+    #[arg(
+        long,
+        value_name = "F",
+        default_value_t = 24.0,
+        allow_negative_numbers = true,
+        requires = "frames"
+    )]
     fps: f32,
 }
 
@@ -218,9 +224,11 @@ fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {
-            // One line: clap's first, which names the argument and the problem.
+            // One line: clap's first paragraph, which names the argument and the
+            // problem (a missing argument stands on the line after it).
             let text = e.render().to_string();
-            let line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("bad arguments");
+            let first: Vec<&str> = text.lines().map(str::trim).take_while(|l| !l.is_empty()).collect();
+            let line = if first.is_empty() { "bad arguments".to_owned() } else { first.join(" ") };
             eprintln!("render: {}", line.trim_start_matches("error: "));
             return ExitCode::from(2);
         }
@@ -317,7 +325,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
             return Err(Error::BadSetting(format!("--frames {n} must lie in 1..=100000")));
         }
         if !(cli.fps.is_finite() && cli.fps > 0.0) {
-            return Err(Error::BadSetting(format!("--fps {} must be positive", cli.fps)));
+            return Err(Error::BadSetting(format!("--fps {} must be positive and finite", cli.fps)));
         }
         if frame_path(&cli.output, 0).is_none() {
             return Err(Error::BadSetting(format!(
@@ -326,6 +334,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
             )));
         }
     }
+    settings.check_values()?;
 
     let renderer =
         Renderer::new(&RendererDesc { instance: InstanceDesc::new(), device_name: cli.device.clone() })?;

@@ -179,12 +179,22 @@ impl RenderSettings {
     }
 
     /// Checks every number: sizes against the device's limits and the memory cap,
-    /// the rest for being finite and in range.
+    /// the rest as [`RenderSettings::check_values`] does.
     ///
     /// # Errors
     /// [`Error::BadSize`] or [`Error::BadSetting`] naming the value.
     pub fn validate(&self, device: &Device) -> Result<()> {
         check_size(self.width, self.height, device)?;
+        self.check_values()
+    }
+
+    /// Checks every number but the size for being finite and in range: what can
+    /// be checked without a device, so a bad request is refused as such on any
+    /// machine.
+    ///
+    /// # Errors
+    /// [`Error::BadSetting`] naming the value.
+    pub fn check_values(&self) -> Result<()> {
         let positive = [
             ("eps", self.eps),
             ("max_dist", self.max_dist.unwrap_or(1.0)),
