@@ -192,6 +192,9 @@ const BAD: &[(&str, &str, &str)] = &[
     ("far distance=0\nsphere radius=1", "1:14", "far distance must be positive"),
     ("far distance=5\nfar distance=6\nsphere radius=1", "2:1", "a second far distance"),
     ("union {\nsphere radius=1\nfar distance=3\n}", "3:1", "belongs at the top level"),
+    // Finite in f64, infinite as the GPU's f32: refused, not compiled to `inf`.
+    ("sphere radius=1e40", "1:15", "beyond the GPU's 32-bit floats"),
+    ("translate by=(0, -4e38, 0) { sphere radius=1 }", "1:14", "beyond the GPU's 32-bit floats"),
 ];
 
 #[test]

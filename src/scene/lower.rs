@@ -462,10 +462,21 @@ impl Ctx<'_> {
         SceneError { file: self.file.to_owned(), span, message: message.into() }
     }
 
-    /// A slot for a value that depends on `dynamic` things; checks it is finite.
+    /// A slot for a value that depends on `dynamic` things; checks it is finite,
+    /// also as the f32 the GPU evaluates it in.
     fn slot(&mut self, value: f64, dynamic: bool, span: Span, what: &str) -> Result<Slot, SceneError> {
         if !value.is_finite() {
             return Err(self.err(span, format!("{what} is {value} at time {}", self.time)));
+        }
+        if value.abs() > f64::from(f32::MAX) {
+            return Err(self.err(
+                span,
+                format!(
+                    "{what} is {value:e} at time {}, beyond the GPU's 32-bit floats (±{:e})",
+                    self.time,
+                    f32::MAX
+                ),
+            ));
         }
         let index = dynamic.then(|| push_param(&mut self.params, value));
         Ok(Slot { value, index })
