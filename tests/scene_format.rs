@@ -215,6 +215,38 @@ fn every_bad_input_names_file_line_and_column() {
     }
 }
 
+/// Every pass over a scene recurses through it: nesting past the parser's
+/// limits is an error at the token that goes too deep, not a stack overflow,
+/// and nesting up to them lowers.
+#[test]
+fn deep_nesting_is_refused_where_it_goes_too_deep() {
+    use marcher::scene::parse::{MAX_BLOCK_DEPTH, MAX_EXPR_DEPTH};
+    let blocks = |n: usize| format!("{}sphere radius=1{}", "union {".repeat(n), "}".repeat(n));
+    let s = parse(&blocks(MAX_BLOCK_DEPTH), "deep").expect("the deepest blocks allowed parse");
+    marcher::scene::lower(&s, 0.0, "deep").expect("and lower");
+    let msg = parse(&blocks(10_000), "deep").map(|_| ()).expect_err("10,000 blocks").to_string();
+    let col = 1 + MAX_BLOCK_DEPTH * "union {".len() + "union ".len();
+    assert_eq!(msg, format!("deep:1:{col}: blocks nest deeper than {MAX_BLOCK_DEPTH} levels"));
+
+    let parens = |n: usize| format!("sphere radius={}1{}", "(".repeat(n), ")".repeat(n));
+    // The radius itself is one level, each parenthesis one more.
+    parse(&parens(MAX_EXPR_DEPTH - 1), "deep").expect("the deepest parentheses allowed");
+    let msg = parse(&parens(100_000), "deep").map(|_| ()).expect_err("100,000 parentheses").to_string();
+    assert!(msg.starts_with(&format!("deep:1:{}: ", 15 + MAX_EXPR_DEPTH)), "{msg}");
+    // A chain of operators is as deep as it is long.
+    let sum = |n: usize| format!("sphere radius={}", vec!["1"; n].join("+"));
+    let s = parse(&sum(MAX_EXPR_DEPTH - 1), "deep").expect("the longest sum allowed");
+    let radius = |s: &Scene| match &s.root.kind {
+        marcher::scene::Kind::Sphere { radius } => radius.at(0.0),
+        k => panic!("not a sphere: {k:?}"),
+    };
+    assert!((radius(&s) - (MAX_EXPR_DEPTH - 1) as f64).abs() < 1e-9, "{}", radius(&s));
+    let msg = parse(&sum(50_000), "deep").map(|_| ()).expect_err("a sum of 50,000").to_string();
+    assert!(msg.contains(&format!("an expression nests deeper than {MAX_EXPR_DEPTH} levels")), "{msg}");
+    let s = parse("sphere radius=10 - 2 * 3 - -(1 + 1) / 4", "prec").expect("parse");
+    assert!((radius(&s) - 4.5).abs() < 1e-12, "precedence and left association: {}", radius(&s));
+}
+
 #[test]
 fn a_top_level_list_is_an_implicit_union() {
     let s = parse("sphere radius=1\nbox half=(1, 1, 1)", "u").expect("parse");

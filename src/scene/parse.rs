@@ -167,12 +167,25 @@ struct Item {
     block: Option<Vec<Item>>,
 }
 
+/// How deep blocks may nest: every pass over a scene (lowering, code
+/// generation, the evaluators) recurses through its tree, and a few thousand
+/// levels overflow the main thread's stack.
+pub const MAX_BLOCK_DEPTH: usize = 256;
+
+/// How deep an expression may nest, counting parentheses, calls, signs and
+/// each operator of a chain (`1 + 1 + …` is a tree as deep as it is long).
+pub const MAX_EXPR_DEPTH: usize = 1000;
+
 struct Parser<'a> {
     toks: Vec<Token>,
     pos: usize,
     file: &'a str,
     /// Inside a height field's `function`, where x and z are variables.
     xz: bool,
+    /// Blocks open around the current item.
+    blocks: usize,
+    /// Levels of the expression being parsed (see [`MAX_EXPR_DEPTH`]).
+    expr_depth: usize,
 }
 
 impl Parser<'_> {
@@ -259,8 +272,16 @@ impl Parser<'_> {
                     item.fields.push(Field { key, key_span: t.span, value, span });
                 }
                 Tok::Sym('{') => {
+                    if self.blocks == MAX_BLOCK_DEPTH {
+                        return Err(
+                            self.err(t.span, format!("blocks nest deeper than {MAX_BLOCK_DEPTH} levels"))
+                        );
+                    }
                     self.pos += 1;
-                    item.block = Some(self.items(true)?);
+                    self.blocks += 1;
+                    let block = self.items(true);
+                    self.blocks -= 1;
+                    item.block = Some(block?);
                     self.expect_sym('}', "to close the block")?;
                     return Ok(item);
                 }
@@ -349,33 +370,53 @@ impl Parser<'_> {
         false
     }
 
-    fn expr(&mut self) -> Result<Expr, SceneError> {
-        let mut lhs = self.term()?;
-        loop {
-            let op = match self.peek().tok {
-                Tok::Sym('+') => BinOp::Add,
-                Tok::Sym('-') => BinOp::Sub,
-                _ => return Ok(lhs),
-            };
-            self.pos += 1;
-            lhs = Expr::Bin(op, Box::new(lhs), Box::new(self.term()?));
+    /// Runs `f` one level deeper into an expression, refusing more than
+    /// [`MAX_EXPR_DEPTH`] levels at the token where they are exceeded.
+    fn deeper<T>(&mut self, f: impl FnOnce(&mut Self) -> Result<T, SceneError>) -> Result<T, SceneError> {
+        if self.expr_depth == MAX_EXPR_DEPTH {
+            return Err(self
+                .err(self.peek().span, format!("an expression nests deeper than {MAX_EXPR_DEPTH} levels")));
         }
+        self.expr_depth += 1;
+        let r = f(self);
+        self.expr_depth -= 1;
+        r
+    }
+
+    fn expr(&mut self) -> Result<Expr, SceneError> {
+        let lhs = self.term()?;
+        self.chain(lhs, |t| match t {
+            Tok::Sym('+') => Some(BinOp::Add),
+            Tok::Sym('-') => Some(BinOp::Sub),
+            _ => None,
+        })
     }
 
     fn term(&mut self) -> Result<Expr, SceneError> {
-        let mut lhs = self.factor()?;
-        loop {
-            let op = match self.peek().tok {
-                Tok::Sym('*') => BinOp::Mul,
-                Tok::Sym('/') => BinOp::Div,
-                _ => return Ok(lhs),
-            };
-            self.pos += 1;
-            lhs = Expr::Bin(op, Box::new(lhs), Box::new(self.factor()?));
-        }
+        let lhs = self.factor()?;
+        self.chain(lhs, |t| match t {
+            Tok::Sym('*') => Some(BinOp::Mul),
+            Tok::Sym('/') => Some(BinOp::Div),
+            _ => None,
+        })
+    }
+
+    /// `lhs` followed by operators that `op` accepts, each with its right
+    /// operand (a term after + or −, a factor after * or /), left to right.
+    fn chain(&mut self, lhs: Expr, op: fn(&Tok) -> Option<BinOp>) -> Result<Expr, SceneError> {
+        let Some(o) = op(&self.peek().tok) else { return Ok(lhs) };
+        self.pos += 1;
+        self.deeper(|p| {
+            let rhs = if matches!(o, BinOp::Add | BinOp::Sub) { p.term()? } else { p.factor()? };
+            p.chain(Expr::Bin(o, Box::new(lhs), Box::new(rhs)), op)
+        })
     }
 
     fn factor(&mut self) -> Result<Expr, SceneError> {
+        self.deeper(Self::factor_here)
+    }
+
+    fn factor_here(&mut self) -> Result<Expr, SceneError> {
         let t = self.next();
         match t.tok {
             Tok::Num(v) => Ok(Expr::Num(v)),
@@ -1268,7 +1309,7 @@ pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
     let err = |span, message| SceneError { file: file.to_owned(), span, message };
     let toks = lex(text, &err)?;
     let end = toks.last().map_or(Span { line: 1, col: 1 }, |t| t.span);
-    let mut parser = Parser { toks, pos: 0, file, xz: false };
+    let mut parser = Parser { toks, pos: 0, file, xz: false, blocks: 0, expr_depth: 0 };
     let items = parser.items(false)?;
     Builder { file }.scene(&items, end)
 }
