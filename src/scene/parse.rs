@@ -385,7 +385,7 @@ impl Parser<'_> {
 
     fn expr(&mut self) -> Result<Expr, SceneError> {
         let lhs = self.term()?;
-        self.chain(lhs, |t| match t {
+        self.chain(lhs, Self::term, |t| match t {
             Tok::Sym('+') => Some(BinOp::Add),
             Tok::Sym('-') => Some(BinOp::Sub),
             _ => None,
@@ -394,7 +394,7 @@ impl Parser<'_> {
 
     fn term(&mut self) -> Result<Expr, SceneError> {
         let lhs = self.factor()?;
-        self.chain(lhs, |t| match t {
+        self.chain(lhs, Self::factor, |t| match t {
             Tok::Sym('*') => Some(BinOp::Mul),
             Tok::Sym('/') => Some(BinOp::Div),
             _ => None,
@@ -402,13 +402,18 @@ impl Parser<'_> {
     }
 
     /// `lhs` followed by operators that `op` accepts, each with its right
-    /// operand (a term after + or −, a factor after * or /), left to right.
-    fn chain(&mut self, lhs: Expr, op: fn(&Tok) -> Option<BinOp>) -> Result<Expr, SceneError> {
+    /// `operand`, left to right; each operator is a level deeper.
+    fn chain(
+        &mut self,
+        lhs: Expr,
+        operand: fn(&mut Self) -> Result<Expr, SceneError>,
+        op: fn(&Tok) -> Option<BinOp>,
+    ) -> Result<Expr, SceneError> {
         let Some(o) = op(&self.peek().tok) else { return Ok(lhs) };
         self.pos += 1;
         self.deeper(|p| {
-            let rhs = if matches!(o, BinOp::Add | BinOp::Sub) { p.term()? } else { p.factor()? };
-            p.chain(Expr::Bin(o, Box::new(lhs), Box::new(rhs)), op)
+            let rhs = operand(p)?;
+            p.chain(Expr::Bin(o, Box::new(lhs), Box::new(rhs)), operand, op)
         })
     }
 
