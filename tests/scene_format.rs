@@ -247,6 +247,34 @@ fn deep_nesting_is_refused_where_it_goes_too_deep() {
     assert!((radius(&s) - 4.5).abs() < 1e-12, "precedence and left association: {}", radius(&s));
 }
 
+/// A tree built in Rust has no parser to stop it: lowering and compiling
+/// refuse one deeper than `MAX_TREE_DEPTH` before recursing through it.
+#[test]
+fn a_built_tree_too_deep_is_refused_before_any_pass_recurses() {
+    use marcher::scene::lower::MAX_TREE_DEPTH;
+    let nested = |levels: usize| {
+        let mut shape = sphere(1.0);
+        for _ in 1..levels {
+            shape = shape.translate(vec3(0.01, 0.0, 0.0));
+        }
+        Scene::new(shape)
+    };
+    // The deepest tree allowed goes through every pass on a test thread's 2 MiB
+    // stack: lowering, the f64 evaluator, code generation and shaderc.
+    let lowered = marcher::scene::lower(&nested(MAX_TREE_DEPTH), 0.0, "built").expect("lowers");
+    let d = marcher::scene::eval::distance(&lowered.root, glam::DVec3::ZERO);
+    assert!((d - (0.01 * (MAX_TREE_DEPTH - 1) as f64 - 1.0)).abs() < 1e-5, "{d} (f32 offsets)");
+    marcher::render::CompiledScene::from_scene(nested(MAX_TREE_DEPTH), "deepest", "built", None)
+        .expect("compiles");
+    let deep = nested(5_000);
+    let msg = marcher::scene::lower(&deep, 0.0, "built").map(|_| ()).expect_err("5,000 levels").to_string();
+    assert_eq!(msg, format!("built: the scene's tree is deeper than {MAX_TREE_DEPTH} levels"));
+    let err = marcher::render::CompiledScene::from_scene(deep, "deep", "built", None)
+        .map(|_| ())
+        .expect_err("compiled");
+    assert!(err.to_string().contains("deeper than"), "{err}");
+}
+
 #[test]
 fn a_top_level_list_is_an_implicit_union() {
     let s = parse("sphere radius=1\nbox half=(1, 1, 1)", "u").expect("parse");

@@ -194,6 +194,7 @@ impl CompiledScene {
     /// # Errors
     /// As [`Self::from_file`].
     pub fn from_scene(mut scene: Scene, name: &str, file: &str, cache_dir: Option<&Path>) -> Result<Self> {
+        scene::lower::check_depth(&scene, file)?;
         super::heights::load_height_maps(&mut scene.root, file)?;
         let generated = scene::glsl_for(&scene, file, name, &library())?;
         let mut key = Fnv::default();

@@ -1130,11 +1130,34 @@ pub fn bend_lipschitz(k: f64, r: f64) -> f64 {
 /// A value that is not finite at this time, a singular matrix, a twist of an
 /// unbounded shape, or repeated copies that would overlap, each at its span.
 pub fn lower(scene: &Scene, time: f64, file: &str) -> Result<Lowered, SceneError> {
+    check_depth(scene, file)?;
     let mut cx = Ctx { time, params: Vec::new(), file, maps: Vec::new() };
     let mut root = lower_node(&scene.root, scene, 0, &mut cx)?;
     let mut sites = Vec::new();
     mark_sites(&mut root, &mut cx.params, &mut sites);
     Ok(Lowered { root, params: cx.params, sites, height_maps: cx.maps })
+}
+
+/// How deep a scene's tree may be for [`lower`]: room for every scene file
+/// (blocks nest at most [`super::parse::MAX_BLOCK_DEPTH`] deep, under one
+/// top-level item, the leaf a level below) and within a 2 MiB thread stack for
+/// the passes that recurse through it (lowering takes a few KiB a level).
+pub const MAX_TREE_DEPTH: usize = super::parse::MAX_BLOCK_DEPTH + 4;
+
+/// Refuses a tree deeper than [`MAX_TREE_DEPTH`] (one built in Rust: a scene
+/// file cannot be), naming its deepest node, before any recursive pass.
+///
+/// # Errors
+/// A [`SceneError`] at that node.
+pub fn check_depth(scene: &Scene, file: &str) -> Result<(), SceneError> {
+    match scene.root.deeper_than(MAX_TREE_DEPTH) {
+        Some(n) => Err(SceneError {
+            file: file.to_owned(),
+            span: n.span,
+            message: format!("the scene's tree is deeper than {MAX_TREE_DEPTH} levels"),
+        }),
+        None => Ok(()),
+    }
 }
 
 impl LNode {

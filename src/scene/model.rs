@@ -513,6 +513,22 @@ impl Node {
         children_of!(&mut self.kind, iter_mut, as_mut)
     }
 
+    /// The deepest node below this one that is more than `limit` levels down,
+    /// if any (this node is level 1). Walks without recursion, so a tree too
+    /// deep for the passes that recurse (lowering, code generation, the
+    /// evaluators) is found before it overflows their stack.
+    #[must_use]
+    pub fn deeper_than(&self, limit: usize) -> Option<&Node> {
+        let mut stack = vec![(self, 1)];
+        while let Some((node, depth)) = stack.pop() {
+            if depth > limit {
+                return Some(node);
+            }
+            stack.extend(node.children().into_iter().map(|c| (c, depth + 1)));
+        }
+        None
+    }
+
     /// Whether the node's value is an exact distance or only a bound, given
     /// exact children (the label each GLSL function's comment states too).
     #[must_use]
