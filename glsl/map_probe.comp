@@ -8,12 +8,13 @@ layout(local_size_x = 64) in;
 #include "material.glsl"
 #include "trace.glsl"
 #include "scene.glsl"
+#include "loop_limit.glsl"
 
 layout(std430, set = 0, binding = 1) readonly buffer ProbeIn {
     vec4 probe_points[];  // xyz: point
 };
 layout(std430, set = 0, binding = 2) writeonly buffer ProbeOut {
-    vec4 probe_values[];  // x: map(p); y: material_id(p)
+    vec4 probe_values[];  // x: map(p); y: material_id(p); w: 1 where cut_short()
 };
 
 void main() {
@@ -22,5 +23,7 @@ void main() {
         return;
     }
     vec3 p = probe_points[i].xyz;
-    probe_values[i] = vec4(map(p), float(material_id(p)), 0.0, 0.0);
+    float d = map(p);
+    float m = float(material_id(p));
+    probe_values[i] = vec4(d, m, 0.0, float(cut_short()));
 }

@@ -10,12 +10,13 @@ layout(local_size_x = 64) in;
 #include "trace.glsl"
 #include "scene.glsl"
 #include "shade.glsl"
+#include "loop_limit.glsl"
 
 layout(std430, set = 0, binding = 1) readonly buffer ProbeIn {
     vec4 probe_points[];  // xyz: point; w: light index
 };
 layout(std430, set = 0, binding = 2) writeonly buffer ProbeOut {
-    vec4 probe_values[];  // x: shadow factor
+    vec4 probe_values[];  // x: shadow factor; w: 1 where cut_short()
 };
 
 void main() {
@@ -28,5 +29,6 @@ void main() {
     vec3 l;
     float dist;
     light_ray(light, p, l, dist);
-    probe_values[i] = vec4(shadow(p, l, dist, lights[light].color.w), 0.0, 0.0, 0.0);
+    float s = shadow(p, l, dist, lights[light].color.w);
+    probe_values[i] = vec4(s, 0.0, 0.0, float(cut_short()));
 }

@@ -101,6 +101,17 @@ pub enum Error {
         /// The frame, wrong at those pixels.
         frame: Box<crate::render::Frame>,
     },
+    /// As [`Error::CutShort`], for a probe dispatch ([`crate::render::Renderer::probe_map`],
+    /// `probe_shadows`): its values are wrong at those points.
+    #[error(
+        "{device} cut the loops of {points} probe points short (llvmpipe ends all loops of a shader invocation of 8 points after 65,535 iterations in all), so their values would be wrong; keep skip on, lower shadow_steps, or probe on a GPU"
+    )]
+    ProbeCutShort {
+        /// The device's name.
+        device: String,
+        /// Points whose values the limit may have cut.
+        points: usize,
+    },
     /// Encoding an output image failed.
     #[error("encoding {}: {message}", path.display())]
     Encode {
@@ -125,6 +136,7 @@ impl Error {
                 | Self::NoMatchingDevice { .. }
                 | Self::Scene(_)
                 | Self::CutShort { .. }
+                | Self::ProbeCutShort { .. }
         )
     }
 }

@@ -300,3 +300,34 @@ fn every_item_renders_from_the_builder() {
         assert!(hits >= 10, "{name}: {hits} of 576 pixels hit");
     }
 }
+
+/// Probes report lavapipe's loop limit as frames do: without skipping, a walk of
+/// the scene table of `grid:40000` visits its ~80,000 nodes at every map(),
+/// past llvmpipe's 65,535 iterations, so `probe_map` refuses with
+/// `Error::ProbeCutShort` there; with skipping the walk is short and the GPU
+/// agrees with the f64 evaluator. On a device with no such limit both succeed.
+#[test]
+fn probes_the_loop_limit_cut_short_are_refused() {
+    let Some(ctx) = validated() else { return };
+    let scene = marcher::render::load_scene("grid:40000", None).expect("grid");
+    let points: Vec<[f32; 3]> = (0..16).map(|i| [i as f32 - 8.0, 0.5, 0.25 * i as f32]).collect();
+    let skipping = RenderSettings::new(8, 8);
+    let near = ctx.renderer().probe_map(&scene, &skipping, &points).expect("a short walk is not cut");
+    let lowered = lower(&scene.scene, 0.0, "grid").expect("lower");
+    for (p, (d, _)) in points.iter().zip(&near) {
+        let cpu =
+            eval::distance(&lowered.root, DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])));
+        assert!((f64::from(*d) - cpu).abs() < 1e-4, "{p:?}: GPU {d}, CPU {cpu}");
+    }
+    let every_node = RenderSettings { skip: false, ..skipping };
+    let all = ctx.renderer().probe_map(&scene, &every_node, &points);
+    if ctx.renderer().device().info().name.contains("llvmpipe") {
+        let Err(marcher::Error::ProbeCutShort { points: cut, .. }) = all else {
+            panic!("llvmpipe walked 80,000 nodes a point without cutting them short: {all:?}")
+        };
+        assert_eq!(cut, points.len(), "every point walks the whole table");
+    } else {
+        let all = all.expect("no loop limit");
+        assert!(all.iter().zip(&near).all(|(a, b)| a.0 == b.0), "skipping changed map()");
+    }
+}

@@ -1,19 +1,6 @@
 #ifndef MARCHER_STORE_GLSL
 #define MARCHER_STORE_GLSL
-// Whether the driver may have ended this invocation's loops early. llvmpipe
-// (lavapipe) ends every loop of a shader invocation, one SIMD vector of 8
-// pixels, once its loops have run 65,535 iterations in all (Mesa's
-// LP_MAX_TGSI_LOOP_ITERATIONS; a fixed-step march measured here stopped at
-// 32,768 steps), silently: a march cut short reads as a miss. A loop of
-// loop_probe = 2 iterations, run after every other, then makes only one.
-// Conservative by at most two iterations; on other drivers it always makes two.
-uint cut_short() {
-    uint trips = 0u;
-    for (uint i = 0u; i < loop_probe; i++) {
-        trips++;
-    }
-    return trips == loop_probe ? 0u : 1u;
-}
+#include "loop_limit.glsl"
 
 // Writes a pixel's data (outputs.glsl) the same way from every entry shader,
 // last, after every loop of the pixel. Needs outputs.glsl, shade.glsl and

@@ -85,7 +85,12 @@ impl Renderer {
             }
             Ok(())
         })?;
-        Ok(bytemuck::pod_collect_to_vec(output.mapped()?))
+        let out: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(output.mapped()?);
+        // w: the loop-limit check of the probes that have loops (0 elsewhere).
+        match out.iter().filter(|v| v[3] != 0.0).count() {
+            0 => Ok(out),
+            points => Err(Error::ProbeCutShort { device: device.info().name.clone(), points }),
+        }
     }
 
     /// The ray direction `getRayDir` computes on the GPU at each pixel (x, y), for
@@ -112,7 +117,8 @@ impl Renderer {
     /// settings' time and with its `skip`: (distance, material index).
     ///
     /// # Errors
-    /// As [`Renderer::render`].
+    /// As [`Renderer::render`]; [`Error::ProbeCutShort`] where the driver's loop
+    /// limit may have ended a point's walk of the scene table (llvmpipe).
     pub fn probe_map(
         &self,
         scene: &CompiledScene,
@@ -131,7 +137,9 @@ impl Renderer {
     /// towards light `light` of the scene, with the settings' shadow kind.
     ///
     /// # Errors
-    /// As [`Renderer::render`]; [`Error::BadSetting`] for a light the scene lacks.
+    /// As [`Renderer::render`]; [`Error::BadSetting`] for a light the scene lacks;
+    /// [`Error::ProbeCutShort`] where the driver's loop limit may have ended a
+    /// shadow ray (llvmpipe).
     pub fn probe_shadows(
         &self,
         scene: &CompiledScene,
