@@ -83,6 +83,40 @@ fn time_dependent_numbers_become_uniform_slots() {
     }
 }
 
+/// World-frame offsets (sites) reach the code twice: as literals, which the
+/// driver folds in where the frame's origin is the world's (`REBASED` 0), and
+/// as `SceneParams` slots for a frame seen from elsewhere; a shift above a plain
+/// repetition only as a slot, and a time-dependent offset only as a slot. (That
+/// a far frame renders as a near one: `tests/stability.rs`.)
+#[test]
+fn world_offsets_are_literals_where_the_origin_is_the_worlds() {
+    let shape = sphere(1.0)
+        .translate(vec3(1.5, 2.0, -3.25))
+        .union(plane(Vec3::Y, 0.75))
+        .union(cube(Vec3::splat(0.5)).repeat(vec3(4.0, 0.0, 4.0)))
+        .union(sphere(0.5).translate_by([Expr::time().into(), 0.0.into(), 0.0.into()]));
+    let scene = Scene::new(shape);
+    let g = glsl_for(&scene, "s", "s", &library()).expect("generate");
+    let lowered = lower(&scene, 0.0, "s").expect("lower");
+    for (value, what) in [(1.5, "x"), (2.0, "y"), (-3.25, "z"), (0.75, "the plane's offset")] {
+        let i = lowered.params.iter().position(|p| *p == value).expect(what);
+        assert!(g.glsl.contains(&format!("site_param({i}u, {value:?})")), "{what} is no literal site:\n{}", g.glsl);
+    }
+    assert!(g.glsl.contains("float site_param(uint i, float literal)"), "{}", g.glsl);
+    // The repetition's shift is read from the buffer (the translation before
+    // p_repeat in map(); one material, so material_id() evaluates nothing), and
+    // the moving sphere's x, beside its literal y and z.
+    let lines: Vec<&str> = g.glsl.lines().collect();
+    let repeats: Vec<usize> = (0..lines.len()).filter(|&i| lines[i].contains("p_repeat(p")).collect();
+    assert_eq!(repeats.len(), 1, "{}", g.glsl);
+    for i in repeats {
+        let shift = lines[i - 2];
+        assert!(shift.contains("p_translate(p, vec3(scene_params[") && !shift.contains("site_param"), "{shift}");
+    }
+    let moving = lines.iter().filter(|l| l.contains("vec3(scene_params[0].x, site_param(")).count();
+    assert_eq!(moving, 1, "the moving sphere:\n{}", g.glsl);
+}
+
 #[test]
 fn the_generated_map_is_1_lipschitz_even_where_the_twist_is_not() {
     let scene =

@@ -148,9 +148,10 @@ impl Strategy {
     }
 }
 
-/// The specialisation constants of render.comp, in constant-id order from 0.
+/// The specialisation constants of render.comp, in constant-id order from 0;
+/// `rebased`: the frame's origin is not the world's ([`crate::render::rebase_origin`]).
 #[must_use]
-pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings) -> [u32; 13] {
+pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings, rebased: bool) -> [u32; 14] {
     [
         workgroup[0],
         workgroup[1],
@@ -165,6 +166,7 @@ pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings) ->
         u32::from(s.skip),
         u32::from(s.lanes == Lanes::Blocks),
         u32::from(s.cone),
+        u32::from(rebased),
     ]
 }
 
@@ -221,6 +223,7 @@ mod tests {
             (10, "SKIP", u32::from(crate::render::RenderSettings::new(1, 1).skip)),
             (11, "LANE_BLOCKS", u32::from(crate::render::RenderSettings::new(1, 1).lanes == Lanes::Blocks)),
             (12, "CONE", u32::from(crate::render::RenderSettings::new(1, 1).cone)),
+            (13, "REBASED", 0),
         ] {
             assert!(
                 glsl.contains(&format!("layout(constant_id = {id}) const uint {name} = {default}u;")),

@@ -125,7 +125,7 @@ impl Renderer {
         settings: &RenderSettings,
         points: &[[f32; 3]],
     ) -> Result<Vec<(f32, u32)>> {
-        let spec = spec_constants(WORKGROUP, settings);
+        let spec = spec_constants(WORKGROUP, settings, false);
         let (pipeline, _) = self.pipeline(scene, MAP_PROBE_ENTRY, PROBE_BINDINGS, &spec)?;
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
         let out = self.run_probe(&pipeline, scene, settings, &input)?;
@@ -151,7 +151,7 @@ impl Renderer {
             return Err(Error::BadSetting(format!("{} has no light {light}", scene.name)));
         }
         let s = settings;
-        let spec = spec_constants(WORKGROUP, s);
+        let spec = spec_constants(WORKGROUP, s, false);
         let (pipeline, _) = self.pipeline(scene, SHADOW_PROBE_ENTRY, PROBE_BINDINGS, &spec)?;
         #[allow(clippy::cast_precision_loss)]
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], light as f32]).collect();

@@ -702,7 +702,8 @@ impl Renderer {
                 settings.fixed_step
             )));
         }
-        let spec = spec_constants(WORKGROUP, settings);
+        let origin = rebase_origin(&lowered, basis.origin);
+        let spec = spec_constants(WORKGROUP, settings, origin != glam::DVec3::ZERO);
         let fragment = settings.pipeline == PipelineKind::Fragment;
         if fragment && !self.device.limits().fragment_pipeline {
             return Err(Error::BadSetting(format!(
@@ -718,7 +719,6 @@ impl Renderer {
             (Some(c), None, ms)
         };
         let (w, h) = (settings.width, settings.height);
-        let origin = rebase_origin(&lowered, basis.origin);
         let mut uniforms = frame_uniforms(scene, settings, &basis, Some(&lowered.root), origin);
         let (groups, tile_stride) = dispatch_grid(self.workgroup_order(settings), w, h);
         uniforms.tile_stride = tile_stride;

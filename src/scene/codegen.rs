@@ -13,7 +13,7 @@ use super::model::Scene;
 
 /// Bumped whenever the generated code changes for the same scene (part of the
 /// run-time cache key).
-pub const GENERATOR_VERSION: u32 = 4;
+pub const GENERATOR_VERSION: u32 = 5;
 
 /// The library files generated code draws its functions from, in order.
 pub const LIBRARY_FILES: [&str; 2] = ["sdf_primitives.glsl", "sdf_ops.glsl"];
@@ -174,6 +174,7 @@ pub fn float_lit(v: f64) -> String {
 
 fn slot(s: &Slot) -> String {
     match s.index {
+        Some(i) if s.site => format!("site_param({i}u, {})", float_lit(s.value)),
         Some(i) => format!("scene_params[{}].{}", i / 4, ["x", "y", "z", "w"][(i % 4) as usize]),
         None => float_lit(s.value),
     }
@@ -776,6 +777,22 @@ fn table_function(u: usize, shapes: &BTreeSet<u32>) -> String {
     )
 }
 
+/// World-frame offsets (sites, `lower::Site`): literals the driver folds into the
+/// code where the frame's origin is the world's, else the host's rebased values.
+/// Read from the buffer always, they made the generated twin of `hand` take
+/// 64.5 ms at 640×360 on lavapipe (the `generated` bench), against 46.9 ms as
+/// literals and 45.9–48.6 ms for the hand-written scene.
+const SITE_PRELUDE: &str = "#include \"options.glsl\"
+
+// A world-frame offset: its literal where the frame is seen from the world's
+// origin (REBASED 0, so the driver folds it in), else the value the host moved
+// by the frame's origin (Lowered::rebased_params).
+float site_param(uint i, float literal) {
+    return REBASED == 0u ? literal : scene_params[i / 4u][i % 4u];
+}
+
+";
+
 /// Bound tests, in every generated scene: `SKIP` and the box distance.
 const BOUND_PRELUDE: &str = "#include \"options.glsl\"
 
@@ -890,6 +907,7 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
          // storage buffer, so a scene of thousands of moving parts fits).\n\
          layout(std430, set = 0, binding = 3) readonly buffer SceneParams {{\n    vec4 scene_params[];\n}};\n"
     );
+    g.push_str(SITE_PRELUDE);
     g.push_str(
         "// Primitive evaluations and bound tests of this invocation (--stats).\n\
          uint primitive_evals = 0u;\nuint bound_tests = 0u;\nuint skip_count = 0u;\nuint coherent_skips = 0u;\n\n",

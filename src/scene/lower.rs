@@ -14,13 +14,18 @@ use super::model::{HeightMap, Kind, MatrixOp, Node, Param, Scene, Span};
 use super::SceneError;
 
 /// A number that is either a literal in the generated code, or (when it depends
-/// on time) a slot of the `SceneParams` block, refilled every frame.
+/// on time, or is a world-frame offset that camera-relative evaluation moves) a
+/// slot of the `SceneParams` block, refilled every frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Slot {
     /// The value at the time lowered.
     pub value: f64,
-    /// Index into `scene_params` when it depends on time.
+    /// Index into `scene_params` when it depends on time or is a site.
     pub index: Option<u32>,
+    /// A slot only because it is a site (see [`Site`]): constant in time, so
+    /// where the frame's origin is the world's the generated code takes
+    /// `value` as a literal (the `REBASED` specialisation constant).
+    pub site: bool,
 }
 
 /// An axis-aligned box, possibly infinite on any side.
@@ -393,10 +398,29 @@ impl Lowered {
 /// Marks the world-space sites below `node` (see [`Site`]): their offsets become
 /// `SceneParams` slots, and a node of another kind gets a translation by 0 above it.
 fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
-    let dynamic = |s: &mut Slot, params: &mut Vec<f32>| -> u32 {
-        let i = s.index.unwrap_or_else(|| push_param(params, s.value));
+    // A slot made for the site alone is a literal too where the origin is the
+    // world's (Slot::site), but for a shift above a plain repetition: as a
+    // literal (0 for the bundled `repeat`) it made that scene's frames 19–24%
+    // slower on lavapipe (640×360, medians of 5, the same image), where every
+    // other site sped its scene up.
+    let dynamic = |s: &mut Slot, params: &mut Vec<f32>, literal: bool| -> u32 {
+        let i = match s.index {
+            Some(i) => i,
+            None => {
+                s.site = literal;
+                push_param(params, s.value)
+            }
+        };
         s.index = Some(i);
         i
+    };
+    let shift = |t: &mut [Slot; 3], params: &mut Vec<f32>, periods: DVec3| -> [u32; 3] {
+        let literal = periods == DVec3::ZERO;
+        [
+            dynamic(&mut t[0], params, literal),
+            dynamic(&mut t[1], params, literal),
+            dynamic(&mut t[2], params, literal),
+        ]
     };
     // A shift by whole periods leaves only a plain repetition unchanged.
     let periods = |n: &LNode| match &n.op {
@@ -411,19 +435,21 @@ fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
         }
         Op::Translate(t) => {
             let offset = DVec3::new(t[0].value, t[1].value, t[2].value);
-            let index = [dynamic(&mut t[0], params), dynamic(&mut t[1], params), dynamic(&mut t[2], params)];
-            sites.push(Site::Shift { index, offset, periods: periods(&node.children[0]) });
+            let periods = periods(&node.children[0]);
+            let index = shift(t, params, periods);
+            sites.push(Site::Shift { index, offset, periods });
         }
         Op::Plane(n, h) => {
             let normal = DVec3::new(n[0].value, n[1].value, n[2].value);
             let h_value = h.value;
-            sites.push(Site::Plane { index: dynamic(h, params), normal, h: h_value });
+            sites.push(Site::Plane { index: dynamic(h, params, true), normal, h: h_value });
         }
         _ => {
-            let zero = Slot { value: 0.0, index: None };
+            let zero = Slot { value: 0.0, index: None, site: false };
             let mut t = [zero; 3];
-            let index = [dynamic(&mut t[0], params), dynamic(&mut t[1], params), dynamic(&mut t[2], params)];
-            sites.push(Site::Shift { index, offset: DVec3::ZERO, periods: periods(node) });
+            let periods = periods(node);
+            let index = shift(&mut t, params, periods);
+            sites.push(Site::Shift { index, offset: DVec3::ZERO, periods });
             // The node moves under the new translation (no copy: lowering runs every frame).
             let wrapper = LNode {
                 dynamic: true,
@@ -479,12 +505,12 @@ impl Ctx<'_> {
             ));
         }
         let index = dynamic.then(|| push_param(&mut self.params, value));
-        Ok(Slot { value, index })
+        Ok(Slot { value, index, site: false })
     }
 
     /// The slots of the world → object matrix (the transpose) of rotation `r`.
     fn rotation(&mut self, r: DMat3, dynamic: bool, span: Span) -> Result<[Slot; 9], SceneError> {
-        let mut s = [Slot { value: 0.0, index: None }; 9];
+        let mut s = [Slot { value: 0.0, index: None, site: false }; 9];
         for (i, v) in r.transpose().to_cols_array().iter().enumerate() {
             s[i] = self.slot(*v, dynamic, span, "rotation")?;
         }
@@ -899,7 +925,7 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
             let norm = spectral_norm(DMat3::from_mat4(inv));
             lipschitz = norm;
             let dynamic = matrix_uses_time(ops);
-            let mut s = [Slot { value: 0.0, index: None }; 16];
+            let mut s = [Slot { value: 0.0, index: None, site: false }; 16];
             for (i, v) in inv.to_cols_array().iter().enumerate() {
                 s[i] = cx.slot(*v, dynamic, node.span, "matrix")?;
             }
