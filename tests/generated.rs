@@ -100,7 +100,11 @@ fn world_offsets_are_literals_where_the_origin_is_the_worlds() {
     let lowered = lower(&scene, 0.0, "s").expect("lower");
     for (value, what) in [(1.5, "x"), (2.0, "y"), (-3.25, "z"), (0.75, "the plane's offset")] {
         let i = lowered.params.iter().position(|p| *p == value).expect(what);
-        assert!(g.glsl.contains(&format!("site_param({i}u, {value:?})")), "{what} is no literal site:\n{}", g.glsl);
+        assert!(
+            g.glsl.contains(&format!("site_param({i}u, {value:?})")),
+            "{what} is no literal site:\n{}",
+            g.glsl
+        );
     }
     assert!(g.glsl.contains("float site_param(uint i, float literal)"), "{}", g.glsl);
     // The repetition's shift is read from the buffer (the translation before
@@ -111,7 +115,10 @@ fn world_offsets_are_literals_where_the_origin_is_the_worlds() {
     assert_eq!(repeats.len(), 1, "{}", g.glsl);
     for i in repeats {
         let shift = lines[i - 2];
-        assert!(shift.contains("p_translate(p, vec3(scene_params[") && !shift.contains("site_param"), "{shift}");
+        assert!(
+            shift.contains("p_translate(p, vec3(scene_params[") && !shift.contains("site_param"),
+            "{shift}"
+        );
     }
     let moving = lines.iter().filter(|l| l.contains("vec3(scene_params[0].x, site_param(")).count();
     assert_eq!(moving, 1, "the moving sphere:\n{}", g.glsl);
