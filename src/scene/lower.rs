@@ -402,7 +402,8 @@ fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
     // world's (Slot::site), but for a shift above a plain repetition: as a
     // literal (0 for the bundled `repeat`) it made that scene's frames 19–24%
     // slower on lavapipe (640×360, medians of 5, the same image), where every
-    // other site sped its scene up.
+    // other site sped its scene up. (Its buffer value is the shift reduced
+    // modulo the periods, not the literal, though the two draw the same.)
     let dynamic = |s: &mut Slot, params: &mut Vec<f32>, literal: bool| -> u32 {
         let i = match s.index {
             Some(i) => i,
@@ -481,6 +482,8 @@ struct Ctx<'a> {
     file: &'a str,
     /// The distinct height maps met so far, in atlas order.
     maps: Vec<Arc<HeightMap>>,
+    /// Nodes from the root down to the one being lowered.
+    depth: usize,
 }
 
 impl Ctx<'_> {
@@ -593,7 +596,25 @@ fn matrix_uses_time(ops: &[MatrixOp]) -> bool {
     })
 }
 
+/// [`lower_node_here`] one level deeper, refusing a tree deeper than
+/// [`MAX_TREE_DEPTH`] at its first node past it (so lowering, which runs every
+/// frame, needs no walk of its own to check).
 fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> Result<LNode, SceneError> {
+    if cx.depth == MAX_TREE_DEPTH {
+        return Err(depth_error(node, cx.file));
+    }
+    cx.depth += 1;
+    let lowered = lower_node_here(node, scene, inherited, cx);
+    cx.depth -= 1;
+    lowered
+}
+
+fn lower_node_here(
+    node: &Node,
+    scene: &Scene,
+    inherited: u32,
+    cx: &mut Ctx<'_>,
+) -> Result<LNode, SceneError> {
     let material = match &node.material {
         Some(name) => scene
             .material_index(name)
@@ -1156,8 +1177,7 @@ pub fn bend_lipschitz(k: f64, r: f64) -> f64 {
 /// A value that is not finite at this time, a singular matrix, a twist of an
 /// unbounded shape, or repeated copies that would overlap, each at its span.
 pub fn lower(scene: &Scene, time: f64, file: &str) -> Result<Lowered, SceneError> {
-    check_depth(scene, file)?;
-    let mut cx = Ctx { time, params: Vec::new(), file, maps: Vec::new() };
+    let mut cx = Ctx { time, params: Vec::new(), file, maps: Vec::new(), depth: 0 };
     let mut root = lower_node(&scene.root, scene, 0, &mut cx)?;
     let mut sites = Vec::new();
     mark_sites(&mut root, &mut cx.params, &mut sites);
@@ -1171,18 +1191,20 @@ pub fn lower(scene: &Scene, time: f64, file: &str) -> Result<Lowered, SceneError
 pub const MAX_TREE_DEPTH: usize = super::parse::MAX_BLOCK_DEPTH + 4;
 
 /// Refuses a tree deeper than [`MAX_TREE_DEPTH`] (one built in Rust: a scene
-/// file cannot be), naming its deepest node, before any recursive pass.
+/// file cannot be), at a node past it, without recursing: for the passes
+/// before lowering ([`lower`] checks as it goes).
 ///
 /// # Errors
 /// A [`SceneError`] at that node.
 pub fn check_depth(scene: &Scene, file: &str) -> Result<(), SceneError> {
-    match scene.root.deeper_than(MAX_TREE_DEPTH) {
-        Some(n) => Err(SceneError {
-            file: file.to_owned(),
-            span: n.span,
-            message: format!("the scene's tree is deeper than {MAX_TREE_DEPTH} levels"),
-        }),
-        None => Ok(()),
+    scene.root.deeper_than(MAX_TREE_DEPTH).map_or(Ok(()), |n| Err(depth_error(n, file)))
+}
+
+fn depth_error(node: &Node, file: &str) -> SceneError {
+    SceneError {
+        file: file.to_owned(),
+        span: node.span,
+        message: format!("the scene's tree is deeper than {MAX_TREE_DEPTH} levels"),
     }
 }
 

@@ -513,8 +513,8 @@ impl Node {
         children_of!(&mut self.kind, iter_mut, as_mut)
     }
 
-    /// The deepest node below this one that is more than `limit` levels down,
-    /// if any (this node is level 1). Walks without recursion, so a tree too
+    /// A node below this one more than `limit` levels down, if any (this node
+    /// is level 1; depth first, the first such node met). Walks without recursion, so a tree too
     /// deep for the passes that recurse (lowering, code generation, the
     /// evaluators) is found before it overflows their stack.
     #[must_use]
