@@ -21,6 +21,6 @@ void main() {
     march_start = cone_start(pixel);
     PixelResult r = render_pixel(pixel);
     count_cone(pixel);
-    out_color = vec4(r.color, 1.0);
+    out_color = vec4(r.color, color_alpha());
     store_pixel(pixel, r);
 }

@@ -147,6 +147,15 @@ fn frames_the_drivers_loop_limit_cut_short_are_marked_and_refused() {
         assert_eq!((named, pixels), (device, frame.cut_short()));
         assert!(misses > 0 && frame.pixels.iter().all(|p| p.depth.is_finite() || p.cut_short != 0));
         assert!(pixels % 8 == 0 && pixels < frame.pixels.len(), "{pixels}: whole vectors, not every one");
+        // Without the per-pixel record the colour's alpha still marks them.
+        let colour_only = RenderSettings { pixel_data: false, ..fixed(0.003) };
+        let Err(Error::CutShort { pixels: cut, frame: bare, .. }) =
+            ctx.renderer().render(&scene, &colour_only)
+        else {
+            panic!("a colour-only frame cut short is refused too")
+        };
+        assert_eq!((cut, bare.pixels.len()), (pixels, 0));
+        assert_eq!(bare.color, frame.color);
     } else {
         assert_eq!(fine.expect("no loop limit").cut_short(), 0);
     }
@@ -189,4 +198,53 @@ fn the_readme_scene_example_renders() {
     assert_eq!(materials.len(), compiled.scene.materials.len(), "materials seen: {materials:?}");
     let hits = frame.pixels.iter().filter(|p| p.depth.is_finite()).count();
     assert!(hits * 2 > frame.pixels.len(), "{hits} of {} pixels hit", frame.pixels.len());
+}
+
+/// A colour-only frame (`pixel_data` off: no record, no counters in the
+/// shader) has the very colours of a full frame, in either pipeline, and no
+/// record; the full frame's counts do not depend on it being asked for.
+#[test]
+fn colour_only_frames_equal_full_frames_without_the_record() {
+    let Some(ctx) = validated() else { return };
+    for name in ["hand", "lecture", "repeat", "many"] {
+        let scene = CompiledScene::bundled(name).expect("bundled");
+        for pipeline in [marcher::render::PipelineKind::Compute, marcher::render::PipelineKind::Fragment] {
+            let full = RenderSettings { pipeline, ..RenderSettings::new(64, 36) };
+            let bare = RenderSettings { pixel_data: false, ..full.clone() };
+            let a = ctx.renderer().render(&scene, &full).expect("full");
+            let b = ctx.renderer().render(&scene, &bare).expect("colour only");
+            assert!(b.pixels.is_empty() && a.pixels.len() == 64 * 36, "{name}");
+            assert!(a.color == b.color, "{name} {pipeline:?}: colour differs without the record");
+            let again = ctx.renderer().render(&scene, &full).expect("full");
+            assert_eq!(again.map_evals(), a.map_evals(), "{name}");
+        }
+    }
+}
+
+/// The naive baseline (the lecture's loop around the scene's map()) renders
+/// every bundled scene under validation: a counting run draws the same picture
+/// as a timed one, every pixel evaluates map() at least at the eye, and the
+/// picture is the renderer's up to silhouettes and the far floor.
+#[test]
+fn the_naive_baseline_renders_every_scene_and_counts_its_evaluations() {
+    let Some(ctx) = validated() else { return };
+    let r = ctx.renderer();
+    for info in marcher::render::bundled_scenes() {
+        let scene = CompiledScene::bundled(info.name).expect("bundled");
+        let s = RenderSettings::new(96, 54);
+        let (counted, evals) = r.render_naive(&scene, &s, true).expect("naive, counted");
+        let (timed, none) = r.render_naive(&scene, &s, false).expect("naive");
+        let evals = evals.expect("counted");
+        assert!(none.is_none() && timed.pixels.is_empty());
+        assert!(counted.color == timed.color, "{}: counting changed the picture", info.name);
+        assert!(evals >= 96 * 54, "{}: {evals} evaluations for {} pixels", info.name, 96 * 54);
+        let ours = r.render(&scene, &s).expect("render");
+        let psnr = marcher::reference::metrics::frame_psnr(&ours, &timed);
+        println!(
+            "{}: naive {evals} evaluations, renderer {}; PSNR {psnr:.1} dB",
+            info.name,
+            ours.map_evals().total
+        );
+        assert!(psnr > 15.0, "{}: naive and renderer disagree, {psnr:.1} dB", info.name);
+    }
 }

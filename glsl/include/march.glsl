@@ -358,19 +358,19 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
                 search_tol = 0.5 * GRAZE_TOLERANCE * pixel_cone * search_b.x;
             }
             float u;
-            if (!crossed && graze_next(search_a, search_b, search_c, search_i, search_tol, u)) {
+            if (crossed) {
+                // The ray crosses the surface between search_a and search_c:
+                // refined after the loop, so that the loop holds no loop of its
+                // own (llvmpipe runs a nested loop's body, map() and all, at
+                // least once in every iteration of the outer one).
+                break;
+            }
+            if (graze_next(search_a, search_b, search_c, search_i, search_tol, u)) {
                 t = u;
             } else {
-                // A crossing (the secant's point), or the closest approach:
-                // a graze where it lies within the band.
-                bool grazes = true;
+                // The closest approach: a graze where it lies within the band.
+                bool grazes = search_b.y < graze_band(search_b.x);
                 float at = search_b.x;
-                if (crossed) {
-                    at = refine_hit(ro, rd, side, search_a.x, search_a.y, search_c.x, search_c.y,
-                                    hit_threshold(ro + rd * search_c.x, search_c.x));
-                } else {
-                    grazes = search_b.y < graze_band(search_b.x);
-                }
                 if (search == SEARCH_HIT) {
                     return MarchResult(at, steps, at <= t1);
                 }
@@ -531,6 +531,22 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
         }
         p = ro + rd * t;
         d = map_primary(p);
+    }
+    if (search != SEARCH_NONE) {
+        // A graze search that met the surface (the loop's only other way out
+        // with a search open): its crossing, by the secant.
+        float at = refine_hit(ro, rd, side, search_a.x, search_a.y, search_c.x, search_c.y,
+                              hit_threshold(ro + rd * search_c.x, search_c.x));
+        if (search == SEARCH_HIT) {
+            return MarchResult(at, steps, at <= t1);
+        }
+        if (search == SEARCH_MARCHING) {
+            return MarchResult(at, search_steps, at <= t1);
+        }
+        if (at <= t1) {
+            return MarchResult(at, steps, true);
+        }
+        t = resume_t;  // SEARCH_LAST, the crossing beyond t1: the ray stops
     }
     // The best candidate counts where the pixel's cone (radius half a footprint)
     // touches the surface there, or it is within the threshold.

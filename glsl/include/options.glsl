@@ -17,6 +17,7 @@ layout(constant_id = 10) const uint SKIP = 1u;     // 1: bound tests (table node
 layout(constant_id = 11) const uint LANE_BLOCKS = 1u;  // compute: 1 each SIMD row of 8 invocations a 4×2 block of pixels, 0 a row
 layout(constant_id = 12) const uint CONE = 0u;     // 1: primary rays start where the cone pre-pass (cone.comp) says
 layout(constant_id = 13) const uint REBASED = 0u;  // 1: the frame is seen from an origin other than the world's (rebase_origin): generated code reads world-frame offsets from SceneParams, not literals
+layout(constant_id = 14) const uint RECORD = 1u;   // 1: write the per-pixel record (outputs.glsl) and its counters; 0: colour only
 
 const uint VIEW_SHADED = 0u;
 const uint VIEW_STEPS = 1u;

@@ -11,6 +11,7 @@
 #include "march.glsl"
 #include "trace.glsl"
 #include "lights.glsl"
+#include "lighting.glsl"
 
 
 // The difference step for normals: about half a pixel's footprint at distance t,
@@ -26,6 +27,12 @@ float normal_step(vec3 p, float t) {
 vec3 safe_normal(vec3 g, vec3 rd) {
     float len = length(g);
     return len > 1e-20 ? g / len : -rd;
+}
+
+// Corner i of the tetrahedron (1,−1,−1), (−1,−1,1), (−1,1,−1), (1,1,1), by
+// arithmetic: llvmpipe reads a constant array at a variable index lane by lane.
+vec3 tetrahedron_corner(int i) {
+    return 2.0 * vec3((((i + 3) >> 1) & 1), ((i >> 1) & 1), (i & 1)) - 1.0;
 }
 
 // Normals, chosen by NORMALS: the lecture's forward differences (4 map calls, one
@@ -46,11 +53,10 @@ vec3 surface_normal(vec3 p, float t, vec3 rd) {
     } else {
         // One map() call in a loop the compiler keeps: map() is inlined at each
         // call site, and a big scene's map is most of the shader's compile time.
-        const vec3 corners[4] = vec3[4](vec3(1.0, -1.0, -1.0), vec3(-1.0, -1.0, 1.0),
-                                        vec3(-1.0, 1.0, -1.0), vec3(1.0, 1.0, 1.0));
         g = vec3(0.0);
         [[dont_unroll]] for (int i = 0; i < 4; i++) {
-            g += corners[i] * map_normal(p + corners[i] * h);
+            vec3 e = tetrahedron_corner(i);
+            g += e * map_normal(p + e * h);
         }
     }
     return safe_normal(g, rd);
@@ -221,41 +227,6 @@ float ambient_occlusion(vec3 p, vec3 n) {
     return clamp(1.0 - 0.45 * occlusion, 0.0, 1.0);
 }
 
-// The unit direction l from p towards light i, and how far the light is.
-void light_ray(uint i, vec3 p, out vec3 l, out float dist) {
-    bool directional = lights[i].kind.x != 0.0;
-    vec3 to_light = directional ? lights[i].position.xyz : lights[i].position.xyz - p;
-    dist = directional ? max_dist : length(to_light);
-    l = directional ? to_light : to_light / dist;
-}
-
-// Lights the surface at p (normal n, seen along rd).
-vec3 shade_surface(vec3 p, vec3 shadow_from, vec3 n, vec3 rd, Material mat) {
-    vec3 ambient = ambient_color.rgb;
-    if (AO != 0u) {
-        ambient *= ambient_occlusion(p, n);
-    }
-    vec3 diffuse = vec3(0.0);
-    vec3 highlight = vec3(0.0);
-    for (uint i = 0u; i < light_count; i++) {
-        vec3 l;
-        float dist;
-        light_ray(i, p, l, dist);
-        float n_dot_l = dot(n, l);
-        // No shadow ray is marched for a light behind the surface.
-        if (n_dot_l <= 0.0) {
-            continue;
-        }
-        vec3 light = lights[i].color.rgb * lights[i].position.w * shadow(shadow_from, l, dist, lights[i].color.w);
-        diffuse += light * n_dot_l;
-        if (mat.specular > 0.0) {
-            vec3 h = normalize(l - rd);
-            highlight += light * mat.specular * pow(max(dot(n, h), 0.0), 32.0);
-        }
-    }
-    return mat.color * (ambient + diffuse) + highlight;
-}
-
 // The lecture's "brighter = more steps, up to the maximum", as a heat map from
 // black through purple and orange to pale yellow (display values, not linear).
 vec3 heat(float x) {
@@ -348,10 +319,7 @@ PixelResult render_ray(vec2 tc) {
         // where d ≈ 0, and one along a grazing floor then crawls (twice the
         // evaluations, and its penumbra depends on sub-threshold rounding).
         vec3 lift = (dot(n, rd) < 0.0 ? n : -n) * hit_threshold(p, m.t);
-        color = shade_surface(p, p + lift, n, rd, mat);
-        if (fog.w > 0.0) {
-            color = mix(fog.rgb, color, exp(-fog.w * m.t));
-        }
+        color = apply_fog(shade_surface(p, p + lift, n, rd, mat), m.t);
     }
     return PixelResult(color, m.t, m.steps, n, id);
 }

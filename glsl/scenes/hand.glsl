@@ -47,8 +47,20 @@ int material_id(vec3 p) {
     return id;
 }
 
+// Chosen by selects: llvmpipe reads a constant array at a per-pixel index lane
+// by lane (codegen.rs, material_of).
 Material scene_material_of(int id) {
-    return Material(HAND_COLOR[id], HAND_SPECULAR[id]);
+    vec3 color = HAND_COLOR[0];
+    float specular = HAND_SPECULAR[0];
+    color = id == 1 ? HAND_COLOR[1] : color;
+    color = id == 2 ? HAND_COLOR[2] : color;
+    color = id == 3 ? HAND_COLOR[3] : color;
+    color = id == 4 ? HAND_COLOR[4] : color;
+    specular = id == 1 ? HAND_SPECULAR[1] : specular;
+    specular = id == 2 ? HAND_SPECULAR[2] : specular;
+    specular = id == 3 ? HAND_SPECULAR[3] : specular;
+    specular = id == 4 ? HAND_SPECULAR[4] : specular;
+    return Material(color, specular);
 }
 
 Material scene_material(vec3 p) {

@@ -144,6 +144,12 @@ struct Cli {
     /// pattern like out_%04d.png.
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     frames: Option<u32>,
+    /// Render with the naive baseline instead (glsl/naive.comp: the lecture's
+    /// loop, 128 steps, |d| < 0.001, its soft shadow), the one `cargo bench
+    /// --bench naive` measures the renderer against. Reads the camera, size,
+    /// time, --max-dist and --shadows none; a shaded PNG or EXR only.
+    #[arg(long, conflicts_with_all = ["stats", "error", "frames", "view", "pipeline", "tracer", "samples", "ao"])]
+    naive: bool,
     /// Frames per second of an animation: frame i is at time T + i / F.
     #[arg(
         long,
@@ -315,6 +321,9 @@ fn run(cli: &Cli) -> Result<(), Error> {
     settings.omega = cli.omega.unwrap_or(settings.omega);
     settings.max_dist = cli.max_dist.or(settings.max_dist);
     settings.skip = !cli.no_skip;
+    // The per-pixel record only where something reads it: an EXR's data,
+    // --stats and --error.
+    settings.pixel_data = cli.stats || cli.error || format == output::Format::Exr;
     if cli.error && (cli.frames.is_some() || cli.view != View::Shaded || cli.samples != 1) {
         return Err(Error::BadSetting(
             "--error compares one shaded frame with one sample per pixel against the reference".into(),
@@ -343,7 +352,11 @@ fn run(cli: &Cli) -> Result<(), Error> {
     if let Some(n) = cli.frames {
         return animate(cli, &renderer, &scene, &settings, n, format);
     }
-    let frame = renderer.render(&scene, &settings)?;
+    let frame = if cli.naive {
+        renderer.render_naive(&scene, &settings, false)?.0
+    } else {
+        renderer.render(&scene, &settings)?
+    };
     let error = if cli.error {
         let dir = cache::default_dir().unwrap_or_else(std::env::temp_dir);
         let reference = marcher::reference::Reference::cached(&scene, &settings, &dir)?;

@@ -75,10 +75,7 @@ pub fn compare(frame: &Frame, reference: &Reference) -> ErrorReport {
             }
             RefKind::Miss => {}
         }
-        for c in 0..3 {
-            let e = f64::from(srgb8(frame.color[i][c])) - f64::from(srgb8(rp.color[c]));
-            squared += e * e;
-        }
+        squared += srgb_squared_error(frame.color[i], rp.color);
     }
     r.mismatch_fraction = r.mismatches as f64 / r.pixels.max(1) as f64;
     depth.sort_by(f64::total_cmp);
@@ -88,9 +85,53 @@ pub fn compare(frame: &Frame, reference: &Reference) -> ErrorReport {
     r.depth_max = depth.last().copied().unwrap_or(0.0);
     r.normal_p50 = percentile(&angle, 0.5);
     r.normal_p99 = percentile(&angle, 0.99);
-    let mse = squared / (3.0 * r.pixels.max(1) as f64);
-    r.psnr = if mse == 0.0 { f64::INFINITY } else { 10.0 * (255.0_f64 * 255.0 / mse).log10() };
+    r.psnr = psnr(squared, r.pixels);
     r
+}
+
+/// The squared difference of two linear colours' sRGB 8-bit channels, summed over r, g, b.
+fn srgb_squared_error(a: [f32; 4], b: [f32; 3]) -> f64 {
+    (0..3)
+        .map(|c| {
+            let e = f64::from(srgb8(a[c])) - f64::from(srgb8(b[c]));
+            e * e
+        })
+        .sum()
+}
+
+/// PSNR in dB of `squared` (summed over the channels of `pixels` pixels); infinite for 0.
+#[allow(clippy::cast_precision_loss)]
+fn psnr(squared: f64, pixels: u64) -> f64 {
+    let mse = squared / (3.0 * pixels.max(1) as f64);
+    if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (255.0_f64 * 255.0 / mse).log10()
+    }
+}
+
+/// PSNR in dB of two shaded frames' sRGB 8-bit colours against each other.
+///
+/// # Panics
+/// If the sizes differ.
+#[must_use]
+pub fn frame_psnr(a: &Frame, b: &Frame) -> f64 {
+    assert_eq!((a.width, a.height), (b.width, b.height), "sizes differ");
+    let squared = a.color.iter().zip(&b.color).map(|(x, y)| srgb_squared_error(*x, [y[0], y[1], y[2]])).sum();
+    psnr(squared, a.color.len() as u64)
+}
+
+/// The lower quartile, median and upper quartile of `v` (by sorted index
+/// n/4, n/2, 3n/4), as the benches report a ratio over rounds.
+///
+/// # Panics
+/// If `v` is empty.
+#[must_use]
+pub fn quartiles(v: &[f64]) -> (f64, f64, f64) {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    (s[n / 4], s[n / 2], s[3 * n / 4])
 }
 
 #[cfg(test)]

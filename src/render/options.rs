@@ -151,7 +151,7 @@ impl Strategy {
 /// The specialisation constants of render.comp, in constant-id order from 0;
 /// `rebased`: the frame's origin is not the world's ([`crate::render::rebase_origin`]).
 #[must_use]
-pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings, rebased: bool) -> [u32; 14] {
+pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings, rebased: bool) -> [u32; 15] {
     [
         workgroup[0],
         workgroup[1],
@@ -167,6 +167,7 @@ pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings, re
         u32::from(s.lanes == Lanes::Blocks),
         u32::from(s.cone),
         u32::from(rebased),
+        u32::from(s.pixel_data),
     ]
 }
 
@@ -224,6 +225,7 @@ mod tests {
             (11, "LANE_BLOCKS", u32::from(crate::render::RenderSettings::new(1, 1).lanes == Lanes::Blocks)),
             (12, "CONE", u32::from(crate::render::RenderSettings::new(1, 1).cone)),
             (13, "REBASED", 0),
+            (14, "RECORD", u32::from(crate::render::RenderSettings::new(1, 1).pixel_data)),
         ] {
             assert!(
                 glsl.contains(&format!("layout(constant_id = {id}) const uint {name} = {default}u;")),

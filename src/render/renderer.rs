@@ -13,7 +13,7 @@ use super::heights::HeightTexture;
 use super::options::{
     spec_constants, Lanes, Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder,
 };
-use super::scenes::{CompiledScene, CONE_ENTRY, FRAGMENT_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
+use super::scenes::{CompiledScene, CONE_ENTRY, FRAGMENT_ENTRY, NAIVE_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
 use crate::error::{Error, Result};
 use crate::scene::{HeightMap, LNode};
 use crate::vk::{
@@ -102,6 +102,11 @@ pub struct RenderSettings {
     /// box is no nearer than the nearest distance found (`render --no-skip`
     /// turns it off; ray clipping to the scene's bounds stays either way).
     pub skip: bool,
+    /// Write the per-pixel record ([`Frame::pixels`]: depth, normal, steps,
+    /// material and the evaluation counters). Off, a frame carries its colour
+    /// only and the shader writes no record and keeps no counter: what a plain
+    /// image needs (`render` turns it on for `--stats`, data views, EXR output).
+    pub pixel_data: bool,
 }
 
 impl RenderSettings {
@@ -136,6 +141,7 @@ impl RenderSettings {
             slice_plane: [0.0, 0.0, 1.0, 0.0],
             slice_spacing: 0.25,
             skip: true,
+            pixel_data: true,
         }
     }
 
@@ -303,7 +309,10 @@ pub struct Frame {
     pub height: u32,
     /// Linear RGBA per pixel, row-major.
     pub color: Vec<[f32; 4]>,
-    /// Depth and step count per pixel, row-major.
+    /// The per-pixel record (depth, normal, steps, material, counters),
+    /// row-major; empty where [`RenderSettings::pixel_data`] was off, and then
+    /// the accessors that read it ([`Frame::depth`], [`Frame::map_evals`], …)
+    /// must not be called.
     pub pixels: Vec<Pixel>,
     /// The step cap the frame was marched with.
     pub max_steps: u32,
@@ -425,11 +434,13 @@ impl Frame {
     }
 
     /// Pixels whose loops the driver's loop limit may have ended early
-    /// ([`Pixel::cut_short`]); [`Renderer::render`] returns such a frame only
+    /// (colour alpha 0; [`Pixel::cut_short`] in the record); [`Renderer::render`] returns such a frame only
     /// inside [`Error::CutShort`].
     #[must_use]
     pub fn cut_short(&self) -> usize {
-        self.pixels.iter().filter(|p| p.cut_short != 0).count()
+        // The shaders mark such a pixel with colour alpha 0 (store.glsl), with
+        // or without pixel data.
+        self.color.iter().filter(|c| c[3] == 0.0).count()
     }
 
     /// Rays that stopped at the step cap.
@@ -503,7 +514,8 @@ impl std::fmt::Debug for Renderer {
 /// which the shaders then fault in one by one while they run, and the copies
 /// into the readback buffer do the same.
 struct Outputs {
-    key: (u32, u32, bool),
+    /// Width, height, fragment pass, pixel data.
+    key: (u32, u32, bool, bool),
     /// The compute entry's colour (a 16-byte stand-in in the fragment pass, so
     /// that both pipelines share one layout).
     color: Buffer,
@@ -520,8 +532,10 @@ impl Outputs {
         (n * COLOR_BYTES_PER_PIXEL, n * size_of::<Pixel>() as u64)
     }
 
-    fn new(device: &Arc<Device>, w: u32, h: u32, fragment: bool) -> Result<Self> {
-        let (color_bytes, pixel_bytes) = Self::sizes(w, h);
+    /// `record`: room for the pixel data (a 16-byte stand-in without).
+    fn new(device: &Arc<Device>, w: u32, h: u32, fragment: bool, record: bool) -> Result<Self> {
+        let (color_bytes, full_pixel_bytes) = Self::sizes(w, h);
+        let pixel_bytes = if record { full_pixel_bytes } else { 16 };
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
         // Colour: the compute entry writes a storage buffer (an imageStore to an
         // rgba32f storage image cost lavapipe 52–60 ms of a 382 ms single-thread
@@ -539,9 +553,19 @@ impl Outputs {
             None
         };
         let pixels = Buffer::new(device, &BufferDesc::gpu_only(pixel_bytes, storage), "pixel data")?;
-        let readback = Buffer::new(device, &BufferDesc::readback(color_bytes + pixel_bytes), "readback")?;
-        Ok(Self { key: (w, h, fragment), color, attachment, pixels, readback })
+        let readback_bytes = color_bytes + if record { pixel_bytes } else { 0 };
+        let readback = Buffer::new(device, &BufferDesc::readback(readback_bytes), "readback")?;
+        Ok(Self { key: (w, h, fragment, record), color, attachment, pixels, readback })
     }
+}
+
+/// Which entry a frame runs.
+#[derive(Clone, Copy, Debug)]
+enum Pass {
+    /// The renderer (render.comp or render.frag).
+    Render,
+    /// The naive baseline (naive.comp), counting its map() calls or not.
+    Naive { count: bool },
 }
 
 pub(super) const RENDER_BINDINGS: [vk::DescriptorType; 8] = [
@@ -657,14 +681,14 @@ impl Renderer {
 
     /// Output buffers for a `w`×`h` frame in the fragment pipeline or not: the
     /// last frame's where they fit, else new ones (the old ones freed first).
-    fn outputs(&self, w: u32, h: u32, fragment: bool) -> Result<Outputs> {
+    fn outputs(&self, w: u32, h: u32, fragment: bool, record: bool) -> Result<Outputs> {
         let mut cached = self.outputs.lock().unwrap_or_else(PoisonError::into_inner);
         match cached.take() {
-            Some(o) if o.key == (w, h, fragment) => Ok(o),
+            Some(o) if o.key == (w, h, fragment, record) => Ok(o),
             old => {
                 drop(old);
                 drop(cached);
-                Outputs::new(&self.device, w, h, fragment)
+                Outputs::new(&self.device, w, h, fragment, record)
             }
         }
     }
@@ -686,6 +710,45 @@ impl Renderer {
     /// [`Error::BadSize`], [`Error::BadSetting`] or [`Error::BadCamera`] for bad
     /// requests; Vulkan and allocation errors otherwise.
     pub fn render(&self, scene: &CompiledScene, settings: &RenderSettings) -> Result<Frame> {
+        self.draw(scene, settings, Pass::Render).map(|(frame, _)| frame)
+    }
+
+    /// Renders `scene` with the naive baseline (glsl/naive.comp): the lecture's
+    /// loop (128 steps, |d| < 0.001, no clipping), tetrahedral normals and its
+    /// soft shadow around the scene's map(), shaded as [`Renderer::render`]
+    /// shades. It reads the camera, size, time, `max_dist`, `shadow_steps`,
+    /// `shadow_start`, `shadows` (none or not) and `workgroup_order` of
+    /// `settings`; the frame has colour only. `count`: also count its map()
+    /// evaluations (returned; a counting run is not the one to time).
+    ///
+    /// # Errors
+    /// As [`Renderer::render`].
+    pub fn render_naive(
+        &self,
+        scene: &CompiledScene,
+        settings: &RenderSettings,
+        count: bool,
+    ) -> Result<(Frame, Option<u64>)> {
+        let settings = RenderSettings {
+            pipeline: PipelineKind::Compute,
+            tracer: Tracer::Sphere,
+            view: View::Shaded,
+            cone: false,
+            ao: false,
+            samples: 1,
+            pixel_data: count,
+            ..settings.clone()
+        };
+        self.draw(scene, &settings, Pass::Naive { count })
+    }
+
+    /// The frame of `pass`, and the naive pass's evaluation count.
+    fn draw(
+        &self,
+        scene: &CompiledScene,
+        settings: &RenderSettings,
+        pass: Pass,
+    ) -> Result<(Frame, Option<u64>)> {
         settings.validate(&self.device)?;
         let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
         let lowered = scene.lower(f64::from(settings.time))?;
@@ -703,7 +766,12 @@ impl Renderer {
             )));
         }
         let origin = rebase_origin(&lowered, basis.origin);
-        let spec = spec_constants(WORKGROUP, settings, origin != glam::DVec3::ZERO);
+        let mut spec = spec_constants(WORKGROUP, settings, origin != glam::DVec3::ZERO).to_vec();
+        let naive = matches!(pass, Pass::Naive { .. });
+        if let Pass::Naive { count } = pass {
+            spec.push(u32::from(count)); // naive.comp's NAIVE_COUNT, id 15
+        }
+        let record = settings.pixel_data;
         let fragment = settings.pipeline == PipelineKind::Fragment;
         if fragment && !self.device.limits().fragment_pipeline {
             return Err(Error::BadSetting(format!(
@@ -715,7 +783,8 @@ impl Renderer {
             let (g, ms) = self.fragment_pipeline(scene, &spec)?;
             (None, Some(g), ms)
         } else {
-            let (c, ms) = self.pipeline(scene, RENDER_ENTRY, &RENDER_BINDINGS, &spec)?;
+            let entry = if naive { NAIVE_ENTRY } else { RENDER_ENTRY };
+            let (c, ms) = self.pipeline(scene, entry, &RENDER_BINDINGS, &spec)?;
             (Some(c), None, ms)
         };
         let (w, h) = (settings.width, settings.height);
@@ -730,8 +799,9 @@ impl Renderer {
         let table_buf = scene_table_buffer(device, &scene.table(&lowered, &params, origin)?)?;
         let lights_buf = lights_buffer(device, scene, origin)?;
         let heights = self.height_texture(&lowered.height_maps)?;
-        let outputs = self.outputs(w, h, fragment)?;
-        let (color_bytes, pixel_bytes) = Outputs::sizes(w, h);
+        let outputs = self.outputs(w, h, fragment, record)?;
+        let (color_bytes, full_pixel_bytes) = Outputs::sizes(w, h);
+        let pixel_bytes = if record { full_pixel_bytes } else { 0 };
         let (color_buf, pixel_buf, readback) = (&outputs.color, &outputs.pixels, &outputs.readback);
         let attachment = outputs.attachment.as_ref();
         // One vec4 per 8×8 tile for the cone pre-pass; a stand-in without it.
@@ -823,11 +893,13 @@ impl Renderer {
                     (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ),
                 )
             };
-            let buf_to_src = if fragment {
-                vec![written(pixel_buf)]
-            } else {
-                vec![written(color_buf), written(pixel_buf)]
-            };
+            let mut buf_to_src = Vec::with_capacity(2);
+            if !fragment {
+                buf_to_src.push(written(color_buf));
+            }
+            if record {
+                buf_to_src.push(written(pixel_buf));
+            }
             let copied = (
                 vk::PipelineStageFlags2::COPY,
                 vk::AccessFlags2::TRANSFER_READ,
@@ -858,7 +930,9 @@ impl Renderer {
                     ),
                     None => raw.cmd_copy_buffer(cmd, color_buf.raw(), readback.raw(), &[color_copy]),
                 }
-                raw.cmd_copy_buffer(cmd, pixel_buf.raw(), readback.raw(), &[pixel_copy]);
+                if record {
+                    raw.cmd_copy_buffer(cmd, pixel_buf.raw(), readback.raw(), &[pixel_copy]);
+                }
                 raw.cmd_pipeline_barrier2(
                     cmd,
                     &vk::DependencyInfo::default().buffer_memory_barriers(&to_host),
@@ -873,7 +947,17 @@ impl Renderer {
         let bytes = readback.mapped()?;
         let split = usize::try_from(color_bytes).map_err(|_| Error::BadSetting("frame too large".into()))?;
         let color: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes[..split]);
-        let pixels: Vec<Pixel> = bytemuck::pod_collect_to_vec(&bytes[split..]);
+        let (pixels, naive_evals) = match pass {
+            // The naive pass writes one u32 count a pixel.
+            Pass::Naive { count: true } => {
+                let n = usize::try_from(u64::from(w) * u64::from(h))
+                    .map_err(|_| Error::BadSetting("frame too large".into()))?;
+                let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes[split..split + 4 * n]);
+                (Vec::new(), Some(counts.iter().map(|&c| u64::from(c)).sum()))
+            }
+            Pass::Naive { count: false } => (Vec::new(), None),
+            Pass::Render => (bytemuck::pod_collect_to_vec(&bytes[split..]), None),
+        };
         let readback_ms = copies + start.elapsed().as_secs_f64() * 1e3;
         *self.outputs.lock().unwrap_or_else(PoisonError::into_inner) = Some(outputs);
         let frame = Frame {
@@ -891,7 +975,7 @@ impl Renderer {
             },
         };
         match frame.cut_short() {
-            0 => Ok(frame),
+            0 => Ok((frame, naive_evals)),
             pixels => Err(Error::CutShort {
                 device: self.device.info().name.clone(),
                 pixels,

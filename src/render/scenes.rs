@@ -122,6 +122,8 @@ pub const CONE_ENTRY: &str = "cone.comp";
 pub const MAP_PROBE_ENTRY: &str = "map_probe.comp";
 /// The entry shader that evaluates the shadow factor at given points.
 pub const SHADOW_PROBE_ENTRY: &str = "shadow_probe.comp";
+/// The naive baseline: the lecture's loop around the scene's map() ([`crate::render::Renderer::render_naive`]).
+pub const NAIVE_ENTRY: &str = "naive.comp";
 
 fn entry_source(entry: &str) -> Result<&'static str> {
     // Entry sources are embedded as includes would be: read them from the table.
@@ -138,6 +140,7 @@ const ENTRY_SOURCES: &[(&str, &str)] = &[
     (MAP_PROBE_ENTRY, include_str!("../../glsl/map_probe.comp")),
     (SHADOW_PROBE_ENTRY, include_str!("../../glsl/shadow_probe.comp")),
     (CONE_ENTRY, include_str!("../../glsl/cone.comp")),
+    (NAIVE_ENTRY, include_str!("../../glsl/naive.comp")),
 ];
 
 impl CompiledScene {

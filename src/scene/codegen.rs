@@ -13,7 +13,7 @@ use super::model::Scene;
 
 /// Bumped whenever the generated code changes for the same scene (part of the
 /// run-time cache key).
-pub const GENERATOR_VERSION: u32 = 5;
+pub const GENERATOR_VERSION: u32 = 6;
 
 /// The library files generated code draws its functions from, in order.
 pub const LIBRARY_FILES: [&str; 2] = ["sdf_primitives.glsl", "sdf_ops.glsl"];
@@ -841,6 +841,29 @@ pub fn table_unions(root: &LNode) -> Vec<TableUnion> {
     e.tables.map(|t| t.unions).unwrap_or_default()
 }
 
+/// Up to this many materials, `scene_material_of` picks its material by a
+/// chain of selects; beyond, by indexing the arrays.
+const MATERIAL_SELECTS: usize = 16;
+
+/// `scene_material_of(id)` for `m` materials. llvmpipe reads a constant array
+/// at a per-pixel index lane by lane (a quarter of the shading time of `hand`
+/// without shadows), so a few materials are chosen by selects, which the
+/// compiler folds into vector blends.
+fn material_of(m: usize) -> String {
+    let mut g = String::from("Material scene_material_of(int id) {\n");
+    if m <= MATERIAL_SELECTS {
+        g.push_str("    vec3 color = MATERIAL_COLOR[0];\n    float specular = MATERIAL_SPECULAR[0];\n");
+        for k in 1..m {
+            let _ = writeln!(g, "    color = id == {k} ? MATERIAL_COLOR[{k}] : color;");
+            let _ = writeln!(g, "    specular = id == {k} ? MATERIAL_SPECULAR[{k}] : specular;");
+        }
+        g.push_str("    return Material(color, specular);\n}\n\n");
+    } else {
+        g.push_str("    return Material(MATERIAL_COLOR[id], MATERIAL_SPECULAR[id]);\n}\n\n");
+    }
+    g
+}
+
 /// Generates the scene GLSL; `library` is the text of [`LIBRARY_FILES`], in order.
 ///
 /// # Errors
@@ -949,11 +972,8 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
             let _ = writeln!(g, "int material_id(vec3 p) {{\n    return 0;\n}}\n");
         }
     }
-    g.push_str(
-        "Material scene_material_of(int id) {\n    \
-         return Material(MATERIAL_COLOR[id], MATERIAL_SPECULAR[id]);\n}\n\n\
-         Material scene_material(vec3 p) {\n    return scene_material_of(material_id(p));\n}\n",
-    );
+    g.push_str(&material_of(m));
+    g.push_str("Material scene_material(vec3 p) {\n    return scene_material_of(material_id(p));\n}\n");
     let analytic = analytic_glsl(&lowered.root);
     if let Some(a) = &analytic {
         g.push('\n');

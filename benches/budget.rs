@@ -1,0 +1,72 @@
+//! Where a default frame's time goes, per bundled scene at 1280×720, warm,
+//! without validation: the default frame (colour only) against the same frame
+//! with one piece switched off or changed by its specialisation constant or
+//! setting. Each of ROUNDS rounds renders every variant once, in turn; the
+//! bench prints per variant the median of its per-round ratio to the default
+//! (a drift of the machine's speed between rounds cancels) and the median time.
+//!
+//! `MARCHER_BENCH_SCENES`, `MARCHER_BENCH_ROUNDS` (default 7) and
+//! `MARCHER_BENCH_SIZE` as in the naive bench.
+#![allow(clippy::expect_used, clippy::cast_precision_loss)]
+
+use marcher::reference::metrics::quartiles;
+use marcher::render::{bundled_scenes, CompiledScene, RenderSettings, Shadows, Strategy, View};
+
+fn main() {
+    let Some(renderer) = marcher::testing::unvalidated() else { return };
+    let rounds: usize = std::env::var("MARCHER_BENCH_ROUNDS").ok().and_then(|v| v.parse().ok()).unwrap_or(7);
+    let (w, h) = std::env::var("MARCHER_BENCH_SIZE")
+        .ok()
+        .and_then(|v| v.split_once('x').and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?))))
+        .unwrap_or((1280, 720));
+    let only = std::env::var("MARCHER_BENCH_SCENES").ok();
+    let base = RenderSettings { pixel_data: false, ..RenderSettings::new(w, h) };
+    let with_strategy = |s: Strategy| {
+        let mut r = base.clone();
+        r.set_strategy(s);
+        r
+    };
+    let variants: Vec<(&str, RenderSettings)> = vec![
+        ("default", base.clone()),
+        ("pixel data on", RenderSettings { pixel_data: true, ..base.clone() }),
+        ("no shadow refinement", RenderSettings { shadow_refine: 0, ..base.clone() }),
+        ("no shadows", RenderSettings { shadows: Shadows::None, ..base.clone() }),
+        (
+            "no shading (depth view)",
+            RenderSettings { shadows: Shadows::None, view: View::Depth, ..base.clone() },
+        ),
+        ("strategy plain", with_strategy(Strategy::Plain)),
+        ("strategy relative", with_strategy(Strategy::Relative)),
+        ("strategy relaxed", with_strategy(Strategy::Relaxed)),
+        ("no skipping", RenderSettings { skip: false, ..base.clone() }),
+    ];
+    println!("budget bench: {w}x{h}, {rounds} rounds, device {}", renderer.device().info().name);
+    for info in bundled_scenes() {
+        if only.as_deref().is_some_and(|o| !o.split(',').any(|n| n == info.name)) {
+            continue;
+        }
+        let scene = CompiledScene::bundled(info.name).expect("bundled");
+        let render = |s: &RenderSettings| match marcher::testing::render_even_if_cut(&renderer, &scene, s) {
+            Ok((f, _)) => f.timings.dispatch,
+            Err(e) => panic!("{}: {e}", info.name),
+        };
+        for (_, s) in &variants {
+            render(s);
+        }
+        let mut times = vec![Vec::new(); variants.len()];
+        for _ in 0..rounds {
+            for ((_, s), t) in variants.iter().zip(&mut times) {
+                t.push(render(s));
+            }
+        }
+        println!(
+            "\n`{}`\n| variant | ms (median) | / default: median (quartiles) |\n|---|---|---|",
+            info.name
+        );
+        for ((name, _), t) in variants.iter().zip(&times) {
+            let ratios: Vec<f64> = t.iter().zip(&times[0]).map(|(a, b)| a / b).collect();
+            let (q1, q2, q3) = quartiles(&ratios);
+            println!("| {name} | {:.1} | {q2:.3} ({q1:.3}–{q3:.3}) |", quartiles(t).1);
+        }
+    }
+}

@@ -1,0 +1,38 @@
+#ifndef MARCHER_DISPATCH_GLSL
+#define MARCHER_DISPATCH_GLSL
+// ---------------------------------------------------------------------------
+// Which pixel a compute invocation renders: the workgroup's tile and the
+// invocation's place in it. Shared by render.comp and naive.comp, so that both
+// are scheduled alike. Needs uniforms.glsl and options.glsl.
+// ---------------------------------------------------------------------------
+
+// The 8×8 tile this workgroup renders. Row order (tile_stride 0): workgroup
+// (x, y) renders tile (x, y). Spread order: the tiles, in row-major order, form
+// runs of gl_NumWorkGroups.x, and workgroup (x, y) renders tile x of run
+// y·s mod runs, where s ≈ 0.618·runs is coprime to runs (a golden-ratio
+// permutation). lavapipe hands each of its threads one contiguous range of
+// workgroups; in row order one thread gets the sky and the other the floor,
+// spread, every range covers the whole image. The host keeps runs ≤ 65535, so
+// y·s < 2^32.
+uvec2 workgroup_tile() {
+    if (tile_stride == 0u) {
+        return gl_WorkGroupID.xy;
+    }
+    uint runs = gl_NumWorkGroups.y;
+    uint t = ((gl_WorkGroupID.y * tile_stride) % runs) * gl_NumWorkGroups.x + gl_WorkGroupID.x;
+    uint across = (uint(iResolution.x) + gl_WorkGroupSize.x - 1u) / gl_WorkGroupSize.x;
+    return uvec2(t % across, t / across);
+}
+
+// The pixel of this invocation (possibly outside the image: the caller checks).
+uvec2 invocation_pixel() {
+    // llvmpipe runs 8 invocations along x as one SIMD vector: lay each such row
+    // of the 8×8 workgroup onto a 4×2 block of pixels (as its fragment shader's
+    // two quads), so the lanes march neighbouring rays. A 32-wide GPU subgroup
+    // then covers an 8×4 block, as in row order.
+    // (--lanes rows: each row of 8 invocations a row of pixels.)
+    uvec2 l = gl_LocalInvocationID.xy;
+    uvec2 inner = LANE_BLOCKS == 0u ? l : uvec2((l.x & 3u) + 4u * (l.y & 1u), (l.x >> 2u) + 2u * (l.y >> 1u));
+    return workgroup_tile() * gl_WorkGroupSize.xy + inner;
+}
+#endif
