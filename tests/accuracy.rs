@@ -1,12 +1,13 @@
-//! Accuracy of the default strategy against the CPU f64 reference (src/reference),
-//! on every bundled scene at 640×360, and its cost on each scene against the
-//! `plain` points of the time-vs-error sweep. Evaluation counts and errors are deterministic; no
+//! Accuracy of the default strategy (`relative`, chosen for its time) against
+//! the CPU f64 reference (src/reference), on every bundled scene at 640×360,
+//! and the cost in evaluations of it and of `enhanced` (the fewest evaluations)
+//! on each scene against the `plain` points of the time-vs-error sweep. Evaluation counts and errors are deterministic; no
 //! time is asserted. References are cached on disk (testing::cache_dir()).
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::cast_precision_loss)]
 
 use marcher::reference::sweep::{plain_grid, SweepPoint};
 use marcher::reference::{compare, ErrorReport, Reference};
-use marcher::render::{bundled_scenes, CompiledScene, RenderSettings, Renderer};
+use marcher::render::{bundled_scenes, CompiledScene, RenderSettings, Renderer, Strategy};
 use marcher::testing::{cache_dir, validated};
 
 const SIZE: (u32, u32) = (640, 360);
@@ -27,7 +28,8 @@ fn measure(renderer: &Renderer, case: &Case, point: &SweepPoint) -> (f64, ErrorR
 }
 
 #[test]
-fn on_every_scene_the_default_meets_its_error_bounds_with_a_quarter_fewer_evaluations_than_plain() {
+fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarter_fewer_evaluations_than_plain(
+) {
     let Some(ctx) = validated() else { return };
     let renderer = ctx.renderer();
     let cases: Vec<Case> = bundled_scenes()
@@ -40,6 +42,7 @@ fn on_every_scene_the_default_meets_its_error_bounds_with_a_quarter_fewer_evalua
         })
         .collect();
     let default = SweepPoint::default_of(RenderSettings::new(1, 1).strategy);
+    let enhanced = SweepPoint::default_of(Strategy::Enhanced);
     let grid = plain_grid();
     let mut failures = Vec::new();
     for case in &cases {
@@ -56,9 +59,13 @@ fn on_every_scene_the_default_meets_its_error_bounds_with_a_quarter_fewer_evalua
         );
         assert!(e.depth_p99 <= 0.1, "{}: p99 depth error {} footprints", case.name, e.depth_p99);
         assert!(e.mismatch_fraction <= 0.0002, "{}: {} hit mismatches", case.name, e.mismatches);
+        let (enhanced_evals, ee) = measure(renderer, case, &enhanced);
+        // The accuracy a plain point must reach: the less accurate of the two.
+        let (bound_p99, bound_mismatch) =
+            (e.depth_p99.max(ee.depth_p99), e.mismatch_fraction.max(ee.mismatch_fraction));
         // The plain points of the sweep on this scene; the one to beat is the
         // cheapest whose p99 depth error and mismatch fraction are no worse than
-        // the default's. For each step cap, thresholds run from loose to tight
+        // that. For each step cap, thresholds run from loose to tight
         // and stop at the first that qualifies (with the same cap a tighter one
         // takes the same steps and more). Where none is that accurate, the
         // default is more accurate than every plain point, and is measured
@@ -70,7 +77,7 @@ fn on_every_scene_the_default_meets_its_error_bounds_with_a_quarter_fewer_evalua
             chain.sort_by(|a, b| b.eps.total_cmp(&a.eps));
             for point in chain {
                 let (n, pe) = measure(renderer, case, point);
-                let qualifies = pe.depth_p99 <= e.depth_p99 && pe.mismatch_fraction <= e.mismatch_fraction;
+                let qualifies = pe.depth_p99 <= bound_p99 && pe.mismatch_fraction <= bound_mismatch;
                 plain.push((*point, n, pe));
                 if qualifies {
                     if as_accurate.map_or(true, |i| n < plain[i].1) {
@@ -85,7 +92,7 @@ fn on_every_scene_the_default_meets_its_error_bounds_with_a_quarter_fewer_evalua
             None => (
                 plain
                     .iter()
-                    .filter(|(_, _, pe)| pe.mismatch_fraction <= e.mismatch_fraction)
+                    .filter(|(_, _, pe)| pe.mismatch_fraction <= bound_mismatch)
                     .min_by(|a, b| a.2.depth_p99.total_cmp(&b.2.depth_p99))
                     .expect("some plain point has no more mismatches"),
                 "no plain point is as accurate; the most accurate",
@@ -93,20 +100,27 @@ fn on_every_scene_the_default_meets_its_error_bounds_with_a_quarter_fewer_evalua
         };
         let (point, plain_evals, pe) = against;
         println!(
-            "   {how}: {} at {plain_evals:.3} evals/px, p99 {:.4}: the default takes {:.1}% fewer",
+            "   {how}: {} at {plain_evals:.3} evals/px, p99 {:.4}: the default takes {:.1}% fewer, enhanced ({enhanced_evals:.3}, p99 {:.4}) {:.1}% fewer",
             point.label(),
             pe.depth_p99,
-            100.0 * (1.0 - evals / plain_evals)
+            100.0 * (1.0 - evals / plain_evals),
+            ee.depth_p99,
+            100.0 * (1.0 - enhanced_evals / plain_evals)
         );
-        if evals > 0.75 * *plain_evals {
+        // The default is as accurate with fewer evaluations (its refined hits);
+        // enhanced, the fewest-evaluations strategy, with a quarter fewer.
+        if evals >= *plain_evals || enhanced_evals > 0.75 * *plain_evals {
             failures.push(format!(
-                "{}: {evals:.3} evals/px against {plain_evals:.3} ({})",
+                "{}: default {evals:.3}, enhanced {enhanced_evals:.3} evals/px against {plain_evals:.3} ({})",
                 case.name,
                 point.label()
             ));
         }
     }
-    assert!(failures.is_empty(), "not 25% fewer evaluations than plain: {failures:?}");
+    assert!(
+        failures.is_empty(),
+        "not fewer (default) or 25% fewer (enhanced) evaluations than plain: {failures:?}"
+    );
 }
 
 /// The step caps of `grid`, ascending.

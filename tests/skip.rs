@@ -235,14 +235,17 @@ fn skips_made_by_the_whole_subgroup_are_counted_and_blocks_of_lanes_make_more() 
 /// 8/255 and 0. (Before the grazes and hits converged, 193 pixels over the
 /// bundled scenes moved, up to 85 footprints and 135/255.) Its evaluations
 /// count with the primary ones; it does not pay on any bundled scene
-/// (README), so it is off by default.
+/// (README), so it is off by default. Checked with `enhanced`, whose hits and
+/// grazes converge on points of the ray; `relative` (the default) stops at the
+/// first sample within its threshold, which depends on where the ray started.
 #[test]
 fn the_cone_pre_pass_leaves_every_bundled_scene_unchanged_but_for_a_few_grazing_pixels() {
     use marcher::reference::{RefKind, Reference};
     let Some(ctx) = validated() else { return };
     for info in bundled_scenes() {
         let scene = CompiledScene::bundled(info.name).expect("bundled");
-        let settings = RenderSettings::new(160, 90);
+        let mut settings = RenderSettings::new(160, 90);
+        settings.set_strategy(marcher::render::Strategy::Enhanced);
         let off = ctx.renderer().render(&scene, &settings).expect("no cone");
         let on =
             ctx.renderer().render(&scene, &RenderSettings { cone: true, ..settings.clone() }).expect("cone");

@@ -12,7 +12,7 @@ layout(constant_id = 5) const uint AO = 0u;       // 1: ambient occlusion on
 layout(constant_id = 6) const uint TRACER = 0u;   // 0 sphere tracing, 1 analytic, 2 fixed step
 layout(constant_id = 7) const uint SAMPLES = 1u;  // samples per pixel
 layout(constant_id = 8) const uint SHADOW_REFINE = 8u;  // soft shadows: golden-section steps per dip (0: none)
-layout(constant_id = 9) const uint STRATEGY = 3u;  // sphere tracing: 0 plain, 1 relative, 2 relaxed, 3 enhanced
+layout(constant_id = 9) const uint STRATEGY = 1u;  // sphere tracing: 0 plain, 1 relative, 2 relaxed, 3 enhanced
 layout(constant_id = 10) const uint SKIP = 1u;     // 1: bound tests (table nodes, guarded union children) skip what is no nearer than the distance found
 layout(constant_id = 11) const uint LANE_BLOCKS = 1u;  // compute: 1 each SIMD row of 8 invocations a 4×2 block of pixels, 0 a row
 layout(constant_id = 12) const uint CONE = 0u;     // 1: primary rays start where the cone pre-pass (cone.comp) says

@@ -209,7 +209,10 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
         remember_dip(dip_lo, dip_hi, dip_g, dips, t2, min(t, dist), g1);
     }
     for (uint i = 0u; i < dips && kd > 0.001; i++) {
-        kd = min(kd, k * min_d_over_t(pt, dir, dip_lo[i], dip_hi[i], k));
+        // A dip recorded before kd fell may no longer be one that could darken it.
+        if (k * dip_g[i] < 2.0 * kd) {
+            kd = min(kd, k * min_d_over_t(pt, dir, dip_lo[i], dip_hi[i], k));
+        }
     }
     return SHADOWS == SHADOWS_HARD ? 1.0 : clamp(kd, 0.0, 1.0);
 }

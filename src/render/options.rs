@@ -116,7 +116,10 @@ pub enum Shadows {
 pub enum Strategy {
     /// The lecture's loop: steps of d, hit where |d| < eps (absolute).
     Plain,
-    /// Steps of |d|; hit where |d| < eps pixel footprints (a cone that grows with t).
+    /// Steps of |d|; hit where |d| < eps pixel footprints (a cone that grows
+    /// with t), refined by the secant; the fastest in time on lavapipe, where
+    /// every branch of a loop runs under a mask.
+    #[default]
     Relative,
     /// Keinert et al. 2014: steps of ω·d with their fallback where consecutive
     /// spheres stop overlapping, the relative threshold, and the best candidate
@@ -127,7 +130,6 @@ pub enum Strategy {
     /// through them), at most ω, and on the final approach the step to that
     /// plane; the same fallback, after which it goes on adapting, threshold,
     /// refinement and best candidate as `relaxed`.
-    #[default]
     Enhanced,
 }
 
