@@ -14,12 +14,8 @@ use marcher::render::{bundled_scenes, CompiledScene, RenderSettings, Shadows, St
 
 fn main() {
     let Some(renderer) = marcher::testing::unvalidated() else { return };
-    let rounds: usize = std::env::var("MARCHER_BENCH_ROUNDS").ok().and_then(|v| v.parse().ok()).unwrap_or(7);
-    let (w, h) = std::env::var("MARCHER_BENCH_SIZE")
-        .ok()
-        .and_then(|v| v.split_once('x').and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?))))
-        .unwrap_or((1280, 720));
-    let only = std::env::var("MARCHER_BENCH_SCENES").ok();
+    let opts = marcher::testing::BenchOptions::from_env(7);
+    let (rounds, w, h) = (opts.rounds, opts.width, opts.height);
     let base = RenderSettings { pixel_data: false, ..RenderSettings::new(w, h) };
     let with_strategy = |s: Strategy| {
         let mut r = base.clone();
@@ -36,13 +32,13 @@ fn main() {
             RenderSettings { shadows: Shadows::None, view: View::Depth, ..base.clone() },
         ),
         ("strategy plain", with_strategy(Strategy::Plain)),
-        ("strategy relative", with_strategy(Strategy::Relative)),
+        ("strategy enhanced", with_strategy(Strategy::Enhanced)),
         ("strategy relaxed", with_strategy(Strategy::Relaxed)),
         ("no skipping", RenderSettings { skip: false, ..base.clone() }),
     ];
     println!("budget bench: {w}x{h}, {rounds} rounds, device {}", renderer.device().info().name);
     for info in bundled_scenes() {
-        if only.as_deref().is_some_and(|o| !o.split(',').any(|n| n == info.name)) {
+        if !opts.includes(info.name) {
             continue;
         }
         let scene = CompiledScene::bundled(info.name).expect("bundled");

@@ -19,17 +19,13 @@ use marcher::render::{bundled_scenes, CompiledScene, RenderSettings};
 
 fn main() {
     let Some(renderer) = marcher::testing::unvalidated() else { return };
-    let rounds: usize = std::env::var("MARCHER_BENCH_ROUNDS").ok().and_then(|v| v.parse().ok()).unwrap_or(9);
-    let (w, h) = std::env::var("MARCHER_BENCH_SIZE")
-        .ok()
-        .and_then(|v| v.split_once('x').and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?))))
-        .unwrap_or((1280, 720));
-    let only = std::env::var("MARCHER_BENCH_SCENES").ok();
+    let opts = marcher::testing::BenchOptions::from_env(9);
+    let (rounds, w, h) = (opts.rounds, opts.width, opts.height);
     println!("naive bench: {w}x{h}, {rounds} rounds, device {}", renderer.device().info().name);
     println!("| scene | default ms | naive ms | default / naive: median (quartiles) | PSNR dB | evaluations default | naive |");
     println!("|---|---|---|---|---|---|---|");
     for info in bundled_scenes() {
-        if only.as_deref().is_some_and(|o| !o.split(',').any(|n| n == info.name)) {
+        if !opts.includes(info.name) {
             continue;
         }
         let scene = CompiledScene::bundled(info.name).expect("bundled");

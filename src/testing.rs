@@ -232,3 +232,40 @@ pub fn hills() -> crate::scene::HeightMap {
     })
     .expect("a valid map")
 }
+
+/// What a bench's environment asks for: `MARCHER_BENCH_ROUNDS` (rounds),
+/// `MARCHER_BENCH_SIZE=WxH` and `MARCHER_BENCH_SCENES=a,b` (only those scenes).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BenchOptions {
+    /// Interleaved rounds.
+    pub rounds: usize,
+    /// Frame width.
+    pub width: u32,
+    /// Frame height.
+    pub height: u32,
+    /// The scenes to run; `None`: every bundled scene.
+    pub scenes: Option<Vec<String>>,
+}
+
+impl BenchOptions {
+    /// Reads the environment; `rounds` where it names none, 1280×720.
+    #[must_use]
+    pub fn from_env(rounds: usize) -> Self {
+        let var = |name| std::env::var(name).ok();
+        let size = var("MARCHER_BENCH_SIZE")
+            .and_then(|v| v.split_once('x').and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?))));
+        let (width, height) = size.unwrap_or((1280, 720));
+        Self {
+            rounds: var("MARCHER_BENCH_ROUNDS").and_then(|v| v.parse().ok()).unwrap_or(rounds).max(1),
+            width,
+            height,
+            scenes: var("MARCHER_BENCH_SCENES").map(|v| v.split(',').map(str::to_owned).collect()),
+        }
+    }
+
+    /// Whether scene `name` is to be run.
+    #[must_use]
+    pub fn includes(&self, name: &str) -> bool {
+        self.scenes.as_ref().map_or(true, |s| s.iter().any(|n| n == name))
+    }
+}
