@@ -105,7 +105,7 @@ pub struct RenderSettings {
     /// Write the per-pixel record ([`Frame::pixels`]: depth, normal, steps,
     /// material and the evaluation counters). Off, a frame carries its colour
     /// only and the shader writes no record and keeps no counter: what a plain
-    /// image needs (`render` turns it on for `--stats`, data views, EXR output).
+    /// image needs (`render` turns it on for `--stats`, `--error` and EXR output).
     pub pixel_data: bool,
 }
 
