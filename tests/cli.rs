@@ -500,3 +500,27 @@ fn a_height_field_renders_from_the_image_beside_its_scene_file() {
         (image::open(dir.join("land.png")).expect("png"), image::open(dir.join("flat.png")).expect("png"));
     assert_ne!(land.to_rgb8().into_raw(), flat.to_rgb8().into_raw(), "the terrain shows no relief");
 }
+
+/// `render --naive` draws the naive baseline's picture of a scene (the size
+/// asked for, differing from the renderer's own picture only in places), and
+/// refuses what it does not do (here --stats) in one line, writing nothing.
+#[test]
+fn the_naive_baseline_renders_from_the_command_line() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    let naive = render(&dir, &["hand", "--naive", "--size", "48x27", "-o", "naive.png"]);
+    assert_clean_success(&naive);
+    let ours = render(&dir, &["hand", "--size", "48x27", "-o", "ours.png"]);
+    assert_clean_success(&ours);
+    let a = image::open(dir.join("naive.png")).expect("naive.png").to_rgb8();
+    let b = image::open(dir.join("ours.png")).expect("ours.png").to_rgb8();
+    assert_eq!(a.dimensions(), (48, 27));
+    let same = a.pixels().zip(b.pixels()).filter(|(x, y)| x == y).count();
+    println!("{same} identical pixels of {}", 48 * 27);
+    assert!(same > 48 * 27 / 4 && same < 48 * 27, "{same} identical pixels of {}", 48 * 27);
+    let refused = render(&dir, &["hand", "--naive", "--stats", "-o", "stats.png"]);
+    assert_refused(&refused, 2, "--naive");
+    assert!(!dir.join("stats.png").exists());
+}
