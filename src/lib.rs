@@ -29,3 +29,10 @@ pub use error::{Error, Result};
 #[doc = include_str!("../README.md")]
 #[cfg(doctest)]
 pub struct ReadmeDoctests;
+
+/// The reference pages' Rust examples, compiled as doctests so they stay true.
+#[doc = include_str!("../docs/library.md")]
+#[doc = include_str!("../docs/accuracy.md")]
+#[doc = include_str!("../docs/performance.md")]
+#[cfg(doctest)]
+pub struct DocsDoctests;

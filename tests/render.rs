@@ -179,13 +179,13 @@ fn bad_settings_are_refused_before_any_gpu_work() {
     assert!(err.to_string().contains("parallel"), "{err}");
 }
 
-/// README's scene-file example (every primitive, the newer transforms and
+/// The scene-format page's example (every primitive, the newer transforms and
 /// modifiers, counted repetition by cell, a height field) renders cleanly from
 /// its text, and its shapes fill a good part of the picture.
 #[test]
 fn the_readme_scene_example_renders() {
     let Some(ctx) = validated() else { return };
-    let readme = include_str!("../README.md");
+    let readme = include_str!("../docs/scene-format.md");
     let block = &readme[readme.find("## Scene files").expect("section")..];
     let start = block.find("```text\n").expect("example") + "```text\n".len();
     let text = &block[start..start + block[start..].find("```").expect("end")];

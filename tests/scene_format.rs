@@ -281,11 +281,11 @@ fn a_top_level_list_is_an_implicit_union() {
     assert!(matches!(&s.root.kind, marcher::scene::Kind::Union(c) if c.len() == 2));
 }
 
-/// README's scene-file example parses and lowers, and shows every primitive of
+/// The scene-format page's example parses and lowers, and shows every primitive of
 /// its vocabulary table.
 #[test]
 fn the_readme_scene_example_parses_and_shows_every_primitive() {
-    let readme = include_str!("../README.md");
+    let readme = include_str!("../docs/scene-format.md");
     let from = readme.find("## Scene files").expect("section");
     let block = &readme[from..];
     let start = block.find("```text\n").expect("example") + "```text\n".len();
@@ -304,14 +304,14 @@ fn the_readme_scene_example_parses_and_shows_every_primitive() {
     for row in readme.lines().filter(|l| l.starts_with("| `") && l.contains("| `sd_")) {
         let name = row[3..].split('`').next().expect("name");
         let name = name.split(' ').next().expect("name");
-        assert!(kinds.contains(&name), "README's example has no {name}");
+        assert!(kinds.contains(&name), "the scene-format page's example has no {name}");
     }
 }
 
-/// Every row of README's vocabulary table shows a picture that exists, one per row.
+/// Every row of the scene-format page's vocabulary table shows a picture that exists, one per row.
 #[test]
 fn every_vocabulary_row_has_its_picture() {
-    let readme = include_str!("../README.md");
+    let readme = include_str!("../docs/scene-format.md");
     let from = readme.find("| node | fields | GLSL | label | picture |").expect("the table");
     let rows: Vec<&str> = readme[from..].lines().skip(2).take_while(|l| l.starts_with('|')).collect();
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/vocabulary");
@@ -323,7 +323,7 @@ fn every_vocabulary_row_has_its_picture() {
     for row in rows {
         let src = row.split("<img src=\"").nth(1).and_then(|r| r.split('"').next());
         let src = src.unwrap_or_else(|| panic!("no picture in {row}"));
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(src);
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs").join(src);
         assert!(path.is_file(), "{} is missing", path.display());
     }
 }

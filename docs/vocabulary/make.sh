@@ -1,5 +1,5 @@
 #!/bin/sh
-# Renders the picture of every row of README's vocabulary table into this
+# Renders the picture of every row of docs/scene-format.md's vocabulary table into this
 # folder: one small scene per item, each shape standing on a floor, lit the same.
 #   sh docs/vocabulary/make.sh [path/to/render]
 set -eu
