@@ -30,6 +30,7 @@ void main() {
     march_start = cone_start(pixel);
     PixelResult r = render_pixel(pixel);
     count_cone(pixel);
-    colors[pixel.y * size.x + pixel.x] = vec4(r.color, color_alpha());
-    store_pixel(pixel, r);
+    uint cut = cut_short();
+    colors[pixel.y * size.x + pixel.x] = vec4(r.color, color_alpha(cut));
+    store_pixel(pixel, r, cut);
 }

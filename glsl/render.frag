@@ -21,6 +21,7 @@ void main() {
     march_start = cone_start(pixel);
     PixelResult r = render_pixel(pixel);
     count_cone(pixel);
-    out_color = vec4(r.color, color_alpha());
-    store_pixel(pixel, r);
+    uint cut = cut_short();
+    out_color = vec4(r.color, color_alpha(cut));
+    store_pixel(pixel, r, cut);
 }

@@ -769,7 +769,9 @@ impl Renderer {
         let mut spec = spec_constants(WORKGROUP, settings, origin != glam::DVec3::ZERO).to_vec();
         let naive = matches!(pass, Pass::Naive { .. });
         if let Pass::Naive { count } = pass {
-            spec.push(u32::from(count)); // naive.comp's NAIVE_COUNT, id 15
+            // naive.comp's NAIVE_COUNT, the id after render.comp's last.
+            debug_assert_eq!(spec.len(), 15, "naive.comp's NAIVE_COUNT id follows render.comp's");
+            spec.push(u32::from(count));
         }
         let record = settings.pixel_data;
         let fragment = settings.pipeline == PipelineKind::Fragment;

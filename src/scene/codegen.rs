@@ -846,9 +846,8 @@ pub fn table_unions(root: &LNode) -> Vec<TableUnion> {
 const MATERIAL_SELECTS: usize = 16;
 
 /// `scene_material_of(id)` for `m` materials. llvmpipe reads a constant array
-/// at a per-pixel index lane by lane (a quarter of the shading time of `hand`
-/// without shadows), so a few materials are chosen by selects, which the
-/// compiler folds into vector blends.
+/// at a per-pixel index lane by lane (docs/performance.md), so a few materials
+/// are chosen by selects, which the compiler folds into vector blends.
 fn material_of(m: usize) -> String {
     let mut g = String::from("Material scene_material_of(int id) {\n");
     if m <= MATERIAL_SELECTS {
