@@ -13,6 +13,7 @@ layout(std430, set = 0, binding = 2) writeonly buffer ProbeOut {
 };
 
 void main() {
+    load_frame();
     uint i = gl_GlobalInvocationID.x;
     if (i >= uint(probe_pixels.length())) {
         return;

@@ -28,6 +28,7 @@ layout(local_size_x = 64) in;
 const uint CONE_STEPS = 96u;
 
 void main() {
+    load_frame();
     uint across = (uint(iResolution.x) + CONE_TILE - 1u) / CONE_TILE;
     uint down = (uint(iResolution.y) + CONE_TILE - 1u) / CONE_TILE;
     uint tile = gl_GlobalInvocationID.x;

@@ -18,6 +18,7 @@ layout(std430, set = 0, binding = 2) writeonly buffer ProbeOut {
 };
 
 void main() {
+    load_frame();
     uint i = gl_GlobalInvocationID.x;
     if (i >= uint(probe_points.length())) {
         return;

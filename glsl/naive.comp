@@ -20,7 +20,7 @@ layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 
 // 1: count map() calls per pixel into binding 2 (a counting run; timed runs
 // leave it 0 so the baseline carries no counter).
-layout(constant_id = 15) const uint NAIVE_COUNT = 0u;
+layout(constant_id = 17) const uint NAIVE_COUNT = 0u;
 
 layout(std430, set = 0, binding = 1) writeonly buffer Colors {
     vec4 colors[];
@@ -65,6 +65,7 @@ float ambient_occlusion(vec3 p, vec3 n) {
 }
 
 void main() {
+    load_frame();
     uvec2 pixel = invocation_pixel();  // scheduled as the renderer is
     uvec2 size = uvec2(iResolution.xy);
     if (pixel.x >= size.x || pixel.y >= size.y) {

@@ -22,6 +22,7 @@ layout(std430, set = 0, binding = 1) writeonly buffer Colors {
 };
 
 void main() {
+    load_frame();
     uvec2 pixel = invocation_pixel();
     uvec2 size = uvec2(iResolution.xy);
     if (pixel.x >= size.x || pixel.y >= size.y) {

@@ -17,6 +17,7 @@
 layout(location = 0) out vec4 out_color;
 
 void main() {
+    load_frame();
     uvec2 pixel = uvec2(gl_FragCoord.xy);
     march_start = cone_start(pixel);
     PixelResult r = render_pixel(pixel);

@@ -362,3 +362,16 @@ fn height_map_files_load_or_say_why_not() {
     let root = marcher::scene::lower(&scene, 0.0, "ok").expect("lowers").root;
     assert!((root.bounds.max.y - 1.5).abs() < 1e-12, "{:?}", root.bounds);
 }
+
+/// The renderer holds at most MAX_LIGHTS lights: one more is refused at its
+/// line, and as many parse and lower.
+#[test]
+fn lights_past_the_limit_are_refused_at_their_line() {
+    use marcher::scene::MAX_LIGHTS;
+    let lights = |n: usize| "light position=(0, 5, 0)\n".repeat(n) + "sphere radius=1\n";
+    let s = parse(&lights(MAX_LIGHTS), "lights").expect("the most lights allowed parse");
+    assert_eq!(s.lights.len(), MAX_LIGHTS);
+    let msg =
+        parse(&lights(MAX_LIGHTS + 1), "lights").map(|_| ()).expect_err("one light too many").to_string();
+    assert_eq!(msg, format!("lights:{}:1: more than {MAX_LIGHTS} lights", MAX_LIGHTS + 1));
+}

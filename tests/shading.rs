@@ -367,7 +367,7 @@ fn samples_average_within_the_pixel() {
 }
 
 #[test]
-fn any_number_of_lights_add_up() {
+fn forty_lights_add_up_and_more_than_the_limit_are_refused() {
     let Some(ctx) = validated() else { return };
     // Forty dim point lights in a ring above a floor, nothing to shadow it: the
     // floor adds all of them up, so it must be far brighter than under one.
@@ -390,6 +390,7 @@ fn any_number_of_lights_add_up() {
         let c = CompiledScene::from_scene(scene, name, name, Some(&cache_dir())).expect("compile");
         ctx.renderer().render(&c, &s).expect("render")
     };
+    let many_scene = many.clone();
     let (a, b) = (render(one, "one-light"), render(many, "forty-lights"));
     let (x, y) = (16, 15); // the floor near the centre
     assert!(a.depth(x, y).is_finite());
@@ -399,6 +400,12 @@ fn any_number_of_lights_add_up() {
         b.color(x, y),
         a.color(x, y)
     );
+    // A scene built in code with more lights than the renderer holds is refused.
+    let mut too_many = many_scene.clone();
+    too_many.lights = vec![too_many.lights[0].clone(); marcher::scene::MAX_LIGHTS + 1];
+    let c = CompiledScene::from_scene(too_many, "too-many", "too-many", Some(&cache_dir())).expect("compile");
+    let err = ctx.renderer().render(&c, &s).expect_err("257 lights").to_string();
+    assert!(err.contains("at most 256"), "{err}");
 }
 
 #[test]

@@ -26,22 +26,23 @@ vec3 shade_surface(vec3 p, vec3 shadow_from, vec3 n, vec3 rd, Material mat) {
     }
     vec3 diffuse = vec3(0.0);
     vec3 highlight = vec3(0.0);
-    for (uint i = 0u; i < light_count; i++) {
+    uint i = 0u;
+    if (light_count > 0u) do {
         vec3 l;
         float dist;
         light_ray(i, p, l, dist);
         float n_dot_l = dot(n, l);
         // No shadow ray is marched for a light behind the surface.
-        if (n_dot_l <= 0.0) {
-            continue;
+        if (n_dot_l > 0.0) {
+            vec3 light = lights[i].color.rgb * lights[i].position.w * shadow(shadow_from, l, dist, lights[i].color.w);
+            diffuse += light * n_dot_l;
+            if (mat.specular > 0.0) {
+                vec3 h = normalize(l - rd);
+                highlight += light * mat.specular * pow(max(dot(n, h), 0.0), 32.0);
+            }
         }
-        vec3 light = lights[i].color.rgb * lights[i].position.w * shadow(shadow_from, l, dist, lights[i].color.w);
-        diffuse += light * n_dot_l;
-        if (mat.specular > 0.0) {
-            vec3 h = normalize(l - rd);
-            highlight += light * mat.specular * pow(max(dot(n, h), 0.0), 32.0);
-        }
-    }
+        i++;
+    } while (i < light_count);
     return mat.color * (ambient + diffuse) + highlight;
 }
 

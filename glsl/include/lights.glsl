@@ -1,17 +1,21 @@
 #ifndef MARCHER_LIGHTS_GLSL
 #define MARCHER_LIGHTS_GLSL
 // ---------------------------------------------------------------------------
-// The scene's lights, any number of them, in a storage buffer. Mirrors
-// `GpuLight` in src/render/gpu_types.rs. The count is `light_count` in the
-// frame uniforms (the buffer always holds at least one element).
+// The scene's lights, up to MAX_LIGHTS, in a uniform buffer: llvmpipe reads a
+// storage buffer at a per-lane index lane by lane, with a bounds check and a
+// branch for each, a uniform buffer with plain loads. Mirrors `GpuLight` in
+// src/render/gpu_types.rs and `MAX_LIGHTS` in src/scene/model.rs. The count is
+// `light_count` in the frame uniforms.
 // ---------------------------------------------------------------------------
+const uint MAX_LIGHTS = 256u;
+
 struct Light {
     vec4 position;  // xyz: position, or unit direction towards a directional light; w: intensity
     vec4 color;     // rgb: linear colour; w: soft-shadow sharpness k
     vec4 kind;      // x: 1 for a directional light, 0 for a point light
 };
 
-layout(std430, set = 0, binding = 4) readonly buffer Lights {
-    Light lights[];
+layout(std140, set = 0, binding = 4) uniform Lights {
+    Light lights[MAX_LIGHTS];
 };
 #endif

@@ -29,6 +29,56 @@ float hit_threshold(vec3 p, float t) {
     return max(eps * pixel_cone * t, ulp_floor(p, t));
 }
 
+// The span [lo, hi] of the ray inside box piece i (lo > hi: it misses), with
+// `enter` and `leave` widened to hold it.
+void clip_box(uint i, vec3 ro, vec3 rd, inout float enter, inout float leave) {
+    vec4 a = clip[2u * i];
+    vec4 b = clip[2u * i + 1u];
+    float lo = 0.0;
+    float hi = max_dist;
+    for (int k = 0; k < 3; k++) {
+        if (abs(rd[k]) < 1e-12) {
+            if (ro[k] < a[k] || ro[k] > b[k]) {
+                hi = -1.0;
+            }
+        } else {
+            float ta = (a[k] - ro[k]) / rd[k];
+            float tb = (b[k] - ro[k]) / rd[k];
+            lo = max(lo, min(ta, tb));
+            hi = min(hi, max(ta, tb));
+        }
+    }
+    if (lo <= hi) {
+        enter = min(enter, lo);
+        leave = max(leave, hi);
+    }
+}
+
+// Half-space piece i: the nearest crossing from outside (cross_outside), or
+// from inside where the ray leaves it (exit_inside) and how far it is marched
+// (leave_inside).
+void clip_half_space(uint i, vec3 ro, vec3 rd, inout float cross_outside, inout float exit_inside,
+                     inout float leave_inside) {
+    vec4 a = clip[2u * i];
+    vec4 b = clip[2u * i + 1u];
+    float s = dot(ro, a.xyz) + b.x;
+    float along = dot(rd, a.xyz);
+    if (s > 0.0) {
+        if (along < 0.0) {
+            cross_outside = min(cross_outside, -s / along);
+        }
+    } else {
+        exit_inside = max(exit_inside, along > 0.0 ? -s / along : 3.0e38);
+        // Marching from inside goes up to where the ray leaves the hit
+        // threshold's band around the plane, s + along·t = c + k·t (c: plain
+        // eps; k: the footprint slope of the others), with room for float32
+        // rounding: the threshold's ulp floor and the plane's own rounding.
+        float k = (STRATEGY == STRATEGY_PLAIN ? 0.0 : 1.001 * eps * pixel_cone) + 1e-6;
+        float c = (STRATEGY == STRATEGY_PLAIN ? 1.001 * eps : 0.0) + 1e-6 * max(max(abs(ro.x), abs(ro.y)), max(abs(ro.z), 1.0));
+        leave_inside = max(leave_inside, along > k ? min(max_dist, (c - s) / (along - k)) : max_dist);
+    }
+}
+
 // The part [t0, t1] of the ray inside the hull of the scene's clip pieces, within
 // [0, max_dist], and tp: where the ray meets a plane of a half-space piece that
 // is known to be the hit, unless something in [t0, t1] comes first (3e38: none).
@@ -44,7 +94,7 @@ bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out float tp) {
     t0 = 0.0;
     t1 = max_dist;
     tp = 3.0e38;
-    if (clip_count == 0u) {
+    if (CLIP_BOXES + CLIP_PLANES == 0u) {
         return true;
     }
     float enter = 3.0e38;        // the hull of the box pieces
@@ -52,46 +102,13 @@ bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out float tp) {
     float leave_inside = -1.0;   // the marching range of the half-spaces containing ro
     float exit_inside = -1.0;    // where the ray has left them all
     float cross_outside = 3.0e38; // the nearest crossing of the others
-    for (uint i = 0u; i < clip_count; i++) {
-        vec4 a = clip[2u * i];
-        vec4 b = clip[2u * i + 1u];
-        if (a.w == 0.0) {
-            float lo = 0.0;
-            float hi = max_dist;
-            for (int k = 0; k < 3; k++) {
-                if (abs(rd[k]) < 1e-12) {
-                    if (ro[k] < a[k] || ro[k] > b[k]) {
-                        hi = -1.0;
-                    }
-                } else {
-                    float ta = (a[k] - ro[k]) / rd[k];
-                    float tb = (b[k] - ro[k]) / rd[k];
-                    lo = max(lo, min(ta, tb));
-                    hi = min(hi, max(ta, tb));
-                }
-            }
-            if (lo <= hi) {
-                enter = min(enter, lo);
-                leave = max(leave, hi);
-            }
-            continue;
-        }
-        float s = dot(ro, a.xyz) + b.x;
-        float along = dot(rd, a.xyz);
-        if (s > 0.0) {
-            if (along < 0.0) {
-                cross_outside = min(cross_outside, -s / along);
-            }
-            continue;
-        }
-        exit_inside = max(exit_inside, along > 0.0 ? -s / along : 3.0e38);
-        // Marching from inside goes up to where the ray leaves the hit
-        // threshold's band around the plane, s + along·t = c + k·t (c: plain
-        // eps; k: the footprint slope of the others), with room for float32
-        // rounding: the threshold's ulp floor and the plane's own rounding.
-        float k = (STRATEGY == STRATEGY_PLAIN ? 0.0 : 1.001 * eps * pixel_cone) + 1e-6;
-        float c = (STRATEGY == STRATEGY_PLAIN ? 1.001 * eps : 0.0) + 1e-6 * max(max(abs(ro.x), abs(ro.y)), max(abs(ro.z), 1.0));
-        leave_inside = max(leave_inside, along > k ? min(max_dist, (c - s) / (along - k)) : max_dist);
+    // Counts fixed by specialisation, so each piece is code of its own: a box
+    // does not also run the half-space code under a mask.
+    [[unroll]] for (uint i = 0u; i < CLIP_BOXES; i++) {
+        clip_box(i, ro, rd, enter, leave);
+    }
+    [[unroll]] for (uint i = CLIP_BOXES; i < CLIP_BOXES + CLIP_PLANES; i++) {
+        clip_half_space(i, ro, rd, cross_outside, exit_inside, leave_inside);
     }
     if (exit_inside < 0.0) {
         t0 = enter;

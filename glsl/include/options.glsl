@@ -18,6 +18,10 @@ layout(constant_id = 11) const uint LANE_BLOCKS = 1u;  // compute: 1 each SIMD r
 layout(constant_id = 12) const uint CONE = 0u;     // 1: primary rays start where the cone pre-pass (cone.comp) says
 layout(constant_id = 13) const uint REBASED = 0u;  // 1: the frame is seen from an origin other than the world's (rebase_origin): generated code reads world-frame offsets from SceneParams, not literals
 layout(constant_id = 14) const uint RECORD = 1u;   // 1: write the per-pixel record (outputs.glsl) and its counters; 0: colour only
+// The clip pieces (uniforms.glsl): first CLIP_BOXES boxes, then CLIP_PLANES
+// half-spaces, so each piece is code of its own (march.glsl, clip_ray).
+layout(constant_id = 15) const uint CLIP_BOXES = 0u;
+layout(constant_id = 16) const uint CLIP_PLANES = 0u;
 
 const uint VIEW_SHADED = 0u;
 const uint VIEW_STEPS = 1u;

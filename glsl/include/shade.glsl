@@ -125,26 +125,25 @@ float min_d_over_t(vec3 pt, vec3 dir, float lo, float hi, float k) {
     return best;
 }
 
-// Keeps the four dips with the lowest sampled d/t: a new one replaces the
-// highest when all four slots are taken.
-void remember_dip(inout vec4 lo, inout vec4 hi, inout vec4 g, inout uint count, float a, float b, float ga) {
-    uint slot = count;
-    if (count == 4u) {
-        slot = 0u;
-        for (uint i = 1u; i < 4u; i++) {
-            if (g[i] > g[slot]) {
-                slot = i;
-            }
-        }
-        if (g[slot] <= ga) {
-            return;
-        }
-    } else {
-        count++;
+// Keeps the two dips with the lowest sampled d/t (x and y: a dip and its
+// bracket [lo, hi]): a new one replaces the higher when both are taken. Two
+// hold the banding test's bound where one does not; each slot more is state
+// the loop carries through every step under llvmpipe's masks.
+void remember_dip(inout vec2 lo, inout vec2 hi, inout vec2 g, inout uint count, float a, float b, float ga) {
+    bool to_y = count == 1u || (count == 2u && g.y > g.x);
+    if (count == 2u && (to_y ? g.y : g.x) <= ga) {
+        return;
     }
-    lo[slot] = a;
-    hi[slot] = b;
-    g[slot] = ga;
+    count = min(count + 1u, 2u);
+    if (to_y) {
+        lo.y = a;
+        hi.y = b;
+        g.y = ga;
+    } else {
+        lo.x = a;
+        hi.x = b;
+        g.x = ga;
+    }
 }
 
 // The hit threshold of a shadow ray with penumbra factor k: the camera ray's at
@@ -165,15 +164,15 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
     float kd = 1.0;
     float prev = 1e20;
     // The last two samples of g = d/t, for finding a local minimum between them,
-    // and up to four such dips, refined after the loop so the loop stays small.
+    // and up to two such dips, refined after the loop so the loop stays small.
     float t1 = 0.0, g1 = 1e20, t2 = 0.0, g2 = 1e20;
-    vec4 dip_lo = vec4(0.0);
-    vec4 dip_hi = vec4(0.0);
-    vec4 dip_g = vec4(1e20);  // the sampled d/t at each dip; the four lowest are kept
+    vec2 dip_lo = vec2(0.0);
+    vec2 dip_hi = vec2(0.0);
+    vec2 dip_g = vec2(1e20);  // the sampled d/t at each dip; the two lowest are kept
     uint dips = 0u;
     uint steps = 0u;
     float t = shadow_start;
-    for (; t < dist && steps < shadow_steps && kd > 0.001;) {
+    if (t < dist && shadow_steps > 0u) do {
         vec3 q = pt + t * dir;
         float d = abs(map_shadow(q));
         if (d < shadow_threshold(q, t, k)) {
@@ -203,17 +202,19 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
         float last = 0.9999 * dist;
         t = (t < last && t + d >= last) ? last : t + d;
         steps++;
-    }
+    } while (t < dist && steps < shadow_steps && kd > 0.001);
     // Still falling at the light: the lowest point may lie in the last two steps.
     if (SHADOWS == SHADOWS_SOFT && SHADOW_REFINE > 0u && g1 < g2 && kd > 0.001 && k * g1 < 2.0 * kd) {
         remember_dip(dip_lo, dip_hi, dip_g, dips, t2, min(t, dist), g1);
     }
-    for (uint i = 0u; i < dips && kd > 0.001; i++) {
+    uint i = 0u;
+    if (dips > 0u && kd > 0.001) do {
         // A dip recorded before kd fell may no longer be one that could darken it.
         if (k * dip_g[i] < 2.0 * kd) {
             kd = min(kd, k * min_d_over_t(pt, dir, dip_lo[i], dip_hi[i], k));
         }
-    }
+        i++;
+    } while (i < dips && kd > 0.001);
     return SHADOWS == SHADOWS_HARD ? 1.0 : clamp(kd, 0.0, 1.0);
 }
 

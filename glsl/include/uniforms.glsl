@@ -3,7 +3,9 @@
 // ---------------------------------------------------------------------------
 // The per-frame uniform block. Mirrors `FrameUniforms` in src/render/gpu_types.rs
 // (tests/layout.rs checks every offset against the compiled SPIR-V).
-// The camera fields carry the lecture's names.
+// The camera fields carry the lecture's names. Shaders read the members
+// through globals of the same names, which every entry point fills first
+// with load_frame().
 // ---------------------------------------------------------------------------
 layout(std140, set = 0, binding = 0) uniform Frame {
     vec4 iResolution;                 // xy: image size in pixels; zw: 1 / size
@@ -23,7 +25,7 @@ layout(std140, set = 0, binding = 0) uniform Frame {
     float shadow_start;               // shadow rays start this far from the surface
     float pixel_cone;                 // width of a pixel's cone per unit of distance
     uint light_count;                 // lights in the Lights buffer (lights.glsl)
-    uint clip_count;                  // pieces in clip[] (0: the ray is not clipped)
+    uint clip_count;                  // pieces in clip[] (the shader takes their kinds from CLIP_BOXES and CLIP_PLANES)
     float fixed_step;                 // the fixed-step tracer's step
     float slice_spacing;              // distance view: contour spacing
     float depth_scale;                // depth view: distance shown as mid grey
@@ -35,5 +37,63 @@ layout(std140, set = 0, binding = 0) uniform Frame {
     // clip[2i].xyz to clip[2i+1].xyz; 1 for the half-space dot(p, clip[2i].xyz)
     // + clip[2i+1].x <= 0.
     vec4 clip[16];
-};
+} frame_block;
+
+// The block's values as globals, read once at the top of each entry point:
+// llvmpipe gathers a uniform lane by lane at every read, in every pass of a
+// loop. (gpu_types.rs tests that load_frame copies every member.)
+vec4 iResolution;
+vec4 iRayOrigin;
+vec4 iRayDir;
+vec4 iRayUp;
+vec4 sky_color;
+vec4 ambient_color;
+vec4 fog;
+vec4 slice_plane;
+float iPlaneDist;
+float iTime;
+float eps;
+float max_dist;
+uint max_steps;
+uint shadow_steps;
+float shadow_start;
+float pixel_cone;
+uint light_count;
+uint clip_count;
+float fixed_step;
+float slice_spacing;
+float depth_scale;
+float omega;
+uint tile_stride;
+uint loop_probe;
+vec4 clip[16];
+
+void load_frame() {
+    iResolution = frame_block.iResolution;
+    iRayOrigin = frame_block.iRayOrigin;
+    iRayDir = frame_block.iRayDir;
+    iRayUp = frame_block.iRayUp;
+    sky_color = frame_block.sky_color;
+    ambient_color = frame_block.ambient_color;
+    fog = frame_block.fog;
+    slice_plane = frame_block.slice_plane;
+    iPlaneDist = frame_block.iPlaneDist;
+    iTime = frame_block.iTime;
+    eps = frame_block.eps;
+    max_dist = frame_block.max_dist;
+    max_steps = frame_block.max_steps;
+    shadow_steps = frame_block.shadow_steps;
+    shadow_start = frame_block.shadow_start;
+    pixel_cone = frame_block.pixel_cone;
+    light_count = frame_block.light_count;
+    clip_count = frame_block.clip_count;
+    fixed_step = frame_block.fixed_step;
+    slice_spacing = frame_block.slice_spacing;
+    depth_scale = frame_block.depth_scale;
+    omega = frame_block.omega;
+    tile_stride = frame_block.tile_stride;
+    loop_probe = frame_block.loop_probe;
+    clip = frame_block.clip;
+}
+
 #endif

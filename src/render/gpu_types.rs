@@ -61,7 +61,7 @@ pub struct FrameUniforms {
     pub clip: [[f32; 4]; 16],
 }
 
-/// One element of the `Lights` buffer of glsl/include/lights.glsl (std430).
+/// One element of the `Lights` buffer of glsl/include/lights.glsl (std140).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuLight {
@@ -195,4 +195,30 @@ pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
         coherent_skips,
         cut_short
     )
+}
+
+#[cfg(test)]
+mod tests {
+    /// uniforms.glsl copies every member of the `Frame` block into a global of
+    /// the same name in `load_frame()`: one left out would read as zero.
+    #[test]
+    fn load_frame_copies_every_member_of_the_block() {
+        let glsl = include_str!("../../glsl/include/uniforms.glsl");
+        let (block, rest) = glsl
+            .split_once("uniform Frame {")
+            .and_then(|(_, b)| b.split_once("} frame_block;"))
+            .expect("the Frame block with its instance name");
+        let members: Vec<&str> = block
+            .lines()
+            .filter_map(|l| l.split("//").next()?.trim().strip_suffix(';'))
+            .filter_map(|decl| decl.split_whitespace().nth(1))
+            .map(|name| name.split('[').next().unwrap_or(name))
+            .collect();
+        assert!(members.len() > 20, "{members:?}");
+        let load = rest.split_once("void load_frame() {").expect("load_frame").1;
+        for name in &members {
+            assert!(load.contains(&format!("    {name} = frame_block.{name};")), "load_frame misses {name}");
+        }
+        assert_eq!(load.matches("= frame_block.").count(), members.len(), "load_frame copies only members");
+    }
 }

@@ -151,9 +151,16 @@ impl Strategy {
 }
 
 /// The specialisation constants of render.comp, in constant-id order from 0;
-/// `rebased`: the frame's origin is not the world's ([`crate::render::rebase_origin`]).
+/// `rebased`: the frame's origin is not the world's ([`crate::render::rebase_origin`]);
+/// `clip`: how many box and half-space pieces the frame's `clip` holds
+/// ([`crate::render::clip::clip_kinds`]).
 #[must_use]
-pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings, rebased: bool) -> [u32; 15] {
+pub fn spec_constants(
+    workgroup: [u32; 2],
+    s: &crate::render::RenderSettings,
+    rebased: bool,
+    clip: [u32; 2],
+) -> [u32; SPEC_CONSTANTS] {
     [
         workgroup[0],
         workgroup[1],
@@ -170,8 +177,14 @@ pub fn spec_constants(workgroup: [u32; 2], s: &crate::render::RenderSettings, re
         u32::from(s.cone),
         u32::from(rebased),
         u32::from(s.pixel_data),
+        clip[0],
+        clip[1],
     ]
 }
+
+/// How many specialisation constants render.comp declares (ids 0 to
+/// `SPEC_CONSTANTS - 1`); naive.comp's own come after.
+pub const SPEC_CONSTANTS: usize = 17;
 
 macro_rules! names {
     ($($t:ty),*) => {$(
@@ -228,11 +241,18 @@ mod tests {
             (12, "CONE", u32::from(crate::render::RenderSettings::new(1, 1).cone)),
             (13, "REBASED", 0),
             (14, "RECORD", u32::from(crate::render::RenderSettings::new(1, 1).pixel_data)),
+            (15, "CLIP_BOXES", 0),
+            (16, "CLIP_PLANES", 0),
         ] {
             assert!(
                 glsl.contains(&format!("layout(constant_id = {id}) const uint {name} = {default}u;")),
                 "{name}: id {id}, default {default}"
             );
         }
+        let naive = include_str!("../../glsl/naive.comp");
+        assert!(
+            naive.contains(&format!("layout(constant_id = {SPEC_CONSTANTS}) const uint NAIVE_COUNT = 0u;")),
+            "naive.comp's NAIVE_COUNT follows render.comp's {SPEC_CONSTANTS} constants"
+        );
     }
 }

@@ -61,7 +61,7 @@ impl Renderer {
                 Binding::Storage(&input_buf),
                 Binding::Storage(&output),
                 Binding::Storage(&params),
-                Binding::Storage(&lights),
+                Binding::Uniform(&lights),
                 Binding::Storage(&table),
                 heights.binding(),
             ],
@@ -125,7 +125,7 @@ impl Renderer {
         settings: &RenderSettings,
         points: &[[f32; 3]],
     ) -> Result<Vec<(f32, u32)>> {
-        let spec = spec_constants(WORKGROUP, settings, false);
+        let spec = spec_constants(WORKGROUP, settings, false, [0, 0]);
         let (pipeline, _) = self.pipeline(scene, MAP_PROBE_ENTRY, PROBE_BINDINGS, &spec)?;
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
         let out = self.run_probe(&pipeline, scene, settings, &input)?;
@@ -151,7 +151,7 @@ impl Renderer {
             return Err(Error::BadSetting(format!("{} has no light {light}", scene.name)));
         }
         let s = settings;
-        let spec = spec_constants(WORKGROUP, s, false);
+        let spec = spec_constants(WORKGROUP, s, false, [0, 0]);
         let (pipeline, _) = self.pipeline(scene, SHADOW_PROBE_ENTRY, PROBE_BINDINGS, &spec)?;
         #[allow(clippy::cast_precision_loss)]
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], light as f32]).collect();

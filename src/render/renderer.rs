@@ -7,7 +7,7 @@ use std::time::Instant;
 use ash::vk;
 
 use super::camera::{Camera, CameraBasis};
-use super::clip::{clip_pieces, clip_uniforms};
+use super::clip::{clip_kinds, clip_pieces, clip_uniforms};
 use super::gpu_types::{FrameUniforms, GpuLight, Pixel};
 use super::heights::HeightTexture;
 use super::options::{
@@ -15,7 +15,7 @@ use super::options::{
 };
 use super::scenes::{CompiledScene, CONE_ENTRY, FRAGMENT_ENTRY, NAIVE_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
 use crate::error::{Error, Result};
-use crate::scene::{HeightMap, LNode};
+use crate::scene::{HeightMap, LNode, MAX_LIGHTS};
 use crate::vk::{
     submit_once, Binding, Buffer, BufferDesc, ComputePipeline, Device, GraphicsPipeline, Image, Instance,
     InstanceDesc, Timestamps,
@@ -573,7 +573,8 @@ pub(super) const RENDER_BINDINGS: [vk::DescriptorType; 8] = [
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
-    vk::DescriptorType::STORAGE_BUFFER,
+    // The lights (glsl/include/lights.glsl).
+    vk::DescriptorType::UNIFORM_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
     // The cone pre-pass's results (glsl/include/cone.glsl).
@@ -766,11 +767,12 @@ impl Renderer {
             )));
         }
         let origin = rebase_origin(&lowered, basis.origin);
-        let mut spec = spec_constants(WORKGROUP, settings, origin != glam::DVec3::ZERO).to_vec();
+        let mut uniforms = frame_uniforms(scene, settings, &basis, Some(&lowered.root), origin);
+        let clip = clip_kinds(&uniforms.clip, uniforms.clip_count);
+        let mut spec = spec_constants(WORKGROUP, settings, origin != glam::DVec3::ZERO, clip).to_vec();
         let naive = matches!(pass, Pass::Naive { .. });
         if let Pass::Naive { count } = pass {
             // naive.comp's NAIVE_COUNT, the id after render.comp's last.
-            debug_assert_eq!(spec.len(), 15, "naive.comp's NAIVE_COUNT id follows render.comp's");
             spec.push(u32::from(count));
         }
         let record = settings.pixel_data;
@@ -790,7 +792,6 @@ impl Renderer {
             (Some(c), None, ms)
         };
         let (w, h) = (settings.width, settings.height);
-        let mut uniforms = frame_uniforms(scene, settings, &basis, Some(&lowered.root), origin);
         let (groups, tile_stride) = dispatch_grid(self.workgroup_order(settings), w, h);
         uniforms.tile_stride = tile_stride;
         let device = &self.device;
@@ -826,7 +827,7 @@ impl Renderer {
             Binding::Storage(color_buf),
             Binding::Storage(pixel_buf),
             Binding::Storage(&params_buf),
-            Binding::Storage(&lights_buf),
+            Binding::Uniform(&lights_buf),
             Binding::Storage(&table_buf),
             heights.binding(),
             Binding::Storage(&cone_buf),
@@ -1046,17 +1047,23 @@ pub fn gpu_lights(scene: &CompiledScene, origin: glam::DVec3) -> Vec<GpuLight> {
         .collect()
 }
 
-/// The `Lights` storage buffer (at least one element, so it is never empty).
+/// The `Lights` uniform buffer, all [`MAX_LIGHTS`] elements (the shader's
+/// block size), the unused ones zero.
+///
+/// # Errors
+/// [`Error::BadSetting`] for a scene of more than [`MAX_LIGHTS`] lights (one
+/// built in code: the parser refuses them at their line).
 pub(crate) fn lights_buffer(
     device: &Arc<Device>,
     scene: &CompiledScene,
     origin: glam::DVec3,
 ) -> Result<Buffer> {
     let mut lights = gpu_lights(scene, origin);
-    if lights.is_empty() {
-        lights.push(GpuLight::default());
+    if lights.len() > MAX_LIGHTS {
+        return Err(Error::BadSetting(format!("{} lights: at most {MAX_LIGHTS}", lights.len())));
     }
-    storage_upload(device, bytemuck::cast_slice(&lights), "lights")
+    lights.resize(MAX_LIGHTS, GpuLight::default());
+    uniform_buffer(device, bytemuck::cast_slice(&lights), "lights")
 }
 
 /// Tiles per run in [`WorkgroupOrder::Spread`]: runs of 16 tiles (128 pixels)

@@ -20,7 +20,7 @@ pub mod write;
 pub use codegen::{generate, Generated};
 pub use expr::Expr;
 pub use lower::{lower, Aabb, LNode, Lowered};
-pub use model::{HeightMap, Kind, Material, MatrixOp, Node, Param, RepeatOptions, Scene, Span};
+pub use model::{HeightMap, Kind, Material, MatrixOp, Node, Param, RepeatOptions, Scene, Span, MAX_LIGHTS};
 pub use parse::parse;
 pub use write::to_text;
 

@@ -741,12 +741,18 @@ pub struct Fog {
     pub density: f64,
 }
 
+/// The most lights a scene holds: the renderer keeps them in a uniform buffer
+/// (12 KiB, within the 16 KiB every Vulkan device allows), which llvmpipe
+/// reads far faster than a storage buffer. Mirrors `MAX_LIGHTS` in
+/// glsl/include/lights.glsl.
+pub const MAX_LIGHTS: usize = 256;
+
 /// A whole scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     /// Default camera.
     pub camera: CameraSpec,
-    /// Point and directional lights, any number.
+    /// Point and directional lights, at most [`MAX_LIGHTS`].
     pub lights: Vec<Light>,
     /// Materials; the first is the default for nodes that name none.
     pub materials: Vec<Material>,

@@ -1184,6 +1184,10 @@ impl Builder<'_> {
                     });
                 }
                 "light" => {
+                    if lights.len() == super::model::MAX_LIGHTS {
+                        let most = super::model::MAX_LIGHTS;
+                        return Err(self.err(item.span, format!("more than {most} lights")));
+                    }
                     self.check_fields(
                         item,
                         &["position", "direction", "color", "intensity", "shadow_k"],
