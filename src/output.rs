@@ -77,19 +77,35 @@ fn parent_dir(path: &Path) -> PathBuf {
     }
 }
 
+/// How many temporaries [`write_atomic`] has named in this process.
+static TEMP_CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
 /// Writes `bytes` to `path` atomically: to a temporary file beside it, flushed to
-/// disk, then renamed over `path`. A failure leaves no partial file behind.
+/// disk, then renamed over `path`. A failure leaves no partial file behind. The
+/// temporary's name is new for every call (process id and a counter), and it
+/// is created only where no file of that name exists, so writers in other
+/// threads or processes, or a temporary left by a crash, never share it.
 ///
 /// # Errors
 /// [`Error::Io`].
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = parent_dir(path).join(format!(".{name}.tmp{}", std::process::id()));
     let io = |source| Error::Io { path: path.to_path_buf(), source };
+    // A name already taken (a temporary a crashed process with this id left)
+    // is passed over for the next.
+    let (tmp, mut file) = (|| loop {
+        let call = TEMP_CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = parent_dir(path).join(format!(".{name}.{}-{call}.tmp", std::process::id()));
+        match fs::File::options().write(true).create_new(true).open(&tmp) {
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+            opened => return opened.map(|f| (tmp, f)),
+        }
+    })()
+    .map_err(io)?;
     let written = (|| {
-        let mut file = fs::File::create(&tmp)?;
         file.write_all(bytes)?;
         file.sync_all()?;
+        drop(file);
         fs::rename(&tmp, path)
     })();
     if written.is_err() {
@@ -282,22 +298,74 @@ pub struct Stats {
 mod tests {
     use super::*;
 
-    fn temp(name: &str) -> PathBuf {
+    /// A fresh folder under the system's temporary directory, removed when
+    /// the test ends (passing or not).
+    struct TempDir(PathBuf);
+
+    impl Drop for TempDir {
+        fn drop(&mut self) {
+            let _ = fs::remove_dir_all(&self.0);
+        }
+    }
+
+    fn temp(name: &str) -> TempDir {
         let dir = std::env::temp_dir().join(format!("marcher-output-{}-{name}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
         fs::create_dir_all(&dir).expect("temp dir");
-        dir
+        TempDir(dir)
+    }
+
+    fn names(dir: &Path) -> Vec<std::ffi::OsString> {
+        fs::read_dir(dir).expect("dir").filter_map(Result::ok).map(|e| e.file_name()).collect()
+    }
+
+    #[test]
+    fn writers_in_many_threads_never_share_a_temporary() {
+        let dir = temp("threads");
+        let path = dir.0.join("out.bin");
+        let contents: Vec<Vec<u8>> = (0..4u8).map(|k| vec![k; 64 * 1024]).collect();
+        std::thread::scope(|s| {
+            for c in &contents {
+                let path = &path;
+                s.spawn(move || {
+                    for _ in 0..25 {
+                        write_atomic(path, c).expect("every write succeeds");
+                    }
+                });
+            }
+        });
+        // The file is one writer's whole content, and nothing else is left.
+        assert!(contents.contains(&fs::read(&path).expect("read")), "a torn file");
+        assert_eq!(names(&dir.0), [std::ffi::OsString::from("out.bin")]);
+    }
+
+    #[test]
+    fn a_temporary_left_by_a_crash_is_not_in_the_way() {
+        let dir = temp("crash");
+        let path = dir.0.join("out.png");
+        // What writers with this process's id killed before their renames would
+        // leave: temporaries at the next counter values (and a few more, for
+        // the other tests' writes in between).
+        let pid = std::process::id();
+        let next = TEMP_CALLS.load(std::sync::atomic::Ordering::Relaxed);
+        let stale: Vec<PathBuf> =
+            (next..next + 64).map(|c| dir.0.join(format!(".out.png.{pid}-{c}.tmp"))).collect();
+        for p in &stale {
+            fs::write(p, b"stale").expect("stale");
+        }
+        write_atomic(&path, b"fresh").expect("written past the stale names");
+        assert_eq!(fs::read(&path).expect("read"), b"fresh");
+        assert!(stale.iter().all(|p| fs::read(p).expect("left alone") == b"stale"));
     }
 
     #[test]
     fn atomic_write_replaces_whole_files_and_leaves_no_temporary() {
         let dir = temp("replace");
-        let path = dir.join("out.png");
+        let path = dir.0.join("out.png");
         write_atomic(&path, b"first").expect("write");
         write_atomic(&path, b"second").expect("write");
         assert_eq!(fs::read(&path).expect("read"), b"second");
-        let names: Vec<_> =
-            fs::read_dir(&dir).expect("dir").filter_map(Result::ok).map(|e| e.file_name()).collect();
-        assert_eq!(names, [std::ffi::OsString::from("out.png")]);
+        assert_eq!(names(&dir.0), [std::ffi::OsString::from("out.png")]);
     }
 
     #[test]
@@ -305,13 +373,11 @@ mod tests {
         let dir = temp("fail");
         // The target is an existing directory: the rename fails after the data
         // was written, and the temporary file must be gone.
-        let target = dir.join("taken.png");
+        let target = dir.0.join("taken.png");
         fs::create_dir_all(target.join("inner")).expect("dir");
         let err = write_atomic(&target, b"data").expect_err("cannot replace a directory");
         assert!(err.to_string().contains("taken.png"), "{err}");
-        let names: Vec<_> =
-            fs::read_dir(&dir).expect("dir").filter_map(Result::ok).map(|e| e.file_name()).collect();
-        assert_eq!(names, [std::ffi::OsString::from("taken.png")]);
+        assert_eq!(names(&dir.0), [std::ffi::OsString::from("taken.png")]);
     }
 
     #[test]
