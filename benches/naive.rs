@@ -3,7 +3,7 @@
 //! 1280×720: GPU-timestamp dispatch time, warm (each pipeline rendered before
 //! timing, so lavapipe's JIT is done), without validation.
 //!
-//! "Default" is what `render SCENE -o out.png` draws: default settings, colour
+//! "Default" is what `marcher SCENE -o out.png` draws: default settings, colour
 //! only (`pixel_data` off). Each of ROUNDS rounds renders default then naive;
 //! the bench prints the median and quartiles of each round's ratio
 //! default / naive (a drift of the machine's speed between rounds cancels), the

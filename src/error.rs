@@ -123,7 +123,7 @@ pub enum Error {
 }
 
 impl Error {
-    /// True when the error comes from what the user asked for (exit code 2 in `render`),
+    /// True when the error comes from what the user asked for (exit code 2 in `marcher`),
     /// false when the system failed to do something valid.
     #[must_use]
     pub fn is_usage(&self) -> bool {

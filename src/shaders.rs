@@ -1,4 +1,4 @@
-//! SPIR-V compiled by build.rs and embedded in the binary: `render` reads no
+//! SPIR-V compiled by build.rs and embedded in the binary: `marcher` reads no
 //! shader file at run time.
 #![forbid(unsafe_code)]
 

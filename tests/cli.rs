@@ -1,4 +1,4 @@
-//! The `render` binary end to end. Every run that touches Vulkan has the
+//! The `marcher` binary end to end. Every run that touches Vulkan has the
 //! validation layer (with synchronization validation) forced on from outside,
 //! and fails on any message it prints.
 
@@ -20,7 +20,7 @@ fn temp_dir() -> PathBuf {
 }
 
 fn render(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_render"))
+    Command::new(env!("CARGO_BIN_EXE_marcher"))
         .args(args)
         .current_dir(dir)
         .env("VK_INSTANCE_LAYERS", "VK_LAYER_KHRONOS_validation")
@@ -64,17 +64,44 @@ fn help_and_list_scenes_need_no_gpu() {
     let help = render(&dir, &["--help"]);
     assert!(help.status.success());
     let text = String::from_utf8_lossy(&help.stdout);
-    for flag in ["--output", "--size", "--device", "--list-devices", "--stats", "--list-scenes"] {
+    for flag in ["--output", "--size", "--device", "--stats", "render", "list", "Examples:"] {
         assert!(text.contains(flag), "--help lacks {flag}");
     }
-    let list = render(&dir, &["--list-scenes"]);
-    assert_clean_success(&list);
-    let text = String::from_utf8_lossy(&list.stdout);
-    let names: Vec<&str> = text.lines().filter_map(|l| l.split_whitespace().next()).collect();
-    for name in marcher::testing::PROMISED_SCENES.iter().chain(&["hand"]) {
-        assert!(names.contains(name), "--list-scenes lacks {name}: {names:?}");
+    // Grouped: the everyday options before the research ones.
+    let at = |heading: &str| text.find(heading).unwrap_or_else(|| panic!("--help lacks {heading:?}"));
+    assert!(at("Output:") < at("Camera and time:") && at("Quality:") < at("Diagnostics and research:"));
+    assert!(
+        at("--strategy") < at("Diagnostics and research:")
+            && at("--pipeline") > at("Diagnostics and research:")
+    );
+    // `list scenes`, and the older flag, which --help no longer shows.
+    for args in [&["list", "scenes"][..], &["--list-scenes"]] {
+        let list = render(&dir, args);
+        assert_clean_success(&list);
+        let text = String::from_utf8_lossy(&list.stdout);
+        let names: Vec<&str> = text.lines().filter_map(|l| l.split_whitespace().next()).collect();
+        for name in marcher::testing::PROMISED_SCENES.iter().chain(&["hand"]) {
+            assert!(names.contains(name), "{args:?} lacks {name}: {names:?}");
+        }
+        assert_eq!(names.len(), 11);
     }
-    assert_eq!(names.len(), 11);
+    let bad = render(&dir, &["list", "shapes"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert_eq!(String::from_utf8_lossy(&bad.stderr).lines().count(), 1, "{bad:?}");
+}
+
+#[test]
+fn render_is_the_default_subcommand() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    let with = render(&dir, &["render", "hand", "--size", "32x18", "-o", "with.png"]);
+    assert_clean_success(&with);
+    let without = render(&dir, &["hand", "--size", "32x18", "-o", "without.png"]);
+    assert_clean_success(&without);
+    let read = |n: &str| image::open(dir.join(n)).expect("decodes").to_rgba8().into_raw();
+    assert_eq!(read("with.png"), read("without.png"));
 }
 
 #[test]
@@ -238,7 +265,7 @@ fn bad_values_and_names_exit_2() {
 fn no_vulkan_driver_is_a_clear_error() {
     let dir = temp_dir();
     let without_driver = |args: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_render"))
+        Command::new(env!("CARGO_BIN_EXE_marcher"))
             .args(args)
             .current_dir(&dir)
             .env("VK_ICD_FILENAMES", dir.join("none.json"))
@@ -258,7 +285,7 @@ fn list_devices_names_the_device() {
         return;
     }
     let dir = temp_dir();
-    let o = render(&dir, &["--list-devices"]);
+    let o = render(&dir, &["list", "devices"]);
     assert_clean_success(&o);
     let text = String::from_utf8_lossy(&o.stdout);
     let first = text.lines().next().expect("a device");
@@ -279,6 +306,15 @@ fn camera_options_change_the_picture() {
     let a = image::open(dir.join("a.png")).expect("a").to_rgba8();
     let b = image::open(dir.join("b.png")).expect("b").to_rgba8();
     assert!(a.as_raw() != b.as_raw(), "the pictures are the same");
+    // A vector starting with a minus is a value, with or without `=`.
+    let spaced =
+        ["--size", "48x27", "-o", "c.png", "--eye", "-6,2,-6", "--look-at", "-0.5,0.5,0", "--up", "0,1,0"];
+    assert_clean_success(&render(&dir, &spaced));
+    let joined = ["--size", "48x27", "-o", "d.png", "--eye=-6,2,-6", "--look-at=-0.5,0.5,0"];
+    assert_clean_success(&render(&dir, &joined));
+    let c = image::open(dir.join("c.png")).expect("c").to_rgba8();
+    let d = image::open(dir.join("d.png")).expect("d").to_rgba8();
+    assert!(c.as_raw() == d.as_raw() && c.as_raw() != a.as_raw());
 }
 
 #[test]

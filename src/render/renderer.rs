@@ -99,13 +99,13 @@ pub struct RenderSettings {
     /// The distance view's contour spacing.
     pub slice_spacing: f32,
     /// Skip what a ray cannot reach: a table union's children whose bounding
-    /// box is no nearer than the nearest distance found (`render --no-skip`
+    /// box is no nearer than the nearest distance found (`marcher --no-skip`
     /// turns it off; ray clipping to the scene's bounds stays either way).
     pub skip: bool,
     /// Write the per-pixel record ([`Frame::pixels`]: depth, normal, steps,
     /// material and the evaluation counters). Off, a frame carries its colour
     /// only and the shader writes no record and keeps no counter: what a plain
-    /// image needs (`render` turns it on for `--stats`, `--error` and EXR output).
+    /// image needs (`marcher` turns it on for `--stats`, `--error` and EXR output).
     pub pixel_data: bool,
 }
 

@@ -29,7 +29,7 @@ impl std::fmt::Display for ValidationMessage {
 #[derive(Debug, Default)]
 pub struct MessageRecorder {
     messages: Mutex<Vec<ValidationMessage>>,
-    /// Also print each message on stderr as it arrives (the `render` binary).
+    /// Also print each message on stderr as it arrives (the `marcher` binary).
     echo: bool,
 }
 

@@ -1,4 +1,6 @@
-//! `render`: draws a scene with the Vulkan compute sphere tracer and writes an image.
+//! `marcher`: draws a scene with the Vulkan compute sphere tracer and writes an
+//! image (`marcher [render] SCENE …`), or lists the bundled scenes and the
+//! Vulkan devices (`marcher list scenes|devices`).
 //!
 //! Exit codes: 0 success, 1 the system failed (no Vulkan, a driver error, a write
 //! error), 2 a bad request (arguments, size, device name, scene name).
@@ -7,7 +9,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use clap::Parser;
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::DVec3;
 use marcher::output::{self, Stats, TimingsMs};
 use marcher::render::{
@@ -19,146 +21,196 @@ use marcher::Error;
 
 /// Render a signed-distance-field scene by sphere tracing on the GPU (Vulkan compute).
 #[derive(Debug, Parser)]
-#[command(name = "render", version, about, long_about = None)]
+#[command(
+    name = "marcher",
+    version,
+    about,
+    long_about = None,
+    args_conflicts_with_subcommands = true,
+    after_help = EXAMPLES
+)]
+struct Top {
+    #[command(subcommand)]
+    command: Option<Command>,
+    /// `marcher SCENE …` is `marcher render SCENE …`.
+    #[command(flatten)]
+    render: Cli,
+}
+
+const EXAMPLES: &str = "Examples:
+  marcher                                  the default scene, to render.png
+  marcher lecture -o lecture.png           a bundled scene
+  marcher my.scene --size 1920x1080 --eye -3,2,5 --look-at 0,0.5,0
+  marcher twist --frames 48 -o twist_%03d.png
+  marcher hand --stats --error             timings, counts, the error against the f64 reference
+  marcher list scenes";
+
+#[derive(Debug, Subcommand)]
+#[allow(clippy::large_enum_variant)] // parsed once per run
+enum Command {
+    /// Render a scene (what `marcher SCENE` does).
+    Render(Cli),
+    /// List the bundled scenes or the Vulkan devices (best first).
+    List {
+        /// What to list.
+        #[arg(value_enum)]
+        what: Listing,
+    },
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Listing {
+    Scenes,
+    Devices,
+}
+
+const OUTPUT: &str = "Output";
+const CAMERA: &str = "Camera and time";
+const SHADING: &str = "Shading";
+const QUALITY: &str = "Quality";
+const DIAGNOSTICS: &str = "Diagnostics and research";
+
+#[derive(Debug, Args)]
 struct Cli {
-    /// A bundled scene (see --list-scenes), a scene file, or grid:N (the
+    /// A bundled scene (see `marcher list scenes`), a scene file, or grid:N (the
     /// benchmark scene of N spheres and boxes on a grid).
     #[arg(default_value = DEFAULT_SCENE)]
     scene: String,
     /// Output image; the extension picks the format: .png (8-bit) or .exr (32-bit float data).
-    #[arg(short, long, default_value = "render.png")]
+    #[arg(short, long, default_value = "render.png", help_heading = OUTPUT)]
     output: PathBuf,
     /// Image size as WIDTHxHEIGHT.
-    #[arg(long, default_value = "1280x720", value_parser = parse_size, allow_hyphen_values = true)]
+    #[arg(long, default_value = "1280x720", value_parser = parse_size, allow_hyphen_values = true, help_heading = OUTPUT)]
     size: (u32, u32),
-    /// Use the first Vulkan device whose name contains NAME (any case).
-    #[arg(long, value_name = "NAME")]
-    device: Option<String>,
-    /// List the Vulkan devices, best first, and exit.
-    #[arg(long)]
-    list_devices: bool,
-    /// List the bundled scenes and exit.
-    #[arg(long)]
-    list_scenes: bool,
-    /// Print timings and step counts as one JSON object on stdout.
-    #[arg(long)]
-    stats: bool,
-    /// The lecture's time, in seconds: time-dependent transforms are evaluated at it.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    time: f32,
-    /// Camera position X,Y,Z (default: the scene's).
-    #[arg(long, value_parser = parse_vec3, allow_negative_numbers = true)]
-    eye: Option<DVec3>,
-    /// Point the camera looks at, X,Y,Z (default: the scene's).
-    #[arg(long, value_parser = parse_vec3, allow_negative_numbers = true)]
-    look_at: Option<DVec3>,
-    /// Camera up vector X,Y,Z (default: the scene's).
-    #[arg(long, value_parser = parse_vec3, allow_negative_numbers = true)]
-    up: Option<DVec3>,
-    /// Vertical field of view in degrees (default: the scene's).
-    #[arg(long, conflicts_with = "plane_dist", allow_negative_numbers = true)]
-    fov: Option<f64>,
-    /// The lecture's iPlaneDist instead of a field of view: the viewing plane's
-    /// distance, on which the picture spans −1..1 vertically.
-    #[arg(long, value_name = "D", allow_negative_numbers = true)]
-    plane_dist: Option<f64>,
-    /// Which pipeline runs the shaders: a compute dispatch or a fullscreen-triangle fragment pass.
-    #[arg(long, value_enum, default_value_t = PipelineKind::Compute)]
-    pipeline: PipelineKind,
-    /// Compute only: the order of workgroups over the image's 8×8 tiles (auto:
-    /// spread on a CPU device such as lavapipe, rows on a GPU). The image is the same.
-    #[arg(long, value_enum, default_value_t = WorkgroupOrder::Auto)]
-    workgroup_order: WorkgroupOrder,
-    /// Compute only: the pixels each SIMD row of 8 invocations marches (blocks:
-    /// a 4×2 block; rows: a row of 8). The image is the same; `--stats` shows how
-    /// many bound-test skips a whole subgroup makes.
-    #[arg(long, value_enum, default_value_t = Lanes::Blocks)]
-    lanes: Lanes,
-    /// The cone pre-pass: one cone per 8×8 tile of pixels finds how far its
-    /// rays meet no surface, and they start there (its evaluations count as the
-    /// tile's first pixel's primary ones).
-    #[arg(long)]
-    cone: bool,
-    /// What the picture shows.
-    #[arg(long, value_enum, default_value_t = View::Shaded)]
-    view: View,
-    /// How rays find the surface.
-    #[arg(long, value_enum, default_value_t = Tracer::Sphere)]
-    tracer: Tracer,
-    /// The fixed-step tracer's step length.
-    #[arg(long, value_name = "S", default_value_t = 0.05, allow_negative_numbers = true)]
-    step: f32,
-    /// How normals are estimated.
-    #[arg(long, value_enum, default_value_t = Normals::Tetrahedron)]
-    normals: Normals,
-    /// How shadows are computed.
-    #[arg(long, value_enum, default_value_t = Shadows::Soft)]
-    shadows: Shadows,
-    /// Soft shadows: golden-section steps at each dip of d/t along a shadow ray,
-    /// which finds the closest approach sphere steps pass (0: the lecture's plain samples).
-    #[arg(long, value_name = "N", default_value_t = 8, allow_negative_numbers = true)]
-    shadow_refine: u32,
-    /// Ambient occlusion from the distance field.
-    #[arg(long)]
-    ao: bool,
-    /// Samples per pixel (1..=64): the rotated grid for 4, the R2 sequence otherwise; box-filtered.
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
-    samples: u32,
-    /// Distance fog: density per unit, optionally with a colour DENSITY[,R,G,B] (0 turns the scene's off).
-    #[arg(long, value_name = "DENSITY[,R,G,B]", value_parser = parse_fog, allow_negative_numbers = true)]
-    fog: Option<([f32; 3], f32)>,
-    /// The distance view's slice plane A,B,C,D: A·x + B·y + C·z + D = 0.
-    #[arg(long, value_name = "A,B,C,D", value_parser = parse_plane, allow_negative_numbers = true, default_value = "0,0,1,0")]
-    slice: [f32; 4],
-    /// The distance view's contour spacing.
-    #[arg(long, value_name = "D", default_value_t = 0.25, allow_negative_numbers = true)]
-    slice_spacing: f32,
-    /// How sphere tracing steps and stops (each has its own defaults for --eps,
-    /// --max-steps and --omega).
-    #[arg(long, value_enum, default_value_t = Strategy::default())]
-    strategy: Strategy,
-    /// Hit threshold: on |d| for --strategy plain, in pixel footprints for the others.
-    #[arg(long, allow_negative_numbers = true)]
-    eps: Option<f32>,
-    /// Step cap for primary rays.
-    #[arg(long, allow_negative_numbers = true)]
-    max_steps: Option<u32>,
-    /// The over-relaxation factor of --strategy relaxed, and the largest factor
-    /// of --strategy enhanced, 1 ≤ ω < 2.
-    #[arg(long, allow_negative_numbers = true)]
-    omega: Option<f32>,
-    /// Evaluate every child of a table union (a union of 8 or more bounded
-    /// children) instead of skipping those whose bounding box is no nearer than
-    /// the nearest distance found; for measuring what skipping saves.
-    #[arg(long)]
-    no_skip: bool,
-    /// A ray that passes this distance is a miss (default: the scene's `far`, else 100).
-    #[arg(long, allow_negative_numbers = true)]
-    max_dist: Option<f32>,
-    /// Also render the CPU f64 reference (cached on disk) and report the error
-    /// against it in --stats (hit mismatches, depth in pixel footprints, normal
-    /// angle, PSNR).
-    #[arg(long)]
-    error: bool,
     /// Render an animation of N frames; the output name needs a frame-number
     /// pattern like out_%04d.png.
-    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    #[arg(long, value_name = "N", allow_negative_numbers = true, help_heading = OUTPUT)]
     frames: Option<u32>,
-    /// Render with the naive baseline instead (glsl/naive.comp: the lecture's
-    /// loop, 128 steps, |d| < 0.001, its soft shadow), the one `cargo bench
-    /// --bench naive` measures the renderer against. Reads the camera, size,
-    /// time, --max-dist and --shadows none; a shaded PNG or EXR only.
-    #[arg(long, conflicts_with_all = ["stats", "error", "frames", "view", "pipeline", "tracer", "samples", "ao"])]
-    naive: bool,
     /// Frames per second of an animation: frame i is at time T + i / F.
     #[arg(
         long,
         value_name = "F",
         default_value_t = 24.0,
         allow_negative_numbers = true,
-        requires = "frames"
+        requires = "frames",
+        help_heading = OUTPUT
     )]
     fps: f32,
+    /// The lecture's time, in seconds: time-dependent transforms are evaluated at it.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, help_heading = CAMERA)]
+    time: f32,
+    /// Camera position X,Y,Z (default: the scene's).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, help_heading = CAMERA)]
+    eye: Option<DVec3>,
+    /// Point the camera looks at, X,Y,Z (default: the scene's).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, help_heading = CAMERA)]
+    look_at: Option<DVec3>,
+    /// Camera up vector X,Y,Z (default: the scene's).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, help_heading = CAMERA)]
+    up: Option<DVec3>,
+    /// Vertical field of view in degrees (default: the scene's).
+    #[arg(long, conflicts_with = "plane_dist", allow_negative_numbers = true, help_heading = CAMERA)]
+    fov: Option<f64>,
+    /// The lecture's iPlaneDist instead of a field of view: the viewing plane's
+    /// distance, on which the picture spans −1..1 vertically.
+    #[arg(long, value_name = "D", allow_negative_numbers = true, help_heading = CAMERA)]
+    plane_dist: Option<f64>,
+    /// What the picture shows.
+    #[arg(long, value_enum, default_value_t = View::Shaded, help_heading = SHADING)]
+    view: View,
+    /// How normals are estimated.
+    #[arg(long, value_enum, default_value_t = Normals::Tetrahedron, help_heading = SHADING)]
+    normals: Normals,
+    /// How shadows are computed.
+    #[arg(long, value_enum, default_value_t = Shadows::Soft, help_heading = SHADING)]
+    shadows: Shadows,
+    /// Ambient occlusion from the distance field.
+    #[arg(long, help_heading = SHADING)]
+    ao: bool,
+    /// Samples per pixel (1..=64): the rotated grid for 4, the R2 sequence otherwise; box-filtered.
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, help_heading = SHADING)]
+    samples: u32,
+    /// Distance fog: density per unit, optionally with a colour DENSITY[,R,G,B] (0 turns the scene's off).
+    #[arg(long, value_name = "DENSITY[,R,G,B]", value_parser = parse_fog, allow_hyphen_values = true, help_heading = SHADING)]
+    fog: Option<([f32; 3], f32)>,
+    /// The distance view's slice plane A,B,C,D: A·x + B·y + C·z + D = 0.
+    #[arg(long, value_name = "A,B,C,D", value_parser = parse_plane, allow_hyphen_values = true, default_value = "0,0,1,0", help_heading = SHADING)]
+    slice: [f32; 4],
+    /// The distance view's contour spacing.
+    #[arg(long, value_name = "D", default_value_t = 0.25, allow_negative_numbers = true, help_heading = SHADING)]
+    slice_spacing: f32,
+    /// Soft shadows: golden-section steps at each dip of d/t along a shadow ray,
+    /// which finds the closest approach sphere steps pass (0: the lecture's plain samples).
+    #[arg(long, value_name = "N", default_value_t = 8, allow_negative_numbers = true, help_heading = QUALITY)]
+    shadow_refine: u32,
+    /// How sphere tracing steps and stops (each has its own defaults for --eps,
+    /// --max-steps and --omega).
+    #[arg(long, value_enum, default_value_t = Strategy::default(), help_heading = QUALITY)]
+    strategy: Strategy,
+    /// Hit threshold: on |d| for --strategy plain, in pixel footprints for the others.
+    #[arg(long, allow_negative_numbers = true, help_heading = QUALITY)]
+    eps: Option<f32>,
+    /// Step cap for primary rays.
+    #[arg(long, allow_negative_numbers = true, help_heading = QUALITY)]
+    max_steps: Option<u32>,
+    /// The over-relaxation factor of --strategy relaxed, and the largest factor
+    /// of --strategy enhanced, 1 ≤ ω < 2.
+    #[arg(long, allow_negative_numbers = true, help_heading = QUALITY)]
+    omega: Option<f32>,
+    /// A ray that passes this distance is a miss (default: the scene's `far`, else 100).
+    #[arg(long, allow_negative_numbers = true, help_heading = QUALITY)]
+    max_dist: Option<f32>,
+    /// Use the first Vulkan device whose name contains NAME (any case).
+    #[arg(long, value_name = "NAME", help_heading = DIAGNOSTICS)]
+    device: Option<String>,
+    /// Print timings and step counts as one JSON object on stdout.
+    #[arg(long, help_heading = DIAGNOSTICS)]
+    stats: bool,
+    /// Which pipeline runs the shaders: a compute dispatch or a fullscreen-triangle fragment pass.
+    #[arg(long, value_enum, default_value_t = PipelineKind::Compute, help_heading = DIAGNOSTICS)]
+    pipeline: PipelineKind,
+    /// Compute only: the order of workgroups over the image's 8×8 tiles (auto:
+    /// spread on a CPU device such as lavapipe, rows on a GPU). The image is the same.
+    #[arg(long, value_enum, default_value_t = WorkgroupOrder::Auto, help_heading = DIAGNOSTICS)]
+    workgroup_order: WorkgroupOrder,
+    /// Compute only: the pixels each SIMD row of 8 invocations marches (blocks:
+    /// a 4×2 block; rows: a row of 8). The image is the same; `--stats` shows how
+    /// many bound-test skips a whole subgroup makes.
+    #[arg(long, value_enum, default_value_t = Lanes::Blocks, help_heading = DIAGNOSTICS)]
+    lanes: Lanes,
+    /// The cone pre-pass: one cone per 8×8 tile of pixels finds how far its
+    /// rays meet no surface, and they start there (its evaluations count as the
+    /// tile's first pixel's primary ones).
+    #[arg(long, help_heading = DIAGNOSTICS)]
+    cone: bool,
+    /// How rays find the surface.
+    #[arg(long, value_enum, default_value_t = Tracer::Sphere, help_heading = DIAGNOSTICS)]
+    tracer: Tracer,
+    /// The fixed-step tracer's step length.
+    #[arg(long, value_name = "S", default_value_t = 0.05, allow_negative_numbers = true, help_heading = DIAGNOSTICS)]
+    step: f32,
+    /// Evaluate every child of a table union (a union of 8 or more bounded
+    /// children) instead of skipping those whose bounding box is no nearer than
+    /// the nearest distance found; for measuring what skipping saves.
+    #[arg(long, help_heading = DIAGNOSTICS)]
+    no_skip: bool,
+    /// Also render the CPU f64 reference (cached on disk) and report the error
+    /// against it in --stats (hit mismatches, depth in pixel footprints, normal
+    /// angle, PSNR).
+    #[arg(long, help_heading = DIAGNOSTICS)]
+    error: bool,
+    /// Render with the naive baseline instead (glsl/naive.comp: the lecture's
+    /// loop, 128 steps, |d| < 0.001, its soft shadow), the one `cargo bench
+    /// --bench naive` measures the renderer against. Reads the camera, size,
+    /// time, --max-dist and --shadows none; a shaded PNG or EXR only.
+    #[arg(long, conflicts_with_all = ["stats", "error", "frames", "view", "pipeline", "tracer", "samples", "ao"], help_heading = DIAGNOSTICS)]
+    naive: bool,
+    /// List the Vulkan devices, best first, and exit (`marcher list devices`).
+    #[arg(long, hide = true)]
+    list_devices: bool,
+    /// List the bundled scenes and exit (`marcher list scenes`).
+    #[arg(long, hide = true)]
+    list_scenes: bool,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -227,15 +279,15 @@ fn parse_vec3(s: &str) -> Result<DVec3, String> {
 }
 
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
+    let top = match Top::try_parse() {
+        Ok(top) => top,
         Err(e) if e.use_stderr() => {
             // One line: clap's first paragraph, which names the argument and the
             // problem (a missing argument stands on the line after it).
             let text = e.render().to_string();
             let first: Vec<&str> = text.lines().map(str::trim).take_while(|l| !l.is_empty()).collect();
             let line = if first.is_empty() { "bad arguments".to_owned() } else { first.join(" ") };
-            eprintln!("render: {}", line.trim_start_matches("error: "));
+            eprintln!("marcher: {}", line.trim_start_matches("error: "));
             return ExitCode::from(2);
         }
         Err(e) => {
@@ -244,31 +296,47 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
     };
-    match run(&cli) {
+    let done = match &top.command {
+        None => run(&top.render),
+        Some(Command::Render(cli)) => run(cli),
+        Some(Command::List { what }) => list(*what),
+    };
+    match done {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("render: error: {e}");
+            eprintln!("marcher: error: {e}");
             ExitCode::from(if e.is_usage() { 2 } else { 1 })
         }
     }
 }
 
+/// `marcher list scenes|devices` (and the older `--list-scenes`, `--list-devices`).
+fn list(what: Listing) -> Result<(), Error> {
+    match what {
+        Listing::Scenes => {
+            for s in bundled_scenes() {
+                let note = if s.kind == "glsl" { " [hand-written GLSL]" } else { "" };
+                println!("{:<11} {}{note}", s.name, s.description);
+            }
+        }
+        Listing::Devices => {
+            let instance = Instance::new(&InstanceDesc::new())?;
+            for d in list_devices(&instance)? {
+                let note = d.unusable.map(|u| format!(" (unusable: {u})")).unwrap_or_default();
+                println!("{} [{}, Vulkan {}]{note}", d.name, d.kind, d.api_version);
+            }
+        }
+    }
+    Ok(())
+}
+
 fn run(cli: &Cli) -> Result<(), Error> {
     let start = Instant::now();
     if cli.list_scenes {
-        for s in bundled_scenes() {
-            let note = if s.kind == "glsl" { " [hand-written GLSL]" } else { "" };
-            println!("{:<11} {}{note}", s.name, s.description);
-        }
-        return Ok(());
+        return list(Listing::Scenes);
     }
     if cli.list_devices {
-        let instance = Instance::new(&InstanceDesc::new())?;
-        for d in list_devices(&instance)? {
-            let note = d.unusable.map(|u| format!(" (unusable: {u})")).unwrap_or_default();
-            println!("{} [{}, Vulkan {}]{note}", d.name, d.kind, d.api_version);
-        }
-        return Ok(());
+        return list(Listing::Devices);
     }
     // Everything that can be checked without the GPU is checked first.
     let format = output::check_output_path(&cli.output)?;
