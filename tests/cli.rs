@@ -537,7 +537,7 @@ fn a_height_field_renders_from_the_image_beside_its_scene_file() {
     assert_ne!(land.to_rgb8().into_raw(), flat.to_rgb8().into_raw(), "the terrain shows no relief");
 }
 
-/// `render --naive` draws the naive baseline's picture of a scene (the size
+/// `marcher --naive` draws the naive baseline's picture of a scene (the size
 /// asked for, differing from the renderer's own picture only in places), and
 /// refuses what it does not do (here --stats) in one line, writing nothing.
 #[test]
