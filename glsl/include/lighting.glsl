@@ -26,6 +26,8 @@ vec3 shade_surface(vec3 p, vec3 shadow_from, vec3 n, vec3 rd, Material mat) {
     }
     vec3 diffuse = vec3(0.0);
     vec3 highlight = vec3(0.0);
+    // Tested at the end: a loop whose body holds loops (the shadow's) costs
+    // llvmpipe less so (docs/performance.md).
     uint i = 0u;
     if (light_count > 0u) do {
         vec3 l;

@@ -172,6 +172,7 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
     uint dips = 0u;
     uint steps = 0u;
     float t = shadow_start;
+    // Loops tested at the end cost llvmpipe less (docs/performance.md).
     if (t < dist && shadow_steps > 0u) do {
         vec3 q = pt + t * dir;
         float d = abs(map_shadow(q));
