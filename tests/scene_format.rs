@@ -82,9 +82,23 @@ fn expressions_parse_with_precedence_and_print_back() {
     assert_eq!(reparsed, scene, "{printed}");
 }
 
+/// `-` is never part of a name: written without spaces, `time-1` is time − 1.
+#[test]
+fn a_minus_without_spaces_is_a_minus() {
+    let tight = parse("translate by=(time-1, 2*time-pi, -1) { sphere radius=1 }", "e").expect("parse");
+    let spaced = parse("translate by=(time - 1, 2 * time - pi, -1) { sphere radius=1 }", "e").expect("parse");
+    assert_eq!(tight, spaced);
+    let marcher::scene::Kind::Translate { by, .. } = &tight.root.kind else { panic!("not a translate") };
+    assert!(
+        (by[0].at(3.0) - 2.0).abs() < 1e-15 && (by[1].at(2.0) - (4.0 - std::f64::consts::PI)).abs() < 1e-15
+    );
+}
+
 /// (scene text, "line:col", words the message must contain)
 const BAD: &[(&str, &str, &str)] = &[
     ("spheer radius=1", "1:1", "unknown node \"spheer\""),
+    // A name holds no `-`.
+    ("material name=dark-red", "1:19", "found '-'"),
     ("sphere", "1:1", "needs the field \"radius\""),
     ("sphere radius=1 colour=2", "1:17", "no field \"colour\""),
     ("sphere radius=-1", "1:15", "radius must be > 0"),

@@ -102,7 +102,8 @@ fn lex(text: &str, err: &dyn Fn(Span, String) -> SceneError) -> Result<Vec<Token
             c if c.is_alphabetic() || c == '_' => {
                 let mut end = start + c.len_utf8();
                 while let Some(&(i, c)) = lx.chars.peek() {
-                    if c.is_alphanumeric() || c == '_' || c == '-' {
+                    // No `-` in a name: `time-1` is an expression.
+                    if c.is_alphanumeric() || c == '_' {
                         lx.chars.next();
                         lx.col += 1;
                         end = i + c.len_utf8();
