@@ -5,6 +5,10 @@
 //! `cargo run --release --example frames -- SCENE N [OPTIONS]`, OPTIONS a
 //! `;`-separated list of `naive`, `strategy=S`, `shadows=S`, `refine=N`,
 //! `view=V`, `max_dist=D`, `size=WxH` (default 640x360, colour only).
+//!
+//! With `MARCHER_DUMP_JIT=DIR` it writes, after the frames, every anonymous
+//! executable mapping of the process (llvmpipe's JIT code) to `DIR/ADDR.bin`,
+//! for reading `perf record` samples against (docs/performance.md).
 #![allow(clippy::expect_used)]
 
 use clap::ValueEnum;
@@ -47,4 +51,29 @@ fn main() {
             renderer.render(&scene, &s).expect("frame");
         }
     }
+    if let Some(dir) = std::env::var_os("MARCHER_DUMP_JIT") {
+        dump_jit(std::path::Path::new(&dir)).expect("dump the JIT code");
+    }
+}
+
+/// Copies each anonymous executable mapping (no file behind it) out of
+/// /proc/self/mem into `dir/ADDR.bin`, ADDR its start address in hex.
+fn dump_jit(dir: &std::path::Path) -> std::io::Result<()> {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut mem = std::fs::File::open("/proc/self/mem")?;
+    for line in std::fs::read_to_string("/proc/self/maps")?.lines() {
+        let fields: Vec<&str> = line.split_whitespace().collect();
+        let (Some(range), Some(perms)) = (fields.first(), fields.get(1)) else { continue };
+        if !perms.contains('x') || fields.len() > 5 {
+            continue;
+        }
+        let Some((lo, hi)) = range.split_once('-') else { continue };
+        let (Ok(lo), Ok(hi)) = (u64::from_str_radix(lo, 16), u64::from_str_radix(hi, 16)) else { continue };
+        let mut bytes = vec![0; usize::try_from(hi - lo).unwrap_or(0)];
+        mem.seek(SeekFrom::Start(lo))?;
+        if mem.read_exact(&mut bytes).is_ok() {
+            std::fs::write(dir.join(format!("{lo:x}.bin")), bytes)?;
+        }
+    }
+    Ok(())
 }
