@@ -173,12 +173,14 @@ pub fn clip_uniforms(pieces: &[ClipPiece]) -> ([[f32; 4]; 16], u32) {
 
 /// How many box pieces and how many half-spaces the first `count` pieces of
 /// `clip` (from [`clip_uniforms`]) are: render.comp's `CLIP_BOXES` and
-/// `CLIP_PLANES`.
+/// `CLIP_PLANES`. The shader takes the boxes to come first, as
+/// [`clip_pieces`] orders them.
 #[must_use]
 pub fn clip_kinds(clip: &[[f32; 4]; 16], count: u32) -> [u32; 2] {
     let pieces = (count as usize).min(MAX_PIECES);
-    let boxes = (0..pieces).filter(|&i| clip[2 * i][3] == 0.0).count() as u32;
-    [boxes, pieces as u32 - boxes]
+    let boxes = (0..pieces).take_while(|&i| clip[2 * i][3] == 0.0).count();
+    debug_assert!((boxes..pieces).all(|i| clip[2 * i][3] != 0.0), "a box after a half-space");
+    [boxes as u32, (pieces - boxes) as u32]
 }
 
 /// What the shader's clip_ray finds along a ray (with a zero hit threshold).

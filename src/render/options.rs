@@ -249,6 +249,9 @@ mod tests {
                 "{name}: id {id}, default {default}"
             );
         }
+        let lights = include_str!("../../glsl/include/lights.glsl");
+        let most = crate::scene::MAX_LIGHTS;
+        assert!(lights.contains(&format!("const uint MAX_LIGHTS = {most}u;")), "lights.glsl's MAX_LIGHTS");
         let naive = include_str!("../../glsl/naive.comp");
         assert!(
             naive.contains(&format!("layout(constant_id = {SPEC_CONSTANTS}) const uint NAIVE_COUNT = 0u;")),
