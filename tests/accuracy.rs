@@ -7,7 +7,7 @@
 
 use marcher::reference::sweep::{plain_grid, SweepPoint};
 use marcher::reference::{compare, ErrorReport, Reference};
-use marcher::render::{bundled_scenes, CompiledScene, RenderSettings, Renderer, Strategy};
+use marcher::render::{bundled_scenes, CompiledScene, RenderSettings, Renderer, Shadows, Strategy};
 use marcher::testing::{cache_dir, validated};
 
 const SIZE: (u32, u32) = (640, 360);
@@ -18,9 +18,14 @@ struct Case {
     reference: Reference,
 }
 
-/// Primary-ray map() evaluations per pixel and the error, for one scene.
-fn measure(renderer: &Renderer, case: &Case, point: &SweepPoint) -> (f64, ErrorReport) {
+/// Primary-ray map() evaluations per pixel and the error, for one scene; with
+/// `shaded` false, no shadow rays (hits, depths and primary evaluations are the
+/// same; the colour, and so the PSNR, is not).
+fn measure(renderer: &Renderer, case: &Case, point: &SweepPoint, shaded: bool) -> (f64, ErrorReport) {
     let mut settings = RenderSettings::new(SIZE.0, SIZE.1);
+    if !shaded {
+        settings.shadows = Shadows::None;
+    }
     point.apply(&mut settings);
     let frame = renderer.render(&case.scene, &settings).expect("render");
     let evals = frame.map_evals().primary as f64 / f64::from(SIZE.0 * SIZE.1);
@@ -46,7 +51,15 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
     let grid = plain_grid();
     let mut failures = Vec::new();
     for case in &cases {
-        let (evals, e) = measure(renderer, case, &default);
+        let (evals, e) = measure(renderer, case, &default, true);
+        // The sweep below renders without shadows, which must change no hit.
+        let (unshaded_evals, ue) = measure(renderer, case, &default, false);
+        assert_eq!(
+            (unshaded_evals, ue.mismatches, ue.depth_p99),
+            (evals, e.mismatches, e.depth_p99),
+            "{}: shadows changed the primary rays",
+            case.name
+        );
         println!(
             "{}: {evals:.3} evals/px, p99 depth {:.4} footprints, mismatches {} ({:.4}%), grazing {}, normal p99 {:.2}°, PSNR {:.2} dB",
             case.name,
@@ -59,7 +72,7 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
         );
         assert!(e.depth_p99 <= 0.1, "{}: p99 depth error {} footprints", case.name, e.depth_p99);
         assert!(e.mismatch_fraction <= 0.0002, "{}: {} hit mismatches", case.name, e.mismatches);
-        let (enhanced_evals, ee) = measure(renderer, case, &enhanced);
+        let (enhanced_evals, ee) = measure(renderer, case, &enhanced, true);
         // The accuracy a plain point must reach: the less accurate of the two.
         let (bound_p99, bound_mismatch) =
             (e.depth_p99.max(ee.depth_p99), e.mismatch_fraction.max(ee.mismatch_fraction));
@@ -70,19 +83,45 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
         // takes the same steps and more). Where none is that accurate, the
         // default is more accurate than every plain point, and is measured
         // against the most accurate of those with no more mismatches.
+        // A plain ray's steps do not depend on eps, and it stops at the first
+        // step with |d| < eps or at the cap: a tighter eps or a higher cap costs
+        // at least as much. So once a point as accurate is known, a point that
+        // costs as much, or whose looser or lower-capped twin does, cannot be
+        // the cheapest, nor can anything tighter at its cap (checked below on
+        // every pair measured).
         let mut plain: Vec<(SweepPoint, f64, ErrorReport)> = Vec::new();
         let mut as_accurate: Option<usize> = None;
         for cap in caps(&grid) {
             let mut chain: Vec<&SweepPoint> = grid.iter().filter(|p| p.max_steps == cap).collect();
             chain.sort_by(|a, b| b.eps.total_cmp(&a.eps));
             for point in chain {
-                let (n, pe) = measure(renderer, case, point);
+                let cheaper: Vec<f64> = plain
+                    .iter()
+                    .filter(|(q, _, _)| {
+                        (q.eps == point.eps && q.max_steps < cap) || (q.max_steps == cap && q.eps > point.eps)
+                    })
+                    .map(|(_, n, _)| *n)
+                    .collect();
+                let best = as_accurate.map(|i| plain[i].1);
+                if best.is_some_and(|b| cheaper.iter().any(|n| *n >= b)) {
+                    break;
+                }
+                let (n, pe) = measure(renderer, case, point, false);
+                assert!(
+                    cheaper.iter().all(|c| n >= *c),
+                    "{}: {} costs {n} evaluations per pixel, less than a looser or lower-capped point ({cheaper:?})",
+                    case.name,
+                    point.label()
+                );
                 let qualifies = pe.depth_p99 <= bound_p99 && pe.mismatch_fraction <= bound_mismatch;
                 plain.push((*point, n, pe));
                 if qualifies {
-                    if as_accurate.map_or(true, |i| n < plain[i].1) {
+                    if best.map_or(true, |b| n < b) {
                         as_accurate = Some(plain.len() - 1);
                     }
+                    break;
+                }
+                if best.is_some_and(|b| n >= b) {
                     break;
                 }
             }
@@ -100,7 +139,8 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
         };
         let (point, plain_evals, pe) = against;
         println!(
-            "   {how}: {} at {plain_evals:.3} evals/px, p99 {:.4}: the default takes {:.1}% fewer, enhanced ({enhanced_evals:.3}, p99 {:.4}) {:.1}% fewer",
+            "   {how} ({} plain points rendered): {} at {plain_evals:.3} evals/px, p99 {:.4}: the default takes {:.1}% fewer, enhanced ({enhanced_evals:.3}, p99 {:.4}) {:.1}% fewer",
+            plain.len(),
             point.label(),
             pe.depth_p99,
             100.0 * (1.0 - evals / plain_evals),

@@ -12,48 +12,72 @@ use marcher::scene::{lower, Scene};
 use marcher::testing::{cache_dir, floor_points, soft_shadow_reference, sphere_on_ground, validated};
 
 /// Max |kd − kd_ref| over the floor pixels of a bundled scene, per light, and
-/// the shadow-ray evaluations the frame took.
+/// the shadow-ray evaluations of the frame, for each of `variants` (settings
+/// that differ from `base` in their shadows only, so one set of floor points and
+/// one reference serve them all).
 fn shadow_errors(
     ctx: &marcher::testing::Validated,
     name: &str,
-    settings: &RenderSettings,
-) -> (Vec<f64>, u64) {
+    base: &RenderSettings,
+    variants: &[RenderSettings],
+) -> Vec<(Vec<f64>, u64)> {
+    use rayon::prelude::*;
     let scene = CompiledScene::bundled(name).expect("bundled");
-    let frame = ctx.renderer().render(&scene, settings).expect("render");
-    let points = floor_points(&scene, settings, &frame);
+    let frame = ctx.renderer().render(&scene, base).expect("render");
+    let points = floor_points(&scene, base, &frame);
     assert!(points.len() > 3000, "{name}: only {} floor pixels", points.len());
     let lowered = lower(&scene.scene, 0.0, name).expect("lower");
     let gpu_points: Vec<[f32; 3]> = points.iter().map(|p| p.as_vec3().to_array()).collect();
     let uniforms = marcher::render::frame_uniforms(
         &scene,
-        settings,
+        base,
         &scene.camera().basis().expect("camera"),
         Some(&lowered.root),
         DVec3::ZERO,
     );
     let cone = f64::from(uniforms.pixel_cone);
-    let mut out = Vec::new();
-    for (li, light) in scene.scene.lights.iter().enumerate() {
-        let gpu = ctx.renderer().probe_shadows(&scene, settings, &gpu_points, li as u32).expect("probe");
-        let worst = points
-            .iter()
-            .zip(&gpu)
-            .map(|(p, g)| {
-                let r = soft_shadow_reference(
-                    &lowered.root,
-                    p.as_vec3().as_dvec3(),
-                    DVec3::from_array(light.position),
-                    light.shadow_k,
-                    f64::from(settings.shadow_start),
-                    10_000,
-                    |t| settings.shadow_threshold(cone, t, light.shadow_k),
-                );
-                (f64::from(*g) - r).abs()
-            })
-            .fold(0.0, f64::max);
-        out.push(worst);
-    }
-    (out, frame.map_evals().shadow)
+    // The reference's hit threshold is the shader's, which only the strategy
+    // and eps set: the variants must share them.
+    assert!(variants.iter().all(|v| v.strategy == base.strategy && v.eps == base.eps));
+    let references: Vec<Vec<f64>> = scene
+        .scene
+        .lights
+        .iter()
+        .map(|light| {
+            points
+                .par_iter()
+                .map(|p| {
+                    soft_shadow_reference(
+                        &lowered.root,
+                        p.as_vec3().as_dvec3(),
+                        DVec3::from_array(light.position),
+                        light.shadow_k,
+                        f64::from(base.shadow_start),
+                        10_000,
+                        |t| base.shadow_threshold(cone, t, light.shadow_k),
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    variants
+        .iter()
+        .map(|settings| {
+            let frame = ctx.renderer().render(&scene, settings).expect("render");
+            let worst = references
+                .iter()
+                .enumerate()
+                .map(|(li, reference)| {
+                    let gpu = ctx
+                        .renderer()
+                        .probe_shadows(&scene, settings, &gpu_points, li as u32)
+                        .expect("probe");
+                    gpu.iter().zip(reference).map(|(g, r)| (f64::from(*g) - r).abs()).fold(0.0, f64::max)
+                })
+                .collect();
+            (worst, frame.map_evals().shadow)
+        })
+        .collect()
 }
 
 #[test]
@@ -66,15 +90,18 @@ fn soft_shadows_do_not_band() {
     let Some(ctx) = validated() else { return };
     for name in ["shadows", "lecture"] {
         let base = RenderSettings::new(160, 90);
-        let (refined, cost) = shadow_errors(&ctx, name, &base);
-        let plain_settings = RenderSettings { shadow_refine: 0, ..base.clone() };
-        let (plain, plain_cost) = shadow_errors(&ctx, name, &plain_settings);
-        let (improved, _) = shadow_errors(&ctx, name, &RenderSettings { shadows: Shadows::Improved, ..base });
+        let variants = [
+            base.clone(),
+            RenderSettings { shadow_refine: 0, ..base.clone() },
+            RenderSettings { shadows: Shadows::Improved, ..base.clone() },
+        ];
+        let errors = shadow_errors(&ctx, name, &base, &variants);
+        let [(refined, cost), (plain, plain_cost), (improved, _)] = &errors[..] else { unreachable!() };
         println!(
             "{name}: max |kd - kd_ref| refined {refined:.3?} ({cost} shadow evaluations), \
              plain {plain:.3?} ({plain_cost}), improved {improved:.3?}"
         );
-        for (r, p) in refined.iter().zip(&plain) {
+        for (r, p) in refined.iter().zip(plain) {
             assert!(*r <= 0.02, "{name}: banding {r:.3} with refinement");
             assert!(
                 *p > *r,

@@ -101,6 +101,17 @@ pub struct Reference {
     pub cached: bool,
 }
 
+/// What [`Ctx::crossing`] found along a ray.
+enum Crossing {
+    /// The field changes sign between the two distances; whether it is positive
+    /// at the first.
+    Sign(f64, f64, bool),
+    /// The ray grazes a surface, closest at this distance.
+    Grazing(f64),
+    /// Nothing.
+    Miss,
+}
+
 struct Ctx<'a> {
     root: &'a LNode,
     scene: &'a CompiledScene,
@@ -222,7 +233,19 @@ impl Ctx<'_> {
     /// hit; leaving the band again, or rising from a closest approach by a quarter
     /// of the band (the ray passed one surface and heads for another still inside
     /// the band), makes the pixel grazing, at the closest approach.
+    #[cfg(test)]
     fn trace(&self, ro: DVec3, rd: DVec3, t0: f64, t1: f64) -> (RefKind, f64) {
+        match self.crossing(ro, rd, t0, t1) {
+            Crossing::Sign(lo, hi, lo_outside) => (RefKind::Hit, self.bisect(ro, rd, lo, hi, lo_outside)),
+            Crossing::Grazing(t) => (RefKind::Grazing, t),
+            Crossing::Miss => (RefKind::Miss, f64::INFINITY),
+        }
+    }
+
+    /// As [`Ctx::trace`], with a sign change left as its bracket: the callers
+    /// that take an analytic depth, or only ask whether there is a hit, need no
+    /// bisection.
+    fn crossing(&self, ro: DVec3, rd: DVec3, t0: f64, t1: f64) -> Crossing {
         let mut stack = vec![(t0, t1)];
         // The closest approach inside the band so far: (t, |d|).
         let mut grazed: Option<(f64, f64)> = None;
@@ -231,7 +254,7 @@ impl Ctx<'_> {
             let range = interval::bound(self.root, &interval::segment_box(ro + rd * a, ro + rd * b));
             if range.lo > thr || range.hi < -thr {
                 if let Some((t, _)) = grazed {
-                    return (RefKind::Grazing, t);
+                    return Crossing::Grazing(t);
                 }
                 continue;
             }
@@ -245,21 +268,21 @@ impl Ctx<'_> {
             let ds = ts.map(|t| self.d(ro + rd * t));
             for i in 0..2 {
                 if (ds[i] > 0.0) != (ds[i + 1] > 0.0) {
-                    return (RefKind::Hit, self.bisect(ro, rd, ts[i], ts[i + 1], ds[i] > 0.0));
+                    return Crossing::Sign(ts[i], ts[i + 1], ds[i] > 0.0);
                 }
             }
             for (t, d) in ts.into_iter().zip(ds.map(f64::abs)) {
                 let band = self.graze(t);
                 match grazed {
-                    Some((tg, _)) if d >= band => return (RefKind::Grazing, tg),
-                    Some((tg, dg)) if d > dg + 0.25 * band => return (RefKind::Grazing, tg),
+                    Some((tg, _)) if d >= band => return Crossing::Grazing(tg),
+                    Some((tg, dg)) if d > dg + 0.25 * band => return Crossing::Grazing(tg),
                     Some((_, dg)) if d < dg => grazed = Some((t, d)),
                     None if d < band => grazed = Some((t, d)),
                     _ => {}
                 }
             }
         }
-        grazed.map_or((RefKind::Miss, f64::INFINITY), |(t, _)| (RefKind::Grazing, t))
+        grazed.map_or(Crossing::Miss, |(t, _)| Crossing::Grazing(t))
     }
 
     fn bisect(&self, ro: DVec3, rd: DVec3, mut lo: f64, mut hi: f64, lo_outside: bool) -> f64 {
@@ -291,15 +314,20 @@ impl Ctx<'_> {
         let ro = self.basis.origin;
         // Where the scene allows, the hit is the analytic intersection; the
         // interval tracer still decides which pixels graze a surface.
-        let hit = match self.trace(ro, rd, 0.0, self.max_dist) {
-            (RefKind::Miss, _) => None,
-            (RefKind::Hit, t) if self.analytic && self.d(ro) > 0.0 => {
-                match analytic_hit(self.root, ro, rd).flatten() {
-                    Some((ta, n)) if ta <= self.max_dist => Some((RefKind::Hit, ta, Some(n))),
-                    _ => Some((RefKind::Hit, t, None)),
-                }
+        let hit = match self.crossing(ro, rd, 0.0, self.max_dist) {
+            Crossing::Miss => None,
+            Crossing::Sign(lo, hi, lo_outside) => {
+                let analytic = if self.analytic && self.d(ro) > 0.0 {
+                    analytic_hit(self.root, ro, rd).flatten().filter(|(ta, _)| *ta <= self.max_dist)
+                } else {
+                    None
+                };
+                Some(match analytic {
+                    Some((ta, n)) => (RefKind::Hit, ta, Some(n)),
+                    None => (RefKind::Hit, self.bisect(ro, rd, lo, hi, lo_outside), None),
+                })
             }
-            (kind, t) => Some((kind, t, None)),
+            Crossing::Grazing(t) => Some((RefKind::Grazing, t, None)),
         };
         let sky = self.scene.scene.sky;
         let Some((kind, t, n)) = hit else {
@@ -377,7 +405,7 @@ impl Ctx<'_> {
         if self.settings.shadows == Shadows::None || dist <= start {
             return 1.0;
         }
-        if self.trace(p, l, start, dist).0 == RefKind::Hit {
+        if matches!(self.crossing(p, l, start, dist), Crossing::Sign(..)) {
             return 0.0;
         }
         if self.settings.shadows == Shadows::Hard {
