@@ -298,21 +298,8 @@ pub struct Stats {
 mod tests {
     use super::*;
 
-    /// A fresh folder under the system's temporary directory, removed when
-    /// the test ends (passing or not).
-    struct TempDir(PathBuf);
-
-    impl Drop for TempDir {
-        fn drop(&mut self) {
-            let _ = fs::remove_dir_all(&self.0);
-        }
-    }
-
-    fn temp(name: &str) -> TempDir {
-        let dir = std::env::temp_dir().join(format!("marcher-output-{}-{name}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).expect("temp dir");
-        TempDir(dir)
+    fn temp(name: &str) -> crate::testing::TempDir {
+        crate::testing::TempDir::new(&format!("output-{name}"))
     }
 
     fn names(dir: &Path) -> Vec<std::ffi::OsString> {
@@ -322,7 +309,7 @@ mod tests {
     #[test]
     fn writers_in_many_threads_never_share_a_temporary() {
         let dir = temp("threads");
-        let path = dir.0.join("out.bin");
+        let path = dir.join("out.bin");
         let contents: Vec<Vec<u8>> = (0..4u8).map(|k| vec![k; 64 * 1024]).collect();
         std::thread::scope(|s| {
             for c in &contents {
@@ -336,20 +323,20 @@ mod tests {
         });
         // The file is one writer's whole content, and nothing else is left.
         assert!(contents.contains(&fs::read(&path).expect("read")), "a torn file");
-        assert_eq!(names(&dir.0), [std::ffi::OsString::from("out.bin")]);
+        assert_eq!(names(&dir), [std::ffi::OsString::from("out.bin")]);
     }
 
     #[test]
     fn a_temporary_left_by_a_crash_is_not_in_the_way() {
         let dir = temp("crash");
-        let path = dir.0.join("out.png");
+        let path = dir.join("out.png");
         // What writers with this process's id killed before their renames would
         // leave: temporaries at the next counter values (and a few more, for
         // the other tests' writes in between).
         let pid = std::process::id();
         let next = TEMP_CALLS.load(std::sync::atomic::Ordering::Relaxed);
         let stale: Vec<PathBuf> =
-            (next..next + 64).map(|c| dir.0.join(format!(".out.png.{pid}-{c}.tmp"))).collect();
+            (next..next + 64).map(|c| dir.join(format!(".out.png.{pid}-{c}.tmp"))).collect();
         for p in &stale {
             fs::write(p, b"stale").expect("stale");
         }
@@ -361,11 +348,11 @@ mod tests {
     #[test]
     fn atomic_write_replaces_whole_files_and_leaves_no_temporary() {
         let dir = temp("replace");
-        let path = dir.0.join("out.png");
+        let path = dir.join("out.png");
         write_atomic(&path, b"first").expect("write");
         write_atomic(&path, b"second").expect("write");
         assert_eq!(fs::read(&path).expect("read"), b"second");
-        assert_eq!(names(&dir.0), [std::ffi::OsString::from("out.png")]);
+        assert_eq!(names(&dir), [std::ffi::OsString::from("out.png")]);
     }
 
     #[test]
@@ -373,11 +360,11 @@ mod tests {
         let dir = temp("fail");
         // The target is an existing directory: the rename fails after the data
         // was written, and the temporary file must be gone.
-        let target = dir.0.join("taken.png");
+        let target = dir.join("taken.png");
         fs::create_dir_all(target.join("inner")).expect("dir");
         let err = write_atomic(&target, b"data").expect_err("cannot replace a directory");
         assert!(err.to_string().contains("taken.png"), "{err}");
-        assert_eq!(names(&dir.0), [std::ffi::OsString::from("taken.png")]);
+        assert_eq!(names(&dir), [std::ffi::OsString::from("taken.png")]);
     }
 
     #[test]

@@ -134,6 +134,47 @@ pub fn render_even_if_cut(
 pub const PROMISED_SCENES: [&str; 10] =
     ["lecture", "spheres", "primitives", "csg", "blend", "transform", "twist", "repeat", "shadows", "many"];
 
+/// A fresh folder under the system's temporary directory, removed when it is
+/// dropped: at the end of the test that made it, passing or not.
+#[derive(Debug)]
+pub struct TempDir(std::path::PathBuf);
+
+impl TempDir {
+    /// Makes `marcher-{what}-{pid}-{n}`, n counting this process's folders.
+    ///
+    /// # Panics
+    /// Where the folder cannot be made.
+    #[must_use]
+    #[allow(clippy::expect_used)]
+    pub fn new(what: &str) -> Self {
+        static MADE: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let n = MADE.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("marcher-{what}-{}-{n}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("a temporary folder");
+        Self(dir)
+    }
+}
+
+impl std::ops::Deref for TempDir {
+    type Target = std::path::Path;
+    fn deref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::path::Path> for TempDir {
+    fn as_ref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 /// A shader-cache folder of this test process's own, so tests never touch the
 /// user's cache and a fresh run starts empty.
 #[must_use]

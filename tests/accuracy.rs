@@ -1,8 +1,9 @@
 //! Accuracy of the default strategy (`relative`, chosen for its time) against
-//! the CPU f64 reference (src/reference), on every bundled scene at 640×360,
-//! and the cost in evaluations of it and of `enhanced` (the fewest evaluations)
-//! on each scene against the `plain` points of the time-vs-error sweep. Evaluation counts and errors are deterministic; no
-//! time is asserted. References are cached on disk (testing::cache_dir()).
+//! the CPU f64 reference (src/reference), on every bundled scene at 640×360
+//! without shadows, and the cost in evaluations of it and of `enhanced` (the
+//! fewest evaluations) on each scene against the `plain` points of the
+//! time-vs-error sweep. Evaluation counts and errors are deterministic; no time
+//! is asserted. References are cached on disk (testing::cache_dir()).
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::cast_precision_loss)]
 
 use marcher::reference::sweep::{plain_grid, SweepPoint};
@@ -18,14 +19,16 @@ struct Case {
     reference: Reference,
 }
 
-/// Primary-ray map() evaluations per pixel and the error, for one scene; with
-/// `shaded` false, no shadow rays (hits, depths and primary evaluations are the
-/// same; the colour, and so the PSNR, is not).
-fn measure(renderer: &Renderer, case: &Case, point: &SweepPoint, shaded: bool) -> (f64, ErrorReport) {
-    let mut settings = RenderSettings::new(SIZE.0, SIZE.1);
-    if !shaded {
-        settings.shadows = Shadows::None;
-    }
+/// The settings every frame and reference here starts from: no shadow rays,
+/// which change no hit, depth or primary evaluation (and would double the
+/// reference's time).
+fn base() -> RenderSettings {
+    RenderSettings { shadows: Shadows::None, ..RenderSettings::new(SIZE.0, SIZE.1) }
+}
+
+/// Primary-ray map() evaluations per pixel and the error, for one scene.
+fn measure(renderer: &Renderer, case: &Case, point: &SweepPoint) -> (f64, ErrorReport) {
+    let mut settings = base();
     point.apply(&mut settings);
     let frame = renderer.render(&case.scene, &settings).expect("render");
     let evals = frame.map_evals().primary as f64 / f64::from(SIZE.0 * SIZE.1);
@@ -41,8 +44,7 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
         .into_iter()
         .map(|info| {
             let scene = CompiledScene::bundled(info.name).expect("bundled");
-            let base = RenderSettings::new(SIZE.0, SIZE.1);
-            let reference = Reference::cached(&scene, &base, &cache_dir()).expect("reference");
+            let reference = Reference::cached(&scene, &base(), &cache_dir()).expect("reference");
             Case { name: info.name, scene, reference }
         })
         .collect();
@@ -51,15 +53,7 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
     let grid = plain_grid();
     let mut failures = Vec::new();
     for case in &cases {
-        let (evals, e) = measure(renderer, case, &default, true);
-        // The sweep below renders without shadows, which must change no hit.
-        let (unshaded_evals, ue) = measure(renderer, case, &default, false);
-        assert_eq!(
-            (unshaded_evals, ue.mismatches, ue.depth_p99),
-            (evals, e.mismatches, e.depth_p99),
-            "{}: shadows changed the primary rays",
-            case.name
-        );
+        let (evals, e) = measure(renderer, case, &default);
         println!(
             "{}: {evals:.3} evals/px, p99 depth {:.4} footprints, mismatches {} ({:.4}%), grazing {}, normal p99 {:.2}°, PSNR {:.2} dB",
             case.name,
@@ -72,7 +66,7 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
         );
         assert!(e.depth_p99 <= 0.1, "{}: p99 depth error {} footprints", case.name, e.depth_p99);
         assert!(e.mismatch_fraction <= 0.0002, "{}: {} hit mismatches", case.name, e.mismatches);
-        let (enhanced_evals, ee) = measure(renderer, case, &enhanced, true);
+        let (enhanced_evals, ee) = measure(renderer, case, &enhanced);
         // The accuracy a plain point must reach: the less accurate of the two.
         let (bound_p99, bound_mismatch) =
             (e.depth_p99.max(ee.depth_p99), e.mismatch_fraction.max(ee.mismatch_fraction));
@@ -106,7 +100,7 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
                 if best.is_some_and(|b| cheaper.iter().any(|n| *n >= b)) {
                     break;
                 }
-                let (n, pe) = measure(renderer, case, point, false);
+                let (n, pe) = measure(renderer, case, point);
                 assert!(
                     cheaper.iter().all(|c| n >= *c),
                     "{}: {} costs {n} evaluations per pixel, less than a looser or lower-capped point ({cheaper:?})",

@@ -28,8 +28,7 @@ fn channels(path: &std::path::Path) -> Vec<(String, Vec<f32>)> {
 fn every_data_view_round_trips_through_an_independent_exr_reader() {
     let Some(ctx) = validated() else { return };
     let scene = sphere_on_ground().expect("scene");
-    let dir = std::env::temp_dir().join(format!("marcher-exr-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("dir");
+    let dir = marcher::testing::TempDir::new("exr");
     for view in [View::Shaded, View::Depth, View::Normals, View::Steps] {
         let frame = ctx
             .renderer()

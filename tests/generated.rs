@@ -220,10 +220,8 @@ fn generated_twin_renders_bit_identical_to_the_hand_written_scene() {
 #[test]
 fn a_scene_file_compiles_once_and_then_hits_the_cache() {
     let Some(ctx) = validated() else { return };
-    let dir = std::env::temp_dir().join(format!("marcher-cache-test-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = marcher::testing::TempDir::new("cache-test");
     let file = dir.join("user.scene");
-    std::fs::create_dir_all(&dir).expect("dir");
     std::fs::write(&file, "camera eye=(0, 1, 5)\nunion {\n plane normal=(0, 1, 0)\n translate by=(0, 1, 0) { torus major=0.8 minor=0.3 }\n}\n")
         .expect("write");
     let cache = dir.join("cache");

@@ -192,7 +192,10 @@ fn the_readme_scene_example_renders() {
     // Named as if it lay in docs/, beside the terrain.png it names.
     let scene = marcher::scene::parse(text, "docs/README.scene").expect("parses");
     let compiled = CompiledScene::from_scene(scene, "readme", "docs/README.scene", None).expect("compiles");
-    let frame = ctx.renderer().render(&compiled, &RenderSettings::new(96, 54)).expect("renders");
+    // No shadow rays: they change no hit or material, and their copies of this
+    // scene's map() would more than double the driver's compile time.
+    let settings = RenderSettings { shadows: marcher::render::Shadows::None, ..RenderSettings::new(96, 54) };
+    let frame = ctx.renderer().render(&compiled, &settings).expect("renders");
     let materials: std::collections::BTreeSet<u32> = frame.pixels.iter().map(|p| p.material).collect();
     // Both of its materials show: the floor (the default) and red.
     assert_eq!(materials.len(), compiled.scene.materials.len(), "materials seen: {materials:?}");

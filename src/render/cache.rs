@@ -103,7 +103,7 @@ mod tests {
 
     #[test]
     fn round_trip_and_corruption() {
-        let dir = std::env::temp_dir().join(format!("marcher-cache-unit-{}", std::process::id()));
+        let dir = crate::testing::TempDir::new("cache-unit");
         let words = [0x0723_0203, 1, 2, 3];
         store(&dir, 42, "x.comp", &words);
         assert_eq!(load(&dir, 42, "x.comp").expect("hit"), words);
