@@ -72,17 +72,14 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
             (e.depth_p99.max(ee.depth_p99), e.mismatch_fraction.max(ee.mismatch_fraction));
         // The plain points of the sweep on this scene; the one to beat is the
         // cheapest whose p99 depth error and mismatch fraction are no worse than
-        // that. For each step cap, thresholds run from loose to tight
-        // and stop at the first that qualifies (with the same cap a tighter one
-        // takes the same steps and more). Where none is that accurate, the
-        // default is more accurate than every plain point, and is measured
-        // against the most accurate of those with no more mismatches.
-        // A plain ray's steps do not depend on eps, and it stops at the first
-        // step with |d| < eps or at the cap: a tighter eps or a higher cap costs
-        // at least as much. So once a point as accurate is known, a point that
-        // costs as much, or whose looser or lower-capped twin does, cannot be
-        // the cheapest, nor can anything tighter at its cap (checked below on
-        // every pair measured).
+        // that. Where none is that accurate, the default is more accurate than
+        // every plain point, and is measured against the most accurate of those
+        // with no more mismatches. A plain ray's steps do not depend on eps, and
+        // it stops at the first step with |d| < eps or at the cap: a tighter eps
+        // or a higher cap costs at least as much (asserted on every pair
+        // measured). So for each cap thresholds run from loose to tight and stop
+        // at the first that qualifies, or at one that costs (or whose
+        // lower-capped twin costs) as much as the cheapest qualifying so far.
         let mut plain: Vec<(SweepPoint, f64, ErrorReport)> = Vec::new();
         let mut as_accurate: Option<usize> = None;
         for cap in caps(&grid) {

@@ -13,18 +13,19 @@ use marcher::testing::{cache_dir, floor_points, soft_shadow_reference, sphere_on
 
 /// Max |kd − kd_ref| over the floor pixels of a bundled scene, per light, and
 /// the shadow-ray evaluations of the frame, for each of `variants` (settings
-/// that differ from `base` in their shadows only, so one set of floor points and
-/// one reference serve them all).
+/// that differ in their shadows only, so the first one's floor points and one
+/// reference serve them all).
 fn shadow_errors(
     ctx: &marcher::testing::Validated,
     name: &str,
-    base: &RenderSettings,
     variants: &[RenderSettings],
 ) -> Vec<(Vec<f64>, u64)> {
     use rayon::prelude::*;
     let scene = CompiledScene::bundled(name).expect("bundled");
-    let frame = ctx.renderer().render(&scene, base).expect("render");
-    let points = floor_points(&scene, base, &frame);
+    let frames: Vec<Frame> =
+        variants.iter().map(|s| ctx.renderer().render(&scene, s).expect("render")).collect();
+    let base = &variants[0];
+    let points = floor_points(&scene, base, &frames[0]);
     assert!(points.len() > 3000, "{name}: only {} floor pixels", points.len());
     let lowered = lower(&scene.scene, 0.0, name).expect("lower");
     let gpu_points: Vec<[f32; 3]> = points.iter().map(|p| p.as_vec3().to_array()).collect();
@@ -62,8 +63,8 @@ fn shadow_errors(
         .collect();
     variants
         .iter()
-        .map(|settings| {
-            let frame = ctx.renderer().render(&scene, settings).expect("render");
+        .zip(&frames)
+        .map(|(settings, frame)| {
             let worst = references
                 .iter()
                 .enumerate()
@@ -95,7 +96,7 @@ fn soft_shadows_do_not_band() {
             RenderSettings { shadow_refine: 0, ..base.clone() },
             RenderSettings { shadows: Shadows::Improved, ..base.clone() },
         ];
-        let errors = shadow_errors(&ctx, name, &base, &variants);
+        let errors = shadow_errors(&ctx, name, &variants);
         let [(refined, cost), (plain, plain_cost), (improved, _)] = &errors[..] else { unreachable!() };
         println!(
             "{name}: max |kd - kd_ref| refined {refined:.3?} ({cost} shadow evaluations), \
