@@ -94,6 +94,56 @@ pub fn validated() -> Option<Validated> {
     }
 }
 
+/// Runs `work` on every item on as many threads as the machine has cores, each
+/// thread with a validated renderer of its own; the results in item order, or
+/// `None` where the skip policy allows. The driver compiles a pipeline on one
+/// thread, so a test's loop over pipelines otherwise leaves the other cores idle.
+///
+/// # Panics
+/// Where `work` panics (the other threads stop at their next item), and where
+/// the skip policy does not allow skipping.
+pub fn par_map<T: Sync, R: Send>(items: &[T], work: impl Fn(&Renderer, &T) -> R + Sync) -> Option<Vec<R>> {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    /// Tells the other threads to stop when its thread unwinds.
+    struct StopOnPanic<'a>(&'a AtomicBool);
+    impl Drop for StopOnPanic<'_> {
+        fn drop(&mut self) {
+            if std::thread::panicking() {
+                self.0.store(true, Ordering::Relaxed);
+            }
+        }
+    }
+    let threads =
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get).min(items.len());
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let results = std::sync::Mutex::new(Vec::with_capacity(items.len()));
+    let skipped = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| {
+                let _guard = StopOnPanic(&stop);
+                let Some(ctx) = validated() else {
+                    skipped.store(true, Ordering::Relaxed);
+                    return;
+                };
+                while !stop.load(Ordering::Relaxed) {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(item) = items.get(i) else { break };
+                    let r = work(ctx.renderer(), item);
+                    results.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push((i, r));
+                }
+            });
+        }
+    });
+    if skipped.into_inner() {
+        return None;
+    }
+    let mut results = results.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+    results.sort_by_key(|(i, _)| *i);
+    Some(results.into_iter().map(|(_, r)| r).collect())
+}
+
 /// A renderer without validation (benchmarks), or `None` where the skip policy allows.
 ///
 /// # Panics
@@ -176,10 +226,30 @@ impl Drop for TempDir {
 }
 
 /// A shader-cache folder of this test process's own, so tests never touch the
-/// user's cache and a fresh run starts empty.
+/// user's cache and a fresh run starts empty. It is shared by the process's
+/// tests (a reference one test computes serves the next) and removed when the
+/// process exits.
 #[must_use]
 pub fn cache_dir() -> std::path::PathBuf {
+    static REMOVE_AT_EXIT: std::sync::Once = std::sync::Once::new();
+    REMOVE_AT_EXIT.call_once(|| {
+        extern "C" {
+            fn atexit(callback: extern "C" fn()) -> std::ffi::c_int;
+        }
+        // SAFETY: libc's atexit takes a plain function that lives as long as the
+        // program; registering it has no other precondition.
+        let _ = unsafe { atexit(remove_cache_dir) };
+    });
+    process_cache_dir()
+}
+
+fn process_cache_dir() -> std::path::PathBuf {
     std::env::temp_dir().join(format!("marcher-test-cache-{}", std::process::id()))
+}
+
+// Runs from exit() (libtest's last step): statics are never dropped, so a guard cannot do it.
+extern "C" fn remove_cache_dir() {
+    let _ = std::fs::remove_dir_all(process_cache_dir());
 }
 
 /// The analytic test scene: a unit sphere resting on the ground plane at (0, 1, 0),
@@ -308,5 +378,68 @@ impl BenchOptions {
     #[must_use]
     pub fn includes(&self, name: &str) -> bool {
         self.scenes.as_ref().map_or(true, |s| s.iter().any(|n| n == name))
+    }
+}
+
+/// What the fuzz targets (`fuzz/`) run on each input, here so that the inputs
+/// they found are also regression tests of the ordinary suite. Each panics on
+/// a property's failure and returns quietly on input it rightly refuses.
+pub mod fuzz {
+    use crate::scene::{self, lower};
+
+    /// Scene text: parse; a refusal is one line that names `fuzz.scene` and a
+    /// place. What parses is written back and parses to the same scene, and
+    /// checks, lowers at two times and generates GLSL without a panic.
+    ///
+    /// # Panics
+    /// Where a property above fails.
+    pub fn scene_text(data: &[u8]) {
+        let Ok(text) = std::str::from_utf8(data) else { return };
+        let file = "fuzz.scene";
+        let parsed = match scene::parse(text, file) {
+            Ok(s) => s,
+            Err(e) => return one_line(&e.to_string(), file),
+        };
+        let written = scene::to_text(&parsed);
+        match scene::parse(&written, file) {
+            Ok(again) => assert!(again == parsed, "written back, the scene changes:\n{written}"),
+            Err(e) => panic!("the written scene does not parse: {e}\n{written}"),
+        }
+        if let Err(e) = lower::check_depth(&parsed, file) {
+            return one_line(&e.to_string(), file);
+        }
+        for time in [0.0, 1.5] {
+            if let Err(e) = lower(&parsed, time, file) {
+                return one_line(&e.to_string(), file);
+            }
+        }
+        match scene::glsl_for(&parsed, file, "fuzz", &crate::render::scenes::library()) {
+            Ok(generated) => assert!(generated.glsl.contains("float map("), "no map() in the GLSL"),
+            Err(e) => one_line(&e.to_string(), file),
+        }
+    }
+
+    /// Height-map image bytes: decoded or refused in one line, a decoded map
+    /// within its size limits and its samples in [0, 1].
+    ///
+    /// # Panics
+    /// Where a property above fails.
+    pub fn height_map(data: &[u8]) {
+        match crate::render::heights::decode_height_map(data) {
+            Ok(m) => {
+                let sides = 2..=scene::HeightMap::MAX_SIDE;
+                assert!(sides.contains(&m.width) && sides.contains(&m.depth), "{} × {}", m.width, m.depth);
+                assert_eq!(m.heights.len(), m.width as usize * m.depth as usize);
+                assert!(m.heights.iter().all(|h| (0.0..=1.0).contains(h)));
+            }
+            Err(e) => assert!(!e.is_empty() && !e.contains('\n'), "{e:?}"),
+        }
+    }
+
+    fn one_line(message: &str, file: &str) {
+        assert!(
+            message.starts_with(file) && !message.contains('\n'),
+            "not one line naming the file: {message:?}"
+        );
     }
 }

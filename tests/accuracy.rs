@@ -9,7 +9,7 @@
 use marcher::reference::sweep::{plain_grid, SweepPoint};
 use marcher::reference::{compare, ErrorReport, Reference};
 use marcher::render::{bundled_scenes, CompiledScene, RenderSettings, Renderer, Shadows, Strategy};
-use marcher::testing::{cache_dir, validated};
+use marcher::testing::{cache_dir, par_map};
 
 const SIZE: (u32, u32) = (640, 360);
 
@@ -38,8 +38,6 @@ fn measure(renderer: &Renderer, case: &Case, point: &SweepPoint) -> (f64, ErrorR
 #[test]
 fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarter_fewer_evaluations_than_plain(
 ) {
-    let Some(ctx) = validated() else { return };
-    let renderer = ctx.renderer();
     let cases: Vec<Case> = bundled_scenes()
         .into_iter()
         .map(|info| {
@@ -51,10 +49,9 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
     let default = SweepPoint::default_of(RenderSettings::new(1, 1).strategy);
     let enhanced = SweepPoint::default_of(Strategy::Enhanced);
     let grid = plain_grid();
-    let mut failures = Vec::new();
-    for case in &cases {
+    let Some(outcomes) = par_map(&cases, |renderer, case| {
         let (evals, e) = measure(renderer, case, &default);
-        println!(
+        let mut report = format!(
             "{}: {evals:.3} evals/px, p99 depth {:.4} footprints, mismatches {} ({:.4}%), grazing {}, normal p99 {:.2}°, PSNR {:.2} dB",
             case.name,
             e.depth_p99,
@@ -129,8 +126,8 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
             ),
         };
         let (point, plain_evals, pe) = against;
-        println!(
-            "   {how} ({} plain points rendered): {} at {plain_evals:.3} evals/px, p99 {:.4}: the default takes {:.1}% fewer, enhanced ({enhanced_evals:.3}, p99 {:.4}) {:.1}% fewer",
+        report += &format!(
+            "\n   {how} ({} plain points rendered): {} at {plain_evals:.3} evals/px, p99 {:.4}: the default takes {:.1}% fewer, enhanced ({enhanced_evals:.3}, p99 {:.4}) {:.1}% fewer",
             plain.len(),
             point.label(),
             pe.depth_p99,
@@ -140,13 +137,21 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
         );
         // The default is as accurate with fewer evaluations (its refined hits);
         // enhanced, the fewest-evaluations strategy, with a quarter fewer.
-        if evals >= *plain_evals || enhanced_evals > 0.75 * *plain_evals {
-            failures.push(format!(
+        let failure = (evals >= *plain_evals || enhanced_evals > 0.75 * *plain_evals).then(|| {
+            format!(
                 "{}: default {evals:.3}, enhanced {enhanced_evals:.3} evals/px against {plain_evals:.3} ({})",
                 case.name,
                 point.label()
-            ));
-        }
+            )
+        });
+        (report, failure)
+    }) else {
+        return;
+    };
+    let mut failures = Vec::new();
+    for (report, failure) in outcomes {
+        println!("{report}");
+        failures.extend(failure);
     }
     assert!(
         failures.is_empty(),

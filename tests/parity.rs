@@ -8,7 +8,7 @@
 use marcher::render::{
     bundled_scenes, CompiledScene, Frame, PipelineKind, RenderSettings, View, WorkgroupOrder,
 };
-use marcher::testing::validated;
+use marcher::testing::{par_map, validated};
 
 /// Pixels whose colour bits or per-pixel data differ between `a` and `b`, all
 /// but the count of whole-subgroup skips (`Pixel::own`), which depends on which
@@ -26,15 +26,14 @@ fn differing(a: &Frame, b: &Frame) -> (usize, usize) {
 
 #[test]
 fn compute_and_fragment_agree_bit_for_bit_on_every_scene_and_view() {
-    let Some(ctx) = validated() else { return };
-    let mut checked = 0;
-    for info in bundled_scenes() {
+    let scenes = bundled_scenes();
+    let Some(checked) = par_map(&scenes, |renderer, info| {
         let scene = CompiledScene::bundled(info.name).expect("bundled");
+        let mut checked = 0;
         for view in [View::Shaded, View::Steps, View::Depth, View::Normals, View::Distance] {
             let base = RenderSettings { view, time: 0.7, ..RenderSettings::new(160, 90) };
-            let c = ctx.renderer().render(&scene, &base).expect("compute");
-            let f = ctx
-                .renderer()
+            let c = renderer.render(&scene, &base).expect("compute");
+            let f = renderer
                 .render(&scene, &RenderSettings { pipeline: PipelineKind::Fragment, ..base })
                 .expect("fragment");
             let (n, data_diff) = differing(&c, &f);
@@ -42,8 +41,11 @@ fn compute_and_fragment_agree_bit_for_bit_on_every_scene_and_view() {
             assert_eq!(data_diff, 0, "{} {view:?}: per-pixel data differs at {data_diff} pixels", info.name);
             checked += 1;
         }
-    }
-    assert_eq!(checked, bundled_scenes().len() * 5);
+        checked
+    }) else {
+        return;
+    };
+    assert_eq!(checked.iter().sum::<usize>(), scenes.len() * 5);
 }
 
 /// The workgroup order changes which thread renders which tile, never a pixel:
@@ -59,7 +61,8 @@ fn every_workgroup_order_renders_the_same_frame() {
         WorkgroupOrder::Rows
     };
     assert_eq!(ctx.renderer().workgroup_order(&base), expected);
-    for info in bundled_scenes() {
+    drop(ctx);
+    par_map(&bundled_scenes(), |renderer, info| {
         let scene = CompiledScene::bundled(info.name).expect("bundled");
         // The spread frame comes first on a device of its own, so its buffers are
         // fresh memory (zero on lavapipe), not an earlier frame's: a tile it
@@ -69,11 +72,11 @@ fn every_workgroup_order_renders_the_same_frame() {
             .renderer()
             .render(&scene, &RenderSettings { workgroup_order: WorkgroupOrder::Spread, ..base.clone() })
             .expect("spread");
-        let render = |s: RenderSettings| ctx.renderer().render(&scene, &s).expect("render");
+        let render = |s: RenderSettings| renderer.render(&scene, &s).expect("render");
         let rows = render(RenderSettings { workgroup_order: WorkgroupOrder::Rows, ..base.clone() });
         let fragment = render(RenderSettings { pipeline: PipelineKind::Fragment, ..base.clone() });
         assert!(spread.color.iter().all(|c| c[3] == 1.0), "{}: a pixel was not rendered", info.name);
         assert_eq!(differing(&rows, &spread), (0, 0), "{}: rows against spread", info.name);
         assert_eq!(differing(&rows, &fragment), (0, 0), "{}: rows against fragment", info.name);
-    }
+    });
 }

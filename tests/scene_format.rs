@@ -347,9 +347,10 @@ fn every_vocabulary_row_has_its_picture() {
 #[test]
 fn height_map_files_load_or_say_why_not() {
     use marcher::render::heights::load_height_maps;
-    for (image, words) in
-        [("missing.png", "cannot read the height map \"missing.png\""), ("../README.md", "cannot read")]
-    {
+    for (image, words) in [
+        ("missing.png", "cannot read the height map \"missing.png\""),
+        ("../README.md", "the height map \"../README.md\": not an image"),
+    ] {
         let text = format!("height_field image=\"{image}\" size=(2, 2) height=1");
         let mut scene = parse(&text, "docs/bad.scene").expect("parses");
         let err = load_height_maps(&mut scene.root, "docs/bad.scene").expect_err("no map").to_string();
@@ -375,6 +376,61 @@ fn height_map_files_load_or_say_why_not() {
     load_height_maps(&mut scene.root, "docs/ok.scene").expect("docs/terrain.png loads");
     let root = marcher::scene::lower(&scene, 0.0, "ok").expect("lowers").root;
     assert!((root.bounds.max.y - 1.5).abs() < 1e-12, "{:?}", root.bounds);
+}
+
+/// Height-map bytes decode to samples in [0, 1] (16-bit gray exactly, colour as
+/// luminance); an image with a side past the limit is refused from its header,
+/// before anything is allocated for its pixels, and so is a 1-pixel side.
+#[test]
+fn height_map_bytes_decode_within_their_limits() {
+    use marcher::render::heights::decode_height_map;
+    use marcher::scene::HeightMap;
+    let png = |width: u32, height: u32, colour: image::ExtendedColorType, data: &[u8]| {
+        let mut out = Vec::new();
+        image::ImageEncoder::write_image(
+            image::codecs::png::PngEncoder::new(&mut out),
+            data,
+            width,
+            height,
+            colour,
+        )
+        .expect("encodes");
+        out
+    };
+    let samples: [u16; 6] = [0, 65535, 32768, 1, 2, 3];
+    let bytes: Vec<u8> = samples.iter().flat_map(|v| v.to_ne_bytes()).collect();
+    let m = decode_height_map(&png(3, 2, image::ExtendedColorType::L16, &bytes)).expect("decodes");
+    assert_eq!((m.width, m.depth), (3, 2));
+    let expected: Vec<f32> = samples.iter().map(|&v| f32::from(v) / 65535.0).collect();
+    assert_eq!(m.heights, expected);
+    let m =
+        decode_height_map(&png(2, 2, image::ExtendedColorType::Rgb8, &[255; 12])).expect("colour decodes");
+    assert!(m.heights.iter().all(|&h| h == 1.0), "{:?}", m.heights);
+    let err = decode_height_map(&png(1, 4, image::ExtendedColorType::L8, &[0; 4])).expect_err("too narrow");
+    assert!(err.contains("found 1 × 4"), "{err}");
+    // A 2 × 2 file whose header claims a side of a million pixels: 4 TB as 16 bits.
+    let mut huge = png(2, 2, image::ExtendedColorType::L8, &[0; 4]);
+    huge[16..20].copy_from_slice(&1_000_000u32.to_be_bytes());
+    let crc = crc32(&huge[12..29]);
+    huge[29..33].copy_from_slice(&crc.to_be_bytes());
+    let err = decode_height_map(&huge).expect_err("too wide");
+    assert!(
+        err.contains(&format!("2 to {} samples a side, found 1000000 × 2", HeightMap::MAX_SIDE)),
+        "{err}"
+    );
+    assert!(decode_height_map(b"not a png").expect_err("text").starts_with("not an image"));
+}
+
+/// The CRC-32 of PNG chunks (ISO 3309), bit by bit.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+        }
+    }
+    !crc
 }
 
 /// The renderer holds at most MAX_LIGHTS lights: one more is refused at its

@@ -8,7 +8,7 @@
 use marcher::render::{
     bundled_scenes, load_scene, CompiledScene, Frame, Lanes, PipelineKind, RenderSettings,
 };
-use marcher::testing::{cache_dir, render_even_if_cut, validated};
+use marcher::testing::{cache_dir, par_map, render_even_if_cut, validated};
 
 /// How far apart two frames of the same scene are: hit mask mismatches, the
 /// worst depth (in pixel footprints), normal component and 8-bit colour
@@ -59,16 +59,14 @@ fn differences(a: &Frame, b: &Frame, pixel_cone: f64) -> Differences {
 
 #[test]
 fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
-    let Some(ctx) = validated() else { return };
     let mut scenes: Vec<CompiledScene> =
         bundled_scenes().iter().map(|i| CompiledScene::bundled(i.name).expect("bundled")).collect();
     scenes.push(load_scene("grid:100", Some(&cache_dir())).expect("grid"));
-    let mut tabled = 0;
-    for scene in &scenes {
+    let Some(tabled) = par_map(&scenes, |renderer, scene| {
         let settings = RenderSettings { time: 0.7, ..RenderSettings::new(160, 90) };
-        let on = ctx.renderer().render(scene, &settings).expect("skip");
+        let on = renderer.render(scene, &settings).expect("skip");
         let (off, _) =
-            render_even_if_cut(ctx.renderer(), scene, &RenderSettings { skip: false, ..settings.clone() })
+            render_even_if_cut(renderer, scene, &RenderSettings { skip: false, ..settings.clone() })
                 .expect("no skip");
         let cone = scene.camera().basis().expect("camera").pixel_cone(settings.height);
         let Differences { cut, mask, depth, normal, colour, moved, beyond } = differences(&on, &off, cone);
@@ -95,13 +93,14 @@ fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
         assert_eq!((moved, colour, beyond.len()), (0, 0, 0), "{}: the colour moved", scene.name);
         // Skipping never evaluates more; with no table union it changes nothing.
         assert!(on.primitive_evals() <= off.primitive_evals(), "{}", scene.name);
-        if on.bound_tests() > 0 {
-            tabled += 1;
-        } else {
+        if on.bound_tests() == 0 {
             assert_eq!(on.primitive_evals(), off.primitive_evals(), "{}", scene.name);
         }
-    }
-    assert!(tabled >= 2, "many and the grid have table unions");
+        on.bound_tests() > 0
+    }) else {
+        return;
+    };
+    assert!(tabled.iter().filter(|&&t| t).count() >= 2, "many and the grid have table unions");
 }
 
 /// A bound test's box is written into the code: a subtree that moves with time
@@ -241,15 +240,15 @@ fn skips_made_by_the_whole_subgroup_are_counted_and_blocks_of_lanes_make_more() 
 #[test]
 fn the_cone_pre_pass_leaves_every_bundled_scene_unchanged_but_for_a_few_grazing_pixels() {
     use marcher::reference::{RefKind, Reference};
-    let Some(ctx) = validated() else { return };
-    for info in bundled_scenes() {
+    par_map(&bundled_scenes(), |renderer, info| {
         let scene = CompiledScene::bundled(info.name).expect("bundled");
         let mut settings = RenderSettings::new(160, 90);
         settings.set_strategy(marcher::render::Strategy::Enhanced);
-        let off = ctx.renderer().render(&scene, &settings).expect("no cone");
-        let on =
-            ctx.renderer().render(&scene, &RenderSettings { cone: true, ..settings.clone() }).expect("cone");
-        let reference = Reference::cached(&scene, &settings, &cache_dir()).expect("reference");
+        let off = renderer.render(&scene, &settings).expect("no cone");
+        let on = renderer.render(&scene, &RenderSettings { cone: true, ..settings.clone() }).expect("cone");
+        // Which pixels graze: shadow rays change no hit.
+        let unshadowed = RenderSettings { shadows: marcher::render::Shadows::None, ..settings.clone() };
+        let reference = Reference::cached(&scene, &unshadowed, &cache_dir()).expect("reference");
         let d = differences(&on, &off, reference.pixel_cone);
         let grazing = d.beyond.iter().filter(|&&i| reference.pixels[i].kind() == RefKind::Grazing).count();
         println!(
@@ -275,11 +274,11 @@ fn the_cone_pre_pass_leaves_every_bundled_scene_unchanged_but_for_a_few_grazing_
         // The fragment pass reads the same starts (in its own stage, after the
         // same barrier): bit-identical to compute with the cone.
         let fragment = RenderSettings { cone: true, pipeline: PipelineKind::Fragment, ..settings.clone() };
-        let f = ctx.renderer().render(&scene, &fragment).expect("fragment with the cone");
+        let f = renderer.render(&scene, &fragment).expect("fragment with the cone");
         assert!(
             f.color == on.color && f.pixels.iter().zip(&on.pixels).all(|(a, b)| a.own() == b.own()),
             "{}: fragment and compute differ with the cone",
             info.name
         );
-    }
+    });
 }

@@ -16,7 +16,7 @@ use marcher::render::{
 };
 use marcher::scene::builder::{cube, ground, sphere};
 use marcher::scene::{Node, Scene};
-use marcher::testing::{cache_dir, validated};
+use marcher::testing::{cache_dir, par_map, validated};
 
 const W: u32 = 96;
 const H: u32 = 54;
@@ -705,54 +705,89 @@ mod random {
 /// and parsed back), so its values pass the file checks.
 #[test]
 fn random_scenes_trace_without_nan_caps_or_false_hits() {
-    use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
-    use proptest::{prop_assert, prop_assert_eq};
-    let Some(ctx) = validated() else { return };
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
     let cases = 200;
     let config = Config { cases, failure_persistence: None, max_shrink_iters: 64, ..Config::default() };
-    let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]);
-    let mut runner = TestRunner::new_with_rng(config, rng);
-    let (w, h) = (64, 36);
-    let worst = std::cell::RefCell::new((0usize, 0u64, 0.0f64));
-    let result = runner.run(&(random::tree(), random::camera()), |(root, (eye, look, fov))| {
-        let scene = Scene::new(root).with_camera(eye, look, fov);
-        let text = marcher::scene::to_text(&scene);
-        let parsed = marcher::scene::parse(&text, "<random>")
-            .map_err(|e| TestCaseError::fail(format!("{e}\n{text}")))?;
-        prop_assert_eq!(&parsed, &scene, "the scene format keeps the scene");
-        let compiled = CompiledScene::from_scene(scene, "random", "<random>", Some(&cache_dir()))
-            .map_err(|e| TestCaseError::fail(format!("{e}\n{text}")))?;
-        let settings = RenderSettings::new(w, h);
-        let frame = ctx.renderer().render(&compiled, &settings).expect("render");
-        let reference = Reference::cached(&compiled, &settings, &cache_dir()).expect("reference");
-        let lowered = compiled.lower(0.0).expect("lowers");
-        let basis =
-            Camera::looking_at(DVec3::from(eye), DVec3::from(look), DVec3::Y, fov).basis().expect("camera");
-        prop_assert_eq!(non_finite(&frame), 0, "NaN or Inf pixels\n{}", text);
-        let capped = frame.capped();
-        prop_assert!(capped * 100 <= u64::from(w * h), "{} rays capped\n{}", capped, text);
-        let mut false_hits = 0;
-        let mut worst_ratio = 0.0f64;
-        for (_, _, t, p) in hit_points(&frame, &basis) {
-            let d = marcher::scene::eval::distance(&lowered.root, p).abs();
-            let eps = settings
-                .hit_threshold(reference.pixel_cone, t)
-                .max(4.0 * 1.192_092_9e-7 * p.abs().max_element().max(t));
-            worst_ratio = worst_ratio.max(d / eps);
-            if d > 10.0 * eps {
-                false_hits += 1;
-            }
-        }
-        prop_assert_eq!(false_hits, 0, "hits farther than 10 thresholds from the surface\n{}", text);
-        let e = compare(&frame, &reference);
-        prop_assert!(e.mismatches * 1000 <= u64::from(w * h), "{} hit mismatches\n{}", e.mismatches, text);
-        let mut wst = worst.borrow_mut();
-        *wst = (wst.0.max(e.mismatches as usize), wst.1.max(capped), wst.2.max(worst_ratio));
-        Ok(())
-    });
-    let (m, c, r) = *worst.borrow();
-    println!("{cases} random scenes: worst {m} mismatches, {c} capped, |d| {r:.2} thresholds");
-    if let Err(e) = result {
-        panic!("{e}");
+    let runner =
+        || TestRunner::new_with_rng(config.clone(), TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]));
+    let strategy = (random::tree(), random::camera());
+    // The cases run on every core; a failure is run again through proptest's
+    // runner (same seed, so the same cases), which shrinks it.
+    let values = std::cell::RefCell::new(Vec::new());
+    runner()
+        .run(&strategy, |case| {
+            values.borrow_mut().push(case);
+            Ok(())
+        })
+        .expect("the cases");
+    let values = values.into_inner();
+    let Some(results) = par_map(&values, random_case) else { return };
+    if let Some(failure) = results.iter().find_map(|r| r.as_ref().err()) {
+        let ctx = validated().expect("a context");
+        let shrunk = runner().run(&strategy, |case| {
+            random_case(ctx.renderer(), &case).map(|_| ()).map_err(proptest::test_runner::TestCaseError::fail)
+        });
+        let shrunk = match shrunk {
+            Err(proptest::test_runner::TestError::Fail(reason, _)) => reason.to_string(),
+            other => format!("{other:?}"),
+        };
+        panic!("{failure}\nshrunk by proptest to: {shrunk}");
     }
+    let worst =
+        results.iter().flatten().fold((0, 0, 0.0f64), |w, r| (w.0.max(r.0), w.1.max(r.1), w.2.max(r.2)));
+    let (m, c, r) = worst;
+    println!("{cases} random scenes: worst {m} mismatches, {c} capped, |d| {r:.2} thresholds");
+}
+
+/// One case of the random-scene test: its (hit mismatches, capped rays, worst
+/// |d| at a hit in hit thresholds), or what failed, with the scene's text.
+fn random_case(
+    renderer: &Renderer,
+    (root, (eye, look, fov)): &(Node, ([f64; 3], [f64; 3], f64)),
+) -> Result<(u64, u64, f64), String> {
+    let (w, h) = (64, 36);
+    let scene = Scene::new(root.clone()).with_camera(*eye, *look, *fov);
+    let text = marcher::scene::to_text(&scene);
+    let parsed = marcher::scene::parse(&text, "<random>").map_err(|e| format!("{e}\n{text}"))?;
+    if parsed != scene {
+        return Err(format!("the scene format does not keep the scene\n{text}"));
+    }
+    let compiled = CompiledScene::from_scene(scene, "random", "<random>", Some(&cache_dir()))
+        .map_err(|e| format!("{e}\n{text}"))?;
+    let settings = RenderSettings::new(w, h);
+    let frame = renderer.render(&compiled, &settings).expect("render");
+    // Hits only: shadow rays change no hit, and they were most of the reference's time.
+    let unshadowed = RenderSettings { shadows: Shadows::None, ..settings.clone() };
+    let reference = Reference::cached(&compiled, &unshadowed, &cache_dir()).expect("reference");
+    let lowered = compiled.lower(0.0).expect("lowers");
+    let basis =
+        Camera::looking_at(DVec3::from(*eye), DVec3::from(*look), DVec3::Y, *fov).basis().expect("camera");
+    let bad = non_finite(&frame);
+    if bad > 0 {
+        return Err(format!("{bad} NaN or Inf pixels\n{text}"));
+    }
+    let capped = frame.capped();
+    if capped * 100 > u64::from(w * h) {
+        return Err(format!("{capped} rays capped\n{text}"));
+    }
+    let mut false_hits = 0;
+    let mut worst_ratio = 0.0f64;
+    for (_, _, t, p) in hit_points(&frame, &basis) {
+        let d = marcher::scene::eval::distance(&lowered.root, p).abs();
+        let eps = settings
+            .hit_threshold(reference.pixel_cone, t)
+            .max(4.0 * 1.192_092_9e-7 * p.abs().max_element().max(t));
+        worst_ratio = worst_ratio.max(d / eps);
+        if d > 10.0 * eps {
+            false_hits += 1;
+        }
+    }
+    if false_hits > 0 {
+        return Err(format!("{false_hits} hits farther than 10 thresholds from the surface\n{text}"));
+    }
+    let e = compare(&frame, &reference);
+    if e.mismatches * 1000 > u64::from(w * h) {
+        return Err(format!("{} hit mismatches\n{text}", e.mismatches));
+    }
+    Ok((e.mismatches, capped, worst_ratio))
 }

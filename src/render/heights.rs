@@ -82,12 +82,10 @@ fn load_below(
         let m = match loaded.get(&path) {
             Some(m) => Arc::clone(m),
             None => {
-                let img = image::open(&path)
+                let bytes = std::fs::read(&path)
                     .map_err(|e| fail(format!("cannot read the height map {image:?}: {e}")))?;
-                let gray = img.to_luma16();
-                let heights = gray.pixels().map(|p| f32::from(p.0[0]) / 65535.0).collect();
-                let m = HeightMap::new(gray.width(), gray.height(), heights)
-                    .map_err(|e| fail(format!("the height map {image:?}: {e}")))?;
+                let m =
+                    decode_height_map(&bytes).map_err(|e| fail(format!("the height map {image:?}: {e}")))?;
                 let m = Arc::new(m);
                 loaded.insert(path, Arc::clone(&m));
                 m
@@ -99,4 +97,36 @@ fn load_below(
         load_below(c, file, dir, loaded)?;
     }
     Ok(())
+}
+
+/// A height map from an image file's bytes (PNG, the format the crate is built
+/// with): grayscale or colour (taken as luminance), 8 or 16 bits, samples scaled
+/// to [0, 1]. The size is read from the header first, so a file that claims a
+/// huge image is refused before anything is allocated for it.
+///
+/// # Errors
+/// Bytes that are not such an image, or an image with a side of fewer than 2 or
+/// more than [`HeightMap::MAX_SIDE`] pixels.
+pub fn decode_height_map(bytes: &[u8]) -> std::result::Result<HeightMap, String> {
+    let open = || {
+        image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| format!("not an image: {e}"))
+    };
+    let (width, depth) = open()?.into_dimensions().map_err(|e| format!("not an image: {e}"))?;
+    let sides = 2..=HeightMap::MAX_SIDE;
+    if !sides.contains(&width) || !sides.contains(&depth) {
+        return Err(format!(
+            "a height map needs 2 to {} samples a side, found {width} × {depth}",
+            HeightMap::MAX_SIDE
+        ));
+    }
+    let mut reader = open()?;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(HeightMap::MAX_SIDE);
+    limits.max_image_height = Some(HeightMap::MAX_SIDE);
+    reader.limits(limits);
+    let gray = reader.decode().map_err(|e| format!("not an image: {e}"))?.into_luma16();
+    let heights = gray.pixels().map(|p| f32::from(p.0[0]) / 65535.0).collect();
+    HeightMap::new(gray.width(), gray.height(), heights)
 }

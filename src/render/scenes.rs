@@ -69,7 +69,7 @@ pub fn bundled_scenes() -> Vec<BundledInfo> {
 }
 
 /// The text of the shared GLSL library that generated code draws from.
-fn library() -> String {
+pub(crate) fn library() -> String {
     codegen::LIBRARY_FILES
         .iter()
         .filter_map(|f| shaders::INCLUDES.iter().find(|(n, _)| n == f).map(|(_, t)| *t))
