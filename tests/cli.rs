@@ -554,3 +554,28 @@ fn the_naive_baseline_renders_from_the_command_line() {
     assert_refused(&refused, 2, "--naive");
     assert!(!dir.join("stats.png").exists());
 }
+
+/// Same input, same bytes: two runs of every bundled scene write identical PNG
+/// files, and identical EXR files (colour and the per-pixel record): nothing in
+/// a file depends on the time, the process or the order threads finish in.
+#[test]
+fn two_runs_of_every_bundled_scene_write_the_same_bytes() {
+    use rayon::prelude::*;
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    let names: Vec<&str> = marcher::render::bundled_scenes().iter().map(|i| i.name).collect();
+    assert_eq!(names.len(), 11);
+    names.par_iter().for_each(|name| {
+        for ext in ["png", "exr"] {
+            let files = ["a", "b"].map(|run| {
+                let file = format!("{name}-{run}.{ext}");
+                assert_clean_success(&render(&dir, &[name, "--size", "48x27", "--time", "0.7", "-o", &file]));
+                std::fs::read(dir.join(&file)).expect("written")
+            });
+            assert!(files[0].len() > 100, "{name}.{ext}: {} bytes", files[0].len());
+            assert!(files[0] == files[1], "{name}.{ext}: two runs wrote different bytes");
+        }
+    });
+}
