@@ -21,6 +21,7 @@ pub mod render;
 pub mod scene;
 pub mod shaders;
 pub mod testing;
+pub mod util;
 pub mod vk;
 
 pub use error::{Error, Result};

@@ -1,14 +1,13 @@
 //! Output files, written atomically, and the `--stats` JSON object.
 #![forbid(unsafe_code)]
 
-use std::fs;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::render::{Frame, StepStats, View};
+use crate::util;
 
 /// Output formats, chosen by the file extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -60,7 +59,7 @@ impl Format {
 /// [`Error::BadSetting`] naming the problem.
 pub fn check_output_path(path: &Path) -> Result<Format> {
     let format = Format::from_path(path)?;
-    let dir = parent_dir(path);
+    let dir = util::parent_dir(path);
     if !dir.is_dir() {
         return Err(Error::BadSetting(format!("the output directory {} does not exist", dir.display())));
     }
@@ -70,48 +69,12 @@ pub fn check_output_path(path: &Path) -> Result<Format> {
     Ok(format)
 }
 
-fn parent_dir(path: &Path) -> PathBuf {
-    match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
-}
-
-/// How many temporaries [`write_atomic`] has named in this process.
-static TEMP_CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-
-/// Writes `bytes` to `path` atomically: to a temporary file beside it, flushed to
-/// disk, then renamed over `path`. A failure leaves no partial file behind. The
-/// temporary's name is new for every call (process id and a counter), and it
-/// is created only where no file of that name exists, so writers in other
-/// threads or processes, or a temporary left by a crash, never share it.
+/// Writes `bytes` to `path` atomically ([`crate::util::write_atomic`]).
 ///
 /// # Errors
-/// [`Error::Io`].
+/// [`Error::Io`], naming `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let io = |source| Error::Io { path: path.to_path_buf(), source };
-    // A name already taken (a temporary a crashed process with this id left)
-    // is passed over for the next.
-    let (tmp, mut file) = (|| loop {
-        let call = TEMP_CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let tmp = parent_dir(path).join(format!(".{name}.{}-{call}.tmp", std::process::id()));
-        match fs::File::options().write(true).create_new(true).open(&tmp) {
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
-            opened => return opened.map(|f| (tmp, f)),
-        }
-    })()
-    .map_err(io)?;
-    let written = (|| {
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        drop(file);
-        fs::rename(&tmp, path)
-    })();
-    if written.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    written.map_err(io)
+    util::write_atomic(path, bytes).map_err(|source| Error::Io { path: path.to_path_buf(), source })
 }
 
 /// The float channels an EXR of `frame` holds, sorted by name as EXR requires.
@@ -298,73 +261,13 @@ pub struct Stats {
 mod tests {
     use super::*;
 
-    fn temp(name: &str) -> crate::testing::TempDir {
-        crate::testing::TempDir::new(&format!("output-{name}"))
-    }
-
-    fn names(dir: &Path) -> Vec<std::ffi::OsString> {
-        fs::read_dir(dir).expect("dir").filter_map(Result::ok).map(|e| e.file_name()).collect()
-    }
-
     #[test]
-    fn writers_in_many_threads_never_share_a_temporary() {
-        let dir = temp("threads");
-        let path = dir.join("out.bin");
-        let contents: Vec<Vec<u8>> = (0..4u8).map(|k| vec![k; 64 * 1024]).collect();
-        std::thread::scope(|s| {
-            for c in &contents {
-                let path = &path;
-                s.spawn(move || {
-                    for _ in 0..25 {
-                        write_atomic(path, c).expect("every write succeeds");
-                    }
-                });
-            }
-        });
-        // The file is one writer's whole content, and nothing else is left.
-        assert!(contents.contains(&fs::read(&path).expect("read")), "a torn file");
-        assert_eq!(names(&dir), [std::ffi::OsString::from("out.bin")]);
-    }
-
-    #[test]
-    fn a_temporary_left_by_a_crash_is_not_in_the_way() {
-        let dir = temp("crash");
-        let path = dir.join("out.png");
-        // What writers with this process's id killed before their renames would
-        // leave: temporaries at the next counter values (and a few more, for
-        // the other tests' writes in between).
-        let pid = std::process::id();
-        let next = TEMP_CALLS.load(std::sync::atomic::Ordering::Relaxed);
-        let stale: Vec<PathBuf> =
-            (next..next + 64).map(|c| dir.join(format!(".out.png.{pid}-{c}.tmp"))).collect();
-        for p in &stale {
-            fs::write(p, b"stale").expect("stale");
-        }
-        write_atomic(&path, b"fresh").expect("written past the stale names");
-        assert_eq!(fs::read(&path).expect("read"), b"fresh");
-        assert!(stale.iter().all(|p| fs::read(p).expect("left alone") == b"stale"));
-    }
-
-    #[test]
-    fn atomic_write_replaces_whole_files_and_leaves_no_temporary() {
-        let dir = temp("replace");
-        let path = dir.join("out.png");
-        write_atomic(&path, b"first").expect("write");
-        write_atomic(&path, b"second").expect("write");
-        assert_eq!(fs::read(&path).expect("read"), b"second");
-        assert_eq!(names(&dir), [std::ffi::OsString::from("out.png")]);
-    }
-
-    #[test]
-    fn a_failed_write_leaves_nothing() {
-        let dir = temp("fail");
-        // The target is an existing directory: the rename fails after the data
-        // was written, and the temporary file must be gone.
+    fn a_failed_write_names_the_file() {
+        let dir = crate::testing::TempDir::new("output-fail");
         let target = dir.join("taken.png");
-        fs::create_dir_all(target.join("inner")).expect("dir");
+        std::fs::create_dir_all(target.join("inner")).expect("dir");
         let err = write_atomic(&target, b"data").expect_err("cannot replace a directory");
-        assert!(err.to_string().contains("taken.png"), "{err}");
-        assert_eq!(names(&dir), [std::ffi::OsString::from("taken.png")]);
+        assert!(matches!(err, Error::Io { .. }) && err.to_string().contains("taken.png"), "{err}");
     }
 
     #[test]

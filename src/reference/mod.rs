@@ -35,7 +35,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::render::cache::{self, Fnv};
+use crate::util::{load_blob, store_blob, Fnv};
 use crate::render::{CameraBasis, CompiledScene, RenderSettings, Shadows};
 use crate::scene::eval;
 use crate::scene::lower::{LNode, Op, Slot};
@@ -162,7 +162,7 @@ impl Reference {
         let path = dir.join(format!("reference-{key:016x}.bin"));
         const MAGIC: &[u8; 8] = b"MRCHREF1";
         let n = (settings.width as usize) * (settings.height as usize);
-        if let Some(body) = cache::load_blob(&path, MAGIC, key) {
+        if let Some(body) = load_blob(&path, MAGIC, key) {
             if body.len() == n * size_of::<RefPixel>() {
                 let pixels: Vec<RefPixel> = bytemuck::pod_collect_to_vec(&body);
                 let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
@@ -177,7 +177,7 @@ impl Reference {
             }
         }
         let r = Self::render(scene, settings)?;
-        cache::store_blob(&path, MAGIC, key, bytemuck::cast_slice(&r.pixels));
+        store_blob(&path, MAGIC, key, bytemuck::cast_slice(&r.pixels));
         Ok(r)
     }
 

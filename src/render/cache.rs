@@ -4,32 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-/// 64-bit FNV-1a, stable across Rust versions (std's hashers are not).
-#[derive(Clone, Copy, Debug)]
-pub struct Fnv(u64);
-
-impl Default for Fnv {
-    fn default() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl Fnv {
-    /// Feeds bytes, then a separator so ("ab", "c") and ("a", "bc") differ.
-    pub fn feed(&mut self, bytes: &[u8]) -> &mut Self {
-        for b in bytes.iter().chain(&(bytes.len() as u64).to_le_bytes()) {
-            self.0 ^= u64::from(*b);
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
-        self
-    }
-
-    /// The hash so far.
-    #[must_use]
-    pub fn finish(&self) -> u64 {
-        self.0
-    }
-}
+use crate::util::{load_blob, store_blob};
 
 /// Where compiled scene shaders are kept: `$MARCHER_CACHE_DIR`, else
 /// `$XDG_CACHE_HOME/marcher`, else `~/.cache/marcher`; `None` if none is known.
@@ -45,37 +20,6 @@ const MAGIC: &[u8; 8] = b"MRCHSPV1";
 
 fn path_for(dir: &Path, key: u64, entry: &str) -> PathBuf {
     dir.join(format!("{key:016x}-{entry}.spv"))
-}
-
-/// The body of a checked entry at `path`: magic, key, length, body, checksum.
-/// `None` unless the whole entry is there and uncorrupted.
-#[must_use]
-pub fn load_blob(path: &Path, magic: &[u8; 8], key: u64) -> Option<Vec<u8>> {
-    let bytes = std::fs::read(path).ok()?;
-    let header = bytes.get(..24)?;
-    if &header[..8] != magic || header[8..16] != key.to_le_bytes() {
-        return None;
-    }
-    let count = usize::try_from(u64::from_le_bytes(header[16..24].try_into().ok()?)).ok()?;
-    let body = bytes.get(24..24usize.checked_add(count)?)?;
-    let check = bytes.get(24 + count..)?;
-    if check.len() != 8 || Fnv::default().feed(body).finish().to_le_bytes() != check {
-        return None;
-    }
-    Some(body.to_vec())
-}
-
-/// Writes a checked entry (atomically). Failing to write only costs recomputing.
-pub fn store_blob(path: &Path, magic: &[u8; 8], key: u64, body: &[u8]) {
-    let mut bytes = Vec::with_capacity(body.len() + 32);
-    bytes.extend_from_slice(magic);
-    bytes.extend_from_slice(&key.to_le_bytes());
-    bytes.extend_from_slice(&(body.len() as u64).to_le_bytes());
-    bytes.extend_from_slice(body);
-    bytes.extend_from_slice(&Fnv::default().feed(body).finish().to_le_bytes());
-    if path.parent().map_or(true, |d| std::fs::create_dir_all(d).is_ok()) {
-        let _ = crate::output::write_atomic(path, &bytes);
-    }
 }
 
 /// The cached SPIR-V for `key`, if a whole, uncorrupted entry is there.

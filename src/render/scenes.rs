@@ -9,7 +9,8 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use super::cache::{self, Fnv};
+use super::cache;
+use crate::util::Fnv;
 use super::camera::{Camera, Lens};
 use crate::error::{Error, Result};
 use crate::glsl;
