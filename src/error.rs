@@ -1,51 +1,14 @@
-//! The one error type of the crate.
+//! The crate's error: its own refusals, wrapping the scene's and the Vulkan layer's.
 #![forbid(unsafe_code)]
 
 use std::path::PathBuf;
 
-use ash::vk;
-
 /// Everything that can go wrong in marcher, each with a message that names the problem.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// No Vulkan loader (`libvulkan.so.1`) or no driver behind it.
-    #[error(
-        "no Vulkan driver is installed: {0} (Debian/Ubuntu: apt-get install libvulkan1 mesa-vulkan-drivers)"
-    )]
-    NoVulkan(String),
-    /// The loader works but no physical device is usable.
-    #[error("no usable Vulkan device: {0}")]
-    NoDevice(String),
-    /// `--device NAME` matched no device.
-    #[error("no Vulkan device matches {wanted:?}; available: {}", available.join(", "))]
-    NoMatchingDevice {
-        /// The name substring asked for.
-        wanted: String,
-        /// The names of the devices found.
-        available: Vec<String>,
-    },
-    /// A layer that was asked for is not installed.
-    #[error(
-        "the Vulkan layer {0} is not installed (Debian/Ubuntu: apt-get install vulkan-validationlayers)"
-    )]
-    MissingLayer(String),
-    /// A Vulkan call failed.
-    #[error("{call} failed: {result}")]
-    Vulkan {
-        /// The Vulkan function that failed.
-        call: &'static str,
-        /// What it returned.
-        result: vk::Result,
-    },
-    /// GPU memory allocation failed.
-    #[error("GPU memory allocation for {what} failed: {source}")]
-    Allocation {
-        /// The object the memory was for.
-        what: String,
-        /// The allocator's error.
-        #[source]
-        source: gpu_allocator::AllocationError,
-    },
+    /// The Vulkan layer failed: no driver or device, a refused call, memory.
+    #[error(transparent)]
+    Vk(#[from] crate::vk::VkError),
     /// A shader failed to compile.
     #[error("shader compilation failed: {0}")]
     Shader(String),
@@ -133,22 +96,11 @@ impl Error {
                 | Self::BadCamera(_)
                 | Self::BadSetting(_)
                 | Self::UnknownScene { .. }
-                | Self::NoMatchingDevice { .. }
+                | Self::Vk(crate::vk::VkError::NoMatchingDevice { .. })
                 | Self::Scene(_)
                 | Self::CutShort { .. }
                 | Self::ProbeCutShort { .. }
         )
-    }
-}
-
-/// Extension for `ash` results: name the failing call.
-pub(crate) trait VkResultExt<T> {
-    fn vk(self, call: &'static str) -> Result<T, Error>;
-}
-
-impl<T> VkResultExt<T> for Result<T, vk::Result> {
-    fn vk(self, call: &'static str) -> Result<T, Error> {
-        self.map_err(|result| Error::Vulkan { call, result })
     }
 }
 

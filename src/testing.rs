@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use crate::error::Error;
 use crate::render::{Renderer, RendererDesc};
-use crate::vk::{InstanceDesc, MessageRecorder, ValidationMessage};
+use crate::vk::{InstanceDesc, MessageRecorder, ValidationMessage, VkError};
 
 /// A renderer whose instance runs `VK_LAYER_KHRONOS_validation` with
 /// synchronization validation. When dropped (outside a panic) it destroys the
@@ -70,7 +70,7 @@ fn under_ci() -> bool {
 /// # Panics
 /// On any error other than "no Vulkan", and on that one too under `CI`.
 fn skip_or_panic(err: &Error) {
-    let no_vulkan = matches!(err, Error::NoVulkan(_) | Error::NoDevice(_));
+    let no_vulkan = matches!(err, Error::Vk(VkError::NoVulkan(_) | VkError::NoDevice(_)));
     assert!(no_vulkan && !under_ci(), "cannot create a Vulkan context: {err}");
     eprintln!("SKIPPED: no Vulkan device on this machine ({err}); set CI=true to make this a failure");
 }

@@ -180,5 +180,4 @@ mod tests {
         write_atomic(&target, b"data").expect_err("cannot replace a directory");
         assert_eq!(names(&dir), [std::ffi::OsString::from("taken.png")]);
     }
-
 }

@@ -35,10 +35,10 @@ use bytemuck::{Pod, Zeroable};
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::util::{load_blob, store_blob, Fnv};
 use crate::render::{CameraBasis, CompiledScene, RenderSettings, Shadows};
 use crate::scene::eval;
 use crate::scene::lower::{LNode, Op, Slot};
+use crate::util::{load_blob, store_blob, Fnv};
 use crate::Result;
 
 pub use metrics::{compare, ErrorReport};

@@ -10,12 +10,12 @@ use std::time::Instant;
 use glam::DVec3;
 
 use super::cache;
-use crate::util::Fnv;
 use super::camera::{Camera, Lens};
 use crate::error::{Error, Result};
 use crate::glsl;
 use crate::scene::{self, codegen, Scene, SceneError};
 use crate::shaders;
+use crate::util::Fnv;
 
 /// The default scene.
 pub const DEFAULT_SCENE: &str = "lecture";

@@ -7,7 +7,7 @@ use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
 use super::device::Device;
-use crate::error::{Error, Result, VkResultExt as _};
+use super::error::{Result, VkError, VkResultExt as _};
 
 /// What to create a [`Buffer`] with.
 #[derive(Clone, Debug)]
@@ -80,7 +80,7 @@ impl Buffer {
                 linear: true,
                 allocation_scheme: AllocationScheme::GpuAllocatorManaged,
             })
-            .map_err(|source| Error::Allocation { what: name.to_owned(), source })?;
+            .map_err(|source| VkError::Allocation { what: name.to_owned(), source })?;
         // SAFETY: fresh allocation from the device's allocator, large enough.
         let bound = unsafe { device.raw().bind_buffer_memory(raw, allocation.memory(), allocation.offset()) };
         buffer.allocation = Some(allocation);
@@ -118,29 +118,29 @@ impl Buffer {
     /// The mapped bytes of a host-visible buffer.
     ///
     /// # Errors
-    /// [`Error::BadSetting`] if the buffer is not host-visible.
+    /// [`VkError::Misuse`] if the buffer is not host-visible.
     pub fn mapped(&self) -> Result<&[u8]> {
-        let len = usize::try_from(self.size).map_err(|_| Error::BadSetting("buffer too large".into()))?;
+        let len = usize::try_from(self.size).map_err(|_| VkError::Misuse("buffer too large".into()))?;
         self.allocation
             .as_ref()
             .and_then(Allocation::mapped_slice)
             .map(|s| &s[..len])
-            .ok_or_else(|| Error::BadSetting("buffer is not host-visible".into()))
+            .ok_or_else(|| VkError::Misuse("buffer is not host-visible".into()))
     }
 
     /// Copies `data` to the start of a host-visible buffer.
     ///
     /// # Errors
-    /// [`Error::BadSetting`] if the buffer is not host-visible or too small.
+    /// [`VkError::Misuse`] if the buffer is not host-visible or too small.
     pub fn write(&mut self, data: &[u8]) -> Result<()> {
         let slice = self
             .allocation
             .as_mut()
             .and_then(Allocation::mapped_slice_mut)
-            .ok_or_else(|| Error::BadSetting("buffer is not host-visible".into()))?;
+            .ok_or_else(|| VkError::Misuse("buffer is not host-visible".into()))?;
         let dest = slice
             .get_mut(..data.len())
-            .ok_or_else(|| Error::BadSetting(format!("{} bytes do not fit the buffer", data.len())))?;
+            .ok_or_else(|| VkError::Misuse(format!("{} bytes do not fit the buffer", data.len())))?;
         dest.copy_from_slice(data);
         Ok(())
     }

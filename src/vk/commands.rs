@@ -5,8 +5,8 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::device::Device;
+use super::error::{Result, VkResultExt as _};
 use super::owned::{CommandPool, Fence, QueryPool};
-use crate::error::{Result, VkResultExt as _};
 
 /// Records commands with `record`, submits them to the compute queue and waits
 /// for them to finish. The pool, buffer and fence live only for this call.

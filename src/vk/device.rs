@@ -7,8 +7,8 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
+use super::error::{Result, VkError, VkResultExt as _};
 use super::instance::Instance;
-use crate::error::{Error, Result, VkResultExt as _};
 
 /// A physical device as the user sees it.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -164,11 +164,11 @@ impl Device {
     /// first whose name contains `wanted`, ignoring case) and creates it.
     ///
     /// # Errors
-    /// [`Error::NoDevice`], [`Error::NoMatchingDevice`] or a Vulkan error.
+    /// [`VkError::NoDevice`], [`VkError::NoMatchingDevice`] or a Vulkan error.
     pub fn new(instance: &Arc<Instance>, wanted: Option<&str>) -> Result<Arc<Self>> {
         let mut all = candidates(instance)?;
         if all.is_empty() {
-            return Err(Error::NoDevice("the Vulkan loader found no physical device".into()));
+            return Err(VkError::NoDevice("the Vulkan loader found no physical device".into()));
         }
         all.sort_by_key(|c| c.rank);
         let chosen = match wanted {
@@ -176,13 +176,13 @@ impl Device {
                 let lw = w.to_lowercase();
                 let found = all.iter().position(|c| c.info.name.to_lowercase().contains(&lw));
                 let Some(i) = found else {
-                    return Err(Error::NoMatchingDevice {
+                    return Err(VkError::NoMatchingDevice {
                         wanted: w.to_owned(),
                         available: all.iter().map(|c| c.info.name.clone()).collect(),
                     });
                 };
                 if let Some(why) = &all[i].info.unusable {
-                    return Err(Error::NoDevice(format!("{} cannot be used: {why}", all[i].info.name)));
+                    return Err(VkError::NoDevice(format!("{} cannot be used: {why}", all[i].info.name)));
                 }
                 all.swap_remove(i)
             }
@@ -192,7 +192,7 @@ impl Device {
                         .iter()
                         .map(|c| format!("{} ({})", c.info.name, c.info.unusable.as_deref().unwrap_or("")))
                         .collect();
-                    return Err(Error::NoDevice(list.join(", ")));
+                    return Err(VkError::NoDevice(list.join(", ")));
                 };
                 all.swap_remove(i)
             }
@@ -234,7 +234,7 @@ impl Device {
             Err(source) => {
                 // SAFETY: nothing was created from the device yet.
                 unsafe { raw.destroy_device(None) };
-                return Err(Error::Allocation { what: "the allocator".into(), source });
+                return Err(VkError::Allocation { what: "the allocator".into(), source });
             }
         };
         // SAFETY: family and index were requested above.

@@ -9,7 +9,7 @@ use gpu_allocator::MemoryLocation;
 use super::buffer::{Buffer, BufferDesc};
 use super::commands::submit_once;
 use super::device::Device;
-use crate::error::{Error, Result, VkResultExt as _};
+use super::error::{Result, VkError, VkResultExt as _};
 
 /// How an image is used at a point of a command buffer: the stage, the access
 /// and the layout.
@@ -76,7 +76,7 @@ impl Image {
                 linear: false,
                 allocation_scheme: AllocationScheme::GpuAllocatorManaged,
             })
-            .map_err(|source| Error::Allocation { what: name.to_owned(), source })?;
+            .map_err(|source| VkError::Allocation { what: name.to_owned(), source })?;
         // SAFETY: fresh allocation from the device's allocator, large enough.
         let bound = unsafe { device.raw().bind_image_memory(raw, allocation.memory(), allocation.offset()) };
         image.allocation = Some(allocation);
@@ -105,7 +105,7 @@ impl Image {
         name: &str,
     ) -> Result<Self> {
         if texels.len() != extent.width as usize * extent.height as usize {
-            return Err(Error::BadSetting(format!("{name}: {} texels for {extent:?}", texels.len())));
+            return Err(VkError::Misuse(format!("{name}: {} texels for {extent:?}", texels.len())));
         }
         let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
         let image = Self::new_2d(device, extent, vk::Format::R32_SFLOAT, usage, name)?;

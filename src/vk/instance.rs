@@ -6,7 +6,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::debug::{self, MessageRecorder};
-use crate::error::{Error, Result, VkResultExt as _};
+use super::error::{Result, VkError, VkResultExt as _};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
@@ -76,12 +76,12 @@ impl Instance {
     /// Loads the Vulkan loader and creates an instance.
     ///
     /// # Errors
-    /// [`Error::NoVulkan`] when no loader is installed, [`Error::MissingLayer`] when
-    /// validation is asked for and not installed, [`Error::Vulkan`] otherwise.
+    /// [`VkError::NoVulkan`] when no loader is installed, [`VkError::MissingLayer`] when
+    /// validation is asked for and not installed, [`VkError::Vulkan`] otherwise.
     pub fn new(desc: &InstanceDesc) -> Result<Arc<Self>> {
         // SAFETY: loading libvulkan runs its initialisers; we trust the system loader.
         let entry = unsafe { ash::Entry::load() }
-            .map_err(|e| Error::NoVulkan(format!("cannot load the Vulkan loader libvulkan.so.1 ({e})")))?;
+            .map_err(|e| VkError::NoVulkan(format!("cannot load the Vulkan loader libvulkan.so.1 ({e})")))?;
         // SAFETY: plain query, no handles involved.
         let ext_props = unsafe { entry.enumerate_instance_extension_properties(None) }
             .vk("vkEnumerateInstanceExtensionProperties")?;
@@ -96,7 +96,7 @@ impl Instance {
             let found =
                 layer_props.iter().any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
             if !found {
-                return Err(Error::MissingLayer(VALIDATION_LAYER.to_string_lossy().into_owned()));
+                return Err(VkError::MissingLayer(VALIDATION_LAYER.to_string_lossy().into_owned()));
             }
             layers.push(VALIDATION_LAYER.as_ptr());
             // SAFETY: plain query of the layer's extensions.
@@ -134,9 +134,9 @@ impl Instance {
         // SAFETY: every pointer in `info` refers to locals alive for the call.
         let raw = unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
             vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
-                Error::NoVulkan("the Vulkan loader found no driver".into())
+                VkError::NoVulkan("the Vulkan loader found no driver".into())
             }
-            result => Error::Vulkan { call: "vkCreateInstance", result },
+            result => VkError::Vulkan { call: "vkCreateInstance", result },
         })?;
         let mut instance =
             Self { raw, debug_utils: None, messenger: vk::DebugUtilsMessengerEXT::null(), recorder, entry };

@@ -8,6 +8,7 @@ mod buffer;
 mod commands;
 mod debug;
 mod device;
+mod error;
 mod image;
 mod instance;
 mod owned;
@@ -17,6 +18,7 @@ pub use buffer::{Buffer, BufferDesc};
 pub use commands::{submit_once, Timestamps};
 pub use debug::{MessageRecorder, ValidationMessage};
 pub use device::{list_devices, Device, DeviceInfo, DeviceLimits};
+pub use error::{Result as VkResult, VkError};
 pub use image::{Image, ImageUse};
 pub use instance::{Instance, InstanceDesc, Validation};
 pub use owned::{

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::device::Device;
-use crate::error::{Result, VkResultExt as _};
+use super::error::{Result, VkResultExt as _};
 
 macro_rules! owned_handle {
     ($(#[$doc:meta])* $name:ident, $raw:ty, $destroy:ident) => {

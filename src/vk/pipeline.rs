@@ -6,9 +6,9 @@ use ash::vk;
 
 use super::buffer::Buffer;
 use super::device::Device;
+use super::error::{Result, VkError, VkResultExt as _};
 use super::image::Image;
 use super::owned::{DescriptorPool, DescriptorSetLayout, Pipeline, PipelineLayout, Sampler, ShaderModule};
-use crate::error::{Result, VkResultExt as _};
 
 /// A resource bound at one binding of set 0.
 #[derive(Clone, Copy, Debug)]
@@ -79,7 +79,7 @@ fn own_first(
             for p in partial.into_iter().filter(|p| *p != vk::Pipeline::null()) {
                 drop(Pipeline::own(device, p, name));
             }
-            Err(crate::Error::Vulkan { call, result })
+            Err(VkError::Vulkan { call, result })
         }
     }
 }
@@ -169,7 +169,7 @@ impl ComputePipeline {
     /// (which must match the types the pipeline was made with).
     ///
     /// # Errors
-    /// A Vulkan error, or [`crate::Error::BadSetting`] on a binding mismatch.
+    /// A Vulkan error, or [`VkError::Misuse`] on a binding mismatch.
     pub fn bind(&self, device: &Arc<Device>, bindings: &[Binding<'_>], name: &str) -> Result<BoundSet> {
         bind_set(device, self.set_layout.raw(), &self.types, bindings, name)
     }
@@ -186,7 +186,7 @@ fn bind_set(
 ) -> Result<BoundSet> {
     let types: Vec<_> = bindings.iter().map(|b| b.descriptor_type()).collect();
     if types != expected {
-        return Err(crate::Error::BadSetting(format!("{name}: bindings {types:?} != {expected:?}")));
+        return Err(VkError::Misuse(format!("{name}: bindings {types:?} != {expected:?}")));
     }
     let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
     for &t in &types {
