@@ -49,7 +49,8 @@ pub enum Error {
         source: std::io::Error,
     },
     /// The driver ended a shader invocation's loops before they were done, so the
-    /// frame is wrong where it says so ([`crate::render::Frame::cut_short`]).
+    /// frame would be wrong at those pixels (`Renderer::render_marked` returns
+    /// such a frame with them marked).
     /// llvmpipe (lavapipe) ends every loop of an invocation, a SIMD vector of 8
     /// pixels, once they have run 65,535 iterations in all (a fixed-step march
     /// measured on it stopped at 32,768 steps), and reports nothing.
@@ -61,8 +62,6 @@ pub enum Error {
         device: String,
         /// Pixels marked as cut short.
         pixels: usize,
-        /// The frame, wrong at those pixels.
-        frame: Box<crate::render::Frame>,
     },
     /// As [`Error::CutShort`], for a probe dispatch ([`crate::render::Renderer::probe_map`],
     /// `probe_shadows`): its values are wrong at those points.

@@ -160,23 +160,21 @@ pub fn unvalidated() -> Option<Renderer> {
     }
 }
 
-/// Renders even where the driver's loop limit cut pixels short: the frame (from
-/// [`Error::CutShort`] where it is wrong at some pixels, each marked
-/// [`crate::render::Pixel::cut_short`]) and how many pixels were cut. For
-/// measuring what an unskipped frame costs, which on lavapipe is cut short.
+/// Renders even where the driver's loop limit cut pixels short
+/// ([`Renderer::render_marked`]): the frame, each such pixel marked, and how
+/// many pixels were cut. For measuring what an unskipped frame costs, which on
+/// lavapipe is cut short.
 ///
 /// # Errors
-/// Every error of [`Renderer::render`] but [`Error::CutShort`].
+/// As [`Renderer::render_marked`].
 pub fn render_even_if_cut(
     renderer: &Renderer,
     scene: &crate::render::CompiledScene,
     settings: &crate::render::RenderSettings,
 ) -> crate::Result<(crate::render::Frame, usize)> {
-    match renderer.render(scene, settings) {
-        Ok(frame) => Ok((frame, 0)),
-        Err(Error::CutShort { pixels, frame, .. }) => Ok((*frame, pixels)),
-        Err(e) => Err(e),
-    }
+    let frame = renderer.render_marked(scene, settings)?;
+    let cut = frame.cut_short();
+    Ok((frame, cut))
 }
 
 /// The bundled scenes the project promises: one per lecture slide and the

@@ -125,8 +125,9 @@ fn eps_and_step_cap_reach_the_shader() {
 /// pixels and refuses the frame. The fixed-step tracer on `lecture` needs 33,334
 /// steps of 0.003 to reach max_dist 100 and 25,000 of 0.004: on llvmpipe a ray
 /// into the sky is cut at the finer step (measured: it stops at 32,768), so
-/// every miss, and whole vectors of 8 pixels, are marked, and the frame comes
-/// inside `Error::CutShort`; at the coarser step nothing is. Elsewhere nothing is.
+/// every miss, and whole vectors of 8 pixels, are marked, `render` refuses the
+/// frame with `Error::CutShort` and `render_marked` returns it; at the coarser
+/// step nothing is. Elsewhere nothing is.
 #[test]
 fn frames_the_drivers_loop_limit_cut_short_are_marked_and_refused() {
     let Some(ctx) = validated() else { return };
@@ -139,9 +140,10 @@ fn frames_the_drivers_loop_limit_cut_short_are_marked_and_refused() {
     let fine = ctx.renderer().render(&scene, &fixed(0.003));
     let device = ctx.renderer().device().info().name.clone();
     if device.contains("llvmpipe") {
-        let Err(Error::CutShort { device: named, pixels, frame }) = fine else {
+        let Err(Error::CutShort { device: named, pixels }) = fine else {
             panic!("llvmpipe renders 33,334 steps without cutting them short: {fine:?}")
         };
+        let frame = ctx.renderer().render_marked(&scene, &fixed(0.003)).expect("the marked frame");
         let misses = frame.pixels.iter().filter(|p| !p.depth.is_finite()).count();
         println!("{pixels} of {} pixels cut short, {misses} misses", frame.pixels.len());
         assert_eq!((named, pixels), (device, frame.cut_short()));
@@ -149,11 +151,10 @@ fn frames_the_drivers_loop_limit_cut_short_are_marked_and_refused() {
         assert!(pixels % 8 == 0 && pixels < frame.pixels.len(), "{pixels}: whole vectors, not every one");
         // Without the per-pixel record the colour's alpha still marks them.
         let colour_only = RenderSettings { pixel_data: false, ..fixed(0.003) };
-        let Err(Error::CutShort { pixels: cut, frame: bare, .. }) =
-            ctx.renderer().render(&scene, &colour_only)
-        else {
+        let Err(Error::CutShort { pixels: cut, .. }) = ctx.renderer().render(&scene, &colour_only) else {
             panic!("a colour-only frame cut short is refused too")
         };
+        let bare = ctx.renderer().render_marked(&scene, &colour_only).expect("the marked colour-only frame");
         assert_eq!((cut, bare.pixels.len()), (pixels, 0));
         assert_eq!(bare.color, frame.color);
     } else {

@@ -5,6 +5,9 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use super::options::Lanes;
+use super::settings::RenderSettings;
+
 /// The `Frame` uniform block of glsl/include/uniforms.glsl (std140).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
@@ -196,6 +199,42 @@ pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
         cut_short
     )
 }
+
+/// The specialisation constants of render.comp, in constant-id order from 0;
+/// `rebased`: the frame's origin is not the world's ([`crate::render::rebase_origin`]);
+/// `clip`: how many box and half-space pieces the frame's `clip` holds
+/// ([`crate::render::clip::clip_kinds`]).
+#[must_use]
+pub fn spec_constants(
+    workgroup: [u32; 2],
+    s: &RenderSettings,
+    rebased: bool,
+    clip: [u32; 2],
+) -> [u32; SPEC_CONSTANTS] {
+    [
+        workgroup[0],
+        workgroup[1],
+        s.view as u32,
+        s.normals as u32,
+        s.shadows as u32,
+        u32::from(s.ao),
+        s.tracer as u32,
+        s.samples,
+        s.shadow_refine,
+        s.strategy as u32,
+        u32::from(s.skip),
+        u32::from(s.lanes == Lanes::Blocks),
+        u32::from(s.cone),
+        u32::from(rebased),
+        u32::from(s.pixel_data),
+        clip[0],
+        clip[1],
+    ]
+}
+
+/// How many specialisation constants render.comp declares (ids 0 to
+/// `SPEC_CONSTANTS - 1`); naive.comp's own come after.
+pub const SPEC_CONSTANTS: usize = 17;
 
 #[cfg(test)]
 mod tests {

@@ -150,42 +150,6 @@ impl Strategy {
     }
 }
 
-/// The specialisation constants of render.comp, in constant-id order from 0;
-/// `rebased`: the frame's origin is not the world's ([`crate::render::rebase_origin`]);
-/// `clip`: how many box and half-space pieces the frame's `clip` holds
-/// ([`crate::render::clip::clip_kinds`]).
-#[must_use]
-pub fn spec_constants(
-    workgroup: [u32; 2],
-    s: &crate::render::RenderSettings,
-    rebased: bool,
-    clip: [u32; 2],
-) -> [u32; SPEC_CONSTANTS] {
-    [
-        workgroup[0],
-        workgroup[1],
-        s.view as u32,
-        s.normals as u32,
-        s.shadows as u32,
-        u32::from(s.ao),
-        s.tracer as u32,
-        s.samples,
-        s.shadow_refine,
-        s.strategy as u32,
-        u32::from(s.skip),
-        u32::from(s.lanes == Lanes::Blocks),
-        u32::from(s.cone),
-        u32::from(rebased),
-        u32::from(s.pixel_data),
-        clip[0],
-        clip[1],
-    ]
-}
-
-/// How many specialisation constants render.comp declares (ids 0 to
-/// `SPEC_CONSTANTS - 1`); naive.comp's own come after.
-pub const SPEC_CONSTANTS: usize = 17;
-
 macro_rules! names {
     ($($t:ty),*) => {$(
         impl $t {
@@ -202,6 +166,7 @@ names!(View, Tracer, Normals, Shadows, PipelineKind, Strategy, WorkgroupOrder, L
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::gpu_types::SPEC_CONSTANTS;
 
     #[test]
     fn spec_constant_values_match_options_glsl() {

@@ -4,13 +4,14 @@
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use super::options::spec_constants;
+use super::gpu_types::spec_constants;
 use super::renderer::WORKGROUP;
 use super::renderer::{
-    frame_uniforms, lights_buffer, scene_params_buffer, scene_table_buffer, uniform_buffer, RenderSettings,
-    Renderer, RENDER_BINDINGS,
+    frame_uniforms, lights_buffer, scene_params_buffer, scene_table_buffer, uniform_buffer, Renderer,
+    RENDER_BINDINGS,
 };
 use super::scenes::{CompiledScene, MAP_PROBE_ENTRY, SHADOW_PROBE_ENTRY};
+use super::settings::RenderSettings;
 use crate::error::{Error, Result};
 use crate::vk::{submit_once, Binding, Buffer, BufferDesc, ComputePipeline};
 

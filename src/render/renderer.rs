@@ -6,14 +6,14 @@ use std::time::Instant;
 
 use ash::vk;
 
-use super::camera::{Camera, CameraBasis};
+use super::camera::CameraBasis;
 use super::clip::{clip_kinds, clip_pieces, clip_uniforms};
-use super::gpu_types::{FrameUniforms, GpuLight, Pixel};
+use super::frame::{Frame, Timings};
+use super::gpu_types::{spec_constants, FrameUniforms, GpuLight, Pixel};
 use super::heights::HeightTexture;
-use super::options::{
-    spec_constants, Lanes, Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder,
-};
+use super::options::{PipelineKind, Tracer, View, WorkgroupOrder};
 use super::scenes::{CompiledScene, CONE_ENTRY, FRAGMENT_ENTRY, NAIVE_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
+use super::settings::RenderSettings;
 use crate::error::{Error, Result};
 use crate::scene::{HeightMap, LNode, MAX_LIGHTS};
 use crate::vk::{
@@ -38,152 +38,7 @@ pub const COLOR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 /// The compute workgroup size (specialisation constants 0 and 1 of render.comp).
 pub const WORKGROUP: [u32; 2] = [8, 8];
 
-/// What to render besides the scene.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RenderSettings {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Camera; `None` takes the scene's.
-    pub camera: Option<Camera>,
-    /// The lecture's time in seconds.
-    pub time: f32,
-    /// How sphere tracing steps and stops; [`RenderSettings::set_strategy`] also
-    /// sets its defaults for `eps`, `max_steps` and `omega`.
-    pub strategy: Strategy,
-    /// Hit threshold: on |d| for the plain strategy (the lecture's 0.001), in
-    /// pixel footprints for the others.
-    pub eps: f32,
-    /// Step cap for primary rays.
-    pub max_steps: u32,
-    /// The relaxed strategy's over-relaxation factor ω, the enhanced one's largest (1 ≤ ω < 2).
-    pub omega: f32,
-    /// A ray that passes this distance is a miss; `None` takes the scene's `far`
-    /// (100 when the scene names none).
-    pub max_dist: Option<f32>,
-    /// Step cap for shadow rays.
-    pub shadow_steps: u32,
-    /// Soft shadows: golden-section steps wherever the sampled d/t dips, to find
-    /// the closest approach the sphere steps passed (0: the lecture's plain samples).
-    pub shadow_refine: u32,
-    /// Shadow rays start this far from the surface, so flat floors show no acne.
-    pub shadow_start: f32,
-    /// Compute dispatch or fullscreen-triangle fragment pass (same GLSL).
-    pub pipeline: PipelineKind,
-    /// The order of the compute dispatch's workgroups over the image.
-    pub workgroup_order: WorkgroupOrder,
-    /// Which pixels each SIMD row of a compute workgroup marches.
-    pub lanes: Lanes,
-    /// The cone pre-pass (`glsl/cone.comp`): one cone per 8×8 tile of pixels
-    /// finds how far its rays meet no surface, and they start there.
-    pub cone: bool,
-    /// What the picture shows.
-    pub view: View,
-    /// How rays find the surface.
-    pub tracer: Tracer,
-    /// How normals are estimated.
-    pub normals: Normals,
-    /// How shadows are computed.
-    pub shadows: Shadows,
-    /// Ambient occlusion on.
-    pub ao: bool,
-    /// Samples per pixel (1..=64), box-filtered.
-    pub samples: u32,
-    /// The fixed-step tracer's step.
-    pub fixed_step: f32,
-    /// Fog (colour, density) instead of the scene's; density 0 turns it off.
-    pub fog: Option<([f32; 3], f32)>,
-    /// The distance view's slice plane (a, b, c, d): a·x + b·y + c·z + d = 0.
-    pub slice_plane: [f32; 4],
-    /// The distance view's contour spacing.
-    pub slice_spacing: f32,
-    /// Skip what a ray cannot reach: a table union's children whose bounding
-    /// box is no nearer than the nearest distance found (`marcher --no-skip`
-    /// turns it off; ray clipping to the scene's bounds stays either way).
-    pub skip: bool,
-    /// Write the per-pixel record ([`Frame::pixels`]: depth, normal, steps,
-    /// material and the evaluation counters). Off, a frame carries its colour
-    /// only and the shader writes no record and keeps no counter: what a plain
-    /// image needs (`marcher` turns it on for `--stats`, `--error` and EXR output).
-    pub pixel_data: bool,
-}
-
 impl RenderSettings {
-    /// Default settings at the given size.
-    #[must_use]
-    pub fn new(width: u32, height: u32) -> Self {
-        Self {
-            width,
-            height,
-            camera: None,
-            time: 0.0,
-            strategy: Strategy::default(),
-            eps: Strategy::default().defaults().0,
-            max_steps: Strategy::default().defaults().1,
-            omega: Strategy::default().defaults().2,
-            max_dist: None,
-            shadow_steps: 256,
-            shadow_refine: 8,
-            shadow_start: 0.05,
-            pipeline: PipelineKind::Compute,
-            workgroup_order: WorkgroupOrder::Auto,
-            lanes: Lanes::Blocks,
-            cone: false,
-            view: View::Shaded,
-            tracer: Tracer::Sphere,
-            normals: Normals::Tetrahedron,
-            shadows: Shadows::Soft,
-            ao: false,
-            samples: 1,
-            fixed_step: 0.05,
-            fog: None,
-            slice_plane: [0.0, 0.0, 1.0, 0.0],
-            slice_spacing: 0.25,
-            skip: true,
-            pixel_data: true,
-        }
-    }
-
-    /// The far distance for `scene`: the setting, else the scene's `far`, else 100.
-    #[must_use]
-    pub fn far(&self, scene: &CompiledScene) -> f64 {
-        self.max_dist.map_or_else(|| scene.scene.max_dist.unwrap_or(100.0), f64::from)
-    }
-
-    /// The shader's hit threshold at distance t along a ray (glsl/include/march.glsl,
-    /// without its floor of a few float32 ulps): eps for the plain strategy, else
-    /// eps pixel footprints of `pixel_cone` (width per unit of distance).
-    #[must_use]
-    pub fn hit_threshold(&self, pixel_cone: f64, t: f64) -> f64 {
-        let eps = f64::from(self.eps);
-        if self.strategy == Strategy::Plain {
-            eps
-        } else {
-            eps * pixel_cone * t
-        }
-    }
-
-    /// The shader's shadow-ray threshold at distance t along a shadow ray with
-    /// penumbra factor `k` (glsl/include/shade.glsl, without the float32 floor):
-    /// the hit threshold, but never more than 0.005·t/k except for the plain
-    /// strategy's absolute eps, so a soft shadow steps down by at most 0.005
-    /// where its ray meets a surface.
-    #[must_use]
-    pub fn shadow_threshold(&self, pixel_cone: f64, t: f64, k: f64) -> f64 {
-        if self.strategy == Strategy::Plain {
-            f64::from(self.eps)
-        } else {
-            (f64::from(self.eps) * pixel_cone).min(0.005 / k) * t
-        }
-    }
-
-    /// Chooses the strategy and its default `eps`, `max_steps` and `omega`.
-    pub fn set_strategy(&mut self, strategy: Strategy) {
-        (self.eps, self.max_steps, self.omega) = strategy.defaults();
-        self.strategy = strategy;
-    }
-
     /// Checks every number: sizes against the device's limits and the memory cap,
     /// the rest as [`RenderSettings::check_values`] does.
     ///
@@ -192,59 +47,6 @@ impl RenderSettings {
     pub fn validate(&self, device: &Device) -> Result<()> {
         check_size(self.width, self.height, device)?;
         self.check_values()
-    }
-
-    /// Checks every number but the size for being finite and in range: what can
-    /// be checked without a device, so a bad request is refused as such on any
-    /// machine.
-    ///
-    /// # Errors
-    /// [`Error::BadSetting`] naming the value.
-    pub fn check_values(&self) -> Result<()> {
-        let positive = [
-            ("eps", self.eps),
-            ("max_dist", self.max_dist.unwrap_or(1.0)),
-            ("shadow_start", self.shadow_start),
-            ("fixed_step", self.fixed_step),
-            ("slice_spacing", self.slice_spacing),
-        ];
-        for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::BadSetting(format!("{name} = {v} must be positive and finite")));
-            }
-        }
-        if !self.time.is_finite() {
-            return Err(Error::BadSetting(format!("time = {} must be finite", self.time)));
-        }
-        for (name, v) in [("max_steps", self.max_steps), ("shadow_steps", self.shadow_steps)] {
-            if v == 0 || v > 1_000_000 {
-                return Err(Error::BadSetting(format!("{name} = {v} must lie in 1..=1000000")));
-            }
-        }
-        if self.shadow_refine > 64 {
-            return Err(Error::BadSetting(format!(
-                "shadow_refine = {} must lie in 0..=64",
-                self.shadow_refine
-            )));
-        }
-        if !(1..=64).contains(&self.samples) {
-            return Err(Error::BadSetting(format!("samples = {} must lie in 1..=64", self.samples)));
-        }
-        let [a, b, c, d] = self.slice_plane;
-        if !self.slice_plane.iter().all(|v| v.is_finite()) || a.hypot(b).hypot(c) == 0.0 {
-            return Err(Error::BadSetting(format!(
-                "the slice plane ({a}, {b}, {c}, {d}) needs a finite, non-zero normal"
-            )));
-        }
-        if let Some((color, density)) = self.fog {
-            if !(density.is_finite() && density >= 0.0 && color.iter().all(|v| v.is_finite())) {
-                return Err(Error::BadSetting(format!("fog density {density} must be finite and ≥ 0")));
-            }
-        }
-        if !(self.omega.is_finite() && (1.0..2.0).contains(&self.omega)) {
-            return Err(Error::BadSetting(format!("omega = {} must lie in [1, 2)", self.omega)));
-        }
-        Ok(())
     }
 }
 
@@ -285,196 +87,6 @@ pub fn check_size(width: u32, height: u32, device: &Device) -> Result<()> {
         return bad("more workgroups than the device can dispatch".into());
     }
     Ok(())
-}
-
-/// Where the time of a frame went, in milliseconds.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
-pub struct Timings {
-    /// GLSL → SPIR-V (0 for a bundled scene: compiled at build time).
-    pub compile: f64,
-    /// Shader module and pipeline creation (0 when the pipeline was cached).
-    pub pipeline: f64,
-    /// The dispatch, from GPU timestamps.
-    pub dispatch: f64,
-    /// Copies to host-visible memory (GPU timestamps) and out of it (host clock).
-    pub readback: f64,
-}
-
-/// A rendered frame: linear colour and per-pixel data, row 0 at the top.
-#[derive(Clone)]
-pub struct Frame {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Linear RGBA per pixel, row-major.
-    pub color: Vec<[f32; 4]>,
-    /// The per-pixel record (depth, normal, steps, material, counters),
-    /// row-major; empty where [`RenderSettings::pixel_data`] was off, and then
-    /// the accessors that read it ([`Frame::depth`], [`Frame::map_evals`], …)
-    /// must not be called.
-    pub pixels: Vec<Pixel>,
-    /// The step cap the frame was marched with.
-    pub max_steps: u32,
-    /// What the colour shows (shaded colour is linear; the others are display values).
-    pub view: View,
-    /// Where the time went.
-    pub timings: Timings,
-}
-
-/// Shows the size, not a million pixels (a frame travels in
-/// [`Error::CutShort`], which `expect` prints).
-impl std::fmt::Debug for Frame {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Frame")
-            .field("width", &self.width)
-            .field("height", &self.height)
-            .field("view", &self.view)
-            .field("max_steps", &self.max_steps)
-            .field("timings", &self.timings)
-            .finish_non_exhaustive()
-    }
-}
-
-/// map() evaluations of a frame, by purpose. Deterministic for a scene,
-/// settings and device.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
-pub struct MapEvals {
-    /// Tracing the camera rays.
-    pub primary: u64,
-    /// Estimating normals.
-    pub normal: u64,
-    /// Shadow rays.
-    pub shadow: u64,
-    /// Ambient occlusion.
-    pub ao: u64,
-    /// Material lookups at hits (one tree walk each).
-    pub material: u64,
-    /// All of the above.
-    pub total: u64,
-}
-
-/// Step statistics of a frame's primary rays.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub struct StepStats {
-    /// Sum over all pixels.
-    pub total: u64,
-    /// Mean per pixel.
-    pub mean: f64,
-    /// Largest per pixel.
-    pub max: u32,
-}
-
-impl Frame {
-    fn index(&self, x: u32, y: u32) -> usize {
-        y as usize * self.width as usize + x as usize
-    }
-
-    /// Distance along the ray at pixel (x, y); +inf for a miss.
-    #[must_use]
-    pub fn depth(&self, x: u32, y: u32) -> f32 {
-        self.pixels[self.index(x, y)].depth
-    }
-
-    /// Primary-ray march steps at pixel (x, y).
-    #[must_use]
-    pub fn steps(&self, x: u32, y: u32) -> u32 {
-        self.pixels[self.index(x, y)].steps
-    }
-
-    /// Linear RGBA at pixel (x, y).
-    #[must_use]
-    pub fn color(&self, x: u32, y: u32) -> [f32; 4] {
-        self.color[self.index(x, y)]
-    }
-
-    /// Step statistics.
-    #[must_use]
-    pub fn step_stats(&self) -> StepStats {
-        let total: u64 = self.pixels.iter().map(|p| u64::from(p.steps)).sum();
-        let max = self.pixels.iter().map(|p| p.steps).max().unwrap_or(0);
-        #[allow(clippy::cast_precision_loss)]
-        let mean = total as f64 / self.pixels.len().max(1) as f64;
-        StepStats { total, mean, max }
-    }
-
-    /// map() evaluations, by purpose, summed over the frame.
-    #[must_use]
-    pub fn map_evals(&self) -> MapEvals {
-        let mut e = MapEvals::default();
-        for p in &self.pixels {
-            e.primary += u64::from(p.evals_primary);
-            e.normal += u64::from(p.evals_normal);
-            e.shadow += u64::from(p.evals_shadow);
-            e.ao += u64::from(p.evals_ao);
-            e.material += u64::from(p.evals_material);
-        }
-        e.total = e.primary + e.normal + e.shadow + e.ao + e.material;
-        e
-    }
-
-    /// Primitive functions evaluated over the frame, for every purpose (a table
-    /// union evaluates only the children its bound tests do not skip).
-    #[must_use]
-    pub fn primitive_evals(&self) -> u64 {
-        self.pixels.iter().map(|p| u64::from(p.primitive_evals)).sum()
-    }
-
-    /// Bound tests (a subtree's or a table node's box) over the frame, for every purpose.
-    #[must_use]
-    pub fn bound_tests(&self) -> u64 {
-        self.pixels.iter().map(|p| u64::from(p.bound_tests)).sum()
-    }
-
-    /// Bound tests that skipped, and of those the ones in which every lane of the
-    /// subgroup testing a box at that moment skipped too, over the frame.
-    #[must_use]
-    pub fn skips(&self) -> (u64, u64) {
-        self.pixels.iter().fold((0, 0), |(a, b), p| (a + u64::from(p.skips), b + u64::from(p.coherent_skips)))
-    }
-
-    /// Pixels whose loops the driver's loop limit may have ended early
-    /// (colour alpha 0; [`Pixel::cut_short`] in the record); [`Renderer::render`] returns such a frame only
-    /// inside [`Error::CutShort`].
-    #[must_use]
-    pub fn cut_short(&self) -> usize {
-        // The shaders mark such a pixel with colour alpha 0 (store.glsl), with
-        // or without pixel data.
-        self.color.iter().filter(|c| c[3] == 0.0).count()
-    }
-
-    /// Rays that stopped at the step cap.
-    #[must_use]
-    pub fn capped(&self) -> u64 {
-        self.pixels.iter().filter(|p| p.steps >= self.max_steps).count() as u64
-    }
-
-    /// Unit normal at pixel (x, y); zero for a miss.
-    #[must_use]
-    pub fn normal(&self, x: u32, y: u32) -> [f32; 3] {
-        let p = &self.pixels[self.index(x, y)];
-        [p.normal_x, p.normal_y, p.normal_z]
-    }
-
-    /// 8-bit RGBA, row-major, row 0 at the top: the shaded view sRGB-encoded
-    /// from linear light, the other views (display values already) quantised.
-    #[must_use]
-    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    pub fn to_srgb8(&self) -> Vec<u8> {
-        let display = |v: f32| if v.is_nan() { 0 } else { (v.clamp(0.0, 1.0) * 255.0).round() as u8 };
-        let linear = self.view == View::Shaded;
-        let encode = |v: f32| if linear { srgb8(v) } else { display(v) };
-        self.color.iter().flat_map(|c| [encode(c[0]), encode(c[1]), encode(c[2]), display(c[3])]).collect()
-    }
-}
-
-/// Linear → sRGB transfer function, quantised to 8 bits. NaN maps to 0.
-#[must_use]
-#[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-pub fn srgb8(linear: f32) -> u8 {
-    let c = if linear.is_nan() { 0.0 } else { linear.clamp(0.0, 1.0) };
-    let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
-    (s * 255.0).round() as u8
 }
 
 /// What to create a [`Renderer`] with.
@@ -710,8 +322,26 @@ impl Renderer {
     /// # Errors
     /// [`Error::BadSize`], [`Error::BadSetting`] or [`Error::BadCamera`] for bad
     /// requests; Vulkan and allocation errors otherwise.
+    /// [`Error::CutShort`] where the driver's loop limit cut any pixel short.
     pub fn render(&self, scene: &CompiledScene, settings: &RenderSettings) -> Result<Frame> {
+        self.refuse_cut_short(self.render_marked(scene, settings)?)
+    }
+
+    /// Renders as [`Renderer::render`] does, but returns a frame the driver's
+    /// loop limit cut short too, each such pixel marked ([`Frame::cut_short`]):
+    /// for measuring what a frame that lavapipe cannot finish would cost.
+    ///
+    /// # Errors
+    /// As [`Renderer::render`], but never [`Error::CutShort`].
+    pub fn render_marked(&self, scene: &CompiledScene, settings: &RenderSettings) -> Result<Frame> {
         self.draw(scene, settings, Pass::Render).map(|(frame, _)| frame)
+    }
+
+    fn refuse_cut_short(&self, frame: Frame) -> Result<Frame> {
+        match frame.cut_short() {
+            0 => Ok(frame),
+            pixels => Err(Error::CutShort { device: self.device.info().name.clone(), pixels }),
+        }
     }
 
     /// Renders `scene` with the naive baseline (glsl/naive.comp): the lecture's
@@ -740,10 +370,12 @@ impl Renderer {
             pixel_data: count,
             ..settings.clone()
         };
-        self.draw(scene, &settings, Pass::Naive { count })
+        let (frame, evals) = self.draw(scene, &settings, Pass::Naive { count })?;
+        Ok((self.refuse_cut_short(frame)?, evals))
     }
 
-    /// The frame of `pass`, and the naive pass's evaluation count.
+    /// The frame of `pass` (cut-short pixels marked, not refused), and the naive
+    /// pass's evaluation count.
     fn draw(
         &self,
         scene: &CompiledScene,
@@ -977,14 +609,7 @@ impl Renderer {
                 readback: readback_ms,
             },
         };
-        match frame.cut_short() {
-            0 => Ok((frame, naive_evals)),
-            pixels => Err(Error::CutShort {
-                device: self.device.info().name.clone(),
-                pixels,
-                frame: Box::new(frame),
-            }),
-        }
+        Ok((frame, naive_evals))
     }
 }
 
@@ -1199,27 +824,6 @@ pub fn frame_uniforms(
 mod tests {
     use super::*;
 
-    /// A cut-short frame travels in an error that `expect` prints with Debug:
-    /// the frame shows its size, not its pixels, and the error counts them.
-    #[test]
-    fn a_cut_short_error_prints_in_a_line_not_a_frame() {
-        let n = 1280 * 720;
-        let frame = Frame {
-            width: 1280,
-            height: 720,
-            color: vec![[0.0; 4]; n],
-            pixels: vec![Pixel { cut_short: 1, ..Pixel::default() }; n],
-            max_steps: 256,
-            view: View::Shaded,
-            timings: Timings::default(),
-        };
-        assert_eq!(frame.cut_short(), n);
-        let err = Error::CutShort { device: "llvmpipe".into(), pixels: n, frame: Box::new(frame) };
-        let (shown, debug) = (err.to_string(), format!("{err:?}"));
-        assert!(shown.starts_with("llvmpipe cut the loops of 921600 pixels short"), "{shown}");
-        assert!(debug.contains("width: 1280") && debug.len() < 400, "{debug}");
-    }
-
     #[test]
     fn the_spread_order_visits_every_tile_once() {
         assert_eq!(spread_stride(2), 0);
@@ -1266,35 +870,5 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn srgb_encoding_matches_the_standard_curve() {
-        assert_eq!(srgb8(0.0), 0);
-        assert_eq!(srgb8(1.0), 255);
-        assert_eq!(srgb8(2.0), 255);
-        assert_eq!(srgb8(f32::NAN), 0);
-        // 18% grey encodes to about 118 of 255; the linear toe below 0.0031308.
-        assert_eq!(srgb8(0.18), 118);
-        assert_eq!(srgb8(0.002), (0.002_f32 * 12.92 * 255.0).round() as u8);
-    }
-
-    #[test]
-    fn step_statistics_and_capped_rays() {
-        let pixels = [3, 5, 128, 0].map(|steps| Pixel { depth: 1.0, steps, ..Pixel::default() }).to_vec();
-        let frame = Frame {
-            width: 2,
-            height: 2,
-            color: vec![[0.0; 4]; 4],
-            pixels,
-            max_steps: 128,
-            view: View::Shaded,
-            timings: Timings::default(),
-        };
-        let s = frame.step_stats();
-        assert_eq!((s.total, s.max), (136, 128));
-        assert!((s.mean - 34.0).abs() < 1e-12);
-        assert_eq!(frame.capped(), 1);
-        assert_eq!(frame.steps(0, 1), 128, "row-major, row 1 starts at index 2");
     }
 }

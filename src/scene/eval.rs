@@ -47,7 +47,7 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
         Op::SolidAngle(c) => leaf(sdf::sd_solid_angle(p, v3(c))),
         Op::HeightField(h) => {
             let s = glam::DVec4::new(h.s[0].value, h.s[1].value, h.s[2].value, h.s[3].value);
-            leaf(sdf::sd_height_field(p, &h.map, s))
+            leaf(sdf::sd_height_field(p, &*h.map, s))
         }
         Op::BoxFrame(b) => {
             leaf(sdf::sd_box_frame(p, DVec3::new(b[0].value, b[1].value, b[2].value), b[3].value))

@@ -875,6 +875,16 @@ pub struct HeightMap {
     pub heights: Vec<f32>,
 }
 
+impl super::sdf::Heights for HeightMap {
+    fn size(&self) -> (u32, u32) {
+        (self.width, self.depth)
+    }
+
+    fn at(&self, i: u32, j: u32) -> f64 {
+        HeightMap::at(self, i, j)
+    }
+}
+
 impl HeightMap {
     /// The largest maps accepted, per side.
     pub const MAX_SIDE: u32 = 4096;

@@ -200,14 +200,23 @@ pub fn sd_solid_angle(p: DVec3, c: DVec3) -> f64 {
     l.max(if outside_cone { m } else { -m })
 }
 
+/// A grid of height samples, at least 2 × 2 (the scene's `HeightMap`).
+pub trait Heights {
+    /// Samples along x and along z.
+    fn size(&self) -> (u32, u32);
+    /// The sample at column i (x), row j (z).
+    fn at(&self, i: u32, j: u32) -> f64;
+}
+
 /// The height map's bilinear surface at sample coordinates g (column, row),
 /// clamped to the map.
 #[must_use]
-pub fn height_sample(map: &super::model::HeightMap, g: DVec2) -> f64 {
-    let last = DVec2::new(f64::from(map.width - 1), f64::from(map.depth - 1));
+pub fn height_sample(map: &impl Heights, g: DVec2) -> f64 {
+    let (width, depth) = map.size();
+    let last = DVec2::new(f64::from(width - 1), f64::from(depth - 1));
     let g = g.clamp(DVec2::ZERO, last);
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    let (i, j) = ((g.x as u32).min(map.width - 2), (g.y as u32).min(map.depth - 2));
+    let (i, j) = ((g.x as u32).min(width - 2), (g.y as u32).min(depth - 2));
     let f = g - DVec2::new(f64::from(i), f64::from(j));
     let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
     lerp(lerp(map.at(i, j), map.at(i + 1, j), f.x), lerp(map.at(i, j + 1), map.at(i + 1, j + 1), f.x), f.y)
@@ -216,10 +225,11 @@ pub fn height_sample(map: &super::model::HeightMap, g: DVec2) -> f64 {
 /// A height field, s = (size x, size z, height, 1/√(1 + L²)): the block's
 /// distance and the terrain's vertical distance times s.w, the larger. A bound.
 #[must_use]
-pub fn sd_height_field(p: DVec3, map: &super::model::HeightMap, s: glam::DVec4) -> f64 {
+pub fn sd_height_field(p: DVec3, map: &impl Heights, s: glam::DVec4) -> f64 {
     let half = DVec3::new(0.5 * s.x, 0.5 * s.z, 0.5 * s.y);
     let block = sd_box(p - DVec3::new(0.0, half.y, 0.0), half);
-    let cells = DVec2::new(f64::from(map.width - 1), f64::from(map.depth - 1));
+    let (width, depth) = map.size();
+    let cells = DVec2::new(f64::from(width - 1), f64::from(depth - 1));
     let g = (DVec2::new(p.x, p.z) / DVec2::new(s.x, s.y) + 0.5) * cells;
     block.max((p.y - s.z * height_sample(map, g)) * s.w)
 }

@@ -1,0 +1,208 @@
+//! What to render besides the scene: every setting of a frame, and the checks
+//! that need no device.
+#![forbid(unsafe_code)]
+
+use super::camera::Camera;
+use super::options::{Lanes, Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder};
+use super::scenes::CompiledScene;
+use crate::error::{Error, Result};
+
+/// What to render besides the scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Camera; `None` takes the scene's.
+    pub camera: Option<Camera>,
+    /// The lecture's time in seconds.
+    pub time: f32,
+    /// How sphere tracing steps and stops; [`RenderSettings::set_strategy`] also
+    /// sets its defaults for `eps`, `max_steps` and `omega`.
+    pub strategy: Strategy,
+    /// Hit threshold: on |d| for the plain strategy (the lecture's 0.001), in
+    /// pixel footprints for the others.
+    pub eps: f32,
+    /// Step cap for primary rays.
+    pub max_steps: u32,
+    /// The relaxed strategy's over-relaxation factor ω, the enhanced one's largest (1 ≤ ω < 2).
+    pub omega: f32,
+    /// A ray that passes this distance is a miss; `None` takes the scene's `far`
+    /// (100 when the scene names none).
+    pub max_dist: Option<f32>,
+    /// Step cap for shadow rays.
+    pub shadow_steps: u32,
+    /// Soft shadows: golden-section steps wherever the sampled d/t dips, to find
+    /// the closest approach the sphere steps passed (0: the lecture's plain samples).
+    pub shadow_refine: u32,
+    /// Shadow rays start this far from the surface, so flat floors show no acne.
+    pub shadow_start: f32,
+    /// Compute dispatch or fullscreen-triangle fragment pass (same GLSL).
+    pub pipeline: PipelineKind,
+    /// The order of the compute dispatch's workgroups over the image.
+    pub workgroup_order: WorkgroupOrder,
+    /// Which pixels each SIMD row of a compute workgroup marches.
+    pub lanes: Lanes,
+    /// The cone pre-pass (`glsl/cone.comp`): one cone per 8×8 tile of pixels
+    /// finds how far its rays meet no surface, and they start there.
+    pub cone: bool,
+    /// What the picture shows.
+    pub view: View,
+    /// How rays find the surface.
+    pub tracer: Tracer,
+    /// How normals are estimated.
+    pub normals: Normals,
+    /// How shadows are computed.
+    pub shadows: Shadows,
+    /// Ambient occlusion on.
+    pub ao: bool,
+    /// Samples per pixel (1..=64), box-filtered.
+    pub samples: u32,
+    /// The fixed-step tracer's step.
+    pub fixed_step: f32,
+    /// Fog (colour, density) instead of the scene's; density 0 turns it off.
+    pub fog: Option<([f32; 3], f32)>,
+    /// The distance view's slice plane (a, b, c, d): a·x + b·y + c·z + d = 0.
+    pub slice_plane: [f32; 4],
+    /// The distance view's contour spacing.
+    pub slice_spacing: f32,
+    /// Skip what a ray cannot reach: a table union's children whose bounding
+    /// box is no nearer than the nearest distance found (`marcher --no-skip`
+    /// turns it off; ray clipping to the scene's bounds stays either way).
+    pub skip: bool,
+    /// Write the per-pixel record ([`Frame::pixels`]: depth, normal, steps,
+    /// material and the evaluation counters). Off, a frame carries its colour
+    /// only and the shader writes no record and keeps no counter: what a plain
+    /// image needs (`marcher` turns it on for `--stats`, `--error` and EXR output).
+    pub pixel_data: bool,
+}
+
+impl RenderSettings {
+    /// Default settings at the given size.
+    #[must_use]
+    pub fn new(width: u32, height: u32) -> Self {
+        Self {
+            width,
+            height,
+            camera: None,
+            time: 0.0,
+            strategy: Strategy::default(),
+            eps: Strategy::default().defaults().0,
+            max_steps: Strategy::default().defaults().1,
+            omega: Strategy::default().defaults().2,
+            max_dist: None,
+            shadow_steps: 256,
+            shadow_refine: 8,
+            shadow_start: 0.05,
+            pipeline: PipelineKind::Compute,
+            workgroup_order: WorkgroupOrder::Auto,
+            lanes: Lanes::Blocks,
+            cone: false,
+            view: View::Shaded,
+            tracer: Tracer::Sphere,
+            normals: Normals::Tetrahedron,
+            shadows: Shadows::Soft,
+            ao: false,
+            samples: 1,
+            fixed_step: 0.05,
+            fog: None,
+            slice_plane: [0.0, 0.0, 1.0, 0.0],
+            slice_spacing: 0.25,
+            skip: true,
+            pixel_data: true,
+        }
+    }
+
+    /// The far distance for `scene`: the setting, else the scene's `far`, else 100.
+    #[must_use]
+    pub fn far(&self, scene: &CompiledScene) -> f64 {
+        self.max_dist.map_or_else(|| scene.scene.max_dist.unwrap_or(100.0), f64::from)
+    }
+
+    /// The shader's hit threshold at distance t along a ray (glsl/include/march.glsl,
+    /// without its floor of a few float32 ulps): eps for the plain strategy, else
+    /// eps pixel footprints of `pixel_cone` (width per unit of distance).
+    #[must_use]
+    pub fn hit_threshold(&self, pixel_cone: f64, t: f64) -> f64 {
+        let eps = f64::from(self.eps);
+        if self.strategy == Strategy::Plain {
+            eps
+        } else {
+            eps * pixel_cone * t
+        }
+    }
+
+    /// The shader's shadow-ray threshold at distance t along a shadow ray with
+    /// penumbra factor `k` (glsl/include/shade.glsl, without the float32 floor):
+    /// the hit threshold, but never more than 0.005·t/k except for the plain
+    /// strategy's absolute eps, so a soft shadow steps down by at most 0.005
+    /// where its ray meets a surface.
+    #[must_use]
+    pub fn shadow_threshold(&self, pixel_cone: f64, t: f64, k: f64) -> f64 {
+        if self.strategy == Strategy::Plain {
+            f64::from(self.eps)
+        } else {
+            (f64::from(self.eps) * pixel_cone).min(0.005 / k) * t
+        }
+    }
+
+    /// Chooses the strategy and its default `eps`, `max_steps` and `omega`.
+    pub fn set_strategy(&mut self, strategy: Strategy) {
+        (self.eps, self.max_steps, self.omega) = strategy.defaults();
+        self.strategy = strategy;
+    }
+
+    /// Checks every number but the size for being finite and in range: what can
+    /// be checked without a device, so a bad request is refused as such on any
+    /// machine.
+    ///
+    /// # Errors
+    /// [`Error::BadSetting`] naming the value.
+    pub fn check_values(&self) -> Result<()> {
+        let positive = [
+            ("eps", self.eps),
+            ("max_dist", self.max_dist.unwrap_or(1.0)),
+            ("shadow_start", self.shadow_start),
+            ("fixed_step", self.fixed_step),
+            ("slice_spacing", self.slice_spacing),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::BadSetting(format!("{name} = {v} must be positive and finite")));
+            }
+        }
+        if !self.time.is_finite() {
+            return Err(Error::BadSetting(format!("time = {} must be finite", self.time)));
+        }
+        for (name, v) in [("max_steps", self.max_steps), ("shadow_steps", self.shadow_steps)] {
+            if v == 0 || v > 1_000_000 {
+                return Err(Error::BadSetting(format!("{name} = {v} must lie in 1..=1000000")));
+            }
+        }
+        if self.shadow_refine > 64 {
+            return Err(Error::BadSetting(format!(
+                "shadow_refine = {} must lie in 0..=64",
+                self.shadow_refine
+            )));
+        }
+        if !(1..=64).contains(&self.samples) {
+            return Err(Error::BadSetting(format!("samples = {} must lie in 1..=64", self.samples)));
+        }
+        let [a, b, c, d] = self.slice_plane;
+        if !self.slice_plane.iter().all(|v| v.is_finite()) || a.hypot(b).hypot(c) == 0.0 {
+            return Err(Error::BadSetting(format!(
+                "the slice plane ({a}, {b}, {c}, {d}) needs a finite, non-zero normal"
+            )));
+        }
+        if let Some((color, density)) = self.fog {
+            if !(density.is_finite() && density >= 0.0 && color.iter().all(|v| v.is_finite())) {
+                return Err(Error::BadSetting(format!("fog density {density} must be finite and ≥ 0")));
+            }
+        }
+        if !(self.omega.is_finite() && (1.0..2.0).contains(&self.omega)) {
+            return Err(Error::BadSetting(format!("omega = {} must lie in [1, 2)", self.omega)));
+        }
+        Ok(())
+    }
+}
