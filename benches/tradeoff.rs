@@ -64,7 +64,7 @@ fn main() {
     for info in bundled_scenes() {
         let scene = CompiledScene::bundled(info.name).expect("bundled");
         let base = RenderSettings::new(size.0, size.1);
-        let reference = Reference::cached(&scene, &base, &cache).expect("reference");
+        let reference = Reference::cached(&scene.scene, &base, &cache).expect("reference");
         let px = f64::from(size.0 * size.1);
         for point in &points {
             let mut settings = base.clone();

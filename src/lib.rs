@@ -22,6 +22,7 @@ pub mod scene;
 pub mod shaders;
 pub mod testing;
 pub mod util;
+pub mod view;
 pub mod vk;
 
 pub use error::{Error, Result};

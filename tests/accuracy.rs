@@ -42,7 +42,7 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
         .into_iter()
         .map(|info| {
             let scene = CompiledScene::bundled(info.name).expect("bundled");
-            let reference = Reference::cached(&scene, &base(), &cache_dir()).expect("reference");
+            let reference = Reference::cached(&scene.scene, &base(), &cache_dir()).expect("reference");
             Case { name: info.name, scene, reference }
         })
         .collect();

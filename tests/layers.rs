@@ -1,6 +1,7 @@
 //! The module layering holds: no `use` path in the library's non-test code
-//! makes a cycle between files, and the scene model, the utilities and the
-//! Vulkan layer import nothing above them. Read from the source text: every
+//! makes a cycle between files, and each layer imports only those below it
+//! (util, glsl ← scene, vk ← error ← view ← reference; the GPU renderer, the
+//! output and the binary above). Read from the source text: every
 //! `crate::` and `super::` path outside comments and `#[cfg(test)]` code,
 //! resolved through `pub use` re-exports to the file that defines the item.
 
@@ -207,12 +208,20 @@ fn no_file_imports_make_a_cycle() {
 }
 
 #[test]
-fn the_lower_layers_import_nothing_above_them() {
+fn each_layer_imports_only_the_layers_below_it() {
     let g = graph();
     let top = |m: &Module| m.first().cloned().unwrap_or_default();
-    for (layer, allowed) in
-        [("util", &[][..]), ("scene", &["util"][..]), ("vk", &["util"][..]), ("glsl", &[][..])]
-    {
+    // What each layer may import besides itself. The CPU reference stays
+    // independent of the GPU path: it shares only the scene and the view types.
+    for (layer, allowed) in [
+        ("util", &[][..]),
+        ("glsl", &[][..]),
+        ("scene", &["util"][..]),
+        ("vk", &["util"][..]),
+        ("error", &["scene", "vk"][..]),
+        ("view", &["util", "scene", "error"][..]),
+        ("reference", &["util", "scene", "error", "view"][..]),
+    ] {
         for (m, deps) in g.iter().filter(|(m, _)| top(m) == layer) {
             for d in deps {
                 let t = top(d);

@@ -248,7 +248,7 @@ fn the_cone_pre_pass_leaves_every_bundled_scene_unchanged_but_for_a_few_grazing_
         let on = renderer.render(&scene, &RenderSettings { cone: true, ..settings.clone() }).expect("cone");
         // Which pixels graze: shadow rays change no hit.
         let unshadowed = RenderSettings { shadows: marcher::render::Shadows::None, ..settings.clone() };
-        let reference = Reference::cached(&scene, &unshadowed, &cache_dir()).expect("reference");
+        let reference = Reference::cached(&scene.scene, &unshadowed, &cache_dir()).expect("reference");
         let d = differences(&on, &off, reference.pixel_cone);
         let grazing = d.beyond.iter().filter(|&&i| reference.pixels[i].kind() == RefKind::Grazing).count();
         println!(

@@ -168,7 +168,7 @@ fn twists_and_bends_up_to_rate_4_never_overshoot() {
         let scene = compile(shape, [2.5, 2.0, 3.5], [0.0, 1.1, 0.0], kind);
         let settings = RenderSettings::new(160, 90);
         let frame = ctx.renderer().render(&scene, &settings).expect("render");
-        let reference = Reference::cached(&scene, &settings, &cache_dir()).expect("reference");
+        let reference = Reference::cached(&scene.scene, &settings, &cache_dir()).expect("reference");
         let e = compare(&frame, &reference);
         let mut overshoots = 0;
         for y in 0..settings.height {
@@ -370,7 +370,8 @@ fn repetition_far_from_the_origin_has_no_seams() {
         (compiled, frame)
     };
     let (grid, home) = render(0.0);
-    let reference = Reference::cached(&grid, &RenderSettings::new(160, 90), &cache_dir()).expect("reference");
+    let reference =
+        Reference::cached(&grid.scene, &RenderSettings::new(160, 90), &cache_dir()).expect("reference");
     let e = compare(&home, &reference);
     println!(
         "cell 0 against the reference: depth p99 {:.4} footprints, {} mismatches",
@@ -522,7 +523,7 @@ fn grazing_rays_leave_no_holes() {
         let mut settings = RenderSettings::new(160, 90);
         settings.set_strategy(strategy);
         let frame = ctx.renderer().render(&scene, &settings).expect("render");
-        let reference = Reference::cached(&scene, &settings, &cache_dir()).expect("reference");
+        let reference = Reference::cached(&scene.scene, &settings, &cache_dir()).expect("reference");
         let mut holes = 0;
         for y in 0..settings.height {
             for x in 0..settings.width {
@@ -758,7 +759,7 @@ fn random_case(
     let frame = renderer.render(&compiled, &settings).expect("render");
     // Hits only: shadow rays change no hit, and they were most of the reference's time.
     let unshadowed = RenderSettings { shadows: Shadows::None, ..settings.clone() };
-    let reference = Reference::cached(&compiled, &unshadowed, &cache_dir()).expect("reference");
+    let reference = Reference::cached(&compiled.scene, &unshadowed, &cache_dir()).expect("reference");
     let lowered = compiled.lower(0.0).expect("lowers");
     let basis =
         Camera::looking_at(DVec3::from(*eye), DVec3::from(*look), DVec3::Y, *fov).basis().expect("camera");

@@ -427,7 +427,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
     };
     let error = if cli.error {
         let dir = cache::default_dir().unwrap_or_else(std::env::temp_dir);
-        let reference = marcher::reference::Reference::cached(&scene, &settings, &dir)?;
+        let reference = marcher::reference::Reference::cached(&scene.scene, &settings, &dir)?;
         Some(marcher::reference::compare(&frame, &reference))
     } else {
         None
@@ -453,7 +453,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
             strategy: settings.strategy,
             eps: settings.eps,
             omega: settings.omega,
-            max_dist: settings.far(&scene),
+            max_dist: settings.far(&scene.scene),
             shader_cache: scene.cache.as_str(),
             timings_ms: TimingsMs {
                 init: renderer.init_ms(),

@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 use super::{RefKind, Reference};
-use crate::render::{srgb8, Frame};
+use crate::view::{srgb8, Frame};
 
 /// How far a frame is from the reference.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]

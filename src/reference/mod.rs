@@ -35,10 +35,11 @@ use bytemuck::{Pod, Zeroable};
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::render::{CameraBasis, CompiledScene, RenderSettings, Shadows};
 use crate::scene::eval;
 use crate::scene::lower::{LNode, Op, Slot};
+use crate::scene::Scene;
 use crate::util::{load_blob, store_blob, Fnv};
+use crate::view::{Camera, CameraBasis, Lens, RenderSettings, Shadows};
 use crate::Result;
 
 pub use metrics::{compare, ErrorReport};
@@ -114,7 +115,7 @@ enum Crossing {
 
 struct Ctx<'a> {
     root: &'a LNode,
-    scene: &'a CompiledScene,
+    scene: &'a Scene,
     settings: &'a RenderSettings,
     basis: CameraBasis,
     cone: f64,
@@ -129,9 +130,9 @@ impl Reference {
     ///
     /// # Errors
     /// A bad camera, or a scene value that is not finite at this time.
-    pub fn render(scene: &CompiledScene, settings: &RenderSettings) -> Result<Self> {
-        let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
-        let lowered = scene.lower(f64::from(settings.time))?;
+    pub fn render(scene: &Scene, settings: &RenderSettings) -> Result<Self> {
+        let basis = settings.camera.unwrap_or_else(|| Camera::from(&scene.camera)).basis()?;
+        let lowered = crate::scene::lower(scene, f64::from(settings.time), "<reference>")?;
         let cx = Ctx {
             root: &lowered.root,
             scene,
@@ -157,7 +158,7 @@ impl Reference {
     ///
     /// # Errors
     /// As [`Reference::render`].
-    pub fn cached(scene: &CompiledScene, settings: &RenderSettings, dir: &Path) -> Result<Self> {
+    pub fn cached(scene: &Scene, settings: &RenderSettings, dir: &Path) -> Result<Self> {
         let key = cache_key(scene, settings);
         let path = dir.join(format!("reference-{key:016x}.bin"));
         const MAGIC: &[u8; 8] = b"MRCHREF1";
@@ -165,7 +166,7 @@ impl Reference {
         if let Some(body) = load_blob(&path, MAGIC, key) {
             if body.len() == n * size_of::<RefPixel>() {
                 let pixels: Vec<RefPixel> = bytemuck::pod_collect_to_vec(&body);
-                let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
+                let basis = settings.camera.unwrap_or_else(|| Camera::from(&scene.camera)).basis()?;
                 let pixel_cone = basis.pixel_cone(settings.height);
                 return Ok(Self {
                     width: settings.width,
@@ -188,16 +189,16 @@ impl Reference {
     }
 }
 
-fn cache_key(scene: &CompiledScene, s: &RenderSettings) -> u64 {
+fn cache_key(scene: &Scene, s: &RenderSettings) -> u64 {
     let mut h = Fnv::default();
-    h.feed(&REFERENCE_VERSION.to_le_bytes()).feed(crate::scene::to_text(&scene.scene).as_bytes());
+    h.feed(&REFERENCE_VERSION.to_le_bytes()).feed(crate::scene::to_text(scene).as_bytes());
     // The text names a height map's file (or nothing, for a map made in code),
     // not its samples: those go in too.
-    feed_height_maps(&mut h, &scene.scene.root);
-    let cam = s.camera.unwrap_or_else(|| scene.camera());
+    feed_height_maps(&mut h, &scene.root);
+    let cam = s.camera.unwrap_or_else(|| Camera::from(&scene.camera));
     let lens = match cam.lens {
-        crate::render::Lens::FovY(f) => [0.0, f],
-        crate::render::Lens::PlaneDist(d) => [1.0, d],
+        Lens::FovY(f) => [0.0, f],
+        Lens::PlaneDist(d) => [1.0, d],
     };
     for v in [cam.origin, cam.look_at, cam.up].iter().flat_map(|v| v.to_array()).chain(lens) {
         h.feed(&v.to_le_bytes());
@@ -329,7 +330,7 @@ impl Ctx<'_> {
             }
             Crossing::Grazing(t) => Some((RefKind::Grazing, t, None)),
         };
-        let sky = self.scene.scene.sky;
+        let sky = self.scene.sky;
         let Some((kind, t, n)) = hit else {
             #[allow(clippy::cast_possible_truncation)]
             return RefPixel { depth: f64::INFINITY, color: sky.map(|c| c as f32), ..RefPixel::default() };
@@ -349,7 +350,7 @@ impl Ctx<'_> {
     }
 
     fn shade(&self, p: DVec3, n: DVec3, rd: DVec3, material: u32, t: f64) -> DVec3 {
-        let s = &self.scene.scene;
+        let s = self.scene;
         let mat = &s.materials[material as usize];
         let mut ambient = DVec3::from_array(s.ambient);
         if self.settings.ao {
@@ -546,10 +547,10 @@ mod tests {
     /// agrees to 1e-9 relative; where it reports a miss, so does the analytic one.
     #[test]
     fn the_interval_tracer_agrees_with_analytic_intersections() {
-        let scene = CompiledScene::bundled("spheres").expect("bundled");
+        let scene = crate::render::CompiledScene::bundled("spheres").expect("bundled").scene;
         let settings = RenderSettings::new(160, 90);
-        let lowered = scene.lower(0.0).expect("lower");
-        let basis = scene.camera().basis().expect("camera");
+        let lowered = crate::scene::lower(&scene, 0.0, "spheres").expect("lower");
+        let basis = Camera::from(&scene.camera).basis().expect("camera");
         let cx = Ctx {
             root: &lowered.root,
             scene: &scene,
@@ -586,12 +587,11 @@ mod tests {
     #[test]
     fn height_maps_reach_the_cache_key() {
         use crate::scene::builder::height_field;
-        use crate::scene::{HeightMap, Scene};
+        use crate::scene::HeightMap;
         let key = |level: f64| {
             let map = HeightMap::from_fn(4, 4, |_, _| level).expect("a map");
             let scene = Scene::new(height_field(map, glam::Vec2::splat(2.0), 1.0));
-            let compiled = CompiledScene::from_scene(scene, "h", "h", None).expect("compiles");
-            cache_key(&compiled, &RenderSettings::new(8, 8))
+            cache_key(&scene, &RenderSettings::new(8, 8))
         };
         assert_eq!(key(0.25), key(0.25));
         assert_ne!(key(0.25), key(0.75));

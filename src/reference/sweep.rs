@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use crate::render::{RenderSettings, Strategy};
+use crate::view::{RenderSettings, Strategy};
 
 /// One setting of a strategy's knobs.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]

@@ -5,8 +5,8 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use super::options::Lanes;
-use super::settings::RenderSettings;
+pub use crate::view::Pixel;
+use crate::view::{Lanes, RenderSettings};
 
 /// The `Frame` uniform block of glsl/include/uniforms.glsl (std140).
 #[repr(C)]
@@ -86,48 +86,6 @@ pub fn light_offsets() -> Vec<(&'static str, usize)> {
     ]
 }
 
-/// One element of the `PixelData` buffer of glsl/include/outputs.glsl (std430).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct Pixel {
-    /// Distance along the ray; +inf for a miss.
-    pub depth: f32,
-    /// Tracer steps (summed over samples).
-    pub steps: u32,
-    /// Unit normal at the hit, x (0 for a miss).
-    pub normal_x: f32,
-    /// y.
-    pub normal_y: f32,
-    /// z.
-    pub normal_z: f32,
-    /// Material index at the hit.
-    pub material: u32,
-    /// map() evaluations tracing the camera rays.
-    pub evals_primary: u32,
-    /// map() evaluations for normals.
-    pub evals_normal: u32,
-    /// map() evaluations on shadow rays.
-    pub evals_shadow: u32,
-    /// map() evaluations for ambient occlusion.
-    pub evals_ao: u32,
-    /// Material lookups (one tree walk each) at hits.
-    pub evals_material: u32,
-    /// Primitive functions evaluated, for every purpose.
-    pub primitive_evals: u32,
-    /// Bound tests (a subtree's or a table node's box), for every purpose.
-    pub bound_tests: u32,
-    /// Bound tests that skipped their subtree or node.
-    pub skips: u32,
-    /// Skips in which every lane of the subgroup testing a box at that moment
-    /// skipped too (on a SIMD device, the skips that save work).
-    pub coherent_skips: u32,
-    /// 1 where the driver's loop limit may have ended the pixel's loops early
-    /// (llvmpipe: 65,535 loop iterations in all per SIMD vector of 8 pixels;
-    /// glsl/include/store.glsl). [`crate::render::Renderer::render`] refuses
-    /// such a frame.
-    pub cut_short: u32,
-}
-
 /// Names and byte offsets of [`FrameUniforms`]' fields, for the layout test.
 #[must_use]
 pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
@@ -161,17 +119,6 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
         loop_probe,
         clip
     )
-}
-
-impl Pixel {
-    /// This pixel's data without `coherent_skips` and `cut_short`, which depend
-    /// on which pixels share a subgroup (compute: `Lanes`; fragment: whichever
-    /// quads the driver packs together), not on the pixel: what pipelines and
-    /// lane layouts must agree on.
-    #[must_use]
-    pub fn own(self) -> Self {
-        Self { coherent_skips: 0, cut_short: 0, ..self }
-    }
 }
 
 /// Names and byte offsets of [`Pixel`]'s fields, for the layout test.

@@ -1,25 +1,22 @@
-//! From scene and settings to a frame: camera, GPU-shared types, scenes with
-//! their shaders, the run-time shader cache, the renderer and probe dispatches.
+//! The GPU renderer: scenes with their shaders and the run-time shader cache,
+//! the types shared with the GLSL, the renderer and its probe dispatches. It
+//! re-exports the `view` types it takes and returns, so `marcher::render` is
+//! the one import a user of the renderer needs.
 
 pub mod cache;
-pub mod camera;
-pub mod clip;
-mod frame;
 pub mod gpu_types;
 pub mod heights;
-pub mod options;
 mod probe;
 mod renderer;
 pub mod scenes;
-mod settings;
 
-pub use camera::{Camera, CameraBasis, Lens};
-pub use frame::{srgb8, Frame, MapEvals, StepStats, Timings};
-pub use gpu_types::{FrameUniforms, GpuLight, Pixel};
-pub use options::{Lanes, Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder};
+pub use crate::view::{
+    camera, clip, options, srgb8, Camera, CameraBasis, Frame, Lanes, Lens, MapEvals, Normals, PipelineKind,
+    Pixel, RenderSettings, Shadows, StepStats, Strategy, Timings, Tracer, View, WorkgroupOrder,
+};
+pub use gpu_types::{FrameUniforms, GpuLight};
 pub use renderer::{
     check_size, dispatch_grid, frame_uniforms, gpu_lights, rebase_origin, spread_stride, Renderer,
     RendererDesc, BYTES_PER_PIXEL, FRAME_MEMORY_CAP, SPREAD_RUN, WORKGROUP,
 };
 pub use scenes::{bundled_scenes, load_scene, BundledInfo, CompiledScene, ShaderCache, DEFAULT_SCENE};
-pub use settings::RenderSettings;

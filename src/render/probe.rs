@@ -11,8 +11,8 @@ use super::renderer::{
     RENDER_BINDINGS,
 };
 use super::scenes::{CompiledScene, MAP_PROBE_ENTRY, SHADOW_PROBE_ENTRY};
-use super::settings::RenderSettings;
 use crate::error::{Error, Result};
+use crate::view::RenderSettings;
 use crate::vk::{submit_once, Binding, Buffer, BufferDesc, ComputePipeline};
 
 // The render pass's bindings but the cone pre-pass's results (binding 7).

@@ -6,16 +6,17 @@ use std::time::Instant;
 
 use ash::vk;
 
-use super::camera::CameraBasis;
-use super::clip::{clip_kinds, clip_pieces, clip_uniforms};
-use super::frame::{Frame, Timings};
-use super::gpu_types::{spec_constants, FrameUniforms, GpuLight, Pixel};
+use super::gpu_types::{spec_constants, FrameUniforms, GpuLight};
 use super::heights::HeightTexture;
-use super::options::{PipelineKind, Tracer, View, WorkgroupOrder};
 use super::scenes::{CompiledScene, CONE_ENTRY, FRAGMENT_ENTRY, NAIVE_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
-use super::settings::RenderSettings;
 use crate::error::{Error, Result};
 use crate::scene::{HeightMap, LNode, MAX_LIGHTS};
+use crate::view::camera::CameraBasis;
+use crate::view::clip::{clip_kinds, clip_pieces, clip_uniforms};
+use crate::view::options::{PipelineKind, Tracer, View, WorkgroupOrder};
+use crate::view::Pixel;
+use crate::view::RenderSettings;
+use crate::view::{Frame, Timings};
 use crate::vk::{
     submit_once, Binding, Buffer, BufferDesc, ComputePipeline, Device, GraphicsPipeline, Image, Instance,
     InstanceDesc, Timestamps,
@@ -391,7 +392,7 @@ impl Renderer {
                 scene.name
             )));
         }
-        let far = settings.far(scene);
+        let far = settings.far(&scene.scene);
         if settings.tracer == Tracer::Fixed && far / f64::from(settings.fixed_step) > 1e7 {
             return Err(Error::BadSetting(format!(
                 "fixed step {} over max_dist {far} is more than 10 million steps a ray",
@@ -780,7 +781,7 @@ pub fn frame_uniforms(
     let eye = basis.origin - origin;
     // The depth view's mid grey: the distance to the point the camera looks at.
     let depth_scale = (scene.camera().look_at - basis.origin).length().max(1e-3) as f32;
-    let far = settings.far(scene);
+    let far = settings.far(&scene.scene);
     let pixel_cone = basis.pixel_cone(settings.height);
     // The shader's hit threshold, with room for float32 rounding.
     let threshold =

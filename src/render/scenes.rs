@@ -10,12 +10,12 @@ use std::time::Instant;
 use glam::DVec3;
 
 use super::cache;
-use super::camera::{Camera, Lens};
 use crate::error::{Error, Result};
 use crate::glsl;
 use crate::scene::{self, codegen, Scene, SceneError};
 use crate::shaders;
 use crate::util::Fnv;
+use crate::view::camera::Camera;
 
 /// The default scene.
 pub const DEFAULT_SCENE: &str = "lecture";
@@ -292,13 +292,7 @@ impl CompiledScene {
     /// The scene's default camera.
     #[must_use]
     pub fn camera(&self) -> Camera {
-        let c = &self.scene.camera;
-        Camera {
-            origin: DVec3::from_array(c.eye),
-            look_at: DVec3::from_array(c.look_at),
-            up: DVec3::from_array(c.up),
-            lens: Lens::FovY(c.fov),
-        }
+        Camera::from(&self.scene.camera)
     }
 
     /// The `SceneParams` values at `time` (empty for hand-written scenes).

@@ -4,8 +4,8 @@
 
 use super::camera::Camera;
 use super::options::{Lanes, Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder};
-use super::scenes::CompiledScene;
 use crate::error::{Error, Result};
+use crate::scene::Scene;
 
 /// What to render besides the scene.
 #[derive(Clone, Debug, PartialEq)]
@@ -116,8 +116,8 @@ impl RenderSettings {
 
     /// The far distance for `scene`: the setting, else the scene's `far`, else 100.
     #[must_use]
-    pub fn far(&self, scene: &CompiledScene) -> f64 {
-        self.max_dist.map_or_else(|| scene.scene.max_dist.unwrap_or(100.0), f64::from)
+    pub fn far(&self, scene: &Scene) -> f64 {
+        self.max_dist.map_or_else(|| scene.max_dist.unwrap_or(100.0), f64::from)
     }
 
     /// The shader's hit threshold at distance t along a ray (glsl/include/march.glsl,

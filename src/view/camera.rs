@@ -44,6 +44,18 @@ pub struct CameraBasis {
     pub plane_dist: f64,
 }
 
+impl From<&crate::scene::model::CameraSpec> for Camera {
+    /// A scene file's camera: eye, look-at point, up and vertical field of view.
+    fn from(c: &crate::scene::model::CameraSpec) -> Self {
+        Self {
+            origin: DVec3::from_array(c.eye),
+            look_at: DVec3::from_array(c.look_at),
+            up: DVec3::from_array(c.up),
+            lens: Lens::FovY(c.fov),
+        }
+    }
+}
+
 impl Camera {
     /// A camera with a vertical field of view in degrees.
     #[must_use]
