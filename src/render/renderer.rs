@@ -18,8 +18,8 @@ use crate::view::Pixel;
 use crate::view::RenderSettings;
 use crate::view::{Frame, Timings};
 use crate::vk::{
-    submit_once, Binding, Buffer, BufferDesc, ComputePipeline, Device, GraphicsPipeline, Image, Instance,
-    InstanceDesc, Timestamps,
+    submit_once, Binding, BoundSet, Buffer, BufferDesc, ComputePipeline, Device, GraphicsPipeline, Image,
+    Instance, InstanceDesc, Timestamps,
 };
 
 /// The most memory one frame may use on the device (colour plus per-pixel data,
@@ -376,13 +376,35 @@ impl Renderer {
     }
 
     /// The frame of `pass` (cut-short pixels marked, not refused), and the naive
-    /// pass's evaluation count.
+    /// pass's evaluation count: the plan, the pipeline, the inputs and outputs
+    /// on the device, the recorded commands, the read-back frame.
     fn draw(
         &self,
         scene: &CompiledScene,
         settings: &RenderSettings,
         pass: Pass,
     ) -> Result<(Frame, Option<u64>)> {
+        let mut plan = self.plan(scene, settings, pass)?;
+        let (pipeline, pipeline_ms) = self.choose_pipeline(scene, &plan, pass)?;
+        let (w, h) = (settings.width, settings.height);
+        let (groups, tile_stride) = dispatch_grid(self.workgroup_order(settings), w, h);
+        plan.uniforms.tile_stride = tile_stride;
+        let outputs = self.outputs(w, h, plan.fragment, plan.record)?;
+        let inputs = self.inputs(scene, settings, &plan, &pipeline, &outputs)?;
+        let stamps = Timestamps::new(&self.device, 3, "render timestamps")?;
+        submit_once(&self.device, "render", |cmd| {
+            self.record(cmd, &stamps, &pipeline, &inputs, &outputs, groups);
+            Ok(())
+        })?;
+        let read = self.read(scene, settings, pass, &outputs, &stamps, pipeline_ms);
+        *self.outputs.lock().unwrap_or_else(PoisonError::into_inner) = Some(outputs);
+        read
+    }
+
+    /// Checks `settings` against the scene and the device, and works out what
+    /// the shaders take: the lowered scene, the frame's origin, the uniform
+    /// block and the specialisation constants.
+    fn plan(&self, scene: &CompiledScene, settings: &RenderSettings, pass: Pass) -> Result<Plan> {
         settings.validate(&self.device)?;
         let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
         let lowered = scene.lower(f64::from(settings.time))?;
@@ -399,16 +421,6 @@ impl Renderer {
                 settings.fixed_step
             )));
         }
-        let origin = rebase_origin(&lowered, basis.origin);
-        let mut uniforms = frame_uniforms(scene, settings, &basis, Some(&lowered.root), origin);
-        let clip = clip_kinds(&uniforms.clip, uniforms.clip_count);
-        let mut spec = spec_constants(WORKGROUP, settings, origin != glam::DVec3::ZERO, clip).to_vec();
-        let naive = matches!(pass, Pass::Naive { .. });
-        if let Pass::Naive { count } = pass {
-            // naive.comp's NAIVE_COUNT, the id after render.comp's last.
-            spec.push(u32::from(count));
-        }
-        let record = settings.pixel_data;
         let fragment = settings.pipeline == PipelineKind::Fragment;
         if fragment && !self.device.limits().fragment_pipeline {
             return Err(Error::BadSetting(format!(
@@ -416,171 +428,220 @@ impl Renderer {
                 self.device.info().name
             )));
         }
-        let (compute, graphics, pipeline_ms) = if fragment {
-            let (g, ms) = self.fragment_pipeline(scene, &spec)?;
-            (None, Some(g), ms)
-        } else {
-            let entry = if naive { NAIVE_ENTRY } else { RENDER_ENTRY };
-            let (c, ms) = self.pipeline(scene, entry, &RENDER_BINDINGS, &spec)?;
-            (Some(c), None, ms)
-        };
-        let (w, h) = (settings.width, settings.height);
-        let (groups, tile_stride) = dispatch_grid(self.workgroup_order(settings), w, h);
-        uniforms.tile_stride = tile_stride;
-        let device = &self.device;
+        let origin = rebase_origin(&lowered, basis.origin);
+        let uniforms = frame_uniforms(scene, settings, &basis, Some(&lowered.root), origin);
+        let clip = clip_kinds(&uniforms.clip, uniforms.clip_count);
+        let mut spec = spec_constants(WORKGROUP, settings, origin != glam::DVec3::ZERO, clip).to_vec();
+        if let Pass::Naive { count } = pass {
+            // naive.comp's NAIVE_COUNT, the id after render.comp's last.
+            spec.push(u32::from(count));
+        }
+        Ok(Plan {
+            lowered,
+            origin,
+            uniforms,
+            spec,
+            fragment,
+            record: settings.pixel_data,
+            cone: settings.cone,
+        })
+    }
 
-        let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "frame uniforms")?;
-        let params = lowered.rebased_params(origin);
-        let params_buf = scene_params_buffer(device, &params)?;
-        let table_buf = scene_table_buffer(device, &scene.table(&lowered, &params, origin)?)?;
-        let lights_buf = lights_buffer(device, scene, origin)?;
-        let heights = self.height_texture(&lowered.height_maps)?;
-        let outputs = self.outputs(w, h, fragment, record)?;
-        let (color_bytes, full_pixel_bytes) = Outputs::sizes(w, h);
-        let pixel_bytes = if record { full_pixel_bytes } else { 0 };
-        let (color_buf, pixel_buf, readback) = (&outputs.color, &outputs.pixels, &outputs.readback);
-        let attachment = outputs.attachment.as_ref();
-        // One vec4 per 8×8 tile for the cone pre-pass; a stand-in without it.
-        let tiles = u64::from(w.div_ceil(8)) * u64::from(h.div_ceil(8));
-        let cone_pipeline = if settings.cone {
-            Some(self.pipeline(scene, CONE_ENTRY, &RENDER_BINDINGS, &spec)?.0)
+    /// The render pipeline of `plan` (made on first use) and the milliseconds
+    /// making it took.
+    fn choose_pipeline(&self, scene: &CompiledScene, plan: &Plan, pass: Pass) -> Result<(Chosen, f64)> {
+        if plan.fragment {
+            let (g, ms) = self.fragment_pipeline(scene, &plan.spec)?;
+            Ok((Chosen::Fragment(g), ms))
         } else {
-            None
-        };
+            let entry = if matches!(pass, Pass::Naive { .. }) { NAIVE_ENTRY } else { RENDER_ENTRY };
+            let (c, ms) = self.pipeline(scene, entry, &RENDER_BINDINGS, &plan.spec)?;
+            Ok((Chosen::Compute(c), ms))
+        }
+    }
+
+    /// The frame's inputs on the device (uniforms, scene parameters and table,
+    /// lights, height maps, the cone pre-pass's starts), bound with `outputs`
+    /// for `pipeline` and, where asked, the cone pre-pass.
+    fn inputs(
+        &self,
+        scene: &CompiledScene,
+        settings: &RenderSettings,
+        plan: &Plan,
+        pipeline: &Chosen,
+        outputs: &Outputs,
+    ) -> Result<Inputs> {
+        let device = &self.device;
+        let ubo = uniform_buffer(device, bytemuck::bytes_of(&plan.uniforms), "frame uniforms")?;
+        let params = plan.lowered.rebased_params(plan.origin);
+        let params_buf = scene_params_buffer(device, &params)?;
+        let table_buf = scene_table_buffer(device, &scene.table(&plan.lowered, &params, plan.origin)?)?;
+        let lights_buf = lights_buffer(device, scene, plan.origin)?;
+        let heights = self.height_texture(&plan.lowered.height_maps)?;
+        // One vec4 per 8×8 tile for the cone pre-pass; a stand-in without it.
+        let tiles = u64::from(settings.width.div_ceil(8)) * u64::from(settings.height.div_ceil(8));
         let cone_buf = Buffer::new(
             device,
             &BufferDesc::gpu_only(
-                if settings.cone { tiles * 16 } else { 16 },
+                if plan.cone { tiles * 16 } else { 16 },
                 vk::BufferUsageFlags::STORAGE_BUFFER,
             ),
             "cone starts",
         )?;
         let bindings = [
             Binding::Uniform(&ubo),
-            Binding::Storage(color_buf),
-            Binding::Storage(pixel_buf),
+            Binding::Storage(&outputs.color),
+            Binding::Storage(&outputs.pixels),
             Binding::Storage(&params_buf),
             Binding::Uniform(&lights_buf),
             Binding::Storage(&table_buf),
             heights.binding(),
             Binding::Storage(&cone_buf),
         ];
-        let cone_set = cone_pipeline.as_ref().map(|c| c.bind(device, &bindings, "cone set")).transpose()?;
-        let set = match (&compute, &graphics) {
-            (Some(c), _) => c.bind(device, &bindings, "render set")?,
-            (None, Some(g)) => g.bind(device, &bindings, "render set")?,
-            (None, None) => unreachable!("one pipeline kind is chosen above"),
+        let cone = if plan.cone {
+            let (c, _) = self.pipeline(scene, CONE_ENTRY, &RENDER_BINDINGS, &plan.spec)?;
+            let set = c.bind(device, &bindings, "cone set")?;
+            #[allow(clippy::cast_possible_truncation)]
+            Some((c, set, tiles.div_ceil(64) as u32))
+        } else {
+            None
         };
+        let set = match pipeline {
+            Chosen::Compute(c) => c.bind(device, &bindings, "render set")?,
+            Chosen::Fragment(g) => g.bind(device, &bindings, "render set")?,
+        };
+        Ok(Inputs { set, cone, cone_buf, _kept: (ubo, params_buf, table_buf, lights_buf, heights) })
+    }
+
+    /// Records the frame: the cone pre-pass where asked, the dispatch or the
+    /// draw between two timestamps, and the copies to the readback buffer.
+    fn record(
+        &self,
+        cmd: vk::CommandBuffer,
+        stamps: &Timestamps,
+        pipeline: &Chosen,
+        inputs: &Inputs,
+        outputs: &Outputs,
+        groups: [u32; 3],
+    ) {
+        let device = &self.device;
+        let raw = device.raw();
+        let (w, h, fragment, record) = outputs.key;
+        let (color_bytes, full_pixel_bytes) = Outputs::sizes(w, h);
+        let pixel_bytes = if record { full_pixel_bytes } else { 0 };
+        let (color_buf, pixel_buf, readback) = (&outputs.color, &outputs.pixels, &outputs.readback);
+        let attachment = outputs.attachment.as_ref();
         let shader_stage = if fragment {
             vk::PipelineStageFlags2::FRAGMENT_SHADER
         } else {
             vk::PipelineStageFlags2::COMPUTE_SHADER
         };
-        let stamps = Timestamps::new(device, 3, "render timestamps")?;
-        let raw = device.raw();
-        submit_once(device, "render", |cmd| {
-            stamps.reset(device, cmd);
-            // The colour attachment's layout changes: before the draw and before the copy.
-            let drawn = (
-                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            );
-            if let Some(image) = attachment {
-                let unused =
-                    (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED);
-                let to_attachment = [image.barrier(unused, drawn)];
-                // SAFETY: cmd is recording; every handle is live until the fence is
-                // waited on, after this closure returns.
-                unsafe {
-                    raw.cmd_pipeline_barrier2(
-                        cmd,
-                        &vk::DependencyInfo::default().image_memory_barriers(&to_attachment),
-                    );
-                }
-            }
-            stamps.write(device, cmd, 0);
-            if let (Some(c), Some(s)) = (&cone_pipeline, &cone_set) {
-                #[allow(clippy::cast_possible_truncation)]
-                c.record_dispatch(device, cmd, s, [tiles.div_ceil(64) as u32, 1, 1]);
-                let ready = [cone_buf.barrier(
-                    (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
-                    (shader_stage, vk::AccessFlags2::SHADER_STORAGE_READ),
-                )];
-                // SAFETY: as above.
-                unsafe {
-                    raw.cmd_pipeline_barrier2(
-                        cmd,
-                        &vk::DependencyInfo::default().buffer_memory_barriers(&ready),
-                    );
-                }
-            }
-            match (&compute, &graphics, attachment) {
-                (Some(c), _, _) => {
-                    c.record_dispatch(device, cmd, &set, groups);
-                }
-                (None, Some(g), Some(image)) => g.record_draw(device, cmd, &set, image),
-                _ => {}
-            }
-            stamps.write(device, cmd, 1);
-            let written = |buffer: &Buffer| {
-                buffer.barrier(
-                    (shader_stage, vk::AccessFlags2::SHADER_STORAGE_WRITE),
-                    (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ),
-                )
-            };
-            let mut buf_to_src = Vec::with_capacity(2);
-            if !fragment {
-                buf_to_src.push(written(color_buf));
-            }
-            if record {
-                buf_to_src.push(written(pixel_buf));
-            }
-            let copied = (
-                vk::PipelineStageFlags2::COPY,
-                vk::AccessFlags2::TRANSFER_READ,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            );
-            let to_src: Vec<_> = attachment.iter().map(|image| image.barrier(drawn, copied)).collect();
-            let color_copy = vk::BufferCopy { src_offset: 0, dst_offset: 0, size: color_bytes };
-            let pixel_copy = vk::BufferCopy { src_offset: 0, dst_offset: color_bytes, size: pixel_bytes };
-            let to_host = [readback.barrier(
-                (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE),
-                (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
-            )];
-            // SAFETY: as above.
+        stamps.reset(device, cmd);
+        // The colour attachment's layout changes: before the draw and before the copy.
+        let drawn = (
+            vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        );
+        if let Some(image) = attachment {
+            let unused = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED);
+            let to_attachment = [image.barrier(unused, drawn)];
+            // SAFETY: cmd is recording; every handle is live until the fence is
+            // waited on, after the recording closure returns.
             unsafe {
                 raw.cmd_pipeline_barrier2(
                     cmd,
-                    &vk::DependencyInfo::default()
-                        .image_memory_barriers(&to_src)
-                        .buffer_memory_barriers(&buf_to_src),
-                );
-                match attachment {
-                    Some(image) => raw.cmd_copy_image_to_buffer(
-                        cmd,
-                        image.raw(),
-                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                        readback.raw(),
-                        &[image.whole_copy()],
-                    ),
-                    None => raw.cmd_copy_buffer(cmd, color_buf.raw(), readback.raw(), &[color_copy]),
-                }
-                if record {
-                    raw.cmd_copy_buffer(cmd, pixel_buf.raw(), readback.raw(), &[pixel_copy]);
-                }
-                raw.cmd_pipeline_barrier2(
-                    cmd,
-                    &vk::DependencyInfo::default().buffer_memory_barriers(&to_host),
+                    &vk::DependencyInfo::default().image_memory_barriers(&to_attachment),
                 );
             }
-            stamps.write(device, cmd, 2);
-            Ok(())
-        })?;
+        }
+        stamps.write(device, cmd, 0);
+        if let Some((c, set, groups)) = &inputs.cone {
+            c.record_dispatch(device, cmd, set, [*groups, 1, 1]);
+            let ready = [inputs.cone_buf.barrier(
+                (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
+                (shader_stage, vk::AccessFlags2::SHADER_STORAGE_READ),
+            )];
+            // SAFETY: as above.
+            unsafe {
+                raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&ready));
+            }
+        }
+        match (pipeline, attachment) {
+            (Chosen::Compute(c), _) => c.record_dispatch(device, cmd, &inputs.set, groups),
+            (Chosen::Fragment(g), Some(image)) => g.record_draw(device, cmd, &inputs.set, image),
+            // The fragment pass's outputs always have their attachment (Outputs::new).
+            (Chosen::Fragment(_), None) => {}
+        }
+        stamps.write(device, cmd, 1);
+        let written = |buffer: &Buffer| {
+            buffer.barrier(
+                (shader_stage, vk::AccessFlags2::SHADER_STORAGE_WRITE),
+                (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ),
+            )
+        };
+        let mut buf_to_src = Vec::with_capacity(2);
+        if !fragment {
+            buf_to_src.push(written(color_buf));
+        }
+        if record {
+            buf_to_src.push(written(pixel_buf));
+        }
+        let copied = (
+            vk::PipelineStageFlags2::COPY,
+            vk::AccessFlags2::TRANSFER_READ,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        );
+        let to_src: Vec<_> = attachment.iter().map(|image| image.barrier(drawn, copied)).collect();
+        let color_copy = vk::BufferCopy { src_offset: 0, dst_offset: 0, size: color_bytes };
+        let pixel_copy = vk::BufferCopy { src_offset: 0, dst_offset: color_bytes, size: pixel_bytes };
+        let to_host = [readback.barrier(
+            (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE),
+            (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
+        )];
+        // SAFETY: as above.
+        unsafe {
+            raw.cmd_pipeline_barrier2(
+                cmd,
+                &vk::DependencyInfo::default()
+                    .image_memory_barriers(&to_src)
+                    .buffer_memory_barriers(&buf_to_src),
+            );
+            match attachment {
+                Some(image) => raw.cmd_copy_image_to_buffer(
+                    cmd,
+                    image.raw(),
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    readback.raw(),
+                    &[image.whole_copy()],
+                ),
+                None => raw.cmd_copy_buffer(cmd, color_buf.raw(), readback.raw(), &[color_copy]),
+            }
+            if record {
+                raw.cmd_copy_buffer(cmd, pixel_buf.raw(), readback.raw(), &[pixel_copy]);
+            }
+            raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&to_host));
+        }
+        stamps.write(device, cmd, 2);
+    }
+
+    /// The frame read back from `outputs` after the submission, with its timings.
+    fn read(
+        &self,
+        scene: &CompiledScene,
+        settings: &RenderSettings,
+        pass: Pass,
+        outputs: &Outputs,
+        stamps: &Timestamps,
+        pipeline_ms: f64,
+    ) -> Result<(Frame, Option<u64>)> {
+        let device = &self.device;
+        let (w, h) = (settings.width, settings.height);
+        let (color_bytes, _) = Outputs::sizes(w, h);
         let dispatch = stamps.millis_between(device, 0, 1)?;
         let copies = stamps.millis_between(device, 1, 2)?;
         let start = Instant::now();
-        let bytes = readback.mapped()?;
+        let bytes = outputs.readback.mapped()?;
         let split = usize::try_from(color_bytes).map_err(|_| Error::BadSetting("frame too large".into()))?;
         let color: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes[..split]);
         let (pixels, naive_evals) = match pass {
@@ -595,7 +656,6 @@ impl Renderer {
             Pass::Render => (bytemuck::pod_collect_to_vec(&bytes[split..]), None),
         };
         let readback_ms = copies + start.elapsed().as_secs_f64() * 1e3;
-        *self.outputs.lock().unwrap_or_else(PoisonError::into_inner) = Some(outputs);
         let frame = Frame {
             width: w,
             height: h,
@@ -612,6 +672,36 @@ impl Renderer {
         };
         Ok((frame, naive_evals))
     }
+}
+
+/// What a frame needs before any GPU work ([`Renderer::plan`]).
+struct Plan {
+    lowered: crate::scene::Lowered,
+    /// The origin the frame is seen from ([`rebase_origin`]).
+    origin: glam::DVec3,
+    uniforms: FrameUniforms,
+    spec: Vec<u32>,
+    fragment: bool,
+    /// The per-pixel record is written.
+    record: bool,
+    /// The cone pre-pass runs.
+    cone: bool,
+}
+
+/// The pipeline a frame runs.
+enum Chosen {
+    Compute(Arc<ComputePipeline>),
+    Fragment(Arc<GraphicsPipeline>),
+}
+
+/// A frame's inputs on the device and their descriptor sets.
+struct Inputs {
+    set: BoundSet,
+    /// The cone pre-pass: its pipeline, set and workgroup count.
+    cone: Option<(Arc<ComputePipeline>, BoundSet, u32)>,
+    cone_buf: Buffer,
+    /// Bound in the sets, so kept until the submission has finished.
+    _kept: (Buffer, Buffer, Buffer, Buffer, Arc<HeightTexture>),
 }
 
 fn vec4(v: glam::DVec3, w: f32) -> [f32; 4] {
