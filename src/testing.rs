@@ -82,7 +82,18 @@ fn skip_or_panic(err: &Error) {
 /// Where the skip policy does not allow skipping.
 #[must_use]
 pub fn validated() -> Option<Validated> {
-    match Renderer::new(&RendererDesc { instance: InstanceDesc::validated(), device_name: None }) {
+    validated_with(crate::vk::Validation::On)
+}
+
+/// As [`validated`], with the layer set up as `validation` says (for the
+/// best-practices checks).
+///
+/// # Panics
+/// Where the skip policy does not allow skipping.
+#[must_use]
+pub fn validated_with(validation: crate::vk::Validation) -> Option<Validated> {
+    let instance = InstanceDesc { validation, ..InstanceDesc::validated() };
+    match Renderer::new(&RendererDesc { instance, device_name: None }) {
         Ok(renderer) => {
             let recorder = Arc::clone(renderer.device().instance().recorder());
             Some(Validated { renderer: Some(renderer), recorder })

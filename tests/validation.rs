@@ -79,15 +79,11 @@ fn recorder_catches_a_synchronization_hazard() {
             "set",
         )
         .expect("set");
-    let raw = device.raw();
-    submit_once(device, "hazard", |cmd| {
-        pipeline.record_dispatch(device, cmd, &set, [1, 1, 1]);
-        // SAFETY: recording; all handles outlive the submission.
-        unsafe {
-            let region = vk::BufferCopy { src_offset: 0, dst_offset: 0, size: 64 };
-            raw.cmd_copy_buffer(cmd, output.raw(), dest.raw(), &[region]);
-        }
-        Ok(())
+    // The safe recording API still lets a barrier be left out: the copy reads
+    // what the dispatch wrote with nothing between them.
+    submit_once(device, "hazard", |rec| {
+        rec.dispatch(&pipeline, &set, [1, 1, 1])?;
+        rec.copy_buffer(&output, &dest, 0, 64)
     })
     .expect("submit");
     let messages = ctx.take_messages();
@@ -153,4 +149,35 @@ fn frames_in_reused_buffers_match_frames_in_fresh_ones() {
         assert!(again.color == want.color, "{}: colour differs in reused buffers", scene.name);
         assert!(again.pixels.iter().zip(&want.pixels).all(|(a, b)| a.own() == b.own()), "{}", scene.name);
     }
+}
+
+/// The layer's best-practices checks find nothing to say about a frame in
+/// either pipeline, with the cone pre-pass, with a height-map texture uploaded,
+/// or about a probe dispatch (the one message suppressed, and why, is in
+/// src/vk/debug.rs). Dropping the context fails the test on any message.
+#[test]
+fn best_practices_checks_report_nothing() {
+    use marcher::render::PipelineKind;
+    let Some(ctx) = marcher::testing::validated_with(marcher::vk::Validation::BestPractices) else { return };
+    let r = ctx.renderer();
+    let lecture = CompiledScene::bundled("lecture").expect("bundled");
+    for pipeline in [PipelineKind::Compute, PipelineKind::Fragment] {
+        for cone in [false, true] {
+            let frame =
+                r.render(&lecture, &RenderSettings { pipeline, cone, ..RenderSettings::new(160, 90) });
+            assert_eq!(frame.expect("renders").pixels.len(), 160 * 90);
+        }
+    }
+    let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs");
+    let text =
+        "height_field image=\"terrain.png\" size=(4, 4) height=1\ncamera eye=(0, 4, 6) look_at=(0, 0, 0)";
+    let terrain = marcher::scene::parse(text, "terrain.scene").expect("parses");
+    let file = docs.join("terrain.scene").display().to_string();
+    let terrain = CompiledScene::from_scene(terrain, "terrain", &file, None).expect("compiles");
+    let frame = r.render(&terrain, &RenderSettings::new(64, 36)).expect("renders");
+    assert!(frame.pixels.iter().any(|p| p.depth.is_finite()), "the terrain shows");
+    let probe = r.probe_map(&lecture, &RenderSettings::new(8, 8), &[[0.0, 1.0, 0.0]]).expect("probe");
+    assert_eq!(probe.len(), 1);
+    let messages = ctx.take_messages();
+    assert!(messages.is_empty(), "{messages:?}");
 }

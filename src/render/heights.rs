@@ -1,6 +1,7 @@
 //! The scene's height maps as one texture (binding 6): each map's rows follow
 //! the previous map's (`Lowered::height_maps` gives the order, and generated
 //! code each map's first row), all as wide as the widest map.
+#![forbid(unsafe_code)]
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -10,7 +11,7 @@ use ash::vk;
 
 use crate::error::{Error, Result};
 use crate::scene::{HeightMap, Kind, Node, SceneError};
-use crate::vk::{Binding, Device, Image, Sampler};
+use crate::vk::{upload_sampled_r32f, Binding, Device, Image, Sampler};
 
 /// The height-map texture and its sampler.
 pub(crate) struct HeightTexture {
@@ -45,7 +46,7 @@ impl HeightTexture {
             }
             row += m.depth as usize;
         }
-        let image = Image::sampled_r32f(device, vk::Extent2D { width, height }, &texels, "height maps")?;
+        let image = upload_sampled_r32f(device, vk::Extent2D { width, height }, &texels, "height maps")?;
         Ok(Self { image, sampler: Sampler::nearest(device, "height maps sampler")? })
     }
 

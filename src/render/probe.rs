@@ -1,5 +1,6 @@
 //! Probe dispatches: run a small shader on given inputs and read the answers back,
 //! so tests can compare GPU arithmetic with the host's.
+#![forbid(unsafe_code)]
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -13,7 +14,7 @@ use super::renderer::{
 use super::scenes::{CompiledScene, MAP_PROBE_ENTRY, SHADOW_PROBE_ENTRY};
 use crate::error::{Error, Result};
 use crate::view::RenderSettings;
-use crate::vk::{submit_once, Binding, Buffer, BufferDesc, ComputePipeline};
+use crate::vk::{submit_once, Access, Binding, Buffer, BufferDesc, ComputePipeline};
 
 // The render pass's bindings but the cone pre-pass's results (binding 7).
 const PROBE_BINDINGS: &[vk::DescriptorType] = RENDER_BINDINGS.split_at(7).0;
@@ -70,20 +71,9 @@ impl Renderer {
         )?;
         let groups = u32::try_from(input.len().div_ceil(64))
             .map_err(|_| Error::BadSetting("too many probes".into()))?;
-        let raw = device.raw();
-        submit_once(device, "probe", |cmd| {
-            let to_host = [output.barrier(
-                (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
-                (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
-            )];
-            pipeline.record_dispatch(device, cmd, &set, [groups, 1, 1]);
-            // SAFETY: cmd is recording; all handles live until the fence is waited on.
-            unsafe {
-                raw.cmd_pipeline_barrier2(
-                    cmd,
-                    &vk::DependencyInfo::default().buffer_memory_barriers(&to_host),
-                );
-            }
+        submit_once(device, "probe", |rec| {
+            rec.dispatch(pipeline, &set, [groups, 1, 1])?;
+            rec.barrier(&[(&output, Access::ComputeWrite, Access::HostRead)], &[]);
             Ok(())
         })?;
         let out: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(output.mapped()?);

@@ -1,4 +1,5 @@
 //! The renderer: a scene and settings in, a [`Frame`] out, through the compute pipeline.
+#![forbid(unsafe_code)]
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, PoisonError};
@@ -18,8 +19,8 @@ use crate::view::Pixel;
 use crate::view::RenderSettings;
 use crate::view::{Frame, Timings};
 use crate::vk::{
-    submit_once, Binding, BoundSet, Buffer, BufferDesc, ComputePipeline, Device, GraphicsPipeline, Image,
-    Instance, InstanceDesc, Timestamps,
+    submit_once, Access, Binding, BoundSet, Buffer, BufferDesc, ComputePipeline, Device, GraphicsPipeline,
+    Image, Instance, InstanceDesc, Recording, Timestamps, VkResult,
 };
 
 /// The most memory one frame may use on the device (colour plus per-pixel data,
@@ -392,9 +393,8 @@ impl Renderer {
         let outputs = self.outputs(w, h, plan.fragment, plan.record)?;
         let inputs = self.inputs(scene, settings, &plan, &pipeline, &outputs)?;
         let stamps = Timestamps::new(&self.device, 3, "render timestamps")?;
-        submit_once(&self.device, "render", |cmd| {
-            self.record(cmd, &stamps, &pipeline, &inputs, &outputs, groups);
-            Ok(())
+        submit_once(&self.device, "render", |rec| {
+            Self::record(rec, &stamps, &pipeline, &inputs, &outputs, groups)
         })?;
         let read = self.read(scene, settings, pass, &outputs, &stamps, pipeline_ms);
         *self.outputs.lock().unwrap_or_else(PoisonError::into_inner) = Some(outputs);
@@ -515,114 +515,57 @@ impl Renderer {
 
     /// Records the frame: the cone pre-pass where asked, the dispatch or the
     /// draw between two timestamps, and the copies to the readback buffer.
-    fn record(
-        &self,
-        cmd: vk::CommandBuffer,
-        stamps: &Timestamps,
-        pipeline: &Chosen,
-        inputs: &Inputs,
-        outputs: &Outputs,
+    fn record<'r>(
+        rec: &mut Recording<'r>,
+        stamps: &'r Timestamps,
+        pipeline: &'r Chosen,
+        inputs: &'r Inputs,
+        outputs: &'r Outputs,
         groups: [u32; 3],
-    ) {
-        let device = &self.device;
-        let raw = device.raw();
+    ) -> VkResult<()> {
         let (w, h, fragment, record) = outputs.key;
-        let (color_bytes, full_pixel_bytes) = Outputs::sizes(w, h);
-        let pixel_bytes = if record { full_pixel_bytes } else { 0 };
-        let (color_buf, pixel_buf, readback) = (&outputs.color, &outputs.pixels, &outputs.readback);
-        let attachment = outputs.attachment.as_ref();
-        let shader_stage = if fragment {
-            vk::PipelineStageFlags2::FRAGMENT_SHADER
-        } else {
-            vk::PipelineStageFlags2::COMPUTE_SHADER
-        };
-        stamps.reset(device, cmd);
-        // The colour attachment's layout changes: before the draw and before the copy.
-        let drawn = (
-            vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        );
-        if let Some(image) = attachment {
-            let unused = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED);
-            let to_attachment = [image.barrier(unused, drawn)];
-            // SAFETY: cmd is recording; every handle is live until the fence is
-            // waited on, after the recording closure returns.
-            unsafe {
-                raw.cmd_pipeline_barrier2(
-                    cmd,
-                    &vk::DependencyInfo::default().image_memory_barriers(&to_attachment),
-                );
-            }
+        let (color_bytes, pixel_bytes) = Outputs::sizes(w, h);
+        let shader_write = if fragment { Access::FragmentWrite } else { Access::ComputeWrite };
+        let shader_read = if fragment { Access::FragmentRead } else { Access::ComputeRead };
+        rec.reset_timestamps(stamps);
+        if let Some(image) = &outputs.attachment {
+            rec.barrier(&[], &[(image, Access::Nothing, Access::ColorAttachment)]);
         }
-        stamps.write(device, cmd, 0);
+        rec.timestamp(stamps, 0, shader_write)?;
         if let Some((c, set, groups)) = &inputs.cone {
-            c.record_dispatch(device, cmd, set, [*groups, 1, 1]);
-            let ready = [inputs.cone_buf.barrier(
-                (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
-                (shader_stage, vk::AccessFlags2::SHADER_STORAGE_READ),
-            )];
-            // SAFETY: as above.
-            unsafe {
-                raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&ready));
-            }
+            rec.dispatch(c, set, [*groups, 1, 1])?;
+            rec.barrier(&[(&inputs.cone_buf, Access::ComputeWrite, shader_read)], &[]);
         }
-        match (pipeline, attachment) {
-            (Chosen::Compute(c), _) => c.record_dispatch(device, cmd, &inputs.set, groups),
-            (Chosen::Fragment(g), Some(image)) => g.record_draw(device, cmd, &inputs.set, image),
+        match (pipeline, &outputs.attachment) {
+            (Chosen::Compute(c), _) => rec.dispatch(c, &inputs.set, groups)?,
+            (Chosen::Fragment(g), Some(image)) => rec.draw_fullscreen(g, &inputs.set, image)?,
             // The fragment pass's outputs always have their attachment (Outputs::new).
             (Chosen::Fragment(_), None) => {}
         }
-        stamps.write(device, cmd, 1);
-        let written = |buffer: &Buffer| {
-            buffer.barrier(
-                (shader_stage, vk::AccessFlags2::SHADER_STORAGE_WRITE),
-                (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ),
-            )
-        };
-        let mut buf_to_src = Vec::with_capacity(2);
+        let drawn_by = if fragment { Access::ColorAttachment } else { Access::ComputeWrite };
+        rec.timestamp(stamps, 1, drawn_by)?;
+        let mut written = Vec::with_capacity(2);
         if !fragment {
-            buf_to_src.push(written(color_buf));
+            written.push((&outputs.color, shader_write, Access::CopyRead));
         }
         if record {
-            buf_to_src.push(written(pixel_buf));
+            written.push((&outputs.pixels, shader_write, Access::CopyRead));
         }
-        let copied = (
-            vk::PipelineStageFlags2::COPY,
-            vk::AccessFlags2::TRANSFER_READ,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-        );
-        let to_src: Vec<_> = attachment.iter().map(|image| image.barrier(drawn, copied)).collect();
-        let color_copy = vk::BufferCopy { src_offset: 0, dst_offset: 0, size: color_bytes };
-        let pixel_copy = vk::BufferCopy { src_offset: 0, dst_offset: color_bytes, size: pixel_bytes };
-        let to_host = [readback.barrier(
-            (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE),
-            (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
-        )];
-        // SAFETY: as above.
-        unsafe {
-            raw.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default()
-                    .image_memory_barriers(&to_src)
-                    .buffer_memory_barriers(&buf_to_src),
-            );
-            match attachment {
-                Some(image) => raw.cmd_copy_image_to_buffer(
-                    cmd,
-                    image.raw(),
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    readback.raw(),
-                    &[image.whole_copy()],
-                ),
-                None => raw.cmd_copy_buffer(cmd, color_buf.raw(), readback.raw(), &[color_copy]),
-            }
-            if record {
-                raw.cmd_copy_buffer(cmd, pixel_buf.raw(), readback.raw(), &[pixel_copy]);
-            }
-            raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&to_host));
+        let drawn: Vec<_> = outputs
+            .attachment
+            .iter()
+            .map(|image| (image, Access::ColorAttachment, Access::CopyRead))
+            .collect();
+        rec.barrier(&written, &drawn);
+        match &outputs.attachment {
+            Some(image) => rec.copy_image_to_buffer(image, &outputs.readback)?,
+            None => rec.copy_buffer(&outputs.color, &outputs.readback, 0, color_bytes)?,
         }
-        stamps.write(device, cmd, 2);
+        if record {
+            rec.copy_buffer(&outputs.pixels, &outputs.readback, color_bytes, pixel_bytes)?;
+        }
+        rec.barrier(&[(&outputs.readback, Access::CopyWrite, Access::HostRead)], &[]);
+        rec.timestamp(stamps, 2, Access::CopyWrite)
     }
 
     /// The frame read back from `outputs` after the submission, with its timings.

@@ -1,6 +1,7 @@
 //! Scenes ready to render: bundled ones (SPIR-V compiled at build time) and
 //! scene files or builder scenes (GLSL generated and compiled at run time, cached
 //! on disk).
+#![forbid(unsafe_code)]
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

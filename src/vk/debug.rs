@@ -61,8 +61,12 @@ impl MessageRecorder {
     }
 }
 
-/// Messages known to be wrong, suppressed by VUID. Each needs a reason.
-const SUPPRESSED: &[&str] = &[];
+/// Messages known to be wrong or not to apply, suppressed by id. Each needs a reason.
+const SUPPRESSED: &[&str] = &[
+    // Best practices: "VK_EXT_debug_utils is meant for debugging". It is enabled
+    // only where a validation layer runs, to carry its messages to the recorder.
+    "UNASSIGNED-BestPractices-vkCreateInstance-specialuse-extension-debugging",
+];
 
 fn cstr_lossy(ptr: *const std::ffi::c_char) -> String {
     if ptr.is_null() {

@@ -6,8 +6,6 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
-use super::buffer::{Buffer, BufferDesc};
-use super::commands::submit_once;
 use super::device::Device;
 use super::error::{Result, VkError, VkResultExt as _};
 
@@ -89,68 +87,6 @@ impl Image {
         // SAFETY: the image is live and bound.
         image.view = unsafe { device.raw().create_image_view(&view_info, None) }.vk("vkCreateImageView")?;
         device.set_name(image.view, &format!("{name} view"));
-        Ok(image)
-    }
-
-    /// A sampled single-channel float image holding `texels` (row by row,
-    /// `extent.width` a row), uploaded through a staging buffer and left in
-    /// SHADER_READ_ONLY_OPTIMAL layout for the compute and fragment stages.
-    ///
-    /// # Errors
-    /// A Vulkan or allocation error, or a texel count that does not match.
-    pub fn sampled_r32f(
-        device: &Arc<Device>,
-        extent: vk::Extent2D,
-        texels: &[f32],
-        name: &str,
-    ) -> Result<Self> {
-        if texels.len() != extent.width as usize * extent.height as usize {
-            return Err(VkError::Misuse(format!("{name}: {} texels for {extent:?}", texels.len())));
-        }
-        let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
-        let image = Self::new_2d(device, extent, vk::Format::R32_SFLOAT, usage, name)?;
-        let bytes: &[u8] = bytemuck::cast_slice(texels);
-        let mut staging = Buffer::new(
-            device,
-            &BufferDesc::upload(bytes.len() as u64, vk::BufferUsageFlags::TRANSFER_SRC),
-            &format!("{name} staging"),
-        )?;
-        staging.write(bytes)?;
-        let raw = device.raw();
-        submit_once(device, &format!("{name} upload"), |cmd| {
-            let copy = (
-                vk::PipelineStageFlags2::COPY,
-                vk::AccessFlags2::TRANSFER_WRITE,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            );
-            let unused = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED);
-            let read = (
-                vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::FRAGMENT_SHADER,
-                vk::AccessFlags2::SHADER_SAMPLED_READ,
-                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            );
-            let region = image.whole_copy();
-            // SAFETY: cmd is recording; the image and the staging buffer live
-            // until submit_once has waited for the submission.
-            unsafe {
-                raw.cmd_pipeline_barrier2(
-                    cmd,
-                    &vk::DependencyInfo::default().image_memory_barriers(&[image.barrier(unused, copy)]),
-                );
-                raw.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw(),
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &[region],
-                );
-                raw.cmd_pipeline_barrier2(
-                    cmd,
-                    &vk::DependencyInfo::default().image_memory_barriers(&[image.barrier(copy, read)]),
-                );
-            }
-            Ok(())
-        })?;
         Ok(image)
     }
 

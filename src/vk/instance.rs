@@ -20,6 +20,8 @@ pub enum Validation {
     /// Enable `VK_LAYER_KHRONOS_validation` with synchronization validation; a
     /// missing layer is an error.
     On,
+    /// As `On`, and the layer's best-practices checks too.
+    BestPractices,
 }
 
 /// What to create an [`Instance`] with.
@@ -87,9 +89,15 @@ impl Instance {
             .vk("vkEnumerateInstanceExtensionProperties")?;
         let mut layers: Vec<*const c_char> = Vec::new();
         let mut extensions: Vec<*const c_char> = Vec::new();
-        let mut has_debug_utils = has_extension(&ext_props, ash::ext::debug_utils::NAME);
+        // Messages and object names only where a layer may speak: ours, or one
+        // the user forced on through the loader's variables.
+        let layer_from_env = ["VK_INSTANCE_LAYERS", "VK_LOADER_LAYERS_ENABLE"]
+            .iter()
+            .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()));
+        let mut has_debug_utils = (desc.validation != Validation::Off || layer_from_env)
+            && has_extension(&ext_props, ash::ext::debug_utils::NAME);
         let mut has_validation_features = false;
-        if desc.validation == Validation::On {
+        if desc.validation != Validation::Off {
             // SAFETY: plain query.
             let layer_props = unsafe { entry.enumerate_instance_layer_properties() }
                 .vk("vkEnumerateInstanceLayerProperties")?;
@@ -114,9 +122,16 @@ impl Instance {
 
         let recorder = MessageRecorder::new(desc.echo_messages);
         let mut messenger_info = debug::messenger_info(&recorder);
-        let enabled_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let enabled_features: &[_] = if desc.validation == Validation::BestPractices {
+            &[
+                vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION,
+                vk::ValidationFeatureEnableEXT::BEST_PRACTICES,
+            ]
+        } else {
+            &[vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION]
+        };
         let mut validation_features =
-            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled_features);
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(enabled_features);
         let app_info = vk::ApplicationInfo::default()
             .application_name(c"marcher")
             .engine_name(c"marcher")

@@ -13,9 +13,10 @@ mod image;
 mod instance;
 mod owned;
 mod pipeline;
+mod record;
 
 pub use buffer::{Buffer, BufferDesc};
-pub use commands::{submit_once, Timestamps};
+pub use commands::Timestamps;
 pub use debug::{MessageRecorder, ValidationMessage};
 pub use device::{list_devices, Device, DeviceInfo, DeviceLimits};
 pub use error::{Result as VkResult, VkError};
@@ -26,3 +27,4 @@ pub use owned::{
     ShaderModule,
 };
 pub use pipeline::{Binding, BoundSet, ComputePipeline, GraphicsPipeline};
+pub use record::{submit_once, upload_sampled_r32f, Access, Recording};

@@ -146,25 +146,6 @@ impl ComputePipeline {
         self.layout.raw()
     }
 
-    /// Records binding this pipeline and `set`, then a dispatch of `groups`.
-    pub fn record_dispatch(&self, device: &Device, cmd: vk::CommandBuffer, set: &BoundSet, groups: [u32; 3]) {
-        let raw = device.raw();
-        // SAFETY: cmd is recording; the caller keeps the pipeline, the set and
-        // everything bound in it alive until the submission has finished.
-        unsafe {
-            raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.raw());
-            raw.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                self.layout(),
-                0,
-                &[set.raw()],
-                &[],
-            );
-            raw.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
-        }
-    }
-
     /// A descriptor pool holding one set for this pipeline, written with `bindings`
     /// (which must match the types the pipeline was made with).
     ///
@@ -172,6 +153,11 @@ impl ComputePipeline {
     /// A Vulkan error, or [`VkError::Misuse`] on a binding mismatch.
     pub fn bind(&self, device: &Arc<Device>, bindings: &[Binding<'_>], name: &str) -> Result<BoundSet> {
         bind_set(device, self.set_layout.raw(), &self.types, bindings, name)
+    }
+
+    /// The descriptor set layout of set 0.
+    pub(super) fn set_layout(&self) -> vk::DescriptorSetLayout {
+        self.set_layout.raw()
     }
 }
 
@@ -247,13 +233,15 @@ fn bind_set(
         .collect();
     // SAFETY: every write names a live resource of the right type.
     unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
-    Ok(BoundSet { set, _pool: pool })
+    Ok(BoundSet { set, set_layout, _pool: pool })
 }
 
 /// A descriptor set and the pool it lives in.
 #[derive(Debug)]
 pub struct BoundSet {
     set: vk::DescriptorSet,
+    /// The layout it was made for: only a pipeline of that layout may bind it.
+    set_layout: vk::DescriptorSetLayout,
     _pool: DescriptorPool,
 }
 
@@ -262,6 +250,11 @@ impl BoundSet {
     #[must_use]
     pub fn raw(&self) -> vk::DescriptorSet {
         self.set
+    }
+
+    /// The set layout it was made for.
+    pub(super) fn set_layout(&self) -> vk::DescriptorSetLayout {
+        self.set_layout
     }
 }
 
@@ -354,45 +347,18 @@ impl GraphicsPipeline {
         bind_set(device, self.set_layout.raw(), &self.types, bindings, name)
     }
 
-    /// Records drawing the fullscreen triangle into `target` (in
-    /// COLOR_ATTACHMENT_OPTIMAL layout) with `set` bound.
-    pub fn record_draw(&self, device: &Device, cmd: vk::CommandBuffer, set: &BoundSet, target: &Image) {
-        let extent = target.extent();
-        let attachments = [vk::RenderingAttachmentInfo::default()
-            .image_view(target.view())
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::DONT_CARE)
-            .store_op(vk::AttachmentStoreOp::STORE)];
-        let area = vk::Rect2D { offset: vk::Offset2D { x: 0, y: 0 }, extent };
-        let rendering =
-            vk::RenderingInfo::default().render_area(area).layer_count(1).color_attachments(&attachments);
-        #[allow(clippy::cast_precision_loss)]
-        let viewport = vk::Viewport {
-            x: 0.0,
-            y: 0.0,
-            width: extent.width as f32,
-            height: extent.height as f32,
-            min_depth: 0.0,
-            max_depth: 1.0,
-        };
-        let raw = device.raw();
-        // SAFETY: cmd is recording; the caller keeps the pipeline, the set, the
-        // target and everything bound alive until the submission has finished.
-        unsafe {
-            raw.cmd_begin_rendering(cmd, &rendering);
-            raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw());
-            raw.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.layout.raw(),
-                0,
-                &[set.raw()],
-                &[],
-            );
-            raw.cmd_set_viewport(cmd, 0, &[viewport]);
-            raw.cmd_set_scissor(cmd, 0, &[area]);
-            raw.cmd_draw(cmd, 3, 1, 0, 0);
-            raw.cmd_end_rendering(cmd);
-        }
+    /// The raw pipeline.
+    pub(super) fn raw(&self) -> vk::Pipeline {
+        self.pipeline.raw()
+    }
+
+    /// The raw pipeline layout.
+    pub(super) fn layout(&self) -> vk::PipelineLayout {
+        self.layout.raw()
+    }
+
+    /// The descriptor set layout of set 0.
+    pub(super) fn set_layout(&self) -> vk::DescriptorSetLayout {
+        self.set_layout.raw()
     }
 }
