@@ -20,6 +20,7 @@ pub mod reference;
 pub mod render;
 pub mod scene;
 pub mod shaders;
+#[cfg(any(test, feature = "testing"))]
 pub mod testing;
 pub mod util;
 pub mod view;
