@@ -579,3 +579,27 @@ fn two_runs_of_every_bundled_scene_write_the_same_bytes() {
         }
     });
 }
+
+/// Shell completions and the manual page come from the same command
+/// definition as --help: every shell's script and the page name the
+/// subcommands and the options, and need no GPU.
+#[test]
+fn completions_and_the_manual_page_name_every_option() {
+    let dir = temp_dir();
+    for shell in ["bash", "zsh", "fish", "elvish", "powershell"] {
+        let out = render(&dir, &["completions", shell]);
+        assert_clean_success(&out);
+        let text = String::from_utf8_lossy(&out.stdout);
+        for word in ["marcher", "shadow-refine", "look-at", "list", "completions", "man"] {
+            assert!(text.contains(word), "{shell} completions lack {word}");
+        }
+    }
+    let man = render(&dir, &["man"]);
+    assert_clean_success(&man);
+    let page = String::from_utf8_lossy(&man.stdout);
+    assert!(page.starts_with(".ie") && page.contains(".TH marcher 1"), "{}", &page[..page.len().min(200)]);
+    for word in ["\\-\\-size", "\\-\\-strategy", "render", "completions"] {
+        assert!(page.contains(word), "the manual page lacks {word}");
+    }
+    assert_refused(&render(&dir, &["completions", "nosh"]), 2, "nosh");
+}

@@ -1,6 +1,7 @@
 //! `marcher`: draws a scene with the Vulkan compute sphere tracer and writes an
-//! image (`marcher [render] SCENE …`), or lists the bundled scenes and the
-//! Vulkan devices (`marcher list scenes|devices`).
+//! image (`marcher [render] SCENE …`), lists the bundled scenes and the Vulkan
+//! devices (`marcher list scenes|devices`), or prints shell completions and
+//! the manual page (`marcher completions SHELL`, `marcher man`).
 //!
 //! Exit codes: 0 success, 1 the system failed (no Vulkan, a driver error, a write
 //! error), 2 a bad request (arguments, size, device name, scene name).
@@ -9,7 +10,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, CommandFactory as _, Parser, Subcommand, ValueEnum};
 use glam::DVec3;
 use marcher::output::{self, Stats, TimingsMs};
 use marcher::render::{
@@ -56,6 +57,14 @@ enum Command {
         #[arg(value_enum)]
         what: Listing,
     },
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+    /// Print the manual page (roff; `marcher man > marcher.1`, then `man ./marcher.1`).
+    Man,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -300,6 +309,18 @@ fn main() -> ExitCode {
         None => run(&top.render),
         Some(Command::Render(cli)) => run(cli),
         Some(Command::List { what }) => list(*what),
+        Some(Command::Completions { shell }) => {
+            let mut text = Vec::new();
+            clap_complete::generate(*shell, &mut Top::command(), "marcher", &mut text);
+            print_all(&text)
+        }
+        Some(Command::Man) => {
+            let mut text = Vec::new();
+            clap_mangen::Man::new(Top::command())
+                .render(&mut text)
+                .map_err(|source| Error::Io { path: "<manual page>".into(), source })
+                .and_then(|()| print_all(&text))
+        }
     };
     match done {
         Ok(()) => ExitCode::SUCCESS,
@@ -307,6 +328,17 @@ fn main() -> ExitCode {
             eprintln!("marcher: error: {e}");
             ExitCode::from(if e.is_usage() { 2 } else { 1 })
         }
+    }
+}
+
+/// Writes `bytes` to stdout; a reader that stopped early (`| head`) is no error.
+fn print_all(bytes: &[u8]) -> Result<(), Error> {
+    use std::io::Write as _;
+    match std::io::stdout().lock().write_all(bytes) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(Error::Io { path: "<stdout>".into(), source: e })
+        }
+        _ => Ok(()),
     }
 }
 
