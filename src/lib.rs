@@ -11,19 +11,41 @@
 //! marcher::output::save(&frame, "lecture.png".as_ref())?;
 //! # Ok::<(), marcher::Error>(())
 //! ```
+//!
+//! The modules, each importing only those above it in this list
+//! (`tests/layers.rs` checks it; docs/how-it-works.md has the data flow):
+//!
+//! - [`util`]: the stable hash, checked blobs on disk, atomic file writes.
+//! - [`scene`]: the scene model, its text format, lowering, the GLSL generator
+//!   and the f64 evaluator.
+//! - [`error`]: [`Error`], wrapping the scene's and the Vulkan layer's errors.
+//! - [`view`]: what a frame is, without Vulkan: camera, options, settings,
+//!   the frame and its per-pixel record.
+//! - [`reference`](mod@reference): the CPU f64 reference renderer and the error metrics.
+//! - [`render`]: the GPU renderer and compiled scenes (it re-exports the
+//!   `view` types).
+//! - [`output`]: PNG and EXR files and the `--stats` object.
+//!
+//! The Vulkan wrappers (`vk`), the embedded shaders (`shaders`) and the GLSL
+//! compiler (`glsl`) are internals the renderer and the tests share, hidden
+//! from these docs; `testing` exists only with the `testing` feature.
 #![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod error;
+#[doc(hidden)]
 pub mod glsl;
 pub mod output;
 pub mod reference;
 pub mod render;
 pub mod scene;
+#[doc(hidden)]
 pub mod shaders;
 #[cfg(any(test, feature = "testing"))]
+#[doc(hidden)]
 pub mod testing;
 pub mod util;
 pub mod view;
+#[doc(hidden)]
 pub mod vk;
 
 pub use error::{Error, Result};

@@ -427,7 +427,7 @@ pub fn p_repeat(p: DVec3, period: DVec3) -> (DVec3, DVec3) {
     (q, cell)
 }
 
-/// Counted repetition where count[i] > 0, endless where 0: the point in its
+/// Counted repetition where `count[i] > 0`, endless where 0: the point in its
 /// cell's frame and the cell numbers (see `glsl/include/sdf_ops.glsl`).
 #[must_use]
 pub fn p_repeat_count(p: DVec3, period: DVec3, count: DVec3) -> (DVec3, DVec3) {

@@ -81,7 +81,7 @@ pub struct Frame {
     /// Linear RGBA per pixel, row-major.
     pub color: Vec<[f32; 4]>,
     /// The per-pixel record (depth, normal, steps, material, counters),
-    /// row-major; empty where [`RenderSettings::pixel_data`] was off, and then
+    /// row-major; empty where [`RenderSettings::pixel_data`](crate::view::RenderSettings::pixel_data) was off, and then
     /// the accessors that read it ([`Frame::depth`], [`Frame::map_evals`], …)
     /// must not be called.
     pub pixels: Vec<Pixel>,
@@ -204,8 +204,9 @@ impl Frame {
     }
 
     /// Pixels whose loops the driver's loop limit may have ended early
-    /// (colour alpha 0; [`Pixel::cut_short`] in the record); [`Renderer::render`] returns such a frame only
-    /// by [`Renderer::render_marked`].
+    /// (colour alpha 0; [`Pixel::cut_short`] in the record);
+    /// [`crate::render::Renderer::render`] refuses such a frame, and
+    /// [`crate::render::Renderer::render_marked`] returns it.
     #[must_use]
     pub fn cut_short(&self) -> usize {
         // The shaders mark such a pixel with colour alpha 0 (store.glsl), with

@@ -71,7 +71,7 @@ pub struct RenderSettings {
     /// box is no nearer than the nearest distance found (`marcher --no-skip`
     /// turns it off; ray clipping to the scene's bounds stays either way).
     pub skip: bool,
-    /// Write the per-pixel record ([`Frame::pixels`]: depth, normal, steps,
+    /// Write the per-pixel record ([`Frame::pixels`](crate::view::Frame::pixels): depth, normal, steps,
     /// material and the evaluation counters). Off, a frame carries its colour
     /// only and the shader writes no record and keeps no counter: what a plain
     /// image needs (`marcher` turns it on for `--stats`, `--error` and EXR output).
