@@ -11,6 +11,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::{env, fs};
 
+#[allow(dead_code)]
+#[path = "src/contract.rs"]
+mod contract;
 #[path = "src/glsl.rs"]
 mod glsl;
 #[allow(dead_code, unused_imports)]
@@ -66,6 +69,7 @@ fn run() -> Result<(), String> {
     }
     println!("cargo:rerun-if-changed=src/glsl.rs");
     println!("cargo:rerun-if-changed=src/scene");
+    println!("cargo:rerun-if-changed=src/contract.rs");
     let relative = |p: &Path| p.strip_prefix(&root).unwrap_or(p).display().to_string();
 
     let mut includes = BTreeMap::new();
@@ -73,6 +77,11 @@ fn run() -> Result<(), String> {
         let name = path.file_name().unwrap_or_default().to_string_lossy().into_owned();
         includes.insert(name, (path.clone(), read(&path)?));
     }
+    // The numbers Rust and GLSL share, from src/contract.rs.
+    let contract_path = out.join("contract.glsl");
+    let contract_text = contract::glsl();
+    fs::write(&contract_path, &contract_text).map_err(|e| format!("{}: {e}", contract_path.display()))?;
+    includes.insert("contract.glsl".to_owned(), (contract_path, contract_text));
     let library: String = scene::codegen::LIBRARY_FILES
         .iter()
         .map(|f| includes.get(*f).map(|(_, t)| t.clone()).ok_or(format!("glsl/include/{f} is missing")))

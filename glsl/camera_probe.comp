@@ -5,10 +5,10 @@ layout(local_size_x = 64) in;
 #include "uniforms.glsl"
 #include "camera.glsl"
 
-layout(std430, set = 0, binding = 1) readonly buffer ProbeIn {
+layout(std430, set = 0, binding = BINDING_PROBE_IN) readonly buffer ProbeIn {
     uvec4 probe_pixels[];  // xy: pixel (the bits of a vec4 input)
 };
-layout(std430, set = 0, binding = 2) writeonly buffer ProbeOut {
+layout(std430, set = 0, binding = BINDING_PROBE_OUT) writeonly buffer ProbeOut {
     vec4 probe_dirs[];     // xyz: ray direction
 };
 

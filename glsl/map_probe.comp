@@ -10,10 +10,10 @@ layout(local_size_x = 64) in;
 #include "scene.glsl"
 #include "loop_limit.glsl"
 
-layout(std430, set = 0, binding = 1) readonly buffer ProbeIn {
+layout(std430, set = 0, binding = BINDING_PROBE_IN) readonly buffer ProbeIn {
     vec4 probe_points[];  // xyz: point
 };
-layout(std430, set = 0, binding = 2) writeonly buffer ProbeOut {
+layout(std430, set = 0, binding = BINDING_PROBE_OUT) writeonly buffer ProbeOut {
     vec4 probe_values[];  // x: map(p); y: material_id(p); w: 1 where cut_short()
 };
 

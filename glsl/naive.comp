@@ -20,12 +20,12 @@ layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 
 // 1: count map() calls per pixel into binding 2 (a counting run; timed runs
 // leave it 0 so the baseline carries no counter).
-layout(constant_id = 17) const uint NAIVE_COUNT = 0u;
+layout(constant_id = SPEC_ID_NAIVE_COUNT) const uint NAIVE_COUNT = 0u;
 
-layout(std430, set = 0, binding = 1) writeonly buffer Colors {
+layout(std430, set = 0, binding = BINDING_COLORS) writeonly buffer Colors {
     vec4 colors[];
 };
-layout(std430, set = 0, binding = 2) writeonly buffer Counts {
+layout(std430, set = 0, binding = BINDING_NAIVE_COUNTS) writeonly buffer Counts {
     uint counts[];
 };
 

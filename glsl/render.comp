@@ -17,7 +17,7 @@ layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 
 // Linear RGBA per pixel, row-major. A storage buffer, not a storage image: on
 // lavapipe an imageStore to rgba32f took about 15% of a single-thread frame.
-layout(std430, set = 0, binding = 1) writeonly buffer Colors {
+layout(std430, set = 0, binding = BINDING_COLORS) writeonly buffer Colors {
     vec4 colors[];
 };
 

@@ -12,10 +12,10 @@ layout(local_size_x = 64) in;
 #include "shade.glsl"
 #include "loop_limit.glsl"
 
-layout(std430, set = 0, binding = 1) readonly buffer ProbeIn {
+layout(std430, set = 0, binding = BINDING_PROBE_IN) readonly buffer ProbeIn {
     vec4 probe_points[];  // xyz: point; w: light index
 };
-layout(std430, set = 0, binding = 2) writeonly buffer ProbeOut {
+layout(std430, set = 0, binding = BINDING_PROBE_OUT) writeonly buffer ProbeOut {
     vec4 probe_values[];  // x: shadow factor; w: 1 where cut_short()
 };
 

@@ -16,6 +16,8 @@
 //! (`tests/layers.rs` checks it; docs/how-it-works.md has the data flow):
 //!
 //! - [`util`]: the stable hash, checked blobs on disk, atomic file writes.
+//! - [`contract`]: the numbers Rust and the GLSL share (bindings,
+//!   specialisation-constant ids), written into the shaders' `contract.glsl`.
 //! - [`scene`]: the scene model, its text format, lowering, the GLSL generator
 //!   and the f64 evaluator.
 //! - [`error`]: [`Error`], wrapping the scene's and the Vulkan layer's errors.
@@ -31,6 +33,7 @@
 //! from these docs; `testing` exists only with the `testing` feature.
 #![deny(unsafe_op_in_unsafe_fn)]
 
+pub mod contract;
 pub mod error;
 #[doc(hidden)]
 pub mod glsl;

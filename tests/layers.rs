@@ -1,7 +1,7 @@
 //! The module layering holds: no `use` path in the library's non-test code
 //! makes a cycle between files, and each layer imports only those below it
-//! (util, glsl ← scene, vk ← error ← view ← reference; the GPU renderer, the
-//! output and the binary above). Read from the source text: every
+//! (util, contract, glsl ← scene, vk ← error ← view ← reference; the GPU
+//! renderer, the output and the binary above). Read from the source text: every
 //! `crate::` and `super::` path outside comments and `#[cfg(test)]` code,
 //! resolved through `pub use` re-exports to the file that defines the item.
 
@@ -215,12 +215,13 @@ fn each_layer_imports_only_the_layers_below_it() {
     // independent of the GPU path: it shares only the scene and the view types.
     for (layer, allowed) in [
         ("util", &[][..]),
+        ("contract", &[][..]),
         ("glsl", &[][..]),
-        ("scene", &["util"][..]),
+        ("scene", &["util", "contract"][..]),
         ("vk", &["util"][..]),
         ("error", &["scene", "vk"][..]),
-        ("view", &["util", "scene", "error"][..]),
-        ("reference", &["util", "scene", "error", "view"][..]),
+        ("view", &["util", "contract", "scene", "error"][..]),
+        ("reference", &["util", "contract", "scene", "error", "view"][..]),
     ] {
         for (m, deps) in g.iter().filter(|(m, _)| top(m) == layer) {
             for d in deps {

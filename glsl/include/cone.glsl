@@ -1,5 +1,6 @@
 #ifndef MARCHER_CONE_GLSL
 #define MARCHER_CONE_GLSL
+#include "contract.glsl"
 // ---------------------------------------------------------------------------
 // The cone pre-pass's results (cone.comp writes them, the render entries read
 // them when CONE is 1): per 8×8 tile of pixels, (x) a distance along every ray
@@ -7,11 +8,11 @@
 // primitive evaluations (z) and bound tests (w) the tile's cone took, as uint
 // bits, counted in the tile's first pixel. Needs options.glsl and uniforms.glsl.
 // ---------------------------------------------------------------------------
-layout(std430, set = 0, binding = 7) buffer ConeStarts {
+layout(std430, set = 0, binding = BINDING_CONE_STARTS) buffer ConeStarts {
     vec4 cone[];
 };
 
-const uint CONE_TILE = 8u;
+const uint CONE_TILE = CONTRACT_TILE;
 
 uint cone_tile(uvec2 pixel) {
     uint across = (uint(iResolution.x) + CONE_TILE - 1u) / CONE_TILE;

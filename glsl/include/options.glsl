@@ -1,27 +1,28 @@
 #ifndef MARCHER_OPTIONS_GLSL
 #define MARCHER_OPTIONS_GLSL
+#include "contract.glsl"
 // ---------------------------------------------------------------------------
 // Switches as specialisation constants: the driver drops the branches a run does
-// not use. Ids 0 and 1 are the workgroup size. Mirrors `SpecConstants` in
-// src/render/options.rs.
+// not use. Ids 0 and 1 are the workgroup size. The ids come from
+// src/contract.rs (contract.glsl); the values from gpu_types::spec_constants.
 // ---------------------------------------------------------------------------
-layout(constant_id = 2) const uint VIEW = 0u;     // 0 shaded, 1 steps, 2 depth, 3 normals, 4 distance
-layout(constant_id = 3) const uint NORMALS = 2u;  // 0 forward, 1 central, 2 tetrahedron
-layout(constant_id = 4) const uint SHADOWS = 2u;  // 0 none, 1 hard, 2 soft (lecture), 3 improved
-layout(constant_id = 5) const uint AO = 0u;       // 1: ambient occlusion on
-layout(constant_id = 6) const uint TRACER = 0u;   // 0 sphere tracing, 1 analytic, 2 fixed step
-layout(constant_id = 7) const uint SAMPLES = 1u;  // samples per pixel
-layout(constant_id = 8) const uint SHADOW_REFINE = 8u;  // soft shadows: golden-section steps per dip (0: none)
-layout(constant_id = 9) const uint STRATEGY = 1u;  // sphere tracing: 0 plain, 1 relative, 2 relaxed, 3 enhanced
-layout(constant_id = 10) const uint SKIP = 1u;     // 1: bound tests (table nodes, guarded union children) skip what is no nearer than the distance found
-layout(constant_id = 11) const uint LANE_BLOCKS = 1u;  // compute: 1 each SIMD row of 8 invocations a 4×2 block of pixels, 0 a row
-layout(constant_id = 12) const uint CONE = 0u;     // 1: primary rays start where the cone pre-pass (cone.comp) says
-layout(constant_id = 13) const uint REBASED = 0u;  // 1: the frame is seen from an origin other than the world's (rebase_origin): generated code reads world-frame offsets from SceneParams, not literals
-layout(constant_id = 14) const uint RECORD = 1u;   // 1: write the per-pixel record (outputs.glsl) and its counters; 0: colour only
+layout(constant_id = SPEC_ID_VIEW) const uint VIEW = 0u;     // 0 shaded, 1 steps, 2 depth, 3 normals, 4 distance
+layout(constant_id = SPEC_ID_NORMALS) const uint NORMALS = 2u;  // 0 forward, 1 central, 2 tetrahedron
+layout(constant_id = SPEC_ID_SHADOWS) const uint SHADOWS = 2u;  // 0 none, 1 hard, 2 soft (lecture), 3 improved
+layout(constant_id = SPEC_ID_AO) const uint AO = 0u;       // 1: ambient occlusion on
+layout(constant_id = SPEC_ID_TRACER) const uint TRACER = 0u;   // 0 sphere tracing, 1 analytic, 2 fixed step
+layout(constant_id = SPEC_ID_SAMPLES) const uint SAMPLES = 1u;  // samples per pixel
+layout(constant_id = SPEC_ID_SHADOW_REFINE) const uint SHADOW_REFINE = 8u;  // soft shadows: golden-section steps per dip (0: none)
+layout(constant_id = SPEC_ID_STRATEGY) const uint STRATEGY = 1u;  // sphere tracing: 0 plain, 1 relative, 2 relaxed, 3 enhanced
+layout(constant_id = SPEC_ID_SKIP) const uint SKIP = 1u;     // 1: bound tests (table nodes, guarded union children) skip what is no nearer than the distance found
+layout(constant_id = SPEC_ID_LANE_BLOCKS) const uint LANE_BLOCKS = 1u;  // compute: 1 each SIMD row of 8 invocations a 4×2 block of pixels, 0 a row
+layout(constant_id = SPEC_ID_CONE) const uint CONE = 0u;     // 1: primary rays start where the cone pre-pass (cone.comp) says
+layout(constant_id = SPEC_ID_REBASED) const uint REBASED = 0u;  // 1: the frame is seen from an origin other than the world's (rebase_origin): generated code reads world-frame offsets from SceneParams, not literals
+layout(constant_id = SPEC_ID_RECORD) const uint RECORD = 1u;   // 1: write the per-pixel record (outputs.glsl) and its counters; 0: colour only
 // The clip pieces (uniforms.glsl): first CLIP_BOXES boxes, then CLIP_PLANES
 // half-spaces, so each piece is code of its own (march.glsl, clip_ray).
-layout(constant_id = 15) const uint CLIP_BOXES = 0u;
-layout(constant_id = 16) const uint CLIP_PLANES = 0u;
+layout(constant_id = SPEC_ID_CLIP_BOXES) const uint CLIP_BOXES = 0u;
+layout(constant_id = SPEC_ID_CLIP_PLANES) const uint CLIP_PLANES = 0u;
 
 const uint VIEW_SHADED = 0u;
 const uint VIEW_STEPS = 1u;

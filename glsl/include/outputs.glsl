@@ -1,5 +1,6 @@
 #ifndef MARCHER_OUTPUTS_GLSL
 #define MARCHER_OUTPUTS_GLSL
+#include "contract.glsl"
 // ---------------------------------------------------------------------------
 // Per-pixel outputs besides colour. Mirrors `Pixel` in src/render/gpu_types.rs.
 // ---------------------------------------------------------------------------
@@ -30,7 +31,7 @@ struct Pixel {
 // `hand` frame at 1280×720 by 4.3% of its instructions in either pipeline
 // (cachegrind), and the code after the last loop from 8.9% to 6.5% of the
 // compute shader's samples (perf).
-layout(std430, set = 0, binding = 2) writeonly buffer PixelData {
+layout(std430, set = 0, binding = BINDING_PIXELS) writeonly buffer PixelData {
     uvec4 pixel_words[];
 };
 

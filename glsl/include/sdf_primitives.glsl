@@ -184,9 +184,9 @@ float sd_solid_angle(vec3 p, vec3 c) {
     return max(l, outside_cone ? m : -m);
 }
 
-// The scene's height maps (binding 6), for code that includes this file
-// whole; generated code declares it itself when it calls sd_height_field.
-layout(set = 0, binding = 6) uniform sampler2D height_maps;
+// The scene's height maps, for code that includes this file whole; generated
+// code declares it itself when it calls sd_height_field.
+layout(set = 0, binding = BINDING_HEIGHT_MAPS) uniform sampler2D height_maps;
 
 // A height field: the block |x| ≤ s.x / 2, |z| ≤ s.y / 2, 0 ≤ y ≤ s.z below the
 // terrain y = s.z·h(x, z), h bilinear between the samples of a height map of

@@ -1,5 +1,6 @@
 #ifndef MARCHER_UNIFORMS_GLSL
 #define MARCHER_UNIFORMS_GLSL
+#include "contract.glsl"
 // ---------------------------------------------------------------------------
 // The per-frame uniform block. Mirrors `FrameUniforms` in src/render/gpu_types.rs
 // (tests/layout.rs checks every offset against the compiled SPIR-V).
@@ -7,7 +8,7 @@
 // through globals of the same names, which every entry point fills first
 // with load_frame().
 // ---------------------------------------------------------------------------
-layout(std140, set = 0, binding = 0) uniform Frame {
+layout(std140, set = 0, binding = BINDING_FRAME) uniform Frame {
     vec4 iResolution;                 // xy: image size in pixels; zw: 1 / size
     vec4 iRayOrigin;                  // xyz: camera position
     vec4 iRayDir;                     // xyz: unit view direction

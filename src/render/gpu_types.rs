@@ -5,6 +5,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::contract::spec_id;
 pub use crate::view::Pixel;
 use crate::view::{Lanes, RenderSettings};
 
@@ -158,30 +159,35 @@ pub fn spec_constants(
     rebased: bool,
     clip: [u32; 2],
 ) -> [u32; SPEC_CONSTANTS] {
-    [
-        workgroup[0],
-        workgroup[1],
-        s.view as u32,
-        s.normals as u32,
-        s.shadows as u32,
-        u32::from(s.ao),
-        s.tracer as u32,
-        s.samples,
-        s.shadow_refine,
-        s.strategy as u32,
-        u32::from(s.skip),
-        u32::from(s.lanes == Lanes::Blocks),
-        u32::from(s.cone),
-        u32::from(rebased),
-        u32::from(s.pixel_data),
-        clip[0],
-        clip[1],
-    ]
+    let values = [
+        ("WORKGROUP_X", workgroup[0]),
+        ("WORKGROUP_Y", workgroup[1]),
+        ("VIEW", s.view as u32),
+        ("NORMALS", s.normals as u32),
+        ("SHADOWS", s.shadows as u32),
+        ("AO", u32::from(s.ao)),
+        ("TRACER", s.tracer as u32),
+        ("SAMPLES", s.samples),
+        ("SHADOW_REFINE", s.shadow_refine),
+        ("STRATEGY", s.strategy as u32),
+        ("SKIP", u32::from(s.skip)),
+        ("LANE_BLOCKS", u32::from(s.lanes == Lanes::Blocks)),
+        ("CONE", u32::from(s.cone)),
+        ("REBASED", u32::from(rebased)),
+        ("RECORD", u32::from(s.pixel_data)),
+        ("CLIP_BOXES", clip[0]),
+        ("CLIP_PLANES", clip[1]),
+    ];
+    let mut spec = [0; SPEC_CONSTANTS];
+    for (name, v) in values {
+        spec[spec_id(name) as usize] = v;
+    }
+    spec
 }
 
 /// How many specialisation constants render.comp declares (ids 0 to
-/// `SPEC_CONSTANTS - 1`); naive.comp's own come after.
-pub const SPEC_CONSTANTS: usize = 17;
+/// `SPEC_CONSTANTS - 1`); naive.comp's own (`NAIVE_COUNT`) comes after.
+pub const SPEC_CONSTANTS: usize = spec_id("NAIVE_COUNT") as usize;
 
 #[cfg(test)]
 mod tests {

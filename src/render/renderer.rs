@@ -10,6 +10,7 @@ use ash::vk;
 use super::gpu_types::{spec_constants, FrameUniforms, GpuLight};
 use super::heights::HeightTexture;
 use super::scenes::{CompiledScene, CONE_ENTRY, FRAGMENT_ENTRY, NAIVE_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
+use crate::contract::binding;
 use crate::error::{Error, Result};
 use crate::scene::{HeightMap, LNode, MAX_LIGHTS};
 use crate::view::camera::CameraBasis;
@@ -182,18 +183,15 @@ enum Pass {
     Naive { count: bool },
 }
 
-pub(super) const RENDER_BINDINGS: [vk::DescriptorType; 8] = [
-    vk::DescriptorType::UNIFORM_BUFFER,
-    vk::DescriptorType::STORAGE_BUFFER,
-    vk::DescriptorType::STORAGE_BUFFER,
-    vk::DescriptorType::STORAGE_BUFFER,
-    // The lights (glsl/include/lights.glsl).
-    vk::DescriptorType::UNIFORM_BUFFER,
-    vk::DescriptorType::STORAGE_BUFFER,
-    vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-    // The cone pre-pass's results (glsl/include/cone.glsl).
-    vk::DescriptorType::STORAGE_BUFFER,
-];
+/// The descriptor types of set 0 by binding (src/contract.rs): the frame's
+/// and the lights' uniform blocks, the height-map texture, storage buffers else.
+pub(super) const RENDER_BINDINGS: [vk::DescriptorType; 8] = {
+    let mut types = [vk::DescriptorType::STORAGE_BUFFER; 8];
+    types[binding("FRAME") as usize] = vk::DescriptorType::UNIFORM_BUFFER;
+    types[binding("LIGHTS") as usize] = vk::DescriptorType::UNIFORM_BUFFER;
+    types[binding("HEIGHT_MAPS") as usize] = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+    types
+};
 
 impl Renderer {
     /// Creates the instance and device.
@@ -479,7 +477,8 @@ impl Renderer {
         let lights_buf = lights_buffer(device, scene, plan.origin)?;
         let heights = self.height_texture(&plan.lowered.height_maps)?;
         // One vec4 per 8×8 tile for the cone pre-pass; a stand-in without it.
-        let tiles = u64::from(settings.width.div_ceil(8)) * u64::from(settings.height.div_ceil(8));
+        let tile = crate::contract::TILE;
+        let tiles = u64::from(settings.width.div_ceil(tile)) * u64::from(settings.height.div_ceil(tile));
         let cone_buf = Buffer::new(
             device,
             &BufferDesc::gpu_only(
@@ -488,16 +487,19 @@ impl Renderer {
             ),
             "cone starts",
         )?;
-        let bindings = [
-            Binding::Uniform(&ubo),
-            Binding::Storage(&outputs.color),
-            Binding::Storage(&outputs.pixels),
-            Binding::Storage(&params_buf),
-            Binding::Uniform(&lights_buf),
-            Binding::Storage(&table_buf),
-            heights.binding(),
-            Binding::Storage(&cone_buf),
-        ];
+        let mut bindings = [Binding::Storage(&cone_buf); RENDER_BINDINGS.len()];
+        for (name, b) in [
+            ("FRAME", Binding::Uniform(&ubo)),
+            ("COLORS", Binding::Storage(&outputs.color)),
+            ("PIXELS", Binding::Storage(&outputs.pixels)),
+            ("SCENE_PARAMS", Binding::Storage(&params_buf)),
+            ("LIGHTS", Binding::Uniform(&lights_buf)),
+            ("SCENE_TABLE", Binding::Storage(&table_buf)),
+            ("HEIGHT_MAPS", heights.binding()),
+            ("CONE_STARTS", Binding::Storage(&cone_buf)),
+        ] {
+            bindings[binding(name) as usize] = b;
+        }
         let cone = if plan.cone {
             let (c, _) = self.pipeline(scene, CONE_ENTRY, &RENDER_BINDINGS, &plan.spec)?;
             let set = c.bind(device, &bindings, "cone set")?;

@@ -827,7 +827,7 @@ const TABLE_PRELUDE: &str = "// Table unions (codegen.rs, table.rs). vec4 u: (ro
 // node's a is the node after its subtree; a leaf's a is 0x80000000 | shape and
 // its b the index of its first number. The walk needs no stack: a node whose
 // box is no nearer than the distance found jumps to the node after its subtree.
-layout(std430, set = 0, binding = 5) readonly buffer SceneTable {
+layout(std430, set = 0, binding = BINDING_SCENE_TABLE) readonly buffer SceneTable {
     vec4 scene_table[];
 };
 
@@ -927,7 +927,7 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
         g,
         "// Time-dependent numbers, refilled by the host every frame ({param_count}; a\n\
          // storage buffer, so a scene of thousands of moving parts fits).\n\
-         layout(std430, set = 0, binding = 3) readonly buffer SceneParams {{\n    vec4 scene_params[];\n}};\n"
+         layout(std430, set = 0, binding = BINDING_SCENE_PARAMS) readonly buffer SceneParams {{\n    vec4 scene_params[];\n}};\n"
     );
     g.push_str(SITE_PRELUDE);
     g.push_str(
@@ -939,7 +939,7 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
         g.push_str(
             "// The scene's height maps, stacked along z (texel (i, row + j): column i,
              // row j of a map), read texel by texel.
-             layout(set = 0, binding = 6) uniform sampler2D height_maps;
+             layout(set = 0, binding = BINDING_HEIGHT_MAPS) uniform sampler2D height_maps;
 
 ",
         );

@@ -745,7 +745,7 @@ pub struct Fog {
 /// (12 KiB, within the 16 KiB every Vulkan device allows), which llvmpipe
 /// reads far faster than a storage buffer. Mirrors `MAX_LIGHTS` in
 /// glsl/include/lights.glsl.
-pub const MAX_LIGHTS: usize = 256;
+pub const MAX_LIGHTS: usize = crate::contract::MAX_LIGHTS as usize;
 
 /// A whole scene.
 #[derive(Clone, Debug, PartialEq)]

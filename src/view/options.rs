@@ -210,17 +210,23 @@ mod tests {
             (16, "CLIP_PLANES", 0),
         ] {
             assert!(
-                glsl.contains(&format!("layout(constant_id = {id}) const uint {name} = {default}u;")),
-                "{name}: id {id}, default {default}"
+                glsl.contains(&format!(
+                    "layout(constant_id = SPEC_ID_{name}) const uint {name} = {default}u;"
+                )),
+                "{name}: default {default}"
             );
+            assert_eq!(crate::contract::spec_id(name), id, "{name}'s id in src/contract.rs");
         }
         let lights = include_str!("../../glsl/include/lights.glsl");
-        let most = crate::scene::MAX_LIGHTS;
-        assert!(lights.contains(&format!("const uint MAX_LIGHTS = {most}u;")), "lights.glsl's MAX_LIGHTS");
+        assert!(lights.contains("const uint MAX_LIGHTS = CONTRACT_MAX_LIGHTS;"), "lights.glsl's MAX_LIGHTS");
+        assert!(crate::contract::glsl()
+            .contains(&format!("#define CONTRACT_MAX_LIGHTS {}u", crate::scene::MAX_LIGHTS)));
         let naive = include_str!("../../glsl/naive.comp");
-        assert!(
-            naive.contains(&format!("layout(constant_id = {SPEC_CONSTANTS}) const uint NAIVE_COUNT = 0u;")),
-            "naive.comp's NAIVE_COUNT follows render.comp's {SPEC_CONSTANTS} constants"
+        assert!(naive.contains("layout(constant_id = SPEC_ID_NAIVE_COUNT) const uint NAIVE_COUNT = 0u;"));
+        assert_eq!(
+            crate::contract::spec_id("NAIVE_COUNT") as usize,
+            SPEC_CONSTANTS,
+            "naive.comp's NAIVE_COUNT follows render.comp's constants"
         );
     }
 }
