@@ -52,8 +52,8 @@ pub enum Error {
     /// frame would be wrong at those pixels (`Renderer::render_marked` returns
     /// such a frame with them marked).
     /// llvmpipe (lavapipe) ends every loop of an invocation, a SIMD vector of 8
-    /// pixels, once they have run 65,535 iterations in all (a fixed-step march
-    /// measured on it stopped at 32,768 steps), and reports nothing.
+    /// pixels, once they have run 65,535 iterations in all, and reports nothing
+    /// (docs/performance.md).
     #[error(
         "{device} cut the loops of {pixels} pixels short (llvmpipe ends all loops of a shader invocation of 8 pixels after 65,535 iterations in all), so the frame would be wrong there; lower max_steps (--max-steps), coarsen fixed_step (--step), keep skip on (no --no-skip), or render on a GPU"
     )]

@@ -152,9 +152,9 @@ impl Outputs {
         let (color_bytes, full_pixel_bytes) = Self::sizes(w, h);
         let pixel_bytes = if record { full_pixel_bytes } else { 16 };
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
-        // Colour: the compute entry writes a storage buffer (an imageStore to an
-        // rgba32f storage image cost lavapipe 52–60 ms of a 382 ms single-thread
-        // 1280×720 frame); the fragment pass writes an attachment.
+        // Colour: the compute entry writes a storage buffer (lavapipe's imageStore
+        // to an rgba32f storage image cost a seventh of a frame; CHANGELOG.md);
+        // the fragment pass writes an attachment.
         let color = Buffer::new(
             device,
             &BufferDesc::gpu_only(if fragment { 16 } else { color_bytes }, storage),

@@ -778,10 +778,9 @@ fn table_function(u: usize, shapes: &BTreeSet<u32>) -> String {
 }
 
 /// World-frame offsets (sites, `lower::Site`): literals the driver folds into the
-/// code where the frame's origin is the world's, else the host's rebased values.
-/// Read from the buffer always, they made the generated twin of `hand` take
-/// 64.5 ms at 640×360 on lavapipe (the `generated` bench), against 46.9 ms as
-/// literals and 45.9–48.6 ms for the hand-written scene.
+/// code where the frame's origin is the world's, else the host's rebased values;
+/// read from the buffer always, they cost the generated code a third of its
+/// time on lavapipe (the `generated` bench, CHANGELOG.md).
 const SITE_PRELUDE: &str = "#include \"options.glsl\"
 
 // A world-frame offset: its literal where the frame is seen from the world's
