@@ -12,17 +12,18 @@ use super::renderer::{
     RENDER_BINDINGS,
 };
 use super::scenes::{CompiledScene, MAP_PROBE_ENTRY, SHADOW_PROBE_ENTRY};
+use crate::contract::binding;
 use crate::error::{Error, Result};
 use crate::view::RenderSettings;
 use crate::vk::{submit_once, Access, Binding, Buffer, BufferDesc, ComputePipeline};
 
-// The render pass's bindings but the cone pre-pass's results (binding 7).
-const PROBE_BINDINGS: &[vk::DescriptorType] = RENDER_BINDINGS.split_at(7).0;
+// The render pass's bindings but the cone pre-pass's results, the last.
+const PROBE_BINDINGS: &[vk::DescriptorType] = RENDER_BINDINGS.split_at(binding("CONE_STARTS") as usize).0;
 
 impl Renderer {
-    /// Runs a probe shader: binding 0 the frame uniforms, 1 the `vec4` inputs, 2
-    /// the `vec4` outputs (one per input), 3 the scene parameters, 4 the lights, 5
-    /// the scene table, 6 the height maps.
+    /// Runs a probe shader: the render pass's bindings (src/contract.rs) but
+    /// the cone starts, with the `vec4` inputs at `PROBE_IN` and the `vec4`
+    /// outputs (one per input) at `PROBE_OUT`.
     fn run_probe(
         &self,
         pipeline: &ComputePipeline,
@@ -56,19 +57,19 @@ impl Renderer {
             location: MemoryLocation::GpuToCpu,
         };
         let output = Buffer::new(device, &output_desc, "probe output")?;
-        let set = pipeline.bind(
-            device,
-            &[
-                Binding::Uniform(&ubo),
-                Binding::Storage(&input_buf),
-                Binding::Storage(&output),
-                Binding::Storage(&params),
-                Binding::Uniform(&lights),
-                Binding::Storage(&table),
-                heights.binding(),
-            ],
-            "probe set",
-        )?;
+        let mut bindings = [Binding::Storage(&output); PROBE_BINDINGS.len()];
+        for (name, b) in [
+            ("FRAME", Binding::Uniform(&ubo)),
+            ("PROBE_IN", Binding::Storage(&input_buf)),
+            ("PROBE_OUT", Binding::Storage(&output)),
+            ("SCENE_PARAMS", Binding::Storage(&params)),
+            ("LIGHTS", Binding::Uniform(&lights)),
+            ("SCENE_TABLE", Binding::Storage(&table)),
+            ("HEIGHT_MAPS", heights.binding()),
+        ] {
+            bindings[binding(name) as usize] = b;
+        }
+        let set = pipeline.bind(device, &bindings, "probe set")?;
         let groups = u32::try_from(input.len().div_ceil(64))
             .map_err(|_| Error::BadSetting("too many probes".into()))?;
         submit_once(device, "probe", |rec| {

@@ -9,7 +9,9 @@ use ash::vk;
 
 use super::gpu_types::{spec_constants, FrameUniforms, GpuLight};
 use super::heights::HeightTexture;
-use super::scenes::{CompiledScene, CONE_ENTRY, FRAGMENT_ENTRY, NAIVE_ENTRY, RENDER_ENTRY, VERTEX_ENTRY};
+use super::scenes::{
+    CodeKey, CompiledScene, CONE_ENTRY, FRAGMENT_ENTRY, NAIVE_ENTRY, RENDER_ENTRY, VERTEX_ENTRY,
+};
 use crate::contract::binding;
 use crate::error::{Error, Result};
 use crate::scene::{HeightMap, LNode, MAX_LIGHTS};
@@ -106,8 +108,8 @@ pub struct RendererDesc {
 /// device, and their host copy) for the next frame of the same size and
 /// pipeline kind.
 pub struct Renderer {
-    pipelines: Mutex<HashMap<String, Arc<ComputePipeline>>>,
-    graphics: Mutex<HashMap<String, Arc<GraphicsPipeline>>>,
+    pipelines: Mutex<HashMap<PipelineKey, Arc<ComputePipeline>>>,
+    graphics: Mutex<HashMap<PipelineKey, Arc<GraphicsPipeline>>>,
     /// The height-map texture of scenes without height fields, made once.
     no_heights: Mutex<Option<Arc<HeightTexture>>>,
     /// The last frame's output buffers, for the next frame of the same size and
@@ -254,7 +256,7 @@ impl Renderer {
         bindings: &[vk::DescriptorType],
         spec: &[u32],
     ) -> Result<(Arc<ComputePipeline>, f64)> {
-        let key = format!("{entry} {} {spec:?}", scene.code_key());
+        let key = PipelineKey { entry: entry.to_owned(), code: scene.code_key(), spec: spec.to_vec() };
         let mut cache = self.pipelines.lock().unwrap_or_else(PoisonError::into_inner);
         if let Some(p) = cache.get(&key) {
             return Ok((Arc::clone(p), 0.0));
@@ -269,7 +271,8 @@ impl Renderer {
 
     /// The fullscreen-triangle pipeline of `scene`, creating it on first use.
     fn fragment_pipeline(&self, scene: &CompiledScene, spec: &[u32]) -> Result<(Arc<GraphicsPipeline>, f64)> {
-        let key = format!("{FRAGMENT_ENTRY} {} {spec:?}", scene.code_key());
+        let key =
+            PipelineKey { entry: FRAGMENT_ENTRY.to_owned(), code: scene.code_key(), spec: spec.to_vec() };
         let mut cache = self.graphics.lock().unwrap_or_else(PoisonError::into_inner);
         if let Some(p) = cache.get(&key) {
             return Ok((Arc::clone(p), 0.0));
@@ -617,6 +620,15 @@ impl Renderer {
         };
         Ok((frame, naive_evals))
     }
+}
+
+/// What a kept pipeline is made from: the entry shader, the scene's code and the
+/// specialisation constants.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+struct PipelineKey {
+    entry: String,
+    code: CodeKey,
+    spec: Vec<u32>,
 }
 
 /// What a frame needs before any GPU work ([`Renderer::plan`]).

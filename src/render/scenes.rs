@@ -79,6 +79,17 @@ pub(crate) fn library() -> String {
         .join("\n")
 }
 
+/// Which code a scene's shaders are made from: a bundled scene's, by name, or
+/// generated code, by the hash of everything it depends on. Two scenes with
+/// the same key share pipelines.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CodeKey {
+    /// Embedded at build time.
+    Bundled(&'static str),
+    /// Generated at run time.
+    Generated(u64),
+}
+
 #[derive(Debug)]
 enum Code {
     /// SPIR-V embedded at build time, by bundled scene name; hand-written GLSL
@@ -245,10 +256,10 @@ impl CompiledScene {
 
     /// A key identifying the compiled code (for pipeline caches).
     #[must_use]
-    pub fn code_key(&self) -> String {
+    pub fn code_key(&self) -> CodeKey {
         match &self.code {
-            Code::Bundled { name, .. } => format!("bundled:{name}"),
-            Code::Generated { key, .. } => format!("generated:{key:016x}"),
+            Code::Bundled { name, .. } => CodeKey::Bundled(name),
+            Code::Generated { key, .. } => CodeKey::Generated(*key),
         }
     }
 
