@@ -757,7 +757,7 @@ fn random_case(
         .map_err(|e| format!("{e}\n{text}"))?;
     let settings = RenderSettings::new(w, h);
     let frame = renderer.render(&compiled, &settings).expect("render");
-    // Hits only: shadow rays change no hit, and they were most of the reference's time.
+    // Hits only: shadow rays change no hit, and they are most of the reference's time.
     let unshadowed = RenderSettings { shadows: Shadows::None, ..settings.clone() };
     let reference = Reference::cached(&compiled.scene, &unshadowed, &cache_dir()).expect("reference");
     let lowered = compiled.lower(0.0).expect("lowers");

@@ -109,25 +109,20 @@ fn load_below(
 /// Bytes that are not such an image, or an image with a side of fewer than 2 or
 /// more than [`HeightMap::MAX_SIDE`] pixels.
 pub fn decode_height_map(bytes: &[u8]) -> std::result::Result<HeightMap, String> {
-    let open = || {
-        image::ImageReader::new(std::io::Cursor::new(bytes))
-            .with_guessed_format()
-            .map_err(|e| format!("not an image: {e}"))
-    };
-    let (width, depth) = open()?.into_dimensions().map_err(|e| format!("not an image: {e}"))?;
-    let sides = 2..=HeightMap::MAX_SIDE;
-    if !sides.contains(&width) || !sides.contains(&depth) {
-        return Err(format!(
-            "a height map needs 2 to {} samples a side, found {width} × {depth}",
-            HeightMap::MAX_SIDE
-        ));
-    }
-    let mut reader = open()?;
+    use image::ImageDecoder as _;
+    let not_an_image = |e: image::ImageError| format!("not an image: {e}");
+    let mut decoder = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| format!("not an image: {e}"))?
+        .into_decoder()
+        .map_err(not_an_image)?;
+    let (width, depth) = decoder.dimensions();
+    HeightMap::check_sides(width, depth)?;
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(HeightMap::MAX_SIDE);
     limits.max_image_height = Some(HeightMap::MAX_SIDE);
-    reader.limits(limits);
-    let gray = reader.decode().map_err(|e| format!("not an image: {e}"))?.into_luma16();
+    decoder.set_limits(limits).map_err(not_an_image)?;
+    let gray = image::DynamicImage::from_decoder(decoder).map_err(not_an_image)?.into_luma16();
     let heights = gray.pixels().map(|p| f32::from(p.0[0]) / 65535.0).collect();
     HeightMap::new(gray.width(), gray.height(), heights)
 }

@@ -18,9 +18,7 @@ use crate::scene::{HeightMap, LNode, MAX_LIGHTS};
 use crate::view::camera::CameraBasis;
 use crate::view::clip::{clip_kinds, clip_pieces, clip_uniforms};
 use crate::view::options::{PipelineKind, Tracer, View, WorkgroupOrder};
-use crate::view::Pixel;
-use crate::view::RenderSettings;
-use crate::view::{Frame, Timings};
+use crate::view::{Frame, Pixel, RenderSettings, Timings};
 use crate::vk::{
     submit_once, Access, Binding, BoundSet, Buffer, BufferDesc, ComputePipeline, Device, GraphicsPipeline,
     Image, Instance, InstanceDesc, Recording, Timestamps, VkResult,

@@ -907,19 +907,26 @@ impl HeightMap {
         Self::new(width, depth, heights)
     }
 
+    /// Whether a map may have `width × depth` samples.
+    ///
+    /// # Errors
+    /// A side of fewer than 2 or more than [`Self::MAX_SIDE`] samples.
+    pub fn check_sides(width: u32, depth: u32) -> Result<(), String> {
+        let sides = 2..=Self::MAX_SIDE;
+        if sides.contains(&width) && sides.contains(&depth) {
+            Ok(())
+        } else {
+            Err(format!("a height map needs 2 to {} samples a side, found {width} × {depth}", Self::MAX_SIDE))
+        }
+    }
+
     /// A map from its samples.
     ///
     /// # Errors
     /// A side of fewer than 2 or more than [`Self::MAX_SIDE`] samples, a sample
     /// count other than width × depth, or a sample outside [0, 1].
     pub fn new(width: u32, depth: u32, heights: Vec<f32>) -> Result<Self, String> {
-        let sides = 2..=Self::MAX_SIDE;
-        if !sides.contains(&width) || !sides.contains(&depth) {
-            return Err(format!(
-                "a height map needs 2 to {} samples a side, found {width} × {depth}",
-                Self::MAX_SIDE
-            ));
-        }
+        Self::check_sides(width, depth)?;
         if heights.len() != width as usize * depth as usize {
             return Err(format!("{} heights for a {width} × {depth} map", heights.len()));
         }

@@ -13,7 +13,7 @@ use super::buffer::{Buffer, BufferDesc};
 use super::commands::Timestamps;
 use super::device::Device;
 use super::error::{Result, VkError, VkResultExt as _};
-use super::image::Image;
+use super::image::{Image, ImageUse};
 use super::owned::{CommandPool, Fence};
 use super::pipeline::{BoundSet, ComputePipeline, GraphicsPipeline};
 
@@ -145,6 +145,12 @@ impl Access {
         }
     }
 
+    /// The stage, access and the layout an image is in for this use.
+    fn image_use(self) -> ImageUse {
+        let (stage, access) = self.masks();
+        (stage, access, self.layout())
+    }
+
     /// The layout an image is in for this use.
     fn layout(self) -> vk::ImageLayout {
         match self {
@@ -190,34 +196,10 @@ impl<'r> Recording<'r> {
         buffers: &[(&'r Buffer, Access, Access)],
         images: &[(&'r Image, Access, Access)],
     ) {
-        let buffers: Vec<_> = buffers
-            .iter()
-            .map(|(b, from, to)| {
-                let (from, to) = (from.masks(), to.masks());
-                vk::BufferMemoryBarrier2::default()
-                    .src_stage_mask(from.0)
-                    .src_access_mask(from.1)
-                    .dst_stage_mask(to.0)
-                    .dst_access_mask(to.1)
-                    .buffer(b.raw())
-                    .size(vk::WHOLE_SIZE)
-            })
-            .collect();
-        let images: Vec<_> = images
-            .iter()
-            .map(|(image, from, to)| {
-                let (f, t) = (from.masks(), to.masks());
-                vk::ImageMemoryBarrier2::default()
-                    .src_stage_mask(f.0)
-                    .src_access_mask(f.1)
-                    .old_layout(from.layout())
-                    .dst_stage_mask(t.0)
-                    .dst_access_mask(t.1)
-                    .new_layout(to.layout())
-                    .image(image.raw())
-                    .subresource_range(Image::color_range())
-            })
-            .collect();
+        let buffers: Vec<_> =
+            buffers.iter().map(|(b, from, to)| b.barrier(from.masks(), to.masks())).collect();
+        let images: Vec<_> =
+            images.iter().map(|(image, from, to)| image.barrier(from.image_use(), to.image_use())).collect();
         let info =
             vk::DependencyInfo::default().buffer_memory_barriers(&buffers).image_memory_barriers(&images);
         // SAFETY: the buffer is recording (Recording::new); every handle is
