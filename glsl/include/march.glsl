@@ -156,7 +156,10 @@ float secant(float ta, float da, float tb, float db) {
 }
 
 float refine_hit(vec3 ro, vec3 rd, float side, float ta, float da, float tb, float db, float thr) {
-    for (uint i = 0u; i < REFINE_STEPS && worth_refining(da, db, thr); i++) {
+    // Loops here are tested at the end: llvmpipe runs a loop tested at the
+    // top once more than its trip count, map() and all (docs/performance.md).
+    uint i = 0u;
+    if (worth_refining(da, db, thr)) do {
         float tc = secant(ta, da, tb, db);
         float dc = side * map_primary(ro + rd * tc);
         if (abs(dc) >= abs(db)) {
@@ -166,7 +169,8 @@ float refine_hit(vec3 ro, vec3 rd, float side, float ta, float da, float tb, flo
         da = db;
         tb = tc;
         db = dc;
-    }
+        i++;
+    } while (i < REFINE_STEPS && worth_refining(da, db, thr));
     return tb;
 }
 
@@ -262,14 +266,14 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, out float side) {
     // A first sample (where the ray enters a clip piece) already within the
     // threshold still takes one plain step, so the secant has two samples.
     bool first = STRATEGY != STRATEGY_PLAIN && worth_refining(3.0e38, side * d, hit_threshold(p, t));
-    while ((abs(d) > hit_threshold(p, t) || (first && steps == 0u)) && steps < max_steps && t <= t1) {
+    if ((abs(d) > hit_threshold(p, t) || first) && steps < max_steps && t <= t1) do {
         prev_t = t;
         prev_d = side * d;
         t += side * d;
         p = ro + rd * t;
         d = map_primary(p);
         steps++;
-    }
+    } while ((abs(d) > hit_threshold(p, t) || (first && steps == 0u)) && steps < max_steps && t <= t1);
     bool hit = abs(d) <= hit_threshold(p, t) && t <= t1;
     if (hit && STRATEGY != STRATEGY_PLAIN && steps > 0u) {
         // A surface the secant finds beyond the clip range or max_dist is a miss.

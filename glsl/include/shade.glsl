@@ -53,76 +53,115 @@ vec3 surface_normal(vec3 p, float t, vec3 rd) {
     } else {
         // One map() call in a loop the compiler keeps: map() is inlined at each
         // call site, and a big scene's map is most of the shader's compile time.
+        // Tested at the end, as every loop here (render_pixel says why).
         g = vec3(0.0);
-        [[dont_unroll]] for (int i = 0; i < 4; i++) {
+        int i = 0;
+        [[dont_unroll]] do {
             vec3 e = tetrahedron_corner(i);
             g += e * map_normal(p + e * h);
-        }
+            i++;
+        } while (i < 4);
     }
     return safe_normal(g, rd);
 }
 
-// Shadow towards a light `dist` away along unit `dir`, chosen by SHADOWS:
-// hard (0 or 1); the lecture's soft shadow kd = min(kd, k·d/t); or the improved
-// soft shadow (Aaltonen, as Quilez describes it), which estimates the closest
-// approach between two samples and so bands less. Starts shadow_start along the
-// ray, so a flat floor does not shadow itself.
-// Golden-section search for the smallest d/t on [a, b] along the shadow ray.
-float golden_d_over_t(vec3 pt, vec3 dir, float a, float b) {
-    const float r = 0.381966;  // 2 − golden ratio
-    float x = a + r * (b - a);
-    float y = b - r * (b - a);
-    float gx = 1e20, gy = 1e20;
-    // One map() call per pass (map is inlined at every call site): passes 0
-    // and 1 sample x and y, then each of the SHADOW_REFINE steps moves one end
-    // and samples the new point.
-    for (uint i = 0u; i < SHADOW_REFINE + 2u; i++) {
-        bool at_x;
-        if (i == 0u) {
-            at_x = true;
-        } else if (i == 1u) {
-            at_x = false;
-        } else if (gx < gy) {
-            b = y; y = x; gy = gx;
-            x = a + r * (b - a);
-            at_x = true;
-        } else {
-            a = x; x = y; gx = gy;
-            y = b - r * (b - a);
-            at_x = false;
-        }
-        float s = at_x ? x : y;
-        float g = abs(map_shadow(pt + s * dir)) / s;
-        if (at_x) {
-            gx = g;
-        } else {
-            gy = g;
-        }
-    }
-    return min(gx, gy);
-}
-
-// The smallest d/t on [lo, hi] along the shadow ray, where two sphere steps
-// passed closest approaches: a scan of 7 points, then golden-section search
-// around each local minimum of the scan that could darken the shadow (two steps
-// may pass more than one shape, and an edge makes a narrow dip).
-float min_d_over_t(vec3 pt, vec3 dir, float lo, float hi, float k) {
+// The smallest d/t along the shadow ray at the dips two sphere steps passed
+// (the two remembered: lo, hi their brackets, g their sampled d/t), taken into
+// kd: per dip a scan of 7 points, then golden-section search around each local
+// minimum of the scan that could darken the shadow (two steps may pass more
+// than one shape, and an edge makes a narrow dip). A dip is refined only while
+// it could still darken kd. One loop with one map() call per pass, the scan
+// and the searches taking turns in it: llvmpipe runs a nested loop's body at
+// least once in every pass of the outer one, and map() is inlined at every
+// call site.
+float refine_dips(vec3 pt, vec3 dir, vec2 dip_lo, vec2 dip_hi, vec2 dip_g, uint dips, float k, float kd) {
     const int SCAN = 6;
-    float span = (hi - lo) / float(SCAN);
-    // Streaming over the scan, keeping the two points before the current one
-    // (one map() call: map is inlined at every call site).
-    float g_prev2 = 1e20, g_prev = 1e20, best = 1e20;
-    for (int j = 0; j <= SCAN; j++) {
-        float tj = lo + span * float(j);
-        float gj = abs(map_shadow(pt + tj * dir)) / tj;
-        best = min(best, gj);
-        if (j >= 2 && g_prev <= g_prev2 && g_prev <= gj && k * g_prev < 2.0) {
-            best = min(best, golden_d_over_t(pt, dir, tj - 2.0 * span, tj));
-        }
-        g_prev2 = g_prev;
-        g_prev = gj;
+    const float r = 0.381966;  // 2 − golden ratio
+    // The dip refined now (1: the second), and whether there is one.
+    uint i = 0u;
+    bool live = dips > 0u && kd > 0.001;
+    if (live && !(k * dip_g.x < 2.0 * kd)) {
+        i = 1u;
+        live = dips > 1u && k * dip_g.y < 2.0 * kd;
     }
-    return best;
+    float lo = i == 0u ? dip_lo.x : dip_lo.y;
+    float span = ((i == 0u ? dip_hi.x : dip_hi.y) - lo) / float(SCAN);
+    // The scan: its point j and the two before it, the least d/t so far.
+    int j = 0;
+    float g_prev2 = 1e20, g_prev = 1e20, best = 1e20;
+    // A search (search_i < 0: none) on [a, b] with its points x, y, their
+    // d/t, and the scan's sample that began it.
+    int search_i = -1;
+    float a = 0.0, b = 0.0, x = 0.0, y = 0.0, gx = 1e20, gy = 1e20, g_scan = 0.0;
+    bool at_x = false;
+    if (live) do {
+        float s;
+        if (search_i >= 0) {
+            // Passes 0 and 1 sample x and y, then each of the SHADOW_REFINE
+            // steps moves one end and samples the new point.
+            if (search_i == 0) {
+                at_x = true;
+            } else if (search_i == 1) {
+                at_x = false;
+            } else if (gx < gy) {
+                b = y; y = x; gy = gx;
+                x = a + r * (b - a);
+                at_x = true;
+            } else {
+                a = x; x = y; gx = gy;
+                y = b - r * (b - a);
+                at_x = false;
+            }
+            s = at_x ? x : y;
+        } else {
+            s = lo + span * float(j);
+        }
+        float g = abs(map_shadow(pt + s * dir)) / s;
+        if (search_i >= 0) {
+            if (at_x) {
+                gx = g;
+            } else {
+                gy = g;
+            }
+            search_i++;
+            if (search_i == int(SHADOW_REFINE) + 2) {
+                best = min(best, min(gx, gy));
+                search_i = -1;
+                g_prev2 = g_prev;
+                g_prev = g_scan;
+                j++;
+            }
+        } else {
+            best = min(best, g);
+            if (j >= 2 && g_prev <= g_prev2 && g_prev <= g && k * g_prev < 2.0) {
+                search_i = 0;
+                a = s - 2.0 * span;
+                b = s;
+                x = a + r * (b - a);
+                y = b - r * (b - a);
+                gx = 1e20;
+                gy = 1e20;
+                g_scan = g;
+            } else {
+                g_prev2 = g_prev;
+                g_prev = g;
+                j++;
+            }
+        }
+        if (j > SCAN) {
+            // The dip is done: on to the second, if it could still darken kd.
+            kd = min(kd, k * best);
+            live = i == 0u && dips > 1u && kd > 0.001 && k * dip_g.y < 2.0 * kd;
+            i = 1u;
+            lo = dip_lo.y;
+            span = (dip_hi.y - lo) / float(SCAN);
+            j = 0;
+            g_prev2 = 1e20;
+            g_prev = 1e20;
+            best = 1e20;
+        }
+    } while (live);
+    return kd;
 }
 
 // Keeps the two dips with the lowest sampled d/t (x and y: a dip and its
@@ -157,6 +196,11 @@ float shadow_threshold(vec3 q, float t, float k) {
     return max(min(eps * pixel_cone, 0.005 / k) * t, ulp_floor(q, t));
 }
 
+// Shadow towards a light `dist` away along unit `dir`, chosen by SHADOWS:
+// hard (0 or 1); the lecture's soft shadow kd = min(kd, k·d/t); or the improved
+// soft shadow (Aaltonen, as Quilez describes it), which estimates the closest
+// approach between two samples and so bands less. Starts shadow_start along the
+// ray, so a flat floor does not shadow itself.
 float shadow(vec3 pt, vec3 dir, float dist, float k) {
     if (SHADOWS == SHADOWS_NONE) {
         return 1.0;
@@ -208,14 +252,9 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
     if (SHADOWS == SHADOWS_SOFT && SHADOW_REFINE > 0u && g1 < g2 && kd > 0.001 && k * g1 < 2.0 * kd) {
         remember_dip(dip_lo, dip_hi, dip_g, dips, t2, min(t, dist), g1);
     }
-    uint i = 0u;
-    if (dips > 0u && kd > 0.001) do {
-        // A dip recorded before kd fell may no longer be one that could darken it.
-        if (k * dip_g[i] < 2.0 * kd) {
-            kd = min(kd, k * min_d_over_t(pt, dir, dip_lo[i], dip_hi[i], k));
-        }
-        i++;
-    } while (i < dips && kd > 0.001);
+    if (SHADOWS == SHADOWS_SOFT && SHADOW_REFINE > 0u) {
+        kd = refine_dips(pt, dir, dip_lo, dip_hi, dip_g, dips, k, kd);
+    }
     return SHADOWS == SHADOWS_HARD ? 1.0 : clamp(kd, 0.0, 1.0);
 }
 
@@ -349,7 +388,11 @@ PixelResult render_pixel(uvec2 pixel) {
     PixelResult first;
     vec3 sum = vec3(0.0);
     uint steps = 0u;
-    for (uint i = 0u; i < SAMPLES; i++) {
+    // Tested at the end: llvmpipe runs a loop tested at the top once more
+    // than its trip count, the last pass under an empty mask, which here is
+    // the whole pixel's work again (docs/performance.md).
+    uint i = 0u;
+    do {
         vec2 pos = vec2(pixel) + 0.5 + sample_offset(i);
         PixelResult r = render_ray(vec2(pos.x * iResolution.z, 1.0 - pos.y * iResolution.w));
         if (i == 0u) {
@@ -357,7 +400,8 @@ PixelResult render_pixel(uvec2 pixel) {
         }
         sum += r.color;
         steps += r.steps;
-    }
+        i++;
+    } while (i < SAMPLES);
     first.color = sum / float(SAMPLES);
     first.steps = steps;
     return first;
