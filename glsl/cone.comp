@@ -29,6 +29,7 @@ const uint CONE_STEPS = 96u;
 
 void main() {
     load_frame();
+    load_scene_params();
     uint across = (uint(iResolution.x) + CONE_TILE - 1u) / CONE_TILE;
     uint down = (uint(iResolution.y) + CONE_TILE - 1u) / CONE_TILE;
     uint tile = gl_GlobalInvocationID.x;

@@ -19,6 +19,7 @@ layout(std430, set = 0, binding = BINDING_PROBE_OUT) writeonly buffer ProbeOut {
 
 void main() {
     load_frame();
+    load_scene_params();
     uint i = gl_GlobalInvocationID.x;
     if (i >= uint(probe_points.length())) {
         return;

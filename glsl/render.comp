@@ -23,6 +23,7 @@ layout(std430, set = 0, binding = BINDING_COLORS) writeonly buffer Colors {
 
 void main() {
     load_frame();
+    load_scene_params();
     uvec2 pixel = invocation_pixel();
     uvec2 size = uvec2(iResolution.xy);
     if (pixel.x >= size.x || pixel.y >= size.y) {

@@ -18,6 +18,7 @@ layout(location = 0) out vec4 out_color;
 
 void main() {
     load_frame();
+    load_scene_params();
     uvec2 pixel = uvec2(gl_FragCoord.xy);
     march_start = cone_start(pixel);
     PixelResult r = render_pixel(pixel);

@@ -60,7 +60,11 @@ fn time_dependent_numbers_become_uniform_slots() {
         "rate, its Lipschitz divisor and guard radius, and the root's offset:\n{}",
         g.glsl
     );
-    assert!(g.glsl.contains("scene_params[0].x") && g.glsl.contains("scene_params[0].y"));
+    assert!(g.glsl.contains("scene_param_0.x") && g.glsl.contains("scene_param_0.y"));
+    // Read from the buffer once, in load_scene_params(), not at every use.
+    assert!(g.glsl.contains("vec4 scene_param_0;\n"), "{}", g.glsl);
+    assert!(g.glsl.contains("    scene_param_0 = scene_params[0];\n"), "{}", g.glsl);
+    assert_eq!(g.glsl.matches("scene_params[0]").count(), 1, "{}", g.glsl);
     for t in [0.0, 0.5, 2.0] {
         let l = lower(&scene, t, "t").expect("lower");
         let rate = t.sin();
@@ -116,11 +120,11 @@ fn world_offsets_are_literals_where_the_origin_is_the_worlds() {
     for i in repeats {
         let shift = lines[i - 2];
         assert!(
-            shift.contains("p_translate(p, vec3(scene_params[") && !shift.contains("site_param"),
+            shift.contains("p_translate(p, vec3(scene_param_") && !shift.contains("site_param"),
             "{shift}"
         );
     }
-    let moving = lines.iter().filter(|l| l.contains("vec3(scene_params[0].x, site_param(")).count();
+    let moving = lines.iter().filter(|l| l.contains("vec3(scene_param_0.x, site_param(")).count();
     assert_eq!(moving, 1, "the moving sphere:\n{}", g.glsl);
 }
 

@@ -16,6 +16,9 @@ const vec3 HAND_COLOR[5] = vec3[5](vec3(0.55, 0.55, 0.5), vec3(0.8, 0.15, 0.1), 
                                    vec3(0.15, 0.65, 0.2), vec3(0.85, 0.6, 0.1));
 const float HAND_SPECULAR[5] = float[5](0.0, 0.5, 0.2, 0.0, 0.3);
 
+// The generated scenes' hook for reading their SceneParams once (none here).
+void load_scene_params() {}
+
 float map(vec3 p) {
     primitive_evals += 7u;
     float d = sd_plane(p, vec3(0.0, 1.0, 0.0), 0.0);

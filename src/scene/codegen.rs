@@ -13,7 +13,7 @@ use super::model::Scene;
 
 /// Bumped whenever the generated code changes for the same scene (part of the
 /// run-time cache key).
-pub const GENERATOR_VERSION: u32 = 6;
+pub const GENERATOR_VERSION: u32 = 7;
 
 /// The library files generated code draws its functions from, in order.
 pub const LIBRARY_FILES: [&str; 2] = ["sdf_primitives.glsl", "sdf_ops.glsl"];
@@ -175,9 +175,40 @@ pub fn float_lit(v: f64) -> String {
 fn slot(s: &Slot) -> String {
     match s.index {
         Some(i) if s.site => format!("site_param({i}u, {})", float_lit(s.value)),
-        Some(i) => format!("scene_params[{}].{}", i / 4, ["x", "y", "z", "w"][(i % 4) as usize]),
+        Some(i) => format!("{PARAM_PREFIX}{}.{}", i / 4, ["x", "y", "z", "w"][(i % 4) as usize]),
         None => float_lit(s.value),
     }
+}
+
+/// The name of the global that holds `scene_params[K]` as `{PARAM_PREFIX}K`:
+/// `load_scene_params()` copies each one the code reads once per invocation,
+/// since llvmpipe reads a storage buffer lane by lane, with a bounds check, at
+/// every read, and map() runs dozens of times a pixel.
+const PARAM_PREFIX: &str = "scene_param_";
+
+/// The globals for the `SceneParams` entries `code` reads (by [`PARAM_PREFIX`]
+/// names) and `load_scene_params()`, which fills them.
+fn param_globals(code: &str) -> String {
+    let mut used = BTreeSet::new();
+    for (at, _) in code.match_indices(PARAM_PREFIX) {
+        let digits: String =
+            code[at + PARAM_PREFIX.len()..].chars().take_while(char::is_ascii_digit).collect();
+        if let Ok(k) = digits.parse::<u32>() {
+            used.insert(k);
+        }
+    }
+    let mut g = String::new();
+    for k in &used {
+        let _ = writeln!(g, "vec4 {PARAM_PREFIX}{k};");
+    }
+    g.push_str(
+        "\n// Read once at the top of every entry point, after load_frame().\nvoid load_scene_params() {\n",
+    );
+    for k in &used {
+        let _ = writeln!(g, "    {PARAM_PREFIX}{k} = scene_params[{k}];");
+    }
+    g.push_str("}\n\n");
+    g
 }
 
 fn slots(s: &[Slot]) -> String {
@@ -928,6 +959,7 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
          // storage buffer, so a scene of thousands of moving parts fits).\n\
          layout(std430, set = 0, binding = BINDING_SCENE_PARAMS) readonly buffer SceneParams {{\n    vec4 scene_params[];\n}};\n"
     );
+    let globals_at = g.len();
     g.push_str(SITE_PRELUDE);
     g.push_str(
         "// Primitive evaluations and bound tests of this invocation (--stats).\n\
@@ -977,5 +1009,7 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
         g.push('\n');
         g.push_str(a);
     }
+    let globals = param_globals(&g);
+    g.insert_str(globals_at, &globals);
     Ok(Generated { glsl: g, functions, param_count, analytic: analytic.is_some() })
 }
