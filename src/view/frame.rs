@@ -239,13 +239,73 @@ impl Frame {
     }
 }
 
-/// Linear → sRGB transfer function, quantised to 8 bits. NaN maps to 0.
+/// Linear → sRGB transfer function, quantised to 8 bits (rounded to nearest
+/// from the curve in f64). NaN and values at or below 0 map to 0, values at or
+/// above 1 to 255.
 #[must_use]
-#[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
 pub fn srgb8(linear: f32) -> u8 {
-    let c = if linear.is_nan() { 0.0 } else { linear.clamp(0.0, 1.0) };
-    let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
-    (s * 255.0).round() as u8
+    // A table walk, not powf: the conversion of a 1280×720 frame went from
+    // 41 ms to a few (a `marcher` run's encode step).
+    if linear.is_nan() || linear <= 0.0 {
+        return 0;
+    }
+    if linear >= 1.0 {
+        return 255;
+    }
+    let t = srgb_table();
+    let bits = linear.to_bits();
+    let mut code = t.start[(bits >> SRGB_BUCKET_SHIFT) as usize];
+    while code < 255 && bits >= t.threshold[usize::from(code)] {
+        code += 1;
+    }
+    code
+}
+
+/// The sRGB curve in f64 at linear c in [0, 1], scaled to 0..=255.
+fn srgb_scaled(c: f64) -> f64 {
+    255.0 * if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+}
+
+/// Buckets of the f32 bit patterns in (0, 1): bits >> 16.
+const SRGB_BUCKET_SHIFT: u32 = 16;
+
+struct SrgbTable {
+    /// threshold[k]: the bits of the least f32 that encodes to k + 1.
+    threshold: [u32; 255],
+    /// The code at the least value of each bucket.
+    start: Vec<u8>,
+}
+
+#[allow(clippy::cast_possible_truncation)]
+fn srgb_table() -> &'static SrgbTable {
+    static TABLE: std::sync::OnceLock<SrgbTable> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut threshold = [0; 255];
+        let one = 1.0_f32.to_bits();
+        for (k, slot) in threshold.iter_mut().enumerate() {
+            // The least bits b with srgb_scaled(b) ≥ k + 0.5 (round to nearest,
+            // halves up): positive floats order as their bits.
+            let target = k as f64 + 0.5;
+            let (mut lo, mut hi) = (0_u32, one);
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if srgb_scaled(f64::from(f32::from_bits(mid))) >= target {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            *slot = lo;
+        }
+        let buckets = (one >> SRGB_BUCKET_SHIFT) as usize + 1;
+        let start = (0..buckets)
+            .map(|b| {
+                let bits = (b as u32) << SRGB_BUCKET_SHIFT;
+                threshold.partition_point(|&t| t <= bits) as u8
+            })
+            .collect();
+        SrgbTable { threshold, start }
+    })
 }
 
 #[cfg(test)]
@@ -280,6 +340,30 @@ mod tests {
         // 18% grey encodes to about 118 of 255; the linear toe below 0.0031308.
         assert_eq!(srgb8(0.18), 118);
         assert_eq!(srgb8(0.002), (0.002_f32 * 12.92 * 255.0).round() as u8);
+        assert_eq!(srgb8(-0.0), 0);
+        assert_eq!(srgb8(f32::MIN_POSITIVE / 2.0), 0);
+    }
+
+    /// The table walk against the curve in f64, rounded, on 2 million values
+    /// spread over (0, 1) by their bits and on both sides of every code's
+    /// threshold.
+    #[test]
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    fn srgb_table_walk_is_the_rounded_curve() {
+        let exact = |v: f32| (srgb_scaled(f64::from(v)) + 0.5).floor() as u8;
+        let one = 1.0_f32.to_bits();
+        for i in 1..2_000_000_u32 {
+            let v = f32::from_bits((u64::from(one) * u64::from(i) / 2_000_000) as u32);
+            assert_eq!(srgb8(v), exact(v), "{v:e}");
+        }
+        for &t in &srgb_table().threshold {
+            for bits in t.saturating_sub(2)..t + 2 {
+                let v = f32::from_bits(bits);
+                if v > 0.0 && v < 1.0 {
+                    assert_eq!(srgb8(v), exact(v), "{v:e} at a threshold");
+                }
+            }
+        }
     }
 
     #[test]
