@@ -385,11 +385,6 @@ vec2 sample_offset(uint i) {
 // Every sample of a pixel, box-filtered. Depth, normal and material come from
 // the first sample; steps are summed.
 PixelResult render_pixel(uvec2 pixel) {
-    if (SAMPLES == 1u) {
-        // No loop at all: one tested at the end is not unrolled.
-        vec2 pos = vec2(pixel) + 0.5;
-        return render_ray(vec2(pos.x * iResolution.z, 1.0 - pos.y * iResolution.w));
-    }
     PixelResult first;
     vec3 sum = vec3(0.0);
     uint steps = 0u;
