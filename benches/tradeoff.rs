@@ -5,8 +5,9 @@
 //! runs: pipeline built and JIT-compiled by a first render) and the error against
 //! the CPU reference (cached on disk), and writes under target/tradeoff/:
 //! `tradeoff.csv` (one row per scene and point), `tradeoff.md` (per point, over
-//! all scenes: total time, mean evaluations, worst errors; the Pareto front of
-//! time against worst p99 depth error marked) and `tradeoff.svg` (the plot).
+//! all scenes: time over the default's as a geometric mean over scenes, total
+//! time, mean evaluations, worst errors; the Pareto front of that time ratio
+//! against worst p99 depth error marked) and `tradeoff.svg` (the plot).
 //! `--fast`: 160×90, seven points; otherwise 640×360, the
 //! full grid; one timed run after the warm one (so times carry run-to-run noise of several percent here). `--size WxH` overrides the size.
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::cast_precision_loss)]
@@ -32,6 +33,9 @@ struct Row {
 struct Aggregate {
     point: SweepPoint,
     gpu_ms: f64,
+    /// The geometric mean over scenes of this point's time over the default
+    /// point's: a sum of times would rank the points by the slowest scene alone.
+    time_ratio: f64,
     primary_per_px: f64,
     worst_p99: f64,
     worst_mismatch: f64,
@@ -86,13 +90,20 @@ fn main() {
         }
         eprintln!("tradeoff: {} done ({} points)", info.name, points.len());
     }
+    let default = SweepPoint::default_of(Strategy::default());
+    let default_ms = |scene: &str| {
+        rows.iter().find(|r| r.point == default && r.scene == scene).map_or(f64::NAN, |r| r.gpu_ms)
+    };
     let agg: Vec<Aggregate> = points
         .iter()
         .map(|p| {
             let mine: Vec<&Row> = rows.iter().filter(|r| r.point == *p).collect();
+            let log_ratio: f64 =
+                mine.iter().map(|r| (r.gpu_ms / default_ms(&r.scene)).ln()).sum::<f64>() / mine.len() as f64;
             Aggregate {
                 point: *p,
                 gpu_ms: mine.iter().map(|r| r.gpu_ms).sum(),
+                time_ratio: log_ratio.exp(),
                 primary_per_px: mine.iter().map(|r| r.primary_per_px).sum::<f64>() / mine.len() as f64,
                 worst_p99: mine.iter().map(|r| r.error.depth_p99).fold(0.0, f64::max),
                 worst_mismatch: mine.iter().map(|r| r.error.mismatch_fraction).fold(0.0, f64::max),
@@ -100,7 +111,7 @@ fn main() {
             }
         })
         .collect();
-    let front = sweep::pareto_front(&agg, |a| a.gpu_ms, |a| a.worst_p99);
+    let front = sweep::pareto_front(&agg, |a| a.time_ratio, |a| a.worst_p99);
     // The deterministic front: evaluations against error, among the points whose
     // hit mismatches stay within 0.02% on every scene.
     let valid: Vec<usize> = (0..agg.len()).filter(|&i| agg[i].worst_mismatch <= 0.0002).collect();
@@ -160,15 +171,16 @@ fn write_table(
     fast: bool,
 ) {
     let mut order: Vec<usize> = (0..agg.len()).collect();
-    order.sort_by(|&a, &b| agg[a].gpu_ms.total_cmp(&agg[b].gpu_ms));
+    order.sort_by(|&a, &b| agg[a].time_ratio.total_cmp(&agg[b].time_ratio));
     let mut s = format!(
         "Time against error over all bundled scenes at {}×{}{} (`cargo bench --bench tradeoff{}`).\n\
-         GPU time: the sum over scenes of the warm dispatch; evaluations: primary-ray map() calls\n\
-         per pixel, averaged over scenes; errors: the worst scene. ★ on the Pareto front of time against\n\
-         p99 depth error; ◆ on the front of evaluations against p99 depth error among the points with at\n\
-         most 0.02% mismatches on every scene; (default) the strategy's default.\n\n\
-         | strategy | eps | max steps | ω | GPU ms | evals/px | worst p99 depth (footprints) | worst mismatch | worst PSNR dB | |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
+         Time: each scene's warm dispatch over the default's (relative), the geometric mean over\n\
+         scenes, and the sum over scenes of the dispatch; evaluations: primary-ray map() calls per\n\
+         pixel, averaged over scenes; errors: the worst scene. ★ on the Pareto front of the time ratio\n\
+         against p99 depth error; ◆ on the front of evaluations against p99 depth error among the\n\
+         points with at most 0.02% mismatches on every scene; (default) the strategy's default.\n\n\
+         | strategy | eps | max steps | ω | time / default | GPU ms (sum) | evals/px | worst p99 depth (footprints) | worst mismatch | worst PSNR dB | |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
         size.0,
         size.1,
         if fast { ", fast run" } else { "" },
@@ -185,11 +197,12 @@ fn write_table(
                 .join(" ");
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.1} | {:.2} | {:.4} | {:.4}% | {:.2} | {mark} |",
+            "| {} | {} | {} | {} | {:.3} | {:.1} | {:.2} | {:.4} | {:.4}% | {:.2} | {mark} |",
             a.point.strategy.name(),
             a.point.eps,
             a.point.max_steps,
             a.point.omega,
+            a.time_ratio,
             a.gpu_ms,
             a.primary_per_px,
             a.worst_p99,
@@ -211,17 +224,18 @@ fn plot(
     root.fill(&WHITE)?;
     let floor = 1e-4;
     let y = |a: &Aggregate| a.worst_p99.max(floor);
-    let x_max = agg.iter().map(|a| a.gpu_ms).fold(0.0, f64::max) * 1.05;
+    let x_min = agg.iter().map(|a| a.time_ratio).fold(f64::INFINITY, f64::min) * 0.98;
+    let x_max = agg.iter().map(|a| a.time_ratio).fold(0.0, f64::max) * 1.02;
     let y_max = agg.iter().map(y).fold(floor, f64::max) * 2.0;
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("time against error, all bundled scenes, {}×{}", size.0, size.1), ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.0..x_max, (floor..y_max).log_scale())?;
+        .build_cartesian_2d(x_min..x_max, (floor..y_max).log_scale())?;
     chart
         .configure_mesh()
-        .x_desc("GPU time, sum over scenes (ms, warm)")
+        .x_desc("GPU time over the default's, geometric mean over scenes (warm)")
         .y_desc("worst p99 depth error (pixel footprints)")
         .draw()?;
     let colors = [
@@ -232,22 +246,22 @@ fn plot(
     ];
     for (strategy, color) in colors {
         let pts: Vec<(f64, f64)> =
-            agg.iter().filter(|a| a.point.strategy == strategy).map(|a| (a.gpu_ms, y(a))).collect();
+            agg.iter().filter(|a| a.point.strategy == strategy).map(|a| (a.time_ratio, y(a))).collect();
         chart
             .draw_series(pts.iter().map(|p| Circle::new(*p, 3, color.filled())))?
             .label(strategy.name())
             .legend(move |(px, py)| Circle::new((px, py), 4, color.filled()));
     }
-    let line: Vec<(f64, f64)> = front.iter().map(|&i| (agg[i].gpu_ms, y(&agg[i]))).collect();
+    let line: Vec<(f64, f64)> = front.iter().map(|&i| (agg[i].time_ratio, y(&agg[i]))).collect();
     chart
         .draw_series(LineSeries::new(line, BLACK.stroke_width(2)))?
         .label("Pareto front")
         .legend(|(px, py)| PathElement::new(vec![(px - 10, py), (px + 10, py)], BLACK.stroke_width(2)));
     for a in agg.iter().filter(|a| is_default(&a.point)) {
-        chart.draw_series(std::iter::once(Cross::new((a.gpu_ms, y(a)), 8, BLACK.stroke_width(2))))?;
+        chart.draw_series(std::iter::once(Cross::new((a.time_ratio, y(a)), 8, BLACK.stroke_width(2))))?;
         chart.draw_series(std::iter::once(Text::new(
             format!("default {}", a.point.strategy.name()),
-            (a.gpu_ms, y(a) * 1.4),
+            (a.time_ratio, y(a) * 1.4),
             ("sans-serif", 14),
         )))?;
     }
