@@ -244,7 +244,7 @@ impl Frame {
 /// above 1 to 255.
 #[must_use]
 pub fn srgb8(linear: f32) -> u8 {
-    // A table walk, not powf, which was most of a PNG's encode time.
+    // A table walk: powf per channel would be most of a PNG's encode time.
     if linear.is_nan() || linear <= 0.0 {
         return 0;
     }
