@@ -83,13 +83,17 @@ fn shadow_errors(
 
 #[test]
 fn soft_shadows_do_not_band() {
-    // Banding: on the floor pixels of `shadows` and `lecture`, the soft shadow
-    // kd = min(k·d/t) stays within 0.02 of the same shadow computed with 10,000
-    // tiny steps. The lecture's plain sphere steps pass the closest approach to
+    // Banding: on the floor pixels of seven bundled scenes (`twist` shows too
+    // little floor, `repeat` has no clip pieces, `many`'s reference is slow),
+    // the soft shadow kd = min(k·d/t) stays
+    // within 0.02 of the same shadow computed with 10,000 tiny steps along the
+    // whole ray. The lecture's plain sphere steps pass the closest approach to
     // shapes beside the ray and miss it by far more; the refinement at each dip
-    // of d/t (the default) finds it.
+    // of d/t (the default) finds it. The shader marches only the span where a
+    // term can fall below 1 (shadow_span; `csg` and `lecture` hold
+    // intersections, whose boxes grow by √3·t/k).
     let Some(ctx) = validated() else { return };
-    for name in ["shadows", "lecture"] {
+    for name in ["shadows", "lecture", "csg", "blend", "primitives", "transform", "spheres"] {
         let base = RenderSettings::new(160, 90);
         let variants = [
             base.clone(),
@@ -131,6 +135,10 @@ fn a_flat_floor_has_no_shadow_acne() {
         };
         let settings = RenderSettings { shadows, camera: Some(camera), ..RenderSettings::new(96, 54) };
         let frame = ctx.renderer().render(&compiled, &settings).expect("render");
+        // Hard and soft shadow rays are marched only where the penumbra term can
+        // fall below 1 (shadow_span): above a bare floor, nowhere.
+        let evals = frame.map_evals().shadow;
+        assert_eq!(evals == 0, shadows != Shadows::Improved, "{shadows:?}: {evals} shadow evaluations");
         let points = floor_points(&compiled, &settings, &frame);
         assert!(points.len() > 2000, "{shadows:?}: {} floor points", points.len());
         let g: Vec<[f32; 3]> = points.iter().map(|p| p.as_vec3().to_array()).collect();

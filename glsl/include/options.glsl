@@ -34,6 +34,7 @@ const uint NORMALS_CENTRAL = 1u;
 const uint SHADOWS_NONE = 0u;
 const uint SHADOWS_HARD = 1u;
 const uint SHADOWS_SOFT = 2u;
+const uint SHADOWS_IMPROVED = 3u;
 const uint TRACER_ANALYTIC = 1u;
 const uint TRACER_FIXED = 2u;
 const uint STRATEGY_PLAIN = 0u;

@@ -196,6 +196,65 @@ float shadow_threshold(vec3 q, float t, float k) {
     return max(min(eps * pixel_cone, 0.005 / k) * t, ulp_floor(q, t));
 }
 
+// Narrows [lo, hi] to where c + s·t ≥ 0.
+void keep_where_positive(float c, float s, inout float lo, inout float hi) {
+    if (s > 0.0) {
+        lo = max(lo, -c / s);
+    } else if (s < 0.0) {
+        hi = min(hi, -c / s);
+    } else if (c < 0.0) {
+        hi = -1.0;
+    }
+}
+
+// The part [lo, hi] of a shadow ray (from o along unit dir, penumbra factor k)
+// where a penumbra term k·d/t can fall below 1, d ≤ t/k: inside the clip
+// pieces grown by that. Where the field is at most δ, the point lies within
+// reach·δ of a box piece (clip[2i+1].w, the scene's reach: 1 for exact
+// fields) or the half-space's own field is at most δ; so outside the grown
+// pieces the term is above 1 and cannot lower the shadow. A box grows by
+// reach·t/k along each axis, which holds the points within that distance of
+// it. Ray-marching only this part leaves the shadow as it is and skips the
+// open floor and sky around a scene.
+void shadow_span(vec3 o, vec3 dir, float k, inout float lo, inout float hi) {
+    if (CLIP_BOXES + CLIP_PLANES == 0u) {
+        return;
+    }
+    float grow = 1.001 / k;  // a little more than t/k, for float32 rounding
+    float enter = 3.0e38;
+    float leave = -1.0;
+    [[unroll]] for (uint i = 0u; i < CLIP_BOXES; i++) {
+        vec4 a = clip[2u * i];
+        vec4 b = clip[2u * i + 1u];
+        float l = 0.0;
+        float h = 3.0e38;
+        float g = b.w * grow;
+        for (int j = 0; j < 3; j++) {
+            // a_j − g·t ≤ o_j + t·dir_j ≤ b_j + g·t
+            keep_where_positive(o[j] - a[j], dir[j] + g, l, h);
+            keep_where_positive(b[j] - o[j], g - dir[j], l, h);
+        }
+        if (l <= h) {
+            enter = min(enter, l);
+            leave = max(leave, h);
+        }
+    }
+    [[unroll]] for (uint i = CLIP_BOXES; i < CLIP_BOXES + CLIP_PLANES; i++) {
+        vec4 a = clip[2u * i];
+        vec4 b = clip[2u * i + 1u];
+        // The half-space's field s0 + t·along at most t/k.
+        float l = 0.0;
+        float h = 3.0e38;
+        keep_where_positive(-(dot(o, a.xyz) + b.x), grow - dot(dir, a.xyz), l, h);
+        if (l <= h) {
+            enter = min(enter, l);
+            leave = max(leave, h);
+        }
+    }
+    lo = max(lo, enter);
+    hi = min(hi, leave);
+}
+
 // Shadow towards a light `dist` away along unit `dir`, chosen by SHADOWS:
 // hard (0 or 1); the lecture's soft shadow kd = min(kd, k·d/t); or the improved
 // soft shadow (Aaltonen, as Quilez describes it), which estimates the closest
@@ -216,8 +275,12 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
     uint dips = 0u;
     uint steps = 0u;
     float t = shadow_start;
+    float end = dist;
+    if (SHADOWS != SHADOWS_IMPROVED) {
+        shadow_span(pt, dir, k, t, end);
+    }
     // Loops tested at the end cost llvmpipe less (docs/performance.md).
-    if (t < dist && shadow_steps > 0u) do {
+    if (t < end && shadow_steps > 0u) do {
         vec3 q = pt + t * dir;
         float d = abs(map_shadow(q));
         if (d < shadow_threshold(q, t, k)) {
@@ -244,13 +307,13 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
         }
         // The last step lands just short of the light rather than past it, so a
         // closest approach inside that step is still seen (and refined).
-        float last = 0.9999 * dist;
+        float last = 0.9999 * end;
         t = (t < last && t + d >= last) ? last : t + d;
         steps++;
-    } while (t < dist && steps < shadow_steps && kd > 0.001);
+    } while (t < end && steps < shadow_steps && kd > 0.001);
     // Still falling at the light: the lowest point may lie in the last two steps.
     if (SHADOWS == SHADOWS_SOFT && SHADOW_REFINE > 0u && g1 < g2 && kd > 0.001 && k * g1 < 2.0 * kd) {
-        remember_dip(dip_lo, dip_hi, dip_g, dips, t2, min(t, dist), g1);
+        remember_dip(dip_lo, dip_hi, dip_g, dips, t2, min(t, end), g1);
     }
     if (SHADOWS == SHADOWS_SOFT && SHADOW_REFINE > 0u) {
         kd = refine_dips(pt, dir, dip_lo, dip_hi, dip_g, dips, k, kd);

@@ -834,7 +834,10 @@ pub fn frame_uniforms(
     let (clip, clip_count) = root.map_or(([[0.0; 4]; 16], 0), |r| {
         let pieces: Vec<_> =
             clip_pieces(r, basis.origin, far, threshold).into_iter().map(|p| p.relative_to(origin)).collect();
-        clip_uniforms(&pieces)
+        // Shadow rays ask where the field can be at most δ = t/k, t at least
+        // shadow_start: δ is never below shadow_start / (the largest k).
+        let k_max = s.lights.iter().map(|l| l.shadow_k).fold(0.0, f64::max);
+        clip_uniforms(&pieces, f64::from(settings.shadow_start) / k_max.max(1e-30))
     });
     FrameUniforms {
         iResolution: [w, h, 1.0 / w, 1.0 / h],

@@ -9,7 +9,7 @@ use glam::DVec3;
 use glam::DMat3;
 
 use crate::scene::eval::{mat3, mat4, v3 as v};
-use crate::scene::lower::{Aabb, LNode, Op};
+use crate::scene::lower::{spectral_norm, Aabb, LNode, Op};
 
 /// The most pieces the `Frame` block holds.
 pub const MAX_PIECES: usize = 8;
@@ -17,8 +17,10 @@ pub const MAX_PIECES: usize = 8;
 /// One piece of the clip region.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ClipPiece {
-    /// An axis-aligned box (sides may be infinite).
-    Box(Aabb),
+    /// An axis-aligned box (sides may be infinite), and the reach (α, β) of
+    /// what it bounds: where that field is at most δ ≥ 0, the point lies within
+    /// α·δ + β of the box ([`LNode::reach`] in world units).
+    Box(Aabb, [f64; 2]),
     /// The half-space dot(p, n) + h ≤ 0, where dot(p, n) + h is the field of a
     /// plane (n is not unit where a matrix scales the plane's distance).
     HalfSpace(DVec3, f64),
@@ -31,17 +33,18 @@ pub enum ClipPiece {
 /// nothing bounds the scene (rays are then not clipped).
 #[must_use]
 pub fn clip_pieces(root: &LNode, eye: DVec3, far: f64, threshold: impl Fn(f64) -> f64) -> Vec<ClipPiece> {
-    let mut boxes: Vec<Aabb> = Vec::new();
+    let mut boxes: Vec<(Aabb, [f64; 2])> = Vec::new();
     let mut planes = Vec::new();
     collect(root, Local::WORLD, &mut boxes, &mut planes);
     if boxes.len() + planes.len() > MAX_PIECES {
-        boxes = boxes.into_iter().reduce(Aabb::union).into_iter().collect();
+        let widest = |a: [f64; 2], b: [f64; 2]| [a[0].max(b[0]), a[1].max(b[1])];
+        boxes = boxes.into_iter().reduce(|a, b| (a.0.union(b.0), widest(a.1, b.1))).into_iter().collect();
     }
     if boxes.len() + planes.len() > MAX_PIECES {
-        boxes = vec![root.bounds];
+        boxes = vec![(root.bounds, root.reach)];
         planes.clear();
     }
-    if boxes.contains(&Aabb::INFINITE) {
+    if boxes.iter().any(|b| b.0 == Aabb::INFINITE) {
         return Vec::new();
     }
     let reach = |b: &Aabb| {
@@ -59,7 +62,7 @@ pub fn clip_pieces(root: &LNode, eye: DVec3, far: f64, threshold: impl Fn(f64) -
     };
     boxes
         .into_iter()
-        .map(|b| ClipPiece::Box(within(b)))
+        .map(|(b, reach)| ClipPiece::Box(within(b), reach))
         .chain(planes.iter().map(|&(n, h)| ClipPiece::HalfSpace(n, h)))
         .collect()
 }
@@ -85,27 +88,31 @@ fn outside_planes(mut b: Aabb, planes: &[(DVec3, f64)], margin: f64) -> Aabb {
 }
 
 /// The frame a node's field is evaluated in: local = a·world + b, and the
-/// field in world units is `f` times the local one.
+/// field in world units is `f` times the local one; a reach (α, β) there is
+/// (α·reach[0], β·reach[1]) in world units (as `reach_of` composes it).
 #[derive(Clone, Copy)]
 struct Local {
     a: DMat3,
     b: DVec3,
     f: f64,
+    reach: [f64; 2],
 }
 
 impl Local {
-    const WORLD: Self = Self { a: DMat3::IDENTITY, b: DVec3::ZERO, f: 1.0 };
+    const WORLD: Self = Self { a: DMat3::IDENTITY, b: DVec3::ZERO, f: 1.0, reach: [1.0, 1.0] };
 
-    /// This frame followed by local' = m·local + t, the field times `f`.
-    fn then(self, m: DMat3, t: DVec3, f: f64) -> Self {
-        Self { a: m * self.a, b: m * self.b + t, f: self.f * f }
+    /// This frame followed by local' = m·local + t, the field times `f`, a
+    /// reach's α times `alpha` and β times `beta`.
+    fn then(self, m: DMat3, t: DVec3, f: f64, [alpha, beta]: [f64; 2]) -> Self {
+        let reach = [self.reach[0] * alpha, self.reach[1] * beta];
+        Self { a: m * self.a, b: m * self.b + t, f: self.f * f, reach }
     }
 }
 
 /// The pieces of `node`, seen in `frame`, in world coordinates: through unions
 /// and the transforms above them, a plane is a half-space (its field as the
 /// affine function it is) and anything else its bounding box.
-fn collect(node: &LNode, frame: Local, boxes: &mut Vec<Aabb>, planes: &mut Vec<(DVec3, f64)>) {
+fn collect(node: &LNode, frame: Local, boxes: &mut Vec<(Aabb, [f64; 2])>, planes: &mut Vec<(DVec3, f64)>) {
     let inner = match &node.op {
         Op::Union => {
             for c in &node.children {
@@ -113,16 +120,28 @@ fn collect(node: &LNode, frame: Local, boxes: &mut Vec<Aabb>, planes: &mut Vec<(
             }
             return;
         }
-        Op::Translate(t) => frame.then(DMat3::IDENTITY, -v(t), 1.0),
-        Op::Rotate(r) => frame.then(mat3(r), DVec3::ZERO, 1.0),
-        Op::Scale(s) => frame.then(DMat3::from_diagonal(DVec3::splat(1.0 / s.value)), DVec3::ZERO, s.value),
+        Op::Translate(t) => frame.then(DMat3::IDENTITY, -v(t), 1.0, [1.0, 1.0]),
+        Op::Rotate(r) => frame.then(mat3(r), DVec3::ZERO, 1.0, [1.0, 1.0]),
+        Op::Scale(s) => frame.then(
+            DMat3::from_diagonal(DVec3::splat(1.0 / s.value)),
+            DVec3::ZERO,
+            s.value,
+            [1.0, s.value],
+        ),
         Op::Stretch(f) => {
             let s = v(f);
-            frame.then(DMat3::from_diagonal(1.0 / s), DVec3::ZERO, s.min_element())
+            let reach = [s.max_element() / s.min_element(), s.max_element()];
+            frame.then(DMat3::from_diagonal(1.0 / s), DVec3::ZERO, s.min_element(), reach)
         }
         Op::Matrix(m, div) => {
             let m = mat4(m);
-            frame.then(DMat3::from_mat4(m), m.w_axis.truncate(), 1.0 / div.value)
+            let stretch = spectral_norm(DMat3::from_mat4(m.inverse()));
+            frame.then(
+                DMat3::from_mat4(m),
+                m.w_axis.truncate(),
+                1.0 / div.value,
+                [stretch * div.value, stretch],
+            )
         }
         Op::Plane(n, h) => {
             // f·(dot(a·p + b, n) + h) = dot(p, f·aᵀ·n) + f·(dot(b, n) + h).
@@ -133,7 +152,8 @@ fn collect(node: &LNode, frame: Local, boxes: &mut Vec<Aabb>, planes: &mut Vec<(
         _ => {
             // p = a⁻¹·(local − b).
             let inv = frame.a.inverse();
-            boxes.push(node.bounds.transformed(inv, -(inv * frame.b)));
+            let reach = [node.reach[0] * frame.reach[0], node.reach[1] * frame.reach[1]];
+            boxes.push((node.bounds.transformed(inv, -(inv * frame.b)), reach));
             return;
         }
     };
@@ -145,23 +165,28 @@ impl ClipPiece {
     #[must_use]
     pub fn relative_to(self, origin: DVec3) -> Self {
         match self {
-            Self::Box(b) => Self::Box(Aabb { min: b.min - origin, max: b.max - origin }),
+            Self::Box(b, reach) => Self::Box(Aabb { min: b.min - origin, max: b.max - origin }, reach),
             // dot(q + origin, n) + h = dot(q, n) + (h + n·origin).
             Self::HalfSpace(n, h) => Self::HalfSpace(n, h + n.dot(origin)),
         }
     }
 }
 
-/// The pieces as the `Frame` block's `clip` array and count.
+/// The pieces as the `Frame` block's `clip` array and count. The word after a
+/// box's far corner holds its reach as one slope, α + β/`delta_min` (β/δ is
+/// at most that for δ ≥ `delta_min`): shadow rays ask where the field can be
+/// at most t/k, inside the box grown by that slope times t/k (shade.glsl,
+/// shadow_span).
 #[must_use]
 #[allow(clippy::cast_possible_truncation)]
-pub fn clip_uniforms(pieces: &[ClipPiece]) -> ([[f32; 4]; 16], u32) {
+pub fn clip_uniforms(pieces: &[ClipPiece], delta_min: f64) -> ([[f32; 4]; 16], u32) {
     let f = |v: f64| v.clamp(-1e30, 1e30) as f32;
     let mut out = [[0.0; 4]; 16];
     for (i, p) in pieces.iter().take(MAX_PIECES).enumerate() {
         let (a, b) = match p {
-            ClipPiece::Box(b) => {
-                ([f(b.min.x), f(b.min.y), f(b.min.z), 0.0], [f(b.max.x), f(b.max.y), f(b.max.z), 0.0])
+            ClipPiece::Box(b, [alpha, beta]) => {
+                let slope = alpha + beta / delta_min.max(1e-30);
+                ([f(b.min.x), f(b.min.y), f(b.min.z), 0.0], [f(b.max.x), f(b.max.y), f(b.max.z), f(slope)])
             }
             ClipPiece::HalfSpace(n, h) => ([f(n.x), f(n.y), f(n.z), 1.0], [f(*h), 0.0, 0.0, 0.0]),
         };
@@ -209,7 +234,7 @@ pub fn clip_ray(pieces: &[ClipPiece], ro: DVec3, rd: DVec3, far: f64) -> RayClip
     let (mut exit_inside, mut leave_inside, mut cross_outside) = (None::<f64>, 0.0_f64, f64::INFINITY);
     for p in pieces {
         match p {
-            ClipPiece::Box(b) => {
+            ClipPiece::Box(b, _) => {
                 let (mut lo, mut hi) = (0.0_f64, far);
                 for k in 0..3 {
                     if rd[k].abs() < 1e-12 {
@@ -315,7 +340,7 @@ mod tests {
             assert!((affine - exact).abs() < 1e-12, "at {p}: {affine} against {exact}");
         }
         let moved = Aabb { min: DVec3::new(2.5, 1.5, -1.5), max: DVec3::new(3.5, 2.5, -0.5) };
-        assert!(pieces.iter().any(|p| matches!(p, ClipPiece::Box(b) if (b.min - moved.min).length() < 1e-12 && (b.max - moved.max).length() < 1e-12)), "{pieces:?}");
+        assert!(pieces.iter().any(|p| matches!(p, ClipPiece::Box(b, _) if (b.min - moved.min).length() < 1e-12 && (b.max - moved.max).length() < 1e-12)), "{pieces:?}");
     }
 
     /// A post unbounded below (a cylinder under a plane) standing on the floor:
@@ -327,7 +352,7 @@ mod tests {
         let root = lower(&Scene::new(ground().union(post)), 0.0, "test").expect("lower").root;
         let eye = DVec3::new(0.0, 5.0, 11.0);
         let pieces = clip_pieces(&root, eye, 100.0, |t| 1e-3 * t);
-        let [ClipPiece::Box(b), ClipPiece::HalfSpace(..)] = pieces[..] else { panic!("{pieces:?}") };
+        let [ClipPiece::Box(b, _), ClipPiece::HalfSpace(..)] = pieces[..] else { panic!("{pieces:?}") };
         // The far corner of the box first cut with the threshold at max_dist.
         let reach = (DVec3::new(-2.2, -0.1, -0.2) - eye).length();
         let m = 1e-3 * reach;
@@ -343,7 +368,7 @@ mod tests {
             "test",
         );
         let pieces = clip_pieces(&lone.expect("lower").root, eye, 100.0, |t| 1e-3 * t);
-        let [ClipPiece::Box(b)] = pieces[..] else { panic!("{pieces:?}") };
+        let [ClipPiece::Box(b, _)] = pieces[..] else { panic!("{pieces:?}") };
         assert!((b.min.x - (-2.2 - 0.1)).abs() < 1e-12, "{b:?}");
     }
 
