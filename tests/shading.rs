@@ -551,3 +551,40 @@ fn no_shadow_ray_is_marched_for_a_light_behind_the_surface() {
     let f = ctx.renderer().render(&compiled, &RenderSettings::new(48, 27)).expect("render");
     assert!(f.map_evals().shadow > 0);
 }
+
+/// What lets a shadow ray skip the open parts of a scene (shade.glsl,
+/// shadow_span): on every bundled scene, wherever the field is at most δ (up to
+/// 8, past max_dist / k), the point lies within reach·δ of a clip box along each axis, or the
+/// half-space's field is at most δ. Sampled over 60 units about the camera, at
+/// two times;
+/// no GPU needed.
+#[test]
+fn clip_reaches_hold_on_every_bundled_scene() {
+    use marcher::view::clip::{clip_pieces, ClipPiece};
+    for (info, time) in marcher::render::bundled_scenes().iter().flat_map(|i| [(i, 0.0), (i, 1.3)]) {
+        let scene = CompiledScene::bundled(info.name).expect("bundled");
+        let root = lower(&scene.scene, time, info.name).expect("lower").root;
+        let pieces = clip_pieces(&root, DVec3::ZERO, 100.0, |_| 0.0);
+        let eye = scene.camera().origin;
+        let mut checked = 0;
+        for i in 0..50_000_u32 {
+            let u = |k: u32| f64::from(i.wrapping_mul(2_654_435_761).rotate_left(k * 11) % 4096) / 4096.0;
+            let p = eye + 60.0 * DVec3::new(u(0), u(1), u(2)) - 30.0;
+            let d = marcher::scene::eval::distance(&root, p);
+            if !(0.0..=8.0).contains(&d) {
+                continue;
+            }
+            checked += 1;
+            let held = pieces.is_empty()
+                || pieces.iter().any(|piece| match piece {
+                    ClipPiece::Box(b, [alpha, beta]) => {
+                        let gap = (b.min - p).max(p - b.max).max(DVec3::ZERO).max_element();
+                        alpha.is_infinite() || gap <= alpha * d + beta + 1e-9
+                    }
+                    ClipPiece::HalfSpace(n, h) => p.dot(*n) + h <= d + 1e-9,
+                });
+            assert!(held, "{}: the field is {d} at {p}, beyond every grown piece {pieces:?}", info.name);
+        }
+        assert!(checked > 100, "{}: {checked} points near a surface", info.name);
+    }
+}

@@ -1129,8 +1129,10 @@ fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
             [stretch * div.value * c[0].reach[0], stretch * c[0].reach[1]]
         }
         // Divided by L; the map keeps heights and distances from the axis, which
-        // is what the node's box is made of.
-        Op::Twist(..) | Op::Bend(..) => [lipschitz * c[0].reach[0], c[0].reach[1]],
+        // is what the node's box is made of. Outside the guard cylinder the
+        // value is hypot(e, d) (op_outside), e the distance moved onto it, and
+        // α·d + e is at most hypot(α, 1)·hypot(e, d).
+        Op::Twist(..) | Op::Bend(..) => [(lipschitz * c[0].reach[0]).hypot(1.0), c[0].reach[1]],
     }
 }
 

@@ -19,7 +19,8 @@ pub const MAX_PIECES: usize = 8;
 pub enum ClipPiece {
     /// An axis-aligned box (sides may be infinite), and the reach (α, β) of
     /// what it bounds: where that field is at most δ ≥ 0, the point lies within
-    /// α·δ + β of the box ([`LNode::reach`] in world units).
+    /// α·δ + β of the box along each axis ([`LNode::reach`] in world units, or
+    /// less where that is Euclidean only to hold an intersection).
     Box(Aabb, [f64; 2]),
     /// The half-space dot(p, n) + h ≤ 0, where dot(p, n) + h is the field of a
     /// plane (n is not unit where a matrix scales the plane's distance).
@@ -152,12 +153,31 @@ fn collect(node: &LNode, frame: Local, boxes: &mut Vec<(Aabb, [f64; 2])>, planes
         _ => {
             // p = a⁻¹·(local − b).
             let inv = frame.a.inverse();
-            let reach = [node.reach[0] * frame.reach[0], node.reach[1] * frame.reach[1]];
+            let mut reach = [node.reach[0] * frame.reach[0], node.reach[1] * frame.reach[1]];
+            // Shadow rays grow a box along each axis (shade.glsl, shadow_span),
+            // and within ρ of every child's box is within ρ of their
+            // intersection along each axis: there an intersection's reach is its
+            // children's, without the √3 that turns it Euclidean. Only under
+            // translations alone, since a rotated axis-aligned margin is not one.
+            let translated = frame.a == DMat3::IDENTITY && frame.f == 1.0;
+            if translated && matches!(node.op, Op::Intersection | Op::SmoothIntersection(_)) {
+                reach = reach.map(|r| r / 3.0_f64.sqrt());
+            }
+            // A repetition's field is capped by the distance to its cell's wall
+            // (op_repeat_bound), small however far from every copy: no reach.
+            if holds_repetition(node) {
+                reach = [f64::INFINITY; 2];
+            }
             boxes.push((node.bounds.transformed(inv, -(inv * frame.b)), reach));
             return;
         }
     };
     collect(&node.children[0], inner, boxes, planes);
+}
+
+/// Whether `node` or anything below it is a repetition.
+fn holds_repetition(node: &LNode) -> bool {
+    matches!(node.op, Op::Repeat(..)) || node.children.iter().any(holds_repetition)
 }
 
 impl ClipPiece {
@@ -286,6 +306,50 @@ mod tests {
     use crate::scene::lower::lower;
     use crate::scene::Scene;
     use glam::{vec2, vec3, Vec3};
+
+    /// The reach each box piece carries holds: wherever the field is at most
+    /// δ, the point lies within reach·δ of some box along each axis, or the
+    /// half-space's field is at most δ (sampled around a capped cylinder, an
+    /// intersection, alone and rotated, beside a sphere and a floor).
+    #[test]
+    fn box_reaches_bound_where_the_field_is_small() {
+        use crate::scene::eval::distance;
+        let capped = cylinder(vec2(0.0, 0.0), 0.6).intersection(plane(Vec3::Y, -2.0));
+        let sphere_at = sphere(1.0).translate(vec3(-3.0, 1.0, 0.0));
+        for (rotated, expected) in [(false, 1.0), (true, 3.0_f64.sqrt())] {
+            let part = if rotated { capped.clone().rotate(Vec3::X, 0.4) } else { capped.clone() };
+            let scene =
+                Scene::new(ground().union(sphere_at.clone()).union(part.translate(vec3(1.2, 0.0, -0.4))));
+            let root = lower(&scene, 0.0, "test").expect("lower").root;
+            let pieces = clip_pieces(&root, DVec3::ZERO, 100.0, |_| 0.0);
+            let reaches: Vec<f64> = pieces
+                .iter()
+                .filter_map(|p| if let ClipPiece::Box(_, r) = p { Some(r[0]) } else { None })
+                .collect();
+            assert_eq!(reaches, vec![1.0, expected], "{pieces:?}");
+            let mut checked = 0;
+            for i in 0..40_000_u32 {
+                // A scrambled grid over [-6, 6]³.
+                let u =
+                    |k: u32| f64::from((i.wrapping_mul(2_654_435_761).rotate_left(k * 11)) % 1000) / 1000.0;
+                let p = DVec3::new(12.0 * u(0) - 6.0, 12.0 * u(1) - 6.0, 12.0 * u(2) - 6.0);
+                let d = distance(&root, p);
+                if d <= 0.0 {
+                    continue;
+                }
+                checked += 1;
+                let held = pieces.iter().any(|piece| match piece {
+                    ClipPiece::Box(b, [alpha, beta]) => {
+                        let gap = (b.min - p).max(p - b.max).max(DVec3::ZERO).max_element();
+                        gap <= alpha * d + beta + 1e-9
+                    }
+                    ClipPiece::HalfSpace(n, h) => p.dot(*n) + h <= d + 1e-9,
+                });
+                assert!(held, "rotated {rotated}: the field is {d} at {p}, beyond every grown piece");
+            }
+            assert!(checked > 10_000, "{checked}");
+        }
+    }
 
     #[test]
     fn a_floor_and_a_sphere_clip_the_sky() {
