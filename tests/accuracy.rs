@@ -52,17 +52,21 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
     let Some(outcomes) = par_map(&cases, |renderer, case| {
         let (evals, e) = measure(renderer, case, &default);
         let mut report = format!(
-            "{}: {evals:.3} evals/px, p99 depth {:.4} footprints, mismatches {} ({:.4}%), grazing {}, normal p99 {:.2}°, PSNR {:.2} dB",
+            "{}: {evals:.3} evals/px, p99 depth {:.4} footprints, mismatches {} ({:.4}%), grazing {}, \
+             centre-ray mismatches {} ({:.4}%), normal p99 {:.2}°, PSNR {:.2} dB",
             case.name,
             e.depth_p99,
             e.mismatches,
             100.0 * e.mismatch_fraction,
             e.grazing,
+            e.centre_mismatches,
+            100.0 * e.centre_mismatch_fraction,
             e.normal_p99,
             e.psnr
         );
         assert!(e.depth_p99 <= 0.1, "{}: p99 depth error {} footprints", case.name, e.depth_p99);
         assert!(e.mismatch_fraction <= 0.0002, "{}: {} hit mismatches", case.name, e.mismatches);
+        assert!(centre_within_goal(&e), "{}: {} centre-ray mismatches", case.name, e.centre_mismatches);
         let (enhanced_evals, ee) = measure(renderer, case, &enhanced);
         // The accuracy a plain point must reach: the less accurate of the two.
         let (bound_p99, bound_mismatch) =
@@ -157,6 +161,53 @@ fn on_every_scene_the_default_meets_its_error_bounds_and_enhanced_takes_a_quarte
         failures.is_empty(),
         "not fewer (default) or 25% fewer (enhanced) evaluations than plain: {failures:?}"
     );
+}
+
+/// The goal for hit/miss against the pixel-centre ray's own answer, grazing
+/// pixels included: at most 2e-4 of the pixels, none undecided.
+fn centre_within_goal(e: &ErrorReport) -> bool {
+    e.centre_mismatch_fraction <= 2e-4 && e.centre_undecided == 0
+}
+
+#[test]
+fn silhouettes_match_the_pixel_centre_ray_at_a_wide_angle() {
+    // Every bundled scene at its camera's position with a 90° field of view,
+    // where a pixel's footprint is widest: the frame's hit or miss against the
+    // pixel-centre ray's own (the reference's interval search with no grazing
+    // band). `repeat` is held to what it does today, above the goal: its rows
+    // of cubes shrink to sub-pixel size at the horizon, where 230 of its
+    // 230,400 pixels are hits whose centre ray misses or the reverse.
+    let cases: Vec<(&str, CompiledScene, RenderSettings)> = bundled_scenes()
+        .into_iter()
+        .map(|info| {
+            let scene = CompiledScene::bundled(info.name).expect("bundled");
+            let camera =
+                marcher::render::Camera { lens: marcher::render::Lens::FovY(90.0), ..scene.camera() };
+            (info.name, scene, RenderSettings { camera: Some(camera), ..base() })
+        })
+        .collect();
+    let Some(reports) = par_map(&cases, |renderer, (name, scene, settings)| {
+        let reference = Reference::cached(&scene.scene, settings, &cache_dir()).expect("reference");
+        let frame = renderer.render(scene, settings).expect("render");
+        (*name, compare(&frame, &reference))
+    }) else {
+        return;
+    };
+    for (name, e) in &reports {
+        println!(
+            "{name} at 90°: centre-ray mismatches {} ({:.4}%) of {} grazing, undecided {}",
+            e.centre_mismatches,
+            100.0 * e.centre_mismatch_fraction,
+            e.grazing,
+            e.centre_undecided
+        );
+        let held = if *name == "repeat" { e.centre_mismatches <= 240 } else { centre_within_goal(e) };
+        assert!(
+            held,
+            "{name} at 90°: {} centre-ray mismatches, {} undecided",
+            e.centre_mismatches, e.centre_undecided
+        );
+    }
 }
 
 /// The step caps of `grid`, ascending.

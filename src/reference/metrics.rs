@@ -18,6 +18,14 @@ pub struct ErrorReport {
     pub mismatches: u64,
     /// `mismatches / pixels`.
     pub mismatch_fraction: f64,
+    /// Pixels where the frame's hit or miss differs from the pixel-centre
+    /// ray's own answer, grazing pixels included.
+    pub centre_mismatches: u64,
+    /// `centre_mismatches / pixels`.
+    pub centre_mismatch_fraction: f64,
+    /// Grazing pixels whose centre ray comes closer to a surface than the f64
+    /// search resolves (left out of `centre_mismatches`).
+    pub centre_undecided: u64,
     /// Depth error in pixel footprints (|Δt| / (pixel_cone · t)) over pixels both
     /// call a hit: median, 99th percentile, maximum.
     pub depth_p50: f64,
@@ -59,6 +67,11 @@ pub fn compare(frame: &Frame, reference: &Reference) -> ErrorReport {
     for (i, rp) in reference.pixels.iter().enumerate() {
         let gp = &frame.pixels[i];
         let gpu_hit = gp.depth.is_finite();
+        match rp.centre_hit() {
+            Some(hit) if hit != gpu_hit => r.centre_mismatches += 1,
+            None => r.centre_undecided += 1,
+            Some(_) => {}
+        }
         match rp.kind() {
             RefKind::Grazing => r.grazing += 1,
             RefKind::Hit if !gpu_hit => r.mismatches += 1,
@@ -78,6 +91,7 @@ pub fn compare(frame: &Frame, reference: &Reference) -> ErrorReport {
         squared += srgb_squared_error(frame.color[i], rp.color);
     }
     r.mismatch_fraction = r.mismatches as f64 / r.pixels.max(1) as f64;
+    r.centre_mismatch_fraction = r.centre_mismatches as f64 / r.pixels.max(1) as f64;
     depth.sort_by(f64::total_cmp);
     angle.sort_by(f64::total_cmp);
     r.depth_p50 = percentile(&depth, 0.5);

@@ -45,7 +45,7 @@ use crate::Result;
 pub use metrics::{compare, ErrorReport};
 
 /// Changes whenever the reference's results would change, so old cache entries miss.
-pub const REFERENCE_VERSION: u32 = 4;
+pub const REFERENCE_VERSION: u32 = 5;
 
 /// What a reference ray found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -73,9 +73,26 @@ pub struct RefPixel {
     pub kind: u32,
     /// Material index at the hit.
     pub material: u32,
+    /// Whether the ray through the pixel's centre itself crosses a surface: 1
+    /// yes, 0 no, 2 undecided (it comes closer than the f64 search resolves).
+    /// The same as `kind` but for grazing pixels.
+    pub centre: u32,
+    /// Keeps the layout free of padding (always 0).
+    pub reserved: u32,
 }
 
 impl RefPixel {
+    /// Whether the pixel-centre ray crosses a surface; `None` where the search
+    /// cannot tell.
+    #[must_use]
+    pub fn centre_hit(&self) -> Option<bool> {
+        match self.centre {
+            0 => Some(false),
+            1 => Some(true),
+            _ => None,
+        }
+    }
+
     /// What the ray found.
     #[must_use]
     pub fn kind(&self) -> RefKind {
@@ -286,6 +303,37 @@ impl Ctx<'_> {
         grazed.map_or(Crossing::Miss, |(t, _)| Crossing::Grazing(t))
     }
 
+    /// Whether ro + t·rd itself crosses a surface for t in [t0, t1], with no
+    /// grazing band: segments the interval bound keeps off zero are dropped,
+    /// the others halved down to 1e-4 of the pixel footprint and sampled for a
+    /// sign change. `None` where a segment that short still may touch zero
+    /// without a sign change at its samples, which lie nearer to zero than the
+    /// Lipschitz bound can rule out (a tangent the search cannot resolve).
+    fn centre_crossing(&self, ro: DVec3, rd: DVec3, t0: f64, t1: f64) -> Option<bool> {
+        let mut stack = vec![(t0, t1)];
+        let mut undecided = false;
+        while let Some((a, b)) = stack.pop() {
+            let range = interval::bound(self.root, &interval::segment_box(ro + rd * a, ro + rd * b));
+            if range.lo > 0.0 || range.hi < 0.0 {
+                continue;
+            }
+            if b - a > 2e-4 * self.graze(a) {
+                let mid = 0.5 * (a + b);
+                stack.push((mid, b));
+                stack.push((a, mid));
+                continue;
+            }
+            let ds = [a, 0.5 * (a + b), b].map(|t| self.d(ro + rd * t));
+            if ds.iter().any(|d| *d <= 0.0) && ds.iter().any(|d| *d > 0.0) {
+                return Some(true);
+            }
+            // Every point lies within a quarter of the segment of a sample, and
+            // the field is 1-Lipschitz: samples farther than that keep its sign.
+            undecided |= ds.iter().any(|d| d.abs() <= 0.25 * (b - a));
+        }
+        (!undecided).then_some(false)
+    }
+
     fn bisect(&self, ro: DVec3, rd: DVec3, mut lo: f64, mut hi: f64, lo_outside: bool) -> f64 {
         for _ in 0..64 {
             let mid = 0.5 * (lo + hi);
@@ -335,6 +383,14 @@ impl Ctx<'_> {
             #[allow(clippy::cast_possible_truncation)]
             return RefPixel { depth: f64::INFINITY, color: sky.map(|c| c as f32), ..RefPixel::default() };
         };
+        let centre = match kind {
+            RefKind::Hit => 1,
+            RefKind::Miss => 0,
+            RefKind::Grazing => match self.centre_crossing(ro, rd, 0.0, self.max_dist) {
+                Some(hit) => u32::from(hit),
+                None => 2,
+            },
+        };
         let p = ro + rd * t;
         let n = n.unwrap_or_else(|| self.normal(p, rd));
         let (_, material) = eval::eval(self.root, p);
@@ -346,6 +402,8 @@ impl Ctx<'_> {
             color: c.as_vec3().to_array(),
             kind: kind as u32,
             material,
+            centre,
+            reserved: 0,
         }
     }
 
@@ -544,7 +602,9 @@ mod tests {
 
     /// The interval tracer and the analytic intersections are two independent
     /// answers on `spheres`: wherever the tracer finds a hit, the analytic depth
-    /// agrees to 1e-9 relative; where it reports a miss, so does the analytic one.
+    /// agrees to 1e-9 relative; where it reports a miss, so does the analytic one;
+    /// where it reports a graze, the pixel-centre search's hit or miss is the
+    /// analytic one.
     #[test]
     fn the_interval_tracer_agrees_with_analytic_intersections() {
         let scene = crate::render::CompiledScene::bundled("spheres").expect("bundled").scene;
@@ -560,7 +620,7 @@ mod tests {
             max_dist: settings.far(&scene),
             analytic: true,
         };
-        let (mut hits, mut grazing) = (0, 0);
+        let (mut hits, mut grazing, mut centre_misses) = (0, 0, 0);
         for y in 0..90 {
             for x in 0..160 {
                 let rd = cx.basis.ray_dir(160, 90, x, y);
@@ -572,7 +632,13 @@ mod tests {
                         hits += 1;
                     }
                     ((RefKind::Miss, _), None) => {}
-                    ((RefKind::Grazing, _), _) => grazing += 1,
+                    ((RefKind::Grazing, _), analytic) => {
+                        // The pixel-centre ray's own answer, by interval search.
+                        let centre = cx.centre_crossing(cx.basis.origin, rd, 0.0, cx.max_dist);
+                        assert_eq!(centre, Some(analytic.is_some()), "({x},{y}): centre ray");
+                        grazing += 1;
+                        centre_misses += usize::from(analytic.is_none());
+                    }
                     (traced, analytic) => panic!("({x},{y}): traced {traced:?}, analytic {analytic:?}"),
                 }
             }
@@ -580,6 +646,8 @@ mod tests {
         assert!(hits > 7000, "{hits} hits");
         // The half-footprint band along the silhouettes: 242 of 14,400 when written.
         assert!(grazing < 400, "{grazing} grazing pixels");
+        // Both answers among the grazing pixels: silhouettes against the sky.
+        assert!(centre_misses > 10 && centre_misses + 10 < grazing, "{centre_misses} of {grazing}");
     }
 
     /// Two height fields made in code (written alike as text) keep apart in
