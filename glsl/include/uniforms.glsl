@@ -35,9 +35,9 @@ layout(std140, set = 0, binding = BINDING_FRAME) uniform Frame {
     uint loop_probe;                  // 2: the trip count of the loop-limit probe (store.glsl), from the host so that no compiler unrolls it
     // The scene's bounds as up to 8 pieces; a ray is marched only over the hull
     // of the parts of it inside them. Piece i: clip[2i].w = 0 for a box from
-    // clip[2i].xyz to clip[2i+1].xyz, clip[2i+1].w the scene's reach (how far
-    // from the box a field value δ can lie, per unit δ: shade.glsl,
-    // shadow_span); 1 for the half-space dot(p, clip[2i].xyz) + clip[2i+1].x <= 0.
+    // clip[2i].xyz to clip[2i+1].xyz, clip[2i+1].w the box's reach (how far
+    // from it a field value δ can lie, per unit δ: shade.glsl, shadow_span);
+    // 1 for the half-space dot(p, clip[2i].xyz) + clip[2i+1].x <= 0.
     vec4 clip[16];
 } frame_block;
 
