@@ -174,9 +174,9 @@ fn silhouettes_match_the_pixel_centre_ray_at_a_wide_angle() {
     // Every bundled scene at its camera's position with a 90° field of view,
     // where a pixel's footprint is widest: the frame's hit or miss against the
     // pixel-centre ray's own (the reference's interval search with no grazing
-    // band). `repeat` is held to what it does today, above the goal: its rows
-    // of cubes shrink to sub-pixel size at the horizon, where 230 of its
-    // 230,400 pixels are hits whose centre ray misses or the reverse.
+    // band). `repeat` is held to 240 pixels, above the goal: its rows of
+    // cubes shrink to sub-pixel size at the horizon, where a hit's centre ray
+    // can miss, or the reverse.
     let cases: Vec<(&str, CompiledScene, RenderSettings)> = bundled_scenes()
         .into_iter()
         .map(|info| {

@@ -560,7 +560,7 @@ fn no_shadow_ray_is_marched_for_a_light_behind_the_surface() {
 /// no GPU needed.
 #[test]
 fn clip_reaches_hold_on_every_bundled_scene() {
-    use marcher::view::clip::{clip_pieces, ClipPiece};
+    use marcher::view::clip::clip_pieces;
     for (info, time) in marcher::render::bundled_scenes().iter().flat_map(|i| [(i, 0.0), (i, 1.3)]) {
         let scene = CompiledScene::bundled(info.name).expect("bundled");
         let root = lower(&scene.scene, time, info.name).expect("lower").root;
@@ -575,14 +575,7 @@ fn clip_reaches_hold_on_every_bundled_scene() {
                 continue;
             }
             checked += 1;
-            let held = pieces.is_empty()
-                || pieces.iter().any(|piece| match piece {
-                    ClipPiece::Box(b, [alpha, beta]) => {
-                        let gap = (b.min - p).max(p - b.max).max(DVec3::ZERO).max_element();
-                        alpha.is_infinite() || gap <= alpha * d + beta + 1e-9
-                    }
-                    ClipPiece::HalfSpace(n, h) => p.dot(*n) + h <= d + 1e-9,
-                });
+            let held = pieces.is_empty() || pieces.iter().any(|piece| piece.holds(p, d));
             assert!(held, "{}: the field is {d} at {p}, beyond every grown piece {pieces:?}", info.name);
         }
         assert!(checked > 100, "{}: {checked} points near a surface", info.name);

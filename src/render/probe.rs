@@ -14,6 +14,7 @@ use super::renderer::{
 use super::scenes::{CompiledScene, MAP_PROBE_ENTRY, SHADOW_PROBE_ENTRY};
 use crate::contract::binding;
 use crate::error::{Error, Result};
+use crate::scene::Lowered;
 use crate::view::clip::clip_kinds;
 use crate::view::RenderSettings;
 use crate::vk::{submit_once, Access, Binding, Buffer, BufferDesc, ComputePipeline};
@@ -21,15 +22,18 @@ use crate::vk::{submit_once, Access, Binding, Buffer, BufferDesc, ComputePipelin
 // The render pass's bindings but the cone pre-pass's results, the last.
 const PROBE_BINDINGS: &[vk::DescriptorType] = RENDER_BINDINGS.split_at(binding("CONE_STARTS") as usize).0;
 
-/// A probe's frame uniforms, in world coordinates; with `lowered`, its clip
-/// pieces too.
-fn probe_uniforms(
+/// The scene lowered at the settings' time and a probe's frame uniforms, in
+/// world coordinates; with `clipped`, its clip pieces too.
+fn probe_frame(
     scene: &CompiledScene,
     settings: &RenderSettings,
-    lowered: Option<&crate::scene::Lowered>,
-) -> Result<FrameUniforms> {
+    clipped: bool,
+) -> Result<(Lowered, FrameUniforms)> {
+    let lowered = scene.lower(f64::from(settings.time))?;
     let basis = settings.camera.unwrap_or_else(|| scene.camera()).basis()?;
-    Ok(frame_uniforms(scene, settings, &basis, lowered.map(|l| &l.root), glam::DVec3::ZERO))
+    let uniforms =
+        frame_uniforms(scene, settings, &basis, clipped.then_some(&lowered.root), glam::DVec3::ZERO);
+    Ok((lowered, uniforms))
 }
 
 impl Renderer {
@@ -41,19 +45,17 @@ impl Renderer {
         pipeline: &ComputePipeline,
         scene: &CompiledScene,
         settings: &RenderSettings,
+        (lowered, uniforms): &(Lowered, FrameUniforms),
         input: &[[f32; 4]],
-        clipped: bool,
     ) -> Result<Vec<[f32; 4]>> {
         settings.validate(self.device())?;
         if input.is_empty() {
             return Ok(Vec::new());
         }
         let device = self.device();
-        let lowered = scene.lower(f64::from(settings.time))?;
-        let uniforms = probe_uniforms(scene, settings, clipped.then_some(&lowered))?;
-        let ubo = uniform_buffer(device, bytemuck::bytes_of(&uniforms), "probe uniforms")?;
+        let ubo = uniform_buffer(device, bytemuck::bytes_of(uniforms), "probe uniforms")?;
         let params = scene_params_buffer(device, &lowered.params)?;
-        let table = scene_table_buffer(device, &scene.table(&lowered, &lowered.params, glam::DVec3::ZERO)?)?;
+        let table = scene_table_buffer(device, &scene.table(lowered, &lowered.params, glam::DVec3::ZERO)?)?;
         let lights = lights_buffer(device, scene, glam::DVec3::ZERO)?;
         let heights = self.height_texture(&lowered.height_maps)?;
         let bytes = (input.len() * 16) as u64;
@@ -113,7 +115,8 @@ impl Renderer {
         let pipeline = ComputePipeline::new(self.device(), &words, PROBE_BINDINGS, &[], "camera probe")?;
         let input: Vec<[f32; 4]> =
             pixels.iter().map(|p| [f32::from_bits(p[0]), f32::from_bits(p[1]), 0.0, 0.0]).collect();
-        let out = self.run_probe(&pipeline, scene, settings, &input, false)?;
+        let out =
+            self.run_probe(&pipeline, scene, settings, &probe_frame(scene, settings, false)?, &input)?;
         Ok(out.iter().map(|v| [v[0], v[1], v[2]]).collect())
     }
 
@@ -132,7 +135,8 @@ impl Renderer {
         let spec = spec_constants(WORKGROUP, settings, false, [0, 0]);
         let (pipeline, _) = self.pipeline(scene, MAP_PROBE_ENTRY, PROBE_BINDINGS, &spec)?;
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
-        let out = self.run_probe(&pipeline, scene, settings, &input, false)?;
+        let out =
+            self.run_probe(&pipeline, scene, settings, &probe_frame(scene, settings, false)?, &input)?;
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         Ok(out.iter().map(|v| (v[0], v[1] as u32)).collect())
     }
@@ -156,13 +160,12 @@ impl Renderer {
         }
         // With the frame's clip pieces, which bound where a shadow ray is
         // marched (shade.glsl, shadow_span).
-        let lowered = scene.lower(f64::from(settings.time))?;
-        let uniforms = probe_uniforms(scene, settings, Some(&lowered))?;
-        let clip = clip_kinds(&uniforms.clip, uniforms.clip_count);
+        let frame = probe_frame(scene, settings, true)?;
+        let clip = clip_kinds(&frame.1.clip, frame.1.clip_count);
         let spec = spec_constants(WORKGROUP, settings, false, clip);
         let (pipeline, _) = self.pipeline(scene, SHADOW_PROBE_ENTRY, PROBE_BINDINGS, &spec)?;
         #[allow(clippy::cast_precision_loss)]
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], light as f32]).collect();
-        Ok(self.run_probe(&pipeline, scene, settings, &input, true)?.iter().map(|v| v[0]).collect())
+        Ok(self.run_probe(&pipeline, scene, settings, &frame, &input)?.iter().map(|v| v[0]).collect())
     }
 }

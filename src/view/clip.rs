@@ -9,7 +9,7 @@ use glam::DVec3;
 use glam::DMat3;
 
 use crate::scene::eval::{mat3, mat4, v3 as v};
-use crate::scene::lower::{spectral_norm, Aabb, LNode, Op};
+use crate::scene::lower::{Aabb, LNode, Op};
 
 /// The most pieces the `Frame` block holds.
 pub const MAX_PIECES: usize = 8;
@@ -36,7 +36,7 @@ pub enum ClipPiece {
 pub fn clip_pieces(root: &LNode, eye: DVec3, far: f64, threshold: impl Fn(f64) -> f64) -> Vec<ClipPiece> {
     let mut boxes: Vec<(Aabb, [f64; 2])> = Vec::new();
     let mut planes = Vec::new();
-    collect(root, Local::WORLD, &mut boxes, &mut planes);
+    collect(root, Local::WORLD, None, &mut boxes, &mut planes);
     if boxes.len() + planes.len() > MAX_PIECES {
         let widest = |a: [f64; 2], b: [f64; 2]| [a[0].max(b[0]), a[1].max(b[1])];
         boxes = boxes.into_iter().reduce(|a, b| (a.0.union(b.0), widest(a.1, b.1))).into_iter().collect();
@@ -89,60 +89,54 @@ fn outside_planes(mut b: Aabb, planes: &[(DVec3, f64)], margin: f64) -> Aabb {
 }
 
 /// The frame a node's field is evaluated in: local = a·world + b, and the
-/// field in world units is `f` times the local one; a reach (α, β) there is
-/// (α·reach[0], β·reach[1]) in world units (as `reach_of` composes it).
+/// field in world units is `f` times the local one.
 #[derive(Clone, Copy)]
 struct Local {
     a: DMat3,
     b: DVec3,
     f: f64,
-    reach: [f64; 2],
 }
 
 impl Local {
-    const WORLD: Self = Self { a: DMat3::IDENTITY, b: DVec3::ZERO, f: 1.0, reach: [1.0, 1.0] };
+    const WORLD: Self = Self { a: DMat3::IDENTITY, b: DVec3::ZERO, f: 1.0 };
 
-    /// This frame followed by local' = m·local + t, the field times `f`, a
-    /// reach's α times `alpha` and β times `beta`.
-    fn then(self, m: DMat3, t: DVec3, f: f64, [alpha, beta]: [f64; 2]) -> Self {
-        let reach = [self.reach[0] * alpha, self.reach[1] * beta];
-        Self { a: m * self.a, b: m * self.b + t, f: self.f * f, reach }
+    /// This frame followed by local' = m·local + t, the field times `f`.
+    fn then(self, m: DMat3, t: DVec3, f: f64) -> Self {
+        Self { a: m * self.a, b: m * self.b + t, f: self.f * f }
     }
 }
 
 /// The pieces of `node`, seen in `frame`, in world coordinates: through unions
 /// and the transforms above them, a plane is a half-space (its field as the
-/// affine function it is) and anything else its bounding box.
-fn collect(node: &LNode, frame: Local, boxes: &mut Vec<(Aabb, [f64; 2])>, planes: &mut Vec<(DVec3, f64)>) {
+/// affine function it is) and anything else its bounding box. `top`: the first
+/// node below the unions at the root on the way here, whose reach
+/// (`LNode::reach`, composed through the transforms below it) holds for every
+/// box under it.
+fn collect<'a>(
+    node: &'a LNode,
+    frame: Local,
+    top: Option<&'a LNode>,
+    boxes: &mut Vec<(Aabb, [f64; 2])>,
+    planes: &mut Vec<(DVec3, f64)>,
+) {
+    let top = top.or((!matches!(node.op, Op::Union)).then_some(node));
     let inner = match &node.op {
         Op::Union => {
             for c in &node.children {
-                collect(c, frame, boxes, planes);
+                collect(c, frame, top, boxes, planes);
             }
             return;
         }
-        Op::Translate(t) => frame.then(DMat3::IDENTITY, -v(t), 1.0, [1.0, 1.0]),
-        Op::Rotate(r) => frame.then(mat3(r), DVec3::ZERO, 1.0, [1.0, 1.0]),
-        Op::Scale(s) => frame.then(
-            DMat3::from_diagonal(DVec3::splat(1.0 / s.value)),
-            DVec3::ZERO,
-            s.value,
-            [1.0, s.value],
-        ),
+        Op::Translate(t) => frame.then(DMat3::IDENTITY, -v(t), 1.0),
+        Op::Rotate(r) => frame.then(mat3(r), DVec3::ZERO, 1.0),
+        Op::Scale(s) => frame.then(DMat3::from_diagonal(DVec3::splat(1.0 / s.value)), DVec3::ZERO, s.value),
         Op::Stretch(f) => {
             let s = v(f);
-            let reach = [s.max_element() / s.min_element(), s.max_element()];
-            frame.then(DMat3::from_diagonal(1.0 / s), DVec3::ZERO, s.min_element(), reach)
+            frame.then(DMat3::from_diagonal(1.0 / s), DVec3::ZERO, s.min_element())
         }
         Op::Matrix(m, div) => {
             let m = mat4(m);
-            let stretch = spectral_norm(DMat3::from_mat4(m.inverse()));
-            frame.then(
-                DMat3::from_mat4(m),
-                m.w_axis.truncate(),
-                1.0 / div.value,
-                [stretch * div.value, stretch],
-            )
+            frame.then(DMat3::from_mat4(m), m.w_axis.truncate(), 1.0 / div.value)
         }
         Op::Plane(n, h) => {
             // f·(dot(a·p + b, n) + h) = dot(p, f·aᵀ·n) + f·(dot(b, n) + h).
@@ -153,12 +147,13 @@ fn collect(node: &LNode, frame: Local, boxes: &mut Vec<(Aabb, [f64; 2])>, planes
         _ => {
             // p = a⁻¹·(local − b).
             let inv = frame.a.inverse();
-            let mut reach = [node.reach[0] * frame.reach[0], node.reach[1] * frame.reach[1]];
+            let mut reach = top.unwrap_or(node).reach;
             // Shadow rays grow a box along each axis (shade.glsl, shadow_span),
             // and within ρ of every child's box is within ρ of their
             // intersection along each axis: there an intersection's reach is its
-            // children's, without the √3 that turns it Euclidean. Only under
-            // translations alone, since a rotated axis-aligned margin is not one.
+            // children's, without the √3 that turns it Euclidean (`top`'s is at
+            // least √3 times theirs). Only under translations alone, since a
+            // rotated axis-aligned margin is not one.
             let translated = frame.a == DMat3::IDENTITY && frame.f == 1.0;
             if translated && matches!(node.op, Op::Intersection | Op::SmoothIntersection(_)) {
                 reach = reach.map(|r| r / 3.0_f64.sqrt());
@@ -172,7 +167,7 @@ fn collect(node: &LNode, frame: Local, boxes: &mut Vec<(Aabb, [f64; 2])>, planes
             return;
         }
     };
-    collect(&node.children[0], inner, boxes, planes);
+    collect(&node.children[0], inner, top, boxes, planes);
 }
 
 /// Whether `node` or anything below it is a repetition.
@@ -181,6 +176,22 @@ fn holds_repetition(node: &LNode) -> bool {
 }
 
 impl ClipPiece {
+    /// Whether a point `p` where the field is `d` ≥ 0 lies in the piece grown
+    /// as shadow rays grow it (shade.glsl, shadow_span): a box by its reach
+    /// along each axis, a half-space on its own field (within 1e-9, for
+    /// rounding). Every such point lies in some piece: the claim the shadow
+    /// span rests on.
+    #[must_use]
+    pub fn holds(&self, p: DVec3, d: f64) -> bool {
+        match self {
+            Self::Box(b, [alpha, beta]) => {
+                let gap = (b.min - p).max(p - b.max).max(DVec3::ZERO).max_element();
+                alpha.is_infinite() || gap <= alpha * d + beta + 1e-9
+            }
+            Self::HalfSpace(n, h) => p.dot(*n) + h <= d + 1e-9,
+        }
+    }
+
     /// The piece in coordinates relative to `origin` (camera-relative evaluation).
     #[must_use]
     pub fn relative_to(self, origin: DVec3) -> Self {
@@ -338,13 +349,7 @@ mod tests {
                     continue;
                 }
                 checked += 1;
-                let held = pieces.iter().any(|piece| match piece {
-                    ClipPiece::Box(b, [alpha, beta]) => {
-                        let gap = (b.min - p).max(p - b.max).max(DVec3::ZERO).max_element();
-                        gap <= alpha * d + beta + 1e-9
-                    }
-                    ClipPiece::HalfSpace(n, h) => p.dot(*n) + h <= d + 1e-9,
-                });
+                let held = pieces.iter().any(|piece| piece.holds(p, d));
                 assert!(held, "rotated {rotated}: the field is {d} at {p}, beyond every grown piece");
             }
             assert!(checked > 10_000, "{checked}");
