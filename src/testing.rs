@@ -281,7 +281,10 @@ pub fn sphere_on_ground() -> crate::Result<crate::render::CompiledScene> {
     )
 }
 
-/// Hit points of the floor (material 0, normal up, y ≈ 0) in a frame, on y = 0.
+/// Hit points of the floor (material 0, normal up, on the height of the
+/// scene's up-facing plane under its root unions, 0 without one) in a frame,
+/// snapped onto that plane, but those under another shape (a pixel at the
+/// foot of a wall can land up to a hit threshold inside it).
 #[must_use]
 pub fn floor_points(
     scene: &crate::render::CompiledScene,
@@ -291,6 +294,10 @@ pub fn floor_points(
     let Ok(basis) = settings.camera.unwrap_or_else(|| scene.camera()).basis() else {
         return Vec::new();
     };
+    let Ok(lowered) = crate::scene::lower(&scene.scene, 0.0, "floor") else {
+        return Vec::new();
+    };
+    let floor = floor_height(&lowered.root).unwrap_or(0.0);
     let mut out = Vec::new();
     for y in 0..frame.height {
         for x in 0..frame.width {
@@ -299,13 +306,26 @@ pub fn floor_points(
             let material = frame.pixels[(y * frame.width + x) as usize].material;
             if d.is_finite() && material == 0 && n[1] > 0.999 {
                 let p = basis.origin + basis.ray_dir(frame.width, frame.height, x, y) * d;
-                if p.y.abs() < 0.01 {
-                    out.push(glam::DVec3::new(p.x, 0.0, p.z));
+                let on = glam::DVec3::new(p.x, floor, p.z);
+                if (p.y - floor).abs() < 0.01
+                    && crate::scene::eval::distance(&lowered.root, on + glam::DVec3::Y * 1e-3) > 0.0
+                {
+                    out.push(on);
                 }
             }
         }
     }
     out
+}
+
+/// The height of an up-facing plane among the root's unions.
+fn floor_height(node: &crate::scene::LNode) -> Option<f64> {
+    use crate::scene::lower::Op;
+    match &node.op {
+        Op::Plane(n, h) if n[0].value == 0.0 && n[1].value == 1.0 && n[2].value == 0.0 => Some(-h.value),
+        Op::Union => node.children.iter().find_map(floor_height),
+        _ => None,
+    }
 }
 
 /// The lecture's soft shadow by `steps` equal tiny steps, in f64: min(k·d/t)

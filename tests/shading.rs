@@ -26,7 +26,7 @@ fn shadow_errors(
         variants.iter().map(|s| ctx.renderer().render(&scene, s).expect("render")).collect();
     let base = &variants[0];
     let points = floor_points(&scene, base, &frames[0]);
-    assert!(points.len() > 3000, "{name}: only {} floor pixels", points.len());
+    assert!(points.len() > 2500, "{name}: only {} floor pixels", points.len());
     let lowered = lower(&scene.scene, 0.0, name).expect("lower");
     let gpu_points: Vec<[f32; 3]> = points.iter().map(|p| p.as_vec3().to_array()).collect();
     let uniforms = marcher::render::frame_uniforms(
@@ -93,7 +93,7 @@ fn soft_shadows_do_not_band() {
     // term can fall below 1 (shadow_span; `csg` and `lecture` hold
     // intersections, whose boxes grow by √3·t/k).
     let Some(ctx) = validated() else { return };
-    for name in ["shadows", "lecture", "csg", "blend", "primitives", "transform", "spheres"] {
+    for name in ["shadows", "lecture", "csg", "blend", "primitives", "transform", "spheres", "repeat"] {
         let base = RenderSettings::new(160, 90);
         let variants = [
             base.clone(),

@@ -233,7 +233,7 @@ float op_repeat_bound(float d, vec3 p_cell, vec3 cell, vec3 period, vec3 count, 
                 out_of_row[i] = max(max(first - p_cell[i], p_cell[i] - last), 0.0);
             }
         } else if (hi[i] < 1.0e30) {
-            // (An unbounded side, the plain repetition's, is left out: its
+            // (An unbounded side, an endless child's, is left out: its
             // literal folds this away where the code is generated.)
             out_of_row[i] = max(max(lo[i] - p_cell[i], p_cell[i] - hi[i]), 0.0);
         }

@@ -13,7 +13,7 @@ use super::model::Scene;
 
 /// Bumped whenever the generated code changes for the same scene (part of the
 /// run-time cache key).
-pub const GENERATOR_VERSION: u32 = 8;
+pub const GENERATOR_VERSION: u32 = 9;
 
 /// The library files generated code draws its functions from, in order.
 pub const LIBRARY_FILES: [&str; 2] = ["sdf_primitives.glsl", "sdf_ops.glsl"];

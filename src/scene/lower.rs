@@ -262,10 +262,9 @@ pub struct Repetition {
     /// The least and greatest scale of a copy.
     pub sizes: [f64; 2],
     /// Every copy's box in its cell's frame (the child's, over all sizes),
-    /// for the bound's distance out of the row. All of space for a plain
-    /// repetition: with the row's box its larger values made `repeat`'s soft
-    /// shadows, sampled by sphere steps, drift from the reference (PSNR 29.86 →
-    /// 27.11 dB at the same evaluations).
+    /// for the bound's distance out of the row: it keeps the field at least
+    /// the distance to the row's box, which gives the repetition a reach
+    /// (shadow spans) and lets steps above a plain lattice grow.
     pub copy: Aabb,
 }
 
@@ -1041,11 +1040,14 @@ fn lower_node_here(
                     }
                 }
             }
-            // The row's box helps a counted row's bound; the lecture's plain
-            // repetition keeps its wall bound alone (see `Repetition::copy`).
-            let copy = if options.is_plain() { Aabb::INFINITE } else { cb };
-            let r =
-                Repetition { period: p, gap, count: options.count, materials, sizes: options.sizes, copy };
+            let r = Repetition {
+                period: p,
+                gap,
+                count: options.count,
+                materials,
+                sizes: options.sizes,
+                copy: cb,
+            };
             (Op::Repeat(Box::new(r)), c, b)
         }
     };
@@ -1110,7 +1112,10 @@ fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
             let [alpha, beta] = widest_reach(c);
             [alpha * 2.0_f64.powf(1.0 / k.value), beta]
         }
-        Op::Translate(_) | Op::Rotate(_) | Op::Repeat(..) | Op::Mirror(..) | Op::Elongate(_) => c[0].reach,
+        Op::Translate(_) | Op::Rotate(_) | Op::Mirror(..) | Op::Elongate(_) => c[0].reach,
+        // Where the value is at most δ, the own copy's is (within α·δ + β·s of
+        // its box, s its scale) or the distance to the row's box is.
+        Op::Repeat(r) => [c[0].reach[0], c[0].reach[1] * r.sizes[1].max(1.0)],
         // The child is at most δ/min(s) at p/s, within α·δ/min(s) + β of its
         // box there; scaling back stretches that by at most max(s).
         Op::Stretch(f) => {

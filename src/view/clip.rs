@@ -158,21 +158,11 @@ fn collect<'a>(
             if translated && matches!(node.op, Op::Intersection | Op::SmoothIntersection(_)) {
                 reach = reach.map(|r| r / 3.0_f64.sqrt());
             }
-            // A repetition's field is capped by the distance to its cell's wall
-            // (op_repeat_bound), small however far from every copy: no reach.
-            if holds_repetition(node) {
-                reach = [f64::INFINITY; 2];
-            }
             boxes.push((node.bounds.transformed(inv, -(inv * frame.b)), reach));
             return;
         }
     };
     collect(&node.children[0], inner, top, boxes, planes);
-}
-
-/// Whether `node` or anything below it is a repetition.
-fn holds_repetition(node: &LNode) -> bool {
-    matches!(node.op, Op::Repeat(..)) || node.children.iter().any(holds_repetition)
 }
 
 impl ClipPiece {
