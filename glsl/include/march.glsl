@@ -30,8 +30,9 @@ float hit_threshold(vec3 p, float t) {
 }
 
 // The span [lo, hi] of the ray inside box piece i (lo > hi: it misses), with
-// `enter` and `leave` widened to hold it.
-void clip_box(uint i, vec3 ro, vec3 rd, inout float enter, inout float leave) {
+// `enter` and `leave` widened to hold it. inv_rd: 1 / rd, shared by every box
+// (a division costs llvmpipe several multiplies' time).
+void clip_box(uint i, vec3 ro, vec3 rd, vec3 inv_rd, inout float enter, inout float leave) {
     vec4 a = clip[2u * i];
     vec4 b = clip[2u * i + 1u];
     float lo = 0.0;
@@ -42,8 +43,8 @@ void clip_box(uint i, vec3 ro, vec3 rd, inout float enter, inout float leave) {
                 hi = -1.0;
             }
         } else {
-            float ta = (a[k] - ro[k]) / rd[k];
-            float tb = (b[k] - ro[k]) / rd[k];
+            float ta = (a[k] - ro[k]) * inv_rd[k];
+            float tb = (b[k] - ro[k]) * inv_rd[k];
             lo = max(lo, min(ta, tb));
             hi = min(hi, max(ta, tb));
         }
@@ -104,8 +105,9 @@ bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out float tp) {
     float cross_outside = 3.0e38; // the nearest crossing of the others
     // Counts fixed by specialisation, so each piece is code of its own: a box
     // does not also run the half-space code under a mask.
+    vec3 inv_rd = 1.0 / rd;
     [[unroll]] for (uint i = 0u; i < CLIP_BOXES; i++) {
-        clip_box(i, ro, rd, enter, leave);
+        clip_box(i, ro, rd, inv_rd, enter, leave);
     }
     [[unroll]] for (uint i = CLIP_BOXES; i < CLIP_BOXES + CLIP_PLANES; i++) {
         clip_half_space(i, ro, rd, cross_outside, exit_inside, leave_inside);
