@@ -283,8 +283,9 @@ pub fn sphere_on_ground() -> crate::Result<crate::render::CompiledScene> {
 
 /// Hit points of the floor (material 0, normal up, on the height of the
 /// scene's up-facing plane under its root unions, 0 without one) in a frame,
-/// snapped onto that plane, but those under another shape (a pixel at the
-/// foot of a wall can land up to a hit threshold inside it).
+/// snapped onto that plane, but those within 0.05 of another shape (a pixel
+/// at the foot of a wall can land up to a hit threshold inside it, and its
+/// shadow is a contact shadow, not a penumbra).
 #[must_use]
 pub fn floor_points(
     scene: &crate::render::CompiledScene,
@@ -308,7 +309,7 @@ pub fn floor_points(
                 let p = basis.origin + basis.ray_dir(frame.width, frame.height, x, y) * d;
                 let on = glam::DVec3::new(p.x, floor, p.z);
                 if (p.y - floor).abs() < 0.01
-                    && crate::scene::eval::distance(&lowered.root, on + glam::DVec3::Y * 1e-3) > 0.0
+                    && crate::scene::eval::distance(&lowered.root, on + glam::DVec3::Y * 0.05) >= 0.0499
                 {
                     out.push(on);
                 }

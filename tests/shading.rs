@@ -516,7 +516,19 @@ fn map_evaluations_are_counted_by_purpose() {
             );
         }
         assert!(f.pixels.iter().any(|p| p.evals_primary == 0), "sky rays are clipped away");
-        assert_eq!(e.normal, per_hit * hits, "{normals:?}");
+        // The tetrahedron takes the floor's normal from its plane where the hit
+        // is the plane's crossing (straight up), without a tap.
+        let planes = f
+            .pixels
+            .iter()
+            .filter(|p| p.depth.is_finite() && p.evals_normal == 0 && p.normal_y == 1.0)
+            .count() as u64;
+        if normals == Normals::Tetrahedron {
+            assert!(planes > hits / 2, "{planes} of {hits} hits take the plane's normal");
+            assert_eq!(e.normal, per_hit * (hits - planes), "{normals:?}");
+        } else {
+            assert_eq!((e.normal, planes), (per_hit * hits, 0), "{normals:?}");
+        }
         assert_eq!(e.material, hits);
         assert_eq!(e.ao, 0);
         assert!(e.shadow > 0);

@@ -14,12 +14,11 @@
 // workgroups; in row order one thread gets the sky and the other the floor,
 // spread, every range covers the whole image. The host keeps runs ≤ 65535, so
 // y·s < 2^32, and the frame cap keeps the tiles below 2^22.
-// a mod b where a / b < 2^22, from a float quotient (off by at most one) and
-// one correction: llvmpipe divides integers lane by lane, a scalar division
-// each, and such divisions took 8% of a frame's time here; floats it divides
-// as a vector.
-uint mod_small(uint a, uint b) {
-    uint r = a - uint(float(a) / float(b)) * b;
+// a mod b where a / b < 2^22, from a float quotient by inv_b = 1 / b (off by
+// at most one) and one correction: llvmpipe divides integers lane by lane, a
+// scalar division each, and such divisions took 8% of a frame's time here.
+uint mod_small(uint a, uint b, float inv_b) {
+    uint r = a - uint(float(a) * inv_b) * b;
     return r >= 0x80000000u ? r + b : (r >= b ? r - b : r);
 }
 
@@ -28,11 +27,14 @@ uvec2 workgroup_tile() {
         return gl_WorkGroupID.xy;
     }
     uint runs = gl_NumWorkGroups.y;
-    uint t = mod_small(gl_WorkGroupID.y * tile_stride, runs) * gl_NumWorkGroups.x + gl_WorkGroupID.x;
     uint across = (uint(iResolution.x) + gl_WorkGroupSize.x - 1u) / gl_WorkGroupSize.x;
-    uint x = mod_small(t, across);
+    // Both reciprocals first: their divisions then overlap.
+    float inv_runs = 1.0 / float(runs);
+    float inv_across = 1.0 / float(across);
+    uint t = mod_small(gl_WorkGroupID.y * tile_stride, runs, inv_runs) * gl_NumWorkGroups.x + gl_WorkGroupID.x;
+    uint x = mod_small(t, across, inv_across);
     // t - x is a multiple of across below 2^22: the float quotient rounds to it.
-    return uvec2(x, uint(float(t - x) / float(across) + 0.5));
+    return uvec2(x, uint(float(t - x) * inv_across + 0.5));
 }
 
 // The pixel of this invocation (possibly outside the image: the caller checks).

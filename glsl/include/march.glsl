@@ -55,21 +55,27 @@ void clip_box(uint i, vec3 ro, vec3 rd, vec3 inv_rd, inout float enter, inout fl
     }
 }
 
-// Half-space piece i: the nearest crossing from outside (cross_outside), or
-// from inside where the ray leaves it (exit_inside) and how far it is marched
-// (leave_inside).
-void clip_half_space(uint i, vec3 ro, vec3 rd, inout float cross_outside, inout float exit_inside,
-                     inout float leave_inside) {
+// Half-space piece i: the nearest crossing from outside (cross_outside, its
+// plane's normal cross_n), or from inside where the ray leaves it
+// (exit_inside, exit_n) and how far it is marched (leave_inside).
+void clip_half_space(uint i, vec3 ro, vec3 rd, inout float cross_outside, inout vec3 cross_n,
+                     inout float exit_inside, inout vec3 exit_n, inout float leave_inside) {
     vec4 a = clip[2u * i];
     vec4 b = clip[2u * i + 1u];
     float s = dot(ro, a.xyz) + b.x;
     float along = dot(rd, a.xyz);
     if (s > 0.0) {
-        if (along < 0.0) {
-            cross_outside = min(cross_outside, -s / along);
+        float cross = -s / along;
+        if (along < 0.0 && cross < cross_outside) {
+            cross_outside = cross;
+            cross_n = a.xyz;
         }
     } else {
-        exit_inside = max(exit_inside, along > 0.0 ? -s / along : 3.0e38);
+        float exit = along > 0.0 ? -s / along : 3.0e38;
+        if (exit > exit_inside) {
+            exit_inside = exit;
+            exit_n = a.xyz;
+        }
         // Marching from inside goes up to where the ray leaves the hit
         // threshold's band around the plane, s + along·t = c + k·t (c: plain
         // eps; k: the footprint slope of the others), with room for float32
@@ -90,11 +96,13 @@ void clip_half_space(uint i, vec3 ro, vec3 rd, inout float cross_outside, inout 
 // or after it enters another, the ray meets nothing; where it lies outside the
 // other pieces, its plane is the hit, tp, and [t0, t1] is empty; otherwise the
 // ray is marched over the hull with those half-spaces in it, up to where it
-// leaves their threshold band. False where the ray meets nothing.
-bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out float tp) {
+// leaves their threshold band. False where the ray meets nothing. tp_n: the
+// normal of tp's plane.
+bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out float tp, out vec3 tp_n) {
     t0 = 0.0;
     t1 = max_dist;
     tp = 3.0e38;
+    tp_n = vec3(0.0);
     if (CLIP_BOXES + CLIP_PLANES == 0u) {
         return true;
     }
@@ -103,6 +111,8 @@ bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out float tp) {
     float leave_inside = -1.0;   // the marching range of the half-spaces containing ro
     float exit_inside = -1.0;    // where the ray has left them all
     float cross_outside = 3.0e38; // the nearest crossing of the others
+    vec3 cross_n = vec3(0.0);
+    vec3 exit_n = vec3(0.0);
     // Counts fixed by specialisation, so each piece is code of its own: a box
     // does not also run the half-space code under a mask.
     vec3 inv_rd = 1.0 / rd;
@@ -110,12 +120,13 @@ bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out float tp) {
         clip_box(i, ro, rd, inv_rd, enter, leave);
     }
     [[unroll]] for (uint i = CLIP_BOXES; i < CLIP_BOXES + CLIP_PLANES; i++) {
-        clip_half_space(i, ro, rd, cross_outside, exit_inside, leave_inside);
+        clip_half_space(i, ro, rd, cross_outside, cross_n, exit_inside, exit_n, leave_inside);
     }
     if (exit_inside < 0.0) {
         t0 = enter;
         t1 = leave;
         tp = cross_outside;
+        tp_n = cross_n;
         return enter <= leave || tp <= max_dist;
     }
     if (exit_inside > max_dist || cross_outside <= exit_inside) {
@@ -125,6 +136,7 @@ bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out float tp) {
         t0 = 3.0e38;
         t1 = -1.0;
         tp = exit_inside;
+        tp_n = exit_n;
         return true;
     }
     t0 = 0.0;
@@ -584,17 +596,25 @@ MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) 
 // (cone.comp; 0 without it), before which its cone holds no surface.
 float march_start = 0.0;
 
+// The normal of the half-space piece's plane a hit of march() lies on: a
+// crossing clip_ray found, or a marched hit within its threshold of the plane
+// (zero otherwise). surface_normal takes it without map() taps.
+vec3 march_plane_normal = vec3(0.0);
+
 // Sphere tracing by STRATEGY over the clipped part of the ray.
 MarchResult march(vec3 ro, vec3 rd) {
     float t0;
     float t1;
     float tp;
-    if (!clip_ray(ro, rd, t0, t1, tp)) {
+    vec3 tp_n;
+    march_plane_normal = vec3(0.0);
+    if (!clip_ray(ro, rd, t0, t1, tp, tp_n)) {
         return MarchResult(max_dist, 0u, false);
     }
     t0 = max(t0, march_start);
     // A plane met before every other piece is the hit.
     if (tp <= t0) {
+        march_plane_normal = tp_n;
         return MarchResult(tp, 0u, true);
     }
     // A plane crossing tp comes from outside every half-space. From outside the
@@ -606,7 +626,18 @@ MarchResult march(vec3 ro, vec3 rd) {
                                                  : march_sphere(ro, rd, t0, t_end, side);
     // Past the other pieces, with steps to spare, from outside: the plane.
     if (!m.hit && side > 0.0 && m.steps < max_steps && tp <= max_dist) {
+        march_plane_normal = tp_n;
         return MarchResult(tp, m.steps, true);
+    }
+    // A marched hit on a half-space's plane takes its normal too, so a floor
+    // point has the same normal however its ray found it (the cone pass moves
+    // where rays start, and with it which way they find the floor).
+    vec3 p = ro + rd * m.t;
+    float thr = hit_threshold(p, m.t);
+    [[unroll]] for (uint i = CLIP_BOXES; i < CLIP_BOXES + CLIP_PLANES; i++) {
+        if (m.hit && abs(dot(p, clip[2u * i].xyz) + clip[2u * i + 1u].x) <= thr) {
+            march_plane_normal = clip[2u * i].xyz;
+        }
     }
     return m;
 }

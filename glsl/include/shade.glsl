@@ -37,8 +37,10 @@ vec3 tetrahedron_corner(int i) {
 
 // Normals, chosen by NORMALS: the lecture's forward differences (4 map calls, one
 // shared with the hit), central differences (6), or the tetrahedron (4, with the
-// symmetry of central differences).
-vec3 surface_normal(vec3 p, float t, vec3 rd) {
+// symmetry of central differences). `plane`: the normal of the plane the hit
+// lies on where march() knows it (zero otherwise), which the tetrahedron takes
+// without a tap: its loop then runs for the other lanes only.
+vec3 surface_normal(vec3 p, float t, vec3 rd, vec3 plane) {
     float h = normal_step(p, t);
     vec3 g;
     if (NORMALS == NORMALS_FORWARD) {
@@ -54,9 +56,9 @@ vec3 surface_normal(vec3 p, float t, vec3 rd) {
         // One map() call in a loop the compiler keeps: map() is inlined at each
         // call site, and a big scene's map is most of the shader's compile time.
         // Tested at the end, as every loop here (render_pixel says why).
-        g = vec3(0.0);
+        g = plane;
         int i = 0;
-        [[dont_unroll]] do {
+        if (plane == vec3(0.0)) [[dont_unroll]] do {
             vec3 e = tetrahedron_corner(i);
             g += e * map_normal(p + e * h);
             i++;
@@ -406,7 +408,7 @@ PixelResult render_ray(vec2 tc) {
     }
     vec3 p = ro + rd * m.t;
     if (TRACER != TRACER_ANALYTIC) {
-        n = surface_normal(p, m.t, rd);
+        n = surface_normal(p, m.t, rd, march_plane_normal);
     }
     // One tree walk for the material and its index.
     int mid = material_counted(p);
