@@ -31,24 +31,19 @@ float hit_threshold(vec3 p, float t) {
 
 // The span [lo, hi] of the ray inside box piece i (lo > hi: it misses), with
 // `enter` and `leave` widened to hold it. inv_rd: 1 / rd, shared by every box
-// (a division costs llvmpipe several multiplies' time).
+// (a division costs llvmpipe several multiplies' time). Along an axis the ray
+// runs parallel to, inv_rd is ±inf and both slab distances have one infinite
+// sign, outside the slab the same one; NaN (the origin on a face) is dropped
+// by llvmpipe's min and max, which keep the other operand.
 void clip_box(uint i, vec3 ro, vec3 rd, vec3 inv_rd, inout float enter, inout float leave) {
     vec4 a = clip[2u * i];
     vec4 b = clip[2u * i + 1u];
-    float lo = 0.0;
-    float hi = max_dist;
-    for (int k = 0; k < 3; k++) {
-        if (abs(rd[k]) < 1e-12) {
-            if (ro[k] < a[k] || ro[k] > b[k]) {
-                hi = -1.0;
-            }
-        } else {
-            float ta = (a[k] - ro[k]) * inv_rd[k];
-            float tb = (b[k] - ro[k]) * inv_rd[k];
-            lo = max(lo, min(ta, tb));
-            hi = min(hi, max(ta, tb));
-        }
-    }
+    vec3 ta = (a.xyz - ro) * inv_rd;
+    vec3 tb = (b.xyz - ro) * inv_rd;
+    vec3 near = min(ta, tb);
+    vec3 far = max(ta, tb);
+    float lo = max(max(0.0, near.x), max(near.y, near.z));
+    float hi = min(min(max_dist, far.x), min(far.y, far.z));
     if (lo <= hi) {
         enter = min(enter, lo);
         leave = max(leave, hi);
