@@ -318,6 +318,257 @@ float enhanced_step(float r_prev, float r, float step_prev, float thr, out float
     return w * r;
 }
 
+// What a pass of march_relaxed's loop does next.
+const uint PASS_MARCH = 0u;    // evaluate d at the state's t and go on
+const uint PASS_RETURN = 1u;   // the ray's result is decided
+const uint PASS_CROSSED = 2u;  // a graze search met the surface: its crossing is refined after the loop
+const uint PASS_STOP = 3u;     // the ray ends: its best candidate, or a miss
+
+// What a graze search's end means.
+const uint SEARCH_NONE = 0u;
+const uint SEARCH_HIT = 1u;       // the ray ends at its point either way
+const uint SEARCH_MARCHING = 2u;  // a graze ends the ray; otherwise it marches on
+const uint SEARCH_LAST = 3u;      // a graze within t1 ends the ray; otherwise it stops
+
+// What march_relaxed's loop carries from pass to pass.
+struct Relaxed {
+    float t;
+    uint steps;
+    float w;            // the step factor (1 after the fallback)
+    float last_t;       // where the last step started
+    float last_r;       // and its radius
+    float step_len;     // the last step's length
+    float gap;          // and how much of it the overlap test allows uncovered
+    float best_t;       // the point of least r / threshold so far
+    float best_err;
+    uint refined;       // secant steps taken after the hit (0: still marching)
+    float hit_t;        // while refining: the best point so far,
+    float hit_r;        // its distance,
+    float hit_thr;      // and the threshold at the hit
+    vec2 outside;       // while refining: the nearest sample (t, r) with r > 0,
+    vec2 inside;        // and with r < 0 (r 1: none yet)
+    int kept;           // how many times in a row one end of that bracket stayed
+    // A graze seen while marching, as samples (t, r): the least r within
+    // GRAZE_MARGIN bands (b; r 3e38: none), the sample before it (a) and the
+    // one after (c; r < 0: none yet).
+    vec2 graze_a;
+    vec2 graze_b;
+    vec2 graze_c;
+    // A graze search (graze_next, graze_take): what its end means (SEARCH_*),
+    // whether it has begun (d evaluated at its point t), its samples, its
+    // steps, and where marching resumes after it. It runs inside the marching
+    // loop, as the secant does, so its map() calls are shared with
+    // neighbouring lanes still marching.
+    uint search;
+    bool searching;
+    vec2 search_a;
+    vec2 search_b;
+    vec2 search_c;
+    uint search_i;
+    float search_tol;
+    uint search_steps;
+    float resume_t;
+};
+
+// A pass of a graze search, r the distance at its point.
+uint relaxed_search(inout Relaxed s, float r, float t1, out MarchResult result) {
+    result = MarchResult(s.t, s.steps, false);
+    bool crossed = false;
+    if (s.searching) {
+        crossed = graze_take(s.search_a, s.search_b, s.search_c, vec2(s.t, r));
+        s.search_i++;
+    } else {
+        s.searching = true;
+        s.search_i = 0u;
+        s.search_tol = 0.5 * GRAZE_TOLERANCE * pixel_cone * s.search_b.x;
+    }
+    if (crossed) {
+        // The ray crosses the surface between search_a and search_c: refined
+        // after the loop, so that the loop holds no loop of its own (llvmpipe
+        // runs a nested loop's body, map() and all, at least once in every
+        // iteration of the outer one).
+        return PASS_CROSSED;
+    }
+    float u;
+    if (graze_next(s.search_a, s.search_b, s.search_c, s.search_i, s.search_tol, u)) {
+        s.t = u;
+        return PASS_MARCH;
+    }
+    // The closest approach: a graze where it lies within the band.
+    bool grazes = s.search_b.y < graze_band(s.search_b.x);
+    float at = s.search_b.x;
+    if (s.search == SEARCH_HIT) {
+        result = MarchResult(at, s.steps, at <= t1);
+        return PASS_RETURN;
+    }
+    if (s.search == SEARCH_MARCHING && grazes) {
+        result = MarchResult(at, s.search_steps, at <= t1);
+        return PASS_RETURN;
+    }
+    if (s.search == SEARCH_LAST && grazes && at <= t1) {
+        result = MarchResult(at, s.steps, true);
+        return PASS_RETURN;
+    }
+    uint next = s.search == SEARCH_LAST ? PASS_STOP : PASS_MARCH;
+    s.search = SEARCH_NONE;
+    s.searching = false;
+    s.t = s.resume_t;
+    return next;
+}
+
+// A pass of the secant refinement after a hit, r the distance at the secant
+// point s.t.
+uint relaxed_refine(inout Relaxed s, float r, float t1, out MarchResult result) {
+    result = MarchResult(s.hit_t, s.steps, s.hit_t <= t1);
+    if (r > 0.0 && s.inside.y > 0.0 && r >= s.hit_r && s.last_t < s.hit_t && s.hit_t < s.t && s.last_r >= s.hit_r) {
+        // The secant ran past a minimum of r that does not reach the surface:
+        // the hit is the closest approach (or a crossing the search finds),
+        // not wherever the samples fell.
+        s.search = SEARCH_HIT;
+        s.search_a = vec2(s.last_t, s.last_r);
+        s.search_b = vec2(s.hit_t, s.hit_r);
+        s.search_c = vec2(s.t, r);
+        return PASS_MARCH;
+    }
+    // Once samples lie on both sides of the surface, the steps are false
+    // position inside that bracket (Illinois: an end kept twice in a row
+    // counts half), so the hit converges to the crossing, not to where the
+    // samples happened to fall.
+    if (s.inside.y < 0.0) {
+        s.kept = r > 0.0 ? max(s.kept, 0) + 1 : min(s.kept, 0) - 1;
+    }
+    if (r > 0.0) {
+        s.outside = vec2(s.t, r);
+    } else if (r < 0.0) {
+        s.inside = vec2(s.t, r);
+    }
+    if (abs(r) < abs(s.hit_r)) {
+        s.last_t = s.hit_t;
+        s.last_r = s.hit_r;
+        s.hit_t = s.t;
+        s.hit_r = r;
+    } else if (s.inside.y > 0.0) {
+        return PASS_RETURN;
+    }
+    result = MarchResult(s.hit_t, s.steps, s.hit_t <= t1);
+    if (s.refined == REFINE_STEPS || abs(s.hit_r) <= s.hit_thr * REFINE_TOLERANCE || r == 0.0) {
+        return PASS_RETURN;
+    }
+    if (s.inside.y < 0.0) {
+        float weight_out = s.kept <= -2 ? 0.5 : 1.0;
+        float weight_in = s.kept >= 2 ? 0.5 : 1.0;
+        s.t = secant(s.outside.x, s.outside.y * weight_out, s.inside.x, s.inside.y * weight_in);
+    } else if (worth_refining(s.last_r, s.hit_r, s.hit_thr)) {
+        s.t = secant(s.last_t, s.last_r, s.hit_t, s.hit_r);
+    } else {
+        return PASS_RETURN;
+    }
+    s.refined++;
+    return PASS_MARCH;
+}
+
+// The ray left the clip range or ran out of steps. A graze seen while
+// marching is still searched with the samples it has, where r rose after its
+// least (a ray still closing in, on a plane's clip end, grazes nothing).
+uint relaxed_limit(inout Relaxed s, float r) {
+    if (s.graze_b.y < 3.0e38 && (s.graze_c.y >= 0.0 || r > s.graze_b.y)) {
+        s.search = SEARCH_LAST;
+        s.search_a = s.graze_a;
+        s.search_b = s.graze_b;
+        s.search_c = s.graze_c.y >= 0.0 ? s.graze_c : vec2(s.t, r);
+        return PASS_MARCH;
+    }
+    return PASS_STOP;
+}
+
+// Consecutive spheres stopped overlapping: back to the last point and its
+// plain step, plain from then on (the enhanced strategy chooses its next
+// factor afresh).
+void relaxed_fall_back(inout Relaxed s) {
+    s.w = 1.0;
+    s.gap = 0.0;
+    s.t = s.last_t + s.last_r;
+    s.step_len = s.last_r;
+    s.steps++;
+}
+
+// A marching pass at p = ro + rd·s.t, r its distance: a hit (refined from the
+// next pass on), a graze to search, or the next step.
+uint relaxed_step(inout Relaxed s, vec3 p, float r, float t1, out MarchResult result) {
+    result = MarchResult(s.t, s.steps, true);
+    float thr = hit_threshold(p, s.t);
+    float err = abs(r) / thr;
+    if (err < s.best_err) {
+        s.best_err = err;
+        s.best_t = s.t;
+    }
+    if (err <= 1.0 && s.steps == 0u && worth_refining(3.0e38, r, thr)) {
+        // The first sample (where the ray enters a clip piece) is already
+        // within the threshold: one plain step gives the secant its second
+        // sample.
+        s.last_t = s.t;
+        s.last_r = r;
+        s.step_len = r;
+        s.t += r;
+        s.steps++;
+        return PASS_MARCH;
+    }
+    if (err <= 1.0) {
+        if (s.steps == 0u || !worth_refining(s.last_r, r, thr)) {
+            return PASS_RETURN;
+        }
+        s.hit_t = s.t;
+        s.hit_r = r;
+        s.hit_thr = thr;
+        s.outside = r > 0.0 ? vec2(s.t, r) : vec2(s.last_t, s.last_r);
+        s.inside = vec2(s.t, r < 0.0 ? r : 1.0);
+        s.kept = 0;
+        s.refined = 1u;
+        s.t = secant(s.last_t, s.last_r, s.t, r);
+        return PASS_MARCH;
+    }
+    // Grazing, as the reference defines it: a ray that comes within the pixel
+    // cone's radius of a surface (half a footprint, the band) and passes it
+    // touches it with its cone: a hit at the closest approach. Samples that
+    // come within GRAZE_MARGIN bands and then leave them, or rise from their
+    // least by a quarter band, start the search for the closest approach.
+    float band = graze_band(s.t);
+    if (s.graze_b.y < 3.0e38 && (r >= GRAZE_MARGIN * band || r > s.graze_b.y + 0.25 * band)) {
+        s.search = SEARCH_MARCHING;
+        s.search_a = s.graze_a;
+        s.search_b = s.graze_b;
+        s.search_c = s.graze_c.y < 0.0 ? vec2(s.t, r) : s.graze_c;
+        s.search_steps = s.steps;
+        s.graze_b.y = 3.0e38;
+    }
+    if (r < GRAZE_MARGIN * band && r < s.graze_b.y) {
+        s.graze_a = s.steps == 0u ? vec2(s.t, r) : vec2(s.last_t, s.last_r);
+        s.graze_b = vec2(s.t, r);
+        s.graze_c.y = -1.0;
+    } else if (s.graze_b.y < 3.0e38 && s.graze_c.y < 0.0) {
+        s.graze_c = vec2(s.t, r);
+    }
+    s.step_len = s.w * r;
+    if (STRATEGY == STRATEGY_ENHANCED) {
+        s.step_len = s.steps == 0u ? r : enhanced_step(s.last_r, r, s.t - s.last_t, thr, s.gap);
+        s.w = s.step_len / r;
+    }
+    s.last_t = s.t;
+    s.last_r = r;
+    s.t += s.step_len;
+    s.steps++;
+    if (s.t > t1 && s.w > 1.0 && s.last_t + s.last_r < t1) {
+        // A relaxed step out of the clip range may have passed a surface that
+        // the plain step, still inside it, would reach (a camera inside a
+        // shape is the common case): take the plain step.
+        s.w = 1.0;
+        s.gap = 0.0;
+        s.t = s.last_t + s.last_r;
+        s.step_len = s.last_r;
+    }
+    return PASS_MARCH;
+}
+
 // Relaxed sphere tracing (Keinert et al. 2014): steps of omega·r, r the distance
 // taken away from the starting side. Where two consecutive spheres no longer
 // overlap (r_prev + r < step) the step may have passed a surface: the ray goes
@@ -332,259 +583,69 @@ float enhanced_step(float r_prev, float r, float step_prev, float thr, out float
 // ends at the same point. A ray that runs out of steps takes its best
 // candidate, the point of least r / threshold, where the pixel's cone touches
 // the surface there (r within half a footprint). A hit the secant moves past t1
-// is a miss.
+// is a miss. One map() call in one loop; each pass is one of the modes above.
 MarchResult march_relaxed(vec3 ro, vec3 rd, float t0, float t1, out float side) {
-    float t = t0;
-    uint steps = 0u;
-    vec3 p = ro + rd * t;
+    vec3 p = ro + rd * t0;
     float d = map_primary(p);
     side = d >= 0.0 ? 1.0 : -1.0;
-    float w = omega;
-    float last_t = t;      // where the last step started
-    float last_r = 0.0;    // and its radius
-    float step_len = 0.0;  // the last step's length
-    float gap = 0.0;       // and how much of it the overlap test allows uncovered
-    float best_t = t;
-    float best_err = 3.0e38;
-    uint refined = 0u;     // secant steps taken after the hit (0: still marching)
-    float hit_t = t;       // while refining: the best point so far,
-    float hit_r = 0.0;     // its distance,
-    float hit_thr = 0.0;   // and the threshold at the hit
-    vec2 outside = vec2(t, 0.0); // while refining: the nearest sample (t, r) with r > 0,
-    vec2 inside = vec2(t, 1.0);  // and with r < 0 (r 1: none yet)
-    int kept = 0;          // how many times in a row one end of that bracket stayed
-    // A graze search's samples (t, r): the least r within GRAZE_MARGIN bands
-    // (b; r 3e38: none), the sample before it (a) and the one after (c; r < 0:
-    // none yet).
-    vec2 graze_a = vec2(t, 0.0);
-    vec2 graze_b = vec2(t, 3.0e38);
-    vec2 graze_c = vec2(t, -1.0);
-    // A graze search (graze_next, graze_take): what its outcome means
-    // (SEARCH_*), its samples, its steps, and where marching resumes after it.
-    // It runs inside the marching loop, as the secant does, so its map() calls
-    // are shared with neighbouring lanes still marching.
-    const uint SEARCH_NONE = 0u;
-    const uint SEARCH_HIT = 1u;      // the ray ends at its point either way
-    const uint SEARCH_MARCHING = 2u; // a graze ends the ray; otherwise it marches on
-    const uint SEARCH_LAST = 3u;     // a graze within t1 ends the ray; otherwise it stops
-    uint search = SEARCH_NONE;
-    bool searching = false;          // begun: d was evaluated at its point t
-    vec2 search_a, search_b, search_c;
-    uint search_i = 0u;
-    float search_tol = 0.0;
-    uint search_steps = 0u;
-    float resume_t = t;
+    Relaxed s = Relaxed(t0, 0u, omega, t0, 0.0, 0.0, 0.0, t0, 3.0e38, 0u, t0, 0.0, 0.0, vec2(t0, 0.0),
+                        vec2(t0, 1.0), 0, vec2(t0, 0.0), vec2(t0, 3.0e38), vec2(t0, -1.0), SEARCH_NONE, false,
+                        vec2(0.0), vec2(0.0), vec2(0.0), 0u, 0.0, 0u, t0);
     while (true) {
         float r = side * d;
-        bool stop = false;
-        if (search != SEARCH_NONE) {
-            bool crossed = false;
-            if (searching) {
-                crossed = graze_take(search_a, search_b, search_c, vec2(t, r));
-                search_i++;
-            } else {
-                searching = true;
-                search_i = 0u;
-                search_tol = 0.5 * GRAZE_TOLERANCE * pixel_cone * search_b.x;
-            }
-            float u;
-            if (crossed) {
-                // The ray crosses the surface between search_a and search_c:
-                // refined after the loop, so that the loop holds no loop of its
-                // own (llvmpipe runs a nested loop's body, map() and all, at
-                // least once in every iteration of the outer one).
-                break;
-            }
-            if (graze_next(search_a, search_b, search_c, search_i, search_tol, u)) {
-                t = u;
-            } else {
-                // The closest approach: a graze where it lies within the band.
-                bool grazes = search_b.y < graze_band(search_b.x);
-                float at = search_b.x;
-                if (search == SEARCH_HIT) {
-                    return MarchResult(at, steps, at <= t1);
-                }
-                if (search == SEARCH_MARCHING && grazes) {
-                    return MarchResult(at, search_steps, at <= t1);
-                }
-                if (search == SEARCH_LAST && grazes && at <= t1) {
-                    return MarchResult(at, steps, true);
-                }
-                stop = search == SEARCH_LAST;
-                search = SEARCH_NONE;
-                searching = false;
-                t = resume_t;
-            }
-        } else if (refined > 0u) {
-            // d was evaluated at the secant point t.
-            if (r > 0.0 && inside.y > 0.0 && r >= hit_r && last_t < hit_t && hit_t < t && last_r >= hit_r) {
-                // The secant ran past a minimum of r that does not reach the
-                // surface: the hit is the closest approach (or a crossing the
-                // search finds), not wherever the samples fell.
-                search = SEARCH_HIT;
-                search_a = vec2(last_t, last_r);
-                search_b = vec2(hit_t, hit_r);
-                search_c = vec2(t, r);
-            } else {
-                // Once samples lie on both sides of the surface, the steps are false
-                // position inside that bracket (Illinois: an end kept twice in a
-                // row counts half), so the hit converges to the crossing, not to
-                // where the samples happened to fall.
-                if (inside.y < 0.0) {
-                    kept = r > 0.0 ? max(kept, 0) + 1 : min(kept, 0) - 1;
-                }
-                if (r > 0.0) {
-                    outside = vec2(t, r);
-                } else if (r < 0.0) {
-                    inside = vec2(t, r);
-                }
-                if (abs(r) < abs(hit_r)) {
-                    last_t = hit_t;
-                    last_r = hit_r;
-                    hit_t = t;
-                    hit_r = r;
-                } else if (inside.y > 0.0) {
-                    return MarchResult(hit_t, steps, hit_t <= t1);
-                }
-                if (refined == REFINE_STEPS || abs(hit_r) <= hit_thr * REFINE_TOLERANCE || r == 0.0) {
-                    return MarchResult(hit_t, steps, hit_t <= t1);
-                }
-                if (inside.y < 0.0) {
-                    float weight_out = kept <= -2 ? 0.5 : 1.0;
-                    float weight_in = kept >= 2 ? 0.5 : 1.0;
-                    t = secant(outside.x, outside.y * weight_out, inside.x, inside.y * weight_in);
-                } else if (worth_refining(last_r, hit_r, hit_thr)) {
-                    t = secant(last_t, last_r, hit_t, hit_r);
-                } else {
-                    return MarchResult(hit_t, steps, hit_t <= t1);
-                }
-                refined++;
-            }
-        } else if (steps >= max_steps || t > t1) {
-            // The ray left the clip range or ran out of steps. A graze search
-            // still open ends with the samples it has, where r rose after its
-            // least (a ray still closing in, on a plane's clip end, grazes
-            // nothing).
-            if (graze_b.y < 3.0e38 && (graze_c.y >= 0.0 || r > graze_b.y)) {
-                search = SEARCH_LAST;
-                search_a = graze_a;
-                search_b = graze_b;
-                search_c = graze_c.y >= 0.0 ? graze_c : vec2(t, r);
-            } else {
-                stop = true;
-            }
-        } else if (w > 1.0 && abs(r) + last_r + gap < step_len) {
-            // (The enhanced strategy chooses its next factor afresh.)
-            w = 1.0;
-            gap = 0.0;
-            t = last_t + last_r;
-            step_len = last_r;
-            steps++;
+        MarchResult result;
+        uint next = PASS_MARCH;
+        if (s.search != SEARCH_NONE) {
+            next = relaxed_search(s, r, t1, result);
+        } else if (s.refined > 0u) {
+            next = relaxed_refine(s, r, t1, result);
+        } else if (s.steps >= max_steps || s.t > t1) {
+            next = relaxed_limit(s, r);
+        } else if (s.w > 1.0 && abs(r) + s.last_r + s.gap < s.step_len) {
+            relaxed_fall_back(s);
         } else {
-            float thr = hit_threshold(p, t);
-            float err = abs(r) / thr;
-            if (err < best_err) {
-                best_err = err;
-                best_t = t;
-            }
-            if (err <= 1.0 && steps == 0u && worth_refining(3.0e38, r, thr)) {
-                // The first sample (where the ray enters a clip piece) is already
-                // within the threshold: one plain step gives the secant its
-                // second sample.
-                last_t = t;
-                last_r = r;
-                step_len = r;
-                t += r;
-                steps++;
-            } else if (err <= 1.0) {
-                if (steps == 0u || !worth_refining(last_r, r, thr)) {
-                    return MarchResult(t, steps, true);
-                }
-                hit_t = t;
-                hit_r = r;
-                hit_thr = thr;
-                outside = r > 0.0 ? vec2(t, r) : vec2(last_t, last_r);
-                inside = vec2(t, r < 0.0 ? r : 1.0);
-                kept = 0;
-                refined = 1u;
-                t = secant(last_t, last_r, t, r);
-            } else {
-                // Grazing, as the reference defines it: a ray that comes within
-                // the pixel cone's radius of a surface (half a footprint, the
-                // band) and passes it touches it with its cone: a hit at the
-                // closest approach. Samples that come within GRAZE_MARGIN bands
-                // and then leave them, or rise from their least by a quarter
-                // band, start the search for the closest approach.
-                float band = graze_band(t);
-                if (graze_b.y < 3.0e38 && (r >= GRAZE_MARGIN * band || r > graze_b.y + 0.25 * band)) {
-                    search = SEARCH_MARCHING;
-                    search_a = graze_a;
-                    search_b = graze_b;
-                    search_c = graze_c.y < 0.0 ? vec2(t, r) : graze_c;
-                    search_steps = steps;
-                    graze_b.y = 3.0e38;
-                }
-                if (r < GRAZE_MARGIN * band && r < graze_b.y) {
-                    graze_a = steps == 0u ? vec2(t, r) : vec2(last_t, last_r);
-                    graze_b = vec2(t, r);
-                    graze_c.y = -1.0;
-                } else if (graze_b.y < 3.0e38 && graze_c.y < 0.0) {
-                    graze_c = vec2(t, r);
-                }
-                step_len = w * r;
-                if (STRATEGY == STRATEGY_ENHANCED) {
-                    step_len = steps == 0u ? r : enhanced_step(last_r, r, t - last_t, thr, gap);
-                    w = step_len / r;
-                }
-                last_t = t;
-                last_r = r;
-                t += step_len;
-                steps++;
-                if (t > t1 && w > 1.0 && last_t + last_r < t1) {
-                    // A relaxed step out of the clip range may have passed a surface
-                    // that the plain step, still inside it, would reach (a camera
-                    // inside a shape is the common case): take the plain step.
-                    w = 1.0;
-                    gap = 0.0;
-                    t = last_t + last_r;
-                    step_len = last_r;
-                }
-            }
+            next = relaxed_step(s, p, r, t1, result);
         }
-        if (search != SEARCH_NONE && !searching) {
-            // A search set above begins before the next sample.
-            resume_t = t;
-            continue;
+        if (next == PASS_RETURN) {
+            return result;
         }
-        if (stop) {
+        if (next == PASS_CROSSED) {
             break;
         }
-        p = ro + rd * t;
+        if (s.search != SEARCH_NONE && !s.searching) {
+            // A search set above begins before the next sample.
+            s.resume_t = s.t;
+            continue;
+        }
+        if (next == PASS_STOP) {
+            break;
+        }
+        p = ro + rd * s.t;
         d = map_primary(p);
     }
-    if (search != SEARCH_NONE) {
+    if (s.search != SEARCH_NONE) {
         // A graze search that met the surface (the loop's only other way out
         // with a search open): its crossing, by the secant.
-        float at = refine_hit(ro, rd, side, search_a.x, search_a.y, search_c.x, search_c.y,
-                              hit_threshold(ro + rd * search_c.x, search_c.x));
-        if (search == SEARCH_HIT) {
-            return MarchResult(at, steps, at <= t1);
+        float at = refine_hit(ro, rd, side, s.search_a.x, s.search_a.y, s.search_c.x, s.search_c.y,
+                              hit_threshold(ro + rd * s.search_c.x, s.search_c.x));
+        if (s.search == SEARCH_HIT) {
+            return MarchResult(at, s.steps, at <= t1);
         }
-        if (search == SEARCH_MARCHING) {
-            return MarchResult(at, search_steps, at <= t1);
+        if (s.search == SEARCH_MARCHING) {
+            return MarchResult(at, s.search_steps, at <= t1);
         }
         if (at <= t1) {
-            return MarchResult(at, steps, true);
+            return MarchResult(at, s.steps, true);
         }
-        t = resume_t;  // SEARCH_LAST, the crossing beyond t1: the ray stops
+        s.t = s.resume_t;  // SEARCH_LAST, the crossing beyond t1: the ray stops
     }
     // The best candidate counts where the pixel's cone (radius half a footprint)
     // touches the surface there, or it is within the threshold.
-    float best_thr = hit_threshold(ro + rd * best_t, best_t);
-    if (steps >= max_steps && best_err * best_thr <= max(best_thr, graze_band(best_t))) {
-        return MarchResult(best_t, steps, true);
+    float best_thr = hit_threshold(ro + rd * s.best_t, s.best_t);
+    if (s.steps >= max_steps && s.best_err * best_thr <= max(best_thr, graze_band(s.best_t))) {
+        return MarchResult(s.best_t, s.steps, true);
     }
-    return MarchResult(t, steps, false);
+    return MarchResult(s.t, s.steps, false);
 }
 
 // Where a primary ray may start: the cone pre-pass's distance for its tile
