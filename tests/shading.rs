@@ -83,11 +83,10 @@ fn shadow_errors(
 
 #[test]
 fn soft_shadows_do_not_band() {
-    // Banding: on the floor pixels of seven bundled scenes (`twist` shows too
-    // little floor, `repeat` has no clip pieces, `many`'s reference is slow),
-    // the soft shadow kd = min(k·d/t) stays
-    // within 0.02 of the same shadow computed with 10,000 tiny steps along the
-    // whole ray. The lecture's plain sphere steps pass the closest approach to
+    // Banding: on the floor pixels of eight bundled scenes (`twist` shows too
+    // little floor, `many`'s reference is slow), the soft shadow
+    // kd = min(k·d/t) stays within 0.02 of the same shadow computed with
+    // 10,000 tiny steps along the whole ray. The lecture's plain sphere steps pass the closest approach to
     // shapes beside the ray and miss it by far more; the refinement at each dip
     // of d/t (the default) finds it. The shader marches only the span where a
     // term can fall below 1 (shadow_span; `csg` and `lecture` hold
