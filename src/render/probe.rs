@@ -7,10 +7,7 @@ use gpu_allocator::MemoryLocation;
 
 use super::gpu_types::{spec_constants, FrameUniforms};
 use super::renderer::WORKGROUP;
-use super::renderer::{
-    frame_uniforms, lights_buffer, scene_params_buffer, scene_table_buffer, uniform_buffer, Renderer,
-    RENDER_BINDINGS,
-};
+use super::renderer::{frame_uniforms, Renderer, RENDER_BINDINGS};
 use super::scenes::{CompiledScene, MAP_PROBE_ENTRY, SHADOW_PROBE_ENTRY};
 use crate::contract::binding;
 use crate::error::{Error, Result};
@@ -53,11 +50,7 @@ impl Renderer {
             return Ok(Vec::new());
         }
         let device = self.device();
-        let ubo = uniform_buffer(device, bytemuck::bytes_of(uniforms), "probe uniforms")?;
-        let params = scene_params_buffer(device, &lowered.params)?;
-        let table = scene_table_buffer(device, &scene.table(lowered, &lowered.params, glam::DVec3::ZERO)?)?;
-        let lights = lights_buffer(device, scene, glam::DVec3::ZERO)?;
-        let heights = self.height_texture(&lowered.height_maps)?;
+        let shared = self.scene_inputs(scene, lowered, uniforms, &lowered.params, glam::DVec3::ZERO)?;
         let bytes = (input.len() * 16) as u64;
         let mut input_buf = Buffer::new(
             device,
@@ -72,15 +65,11 @@ impl Renderer {
         };
         let output = Buffer::new(device, &output_desc, "probe output")?;
         let mut bindings = [Binding::Storage(&output); PROBE_BINDINGS.len()];
-        for (name, b) in [
-            ("FRAME", Binding::Uniform(&ubo)),
-            ("PROBE_IN", Binding::Storage(&input_buf)),
-            ("PROBE_OUT", Binding::Storage(&output)),
-            ("SCENE_PARAMS", Binding::Storage(&params)),
-            ("LIGHTS", Binding::Uniform(&lights)),
-            ("SCENE_TABLE", Binding::Storage(&table)),
-            ("HEIGHT_MAPS", heights.binding()),
-        ] {
+        for (name, b) in shared
+            .bindings()
+            .into_iter()
+            .chain([("PROBE_IN", Binding::Storage(&input_buf)), ("PROBE_OUT", Binding::Storage(&output))])
+        {
             bindings[binding(name) as usize] = b;
         }
         let set = pipeline.bind(device, &bindings, "probe set")?;

@@ -471,12 +471,8 @@ impl Renderer {
         outputs: &Outputs,
     ) -> Result<Inputs> {
         let device = &self.device;
-        let ubo = uniform_buffer(device, bytemuck::bytes_of(&plan.uniforms), "frame uniforms")?;
         let params = plan.lowered.rebased_params(plan.origin);
-        let params_buf = scene_params_buffer(device, &params)?;
-        let table_buf = scene_table_buffer(device, &scene.table(&plan.lowered, &params, plan.origin)?)?;
-        let lights_buf = lights_buffer(device, scene, plan.origin)?;
-        let heights = self.height_texture(&plan.lowered.height_maps)?;
+        let shared = self.scene_inputs(scene, &plan.lowered, &plan.uniforms, &params, plan.origin)?;
         // One vec4 per 8×8 tile for the cone pre-pass; a stand-in without it.
         let tile = crate::contract::TILE;
         let tiles = u64::from(settings.width.div_ceil(tile)) * u64::from(settings.height.div_ceil(tile));
@@ -489,16 +485,11 @@ impl Renderer {
             "cone starts",
         )?;
         let mut bindings = [Binding::Storage(&cone_buf); RENDER_BINDINGS.len()];
-        for (name, b) in [
-            ("FRAME", Binding::Uniform(&ubo)),
+        for (name, b) in shared.bindings().into_iter().chain([
             ("COLORS", Binding::Storage(&outputs.color)),
             ("PIXELS", Binding::Storage(&outputs.pixels)),
-            ("SCENE_PARAMS", Binding::Storage(&params_buf)),
-            ("LIGHTS", Binding::Uniform(&lights_buf)),
-            ("SCENE_TABLE", Binding::Storage(&table_buf)),
-            ("HEIGHT_MAPS", heights.binding()),
             ("CONE_STARTS", Binding::Storage(&cone_buf)),
-        ] {
+        ]) {
             bindings[binding(name) as usize] = b;
         }
         let cone = if plan.cone {
@@ -513,7 +504,28 @@ impl Renderer {
             Chosen::Compute(c) => c.bind(device, &bindings, "render set")?,
             Chosen::Fragment(g) => g.bind(device, &bindings, "render set")?,
         };
-        Ok(Inputs { set, cone, cone_buf, _kept: (ubo, params_buf, table_buf, lights_buf, heights) })
+        Ok(Inputs { set, cone, cone_buf, _kept: shared })
+    }
+
+    /// The scene's inputs on the device, which a frame and the probes bind
+    /// alike: `uniforms`, the scene parameters `params` (rebased to `origin`
+    /// where the frame is), the scene table, the lights and the height maps.
+    pub(crate) fn scene_inputs(
+        &self,
+        scene: &CompiledScene,
+        lowered: &crate::scene::Lowered,
+        uniforms: &FrameUniforms,
+        params: &[f32],
+        origin: glam::DVec3,
+    ) -> Result<SceneInputs> {
+        let device = &self.device;
+        Ok(SceneInputs {
+            uniforms: uniform_buffer(device, bytemuck::bytes_of(uniforms), "frame uniforms")?,
+            params: scene_params_buffer(device, params)?,
+            table: scene_table_buffer(device, &scene.table(lowered, params, origin)?)?,
+            lights: lights_buffer(device, scene, origin)?,
+            heights: self.height_texture(&lowered.height_maps)?,
+        })
     }
 
     /// Records the frame: the cone pre-pass where asked, the dispatch or the
@@ -656,7 +668,29 @@ struct Inputs {
     cone: Option<(Arc<ComputePipeline>, BoundSet, u32)>,
     cone_buf: Buffer,
     /// Bound in the sets, so kept until the submission has finished.
-    _kept: (Buffer, Buffer, Buffer, Buffer, Arc<HeightTexture>),
+    _kept: SceneInputs,
+}
+
+/// What [`Renderer::scene_inputs`] puts on the device.
+pub(crate) struct SceneInputs {
+    uniforms: Buffer,
+    params: Buffer,
+    table: Buffer,
+    lights: Buffer,
+    heights: Arc<HeightTexture>,
+}
+
+impl SceneInputs {
+    /// Their bindings, by the contract's names (src/contract.rs).
+    pub(crate) fn bindings(&self) -> [(&'static str, Binding<'_>); 5] {
+        [
+            ("FRAME", Binding::Uniform(&self.uniforms)),
+            ("SCENE_PARAMS", Binding::Storage(&self.params)),
+            ("LIGHTS", Binding::Uniform(&self.lights)),
+            ("SCENE_TABLE", Binding::Storage(&self.table)),
+            ("HEIGHT_MAPS", self.heights.binding()),
+        ]
+    }
 }
 
 fn vec4(v: glam::DVec3, w: f32) -> [f32; 4] {
@@ -672,12 +706,12 @@ fn upload(device: &Arc<Device>, bytes: &[u8], usage: vk::BufferUsageFlags, name:
 }
 
 /// A host-visible uniform buffer holding `bytes`.
-pub(crate) fn uniform_buffer(device: &Arc<Device>, bytes: &[u8], name: &str) -> Result<Buffer> {
+fn uniform_buffer(device: &Arc<Device>, bytes: &[u8], name: &str) -> Result<Buffer> {
     upload(device, bytes, vk::BufferUsageFlags::UNIFORM_BUFFER, name)
 }
 
 /// The `SceneParams` buffer: the scene's time-dependent numbers, at least one vec4.
-pub(crate) fn scene_params_buffer(device: &Arc<Device>, params: &[f32]) -> Result<Buffer> {
+fn scene_params_buffer(device: &Arc<Device>, params: &[f32]) -> Result<Buffer> {
     let mut padded = params.to_vec();
     padded.resize(params.len().div_ceil(4).max(1) * 4, 0.0);
     storage_upload(device, bytemuck::cast_slice(&padded), "scene params")
@@ -689,7 +723,7 @@ fn storage_upload(device: &Arc<Device>, bytes: &[u8], name: &str) -> Result<Buff
 }
 
 /// The `SceneTable` buffer (binding 5) holding `table`.
-pub(crate) fn scene_table_buffer(device: &Arc<Device>, table: &[[f32; 4]]) -> Result<Buffer> {
+fn scene_table_buffer(device: &Arc<Device>, table: &[[f32; 4]]) -> Result<Buffer> {
     storage_upload(device, bytemuck::cast_slice(table), "scene table")
 }
 
@@ -724,11 +758,7 @@ pub fn gpu_lights(scene: &CompiledScene, origin: glam::DVec3) -> Vec<GpuLight> {
 /// # Errors
 /// [`Error::BadSetting`] for a scene of more than [`MAX_LIGHTS`] lights (one
 /// built in code: the parser refuses them at their line).
-pub(crate) fn lights_buffer(
-    device: &Arc<Device>,
-    scene: &CompiledScene,
-    origin: glam::DVec3,
-) -> Result<Buffer> {
+fn lights_buffer(device: &Arc<Device>, scene: &CompiledScene, origin: glam::DVec3) -> Result<Buffer> {
     let mut lights = gpu_lights(scene, origin);
     if lights.len() > MAX_LIGHTS {
         return Err(Error::BadSetting(format!("{} lights: at most {MAX_LIGHTS}", lights.len())));
