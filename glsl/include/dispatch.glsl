@@ -16,7 +16,7 @@
 // y·s < 2^32, and the frame cap keeps the tiles below 2^22.
 // a mod b where a / b < 2^22, from a float quotient by inv_b = 1 / b (off by
 // at most one) and one correction: llvmpipe divides integers lane by lane, a
-// scalar division each, and such divisions took 8% of a frame's time here.
+// slow scalar division each (docs/performance.md, the time profile).
 uint mod_small(uint a, uint b, float inv_b) {
     uint r = a - uint(float(a) * inv_b) * b;
     return r >= 0x80000000u ? r + b : (r >= b ? r - b : r);
