@@ -213,10 +213,10 @@ void keep_where_positive(float c, float s, inout float lo, inout float hi) {
 // where a penumbra term k·d/t can fall below 1, d ≤ t/k: inside the clip
 // pieces grown by that. Where the field is at most δ, the point lies within
 // reach·δ of a box piece along each axis (clip[2i+1].w, the box's reach: 1
-// for exact fields, 1e30 where there is none) or the half-space's own field is
-// at most δ; so outside the grown pieces the term is above 1 and cannot lower
-// the shadow. Ray-marching only this part leaves the shadow as it is and
-// skips the open floor and sky around a scene.
+// for exact fields) or the half-space's own field is at most δ; so outside
+// the grown pieces the term is above 1 and cannot lower the shadow.
+// Ray-marching only this part leaves the shadow as it is and skips the open
+// floor and sky around a scene.
 void shadow_span(vec3 o, vec3 dir, float k, inout float lo, inout float hi) {
     if (CLIP_BOXES + CLIP_PLANES == 0u) {
         return;

@@ -176,7 +176,7 @@ impl ClipPiece {
         match self {
             Self::Box(b, [alpha, beta]) => {
                 let gap = (b.min - p).max(p - b.max).max(DVec3::ZERO).max_element();
-                alpha.is_infinite() || gap <= alpha * d + beta + 1e-9
+                gap <= alpha * d + beta + 1e-9
             }
             Self::HalfSpace(n, h) => p.dot(*n) + h <= d + 1e-9,
         }
