@@ -4,7 +4,8 @@
 //!
 //! `cargo run --release --example frames -- SCENE N [OPTIONS]`, OPTIONS a
 //! `;`-separated list of `naive`, `strategy=S`, `shadows=S`, `refine=N`,
-//! `view=V`, `max_dist=D`, `size=WxH` (default 640x360, colour only).
+//! `view=V`, `max_dist=D`, `size=WxH` (default 640x360, colour only),
+//! `pixels=N` (pixels per invocation).
 //!
 //! With `MARCHER_DUMP_JIT=DIR` it writes, after the frames, every anonymous
 //! executable mapping of the process (llvmpipe's JIT code) to `DIR/ADDR.bin`,
@@ -34,6 +35,7 @@ fn main() {
             "shadows" => s.shadows = value::<Shadows>(v),
             "refine" => s.shadow_refine = v.parse().expect("refine: a number"),
             "view" => s.view = value::<View>(v),
+            "pixels" => s.pixels_per_invocation = v.parse().expect("pixels: a number"),
             "max_dist" => s.max_dist = Some(v.parse().expect("max_dist: a number")),
             "size" => {
                 let (w, h) = v.split_once('x').expect("size: WxH");

@@ -24,15 +24,19 @@ layout(std430, set = 0, binding = BINDING_COLORS) writeonly buffer Colors {
 void main() {
     load_frame();
     load_scene_params();
-    uvec2 pixel = invocation_pixel();
     uvec2 size = uvec2(iResolution.xy);
-    if (pixel.x >= size.x || pixel.y >= size.y) {
-        return;
-    }
-    march_start = cone_start(pixel);
-    PixelResult r = render_pixel(pixel);
-    count_cone(pixel);
-    uint cut = cut_short();
-    colors[pixel.y * size.x + pixel.x] = vec4(r.color, color_alpha(cut));
-    store_pixel(pixel, r, cut);
+    uint pass = 0u;
+    [[dont_unroll]] do {
+        uvec2 pixel = invocation_pixel(pass);
+        if (pixel.x < size.x && pixel.y < size.y) {
+            reset_counters();
+            march_start = cone_start(pixel);
+            PixelResult r = render_pixel(pixel);
+            count_cone(pixel);
+            uint cut = cut_short();
+            colors[pixel.y * size.x + pixel.x] = vec4(r.color, color_alpha(cut));
+            store_pixel(pixel, r, cut);
+        }
+        pass++;
+    } while (pass < PIXEL_PASSES);
 }

@@ -21,7 +21,7 @@ pub const BINDINGS: &[(&str, u32)] = &[
 ];
 
 /// Specialisation-constant ids, in the order `gpu_types::spec_constants` fills
-/// them (ids 0 to 16 are render.comp's; 17 is naive.comp's own).
+/// them (ids 0 to 17 are render.comp's; 18 is naive.comp's own).
 pub const SPEC_IDS: &[(&str, u32)] = &[
     ("WORKGROUP_X", 0),
     ("WORKGROUP_Y", 1),
@@ -40,7 +40,8 @@ pub const SPEC_IDS: &[(&str, u32)] = &[
     ("RECORD", 14),
     ("CLIP_BOXES", 15),
     ("CLIP_PLANES", 16),
-    ("NAIVE_COUNT", 17),
+    ("PIXEL_PASSES", 17),
+    ("NAIVE_COUNT", 18),
 ];
 
 /// The binding of `name`.

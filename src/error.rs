@@ -55,7 +55,7 @@ pub enum Error {
     /// pixels, once they have run 65,535 iterations in all, and reports nothing
     /// (docs/performance.md).
     #[error(
-        "{device} cut the loops of {pixels} pixels short (llvmpipe ends all loops of a shader invocation of 8 pixels after 65,535 iterations in all), so the frame would be wrong there; lower max_steps (--max-steps), coarsen fixed_step (--step), keep skip on (no --no-skip), or render on a GPU"
+        "{device} cut the loops of {pixels} pixels short (llvmpipe ends all loops of a shader invocation of 8 lanes after 65,535 iterations in all, over every pixel the lanes render), so the frame would be wrong there; lower max_steps (--max-steps), coarsen fixed_step (--step), keep skip on (no --no-skip), render one pixel an invocation (--pixels-per-invocation 1), or render on a GPU"
     )]
     CutShort {
         /// The device's name.

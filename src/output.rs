@@ -214,6 +214,8 @@ pub struct Stats {
     pub workgroup_order: Option<crate::render::WorkgroupOrder>,
     /// The compute dispatch's lanes (`null` for the fragment pass).
     pub lanes: Option<crate::render::Lanes>,
+    /// The pixels each invocation rendered (1 for the fragment pass).
+    pub pixels_per_invocation: u32,
     /// What the picture shows.
     pub view: View,
     /// How rays found the surface.

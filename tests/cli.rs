@@ -161,13 +161,27 @@ fn stats_prints_the_schema() {
     };
     let (on, off) = (evals(&[]), evals(&["--no-skip"]));
     // The skips a whole subgroup makes, and the lane layout, in the stats.
-    let o =
-        render(&dir, &["grid:20", "--size", "64x36", "--stats", "--lanes", "rows", "--cone", "-o", "r.png"]);
+    let o = render(
+        &dir,
+        &[
+            "grid:20",
+            "--size",
+            "64x36",
+            "--stats",
+            "--lanes",
+            "rows",
+            "--cone",
+            "--pixels-per-invocation",
+            "2",
+            "-o",
+            "r.png",
+        ],
+    );
     assert_clean_success(&o);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
     assert_eq!(
-        (&v["lanes"], &v["cone"], &on.0),
-        (&serde_json::json!("rows"), &serde_json::json!(true), &Some(true))
+        (&v["lanes"], &v["cone"], &v["pixels_per_invocation"], &on.0),
+        (&serde_json::json!("rows"), &serde_json::json!(true), &serde_json::json!(2), &Some(true))
     );
     let (skips, coherent) =
         (v["skips"].as_u64().expect("skips"), v["coherent_skips"].as_u64().expect("coherent"));
@@ -238,6 +252,7 @@ fn bad_values_and_names_exit_2() {
         (&["--fov", "-5"], "field of view -5"),
         (&["--eps", "-1"], "eps = -1"),
         (&["--max-steps", "-3"], "--max-steps"),
+        (&["--pixels-per-invocation", "17"], "pixels per invocation = 17"),
         // An option that means nothing alone names what it needs.
         (&["--fps", "30"], "--frames"),
     ];

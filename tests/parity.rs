@@ -48,9 +48,11 @@ fn compute_and_fragment_agree_bit_for_bit_on_every_scene_and_view() {
     assert_eq!(checked.iter().sum::<usize>(), scenes.len() * 5);
 }
 
-/// The workgroup order changes which thread renders which tile, never a pixel:
-/// rows, spread and the fragment pass agree bit for bit on every scene, at a
-/// size whose tiles (19 × 11 = 209) end in a partial row and a partial run.
+/// The workgroup order and the pixels an invocation renders change which
+/// thread renders which pixel, never a pixel: rows of one pixel an invocation,
+/// spread of three, the default and the fragment pass agree bit for bit on
+/// every scene, at a size whose tiles (19 × 11 = 209) end in a partial row, a
+/// partial run and a partial stack of three.
 #[test]
 fn every_workgroup_order_renders_the_same_frame() {
     let Some(ctx) = validated() else { return };
@@ -65,18 +67,27 @@ fn every_workgroup_order_renders_the_same_frame() {
     par_map(&bundled_scenes(), |renderer, info| {
         let scene = CompiledScene::bundled(info.name).expect("bundled");
         // The spread frame comes first on a device of its own, so its buffers are
-        // fresh memory (zero on lavapipe), not an earlier frame's: a tile it
+        // fresh memory (zero on lavapipe), not an earlier frame's: a pixel it
         // skipped would keep alpha 0, not the shaders' 1, and differ from rows.
         let fresh = validated().expect("a second device");
-        let spread = fresh
-            .renderer()
-            .render(&scene, &RenderSettings { workgroup_order: WorkgroupOrder::Spread, ..base.clone() })
-            .expect("spread");
+        let spread = RenderSettings {
+            workgroup_order: WorkgroupOrder::Spread,
+            pixels_per_invocation: 3,
+            ..base.clone()
+        };
+        let spread = fresh.renderer().render(&scene, &spread).expect("spread");
+        assert_eq!(spread.pixels_per_invocation, 3);
         let render = |s: RenderSettings| renderer.render(&scene, &s).expect("render");
-        let rows = render(RenderSettings { workgroup_order: WorkgroupOrder::Rows, ..base.clone() });
+        let rows = render(RenderSettings {
+            workgroup_order: WorkgroupOrder::Rows,
+            pixels_per_invocation: 1,
+            ..base.clone()
+        });
+        let default = render(base.clone());
         let fragment = render(RenderSettings { pipeline: PipelineKind::Fragment, ..base.clone() });
         assert!(spread.color.iter().all(|c| c[3] == 1.0), "{}: a pixel was not rendered", info.name);
         assert_eq!(differing(&rows, &spread), (0, 0), "{}: rows against spread", info.name);
+        assert_eq!(differing(&rows, &default), (0, 0), "{}: rows against the default", info.name);
         assert_eq!(differing(&rows, &fragment), (0, 0), "{}: rows against fragment", info.name);
     });
 }

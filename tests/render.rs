@@ -127,7 +127,10 @@ fn eps_and_step_cap_reach_the_shader() {
 /// into the sky is cut at the finer step (measured: it stops at 32,768), so
 /// every miss, and whole vectors of 8 pixels, are marked, `render` refuses the
 /// frame with `Error::CutShort` and `render_marked` returns it; at the coarser
-/// step nothing is. Elsewhere nothing is.
+/// step nothing is. The limit counts the iterations of all the pixels a vector
+/// renders: at 4 pixels an invocation the coarser step is cut short too (in
+/// a frame tall enough that a vector's pixels are mostly sky), and the default
+/// (4 on lavapipe) renders such a frame again at 1. Elsewhere nothing is.
 #[test]
 fn frames_the_drivers_loop_limit_cut_short_are_marked_and_refused() {
     let Some(ctx) = validated() else { return };
@@ -137,9 +140,16 @@ fn frames_the_drivers_loop_limit_cut_short_are_marked_and_refused() {
     let coarse = ctx.renderer().render(&scene, &fixed(0.004)).expect("25,000 steps are not cut short");
     assert_eq!(coarse.cut_short(), 0);
     assert_eq!(coarse.step_stats().max, 25_000, "a ray into the sky runs every step");
+    // 32 rows: each vector's 4 pixels hold at least 3 misses of 25,000 steps.
+    let four = RenderSettings { pixels_per_invocation: 4, height: 32, ..fixed(0.004) };
+    let marked = ctx.renderer().render_marked(&scene, &four).expect("the marked frame");
     let fine = ctx.renderer().render(&scene, &fixed(0.003));
     let device = ctx.renderer().device().info().name.clone();
     if device.contains("llvmpipe") {
+        assert!(marked.cut_short() > 0, "3 × 25,000 steps a vector pass the limit");
+        let auto =
+            ctx.renderer().render(&scene, &RenderSettings { pixels_per_invocation: 0, ..four.clone() });
+        assert_eq!(auto.expect("rendered again at 1").pixels_per_invocation, 1);
         let Err(Error::CutShort { device: named, pixels }) = fine else {
             panic!("llvmpipe renders 33,334 steps without cutting them short: {fine:?}")
         };
@@ -159,6 +169,7 @@ fn frames_the_drivers_loop_limit_cut_short_are_marked_and_refused() {
         assert_eq!(bare.color, frame.color);
     } else {
         assert_eq!(fine.expect("no loop limit").cut_short(), 0);
+        assert_eq!(marked.cut_short(), 0);
     }
 }
 
@@ -174,6 +185,9 @@ fn bad_settings_are_refused_before_any_gpu_work() {
     }
     let nan = RenderSettings { eps: f32::NAN, ..RenderSettings::new(8, 8) };
     assert!(r.render(&scene, &nan).expect_err("nan eps").to_string().contains("eps"));
+    let many = RenderSettings { pixels_per_invocation: 17, ..RenderSettings::new(8, 8) };
+    let err = r.render(&scene, &many).expect_err("17 pixels an invocation");
+    assert!(err.is_usage() && err.to_string().contains("pixels per invocation = 17"), "{err}");
     let parallel =
         Camera { origin: DVec3::Y * 5.0, look_at: DVec3::ZERO, up: DVec3::Y, lens: Lens::FovY(45.0) };
     let err = r.render(&scene, &settings(8, 8, parallel)).expect_err("parallel up");

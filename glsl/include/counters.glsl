@@ -11,6 +11,20 @@ uint evals_shadow = 0u;    // shadow rays
 uint evals_ao = 0u;        // ambient occlusion
 uint evals_material = 0u;  // material lookups at hits
 
+// Zeroes this invocation's counts, and the scene's (primitive_evals and the
+// bound tests), before each pixel it renders.
+void reset_counters() {
+    evals_primary = 0u;
+    evals_normal = 0u;
+    evals_shadow = 0u;
+    evals_ao = 0u;
+    evals_material = 0u;
+    primitive_evals = 0u;
+    bound_tests = 0u;
+    skip_count = 0u;
+    coherent_skips = 0u;
+}
+
 float map_primary(vec3 p) {
     evals_primary++;
     return map(p);

@@ -23,6 +23,8 @@ layout(constant_id = SPEC_ID_RECORD) const uint RECORD = 1u;   // 1: write the p
 // half-spaces, so each piece is code of its own (march.glsl, clip_ray).
 layout(constant_id = SPEC_ID_CLIP_BOXES) const uint CLIP_BOXES = 0u;
 layout(constant_id = SPEC_ID_CLIP_PLANES) const uint CLIP_PLANES = 0u;
+// Compute: the pixels each invocation renders, one after another (dispatch.glsl).
+layout(constant_id = SPEC_ID_PIXEL_PASSES) const uint PIXEL_PASSES = 1u;
 
 const uint VIEW_SHADED = 0u;
 const uint VIEW_STEPS = 1u;

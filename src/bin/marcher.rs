@@ -187,6 +187,11 @@ struct Cli {
     /// many bound-test skips a whole subgroup makes.
     #[arg(long, value_enum, default_value_t = Lanes::Blocks, help_heading = DIAGNOSTICS)]
     lanes: Lanes,
+    /// Compute only: the pixels each invocation renders, one after another, in
+    /// 1..=16 (0: 4 on a CPU device such as lavapipe, 1 on a GPU; a frame the
+    /// driver's loop limit cuts short is rendered again at 1). The image is the same.
+    #[arg(long, value_name = "N", default_value_t = 0, help_heading = DIAGNOSTICS)]
+    pixels_per_invocation: u32,
     /// The cone pre-pass: one cone per 8×8 tile of pixels finds how far its
     /// rays meet no surface, and they start there (its evaluations count as the
     /// tile's first pixel's primary ones).
@@ -402,6 +407,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
     settings.pipeline = cli.pipeline;
     settings.workgroup_order = cli.workgroup_order;
     settings.lanes = cli.lanes;
+    settings.pixels_per_invocation = cli.pixels_per_invocation;
     settings.cone = cli.cone;
     settings.view = cli.view;
     format.check_view(cli.view)?;
@@ -480,6 +486,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
             workgroup_order: (settings.pipeline == PipelineKind::Compute)
                 .then(|| renderer.workgroup_order(&settings)),
             lanes: (settings.pipeline == PipelineKind::Compute).then_some(settings.lanes),
+            pixels_per_invocation: frame.pixels_per_invocation,
             view: frame.view,
             tracer: settings.tracer,
             strategy: settings.strategy,

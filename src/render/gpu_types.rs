@@ -151,13 +151,15 @@ pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
 /// The specialisation constants of render.comp, in constant-id order from 0;
 /// `rebased`: the frame's origin is not the world's ([`crate::render::rebase_origin`]);
 /// `clip`: how many box and half-space pieces the frame's `clip` holds
-/// ([`crate::render::clip::clip_kinds`]).
+/// ([`crate::render::clip::clip_kinds`]); `passes`: the pixels each compute
+/// invocation renders ([`crate::render::Renderer::pixels_per_invocation`]).
 #[must_use]
 pub fn spec_constants(
     workgroup: [u32; 2],
     s: &RenderSettings,
     rebased: bool,
     clip: [u32; 2],
+    passes: u32,
 ) -> [u32; SPEC_CONSTANTS] {
     let values = [
         ("WORKGROUP_X", workgroup[0]),
@@ -177,6 +179,7 @@ pub fn spec_constants(
         ("RECORD", u32::from(s.pixel_data)),
         ("CLIP_BOXES", clip[0]),
         ("CLIP_PLANES", clip[1]),
+        ("PIXEL_PASSES", passes),
     ];
     let mut spec = [0; SPEC_CONSTANTS];
     for (name, v) in values {

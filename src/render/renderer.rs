@@ -318,6 +318,28 @@ impl Renderer {
         }
     }
 
+    /// The pixels each invocation of a compute render with `settings` renders
+    /// on this device: [`RenderSettings::pixels_per_invocation`], its 0 resolved
+    /// to 4 on a CPU device and 1 on a GPU.
+    #[must_use]
+    pub fn pixels_per_invocation(&self, settings: &RenderSettings) -> u32 {
+        match settings.pixels_per_invocation {
+            0 if self.device.info().kind == "cpu" => 4,
+            0 => 1,
+            n => n,
+        }
+    }
+
+    /// The pixels each invocation of `pass` renders.
+    fn passes(&self, settings: &RenderSettings, pass: Pass) -> u32 {
+        match pass {
+            // The naive baseline renders a pixel an invocation, as a user writes it.
+            Pass::Naive { .. } => 1,
+            Pass::Render if settings.pipeline == PipelineKind::Fragment => 1,
+            Pass::Render => self.pixels_per_invocation(settings),
+        }
+    }
+
     /// Renders `scene` with `settings`.
     ///
     /// # Errors
@@ -335,7 +357,14 @@ impl Renderer {
     /// # Errors
     /// As [`Renderer::render`], but never [`Error::CutShort`].
     pub fn render_marked(&self, scene: &CompiledScene, settings: &RenderSettings) -> Result<Frame> {
-        self.draw(scene, settings, Pass::Render).map(|(frame, _)| frame)
+        let (frame, _) = self.draw(scene, settings, Pass::Render)?;
+        if frame.cut_short() == 0 || settings.pixels_per_invocation != 0 || frame.pixels_per_invocation == 1 {
+            return Ok(frame);
+        }
+        // The loop limit counts a SIMD vector's iterations over all the pixels
+        // its invocations render: one pixel each gives every pixel the whole limit.
+        let one = RenderSettings { pixels_per_invocation: 1, ..settings.clone() };
+        self.draw(scene, &one, Pass::Render).map(|(frame, _)| frame)
     }
 
     fn refuse_cut_short(&self, frame: Frame) -> Result<Frame> {
@@ -387,7 +416,7 @@ impl Renderer {
         let mut plan = self.plan(scene, settings, pass)?;
         let (pipeline, pipeline_ms) = self.choose_pipeline(scene, &plan, pass)?;
         let (w, h) = (settings.width, settings.height);
-        let (groups, tile_stride) = dispatch_grid(self.workgroup_order(settings), w, h);
+        let (groups, tile_stride) = dispatch_grid(self.workgroup_order(settings), w, h, plan.passes);
         plan.uniforms.tile_stride = tile_stride;
         let outputs = self.outputs(w, h, plan.fragment, plan.record)?;
         let inputs = self.inputs(scene, settings, &plan, &pipeline, &outputs)?;
@@ -430,7 +459,9 @@ impl Renderer {
         let origin = rebase_origin(&lowered, basis.origin);
         let uniforms = frame_uniforms(scene, settings, &basis, Some(&lowered.root), origin);
         let clip = clip_kinds(&uniforms.clip, uniforms.clip_count);
-        let mut spec = spec_constants(WORKGROUP, settings, origin != glam::DVec3::ZERO, clip).to_vec();
+        let passes = self.passes(settings, pass);
+        let mut spec =
+            spec_constants(WORKGROUP, settings, origin != glam::DVec3::ZERO, clip, passes).to_vec();
         if let Pass::Naive { count } = pass {
             // naive.comp's NAIVE_COUNT, the id after render.comp's last.
             spec.push(u32::from(count));
@@ -443,6 +474,7 @@ impl Renderer {
             fragment,
             record: settings.pixel_data,
             cone: settings.cone,
+            passes,
         })
     }
 
@@ -621,6 +653,7 @@ impl Renderer {
             pixels,
             max_steps: settings.max_steps,
             view: settings.view,
+            pixels_per_invocation: self.passes(settings, pass),
             timings: Timings {
                 compile: scene.compile_ms,
                 pipeline: pipeline_ms,
@@ -653,6 +686,8 @@ struct Plan {
     record: bool,
     /// The cone pre-pass runs.
     cone: bool,
+    /// The pixels each compute invocation renders.
+    passes: u32,
 }
 
 /// The pipeline a frame runs.
@@ -773,11 +808,12 @@ fn lights_buffer(device: &Arc<Device>, scene: &CompiledScene, origin: glam::DVec
 /// behind the fragment pass, 16 and 4 tiles brought it level.
 pub const SPREAD_RUN: u32 = 16;
 
-/// The compute dispatch of a `w`×`h` frame in `order` (resolved, not `Auto`):
-/// the workgroup counts and the shader's `tile_stride` (0: row order).
+/// The compute dispatch of a `w`×`h` frame in `order` (resolved, not `Auto`),
+/// each workgroup rendering `passes` tiles stacked in y: the workgroup counts
+/// and the shader's `tile_stride` (0: row order).
 #[must_use]
-pub fn dispatch_grid(order: WorkgroupOrder, w: u32, h: u32) -> ([u32; 3], u32) {
-    let rows = [w.div_ceil(WORKGROUP[0]), h.div_ceil(WORKGROUP[1]), 1];
+pub fn dispatch_grid(order: WorkgroupOrder, w: u32, h: u32, passes: u32) -> ([u32; 3], u32) {
+    let rows = [w.div_ceil(WORKGROUP[0]), h.div_ceil(WORKGROUP[1] * passes), 1];
     let runs = (rows[0] * rows[1]).div_ceil(SPREAD_RUN);
     match (order, spread_stride(runs)) {
         (WorkgroupOrder::Spread, s) if s > 0 => ([SPREAD_RUN, runs, 1], s),
@@ -907,11 +943,22 @@ mod tests {
     fn the_spread_order_visits_every_tile_once() {
         assert_eq!(spread_stride(2), 0);
         assert_eq!(spread_stride(65536), 0);
-        assert_eq!(dispatch_grid(WorkgroupOrder::Rows, 1280, 720), ([160, 90, 1], 0));
-        for (w, h) in [(1280, 720), (150, 86), (8, 8), (64, 40), (1000, 1)] {
-            let (groups, s) = dispatch_grid(WorkgroupOrder::Spread, w, h);
+        assert_eq!(dispatch_grid(WorkgroupOrder::Rows, 1280, 720, 1), ([160, 90, 1], 0));
+        // A workgroup of 4 passes renders a stack of 4 tiles: a quarter of the rows.
+        assert_eq!(dispatch_grid(WorkgroupOrder::Rows, 1280, 720, 4), ([160, 23, 1], 0));
+        let sizes = [
+            (1280, 720, 1),
+            (150, 86, 1),
+            (8, 8, 1),
+            (64, 40, 1),
+            (1000, 1, 1),
+            (1280, 720, 4),
+            (150, 86, 3),
+        ];
+        for (w, h, passes) in sizes {
+            let (groups, s) = dispatch_grid(WorkgroupOrder::Spread, w, h, passes);
             let across = w.div_ceil(WORKGROUP[0]);
-            let tiles = across * h.div_ceil(WORKGROUP[1]);
+            let tiles = across * h.div_ceil(WORKGROUP[1] * passes);
             let mut seen = vec![0_u32; tiles as usize];
             if s == 0 {
                 assert!(
@@ -937,7 +984,7 @@ mod tests {
             // The first half of the workgroups (one lavapipe thread's share on two
             // cores) covers each quarter of the image's rows about equally.
             let first_half: Vec<u32> = (0..runs / 2).map(|y| (y * s) % runs * SPREAD_RUN / across).collect();
-            let rows = h.div_ceil(WORKGROUP[1]);
+            let rows = h.div_ceil(WORKGROUP[1] * passes);
             if rows >= 8 && runs >= 40 {
                 for q in 0..4 {
                     let k = first_half.iter().filter(|&&r| r * 4 / rows == q).count() as f64;

@@ -89,6 +89,10 @@ pub struct Frame {
     pub max_steps: u32,
     /// What the colour shows (shaded colour is linear; the others are display values).
     pub view: View,
+    /// The pixels each invocation rendered
+    /// ([`RenderSettings::pixels_per_invocation`](crate::view::RenderSettings::pixels_per_invocation)
+    /// as resolved; 1 for the fragment pipeline).
+    pub pixels_per_invocation: u32,
     /// Where the time went.
     pub timings: Timings,
 }
@@ -323,6 +327,7 @@ mod tests {
             pixels: vec![Pixel { cut_short: 1, ..Pixel::default() }; n],
             max_steps: 256,
             view: View::Shaded,
+            pixels_per_invocation: 1,
             timings: Timings::default(),
         };
         assert_eq!(frame.cut_short(), n);
@@ -375,6 +380,7 @@ mod tests {
             pixels,
             max_steps: 128,
             view: View::Shaded,
+            pixels_per_invocation: 1,
             timings: Timings::default(),
         };
         let s = frame.step_stats();

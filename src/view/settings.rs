@@ -44,6 +44,11 @@ pub struct RenderSettings {
     pub workgroup_order: WorkgroupOrder,
     /// Which pixels each SIMD row of a compute workgroup marches.
     pub lanes: Lanes,
+    /// The pixels each compute invocation renders, one after another (1..=16;
+    /// 0: 4 on a CPU device such as lavapipe, 1 on a GPU). A CPU driver runs
+    /// each SIMD vector's uniform loads and constants before its pixels, so
+    /// more pixels a vector share them; a GPU wants many invocations.
+    pub pixels_per_invocation: u32,
     /// The cone pre-pass (`glsl/cone.comp`): one cone per 8×8 tile of pixels
     /// finds how far its rays meet no surface, and they start there.
     pub cone: bool,
@@ -98,6 +103,7 @@ impl RenderSettings {
             pipeline: PipelineKind::Compute,
             workgroup_order: WorkgroupOrder::Auto,
             lanes: Lanes::Blocks,
+            pixels_per_invocation: 0,
             cone: false,
             view: View::Shaded,
             tracer: Tracer::Sphere,
@@ -184,6 +190,12 @@ impl RenderSettings {
             return Err(Error::BadSetting(format!(
                 "shadow_refine = {} must lie in 0..=64",
                 self.shadow_refine
+            )));
+        }
+        if self.pixels_per_invocation > 16 {
+            return Err(Error::BadSetting(format!(
+                "pixels per invocation = {} must lie in 0..=16 (0: the device's default)",
+                self.pixels_per_invocation
             )));
         }
         if !(1..=64).contains(&self.samples) {
