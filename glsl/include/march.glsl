@@ -263,51 +263,33 @@ const float GRAZE_MARGIN = 1.5;
 // ray that leaves the clip range or passes max_dist stops as a miss. The step is
 // |d|, taken away from the side the ray starts on, so a camera inside a shape
 // finds its inside (the lecture's t += d would walk backwards out of it). With
-// the relative strategy the threshold grows with t, and a hit is refined by
-// refine_hit's secant steps. The first sample, the steps and the secant's take
-// turns in one loop with one map() call: llvmpipe runs every loop's body at
-// least once and inlines map() at every call site, so each loop of its own
-// would cost every pixel a map() evaluation's code.
+// the relative strategy the threshold grows with t.
 MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, out float side) {
-    const uint FIRST = 0u, STEP = 1u, SECANT = 2u, DONE = 3u;
-    uint phase = FIRST;
-    side = 1.0;
-    // The last two samples kept, (ta, da) and (tb, db), d taken away from the
-    // starting side: the steps keep every sample, the secant only one nearer
-    // the surface. ts: the point sampled next; thr: the hit's threshold.
-    float ta = t0, da = 3.0e38, tb = t0, db = 3.0e38, ts = t0, thr = 0.0;
+    float t = t0;
     uint steps = 0u;
-    uint passes = 0u;
-    bool hit = false;
-    do {
-        float d = map_primary(ro + rd * ts);
-        bool first = phase == FIRST;
-        bool refining = phase == SECANT;
-        side = first ? (d >= 0.0 ? 1.0 : -1.0) : side;
-        float dn = side * d;
-        bool keep = !refining || abs(dn) < abs(db);
-        if (keep) {
-            ta = tb;
-            da = db;
-            tb = ts;
-            db = dn;
-        }
-        steps += first || refining ? 0u : 1u;
-        passes += refining && keep ? 1u : 0u;
-        thr = refining ? thr : hit_threshold(ro + rd * tb, tb);
-        bool worth = worth_refining(da, db, thr);
-        // A first sample (where the ray enters a clip piece) already within the
-        // threshold still takes one plain step, so the secant has two samples.
-        bool step_on = !refining && (abs(db) > thr || (first && STRATEGY != STRATEGY_PLAIN && worth))
-            && steps < max_steps && tb <= t1;
-        hit = refining ? hit : abs(db) <= thr && tb <= t1;
-        bool refine = refining ? keep && passes < REFINE_STEPS && worth
-                               : !step_on && hit && STRATEGY != STRATEGY_PLAIN && steps > 0u && worth;
-        phase = step_on ? STEP : refine ? SECANT : DONE;
-        ts = step_on ? tb + db : secant(ta, da, tb, db);
-    } while (phase != DONE);
-    // A surface the secant finds beyond the clip range or max_dist is a miss.
-    return MarchResult(tb, steps, hit && tb <= t1);
+    vec3 p = ro + rd * t;
+    float d = map_primary(p);
+    side = d >= 0.0 ? 1.0 : -1.0;
+    float prev_t = t;
+    float prev_d = 3.0e38;
+    // A first sample (where the ray enters a clip piece) already within the
+    // threshold still takes one plain step, so the secant has two samples.
+    bool first = STRATEGY != STRATEGY_PLAIN && worth_refining(3.0e38, side * d, hit_threshold(p, t));
+    if ((abs(d) > hit_threshold(p, t) || first) && steps < max_steps && t <= t1) do {
+        prev_t = t;
+        prev_d = side * d;
+        t += side * d;
+        p = ro + rd * t;
+        d = map_primary(p);
+        steps++;
+    } while ((abs(d) > hit_threshold(p, t) || (first && steps == 0u)) && steps < max_steps && t <= t1);
+    bool hit = abs(d) <= hit_threshold(p, t) && t <= t1;
+    if (hit && STRATEGY != STRATEGY_PLAIN && steps > 0u) {
+        // A surface the secant finds beyond the clip range or max_dist is a miss.
+        t = refine_hit(ro, rd, side, prev_t, prev_d, t, side * d, hit_threshold(p, t));
+        hit = t <= t1;
+    }
+    return MarchResult(t, steps, hit);
 }
 
 // The enhanced strategy's next step from r (after Bálint & Valasek 2018): the
