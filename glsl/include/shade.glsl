@@ -187,15 +187,21 @@ void remember_dip(inout vec2 lo, inout vec2 hi, inout vec2 g, inout uint count, 
     }
 }
 
-// The hit threshold of a shadow ray with penumbra factor k: the camera ray's at
-// t, but never more than 0.005·t/k. Where a shadow ray meets a surface its
-// factor drops from k·d/t to 0, so this bounds that step to 0.005; the camera
-// ray's threshold alone would make it k·eps·pixel_cone, 0.07 at 96×54.
-float shadow_threshold(vec3 q, float t, float k) {
+// The slope of a shadow ray's hit threshold with penumbra factor k: the camera
+// ray's eps·pixel_cone, but never more than 0.005/k. Where a shadow ray meets
+// a surface its factor drops from k·d/t to 0, so this bounds that step to
+// 0.005; the camera ray's slope alone would make it k·eps·pixel_cone, 0.07 at
+// 96×54. Taken once a ray: llvmpipe divides in the loop otherwise.
+float shadow_slope(float k) {
+    return min(eps * pixel_cone, 0.005 / k);
+}
+
+// The hit threshold of a shadow ray at q, t along it, `slope` its shadow_slope.
+float shadow_threshold(vec3 q, float t, float slope) {
     if (STRATEGY == STRATEGY_PLAIN) {
         return eps;
     }
-    return max(min(eps * pixel_cone, 0.005 / k) * t, ulp_floor(q, t));
+    return max(slope * t, ulp_floor(q, t));
 }
 
 // Narrows [lo, hi] to where c + s·t ≥ 0.
@@ -277,6 +283,7 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
     uint steps = 0u;
     float t = shadow_start;
     float end = dist;
+    float slope = shadow_slope(k);
     if (SHADOWS != SHADOWS_IMPROVED) {
         shadow_span(pt, dir, k, t, end);
     }
@@ -284,7 +291,7 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
     if (t < end && shadow_steps > 0u) do {
         vec3 q = pt + t * dir;
         float d = abs(map_shadow(q));
-        if (d < shadow_threshold(q, t, k)) {
+        if (d < shadow_threshold(q, t, slope)) {
             return 0.0;
         }
         if (SHADOWS == SHADOWS_SOFT) {
