@@ -91,3 +91,86 @@ fn every_workgroup_order_renders_the_same_frame() {
         assert_eq!(differing(&rows, &fragment), (0, 0), "{}: rows against fragment", info.name);
     });
 }
+
+/// The SPIR-V the renderer specialises itself (`marcher::vk::specialize`: the
+/// constants frozen, the branches on them taken) renders what the driver
+/// renders from the unspecialised module with the same constants: every
+/// per-pixel count the same and the colour within 1e-5, on every scene by
+/// default and each scene under two more of the features the constants
+/// switch, each module checked by the validation layer. Most are bit for bit
+/// the same; the driver may round a few operations differently in the smaller
+/// module (seen: repeat's central-difference normals, colour within 3.5e-6).
+#[test]
+fn specialised_spirv_renders_what_the_driver_specialises() {
+    use marcher::render::{Normals, Renderer, Shadows, Strategy, Tracer};
+    let base = RenderSettings { time: 0.7, ..RenderSettings::new(96, 54) };
+    let with = |f: &dyn Fn(&mut RenderSettings)| {
+        let mut s = base.clone();
+        f(&mut s);
+        s
+    };
+    let variants = [
+        with(&|s| s.pipeline = PipelineKind::Fragment),
+        with(&|s| {
+            s.set_strategy(Strategy::Relaxed);
+            s.ao = true;
+        }),
+        with(&|s| s.view = View::Steps),
+        with(&|s| s.shadows = Shadows::Improved),
+        with(&|s| {
+            s.set_strategy(Strategy::Plain);
+            s.normals = Normals::Forward;
+        }),
+        with(&|s| s.cone = true),
+        with(&|s| {
+            s.set_strategy(Strategy::Enhanced);
+            s.normals = Normals::Central;
+        }),
+        with(&|s| s.shadows = Shadows::Hard),
+        with(&|s| s.view = View::Depth),
+        with(&|s| {
+            s.view = View::Distance;
+            s.samples = 4;
+        }),
+        with(&|s| {
+            s.tracer = Tracer::Fixed;
+            s.fixed_step = 0.05;
+        }),
+    ];
+    let scenes = bundled_scenes();
+    let names: Vec<(usize, &str)> = scenes.iter().map(|s| s.name).enumerate().collect();
+    let Some(checked) = par_map(&names, |renderer, &(i, name)| {
+        let scene = CompiledScene::bundled(name).expect("bundled");
+        let driver = Renderer::with_device(renderer.device().clone(), 0.0).with_driver_specialization(true);
+        let n = variants.len();
+        for s in [&base, &variants[i % n], &variants[(i + 5) % n]] {
+            let ours = renderer.render(&scene, s).expect("specialised here");
+            let theirs = driver.render(&scene, s).expect("specialised by the driver");
+            let worst = ours
+                .color
+                .iter()
+                .zip(&theirs.color)
+                .flat_map(|(a, b)| a.iter().zip(b.iter()).map(|(x, y)| (x - y).abs()))
+                .fold(0f32, f32::max);
+            let counts = |p: &marcher::render::Pixel| {
+                (
+                    p.steps,
+                    p.evals_primary,
+                    p.evals_normal,
+                    p.evals_shadow,
+                    p.evals_ao,
+                    p.material,
+                    p.cut_short,
+                )
+            };
+            let moved =
+                ours.pixels.iter().zip(&theirs.pixels).filter(|(a, b)| counts(a) != counts(b)).count();
+            assert_eq!(moved, 0, "{name}: {s:?}: {moved} pixels march differently");
+            assert!(worst <= 1e-5, "{name}: {s:?}: colour differs by {worst:e}");
+        }
+        3
+    }) else {
+        return;
+    };
+    assert_eq!(checked.iter().sum::<usize>(), scenes.len() * 3);
+}

@@ -192,6 +192,11 @@ struct Cli {
     /// driver's loop limit cuts short is rendered again at 1). The image is the same.
     #[arg(long, value_name = "N", default_value_t = 0, help_heading = DIAGNOSTICS)]
     pixels_per_invocation: u32,
+    /// Leave the specialisation constants to the driver instead of applying
+    /// them to the SPIR-V first (the unused features' branches dropped): the
+    /// image is the same, creating the pipeline slower.
+    #[arg(long, help_heading = DIAGNOSTICS)]
+    driver_specialization: bool,
     /// The cone pre-pass: one cone per 8×8 tile of pixels finds how far its
     /// rays meet no surface, and they start there (its evaluations count as the
     /// tile's first pixel's primary ones).
@@ -451,8 +456,11 @@ fn run(cli: &Cli) -> Result<(), Error> {
     }
     settings.check_values()?;
 
-    let renderer =
-        Renderer::new(&RendererDesc { instance: InstanceDesc::new(), device_name: cli.device.clone() })?;
+    let renderer = Renderer::new(&RendererDesc {
+        instance: InstanceDesc::new(),
+        device_name: cli.device.clone(),
+        driver_specialization: cli.driver_specialization,
+    })?;
     // Checked once before the first frame (also for animations).
     settings.validate(renderer.device())?;
     if let Some(n) = cli.frames {

@@ -99,6 +99,10 @@ pub struct RendererDesc {
     pub instance: InstanceDesc,
     /// Pick the first device whose name contains this (any case).
     pub device_name: Option<String>,
+    /// Leave the specialisation constants to the driver rather than apply them
+    /// to the SPIR-V first ([`crate::vk::specialize`]): the same images, a
+    /// slower pipeline creation.
+    pub driver_specialization: bool,
 }
 
 /// Owns the Vulkan device and the pipelines made on it, and keeps the last
@@ -115,6 +119,7 @@ pub struct Renderer {
     outputs: Mutex<Option<Outputs>>,
     device: Arc<Device>,
     init_ms: f64,
+    driver_specialization: bool,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -202,7 +207,8 @@ impl Renderer {
         let start = Instant::now();
         let instance = Instance::new(&desc.instance)?;
         let device = Device::new(&instance, desc.device_name.as_deref())?;
-        Ok(Self::with_device(device, start.elapsed().as_secs_f64() * 1e3))
+        let renderer = Self::with_device(device, start.elapsed().as_secs_f64() * 1e3);
+        Ok(renderer.with_driver_specialization(desc.driver_specialization))
     }
 
     /// A renderer on a device created elsewhere (tests share one).
@@ -215,6 +221,26 @@ impl Renderer {
             outputs: Mutex::default(),
             device,
             init_ms,
+            driver_specialization: false,
+        }
+    }
+
+    /// This renderer, leaving the specialisation constants to the driver where
+    /// `on` ([`RendererDesc::driver_specialization`]).
+    #[must_use]
+    pub fn with_driver_specialization(self, on: bool) -> Self {
+        Self { driver_specialization: on, ..self }
+    }
+
+    /// `words` with `spec` applied, and the constants left for the driver:
+    /// none where [`crate::vk::specialize`] applied them.
+    fn specialized<'a>(&self, words: Arc<Vec<u32>>, spec: &'a [u32]) -> (Arc<Vec<u32>>, &'a [u32]) {
+        if self.driver_specialization {
+            return (words, spec);
+        }
+        match crate::vk::specialize::specialize(&words, spec) {
+            Some(specialized) => (Arc::new(specialized), &[]),
+            None => (words, spec),
         }
     }
 
@@ -260,7 +286,7 @@ impl Renderer {
             return Ok((Arc::clone(p), 0.0));
         }
         let start = Instant::now();
-        let words = scene.spirv(entry)?;
+        let (words, spec) = self.specialized(scene.spirv(entry)?, spec);
         let name = format!("{entry} [{}]", scene.name);
         let pipeline = Arc::new(ComputePipeline::new(&self.device, &words, bindings, spec, &name)?);
         cache.insert(key, Arc::clone(&pipeline));
@@ -278,7 +304,7 @@ impl Renderer {
         let start = Instant::now();
         let vert = crate::shaders::spirv(VERTEX_ENTRY, "")
             .ok_or_else(|| Error::Shader(format!("{VERTEX_ENTRY} is not embedded")))?;
-        let frag = scene.spirv(FRAGMENT_ENTRY)?;
+        let (frag, spec) = self.specialized(scene.spirv(FRAGMENT_ENTRY)?, spec);
         let name = format!("{FRAGMENT_ENTRY} [{}]", scene.name);
         let pipeline = Arc::new(GraphicsPipeline::fullscreen(
             &self.device,

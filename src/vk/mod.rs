@@ -14,6 +14,7 @@ mod instance;
 mod owned;
 mod pipeline;
 mod record;
+pub mod specialize;
 
 pub use buffer::{Buffer, BufferDesc};
 pub use commands::Timestamps;
