@@ -67,7 +67,7 @@ float ambient_occlusion(vec3 p, vec3 n) {
 void main() {
     load_frame();
     load_scene_params();
-    uvec2 pixel = invocation_pixel(0u);  // scheduled as the renderer is, one pixel an invocation
+    uvec2 pixel = invocation_pixel();  // scheduled as the renderer is, one pixel an invocation
     uvec2 size = uvec2(iResolution.xy);
     if (pixel.x >= size.x || pixel.y >= size.y) {
         return;

@@ -25,9 +25,11 @@ void main() {
     load_frame();
     load_scene_params();
     uvec2 size = uvec2(iResolution.xy);
+    uvec2 pixel = invocation_pixel();
     uint pass = 0u;
+    // The passes stop at the image's last row: a stack of tiles the image
+    // ends in would otherwise run its passes below it under an empty mask.
     [[dont_unroll]] do {
-        uvec2 pixel = invocation_pixel(pass);
         if (pixel.x < size.x && pixel.y < size.y) {
             reset_counters();
             march_start = cone_start(pixel);
@@ -38,5 +40,6 @@ void main() {
             store_pixel(pixel, r, cut);
         }
         pass++;
-    } while (pass < PIXEL_PASSES);
+        pixel.y += gl_WorkGroupSize.y;
+    } while (pass < PIXEL_PASSES && pixel.y < size.y);
 }

@@ -37,12 +37,13 @@ uvec2 workgroup_tile() {
     return uvec2(x, uint(float(t - x) * inv_across + 0.5));
 }
 
-// The pixel of this invocation in its pass-th pass (possibly outside the
-// image: the caller checks). A workgroup renders PIXEL_PASSES 8×8 tiles
-// stacked in y, one a pass: llvmpipe runs what precedes the passes (the
-// uniform loads, each bounds-checked, and the constants) once per SIMD vector
-// of invocations, so more pixels a vector share it (docs/performance.md).
-uvec2 invocation_pixel(uint pass) {
+// The pixel of this invocation in its first pass (possibly outside the
+// image: the caller checks); pass p renders the pixel p·8 rows below. A
+// workgroup renders PIXEL_PASSES 8×8 tiles stacked in y, one a pass:
+// llvmpipe runs what precedes the passes (the uniform loads, each
+// bounds-checked, and the constants) once per SIMD vector of invocations, so
+// more pixels a vector share it (docs/performance.md).
+uvec2 invocation_pixel() {
     // llvmpipe runs 8 invocations along x as one SIMD vector: lay each such row
     // of the 8×8 workgroup onto a 4×2 block of pixels (as its fragment shader's
     // two quads), so the lanes march neighbouring rays. A 32-wide GPU subgroup
@@ -51,6 +52,6 @@ uvec2 invocation_pixel(uint pass) {
     uvec2 l = gl_LocalInvocationID.xy;
     uvec2 inner = LANE_BLOCKS == 0u ? l : uvec2((l.x & 3u) + 4u * (l.y & 1u), (l.x >> 2u) + 2u * (l.y >> 1u));
     uvec2 tile = gl_WorkGroupSize.xy * uvec2(1u, PIXEL_PASSES);
-    return workgroup_tile() * tile + inner + uvec2(0u, pass * gl_WorkGroupSize.y);
+    return workgroup_tile() * tile + inner;
 }
 #endif
