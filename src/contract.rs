@@ -21,7 +21,7 @@ pub const BINDINGS: &[(&str, u32)] = &[
 ];
 
 /// Specialisation-constant ids, in the order `gpu_types::spec_constants` fills
-/// them (ids 0 to 17 are render.comp's; 18 is naive.comp's own).
+/// them (ids 0 to 18 are render.comp's; 19 is naive.comp's own).
 pub const SPEC_IDS: &[(&str, u32)] = &[
     ("WORKGROUP_X", 0),
     ("WORKGROUP_Y", 1),
@@ -41,7 +41,8 @@ pub const SPEC_IDS: &[(&str, u32)] = &[
     ("CLIP_BOXES", 15),
     ("CLIP_PLANES", 16),
     ("PIXEL_PASSES", 17),
-    ("NAIVE_COUNT", 18),
+    ("GRAZE", 18),
+    ("NAIVE_COUNT", 19),
 ];
 
 /// The binding of `name`.

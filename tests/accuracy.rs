@@ -174,9 +174,10 @@ fn silhouettes_match_the_pixel_centre_ray_at_a_wide_angle() {
     // Every bundled scene at its camera's position with a 90° field of view,
     // where a pixel's footprint is widest: the frame's hit or miss against the
     // pixel-centre ray's own (the reference's interval search with no grazing
-    // band). `repeat` is held to 240 pixels, above the goal: its rows of
-    // cubes shrink to sub-pixel size at the horizon, where a hit's centre ray
-    // can miss, or the reverse.
+    // band). `repeat` is held to 240 pixels at the defaults, above the goal:
+    // its rows of cubes shrink to sub-pixel size at the horizon, where rays
+    // graze one cube after another; with the graze test
+    // (`RenderSettings::graze_test`) it meets the goal too.
     let cases: Vec<(&str, CompiledScene, RenderSettings)> = bundled_scenes()
         .into_iter()
         .map(|info| {
@@ -185,6 +186,12 @@ fn silhouettes_match_the_pixel_centre_ray_at_a_wide_angle() {
                 marcher::render::Camera { lens: marcher::render::Lens::FovY(90.0), ..scene.camera() };
             (info.name, scene, RenderSettings { camera: Some(camera), ..base() })
         })
+        .chain(std::iter::once({
+            let scene = CompiledScene::bundled("repeat").expect("bundled");
+            let camera =
+                marcher::render::Camera { lens: marcher::render::Lens::FovY(90.0), ..scene.camera() };
+            ("repeat, graze test", scene, RenderSettings { camera: Some(camera), graze_test: true, ..base() })
+        }))
         .collect();
     let Some(reports) = par_map(&cases, |renderer, (name, scene, settings)| {
         let reference = Reference::cached(&scene.scene, settings, &cache_dir()).expect("reference");

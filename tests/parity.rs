@@ -136,6 +136,7 @@ fn specialised_spirv_renders_what_the_driver_specialises() {
             s.tracer = Tracer::Fixed;
             s.fixed_step = 0.05;
         }),
+        with(&|s| s.graze_test = true),
     ];
     let scenes = bundled_scenes();
     let names: Vec<(usize, &str)> = scenes.iter().map(|s| s.name).enumerate().collect();

@@ -25,6 +25,10 @@ layout(constant_id = SPEC_ID_CLIP_BOXES) const uint CLIP_BOXES = 0u;
 layout(constant_id = SPEC_ID_CLIP_PLANES) const uint CLIP_PLANES = 0u;
 // Compute: the pixels each invocation renders, one after another (dispatch.glsl).
 layout(constant_id = SPEC_ID_PIXEL_PASSES) const uint PIXEL_PASSES = 1u;
+// 1: march_sphere's graze test (RenderSettings::graze_test), on fields that
+// bound the distance by construction (no twist, bend or height field: their
+// divisors are estimates).
+layout(constant_id = SPEC_ID_GRAZE) const uint GRAZE = 0u;
 
 const uint VIEW_SHADED = 0u;
 const uint VIEW_STEPS = 1u;

@@ -169,6 +169,12 @@ struct Cli {
     /// A ray that passes this distance is a miss (default: the scene's `far`, else 100).
     #[arg(long, allow_negative_numbers = true, help_heading = QUALITY)]
     max_dist: Option<f32>,
+    /// The graze test (--strategy relative): a hit the secant does not bring
+    /// close marches on at an eighth of the threshold, so silhouettes match the
+    /// pixel-centre ray; a few per cent slower. Fields with a twist, bend or
+    /// height field keep the plain test.
+    #[arg(long, help_heading = QUALITY)]
+    graze_test: bool,
     /// Use the first Vulkan device whose name contains NAME (any case).
     #[arg(long, value_name = "NAME", help_heading = DIAGNOSTICS)]
     device: Option<String>,
@@ -432,6 +438,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
     settings.omega = cli.omega.unwrap_or(settings.omega);
     settings.max_dist = cli.max_dist.or(settings.max_dist);
     settings.skip = !cli.no_skip;
+    settings.graze_test = cli.graze_test;
     // The per-pixel record only where something reads it: an EXR's data,
     // --stats and --error.
     settings.pixel_data = cli.stats || cli.error || format == output::Format::Exr;

@@ -160,6 +160,7 @@ pub fn spec_constants(
     rebased: bool,
     clip: [u32; 2],
     passes: u32,
+    graze: bool,
 ) -> [u32; SPEC_CONSTANTS] {
     let values = [
         ("WORKGROUP_X", workgroup[0]),
@@ -180,6 +181,7 @@ pub fn spec_constants(
         ("CLIP_BOXES", clip[0]),
         ("CLIP_PLANES", clip[1]),
         ("PIXEL_PASSES", passes),
+        ("GRAZE", u32::from(graze)),
     ];
     let mut spec = [0; SPEC_CONSTANTS];
     for (name, v) in values {

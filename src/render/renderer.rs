@@ -486,8 +486,15 @@ impl Renderer {
         let uniforms = frame_uniforms(scene, settings, &basis, Some(&lowered.root), origin);
         let clip = clip_kinds(&uniforms.clip, uniforms.clip_count);
         let passes = self.passes(settings, pass);
-        let mut spec =
-            spec_constants(WORKGROUP, settings, origin != glam::DVec3::ZERO, clip, passes).to_vec();
+        let mut spec = spec_constants(
+            WORKGROUP,
+            settings,
+            origin != glam::DVec3::ZERO,
+            clip,
+            passes,
+            settings.graze_test && lowered.root.exact_bound(),
+        )
+        .to_vec();
         if let Pass::Naive { count } = pass {
             // naive.comp's NAIVE_COUNT, the id after render.comp's last.
             spec.push(u32::from(count));

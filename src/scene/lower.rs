@@ -321,6 +321,18 @@ pub struct LNode {
     pub name: &'static str,
 }
 
+impl LNode {
+    /// Whether the field bounds the distance by construction, not through an
+    /// estimated divisor: no twist or bend (divided by a factor bounded over the
+    /// scene's extent) and no height field (a slope bound read from its image)
+    /// in the subtree.
+    #[must_use]
+    pub fn exact_bound(&self) -> bool {
+        !matches!(self.op, Op::Twist(..) | Op::Bend(..) | Op::HeightField(_))
+            && self.children.iter().all(LNode::exact_bound)
+    }
+}
+
 /// Where a world-space offset lands in the tree: the first node below the root
 /// that is not a combination (union, intersection, difference, blend). Moving
 /// the scene by a vector changes only the `SceneParams` slots of these sites,
