@@ -389,6 +389,47 @@ fn run(cli: &Cli) -> Result<(), Error> {
     // Everything that can be checked without the GPU is checked first.
     let format = output::check_output_path(&cli.output)?;
     let scene = load_scene(&cli.scene, cache::default_dir().as_deref())?;
+    let settings = settings_from(cli, &scene, format)?;
+
+    let renderer = Renderer::new(&RendererDesc {
+        instance: InstanceDesc::new(),
+        device_name: cli.device.clone(),
+        driver_specialization: cli.driver_specialization,
+    })?;
+    // Checked once before the first frame (also for animations).
+    settings.validate(renderer.device())?;
+    if let Some(n) = cli.frames {
+        return animate(cli, &renderer, &scene, &settings, n, format);
+    }
+    let frame = if cli.naive {
+        renderer.render_naive(&scene, &settings, false)?.0
+    } else {
+        renderer.render(&scene, &settings)?
+    };
+    let error = if cli.error {
+        let dir = cache::default_dir().unwrap_or_else(std::env::temp_dir);
+        let reference = marcher::reference::Reference::cached(&scene.scene, &settings, &dir)?;
+        Some(marcher::reference::compare(&frame, &reference))
+    } else {
+        None
+    };
+    let encode_start = Instant::now();
+    let bytes = output::encode(&frame, format, &cli.output)?;
+    output::write_atomic(&cli.output, &bytes)?;
+    let encode_ms = encode_start.elapsed().as_secs_f64() * 1e3;
+    if cli.stats {
+        print_stats(&renderer, &scene, &settings, &frame, error, encode_ms, start)?;
+    }
+    Ok(())
+}
+
+/// The render settings `cli` asks for, checked as far as they can be without a
+/// device.
+fn settings_from(
+    cli: &Cli,
+    scene: &marcher::render::CompiledScene,
+    format: output::Format,
+) -> Result<RenderSettings, Error> {
     let mut settings = RenderSettings::new(cli.size.0, cli.size.1);
     settings.time = cli.time;
     if !cli.time.is_finite() {
@@ -462,78 +503,62 @@ fn run(cli: &Cli) -> Result<(), Error> {
         }
     }
     settings.check_values()?;
+    Ok(settings)
+}
 
-    let renderer = Renderer::new(&RendererDesc {
-        instance: InstanceDesc::new(),
-        device_name: cli.device.clone(),
-        driver_specialization: cli.driver_specialization,
-    })?;
-    // Checked once before the first frame (also for animations).
-    settings.validate(renderer.device())?;
-    if let Some(n) = cli.frames {
-        return animate(cli, &renderer, &scene, &settings, n, format);
-    }
-    let frame = if cli.naive {
-        renderer.render_naive(&scene, &settings, false)?.0
-    } else {
-        renderer.render(&scene, &settings)?
+/// Prints the `--stats` object of `frame`.
+fn print_stats(
+    renderer: &Renderer,
+    scene: &marcher::render::CompiledScene,
+    settings: &RenderSettings,
+    frame: &Frame,
+    error: Option<marcher::reference::ErrorReport>,
+    encode_ms: f64,
+    start: Instant,
+) -> Result<(), Error> {
+    let t = frame.timings;
+    let (skips, coherent_skips) = frame.skips();
+    let stats = Stats {
+        scene: scene.name.clone(),
+        width: frame.width,
+        height: frame.height,
+        device: renderer.device().info().name.clone(),
+        pipeline: settings.pipeline,
+        workgroup_order: (settings.pipeline == PipelineKind::Compute)
+            .then(|| renderer.workgroup_order(settings)),
+        lanes: (settings.pipeline == PipelineKind::Compute).then_some(settings.lanes),
+        pixels_per_invocation: frame.pixels_per_invocation,
+        view: frame.view,
+        tracer: settings.tracer,
+        strategy: settings.strategy,
+        eps: settings.eps,
+        omega: settings.omega,
+        max_dist: settings.far(&scene.scene),
+        shader_cache: scene.cache.as_str(),
+        timings_ms: TimingsMs {
+            init: renderer.init_ms(),
+            compile: t.compile,
+            pipeline: t.pipeline,
+            dispatch: t.dispatch,
+            readback: t.readback,
+            encode: encode_ms,
+            total: start.elapsed().as_secs_f64() * 1e3,
+        },
+        steps: frame.step_stats(),
+        map_evals: frame.map_evals(),
+        skip: settings.skip,
+        cone: settings.cone,
+        primitive_evals: frame.primitive_evals(),
+        bound_tests: frame.bound_tests(),
+        skips,
+        coherent_skips,
+        capped: frame.capped(),
+        max_steps: frame.max_steps,
+        error,
     };
-    let error = if cli.error {
-        let dir = cache::default_dir().unwrap_or_else(std::env::temp_dir);
-        let reference = marcher::reference::Reference::cached(&scene.scene, &settings, &dir)?;
-        Some(marcher::reference::compare(&frame, &reference))
-    } else {
-        None
-    };
-    let encode_start = Instant::now();
-    let bytes = output::encode(&frame, format, &cli.output)?;
-    output::write_atomic(&cli.output, &bytes)?;
-    let encode_ms = encode_start.elapsed().as_secs_f64() * 1e3;
-    if cli.stats {
-        let t = frame.timings;
-        let (skips, coherent_skips) = frame.skips();
-        let stats = Stats {
-            scene: scene.name.clone(),
-            width: frame.width,
-            height: frame.height,
-            device: renderer.device().info().name.clone(),
-            pipeline: settings.pipeline,
-            workgroup_order: (settings.pipeline == PipelineKind::Compute)
-                .then(|| renderer.workgroup_order(&settings)),
-            lanes: (settings.pipeline == PipelineKind::Compute).then_some(settings.lanes),
-            pixels_per_invocation: frame.pixels_per_invocation,
-            view: frame.view,
-            tracer: settings.tracer,
-            strategy: settings.strategy,
-            eps: settings.eps,
-            omega: settings.omega,
-            max_dist: settings.far(&scene.scene),
-            shader_cache: scene.cache.as_str(),
-            timings_ms: TimingsMs {
-                init: renderer.init_ms(),
-                compile: t.compile,
-                pipeline: t.pipeline,
-                dispatch: t.dispatch,
-                readback: t.readback,
-                encode: encode_ms,
-                total: start.elapsed().as_secs_f64() * 1e3,
-            },
-            steps: frame.step_stats(),
-            map_evals: frame.map_evals(),
-            skip: settings.skip,
-            cone: settings.cone,
-            primitive_evals: frame.primitive_evals(),
-            bound_tests: frame.bound_tests(),
-            skips,
-            coherent_skips,
-            capped: frame.capped(),
-            max_steps: frame.max_steps,
-            error,
-        };
-        let json = serde_json::to_string_pretty(&stats)
-            .map_err(|e| Error::BadSetting(format!("cannot serialise stats: {e}")))?;
-        println!("{json}");
-    }
+    let json = serde_json::to_string_pretty(&stats)
+        .map_err(|e| Error::BadSetting(format!("cannot serialise stats: {e}")))?;
+    println!("{json}");
     Ok(())
 }
 
