@@ -152,7 +152,9 @@ pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
 /// `rebased`: the frame's origin is not the world's ([`crate::render::rebase_origin`]);
 /// `clip`: how many box and half-space pieces the frame's `clip` holds
 /// ([`crate::render::clip::clip_kinds`]); `passes`: the pixels each compute
-/// invocation renders ([`crate::render::Renderer::pixels_per_invocation`]).
+/// invocation renders ([`crate::render::Renderer::pixels_per_invocation`]);
+/// `graze`: march_sphere's graze test on (asked for, and the field bounds the
+/// distance by construction: [`crate::scene::LNode::exact_bound`]).
 #[must_use]
 pub fn spec_constants(
     workgroup: [u32; 2],
