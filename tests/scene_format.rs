@@ -96,11 +96,25 @@ fn a_minus_without_spaces_is_a_minus() {
 
 /// (scene text, "line:col", words the message must contain)
 const BAD: &[(&str, &str, &str)] = &[
-    ("spheer radius=1", "1:1", "unknown node \"spheer\""),
+    // A slip of the keyboard gets the name it was meant to be; another word
+    // gets the list.
+    ("spheer radius=1", "1:1", "unknown node \"spheer\"; did you mean \"sphere\"?"),
+    ("blob radius=1", "1:1", "unknown node \"blob\" (known: sphere, box,"),
+    ("sphere raduis=1", "1:8", "sphere has no field \"raduis\"; did you mean \"radius\"?"),
+    (
+        "rotate axis=(0, 1, 0) angle=tme { sphere radius=1 }",
+        "1:29",
+        "found the name \"tme\"; did you mean \"time\"?",
+    ),
+    (
+        "translate by=(sine(time), 0, 0) { sphere radius=1 }",
+        "1:15",
+        "unknown name \"sine\"; did you mean \"sin\"?",
+    ),
     // A name holds no `-`.
     ("material name=dark-red", "1:19", "found '-'"),
     ("sphere", "1:1", "needs the field \"radius\""),
-    ("sphere radius=1 colour=2", "1:17", "no field \"colour\""),
+    ("sphere radius=1 colour=2", "1:17", "no field \"colour\" (fields: radius, material)"),
     ("sphere radius=-1", "1:15", "radius must be > 0"),
     ("sphere radius=0", "1:15", "radius must be > 0"),
     ("union {\n  sphere radius=1\n  torus major=1 minor=-0.2\n}", "3:23", "minor radius must be > 0"),

@@ -297,6 +297,15 @@ impl Parser<'_> {
         }
     }
 
+    /// Whether the name `name` at token `at` begins an expression rather than
+    /// naming something: a variable, a constant, or a call (a name before `(`,
+    /// known or not, so a misspelt function is reported as one).
+    fn starts_expr(&self, name: &str, at: usize) -> bool {
+        let variable = self.xz && (name == "x" || name == "z");
+        let call = self.toks.get(at + 1).is_some_and(|t| t.tok == Tok::Sym('('));
+        variable || name == "time" || name == "pi" || call || Func::from_name(name).is_some()
+    }
+
     fn value(&mut self) -> Result<Value, SceneError> {
         let t = self.peek().clone();
         if let Tok::Str(text) = &t.tok {
@@ -304,9 +313,7 @@ impl Parser<'_> {
             return Ok(Value::Str(text.clone()));
         }
         if let Tok::Ident(name) = &t.tok {
-            let variable = self.xz && (name == "x" || name == "z");
-            let is_expr = variable || name == "time" || name == "pi" || Func::from_name(name).is_some();
-            if !is_expr {
+            if !self.starts_expr(name, self.pos) {
                 self.pos += 1;
                 return Ok(Value::Name(name.clone()));
             }
@@ -314,10 +321,7 @@ impl Parser<'_> {
         // A list of names: (a, b, …).
         if t.tok == Tok::Sym('(') {
             if let Some(Tok::Ident(first)) = self.toks.get(self.pos + 1).map(|t| &t.tok) {
-                let variable = self.xz && (first == "x" || first == "z");
-                let is_expr =
-                    variable || first == "time" || first == "pi" || Func::from_name(first).is_some();
-                if !is_expr {
+                if !self.starts_expr(first, self.pos + 1) {
                     self.pos += 1;
                     let mut names = Vec::new();
                     loop {
@@ -444,12 +448,9 @@ impl Parser<'_> {
             Tok::Ident(name) if name == "pi" => Ok(Expr::Pi),
             Tok::Ident(name) => {
                 let Some(f) = Func::from_name(&name) else {
-                    return Err(self.err(
-                        t.span,
-                        format!(
-                            "unknown name {name:?} in an expression (known: time, pi, sin, cos, abs, sqrt)"
-                        ),
-                    ));
+                    return Err(
+                        self.err(t.span, unknown("name", &name, EXPRESSION_NAMES) + " in an expression")
+                    );
                 };
                 self.expect_sym('(', &format!("after {name}"))?;
                 let e = self.expr()?;
@@ -460,6 +461,89 @@ impl Parser<'_> {
                 .err(t.span, format!("expected a number or expression, found {}", Self::describe(&other)))),
         }
     }
+}
+
+/// The node names a scene file may use, for messages.
+const NODE_NAMES: &[&str] = &[
+    "sphere",
+    "box",
+    "cylinder",
+    "torus",
+    "capsule",
+    "round_box",
+    "ellipsoid",
+    "capped_cylinder",
+    "octahedron",
+    "box_frame",
+    "capped_cone",
+    "round_cone",
+    "hex_prism",
+    "tri_prism",
+    "capped_torus",
+    "link",
+    "solid_angle",
+    "height_field",
+    "plane",
+    "union",
+    "intersection",
+    "difference",
+    "smooth_union",
+    "smooth_intersection",
+    "smooth_difference",
+    "exp_smooth_union",
+    "pow_blend",
+    "translate",
+    "rotate",
+    "scale",
+    "mirror",
+    "round",
+    "onion",
+    "elongate",
+    "matrix",
+    "twist",
+    "bend",
+    "repeat",
+];
+
+/// The names an expression may use.
+const EXPRESSION_NAMES: &[&str] = &["time", "pi", "sin", "cos", "abs", "sqrt"];
+
+/// "unknown WHAT "word"": with the nearest known name where it looks like a
+/// slip of the keyboard, else with every known name.
+fn unknown(what: &str, word: &str, known: &[&str]) -> String {
+    match suggestion(word, known) {
+        Some(near) => format!("unknown {what} {word:?}; did you mean {near:?}?"),
+        None => format!("unknown {what} {word:?} (known: {})", known.join(", ")),
+    }
+}
+
+/// The known name nearest `word`, where at most a third of its letters (and
+/// at least one) must change: a typo, not another word.
+fn suggestion<'a>(word: &str, known: &[&'a str]) -> Option<&'a str> {
+    let limit = (word.chars().count() / 3).max(1);
+    known
+        .iter()
+        .map(|k| (edit_distance(word, k), *k))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, k)| k)
+}
+
+/// Levenshtein distance: the fewest letters inserted, deleted or replaced to
+/// turn `a` into `b` (a swap of two neighbours counts two).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let above = row[j + 1];
+            row[j + 1] = (above + 1).min(row[j] + 1).min(diagonal + usize::from(ca != *cb));
+            diagonal = above;
+        }
+    }
+    row[b.len()]
 }
 
 /// Gives the parsed items their meaning, checking every field.
@@ -489,10 +573,16 @@ impl Builder<'_> {
     fn check_fields(&self, item: &Item, allowed: &[&str], required: &[&str]) -> Result<(), SceneError> {
         for f in &item.fields {
             if !allowed.contains(&f.key.as_str()) {
-                let known = if allowed.is_empty() { "none".to_owned() } else { allowed.join(", ") };
-                return Err(
-                    self.err(f.key_span, format!("{} has no field {:?} (fields: {known})", item.name, f.key))
-                );
+                let message = match suggestion(&f.key, allowed) {
+                    Some(near) => format!("{} has no field {:?}; did you mean {near:?}?", item.name, f.key),
+                    None if allowed.is_empty() => {
+                        format!("{} has no field {:?} (it takes none)", item.name, f.key)
+                    }
+                    None => {
+                        format!("{} has no field {:?} (fields: {})", item.name, f.key, allowed.join(", "))
+                    }
+                };
+                return Err(self.err(f.key_span, message));
             }
         }
         for r in required {
@@ -530,7 +620,11 @@ impl Builder<'_> {
                 return Err(self.err(f.span, format!("{key} needs numbers, not a list of names")));
             }
             (Value::Name(n), _) => {
-                return Err(self.err(f.span, format!("{key} needs a number, found the name {n:?}")));
+                let near = suggestion(n, EXPRESSION_NAMES).map(|k| format!("; did you mean {k:?}?"));
+                return Err(self.err(
+                    f.span,
+                    format!("{key} needs a number, found the name {n:?}{}", near.unwrap_or_default()),
+                ));
             }
         };
         let constant = matches!(want, Want::Const | Want::ConstVector(_));
@@ -1074,16 +1168,7 @@ impl Builder<'_> {
                 );
             }
             other => {
-                return Err(self.err(
-                    item.span,
-                    format!(
-                        "unknown node {other:?} (known: sphere, box, cylinder, torus, capsule, round_box, ellipsoid, \
-                         capped_cylinder, octahedron, box_frame, capped_cone, round_cone, hex_prism, tri_prism, \
-                         capped_torus, link, solid_angle, height_field, plane, union, \
-                         intersection, difference, smooth_union, smooth_intersection, smooth_difference, exp_smooth_union, \
-                         pow_blend, translate, rotate, scale, mirror, round, onion, elongate, matrix, twist, bend, repeat)"
-                    ),
-                ));
+                return Err(self.err(item.span, unknown("node", other, NODE_NAMES)));
             }
         };
         Ok(Node { kind, material: self.name(item, m)?, span: item.span })
