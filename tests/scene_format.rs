@@ -94,6 +94,42 @@ fn a_minus_without_spaces_is_a_minus() {
     );
 }
 
+/// GLSL's scalar functions, in its argument order (and `deg`, `atan2(y, x)`),
+/// evaluate on the host as GLSL defines them, at the frame's time, and
+/// `to_text` writes each back so that it parses to the same scene.
+#[test]
+fn expressions_call_glsl_functions() {
+    use std::f64::consts::PI;
+    let cases = [
+        ("min(2, time)", 3.0, 2.0),
+        ("max(2, time)", 3.0, 3.0),
+        ("clamp(time, 0, 1)", 3.0, 1.0),
+        ("mix(1, 3, 0.25)", 0.0, 1.5),
+        ("smoothstep(0, 2, time)", 1.0, 0.5),
+        ("smoothstep(0, 2, time)", 3.0, 1.0),
+        ("pow(2, 10)", 0.0, 1024.0),
+        ("mod(-1, 3)", 0.0, 2.0),
+        ("fract(-0.25)", 0.0, 0.75),
+        ("floor(-0.5) + ceil(0.5)", 0.0, 0.0),
+        ("exp(1) * log(2)", 0.0, std::f64::consts::E * std::f64::consts::LN_2),
+        ("tan(pi / 4)", 0.0, 1.0),
+        ("atan(1) * 4", 0.0, PI),
+        ("atan2(1, 0)", 0.0, PI / 2.0),
+        ("deg(180)", 0.0, PI),
+        ("sqrt(abs(-4)) + sin(0) + cos(0)", 0.0, 3.0),
+    ];
+    for (text, time, want) in cases {
+        let scene = parse(&format!("translate by=({text}, 0, 0) {{ sphere radius=1 }}"), "f").expect(text);
+        let marcher::scene::Kind::Translate { by, .. } = &scene.root.kind else { panic!("not a translate") };
+        let got = by[0].at(time);
+        assert!((got - want).abs() < 1e-12, "{text} at time {time}: {got}, not {want}");
+        let written = to_text(&scene);
+        assert_eq!(parse(&written, "w").expect(&written), scene, "{text} does not round-trip: {written}");
+    }
+    // A function's name alone is a name (a material may be called floor).
+    parse("material name=floor color=(1, 1, 1)\nsphere radius=1 material=floor", "f").expect("a name");
+}
+
 /// (scene text, "line:col", words the message must contain)
 const BAD: &[(&str, &str, &str)] = &[
     // A slip of the keyboard gets the name it was meant to be; another word
@@ -110,6 +146,12 @@ const BAD: &[(&str, &str, &str)] = &[
         "translate by=(sine(time), 0, 0) { sphere radius=1 }",
         "1:15",
         "unknown name \"sine\"; did you mean \"sin\"?",
+    ),
+    ("translate by=(min(time), 0, 0) { sphere radius=1 }", "1:23", "min takes 2 arguments, not 1"),
+    (
+        "translate by=(clamp(time, 0, 1, 2), 0, 0) { sphere radius=1 }",
+        "1:34",
+        "clamp takes 3 arguments, not 4",
     ),
     // A name holds no `-`.
     ("material name=dark-red", "1:19", "found '-'"),

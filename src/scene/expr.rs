@@ -3,7 +3,8 @@
 
 use std::fmt;
 
-/// A scalar expression: numbers, `time`, `pi`, + − × ÷, and a few functions.
+/// A scalar expression: numbers, `time`, `pi`, + − × ÷, and GLSL's scalar
+/// functions ([`Func`]).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Expr {
     /// A literal number.
@@ -20,8 +21,8 @@ pub enum Expr {
     Neg(Box<Expr>),
     /// a ∘ b.
     Bin(BinOp, Box<Expr>, Box<Expr>),
-    /// f(a).
-    Call(Func, Box<Expr>),
+    /// f(a, …), with as many arguments as [`Func::arity`].
+    Call(Func, Vec<Expr>),
 }
 
 /// Binary operators.
@@ -37,30 +38,86 @@ pub enum BinOp {
     Div,
 }
 
-/// Functions an expression may call.
+/// Functions an expression may call: GLSL's, with its argument order, plus
+/// `deg` (degrees to radians) and `atan2(y, x)` (GLSL's two-argument `atan`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Func {
     /// sine
     Sin,
     /// cosine
     Cos,
+    /// tangent
+    Tan,
+    /// arc tangent
+    Atan,
     /// absolute value
     Abs,
     /// square root
     Sqrt,
+    /// e^x
+    Exp,
+    /// natural logarithm
+    Log,
+    /// largest integer ≤ x
+    Floor,
+    /// smallest integer ≥ x
+    Ceil,
+    /// x − floor(x)
+    Fract,
+    /// degrees to radians
+    Deg,
+    /// the smaller of two
+    Min,
+    /// the larger of two
+    Max,
+    /// x^y
+    Pow,
+    /// x − y·floor(x/y), as GLSL's `mod`
+    Mod,
+    /// the angle of (x, y) from the x axis, `atan2(y, x)`
+    Atan2,
+    /// `clamp(x, lo, hi)`
+    Clamp,
+    /// `mix(a, b, t)`: a + (b − a)·t
+    Mix,
+    /// `smoothstep(e0, e1, x)`: 0 below e0, 1 above e1, the cubic 3t² − 2t³ between
+    Smoothstep,
 }
+
+/// Every function, for names and messages.
+const FUNCS: [Func; 20] = [
+    Func::Sin,
+    Func::Cos,
+    Func::Tan,
+    Func::Atan,
+    Func::Abs,
+    Func::Sqrt,
+    Func::Exp,
+    Func::Log,
+    Func::Floor,
+    Func::Ceil,
+    Func::Fract,
+    Func::Deg,
+    Func::Min,
+    Func::Max,
+    Func::Pow,
+    Func::Mod,
+    Func::Atan2,
+    Func::Clamp,
+    Func::Mix,
+    Func::Smoothstep,
+];
 
 impl Func {
     /// The function called `name`, if any.
     #[must_use]
     pub fn from_name(name: &str) -> Option<Self> {
-        Some(match name {
-            "sin" => Self::Sin,
-            "cos" => Self::Cos,
-            "abs" => Self::Abs,
-            "sqrt" => Self::Sqrt,
-            _ => return None,
-        })
+        FUNCS.into_iter().find(|f| f.name() == name)
+    }
+
+    /// Every function's name.
+    pub fn names() -> impl Iterator<Item = &'static str> {
+        FUNCS.into_iter().map(Self::name)
     }
 
     /// The name in scene files.
@@ -69,8 +126,66 @@ impl Func {
         match self {
             Self::Sin => "sin",
             Self::Cos => "cos",
+            Self::Tan => "tan",
+            Self::Atan => "atan",
             Self::Abs => "abs",
             Self::Sqrt => "sqrt",
+            Self::Exp => "exp",
+            Self::Log => "log",
+            Self::Floor => "floor",
+            Self::Ceil => "ceil",
+            Self::Fract => "fract",
+            Self::Deg => "deg",
+            Self::Min => "min",
+            Self::Max => "max",
+            Self::Pow => "pow",
+            Self::Mod => "mod",
+            Self::Atan2 => "atan2",
+            Self::Clamp => "clamp",
+            Self::Mix => "mix",
+            Self::Smoothstep => "smoothstep",
+        }
+    }
+
+    /// How many arguments it takes.
+    #[must_use]
+    pub fn arity(self) -> usize {
+        match self {
+            Self::Min | Self::Max | Self::Pow | Self::Mod | Self::Atan2 => 2,
+            Self::Clamp | Self::Mix | Self::Smoothstep => 3,
+            _ => 1,
+        }
+    }
+
+    /// Its value at `args` (of [`Func::arity`] values).
+    #[must_use]
+    pub fn apply(self, args: &[f64]) -> f64 {
+        let at = |i: usize| args.get(i).copied().unwrap_or(f64::NAN);
+        let (a, b, c) = (at(0), at(1), at(2));
+        match self {
+            Self::Sin => a.sin(),
+            Self::Cos => a.cos(),
+            Self::Tan => a.tan(),
+            Self::Atan => a.atan(),
+            Self::Abs => a.abs(),
+            Self::Sqrt => a.sqrt(),
+            Self::Exp => a.exp(),
+            Self::Log => a.ln(),
+            Self::Floor => a.floor(),
+            Self::Ceil => a.ceil(),
+            Self::Fract => a - a.floor(),
+            Self::Deg => a.to_radians(),
+            Self::Min => a.min(b),
+            Self::Max => a.max(b),
+            Self::Pow => a.powf(b),
+            Self::Mod => a - b * (a / b).floor(),
+            Self::Atan2 => a.atan2(b),
+            Self::Clamp => a.max(b).min(c),
+            Self::Mix => a + (b - a) * c,
+            Self::Smoothstep => {
+                let t = ((c - a) / (b - a)).clamp(0.0, 1.0);
+                t * t * (3.0 - 2.0 * t)
+            }
         }
     }
 }
@@ -85,13 +200,13 @@ impl Expr {
     /// sin(self).
     #[must_use]
     pub fn sin(self) -> Self {
-        Self::Call(Func::Sin, Box::new(self))
+        Self::Call(Func::Sin, vec![self])
     }
 
     /// cos(self).
     #[must_use]
     pub fn cos(self) -> Self {
-        Self::Call(Func::Cos, Box::new(self))
+        Self::Call(Func::Cos, vec![self])
     }
 
     /// Whether the value depends on `time`.
@@ -100,7 +215,8 @@ impl Expr {
         match self {
             Self::Time => true,
             Self::Num(_) | Self::Pi | Self::X | Self::Z => false,
-            Self::Neg(a) | Self::Call(_, a) => a.uses_time(),
+            Self::Neg(a) => a.uses_time(),
+            Self::Call(_, args) => args.iter().any(Self::uses_time),
             Self::Bin(_, a, b) => a.uses_time() || b.uses_time(),
         }
     }
@@ -111,7 +227,8 @@ impl Expr {
         match self {
             Self::X | Self::Z => true,
             Self::Num(_) | Self::Pi | Self::Time => false,
-            Self::Neg(a) | Self::Call(_, a) => a.uses_xz(),
+            Self::Neg(a) => a.uses_xz(),
+            Self::Call(_, args) => args.iter().any(Self::uses_xz),
             Self::Bin(_, a, b) => a.uses_xz() || b.uses_xz(),
         }
     }
@@ -141,14 +258,9 @@ impl Expr {
                     BinOp::Div => a / b,
                 }
             }
-            Self::Call(f, a) => {
-                let a = a.eval_at(time, x, z);
-                match f {
-                    Func::Sin => a.sin(),
-                    Func::Cos => a.cos(),
-                    Func::Abs => a.abs(),
-                    Func::Sqrt => a.sqrt(),
-                }
+            Self::Call(f, args) => {
+                let values: Vec<f64> = args.iter().map(|a| a.eval_at(time, x, z)).collect();
+                f.apply(&values)
             }
         }
     }
@@ -242,7 +354,16 @@ impl fmt::Display for Expr {
                 // Right operands of − and ÷ need parentheses at equal precedence.
                 wrap(f, b, p + 1)
             }
-            Self::Call(func, a) => write!(f, "{}({a})", func.name()),
+            Self::Call(func, args) => {
+                write!(f, "{}(", func.name())?;
+                for (i, a) in args.iter().enumerate() {
+                    if i > 0 {
+                        f.write_str(", ")?;
+                    }
+                    write!(f, "{a}")?;
+                }
+                f.write_str(")")
+            }
         }
     }
 }

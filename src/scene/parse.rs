@@ -299,11 +299,12 @@ impl Parser<'_> {
 
     /// Whether the name `name` at token `at` begins an expression rather than
     /// naming something: a variable, a constant, or a call (a name before `(`,
-    /// known or not, so a misspelt function is reported as one).
+    /// known or not, so a misspelt function is reported as one; a function's
+    /// name alone, as in `material=floor`, is a name).
     fn starts_expr(&self, name: &str, at: usize) -> bool {
         let variable = self.xz && (name == "x" || name == "z");
         let call = self.toks.get(at + 1).is_some_and(|t| t.tok == Tok::Sym('('));
-        variable || name == "time" || name == "pi" || call || Func::from_name(name).is_some()
+        variable || name == "time" || name == "pi" || call
     }
 
     fn value(&mut self) -> Result<Value, SceneError> {
@@ -449,13 +450,25 @@ impl Parser<'_> {
             Tok::Ident(name) => {
                 let Some(f) = Func::from_name(&name) else {
                     return Err(
-                        self.err(t.span, unknown("name", &name, EXPRESSION_NAMES) + " in an expression")
+                        self.err(t.span, unknown("name", &name, &expression_names()) + " in an expression")
                     );
                 };
                 self.expect_sym('(', &format!("after {name}"))?;
-                let e = self.expr()?;
+                let mut args = vec![self.expr()?];
+                while self.peek().tok == Tok::Sym(',') {
+                    self.pos += 1;
+                    args.push(self.expr()?);
+                }
+                let close = self.peek().span;
                 self.expect_sym(')', &format!("to close {name}("))?;
-                Ok(Expr::Call(f, Box::new(e)))
+                if args.len() != f.arity() {
+                    let takes = match f.arity() {
+                        1 => "one argument".to_owned(),
+                        n => format!("{n} arguments"),
+                    };
+                    return Err(self.err(close, format!("{name} takes {takes}, not {}", args.len())));
+                }
+                Ok(Expr::Call(f, args))
             }
             other => Err(self
                 .err(t.span, format!("expected a number or expression, found {}", Self::describe(&other)))),
@@ -505,8 +518,13 @@ const NODE_NAMES: &[&str] = &[
     "repeat",
 ];
 
-/// The names an expression may use.
-const EXPRESSION_NAMES: &[&str] = &["time", "pi", "sin", "cos", "abs", "sqrt"];
+/// The names an expression may use but the functions' ([`Func::names`]).
+const EXPRESSION_CONSTANTS: &[&str] = &["time", "pi"];
+
+/// Every name an expression may use.
+fn expression_names() -> Vec<&'static str> {
+    EXPRESSION_CONSTANTS.iter().copied().chain(Func::names()).collect()
+}
 
 /// "unknown WHAT "word"": with the nearest known name where it looks like a
 /// slip of the keyboard, else with every known name.
@@ -620,7 +638,7 @@ impl Builder<'_> {
                 return Err(self.err(f.span, format!("{key} needs numbers, not a list of names")));
             }
             (Value::Name(n), _) => {
-                let near = suggestion(n, EXPRESSION_NAMES).map(|k| format!("; did you mean {k:?}?"));
+                let near = suggestion(n, &expression_names()).map(|k| format!("; did you mean {k:?}?"));
                 return Err(self.err(
                     f.span,
                     format!("{key} needs a number, found the name {n:?}{}", near.unwrap_or_default()),
