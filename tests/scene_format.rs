@@ -130,6 +130,37 @@ fn expressions_call_glsl_functions() {
     parse("material name=floor color=(1, 1, 1)\nsphere radius=1 material=floor", "f").expect("a name");
 }
 
+/// `let` names a number, an expression of time or a vector for the rest of
+/// its block: the scene is the one with the values written out.
+#[test]
+fn let_names_a_value_for_the_rest_of_its_block() {
+    let with = parse(
+        "let r = 0.5\nlet up = (0, 1, 0)\nunion {\n  plane normal=up\n  let s = 2 * r + time\n  \
+         translate by=(s, r, 0) { sphere radius=r }\n}\nsphere radius=r",
+        "let",
+    )
+    .expect("parse");
+    let without = parse(
+        "union {\n  plane normal=(0, 1, 0)\n  translate by=(2 * 0.5 + time, 0.5, 0) { sphere radius=0.5 }\n}\n\
+         sphere radius=0.5",
+        "plain",
+    )
+    .expect("parse");
+    assert_eq!(with.root, without.root);
+    // Out of its block the name means nothing.
+    let err = parse("union {\n  let t = 2\n  sphere radius=t\n}\nsphere radius=t", "f").unwrap_err();
+    assert_eq!(err.to_string(), "f:5:15: radius needs a number, found the name \"t\"");
+    // The scene-format page's example of it parses.
+    let page = include_str!("../docs/scene-format.md");
+    let start = page.find("```text\nlet r = 0.5").expect("the let example") + "```text\n".len();
+    parse(&page[start..start + page[start..].find("```").expect("end")], "page")
+        .expect("the page's let example");
+    // An inner let hides an outer one.
+    let inner = parse("let r = 1\nunion { let r = 2\n sphere radius=r }", "f").expect("parse");
+    let two = parse("union { sphere radius=2 }", "f").expect("parse");
+    assert_eq!(inner.root, two.root);
+}
+
 /// (scene text, "line:col", words the message must contain)
 const BAD: &[(&str, &str, &str)] = &[
     // A slip of the keyboard gets the name it was meant to be; another word
@@ -148,6 +179,11 @@ const BAD: &[(&str, &str, &str)] = &[
         "unknown name \"sine\"; did you mean \"sin\"?",
     ),
     ("translate by=(min(time), 0, 0) { sphere radius=1 }", "1:23", "min takes 2 arguments, not 1"),
+    ("let sin = 2", "1:5", "let cannot rename \"sin\""),
+    ("let c = red", "1:9", "let c needs a number, an expression or a vector"),
+    ("let c 1", "1:7", "expected '=' after let c"),
+    ("let v = (1, 2, 3)\nsphere radius=v * 2", "2:17", "v is a vector: '*' takes numbers"),
+    ("let v = (1, 2, 3)\ntranslate by=(v, 0, 0) { sphere radius=1 }", "2:15", "v is a vector"),
     (
         "translate by=(clamp(time, 0, 1, 2), 0, 0) { sphere radius=1 }",
         "1:34",

@@ -187,9 +187,48 @@ struct Parser<'a> {
     blocks: usize,
     /// Levels of the expression being parsed (see [`MAX_EXPR_DEPTH`]).
     expr_depth: usize,
+    /// The `let` names in scope, innermost block last: each a number, an
+    /// expression of time or a vector, put in place where it is used.
+    scopes: Vec<Vec<(String, Value)>>,
 }
 
 impl Parser<'_> {
+    /// The value a `let` in scope gave `name`.
+    fn bound(&self, name: &str) -> Option<&Value> {
+        self.scopes.iter().rev().flat_map(|scope| scope.iter().rev()).find(|(n, _)| n == name).map(|(_, v)| v)
+    }
+
+    /// `let NAME = VALUE`: a number, an expression of time or a vector, for the
+    /// rest of the enclosing block.
+    fn let_item(&mut self) -> Result<(), SceneError> {
+        let t = self.next();
+        let Tok::Ident(name) = t.tok else {
+            return Err(
+                self.err(t.span, format!("expected a name after let, found {}", Self::describe(&t.tok)))
+            );
+        };
+        if name == "time" || name == "pi" || Func::from_name(&name).is_some() {
+            return Err(self.err(t.span, format!("let cannot rename {name:?}, which expressions use")));
+        }
+        self.expect_sym('=', &format!("after let {name}"))?;
+        let at = self.peek().span;
+        let value = self.value()?;
+        if !matches!(value, Value::Expr(_) | Value::Vector(_)) {
+            return Err(self.err(at, format!("let {name} needs a number, an expression or a vector")));
+        }
+        let end = self.peek();
+        if !matches!(end.tok, Tok::Newline | Tok::Sym(';' | '}') | Tok::Eof) {
+            let found = Self::describe(&end.tok);
+            return Err(
+                self.err(end.span, format!("expected the end of the line after let {name}, found {found}"))
+            );
+        }
+        if let Some(scope) = self.scopes.last_mut() {
+            scope.push((name, value));
+        }
+        Ok(())
+    }
+
     fn err(&self, span: Span, message: impl Into<String>) -> SceneError {
         SceneError { file: self.file.to_owned(), span, message: message.into() }
     }
@@ -232,6 +271,13 @@ impl Parser<'_> {
 
     /// Items until `}` (nested) or end of file (top level).
     fn items(&mut self, nested: bool) -> Result<Vec<Item>, SceneError> {
+        self.scopes.push(Vec::new());
+        let items = self.items_here(nested);
+        self.scopes.pop();
+        items
+    }
+
+    fn items_here(&mut self, nested: bool) -> Result<Vec<Item>, SceneError> {
         let mut items = Vec::new();
         loop {
             self.skip_newlines();
@@ -242,6 +288,10 @@ impl Parser<'_> {
                 }
                 Tok::Eof => return Ok(items),
                 Tok::Sym('}') if nested => return Ok(items),
+                Tok::Ident(name) if name == "let" => {
+                    self.pos += 1;
+                    self.let_item()?;
+                }
                 Tok::Ident(_) => items.push(self.item()?),
                 other => {
                     return Err(
@@ -304,7 +354,8 @@ impl Parser<'_> {
     fn starts_expr(&self, name: &str, at: usize) -> bool {
         let variable = self.xz && (name == "x" || name == "z");
         let call = self.toks.get(at + 1).is_some_and(|t| t.tok == Tok::Sym('('));
-        variable || name == "time" || name == "pi" || call
+        let bound = self.bound(name).is_some();
+        variable || name == "time" || name == "pi" || call || bound
     }
 
     fn value(&mut self) -> Result<Value, SceneError> {
@@ -314,6 +365,16 @@ impl Parser<'_> {
             return Ok(Value::Str(text.clone()));
         }
         if let Tok::Ident(name) = &t.tok {
+            // A vector `let` stands alone; a number's may start an expression.
+            if let Some(Value::Vector(v)) = self.bound(name) {
+                let v = v.clone();
+                self.pos += 1;
+                if let Tok::Sym(op @ ('+' | '-' | '*' | '/')) = self.peek().tok {
+                    let at = self.peek().span;
+                    return Err(self.err(at, format!("{name} is a vector: {op:?} takes numbers")));
+                }
+                return Ok(Value::Vector(v));
+            }
             if !self.starts_expr(name, self.pos) {
                 self.pos += 1;
                 return Ok(Value::Name(name.clone()));
@@ -447,6 +508,10 @@ impl Parser<'_> {
             Tok::Ident(name) if self.xz && name == "x" => Ok(Expr::X),
             Tok::Ident(name) if self.xz && name == "z" => Ok(Expr::Z),
             Tok::Ident(name) if name == "pi" => Ok(Expr::Pi),
+            Tok::Ident(name) if self.bound(&name).is_some() => match self.bound(&name) {
+                Some(Value::Expr(e)) => Ok(e.clone()),
+                _ => Err(self.err(t.span, format!("{name} is a vector: it cannot stand in an expression"))),
+            },
             Tok::Ident(name) => {
                 let Some(f) = Func::from_name(&name) else {
                     return Err(
@@ -1422,7 +1487,7 @@ pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
     let err = |span, message| SceneError { file: file.to_owned(), span, message };
     let toks = lex(text, &err)?;
     let end = toks.last().map_or(Span { line: 1, col: 1 }, |t| t.span);
-    let mut parser = Parser { toks, pos: 0, file, xz: false, blocks: 0, expr_depth: 0 };
+    let mut parser = Parser { toks, pos: 0, file, xz: false, blocks: 0, expr_depth: 0, scopes: Vec::new() };
     let items = parser.items(false)?;
     Builder { file }.scene(&items, end)
 }
