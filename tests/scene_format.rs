@@ -3,9 +3,10 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
 
+use glam::DVec3;
 use glam::{vec2, vec3, Vec3};
 use marcher::scene::builder::*;
-use marcher::scene::{parse, to_text, Expr, MatrixOp, Param, RepeatOptions, Scene};
+use marcher::scene::{eval, lower, parse, to_text, Expr, MatrixOp, Param, RepeatOptions, Scene};
 
 #[test]
 fn every_bundled_scene_round_trips() {
@@ -161,6 +162,46 @@ fn let_names_a_value_for_the_rest_of_its_block() {
     assert_eq!(inner.root, two.root);
 }
 
+/// `for i in A..B { … }` repeats its block's items for each whole number from
+/// A to B − 1, with `i` that number, in order; loops nest, and an empty range
+/// makes nothing.
+#[test]
+fn for_loops_repeat_their_items() {
+    let looped = parse(
+        "union {\n  for j in 0..3 {\n    for i in 0..2 { translate by=(i * 1.5, 0, -j) { sphere radius=0.5 } }\n  }\n  \
+         for k in 2..2 { box half=(1, 1, 1) }\n}",
+        "loop",
+    )
+    .expect("parse");
+    let mut written = String::from("union {\n");
+    for j in 0..3 {
+        for i in 0..2 {
+            written += &format!("  translate by=({}, 0, -{j}) {{ sphere radius=0.5 }}\n", f64::from(i) * 1.5);
+        }
+    }
+    written += "}";
+    let plain = parse(&written, "plain").expect("parse");
+    // The same shapes in the same order (the loop's numbers stay expressions
+    // such as `1 * 1.5`, so the trees are compared by what they compute).
+    let (a, b) = (lower(&looped, 0.0, "loop").expect("lower"), lower(&plain, 0.0, "plain").expect("lower"));
+    assert_eq!(a.root.children.len(), 6);
+    // The scene-format page's example of loops parses.
+    let page = include_str!("../docs/scene-format.md");
+    let start =
+        page.find("```text\nunion {\n    plane normal=(0, 1, 0)\n    for j").expect("the example") + 8;
+    let example =
+        parse(&page[start..start + page[start..].find("```").expect("end")], "page").expect("parses");
+    let marcher::scene::Kind::Union(children) = &example.root.kind else { panic!("not a union") };
+    assert_eq!(children.len(), 1 + 4 * 6);
+    assert_eq!(a.root.children.len(), b.root.children.len());
+    for (x, y) in a.root.children.iter().zip(&b.root.children) {
+        assert_eq!((x.name, x.bounds), (y.name, y.bounds));
+    }
+    for p in [DVec3::ZERO, DVec3::new(1.5, 0.2, -1.0), DVec3::new(-3.0, 1.0, 4.0)] {
+        assert_eq!(eval::distance(&a.root, p).to_bits(), eval::distance(&b.root, p).to_bits());
+    }
+}
+
 /// (scene text, "line:col", words the message must contain)
 const BAD: &[(&str, &str, &str)] = &[
     // A slip of the keyboard gets the name it was meant to be; another word
@@ -180,6 +221,16 @@ const BAD: &[(&str, &str, &str)] = &[
     ),
     ("translate by=(min(time), 0, 0) { sphere radius=1 }", "1:23", "min takes 2 arguments, not 1"),
     ("let sin = 2", "1:5", "let cannot rename \"sin\""),
+    ("for i in 0..time { sphere radius=1 }", "1:13", "the loop's end must be a constant whole number"),
+    (
+        "for i in 0..2.5 { sphere radius=1 }",
+        "1:13",
+        "the loop's end must be a constant whole number, found 2.5",
+    ),
+    ("for i 0..2 { sphere radius=1 }", "1:7", "expected `in` after for i"),
+    ("for i in 0 2 { sphere radius=1 }", "1:12", "expected '..' in for i in A..B"),
+    ("for i in 0..1000000 { sphere radius=1 }", "1:1", "loops make more than 100000 items"),
+    ("for i in 0..2 { sphere radius=-i }", "1:31", "radius must be > 0, found -0"),
     ("let c = red", "1:9", "let c needs a number, an expression or a vector"),
     ("let c 1", "1:7", "expected '=' after let c"),
     ("let v = (1, 2, 3)\nsphere radius=v * 2", "2:17", "v is a vector: '*' takes numbers"),
@@ -311,7 +362,7 @@ fn every_bad_input_names_file_line_and_column() {
         let err = match scene {
             Err(e) => e,
             Ok(s) => {
-                marcher::scene::lower(&s, 0.0, "bad.scene").expect_err(&format!("{text:?} was accepted"))
+                lower(&s, 0.0, "bad.scene").expect_err(&format!("{text:?} was accepted"))
             }
         };
         let msg = err.to_string();
@@ -329,7 +380,7 @@ fn deep_nesting_is_refused_where_it_goes_too_deep() {
     use marcher::scene::parse::{MAX_BLOCK_DEPTH, MAX_EXPR_DEPTH};
     let blocks = |n: usize| format!("{}sphere radius=1{}", "union {".repeat(n), "}".repeat(n));
     let s = parse(&blocks(MAX_BLOCK_DEPTH), "deep").expect("the deepest blocks allowed parse");
-    marcher::scene::lower(&s, 0.0, "deep").expect("and lower");
+    lower(&s, 0.0, "deep").expect("and lower");
     let msg = parse(&blocks(10_000), "deep").map(|_| ()).expect_err("10,000 blocks").to_string();
     let col = 1 + MAX_BLOCK_DEPTH * "union {".len() + "union ".len();
     assert_eq!(msg, format!("deep:1:{col}: blocks nest deeper than {MAX_BLOCK_DEPTH} levels"));
@@ -367,13 +418,13 @@ fn a_built_tree_too_deep_is_refused_before_any_pass_recurses() {
     };
     // The deepest tree allowed goes through every pass on a test thread's 2 MiB
     // stack: lowering, the f64 evaluator, code generation and shaderc.
-    let lowered = marcher::scene::lower(&nested(MAX_TREE_DEPTH), 0.0, "built").expect("lowers");
-    let d = marcher::scene::eval::distance(&lowered.root, glam::DVec3::ZERO);
+    let lowered = lower(&nested(MAX_TREE_DEPTH), 0.0, "built").expect("lowers");
+    let d = eval::distance(&lowered.root, DVec3::ZERO);
     assert!((d - (0.01 * (MAX_TREE_DEPTH - 1) as f64 - 1.0)).abs() < 1e-5, "{d} (f32 offsets)");
     marcher::render::CompiledScene::from_scene(nested(MAX_TREE_DEPTH), "deepest", "built", None)
         .expect("compiles");
     let deep = nested(5_000);
-    let msg = marcher::scene::lower(&deep, 0.0, "built").map(|_| ()).expect_err("5,000 levels").to_string();
+    let msg = lower(&deep, 0.0, "built").map(|_| ()).expect_err("5,000 levels").to_string();
     assert_eq!(msg, format!("built: the scene's tree is deeper than {MAX_TREE_DEPTH} levels"));
     let err = marcher::render::CompiledScene::from_scene(deep, "deep", "built", None)
         .map(|_| ())
@@ -399,7 +450,7 @@ fn the_readme_scene_example_parses_and_shows_every_primitive() {
     let mut scene = parse(text, "README.md").unwrap_or_else(|e| panic!("{e}"));
     // Its height map is docs/terrain.png, named relative to the scene file.
     marcher::render::heights::load_height_maps(&mut scene.root, "docs/README.scene").expect("loads");
-    marcher::scene::lower(&scene, 0.0, "README.md").expect("lowers");
+    lower(&scene, 0.0, "README.md").expect("lowers");
     let mut kinds = Vec::new();
     let mut stack = vec![&scene.root];
     while let Some(n) = stack.pop() {
@@ -456,8 +507,8 @@ fn height_map_files_load_or_say_why_not() {
     let scene = parse(text, "f.scene").expect("parses");
     let written = to_text(&scene);
     assert_eq!(parse(&written, "f.scene").expect("parses back"), scene, "{written}");
-    let root = marcher::scene::lower(&scene, 0.0, "f").expect("lowers").root;
-    let at = |x: f64, z: f64| marcher::scene::eval::distance(&root, glam::DVec3::new(x, 2.0, z));
+    let root = lower(&scene, 0.0, "f").expect("lowers").root;
+    let at = |x: f64, z: f64| eval::distance(&root, DVec3::new(x, 2.0, z));
     // Above the block at a sample, the value is the vertical distance to the
     // function's height times the slope's factor: it falls where the terrain rises.
     assert!(at(0.0, 0.0) > at(0.75, 0.375), "{} vs {}", at(0.0, 0.0), at(0.75, 0.375));
@@ -466,7 +517,7 @@ fn height_map_files_load_or_say_why_not() {
     let written = to_text(&scene);
     assert_eq!(parse(&written, "docs/ok.scene").expect("parses back"), scene, "{written}");
     load_height_maps(&mut scene.root, "docs/ok.scene").expect("docs/terrain.png loads");
-    let root = marcher::scene::lower(&scene, 0.0, "ok").expect("lowers").root;
+    let root = lower(&scene, 0.0, "ok").expect("lowers").root;
     assert!((root.bounds.max.y - 1.5).abs() < 1e-12, "{:?}", root.bounds);
 }
 

@@ -30,6 +30,9 @@ use super::model::{
 };
 use super::SceneError;
 
+/// The symbol `..` stands for among the tokens.
+const RANGE: char = '…';
+
 #[derive(Clone, Debug, PartialEq)]
 enum Tok {
     Ident(String),
@@ -78,10 +81,19 @@ fn lex(text: &str, err: &dyn Fn(Span, String) -> SceneError) -> Result<Vec<Token
                     lx.col += 1;
                 }
             }
+            '.' if lx.chars.peek().is_some_and(|&(_, c)| c == '.') => {
+                // `..`, a loop's range.
+                lx.chars.next();
+                lx.col += 1;
+                out.push(Token { tok: Tok::Sym(RANGE), span });
+            }
             c if c.is_ascii_digit() || c == '.' => {
                 let mut end = start + c.len_utf8();
                 let mut prev = c;
                 while let Some(&(i, c)) = lx.chars.peek() {
+                    if c == '.' && text[i + 1..].starts_with('.') {
+                        break; // `0..15`: the number ends at the range
+                    }
                     let exp_sign = (c == '-' || c == '+') && (prev == 'e' || prev == 'E');
                     if c.is_ascii_alphanumeric() || c == '.' || c == '_' || exp_sign {
                         lx.chars.next();
@@ -177,6 +189,10 @@ pub const MAX_BLOCK_DEPTH: usize = 256;
 /// each operator of a chain (`1 + 1 + …` is a tree as deep as it is long).
 pub const MAX_EXPR_DEPTH: usize = 1000;
 
+/// The items the `for` loops of one file may make, nested loops multiplied:
+/// a bound on the scene's size before any of it is built.
+pub const MAX_LOOP_ITEMS: usize = 100_000;
+
 struct Parser<'a> {
     toks: Vec<Token>,
     pos: usize,
@@ -190,12 +206,74 @@ struct Parser<'a> {
     /// The `let` names in scope, innermost block last: each a number, an
     /// expression of time or a vector, put in place where it is used.
     scopes: Vec<Vec<(String, Value)>>,
+    /// The items `for` loops have made so far.
+    loop_items: usize,
 }
 
 impl Parser<'_> {
     /// The value a `let` in scope gave `name`.
     fn bound(&self, name: &str) -> Option<&Value> {
         self.scopes.iter().rev().flat_map(|scope| scope.iter().rev()).find(|(n, _)| n == name).map(|(_, v)| v)
+    }
+
+    /// `for NAME in A..B { … }`: the block's items once for each whole number
+    /// from A up to B (not B), with NAME that number in them. A and B are
+    /// constant; the items all loops make are held to [`MAX_LOOP_ITEMS`].
+    fn for_items(&mut self, at: Span) -> Result<Vec<Item>, SceneError> {
+        let t = self.next();
+        let Tok::Ident(name) = t.tok else {
+            return Err(
+                self.err(t.span, format!("expected a name after for, found {}", Self::describe(&t.tok)))
+            );
+        };
+        let t = self.next();
+        if t.tok != Tok::Ident("in".into()) {
+            return Err(
+                self.err(t.span, format!("expected `in` after for {name}, found {}", Self::describe(&t.tok)))
+            );
+        }
+        let bound = |p: &mut Self, what: &str| -> Result<i64, SceneError> {
+            let span = p.peek().span;
+            let e = p.expr()?;
+            let v = e.eval(0.0);
+            if e.uses_time() || v.fract() != 0.0 || v.abs() > 1e9 {
+                return Err(
+                    p.err(span, format!("the loop's {what} must be a constant whole number, found {e}"))
+                );
+            }
+            #[allow(clippy::cast_possible_truncation)]
+            Ok(v as i64)
+        };
+        let from = bound(self, "start")?;
+        self.expect_sym(RANGE, &format!("in for {name} in A..B"))?;
+        let to = bound(self, "end")?;
+        let open = self.expect_sym('{', &format!("to open for {name}'s block"))?;
+        if self.blocks == MAX_BLOCK_DEPTH {
+            return Err(self.err(open, format!("blocks nest deeper than {MAX_BLOCK_DEPTH} levels")));
+        }
+        let body = self.pos;
+        let mut out = Vec::new();
+        self.blocks += 1;
+        // An empty range still reads its block once, so its errors show.
+        for i in from..to.max(from + 1) {
+            self.pos = body;
+            #[allow(clippy::cast_precision_loss)]
+            self.scopes.push(vec![(name.clone(), Value::Expr(Expr::Num(i as f64)))]);
+            let items = self.items(true);
+            self.scopes.pop();
+            let items = items?;
+            if i < to {
+                self.loop_items += items.len();
+                if self.loop_items > MAX_LOOP_ITEMS {
+                    self.blocks -= 1;
+                    return Err(self.err(at, format!("loops make more than {MAX_LOOP_ITEMS} items")));
+                }
+                out.extend(items);
+            }
+        }
+        self.blocks -= 1;
+        self.expect_sym('}', &format!("to close for {name}'s block"))?;
+        Ok(out)
     }
 
     /// `let NAME = VALUE`: a number, an expression of time or a vector, for the
@@ -248,6 +326,7 @@ impl Parser<'_> {
             Tok::Ident(s) => format!("{s:?}"),
             Tok::Num(v) => format!("the number {v}"),
             Tok::Str(s) => format!("the string \"{s}\""),
+            Tok::Sym(RANGE) => "'..'".into(),
             Tok::Sym(c) => format!("{c:?}"),
             Tok::Newline => "the end of the line".into(),
             Tok::Eof => "the end of the file".into(),
@@ -259,7 +338,8 @@ impl Parser<'_> {
         if t.tok == Tok::Sym(c) {
             Ok(t.span)
         } else {
-            Err(self.err(t.span, format!("expected {c:?} {what}, found {}", Self::describe(&t.tok))))
+            let want = Self::describe(&Tok::Sym(c));
+            Err(self.err(t.span, format!("expected {want} {what}, found {}", Self::describe(&t.tok))))
         }
     }
 
@@ -291,6 +371,11 @@ impl Parser<'_> {
                 Tok::Ident(name) if name == "let" => {
                     self.pos += 1;
                     self.let_item()?;
+                }
+                Tok::Ident(name) if name == "for" => {
+                    self.pos += 1;
+                    let expanded = self.for_items(t.span)?;
+                    items.extend(expanded);
                 }
                 Tok::Ident(_) => items.push(self.item()?),
                 other => {
@@ -1487,7 +1572,8 @@ pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
     let err = |span, message| SceneError { file: file.to_owned(), span, message };
     let toks = lex(text, &err)?;
     let end = toks.last().map_or(Span { line: 1, col: 1 }, |t| t.span);
-    let mut parser = Parser { toks, pos: 0, file, xz: false, blocks: 0, expr_depth: 0, scopes: Vec::new() };
+    let mut parser =
+        Parser { toks, pos: 0, file, xz: false, blocks: 0, expr_depth: 0, scopes: Vec::new(), loop_items: 0 };
     let items = parser.items(false)?;
     Builder { file }.scene(&items, end)
 }
