@@ -361,9 +361,7 @@ fn every_bad_input_names_file_line_and_column() {
         // Some problems show only once the scene is analysed (bounds, overlap).
         let err = match scene {
             Err(e) => e,
-            Ok(s) => {
-                lower(&s, 0.0, "bad.scene").expect_err(&format!("{text:?} was accepted"))
-            }
+            Ok(s) => lower(&s, 0.0, "bad.scene").expect_err(&format!("{text:?} was accepted")),
         };
         let msg = err.to_string();
         assert!(msg.starts_with(&format!("bad.scene:{at}: ")), "{text:?}: {msg:?} is not at {at}");
