@@ -202,6 +202,25 @@ fn for_loops_repeat_their_items() {
     }
 }
 
+/// What `let` and `for` could multiply is bounded and refused where it
+/// overflows: a name doubled by each of 40 lets, a loop over an empty block
+/// run 10^10 times, and lets that nest parentheses past the expression limit.
+#[test]
+fn let_and_for_are_bounded() {
+    let doubling = String::from("let a0 = time\n")
+        + &(0..40).map(|i| format!("let a{} = a{i} + a{i}\n", i + 1)).collect::<String>();
+    let err = parse(&format!("{doubling}sphere radius=1 + a40 * 0"), "f").unwrap_err().to_string();
+    assert!(err.contains("let names put more than 1000000 terms in place"), "{err}");
+    let err = parse("for i in 0..100000 { for j in 0..100000 { } }", "f").unwrap_err().to_string();
+    assert_eq!(err, "f:1:1: loops run past 100000 passes and items");
+    let nesting = String::from("let a0 = 1\n")
+        + &(0..200)
+            .map(|i| format!("let a{} = ((((((a{i} * 1 * 1 * 1 * 1 * 1 * 1))))))\n", i + 1))
+            .collect::<String>();
+    let err = parse(&format!("{nesting}sphere radius=a200"), "f").unwrap_err().to_string();
+    assert!(err.contains("an expression nests deeper than 1000 levels"), "{err}");
+}
+
 /// (scene text, "line:col", words the message must contain)
 const BAD: &[(&str, &str, &str)] = &[
     // A slip of the keyboard gets the name it was meant to be; another word
@@ -229,7 +248,7 @@ const BAD: &[(&str, &str, &str)] = &[
     ),
     ("for i 0..2 { sphere radius=1 }", "1:7", "expected `in` after for i"),
     ("for i in 0 2 { sphere radius=1 }", "1:12", "expected '..' in for i in A..B"),
-    ("for i in 0..1000000 { sphere radius=1 }", "1:1", "loops make more than 100000 items"),
+    ("for i in 0..1000000 { sphere radius=1 }", "1:1", "loops run past 100000 passes and items"),
     ("for i in 0..2 { sphere radius=-i }", "1:31", "radius must be > 0, found -0"),
     ("let c = red", "1:9", "let c needs a number, an expression or a vector"),
     ("let c 1", "1:7", "expected '=' after let c"),

@@ -209,6 +209,23 @@ impl Expr {
         Self::Call(Func::Cos, vec![self])
     }
 
+    /// The levels of the tree (a number: 1) and its nodes.
+    #[must_use]
+    pub fn depth_and_size(&self) -> (usize, usize) {
+        let (d, n) = match self {
+            Self::Num(_) | Self::Time | Self::X | Self::Z | Self::Pi => (0, 0),
+            Self::Neg(a) => a.depth_and_size(),
+            Self::Bin(_, a, b) => {
+                let (a, b) = (a.depth_and_size(), b.depth_and_size());
+                (a.0.max(b.0), a.1 + b.1)
+            }
+            Self::Call(_, args) => {
+                args.iter().map(Self::depth_and_size).fold((0, 0), |(d, n), (ad, an)| (d.max(ad), n + an))
+            }
+        };
+        (d + 1, n + 1)
+    }
+
     /// Whether the value depends on `time`.
     #[must_use]
     pub fn uses_time(&self) -> bool {

@@ -189,9 +189,14 @@ pub const MAX_BLOCK_DEPTH: usize = 256;
 /// each operator of a chain (`1 + 1 + …` is a tree as deep as it is long).
 pub const MAX_EXPR_DEPTH: usize = 1000;
 
-/// The items the `for` loops of one file may make, nested loops multiplied:
-/// a bound on the scene's size before any of it is built.
+/// The items the `for` loops of one file may make, and the passes they may
+/// read, nested loops multiplied: a bound on the scene's size and the
+/// parser's work before any of it is built.
 pub const MAX_LOOP_ITEMS: usize = 100_000;
+
+/// The expression nodes the `let` names of one file may put in place: a name
+/// used in its own successor's value doubles with each `let`.
+pub const MAX_SUBSTITUTED: usize = 1_000_000;
 
 struct Parser<'a> {
     toks: Vec<Token>,
@@ -205,15 +210,43 @@ struct Parser<'a> {
     expr_depth: usize,
     /// The `let` names in scope, innermost block last: each a number, an
     /// expression of time or a vector, put in place where it is used.
-    scopes: Vec<Vec<(String, Value)>>,
-    /// The items `for` loops have made so far.
+    scopes: Vec<Vec<Binding>>,
+    /// The items `for` loops have made, and the passes they have read, so far.
     loop_items: usize,
+    /// The expression nodes `let` names have put in place so far.
+    substituted: usize,
+}
+
+/// A `let` name: its value, and the deepest and the total of its expressions'
+/// trees, which each use adds to the expression it stands in.
+struct Binding {
+    name: String,
+    value: Value,
+    depth: usize,
+    size: usize,
 }
 
 impl Parser<'_> {
     /// The value a `let` in scope gave `name`.
     fn bound(&self, name: &str) -> Option<&Value> {
-        self.scopes.iter().rev().flat_map(|scope| scope.iter().rev()).find(|(n, _)| n == name).map(|(_, v)| v)
+        self.binding(name).map(|b| &b.value)
+    }
+
+    fn binding(&self, name: &str) -> Option<&Binding> {
+        self.scopes.iter().rev().flat_map(|scope| scope.iter().rev()).find(|b| b.name == name)
+    }
+
+    /// Counts a use of `b`, refusing one that would nest an expression deeper
+    /// than [`MAX_EXPR_DEPTH`] or put more than [`MAX_SUBSTITUTED`] nodes in place.
+    fn substitute(&mut self, depth: usize, size: usize, span: Span) -> Result<(), SceneError> {
+        if self.expr_depth + depth > MAX_EXPR_DEPTH {
+            return Err(self.err(span, format!("an expression nests deeper than {MAX_EXPR_DEPTH} levels")));
+        }
+        self.substituted += size;
+        if self.substituted > MAX_SUBSTITUTED {
+            return Err(self.err(span, format!("let names put more than {MAX_SUBSTITUTED} terms in place")));
+        }
+        Ok(())
     }
 
     /// `for NAME in A..B { … }`: the block's items once for each whole number
@@ -258,15 +291,22 @@ impl Parser<'_> {
         for i in from..to.max(from + 1) {
             self.pos = body;
             #[allow(clippy::cast_precision_loss)]
-            self.scopes.push(vec![(name.clone(), Value::Expr(Expr::Num(i as f64)))]);
+            let value = Value::Expr(Expr::Num(i as f64));
+            self.scopes.push(vec![Binding { name: name.clone(), value, depth: 1, size: 1 }]);
             let items = self.items(true);
             self.scopes.pop();
             let items = items?;
+            // Each pass counts, so that loops over empty blocks end too.
+            self.loop_items += 1;
+            if self.loop_items > MAX_LOOP_ITEMS {
+                self.blocks -= 1;
+                return Err(self.err(at, format!("loops run past {MAX_LOOP_ITEMS} passes and items")));
+            }
             if i < to {
                 self.loop_items += items.len();
                 if self.loop_items > MAX_LOOP_ITEMS {
                     self.blocks -= 1;
-                    return Err(self.err(at, format!("loops make more than {MAX_LOOP_ITEMS} items")));
+                    return Err(self.err(at, format!("loops run past {MAX_LOOP_ITEMS} passes and items")));
                 }
                 out.extend(items);
             }
@@ -301,8 +341,15 @@ impl Parser<'_> {
                 self.err(end.span, format!("expected the end of the line after let {name}, found {found}"))
             );
         }
+        let (depth, size) = match &value {
+            Value::Expr(e) => e.depth_and_size(),
+            Value::Vector(v) => {
+                v.iter().map(Expr::depth_and_size).fold((0, 0), |(d, n), (ed, en)| (d.max(ed), n + en))
+            }
+            _ => (0, 0),
+        };
         if let Some(scope) = self.scopes.last_mut() {
-            scope.push((name, value));
+            scope.push(Binding { name, value, depth, size });
         }
         Ok(())
     }
@@ -451,8 +498,9 @@ impl Parser<'_> {
         }
         if let Tok::Ident(name) = &t.tok {
             // A vector `let` stands alone; a number's may start an expression.
-            if let Some(Value::Vector(v)) = self.bound(name) {
-                let v = v.clone();
+            if let Some(Binding { value: Value::Vector(v), depth, size, .. }) = self.binding(name) {
+                let (v, depth, size) = (v.clone(), *depth, *size);
+                self.substitute(depth, size, t.span)?;
                 self.pos += 1;
                 if let Tok::Sym(op @ ('+' | '-' | '*' | '/')) = self.peek().tok {
                     let at = self.peek().span;
@@ -593,8 +641,12 @@ impl Parser<'_> {
             Tok::Ident(name) if self.xz && name == "x" => Ok(Expr::X),
             Tok::Ident(name) if self.xz && name == "z" => Ok(Expr::Z),
             Tok::Ident(name) if name == "pi" => Ok(Expr::Pi),
-            Tok::Ident(name) if self.bound(&name).is_some() => match self.bound(&name) {
-                Some(Value::Expr(e)) => Ok(e.clone()),
+            Tok::Ident(name) if self.bound(&name).is_some() => match self.binding(&name) {
+                Some(Binding { value: Value::Expr(e), depth, size, .. }) => {
+                    let (e, depth, size) = (e.clone(), *depth, *size);
+                    self.substitute(depth, size, t.span)?;
+                    Ok(e)
+                }
                 _ => Err(self.err(t.span, format!("{name} is a vector: it cannot stand in an expression"))),
             },
             Tok::Ident(name) => {
@@ -1572,8 +1624,17 @@ pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
     let err = |span, message| SceneError { file: file.to_owned(), span, message };
     let toks = lex(text, &err)?;
     let end = toks.last().map_or(Span { line: 1, col: 1 }, |t| t.span);
-    let mut parser =
-        Parser { toks, pos: 0, file, xz: false, blocks: 0, expr_depth: 0, scopes: Vec::new(), loop_items: 0 };
+    let mut parser = Parser {
+        toks,
+        pos: 0,
+        file,
+        xz: false,
+        blocks: 0,
+        expr_depth: 0,
+        scopes: Vec::new(),
+        loop_items: 0,
+        substituted: 0,
+    };
     let items = parser.items(false)?;
     Builder { file }.scene(&items, end)
 }
