@@ -236,8 +236,9 @@ impl Parser<'_> {
         self.scopes.iter().rev().flat_map(|scope| scope.iter().rev()).find(|b| b.name == name)
     }
 
-    /// Counts a use of `b`, refusing one that would nest an expression deeper
-    /// than [`MAX_EXPR_DEPTH`] or put more than [`MAX_SUBSTITUTED`] nodes in place.
+    /// Counts the use of a `let` value `depth` deep and of `size` nodes, refusing
+    /// one that would nest the expression it stands in deeper than
+    /// [`MAX_EXPR_DEPTH`] or put more than [`MAX_SUBSTITUTED`] nodes in place.
     fn substitute(&mut self, depth: usize, size: usize, span: Span) -> Result<(), SceneError> {
         if self.expr_depth + depth > MAX_EXPR_DEPTH {
             return Err(self.err(span, format!("an expression nests deeper than {MAX_EXPR_DEPTH} levels")));
@@ -265,7 +266,7 @@ impl Parser<'_> {
                 self.err(t.span, format!("expected `in` after for {name}, found {}", Self::describe(&t.tok)))
             );
         }
-        let bound = |p: &mut Self, what: &str| -> Result<i64, SceneError> {
+        let limit = |p: &mut Self, what: &str| -> Result<i64, SceneError> {
             let span = p.peek().span;
             let e = p.expr()?;
             let v = e.eval(0.0);
@@ -277,9 +278,9 @@ impl Parser<'_> {
             #[allow(clippy::cast_possible_truncation)]
             Ok(v as i64)
         };
-        let from = bound(self, "start")?;
+        let from = limit(self, "start")?;
         self.expect_sym(RANGE, &format!("in for {name} in A..B"))?;
-        let to = bound(self, "end")?;
+        let to = limit(self, "end")?;
         let open = self.expect_sym('{', &format!("to open for {name}'s block"))?;
         if self.blocks == MAX_BLOCK_DEPTH {
             return Err(self.err(open, format!("blocks nest deeper than {MAX_BLOCK_DEPTH} levels")));
