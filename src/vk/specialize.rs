@@ -222,8 +222,10 @@ impl Constants {
                 vec![word(if v != 0 { OP_CONSTANT_TRUE } else { OP_CONSTANT_FALSE }, 3), w[1], w[2]]
             }
             Some(v) if scalar => vec![word(OP_CONSTANT, 4), w[1], w[2], v],
+            // Only scalar constituents are plain constants once rewritten: a
+            // folded vector expression stays an OpSpecConstantOp.
             _ if inst.op == OP_SPEC_CONSTANT_COMPOSITE
-                && w[3..].iter().all(|id| self.frozen.contains(id) || self.values.contains_key(id)) =>
+                && w[3..].iter().all(|id| self.scalar(*id).is_some()) =>
             {
                 let mut out = w.to_vec();
                 out[0] = word(OP_CONSTANT_COMPOSITE, w.len());
@@ -498,11 +500,12 @@ fn reach(blocks: &[Block], index: &HashMap<u32, usize>) -> Option<(Vec<bool>, Pr
 fn result_id(w: &[u32]) -> Option<u32> {
     let op = w[0] & 0xffff;
     // The opcodes a function body holds that have a result type and result id
-    // are the value-producing ones; those without either (stores, branches,
-    // merges, barriers) define nothing. OpLabel is handled by the caller.
+    // are the value-producing ones; those without either (nop, line, stores,
+    // copies, image writes, vertex emits, barriers, atomic stores, merges,
+    // branches, returns, kills) define nothing. OpLabel is the caller's.
     let no_result = matches!(
         op,
-        0 | 8 | 62 | 63 | 64 | 224 | 225 | 246 | 247 | 249 | 250 | 251 | 252 | 253 | 254 | 255 | 317 | 4416
+        0 | 8 | 62 | 63 | 64 | 99 | 218 | 219 | 224 | 225 | 228 | 246 | 247 | 249..=255 | 317 | 4416 | 5380
     );
     (!no_result && w.len() >= 3).then(|| w[2])
 }
