@@ -78,12 +78,12 @@ fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
         );
         // Without skipping, a table union's walk visits every node at every
         // map(): on lavapipe, whose loop limit ends all loops of an 8-pixel
-        // invocation after 65,535 iterations in all, a few such invocations
-        // of `many` are cut short (5 today, 40 pixels: which ones end just
-        // past the limit moves with where their shadow rays start and how
-        // many rays march on past a graze; none on a GPU). Those are left
-        // out; the skipped frame is never cut (render() would refuse it).
-        assert!(cut <= 48, "{}: {cut} pixels cut short", scene.name);
+        // invocation after 65,535 iterations in all, two or three such
+        // invocations of `many` are cut short (16 or 24 pixels: which ones
+        // end just past the limit moves with where their shadow rays start;
+        // none on a GPU). Those are left out; the skipped frame is never cut
+        // (render() would refuse it).
+        assert!(cut <= 24, "{}: {cut} pixels cut short", scene.name);
         // A skipped subtree could not have lowered the distance: depths and
         // normals are bit-identical.
         assert_eq!(mask, 0, "{}: the hit mask changed", scene.name);
