@@ -74,6 +74,10 @@ pub enum Error {
         /// Points whose values the limit may have cut.
         points: usize,
     },
+    /// `marcher gpu-check` ran and found the device wrong: validation messages,
+    /// an image past the thresholds, a scene that did not render.
+    #[error("the device check failed: {0}")]
+    CheckFailed(String),
     /// Encoding an output image failed.
     #[error("encoding {}: {message}", path.display())]
     Encode {

@@ -27,6 +27,8 @@
 //! - [`render`]: the GPU renderer and compiled scenes (it re-exports the
 //!   `view` types).
 //! - [`output`]: PNG and EXR files and the `--stats` object.
+//! - [`gpu_check`]: a device's images against lavapipe references, and its
+//!   timings (`marcher gpu-check`, `scripts/gpu-check.sh`).
 //!
 //! The Vulkan wrappers (`vk`), the embedded shaders (`shaders`) and the GLSL
 //! compiler (`glsl`) are internals the renderer and the tests share, hidden
@@ -37,6 +39,7 @@ pub mod contract;
 pub mod error;
 #[doc(hidden)]
 pub mod glsl;
+pub mod gpu_check;
 pub mod output;
 pub mod reference;
 pub mod render;

@@ -153,20 +153,20 @@ pub fn encode(frame: &Frame, format: Format, path: &Path) -> Result<Vec<u8>> {
             format.check_view(frame.view)?;
             Ok(encode_exr(frame.width, frame.height, &exr_channels(frame)?))
         }
-        Format::Png => {
-            let mut out = Vec::new();
-            let encoder = image::codecs::png::PngEncoder::new(&mut out);
-            image::ImageEncoder::write_image(
-                encoder,
-                &frame.to_srgb8(),
-                frame.width,
-                frame.height,
-                image::ExtendedColorType::Rgba8,
-            )
-            .map_err(|e| Error::Encode { path: path.to_path_buf(), message: e.to_string() })?;
-            Ok(out)
-        }
+        Format::Png => encode_png(frame.width, frame.height, &frame.to_srgb8(), path),
     }
+}
+
+/// Encodes `width`×`height` RGBA8 pixels as a PNG (`path` names it in errors).
+///
+/// # Errors
+/// [`Error::Encode`].
+pub fn encode_png(width: u32, height: u32, rgba: &[u8], path: &Path) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
+    let encoder = image::codecs::png::PngEncoder::new(&mut out);
+    image::ImageEncoder::write_image(encoder, rgba, width, height, image::ExtendedColorType::Rgba8)
+        .map_err(|e| Error::Encode { path: path.to_path_buf(), message: e.to_string() })?;
+    Ok(out)
 }
 
 /// Encodes `frame` and writes it atomically to `path`, format from the extension.

@@ -221,7 +221,7 @@ fn bad_sizes_exit_2_with_one_line_and_no_file() {
         cases.extend([
             ("100000x100000", "100000x100000"),
             ("16385x16", "pixels per side"),
-            ("8192x8192", "MiB"),
+            ("16384x16384", "MiB"),
         ]);
     }
     for (size, mentions) in cases {

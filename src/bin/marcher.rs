@@ -65,6 +65,30 @@ enum Command {
     },
     /// Print the manual page (roff; `marcher man > marcher.1`, then `man ./marcher.1`).
     Man,
+    /// Check a Vulkan device: every bundled scene, both pipelines, against
+    /// lavapipe references, under validation; then warm timings
+    /// (scripts/gpu-check.sh runs it; docs/testing.md).
+    GpuCheck(GpuCheckArgs),
+}
+
+#[derive(Debug, Args)]
+struct GpuCheckArgs {
+    /// Where summary.json and the other files go (not with --prepare).
+    #[arg(required_unless_present = "prepare", conflicts_with = "prepare")]
+    out: Option<PathBuf>,
+    /// Make the references instead: every bundled scene on lavapipe, into --refs.
+    #[arg(long)]
+    prepare: bool,
+    /// The references' folder [default: target/gpu-check/refs, or refs-quick with --quick].
+    #[arg(long, value_name = "DIR")]
+    refs: Option<PathBuf>,
+    /// 320×180 images, frame rates at 320×180 and 640×360, 3 rounds (CI's run on
+    /// lavapipe); without it 1920×1080, 1920×1080 and 3840×2160, 7 rounds.
+    #[arg(long)]
+    quick: bool,
+    /// Timed rounds of each comparison.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=100))]
+    rounds: Option<u16>,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -330,6 +354,7 @@ fn main() -> ExitCode {
             clap_complete::generate(*shell, &mut Top::command(), "marcher", &mut text);
             print_all(&text)
         }
+        Some(Command::GpuCheck(args)) => gpu_check(args),
         Some(Command::Man) => {
             let mut text = Vec::new();
             clap_mangen::Man::new(Top::command())
@@ -421,6 +446,35 @@ fn run(cli: &Cli) -> Result<(), Error> {
         print_stats(&renderer, &scene, &settings, &frame, error, encode_ms, start)?;
     }
     Ok(())
+}
+
+/// `marcher gpu-check`: makes the references or runs the check, prints its table.
+fn gpu_check(args: &GpuCheckArgs) -> Result<(), Error> {
+    use marcher::gpu_check::{self, CheckOptions};
+    let mut opts = if args.quick { CheckOptions::quick() } else { CheckOptions::full() };
+    if let Some(n) = args.rounds {
+        opts.rounds = usize::from(n);
+    }
+    let refs = args.refs.clone().unwrap_or_else(|| {
+        PathBuf::from(if args.quick { "target/gpu-check/refs-quick" } else { "target/gpu-check/refs" })
+    });
+    let mut log = |line: &str| eprintln!("gpu-check: {line}");
+    let Some(out) = &args.out else {
+        let m = gpu_check::prepare(&refs, &opts, &mut log)?;
+        println!("{} references, {} bytes, in {}", m.scenes.len(), m.bytes, refs.display());
+        return Ok(());
+    };
+    let summary = gpu_check::run(out, &refs, &opts, &mut log)?;
+    print!("{}", gpu_check::table(&summary));
+    if summary.passed {
+        Ok(())
+    } else {
+        Err(Error::CheckFailed(format!(
+            "{} (in {})",
+            summary.failures.join("; "),
+            out.join("summary.json").display()
+        )))
+    }
 }
 
 /// The render settings `cli` asks for, checked as far as they can be without a

@@ -115,7 +115,7 @@ fn srgb_squared_error(a: [f32; 4], b: [f32; 3]) -> f64 {
 
 /// PSNR in dB of `squared` (summed over the channels of `pixels` pixels); infinite for 0.
 #[allow(clippy::cast_precision_loss)]
-fn psnr(squared: f64, pixels: u64) -> f64 {
+pub fn psnr(squared: f64, pixels: u64) -> f64 {
     let mse = squared / (3.0 * pixels.max(1) as f64);
     if mse == 0.0 {
         f64::INFINITY

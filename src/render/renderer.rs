@@ -24,9 +24,9 @@ use crate::vk::{
     Image, Instance, InstanceDesc, Recording, Timestamps, VkResult,
 };
 
-/// The most memory one frame may use on the device (colour plus per-pixel data,
-/// [`BYTES_PER_PIXEL`]: 80 bytes a pixel), and as much again for readback: 1 GiB,
-/// about 13.4 million pixels.
+/// The most memory one frame may use on the device, and as much again for
+/// readback: 1 GiB, about 13.4 million pixels with per-pixel data
+/// ([`BYTES_PER_PIXEL`]: 80 bytes a pixel), 67 million without (16 bytes).
 pub const FRAME_MEMORY_CAP: u64 = 1 << 30;
 
 /// Bytes of an RGBA32F colour.
@@ -48,48 +48,62 @@ impl RenderSettings {
     /// # Errors
     /// [`Error::BadSize`] or [`Error::BadSetting`] naming the value.
     pub fn validate(&self, device: &Device) -> Result<()> {
-        check_size(self.width, self.height, device)?;
+        check_size(self.width, self.height, self.pixel_data, device)?;
         self.check_values()
     }
 }
 
-/// Checks an image size against the device's limits and [`FRAME_MEMORY_CAP`].
+/// Checks an image size against the device's limits and [`FRAME_MEMORY_CAP`]:
+/// the colour, and the per-pixel data where `pixel_data` asks for it.
 ///
 /// # Errors
-/// [`Error::BadSize`] saying which limit is exceeded.
-pub fn check_size(width: u32, height: u32, device: &Device) -> Result<()> {
-    let bad = |reason: String| Err(Error::BadSize { width, height, reason });
-    if width == 0 || height == 0 {
-        return bad("width and height must be at least 1".into());
+/// [`Error::BadSize`] naming the limit.
+pub fn check_size(width: u32, height: u32, pixel_data: bool, device: &Device) -> Result<()> {
+    match size_problem(width, height, pixel_data, device.limits()) {
+        Some(reason) => Err(Error::BadSize { width, height, reason }),
+        None => Ok(()),
     }
-    let limits = device.limits();
+}
+
+/// Why a `width`×`height` frame cannot be rendered within `limits`, if it cannot.
+fn size_problem(
+    width: u32,
+    height: u32,
+    pixel_data: bool,
+    limits: &crate::vk::DeviceLimits,
+) -> Option<String> {
+    if width == 0 || height == 0 {
+        return Some("width and height must be at least 1".into());
+    }
     let max_dim = limits.max_image_dimension_2d;
     if width > max_dim || height > max_dim {
-        return bad(format!("the device allows at most {max_dim} pixels per side"));
+        return Some(format!("the device allows at most {max_dim} pixels per side"));
     }
-    let (color_bytes, pixel_bytes) = Outputs::sizes(width, height);
-    let bytes = color_bytes + pixel_bytes;
+    let (color_bytes, full_pixel_bytes) = Outputs::sizes(width, height);
+    let pixel_bytes = if pixel_data { full_pixel_bytes } else { 0 };
     let cap = FRAME_MEMORY_CAP.min(limits.device_local_heap / 2).max(1);
-    if bytes > cap {
-        return bad(format!(
-            "the frame needs {} MiB of GPU memory, more than the {} MiB cap",
-            bytes >> 20,
-            cap >> 20
+    if color_bytes + pixel_bytes > cap {
+        return Some(format!(
+            "the frame needs {} MiB of GPU memory, more than the {} MiB cap{}",
+            (color_bytes + pixel_bytes) >> 20,
+            cap >> 20,
+            if pixel_data { " (with per-pixel data, 80 bytes a pixel)" } else { "" }
         ));
     }
-    if pixel_bytes > u64::from(limits.max_storage_buffer_range) {
-        return bad(format!(
-            "per-pixel data exceeds maxStorageBufferRange ({})",
-            limits.max_storage_buffer_range
-        ));
+    let range = u64::from(limits.max_storage_buffer_range);
+    if pixel_bytes > range {
+        return Some(format!("per-pixel data exceeds maxStorageBufferRange ({range})"));
+    }
+    if color_bytes > range {
+        return Some(format!("the colour exceeds maxStorageBufferRange ({range})"));
     }
     let groups = [width.div_ceil(WORKGROUP[0]), height.div_ceil(WORKGROUP[1])];
     if groups[0] > limits.max_compute_work_group_count[0]
         || groups[1] > limits.max_compute_work_group_count[1]
     {
-        return bad("more workgroups than the device can dispatch".into());
+        return Some("more workgroups than the device can dispatch".into());
     }
-    Ok(())
+    None
 }
 
 /// What to create a [`Renderer`] with.
@@ -971,6 +985,33 @@ pub fn frame_uniforms(
 #[allow(clippy::expect_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_colour_only_frame_may_be_five_times_larger() {
+        // lavapipe's limits, 8 GiB of device memory.
+        let limits = crate::vk::DeviceLimits {
+            max_image_dimension_2d: 16384,
+            max_storage_buffer_range: 1 << 27,
+            max_compute_work_group_count: [65535; 3],
+            timestamp_period: 1.0,
+            subgroup_size: 8,
+            device_local_heap: 8 << 30,
+            fragment_pipeline: true,
+        };
+        let problem = |w, h, data| size_problem(w, h, data, &limits);
+        assert_eq!(problem(1920, 1080, true), None);
+        // 3840×2160: 127 MiB of colour fits the 128 MiB buffer range, 506 MiB of pixel data does not.
+        assert_eq!(problem(3840, 2160, false), None);
+        assert!(problem(3840, 2160, true).is_some_and(|p| p.contains("per-pixel data exceeds")));
+        assert!(problem(4096, 2304, false).is_some_and(|p| p.contains("colour exceeds")));
+        let wide = crate::vk::DeviceLimits { max_storage_buffer_range: u32::MAX, ..limits };
+        // The 1 GiB cap: 13.4 million pixels with data, 67 million without.
+        assert_eq!(size_problem(3840, 3490, true, &wide), None);
+        assert!(size_problem(3840, 3500, true, &wide).is_some_and(|p| p.contains("80 bytes a pixel")));
+        assert_eq!(size_problem(8192, 8192, false, &wide), None);
+        assert!(size_problem(8192, 8193, false, &wide).is_some_and(|p| p.contains("1024 MiB cap")));
+        assert!(problem(0, 5, false).is_some() && problem(16385, 5, false).is_some());
+    }
 
     #[test]
     fn the_spread_order_visits_every_tile_once() {
