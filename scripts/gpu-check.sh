@@ -104,11 +104,13 @@ else
   fi
 fi
 
+# VK_LAYER_PATH replaces the loader's own search folders; VK_ADD_LAYER_PATH adds to them.
+layer_dirs=${VK_LAYER_PATH:-/usr/share/vulkan/explicit_layer.d:/etc/vulkan/explicit_layer.d:/usr/local/share/vulkan/explicit_layer.d}
 layer=no
-for d in ${VK_LAYER_PATH:+${VK_LAYER_PATH//:/ }} ${VK_ADD_LAYER_PATH:+${VK_ADD_LAYER_PATH//:/ }} /usr/share/vulkan/explicit_layer.d /etc/vulkan/explicit_layer.d /usr/local/share/vulkan/explicit_layer.d; do
+for d in ${layer_dirs//:/ } ${VK_ADD_LAYER_PATH:+${VK_ADD_LAYER_PATH//:/ }}; do
   if grep -qs VK_LAYER_KHRONOS_validation "$d"/*.json; then layer="yes ($d)"; break; fi
 done
-echo "validation layer: $layer"
+echo "validation layer: $layer (marcher uses it where the loader finds it)"
 echo "binary: $bin"
 echo "devices:"
 "$bin" list devices | sed 's/^/  /' || die "no Vulkan device could be listed (see the lines above)"
