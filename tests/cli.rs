@@ -256,6 +256,7 @@ fn bad_values_and_names_exit_2() {
         (&["--pixels-per-invocation", "17"], "pixels per invocation = 17"),
         // An option that means nothing alone names what it needs.
         (&["--fps", "30"], "--frames"),
+        (&["--turntable", "0", "-o", "t_%d.png"], "--turntable 0 must lie in 1..=100000"),
     ];
     for (args, mentions) in cases {
         let o = render(&dir, args);
@@ -450,6 +451,32 @@ fn frames_render_an_animation_to_numbered_files() {
     let o = render(&dir, &["transform", "--size", "8x8", "--frames", "2", "-o", "plain.png"]);
     assert_refused(&o, 2, "frame-number pattern");
     assert!(!dir.join("plain.png").exists());
+}
+
+#[test]
+fn a_turntable_orbits_the_camera_once_about_its_look_at_point() {
+    if !has_vulkan() {
+        return;
+    }
+    let dir = temp_dir();
+    let pixels = |name: &str| image::open(dir.join(name)).expect(name).to_rgba8().into_raw();
+    assert_clean_success(&render(
+        &dir,
+        &["lecture", "--size", "48x27", "--turntable", "4", "-o", "t_%d.png"],
+    ));
+    assert!(!dir.join("t_4.png").exists(), "one turn is 4 frames");
+    // lecture's camera: eye (0, 3.2, 9) about look_at (0, 0.7, 0), up +y.
+    for (frame, eye) in [(0, "0,3.2,9"), (1, "9,3.2,0"), (2, "0,3.2,-9")] {
+        let still = format!("still_{frame}.png");
+        assert_clean_success(&render(&dir, &["lecture", "--size", "48x27", "--eye", eye, "-o", &still]));
+        let (a, b) = (pixels(&format!("t_{frame}.png")), pixels(&still));
+        let off = a.iter().zip(&b).filter(|(x, y)| x.abs_diff(**y) > 1).count();
+        assert!(off <= 4, "turntable frame {frame} against --eye {eye}: {off} channels apart");
+    }
+    assert!(pixels("t_0.png") != pixels("t_2.png"), "half a turn shows the other side");
+    let o =
+        render(&dir, &["lecture", "--size", "8x8", "--turntable", "2", "--frames", "2", "-o", "x_%d.png"]);
+    assert_refused(&o, 2, "cannot be used with");
 }
 
 #[test]

@@ -104,6 +104,7 @@ const QUALITY: &str = "Quality";
 const DIAGNOSTICS: &str = "Diagnostics and research";
 
 #[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("sequence").args(["frames", "turntable"])))]
 struct Cli {
     /// A bundled scene (see `marcher list scenes`), a scene file, or grid:N (the
     /// benchmark scene of N spheres and boxes on a grid).
@@ -119,13 +120,18 @@ struct Cli {
     /// pattern like out_%04d.png.
     #[arg(long, value_name = "N", allow_negative_numbers = true, help_heading = OUTPUT)]
     frames: Option<u32>,
+    /// Render N frames that orbit the camera once about its look-at point
+    /// (about its up vector), as --frames N does: the output name needs a
+    /// frame-number pattern, and time advances by 1 / --fps a frame.
+    #[arg(long, value_name = "N", allow_negative_numbers = true, conflicts_with = "frames", help_heading = OUTPUT)]
+    turntable: Option<u32>,
     /// Frames per second of an animation: frame i is at time T + i / F.
     #[arg(
         long,
         value_name = "F",
         default_value_t = 24.0,
         allow_negative_numbers = true,
-        requires = "frames",
+        requires = "sequence",
         help_heading = OUTPUT
     )]
     fps: f32,
@@ -252,7 +258,7 @@ struct Cli {
     /// loop, 128 steps, |d| < 0.001, its soft shadow), the one `cargo bench
     /// --bench naive` measures the renderer against. Reads the camera, size,
     /// time, --max-dist and --shadows none; a shaded PNG or EXR only.
-    #[arg(long, conflicts_with_all = ["stats", "error", "frames", "view", "pipeline", "tracer", "samples", "ao"], help_heading = DIAGNOSTICS)]
+    #[arg(long, conflicts_with_all = ["stats", "error", "sequence", "view", "pipeline", "tracer", "samples", "ao"], help_heading = DIAGNOSTICS)]
     naive: bool,
     /// List the Vulkan devices, best first, and exit (`marcher list devices`).
     #[arg(long, hide = true)]
@@ -260,6 +266,13 @@ struct Cli {
     /// List the bundled scenes and exit (`marcher list scenes`).
     #[arg(long, hide = true)]
     list_scenes: bool,
+}
+
+impl Cli {
+    /// The frames of a sequence: --frames or --turntable.
+    fn frame_count(&self) -> Option<u32> {
+        self.frames.or(self.turntable)
+    }
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -423,7 +436,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
     })?;
     // Checked once before the first frame (also for animations).
     settings.validate(renderer.device())?;
-    if let Some(n) = cli.frames {
+    if let Some(n) = cli.frame_count() {
         return animate(cli, &renderer, &scene, &settings, n, format);
     }
     let frame = if cli.naive {
@@ -537,21 +550,23 @@ fn settings_from(
     // The per-pixel record only where something reads it: an EXR's data,
     // --stats and --error.
     settings.pixel_data = cli.stats || cli.error || format == output::Format::Exr;
-    if cli.error && (cli.frames.is_some() || cli.view != View::Shaded || cli.samples != 1) {
+    if cli.error && (cli.frame_count().is_some() || cli.view != View::Shaded || cli.samples != 1) {
         return Err(Error::BadSetting(
             "--error compares one shaded frame with one sample per pixel against the reference".into(),
         ));
     }
-    if let Some(n) = cli.frames {
+    if let Some(n) = cli.frame_count() {
         if n == 0 || n > 100_000 {
-            return Err(Error::BadSetting(format!("--frames {n} must lie in 1..=100000")));
+            let flag = if cli.turntable.is_some() { "--turntable" } else { "--frames" };
+            return Err(Error::BadSetting(format!("{flag} {n} must lie in 1..=100000")));
         }
         if !(cli.fps.is_finite() && cli.fps > 0.0) {
             return Err(Error::BadSetting(format!("--fps {} must be positive and finite", cli.fps)));
         }
         if frame_path(&cli.output, 0).is_none() {
             return Err(Error::BadSetting(format!(
-                "--frames needs a frame-number pattern in the output name, like out_%04d.png; got {}",
+                "{} needs a frame-number pattern in the output name, like out_%04d.png; got {}",
+                if cli.turntable.is_some() { "--turntable" } else { "--frames" },
                 cli.output.display()
             )));
         }
@@ -616,7 +631,7 @@ fn print_stats(
     Ok(())
 }
 
-/// Renders frames 0..n at times T + i / fps, with a progress bar on stderr; the
+/// Renders frames 0..n at times T + i / fps (a turntable's camera turned i / n), with a progress bar on stderr; the
 /// pipeline is built by the first frame and reused by the rest.
 fn animate(
     cli: &Cli,
@@ -635,7 +650,13 @@ fn animate(
     for i in 0..n {
         #[allow(clippy::cast_precision_loss)]
         let time = cli.time + i as f32 / cli.fps;
-        let frame = renderer.render(scene, &RenderSettings { time, ..settings.clone() })?;
+        let camera = match cli.turntable {
+            Some(n) => {
+                Some(settings.camera.unwrap_or_else(|| scene.camera()).orbit(f64::from(i) / f64::from(n)))
+            }
+            None => settings.camera,
+        };
+        let frame = renderer.render(scene, &RenderSettings { time, camera, ..settings.clone() })?;
         let path = frame_path(&cli.output, i).unwrap_or_else(|| cli.output.clone());
         output::write_atomic(&path, &output::encode(&frame, format, &path)?)?;
         bar.inc(1);

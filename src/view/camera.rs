@@ -102,6 +102,17 @@ impl Camera {
         let side = dir.cross(up).normalize();
         Ok(CameraBasis { origin: self.origin, dir, up, side, plane_dist })
     }
+
+    /// The camera moved `turns` of a full turn about the line through
+    /// `look_at` along `up` (right-handed: with y up a quarter turn takes +z to +x): a turntable's
+    /// frame. Look-at point, up vector and lens stay.
+    #[must_use]
+    pub fn orbit(&self, turns: f64) -> Self {
+        let axis = self.up.try_normalize().unwrap_or(DVec3::Y);
+        let turned =
+            glam::DQuat::from_axis_angle(axis, turns * std::f64::consts::TAU) * (self.origin - self.look_at);
+        Self { origin: self.look_at + turned, ..*self }
+    }
 }
 
 impl CameraBasis {
@@ -127,6 +138,23 @@ impl CameraBasis {
 #[cfg(test)]
 #[allow(clippy::expect_used)]
 mod tests {
+
+    #[test]
+    fn an_orbit_turns_the_eye_about_the_up_axis_through_the_look_at_point() {
+        let c = Camera::looking_at(DVec3::new(3.0, 2.0, 5.0), DVec3::new(1.0, 0.5, 0.0), DVec3::Y, 40.0);
+        let close = |a: DVec3, b: DVec3| (a - b).length() < 1e-12;
+        assert!(close(c.orbit(1.0).origin, c.origin) && close(c.orbit(0.0).origin, c.origin));
+        // Half a turn: the eye mirrored through the axis, at its height.
+        assert!(close(c.orbit(0.5).origin, DVec3::new(-1.0, 2.0, -5.0)), "{:?}", c.orbit(0.5).origin);
+        // A quarter turn takes +z to +x.
+        assert!(close(c.orbit(0.25).origin, DVec3::new(6.0, 2.0, -2.0)), "{:?}", c.orbit(0.25).origin);
+        for k in 0..8 {
+            let o = c.orbit(f64::from(k) / 8.0);
+            assert!(((o.origin - o.look_at).length() - (c.origin - c.look_at).length()).abs() < 1e-12);
+            assert_eq!((o.look_at, o.up, o.lens), (c.look_at, c.up, c.lens));
+        }
+    }
+
     use super::*;
 
     #[test]
