@@ -78,6 +78,9 @@ pub enum Error {
     /// an image past the thresholds, a scene that did not render.
     #[error("the device check failed: {0}")]
     CheckFailed(String),
+    /// The system's file watcher failed (`marcher watch`).
+    #[error("watching files: {0}")]
+    Watch(String),
     /// Encoding an output image failed.
     #[error("encoding {}: {message}", path.display())]
     Encode {

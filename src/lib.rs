@@ -27,6 +27,7 @@
 //! - [`render`]: the GPU renderer and compiled scenes (it re-exports the
 //!   `view` types).
 //! - [`output`]: PNG and EXR files and the `--stats` object.
+//! - [`watch`]: waiting for a scene's files to change (`marcher watch`).
 //! - [`gpu_check`]: a device's images against lavapipe references, and its
 //!   timings (`marcher gpu-check`, `scripts/gpu-check.sh`).
 //!
@@ -53,6 +54,7 @@ pub mod util;
 pub mod view;
 #[doc(hidden)]
 pub mod vk;
+pub mod watch;
 
 pub use error::{Error, Result};
 

@@ -65,9 +65,32 @@ impl HeightTexture {
 /// A file that cannot be read or decoded, or an image too small or too large
 /// for a height map, at the place its name was written.
 pub fn load_height_maps(node: &mut Node, file: &str) -> Result<()> {
-    let dir = Path::new(file).parent().map(Path::to_path_buf).unwrap_or_default();
     let mut loaded = HashMap::new();
-    load_below(node, file, &dir, &mut loaded)
+    load_below(node, file, &scene_dir(file), &mut loaded)
+}
+
+/// The image files the height fields below `node` read, relative to the
+/// folder of `file` as [`load_height_maps`] takes them, each once.
+#[must_use]
+pub fn height_map_paths(node: &Node, file: &str) -> Vec<PathBuf> {
+    fn walk(node: &Node, dir: &Path, out: &mut Vec<PathBuf>) {
+        if let Kind::HeightField { image, .. } = &node.kind {
+            let path = dir.join(image);
+            if !image.is_empty() && !out.contains(&path) {
+                out.push(path);
+            }
+        }
+        for c in node.children() {
+            walk(c, dir, out);
+        }
+    }
+    let mut out = Vec::new();
+    walk(node, &scene_dir(file), &mut out);
+    out
+}
+
+fn scene_dir(file: &str) -> PathBuf {
+    Path::new(file).parent().map(Path::to_path_buf).unwrap_or_default()
 }
 
 fn load_below(

@@ -20,6 +20,8 @@ use marcher::render::{
 use marcher::vk::{list_devices, Instance, InstanceDesc};
 use marcher::Error;
 
+mod watch;
+
 /// Render a signed-distance-field scene by sphere tracing on the GPU (Vulkan compute).
 #[derive(Debug, Parser)]
 #[command(
@@ -65,6 +67,9 @@ enum Command {
     },
     /// Print the manual page (roff; `marcher man > marcher.1`, then `man ./marcher.1`).
     Man,
+    /// Render a scene file, then again whenever it or a height map it reads
+    /// changes (every render option applies); Ctrl-C ends it.
+    Watch(Cli),
     /// Check a Vulkan device: every bundled scene, both pipelines, against
     /// lavapipe references, under validation; then warm timings
     /// (scripts/gpu-check.sh runs it; docs/testing.md).
@@ -368,6 +373,7 @@ fn main() -> ExitCode {
             print_all(&text)
         }
         Some(Command::GpuCheck(args)) => gpu_check(args),
+        Some(Command::Watch(cli)) => watch::watch(cli),
         Some(Command::Man) => {
             let mut text = Vec::new();
             clap_mangen::Man::new(Top::command())
@@ -428,25 +434,42 @@ fn run(cli: &Cli) -> Result<(), Error> {
     let format = output::check_output_path(&cli.output)?;
     let scene = load_scene(&cli.scene, cache::default_dir().as_deref())?;
     let settings = settings_from(cli, &scene, format)?;
+    let renderer = new_renderer(cli)?;
+    draw(cli, &renderer, &scene, &settings, format, start).map(drop)
+}
 
-    let renderer = Renderer::new(&RendererDesc {
+/// The renderer on the device `cli` names.
+fn new_renderer(cli: &Cli) -> Result<Renderer, Error> {
+    Renderer::new(&RendererDesc {
         instance: InstanceDesc::new(),
         device_name: cli.device.clone(),
         driver_specialization: cli.driver_specialization,
-    })?;
+    })
+}
+
+/// Renders what `cli` asks for (one image or a sequence), writes it and prints
+/// its stats where asked; the last frame.
+fn draw(
+    cli: &Cli,
+    renderer: &Renderer,
+    scene: &marcher::render::CompiledScene,
+    settings: &RenderSettings,
+    format: output::Format,
+    start: Instant,
+) -> Result<Frame, Error> {
     // Checked once before the first frame (also for animations).
     settings.validate(renderer.device())?;
     if let Some(n) = cli.frame_count() {
-        return animate(cli, &renderer, &scene, &settings, n, format);
+        return animate(cli, renderer, scene, settings, n, format);
     }
     let frame = if cli.naive {
-        renderer.render_naive(&scene, &settings, false)?.0
+        renderer.render_naive(scene, settings, false)?.0
     } else {
-        renderer.render(&scene, &settings)?
+        renderer.render(scene, settings)?
     };
     let error = if cli.error {
         let dir = cache::default_dir().unwrap_or_else(std::env::temp_dir);
-        let reference = marcher::reference::Reference::cached(&scene.scene, &settings, &dir)?;
+        let reference = marcher::reference::Reference::cached(&scene.scene, settings, &dir)?;
         Some(marcher::reference::compare(&frame, &reference))
     } else {
         None
@@ -456,9 +479,9 @@ fn run(cli: &Cli) -> Result<(), Error> {
     output::write_atomic(&cli.output, &bytes)?;
     let encode_ms = encode_start.elapsed().as_secs_f64() * 1e3;
     if cli.stats {
-        print_stats(&renderer, &scene, &settings, &frame, error, encode_ms, start)?;
+        print_stats(renderer, scene, settings, &frame, error, encode_ms, start)?;
     }
-    Ok(())
+    Ok(frame)
 }
 
 /// `marcher gpu-check`: makes the references or runs the check, prints its table.
@@ -640,13 +663,13 @@ fn animate(
     settings: &RenderSettings,
     n: u32,
     format: output::Format,
-) -> Result<(), Error> {
+) -> Result<Frame, Error> {
     let bar = indicatif::ProgressBar::new(u64::from(n));
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames, {elapsed} ({eta} left)")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let mut last: Option<Frame> = None;
+    let mut last = None;
     for i in 0..n {
         #[allow(clippy::cast_precision_loss)]
         let time = cli.time + i as f32 / cli.fps;
@@ -663,10 +686,11 @@ fn animate(
         last = Some(frame);
     }
     bar.finish_and_clear();
-    if let (true, Some(f)) = (cli.stats, last) {
-        println!("{{\"frames\": {n}, \"last_frame_dispatch_ms\": {}}}", f.timings.dispatch);
+    let last = last.ok_or_else(|| Error::BadSetting("a sequence of no frames".into()))?;
+    if cli.stats {
+        println!("{{\"frames\": {n}, \"last_frame_dispatch_ms\": {}}}", last.timings.dispatch);
     }
-    Ok(())
+    Ok(last)
 }
 
 #[cfg(test)]
