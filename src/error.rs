@@ -78,6 +78,10 @@ pub enum Error {
     /// an image past the thresholds, a scene that did not render.
     #[error("the device check failed: {0}")]
     CheckFailed(String),
+    /// The window of `marcher view` could not be opened or drawn (no display,
+    /// no X libraries).
+    #[error("the window: {0}")]
+    Window(String),
     /// The system's file watcher failed (`marcher watch`).
     #[error("watching files: {0}")]
     Watch(String),

@@ -113,6 +113,43 @@ impl Camera {
             glam::DQuat::from_axis_angle(axis, turns * std::f64::consts::TAU) * (self.origin - self.look_at);
         Self { origin: self.look_at + turned, ..*self }
     }
+
+    /// The camera turned `yaw` radians about the line through `look_at` along
+    /// `up` and `pitch` radians over it (positive: the eye rises), the
+    /// elevation kept within 1° of the poles so the view never lines up with
+    /// `up`: a drag in an orbit view.
+    #[must_use]
+    pub fn orbited(&self, yaw: f64, pitch: f64) -> Self {
+        let up = self.up.try_normalize().unwrap_or(DVec3::Y);
+        let offset = self.origin - self.look_at;
+        let limit = 89f64.to_radians();
+        let elevation = (offset.dot(up) / offset.length().max(1e-300)).clamp(-1.0, 1.0).asin();
+        let pitch = (elevation + pitch).clamp(-limit, limit) - elevation;
+        let side = up.cross(offset).try_normalize().unwrap_or(DVec3::X);
+        let turn = glam::DQuat::from_axis_angle(up, yaw) * glam::DQuat::from_axis_angle(side, -pitch);
+        Self { origin: self.look_at + turn * offset, ..*self }
+    }
+
+    /// The eye moved toward `look_at` to `factor` times its distance (a wheel
+    /// step in an orbit view); the distance stays at least 1e-6.
+    #[must_use]
+    pub fn dollied(&self, factor: f64) -> Self {
+        let offset = self.origin - self.look_at;
+        let length = offset.length();
+        let to = (length * factor).max(1e-6);
+        Self { origin: self.look_at + offset * (to / length.max(1e-300)), ..*self }
+    }
+
+    /// Eye and look-at point moved together across the picture by `right` and
+    /// `up` times their distance (a pan).
+    ///
+    /// # Errors
+    /// As [`Camera::basis`].
+    pub fn panned(&self, right: f64, up: f64) -> Result<Self> {
+        let b = self.basis()?;
+        let shift = (b.side * right + b.up * up) * (self.look_at - self.origin).length();
+        Ok(Self { origin: self.origin + shift, look_at: self.look_at + shift, ..*self })
+    }
 }
 
 impl CameraBasis {
@@ -138,6 +175,32 @@ impl CameraBasis {
 #[cfg(test)]
 #[allow(clippy::expect_used)]
 mod tests {
+
+    #[test]
+    fn orbit_view_moves_keep_what_they_should() {
+        let c = Camera::looking_at(DVec3::new(0.0, 2.0, 6.0), DVec3::new(0.0, 0.5, 0.0), DVec3::Y, 40.0);
+        let dist = |c: &Camera| (c.origin - c.look_at).length();
+        // Yaw alone is a turntable turn.
+        let yawed = c.orbited(std::f64::consts::FRAC_PI_2, 0.0);
+        assert!((yawed.origin - c.orbit(0.25).origin).length() < 1e-12);
+        // Pitch raises the eye, keeps the distance, and stops short of the pole.
+        let up = c.orbited(0.0, 0.2);
+        assert!(up.origin.y > c.origin.y && (dist(&up) - dist(&c)).abs() < 1e-12);
+        let top = c.orbited(0.0, 10.0);
+        let elevation = ((top.origin - top.look_at).normalize().dot(DVec3::Y)).asin().to_degrees();
+        assert!((elevation - 89.0).abs() < 1e-9, "{elevation}");
+        assert!(top.basis().is_ok(), "the view never lines up with up");
+        // Dolly halves the distance along the same line; pan moves both points alike.
+        let near = c.dollied(0.5);
+        assert!((dist(&near) - dist(&c) / 2.0).abs() < 1e-12);
+        assert!(
+            ((near.origin - near.look_at).normalize() - (c.origin - c.look_at).normalize()).length() < 1e-12
+        );
+        let moved = c.panned(0.1, 0.0).expect("basis");
+        assert!(((moved.origin - c.origin) - (moved.look_at - c.look_at)).length() < 1e-12);
+        assert!(((moved.origin - c.origin).length() - 0.1 * dist(&c)).abs() < 1e-12);
+        assert!((moved.origin - c.origin).dot(DVec3::X) > 0.0, "right is +x looking down -z");
+    }
 
     #[test]
     fn an_orbit_turns_the_eye_about_the_up_axis_through_the_look_at_point() {

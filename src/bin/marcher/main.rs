@@ -20,6 +20,7 @@ use marcher::render::{
 use marcher::vk::{list_devices, Instance, InstanceDesc};
 use marcher::Error;
 
+mod view;
 mod watch;
 
 /// Render a signed-distance-field scene by sphere tracing on the GPU (Vulkan compute).
@@ -70,6 +71,11 @@ enum Command {
     /// Render a scene file, then again whenever it or a height map it reads
     /// changes (every render option applies); Ctrl-C ends it.
     Watch(Cli),
+    /// Show a scene in a window with an orbit camera (drag: orbit, shift- or
+    /// right-drag: pan, wheel: dolly; keys 1–5: views, space: play, Escape:
+    /// close); a scene file is drawn again when it changes. Prints the camera
+    /// as options on exit.
+    View(Cli),
     /// Check a Vulkan device: every bundled scene, both pipelines, against
     /// lavapipe references, under validation; then warm timings
     /// (scripts/gpu-check.sh runs it; docs/testing.md).
@@ -374,6 +380,7 @@ fn main() -> ExitCode {
         }
         Some(Command::GpuCheck(args)) => gpu_check(args),
         Some(Command::Watch(cli)) => watch::watch(cli),
+        Some(Command::View(cli)) => view::view(cli),
         Some(Command::Man) => {
             let mut text = Vec::new();
             clap_mangen::Man::new(Top::command())
