@@ -162,6 +162,51 @@ fn let_names_a_value_for_the_rest_of_its_block() {
     assert_eq!(inner.root, two.root);
 }
 
+#[test]
+fn params_name_a_number_that_overrides_set_within_its_range() {
+    use marcher::scene::parse_with;
+    let text = "param name=r value=0.5 min=0.1 max=2\nparam name=k value=3\nsphere radius=r * 2\n\
+                translate by=(k, 0, 0) { sphere radius=r }";
+    let plain = parse(text, "p").expect("parse");
+    let same =
+        parse("sphere radius=0.5 * 2\ntranslate by=(3, 0, 0) { sphere radius=0.5 }", "q").expect("parse");
+    assert_eq!(plain.root, same.root, "the values stand where the names were");
+    assert_eq!(plain.params.len(), 2);
+    assert_eq!((plain.params[1].min, plain.params[1].max), (f64::NEG_INFINITY, f64::INFINITY));
+    // An override takes the param's place; the written scene keeps the params.
+    let over = parse_with(text, "p", &[("r".into(), 0.8)]).expect("override");
+    let moved =
+        parse("sphere radius=0.8 * 2\ntranslate by=(3, 0, 0) { sphere radius=0.8 }", "q").expect("parse");
+    assert_eq!(over.root, moved.root);
+    let written = to_text(&over);
+    assert!(written.starts_with("param name=r value=0.8 min=0.1 max=2\nparam name=k value=3\n"), "{written}");
+    assert_eq!(parse(&written, "w").expect("written back"), over);
+    // The scene-format page's example of it parses, and takes an override.
+    let page = include_str!("../docs/scene-format.md");
+    let start = page.find("```text\nparam name=radius").expect("the param example") + "```text\n".len();
+    let example = &page[start..start + page[start..].find("```").expect("end")];
+    assert_eq!(parse_with(example, "page", &[("radius".into(), 0.8)]).expect("example").params[0].value, 0.8);
+    // Refusals, each at the param.
+    let err = |text: &str, overrides: &[(String, f64)]| {
+        parse_with(text, "p.scene", overrides).unwrap_err().to_string()
+    };
+    assert_eq!(err(text, &[("r".into(), 3.0)]), "p.scene:1:1: -D r=3 lies outside the param's range 0.1..=2");
+    for (bad, says) in [
+        ("param name=r value=5 min=0 max=2", "p.scene:1:20: param r's value 5 lies outside 0..=2"),
+        ("param name=r value=time", "p.scene:1:20: param's value must be a constant, not a function of time"),
+        ("param name=r", "p.scene:1:1: param r needs a value="),
+        ("param value=1", "p.scene:1:1: param needs a name="),
+        ("param name=r value=1 mx=2", "p.scene:1:22: param has no field \"mx\"; did you mean \"max\"?"),
+        ("param name=r value=1 min=2 max=1", "p.scene:1:1: param r's min 2 is above its max 1"),
+        ("param name=r value=1\nparam name=r value=2", "p.scene:2:1: a second param r (the first is at 1:1)"),
+        ("param name=sin value=1", "p.scene:1:1: param cannot rename \"sin\""),
+        ("union {\n  param name=r value=1\n}", "p.scene:2:3: param belongs at the top level of the file"),
+    ] {
+        let msg = err(bad, &[]);
+        assert!(msg.starts_with(says), "{bad:?}: {msg}");
+    }
+}
+
 /// `for i in A..B { … }` repeats its block's items for each whole number from
 /// A to B − 1, with `i` that number, in order; loops nest, and an empty range
 /// makes nothing.

@@ -20,11 +20,12 @@ use x11rb::protocol::xproto::{self, ConnectionExt as _};
 use x11rb::protocol::xtest::ConnectionExt as _;
 use x11rb::rust_connection::RustConnection;
 
-const PATIENCE: Duration = Duration::from_secs(120);
-const BALL: &str = "camera eye=(0, 2, 6) look_at=(0, 0.5, 0) fov=45
+const PATIENCE: Duration = Duration::from_secs(60);
+const BALL: &str = "param name=r value=RADIUS min=0.2 max=2
+camera eye=(0, 2, 6) look_at=(0, 0.5, 0) fov=45
 union {
   plane normal=(0, 1, 0) offset=0
-  translate by=(0, 1, 0) { sphere radius=RADIUS }
+  translate by=(0, 1, 0) { sphere radius=r }
   translate by=(1.8, 0.5, 0) { box half=(0.5, 0.5, 0.5) }
 }
 ";
@@ -192,6 +193,22 @@ fn the_window_shows_what_an_offscreen_render_of_its_camera_shows() {
     let (_, back) = wait_at_rest(&conn, root, frame_number(&edited));
     assert_eq!(pixels(&conn, window), shown, "the edit undone shows the first picture: {back}");
 
+    // The `=` key steps the param r up a twentieth of its range, 0.2..=2.
+    let setup = conn.setup();
+    let (first, count) = (setup.min_keycode, setup.max_keycode - setup.min_keycode + 1);
+    let map = conn.get_keyboard_mapping(first, count).unwrap().reply().unwrap();
+    let per = usize::from(map.keysyms_per_keycode);
+    let equal = (0..usize::from(count)).find(|&i| map.keysyms[i * per] == 0x3d).expect("a key for '='");
+    let equal = first + u8::try_from(equal).unwrap();
+    // No window manager gives the window the focus, so the test does.
+    conn.set_input_focus(xproto::InputFocus::PARENT, window, x11rb::CURRENT_TIME).unwrap();
+    conn.flush().unwrap();
+    fake(&conn, root, xproto::KEY_PRESS_EVENT, equal, 0, 0);
+    fake(&conn, root, xproto::KEY_RELEASE_EVENT, equal, 0, 0);
+    let (_, stepped) = wait_at_rest(&conn, root, frame_number(&back));
+    assert!(stepped.contains(", r=1.09"), "{stepped}");
+    let shown = pixels(&conn, window);
+
     // Closed as a window manager closes it: the camera is printed.
     let atom = |name: &str| conn.intern_atom(false, name.as_bytes()).unwrap().reply().unwrap().atom;
     let (protocols, delete) = (atom("WM_PROTOCOLS"), atom("WM_DELETE_WINDOW"));
@@ -220,7 +237,7 @@ fn the_window_shows_what_an_offscreen_render_of_its_camera_shows() {
     assert!(status.success(), "exit {status}: {err}");
     assert!(err.is_empty(), "stderr (validation?): {err}");
     let camera = out.lines().last().unwrap_or_default();
-    assert!(camera.starts_with("--eye ") && camera.contains(" --fov 45"), "{out}");
+    assert!(camera.starts_with("--eye ") && camera.ends_with(" --fov 45 -D r=1.09"), "{out}");
     assert!(!camera.starts_with("--eye 0,2,6 "), "the drag moved the camera: {camera}");
 
     // The same camera offscreen: the same picture.

@@ -191,6 +191,20 @@ impl CompiledScene {
     /// file:line:col where the text has a position), [`Error::Shader`] if the
     /// generated code fails to compile.
     pub fn from_file(path: &Path, cache_dir: Option<&Path>) -> Result<Self> {
+        Self::from_file_with(path, cache_dir, &[])
+    }
+
+    /// [`Self::from_file`] with `overrides` (`-D NAME=VALUE`) replacing the
+    /// values of the file's `param` items ([`scene::parse_with`]).
+    ///
+    /// # Errors
+    /// As [`Self::from_file`], and [`Error::BadSetting`] for an override that
+    /// names no param.
+    pub fn from_file_with(
+        path: &Path,
+        cache_dir: Option<&Path>,
+        overrides: &[(String, f64)],
+    ) -> Result<Self> {
         let file = path.display().to_string();
         let err = |message: String| SceneError { file: file.clone(), span: scene::Span::default(), message };
         if path.is_dir() {
@@ -200,7 +214,8 @@ impl CompiledScene {
         let text = String::from_utf8(bytes).map_err(|e| {
             err(format!("not a text scene file (invalid UTF-8 at byte {})", e.utf8_error().valid_up_to()))
         })?;
-        let parsed = scene::parse(&text, &file)?;
+        let parsed = scene::parse_with(&text, &file, overrides)?;
+        check_overrides(&parsed, &file, overrides)?;
         let name = path.file_stem().map_or_else(|| file.clone(), |s| s.to_string_lossy().into_owned());
         Self::from_scene(parsed, &name, &file, cache_dir)
     }
@@ -378,6 +393,50 @@ pub const GRID_MAX: usize = 100_000;
 /// As [`CompiledScene::bundled`] and [`CompiledScene::from_file`];
 /// [`Error::BadSetting`] for a grid size out of range.
 pub fn load_scene(name_or_path: &str, cache_dir: Option<&Path>) -> Result<CompiledScene> {
+    load_scene_with(name_or_path, cache_dir, &[])
+}
+
+/// Refuses an override that names none of `scene`'s params.
+fn check_overrides(scene: &Scene, file: &str, overrides: &[(String, f64)]) -> Result<()> {
+    let Some((name, _)) = overrides.iter().find(|(n, _)| !scene.params.iter().any(|p| p.name == *n)) else {
+        return Ok(());
+    };
+    let names: Vec<&str> = scene.params.iter().map(|p| p.name.as_str()).collect();
+    let has =
+        if names.is_empty() { "it has none".to_owned() } else { format!("it has {}", names.join(", ")) };
+    Err(Error::BadSetting(format!("-D {name}: {file} has no param named {name} ({has})")))
+}
+
+/// [`load_scene`] with `overrides` (`-D NAME=VALUE`) for the scene's `param`
+/// items: a bundled scene with overrides is parsed from its text with them and
+/// compiled at run time.
+///
+/// # Errors
+/// As [`load_scene`], and [`Error::BadSetting`] for an override that names no
+/// param; an override outside its param's range is an [`Error::Scene`] at the param.
+pub fn load_scene_with(
+    name_or_path: &str,
+    cache_dir: Option<&Path>,
+    overrides: &[(String, f64)],
+) -> Result<CompiledScene> {
+    if overrides.is_empty() {
+        return load_plain(name_or_path, cache_dir);
+    }
+    if let Some(&(name, kind, path, text)) = shaders::BUNDLED.iter().find(|(n, ..)| *n == name_or_path) {
+        let parsed = scene::parse_with(text, path, overrides)?;
+        check_overrides(&parsed, path, overrides)?;
+        if kind == "glsl" {
+            return Err(Error::BadSetting(format!("{name} is hand-written GLSL: -D cannot change it")));
+        }
+        return CompiledScene::from_scene(parsed, name, path, cache_dir);
+    }
+    if name_or_path.starts_with("grid:") {
+        return Err(Error::BadSetting(format!("-D: {name_or_path} has no params")));
+    }
+    CompiledScene::from_file_with(Path::new(name_or_path), cache_dir, overrides)
+}
+
+fn load_plain(name_or_path: &str, cache_dir: Option<&Path>) -> Result<CompiledScene> {
     if let Some(n) = name_or_path.strip_prefix("grid:") {
         let count = n.parse::<usize>().ok().filter(|c| (1..=GRID_MAX).contains(c)).ok_or_else(|| {
             Error::BadSetting(format!(

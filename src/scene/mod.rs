@@ -20,8 +20,10 @@ pub mod write;
 pub use codegen::{generate, Generated};
 pub use expr::Expr;
 pub use lower::{lower, Aabb, LNode, Lowered};
-pub use model::{HeightMap, Kind, Material, MatrixOp, Node, Param, RepeatOptions, Scene, Span, MAX_LIGHTS};
-pub use parse::parse;
+pub use model::{
+    HeightMap, Kind, Material, MatrixOp, Node, Param, RepeatOptions, Scene, SceneParam, Span, MAX_LIGHTS,
+};
+pub use parse::{parse, parse_with};
 pub use write::to_text;
 
 /// A problem with a scene, at a place in its file when it came from one.

@@ -766,6 +766,25 @@ pub struct Scene {
     pub max_dist: Option<f64>,
     /// The distance field.
     pub root: Node,
+    /// The `param` items, in order: each one's value is already in place
+    /// wherever its name was used.
+    pub params: Vec<SceneParam>,
+}
+
+/// A named number of a scene file (`param name=radius value=0.5 min=0 max=2`),
+/// which `-D radius=0.8` (a `parse_with` override) may set within its range.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneParam {
+    /// The name expressions use.
+    pub name: String,
+    /// The value in use: the file's, or the override's.
+    pub value: f64,
+    /// The smallest value allowed.
+    pub min: f64,
+    /// The largest value allowed.
+    pub max: f64,
+    /// Where the item was written.
+    pub span: Span,
 }
 
 /// The light a scene gets when it names none.
@@ -801,6 +820,7 @@ impl Scene {
             fog: None,
             max_dist: None,
             root,
+            params: Vec::new(),
         }
     }
 

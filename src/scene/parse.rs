@@ -25,8 +25,8 @@
 
 use super::expr::{BinOp, Expr, Func};
 use super::model::{
-    CameraSpec, Fog, HeightMap, Kind, Light, Material, MatrixOp, Node, Param, RepeatOptions, Scene, Span,
-    Vec3Param,
+    CameraSpec, Fog, HeightMap, Kind, Light, Material, MatrixOp, Node, Param, RepeatOptions, Scene,
+    SceneParam, Span, Vec3Param,
 };
 use super::SceneError;
 
@@ -215,6 +215,10 @@ struct Parser<'a> {
     loop_items: usize,
     /// The expression nodes `let` names have put in place so far.
     substituted: usize,
+    /// `-D NAME=VALUE`: values that replace those of the `param` items named.
+    overrides: &'a [(String, f64)],
+    /// The `param` items read so far.
+    params: Vec<SceneParam>,
 }
 
 /// A `let` name: its value, and the deepest and the total of its expressions'
@@ -319,6 +323,75 @@ impl Parser<'_> {
 
     /// `let NAME = VALUE`: a number, an expression of time or a vector, for the
     /// rest of the enclosing block.
+    /// `param name=N value=V [min=A] [max=B]`: a named constant number of the
+    /// whole file, which an override (`-D N=…`) may replace within [A, B].
+    fn param_item(&mut self, item: &Item, nested: bool) -> Result<(), SceneError> {
+        if nested {
+            return Err(self.err(item.span, "param belongs at the top level of the file, not in a block"));
+        }
+        if let Some(block) = &item.block {
+            let at = block.first().map_or(item.span, |i| i.span);
+            return Err(self.err(at, "param takes no block"));
+        }
+        let (mut name, mut value, mut min, mut max) = (None, None, f64::NEG_INFINITY, f64::INFINITY);
+        for f in &item.fields {
+            let number = |p: &Self| match &f.value {
+                Value::Expr(e) if e.uses_time() => {
+                    Err(p
+                        .err(f.span, format!("param's {} must be a constant, not a function of time", f.key)))
+                }
+                Value::Expr(e) if e.eval(0.0).is_finite() => Ok(e.eval(0.0)),
+                _ => Err(p.err(f.span, format!("param's {} needs a finite number", f.key))),
+            };
+            match (f.key.as_str(), &f.value) {
+                ("name", Value::Name(n)) => name = Some(n.clone()),
+                ("name", _) => return Err(self.err(f.span, "param's name needs a name, like name=radius")),
+                ("value", _) => value = Some((number(self)?, f.span)),
+                ("min", _) => min = number(self)?,
+                ("max", _) => max = number(self)?,
+                (other, _) => {
+                    let near = suggestion(other, &["name", "value", "min", "max"]);
+                    let near = near.map(|k| format!("; did you mean {k:?}?")).unwrap_or_default();
+                    return Err(self.err(f.key_span, format!("param has no field {other:?}{near}")));
+                }
+            }
+        }
+        let Some(name) = name else { return Err(self.err(item.span, "param needs a name=")) };
+        let Some((file_value, value_span)) = value else {
+            return Err(self.err(item.span, format!("param {name} needs a value=")));
+        };
+        if name == "time" || name == "pi" || Func::from_name(&name).is_some() {
+            return Err(self.err(item.span, format!("param cannot rename {name:?}, which expressions use")));
+        }
+        if let Some(first) = self.params.iter().find(|p| p.name == name) {
+            let at = first.span;
+            return Err(self
+                .err(item.span, format!("a second param {name} (the first is at {}:{})", at.line, at.col)));
+        }
+        if min > max {
+            return Err(self.err(item.span, format!("param {name}'s min {min} is above its max {max}")));
+        }
+        let range = |v: f64| (min..=max).contains(&v);
+        if !range(file_value) {
+            return Err(
+                self.err(value_span, format!("param {name}'s value {file_value} lies outside {min}..={max}"))
+            );
+        }
+        let value = match self.overrides.iter().find(|(n, _)| *n == name) {
+            Some(&(_, v)) if !range(v) => {
+                return Err(self
+                    .err(item.span, format!("-D {name}={v} lies outside the param's range {min}..={max}")));
+            }
+            Some(&(_, v)) => v,
+            None => file_value,
+        };
+        self.params.push(SceneParam { name: name.clone(), value, min, max, span: item.span });
+        if let Some(scope) = self.scopes.last_mut() {
+            scope.push(Binding { name, value: Value::Expr(Expr::Num(value)), depth: 1, size: 1 });
+        }
+        Ok(())
+    }
+
     fn let_item(&mut self) -> Result<(), SceneError> {
         let t = self.next();
         let Tok::Ident(name) = t.tok else {
@@ -420,6 +493,10 @@ impl Parser<'_> {
                     self.pos += 1;
                     self.let_item()?;
                 }
+                Tok::Ident(name) if name == "param" => {
+                    let item = self.item()?;
+                    self.param_item(&item, nested)?;
+                }
                 Tok::Ident(name) if name == "for" => {
                     self.pos += 1;
                     let expanded = self.for_items(t.span)?;
@@ -450,7 +527,15 @@ impl Parser<'_> {
                     }
                     let span = self.peek().span;
                     self.xz = key == "function";
-                    let value = self.value();
+                    let value = match &self.peek().tok {
+                        // A param's own name, even where an earlier param or let bound it.
+                        Tok::Ident(n) if item.name == "param" && key == "name" => {
+                            let n = n.clone();
+                            self.pos += 1;
+                            Ok(Value::Name(n))
+                        }
+                        _ => self.value(),
+                    };
                     self.xz = false;
                     let value = value?;
                     item.fields.push(Field { key, key_span: t.span, value, span });
@@ -1622,6 +1707,17 @@ impl Builder<'_> {
 /// # Errors
 /// The first problem, with file:line:col.
 pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
+    parse_with(text, file, &[])
+}
+
+/// [`parse`], with `overrides` replacing the values of the `param` items they
+/// name (`-D NAME=VALUE`); an override outside its param's range is refused
+/// at the param. Overrides that name no param are the caller's to refuse
+/// ([`Scene::params`] lists those there are).
+///
+/// # Errors
+/// As [`parse`].
+pub fn parse_with(text: &str, file: &str, overrides: &[(String, f64)]) -> Result<Scene, SceneError> {
     let err = |span, message| SceneError { file: file.to_owned(), span, message };
     let toks = lex(text, &err)?;
     let end = toks.last().map_or(Span { line: 1, col: 1 }, |t| t.span);
@@ -1635,7 +1731,11 @@ pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
         scopes: Vec::new(),
         loop_items: 0,
         substituted: 0,
+        overrides,
+        params: Vec::new(),
     };
     let items = parser.items(false)?;
-    Builder { file }.scene(&items, end)
+    let mut scene = Builder { file }.scene(&items, end)?;
+    scene.params = parser.params;
+    Ok(scene)
 }

@@ -199,6 +199,18 @@ fn node(out: &mut String, n: &Node, depth: usize) {
 #[must_use]
 pub fn to_text(scene: &Scene) -> String {
     let mut out = String::new();
+    for p in &scene.params {
+        let bound =
+            |key: &str, v: f64| if v.is_finite() { format!(" {key}={}", Num(v)) } else { String::new() };
+        let _ = writeln!(
+            out,
+            "param name={} value={}{}{}",
+            p.name,
+            Num(p.value),
+            bound("min", p.min),
+            bound("max", p.max)
+        );
+    }
     let c = &scene.camera;
     let _ = writeln!(
         out,

@@ -14,8 +14,8 @@ use clap::{Args, CommandFactory as _, Parser, Subcommand, ValueEnum};
 use glam::DVec3;
 use marcher::output::{self, Stats, TimingsMs};
 use marcher::render::{
-    bundled_scenes, cache, load_scene, Camera, Frame, Lanes, Lens, Normals, PipelineKind, RenderSettings,
-    Renderer, RendererDesc, Shadows, Strategy, Tracer, View, WorkgroupOrder, DEFAULT_SCENE,
+    bundled_scenes, cache, load_scene_with, Camera, Frame, Lanes, Lens, Normals, PipelineKind,
+    RenderSettings, Renderer, RendererDesc, Shadows, Strategy, Tracer, View, WorkgroupOrder, DEFAULT_SCENE,
 };
 use marcher::vk::{list_devices, Instance, InstanceDesc};
 use marcher::Error;
@@ -124,6 +124,10 @@ struct Cli {
     /// Output image; the extension picks the format: .png (8-bit) or .exr (32-bit float data).
     #[arg(short, long, default_value = "render.png", help_heading = OUTPUT)]
     output: PathBuf,
+    /// Set a `param` of the scene: -D radius=0.8 (repeat for more; within the
+    /// param's min and max).
+    #[arg(short = 'D', long = "define", value_name = "NAME=VALUE", value_parser = parse_define, allow_hyphen_values = true, help_heading = OUTPUT)]
+    define: Vec<(String, f64)>,
     /// Image size as WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x720", value_parser = parse_size, allow_hyphen_values = true, help_heading = OUTPUT)]
     size: (u32, u32),
@@ -286,6 +290,21 @@ impl Cli {
     }
 }
 
+fn parse_define(s: &str) -> Result<(String, f64), String> {
+    let (name, value) =
+        s.split_once('=').ok_or_else(|| format!("{s:?} is not NAME=VALUE, e.g. radius=0.8"))?;
+    let value = match value.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => v,
+        Ok(v) => return Err(format!("{v} in {s:?} is not finite")),
+        Err(e) => return Err(format!("{value:?} in {s:?}: {e}")),
+    };
+    let name = name.trim();
+    if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        return Err(format!("{name:?} in {s:?} is not a param name"));
+    }
+    Ok((name.to_owned(), value))
+}
+
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) =
         s.split_once(['x', 'X']).ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT, e.g. 1280x720"))?;
@@ -439,7 +458,7 @@ fn run(cli: &Cli) -> Result<(), Error> {
     }
     // Everything that can be checked without the GPU is checked first.
     let format = output::check_output_path(&cli.output)?;
-    let scene = load_scene(&cli.scene, cache::default_dir().as_deref())?;
+    let scene = load_scene_with(&cli.scene, cache::default_dir().as_deref(), &cli.define)?;
     let settings = settings_from(cli, &scene, format)?;
     let renderer = new_renderer(cli)?;
     draw(cli, &renderer, &scene, &settings, format, start).map(drop)

@@ -5,7 +5,8 @@
 //!
 //! Mouse: drag to orbit about the look-at point, shift-drag or right-drag to
 //! pan, the wheel to dolly. Keys: 1–5 the views (shaded, steps, depth,
-//! normals, distance), space plays or pauses time, Escape or Q closes. While
+//! normals, distance), space plays or pauses time, `[` and `]` pick a scene
+//! `param`, `-` and `=` step it by a twentieth of its range, Escape or Q closes. While
 //! the camera moves, frames are rendered at a quarter of the size; at rest,
 //! in full. On exit the camera is printed as options for a still.
 
@@ -15,7 +16,7 @@ use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 use marcher::render::{
-    cache, heights, load_scene, Camera, CompiledScene, Lens, RenderSettings, Renderer, View,
+    cache, heights, load_scene_with, Camera, CompiledScene, Lens, RenderSettings, Renderer, View,
 };
 use marcher::watch::{FileWatch, QUIET};
 use marcher::Error;
@@ -55,6 +56,10 @@ struct App<'a> {
     last_move: Option<Instant>,
     playing: Option<(Instant, f32)>,
     frames: u64,
+    /// The `-D` values, with those the keys set.
+    overrides: Vec<(String, f64)>,
+    /// The param the step keys change.
+    selected: usize,
     /// Height maps the scene reads, for the watcher.
     files: std::sync::mpsc::Sender<Vec<PathBuf>>,
     error: Option<Error>,
@@ -63,7 +68,7 @@ struct App<'a> {
 /// Opens the window and runs until it is closed; prints the camera then.
 pub(crate) fn view(cli: &Cli) -> Result<(), Error> {
     let format = marcher::output::Format::Png;
-    let scene = load_scene(&cli.scene, cache::default_dir().as_deref())?;
+    let scene = load_scene_with(&cli.scene, cache::default_dir().as_deref(), &cli.define)?;
     let mut settings = settings_from(cli, &scene, format)?;
     settings.pixel_data = true; // the title's evaluation count
     let camera = settings.camera.unwrap_or_else(|| scene.camera());
@@ -97,6 +102,8 @@ pub(crate) fn view(cli: &Cli) -> Result<(), Error> {
         last_move: None,
         playing: None,
         frames: 0,
+        overrides: cli.define.clone(),
+        selected: 0,
         files,
         error: None,
     };
@@ -105,7 +112,8 @@ pub(crate) fn view(cli: &Cli) -> Result<(), Error> {
     if let Some(e) = app.error.take() {
         return Err(e);
     }
-    println!("{}", camera_options(&app.camera));
+    let defines: String = app.overrides.iter().map(|(n, v)| format!(" -D {n}={v}")).collect();
+    println!("{}{defines}", camera_options(&app.camera));
     Ok(())
 }
 
@@ -162,7 +170,7 @@ impl App<'_> {
     }
 
     fn reload(&mut self) {
-        match load_scene(&self.cli.scene, cache::default_dir().as_deref()) {
+        match load_scene_with(&self.cli.scene, cache::default_dir().as_deref(), &self.overrides) {
             Ok(scene) => {
                 self.scene = Some(scene);
                 self.send_files();
@@ -221,13 +229,38 @@ impl App<'_> {
         self.frames += 1;
         let state = if moving { " (moving)" } else { "" };
         let paused = if self.playing.is_some() { format!(", time {time:.2}") } else { String::new() };
+        let param = scene
+            .scene
+            .params
+            .get(self.selected)
+            .map(|p| format!(", {}={}", p.name, p.value))
+            .unwrap_or_default();
         window.set_title(&format!(
-            "marcher: {} #{} {rw}x{rh} {ms:.1} ms, {} evaluations{paused}{state}",
+            "marcher: {} #{} {rw}x{rh} {ms:.1} ms, {} evaluations{param}{paused}{state}",
             self.cli.scene,
             self.frames,
             frame.map_evals().total
         ));
         Ok(())
+    }
+
+    /// Moves the selected param `steps` twentieths of its range (a tenth of
+    /// its value where the range is open), within the range, and reloads.
+    fn step_param(&mut self, steps: f64) {
+        let Some(p) = self.scene.as_ref().and_then(|s| s.scene.params.get(self.selected)).cloned() else {
+            return;
+        };
+        let step = if (p.max - p.min).is_finite() {
+            (p.max - p.min) / 20.0
+        } else {
+            (p.value.abs() / 10.0).max(0.01)
+        };
+        // Rounded to 1e-9 so repeated steps print as the decimals they are.
+        let value = ((p.value + steps * step) * 1e9).round() / 1e9;
+        let value = value.clamp(p.min, p.max);
+        self.overrides.retain(|(n, _)| *n != p.name);
+        self.overrides.push((p.name, value));
+        self.reload();
     }
 
     fn key(&mut self, key: &Key, event_loop: &ActiveEventLoop) {
@@ -250,6 +283,14 @@ impl App<'_> {
                 "3" => Some(View::Depth),
                 "4" => Some(View::Normals),
                 "5" => Some(View::Distance),
+                "[" | "]" => {
+                    let n = self.scene.as_ref().map_or(0, |s| s.scene.params.len()).max(1);
+                    self.selected =
+                        if c.as_str() == "]" { (self.selected + 1) % n } else { (self.selected + n - 1) % n };
+                    None
+                }
+                "-" => return self.step_param(-1.0),
+                "=" | "+" => return self.step_param(1.0),
                 _ => return,
             },
             _ => return,
@@ -338,7 +379,10 @@ impl ApplicationHandler<Wake> for App<'_> {
                 self.camera = self.camera.dollied(0.9f64.powf(steps));
                 self.moved();
             }
-            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+            // Synthetic presses are the keys already down when the window gets the focus.
+            WindowEvent::KeyboardInput { event, is_synthetic: false, .. }
+                if event.state == ElementState::Pressed =>
+            {
                 self.key(&event.logical_key, event_loop);
             }
             _ => {}

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use marcher::output;
-use marcher::render::{cache, heights, load_scene, Renderer};
+use marcher::render::{cache, heights, load_scene_with, Renderer};
 use marcher::watch::{FileWatch, QUIET};
 use marcher::Error;
 
@@ -52,7 +52,7 @@ fn render_once(
     files: &mut Vec<PathBuf>,
 ) -> Result<String, Error> {
     let start = Instant::now();
-    let scene = load_scene(&cli.scene, cache::default_dir().as_deref())?;
+    let scene = load_scene_with(&cli.scene, cache::default_dir().as_deref(), &cli.define)?;
     files.truncate(1);
     files.extend(heights::height_map_paths(&scene.scene.root, &scene.file));
     let mut settings = settings_from(cli, &scene, format)?;
