@@ -482,11 +482,12 @@ fn a_turntable_orbits_the_camera_once_about_its_look_at_point() {
 #[test]
 fn d_sets_a_param_within_its_range_and_a_bad_one_writes_nothing() {
     let dir = temp_dir();
-    std::fs::write(dir.join("p.scene"), "param name=r value=0.5 min=0.1 max=2\nsphere radius=r\n").unwrap();
+    let scene = "param name=r value=0.5 min=0.1 max=2\nparam name=k value=0\ntranslate by=(k, 0, 0) { sphere radius=r }\n";
+    std::fs::write(dir.join("p.scene"), scene).unwrap();
     std::fs::write(dir.join("keep.png"), b"old").unwrap();
     for (args, mentions) in [
         (&["-D", "r=3"][..], "p.scene:1:1: -D r=3 lies outside the param's range 0.1..=2"),
-        (&["-D", "q=1"][..], "-D q: p.scene has no param named q (it has r)"),
+        (&["-D", "q=1"][..], "-D q: p.scene has no param named q (it has r, k)"),
         (&["-D", "r"][..], "is not NAME=VALUE"),
         (&["-D", "r=inf"][..], "not finite"),
     ] {
@@ -500,11 +501,13 @@ fn d_sets_a_param_within_its_range_and_a_bad_one_writes_nothing() {
     }
     let pixels = |name: &str| image::open(dir.join(name)).expect(name).to_rgba8().into_raw();
     assert_clean_success(&render(&dir, &["p.scene", "--size", "32x18", "-o", "half.png"]));
-    assert_clean_success(&render(&dir, &["p.scene", "--size", "32x18", "-D", "r=1.5", "-o", "big.png"]));
-    std::fs::write(dir.join("big.scene"), "sphere radius=1.5\n").unwrap();
+    // r is compiled into the sphere, k reaches the translate as a frame value: both land.
+    let args = ["p.scene", "--size", "32x18", "-D", "r=1.5", "-D", "k=0.25", "-o", "big.png"];
+    assert_clean_success(&render(&dir, &args));
+    std::fs::write(dir.join("big.scene"), "translate by=(0.25, 0, 0) { sphere radius=1.5 }\n").unwrap();
     assert_clean_success(&render(&dir, &["big.scene", "--size", "32x18", "-o", "plain.png"]));
     assert_ne!(pixels("half.png"), pixels("big.png"));
-    assert_eq!(pixels("big.png"), pixels("plain.png"), "-D r=1.5 is the file with 1.5 written in");
+    assert_eq!(pixels("big.png"), pixels("plain.png"), "-D r=1.5 -D k=0.25 is the file with them written in");
 }
 
 #[test]

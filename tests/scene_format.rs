@@ -170,16 +170,29 @@ fn params_name_a_number_that_overrides_set_within_its_range() {
     let plain = parse(text, "p").expect("parse");
     let same =
         parse("sphere radius=0.5 * 2\ntranslate by=(3, 0, 0) { sphere radius=0.5 }", "q").expect("parse");
-    assert_eq!(plain.root, same.root, "the values stand where the names were");
+    let distance = |s: &Scene, p: DVec3| eval::distance(&lower(s, 0.0, "s").expect("lower").root, p);
+    for p in [DVec3::ZERO, DVec3::new(3.0, 0.2, 0.1), DVec3::new(-2.0, 1.0, 4.0)] {
+        assert_eq!(distance(&plain, p), distance(&same, p), "the values stand where the names were, at {p}");
+    }
     assert_eq!(plain.params.len(), 2);
     assert_eq!((plain.params[1].min, plain.params[1].max), (f64::NEG_INFINITY, f64::INFINITY));
+    // A param in a shape's number is compiled in; in a transform's it reaches the
+    // shader as a frame value, as time does: a new value there compiles nothing.
+    let library = marcher::render::scenes::library();
+    let glsl = |s: &Scene| marcher::scene::glsl_for(s, "p", "p", &library).expect("glsl").glsl;
+    let with = |r: f64, k: f64| parse_with(text, "p", &[("r".into(), r), ("k".into(), k)]).expect("override");
+    assert_eq!(glsl(&with(0.5, 3.0)), glsl(&with(0.5, -1.0)), "k moves a translate: the same shader");
+    assert_ne!(glsl(&with(0.5, 3.0)), glsl(&with(0.7, 3.0)), "r sizes a sphere: another shader");
+    let params = |s: &Scene| lower(s, 0.0, "p").expect("lower").params;
+    assert_ne!(params(&with(0.5, 3.0)), params(&with(0.5, -1.0)), "k's value is a frame value");
     // An override takes the param's place; the written scene keeps the params.
     let over = parse_with(text, "p", &[("r".into(), 0.8)]).expect("override");
     let moved =
         parse("sphere radius=0.8 * 2\ntranslate by=(3, 0, 0) { sphere radius=0.8 }", "q").expect("parse");
-    assert_eq!(over.root, moved.root);
+    assert_eq!(distance(&over, DVec3::new(3.0, 0.5, 0.0)), distance(&moved, DVec3::new(3.0, 0.5, 0.0)));
     let written = to_text(&over);
     assert!(written.starts_with("param name=r value=0.8 min=0.1 max=2\nparam name=k value=3\n"), "{written}");
+    assert!(written.contains("translate by=(k, 0, 0)"), "{written}");
     assert_eq!(parse(&written, "w").expect("written back"), over);
     // The scene-format page's example of it parses, and takes an override.
     let page = include_str!("../docs/scene-format.md");

@@ -71,7 +71,7 @@ pub fn bundled_scenes() -> Vec<BundledInfo> {
 }
 
 /// The text of the shared GLSL library that generated code draws from.
-pub(crate) fn library() -> String {
+pub fn library() -> String {
     codegen::LIBRARY_FILES
         .iter()
         .filter_map(|f| shaders::INCLUDES.iter().find(|(n, _)| n == f).map(|(_, t)| *t))

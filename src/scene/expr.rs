@@ -23,6 +23,10 @@ pub enum Expr {
     Bin(BinOp, Box<Expr>, Box<Expr>),
     /// f(a, …), with as many arguments as [`Func::arity`].
     Call(Func, Vec<Expr>),
+    /// A scene `param` by name, with its value in use. Where time may appear
+    /// it reaches the shader as a frame value, as `time` does, so a new value
+    /// compiles nothing; elsewhere the parser bakes it in ([`Expr::baked`]).
+    Named(String, f64),
 }
 
 /// Binary operators.
@@ -213,7 +217,7 @@ impl Expr {
     #[must_use]
     pub fn depth_and_size(&self) -> (usize, usize) {
         let (d, n) = match self {
-            Self::Num(_) | Self::Time | Self::X | Self::Z | Self::Pi => (0, 0),
+            Self::Num(_) | Self::Time | Self::X | Self::Z | Self::Pi | Self::Named(..) => (0, 0),
             Self::Neg(a) => a.depth_and_size(),
             Self::Bin(_, a, b) => {
                 let (a, b) = (a.depth_and_size(), b.depth_and_size());
@@ -226,15 +230,41 @@ impl Expr {
         (d + 1, n + 1)
     }
 
-    /// Whether the value depends on `time`.
+    /// Whether the value may change from frame to frame without a recompile:
+    /// it depends on `time` or on a `param`.
     #[must_use]
     pub fn uses_time(&self) -> bool {
         match self {
-            Self::Time => true,
+            Self::Time | Self::Named(..) => true,
             Self::Num(_) | Self::Pi | Self::X | Self::Z => false,
             Self::Neg(a) => a.uses_time(),
             Self::Call(_, args) => args.iter().any(Self::uses_time),
             Self::Bin(_, a, b) => a.uses_time() || b.uses_time(),
+        }
+    }
+
+    /// Whether it reads `time` itself (a `param` aside).
+    #[must_use]
+    pub fn reads_time(&self) -> bool {
+        match self {
+            Self::Time => true,
+            Self::Num(_) | Self::Pi | Self::X | Self::Z | Self::Named(..) => false,
+            Self::Neg(a) => a.reads_time(),
+            Self::Call(_, args) => args.iter().any(Self::reads_time),
+            Self::Bin(_, a, b) => a.reads_time() || b.reads_time(),
+        }
+    }
+
+    /// The expression with each `param` replaced by its value: for numbers
+    /// that become literals in the shader.
+    #[must_use]
+    pub fn baked(&self) -> Self {
+        match self {
+            Self::Named(_, v) => Self::Num(*v),
+            Self::Neg(a) => Self::Neg(Box::new(a.baked())),
+            Self::Bin(op, a, b) => Self::Bin(*op, Box::new(a.baked()), Box::new(b.baked())),
+            Self::Call(f, args) => Self::Call(*f, args.iter().map(Self::baked).collect()),
+            other => other.clone(),
         }
     }
 
@@ -243,7 +273,7 @@ impl Expr {
     pub fn uses_xz(&self) -> bool {
         match self {
             Self::X | Self::Z => true,
-            Self::Num(_) | Self::Pi | Self::Time => false,
+            Self::Num(_) | Self::Pi | Self::Time | Self::Named(..) => false,
             Self::Neg(a) => a.uses_xz(),
             Self::Call(_, args) => args.iter().any(Self::uses_xz),
             Self::Bin(_, a, b) => a.uses_xz() || b.uses_xz(),
@@ -260,7 +290,7 @@ impl Expr {
     #[must_use]
     pub fn eval_at(&self, time: f64, x: f64, z: f64) -> f64 {
         match self {
-            Self::Num(v) => *v,
+            Self::Num(v) | Self::Named(_, v) => *v,
             Self::Time => time,
             Self::X => x,
             Self::Z => z,
@@ -352,6 +382,7 @@ impl fmt::Display for Expr {
             }
             Self::Num(v) => fmt_num(f, *v),
             Self::Time => f.write_str("time"),
+            Self::Named(name, _) => f.write_str(name),
             Self::X => f.write_str("x"),
             Self::Z => f.write_str("z"),
             Self::Pi => f.write_str("pi"),

@@ -274,7 +274,7 @@ impl Parser<'_> {
             let span = p.peek().span;
             let e = p.expr()?;
             let v = e.eval(0.0);
-            if e.uses_time() || v.fract() != 0.0 || v.abs() > 1e9 {
+            if e.reads_time() || v.fract() != 0.0 || v.abs() > 1e9 {
                 return Err(
                     p.err(span, format!("the loop's {what} must be a constant whole number, found {e}"))
                 );
@@ -336,7 +336,7 @@ impl Parser<'_> {
         let (mut name, mut value, mut min, mut max) = (None, None, f64::NEG_INFINITY, f64::INFINITY);
         for f in &item.fields {
             let number = |p: &Self| match &f.value {
-                Value::Expr(e) if e.uses_time() => {
+                Value::Expr(e) if e.reads_time() => {
                     Err(p
                         .err(f.span, format!("param's {} must be a constant, not a function of time", f.key)))
                 }
@@ -387,7 +387,12 @@ impl Parser<'_> {
         };
         self.params.push(SceneParam { name: name.clone(), value, min, max, span: item.span });
         if let Some(scope) = self.scopes.last_mut() {
-            scope.push(Binding { name, value: Value::Expr(Expr::Num(value)), depth: 1, size: 1 });
+            scope.push(Binding {
+                name: name.clone(),
+                value: Value::Expr(Expr::Named(name, value)),
+                depth: 1,
+                size: 1,
+            });
         }
         Ok(())
     }
@@ -934,6 +939,8 @@ impl Builder<'_> {
             }
         };
         let constant = matches!(want, Want::Const | Want::ConstVector(_));
+        // A constant's params are baked in: it becomes a literal in the shader.
+        let parts: Vec<Expr> = if constant { parts.iter().map(Expr::baked).collect() } else { parts };
         for e in &parts {
             if constant && e.uses_time() {
                 return Err(
