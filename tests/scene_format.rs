@@ -220,6 +220,99 @@ fn params_name_a_number_that_overrides_set_within_its_range() {
     }
 }
 
+#[test]
+fn parts_are_defined_once_and_used_with_checked_arguments() {
+    let used = parse(
+        "def pillar(h, r) {\n  translate by=(0, h / 2, 0) { capped_cylinder height=h radius=r }\n}\n\
+         union {\n  use pillar h=2 r=0.3\n  for i in 1..3 { use pillar h=i r=0.1 * i }\n}",
+        "parts",
+    )
+    .expect("parse");
+    let written = parse(
+        "union {\n  translate by=(0, 2 / 2, 0) { capped_cylinder height=2 radius=0.3 }\n\
+         translate by=(0, 1 / 2, 0) { capped_cylinder height=1 radius=0.1 * 1 }\n\
+         translate by=(0, 2 / 2, 0) { capped_cylinder height=2 radius=0.1 * 2 }\n}",
+        "plain",
+    )
+    .expect("parse");
+    assert_eq!(used.root, written.root);
+    let err = |text: &str| parse(text, "p.scene").unwrap_err().to_string();
+    let part = "def p(h, r) { translate by=(0, h, 0) { sphere radius=r } }\n";
+    for (bad, says) in [
+        ("use p h=1", "p.scene:1:5: no part named \"p\""),
+        (&format!("{part}use q h=1 r=1"), "p.scene:2:5: no part named \"q\"; did you mean \"p\"?"),
+        (&format!("{part}use p h=1"), "p.scene:2:5: use p needs r="),
+        (
+            &format!("{part}use p h=1 r=1 rr=2"),
+            "p.scene:2:15: part p has no argument \"rr\"; did you mean \"r\"?",
+        ),
+        (&format!("{part}use p h=1 r=1 {{ sphere radius=1 }}"), "p.scene:2:5: use p takes no block"),
+        (&format!("{part}use p h=1 r=-1"), "p.scene:1:54: radius must be > 0, found -1"),
+        (&format!("{part}{part}"), "p.scene:2:1: a second part p (the first is at 1:1)"),
+        ("def p(h, h) { }", "p.scene:1:10: def p names the argument h twice"),
+        ("def p(h) { sphere radius=h", "missing '}': the file ends inside def p"),
+        ("def a(x) { use b x=x }\ndef b(x) { use a x=x }\nuse a x=1", "part a uses itself (a → b → a)"),
+    ] {
+        let msg = err(bad);
+        assert!(msg.contains(says), "{bad:?}: {msg}");
+        assert_eq!(msg.lines().count(), 1, "{msg}");
+    }
+    // Parts that double at each level stop at the item limit, at the use.
+    let doubling: String = std::iter::once("def a0() { sphere radius=1 }\n".to_owned())
+        .chain((1..=20).map(|i| format!("def a{i}() {{ use a{j}\n use a{j} }}\n", j = i - 1)))
+        .chain(["use a20\n".to_owned()])
+        .collect();
+    assert!(
+        err(&doubling).contains("loops, parts and includes make more than 100000 items"),
+        "{}",
+        err(&doubling)
+    );
+    // A chain of parts deeper than the nesting limit is refused, not a stack overflow.
+    let chain: String = std::iter::once("def a0() { sphere radius=1 }\n".to_owned())
+        .chain((1..=70).map(|i| format!("def a{i}() {{ use a{} }}\n", i - 1)))
+        .chain(["use a70\n".to_owned()])
+        .collect();
+    assert!(err(&chain).contains("parts and includes nest deeper than 64 levels"), "{}", err(&chain));
+}
+
+#[test]
+fn includes_read_files_relative_to_the_includer_and_refuse_cycles() {
+    let dir = marcher::testing::TempDir::new("include");
+    std::fs::create_dir_all(dir.join("lib")).unwrap();
+    std::fs::write(dir.join("lib/parts.scene"), "let gap = 2\ndef ball(r) { sphere radius=r }\n").unwrap();
+    std::fs::write(
+        dir.join("main.scene"),
+        "include \"lib/parts.scene\"\ntranslate by=(gap, 0, 0) { use ball r=0.5 }\n",
+    )
+    .unwrap();
+    let read = |name: &str| {
+        let path = dir.join(name);
+        parse(&std::fs::read_to_string(&path).unwrap(), &path.display().to_string())
+    };
+    let main = read("main.scene").expect("include");
+    let plain = parse("translate by=(2, 0, 0) { sphere radius=0.5 }", "p").expect("parse");
+    assert_eq!(main.root, plain.root);
+    assert_eq!(main.included.0, [std::fs::canonicalize(dir.join("lib/parts.scene")).unwrap()]);
+    // An error in the included file names it, with its own line and column.
+    std::fs::write(dir.join("lib/bad.scene"), "\ndef ball(r) { sphere radius=-r }\n").unwrap();
+    std::fs::write(dir.join("bad.scene"), "include \"lib/bad.scene\"\nuse ball r=1\n").unwrap();
+    let msg = read("bad.scene").unwrap_err().to_string();
+    let inner = std::fs::canonicalize(dir.join("lib/bad.scene")).unwrap();
+    assert_eq!(msg, format!("{}:2:29: radius must be > 0, found -1", inner.display()));
+    // Cycles, missing files and includes in a block are refused at the include.
+    std::fs::write(dir.join("a.scene"), "include \"b.scene\"\n").unwrap();
+    std::fs::write(dir.join("b.scene"), "sphere radius=1\ninclude \"a.scene\"\n").unwrap();
+    let msg = read("a.scene").unwrap_err().to_string();
+    assert!(msg.contains("b.scene:2:9: include cycle: "), "{msg}");
+    assert!(msg.contains("a.scene → ") && msg.contains("b.scene → "), "{msg}");
+    std::fs::write(dir.join("missing.scene"), "sphere radius=1\ninclude \"nope.scene\"\n").unwrap();
+    let msg = read("missing.scene").unwrap_err().to_string();
+    assert!(msg.contains("missing.scene:2:9: cannot read the included file \"nope.scene\""), "{msg}");
+    std::fs::write(dir.join("nested.scene"), "union {\n  include \"lib/parts.scene\"\n}\n").unwrap();
+    let msg = read("nested.scene").unwrap_err().to_string();
+    assert!(msg.contains("nested.scene:2:3: include belongs at the top level"), "{msg}");
+}
+
 /// `for i in A..B { … }` repeats its block's items for each whole number from
 /// A to B − 1, with `i` that number, in order; loops nest, and an empty range
 /// makes nothing.

@@ -1,7 +1,8 @@
 //! `marcher watch` end to end with the system's real file watcher: an edit
 //! renders again, an editor's save by rename too, a broken edit prints its
 //! `file:line:col` error and keeps the last image and the process, a fixed
-//! edit renders, and a change to a height map the scene reads renders again.
+//! edit renders, and a change to a height map or an included file the scene
+//! reads renders again.
 //! The validation layer is forced on from outside; any message fails the test.
 
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on setup failure
@@ -124,7 +125,18 @@ fn edits_render_again_and_broken_ones_keep_the_last_image() {
     // The height map changes: the scene file does not, the picture does.
     hills(&dir.join("hills.png"), 90);
     w.next_render();
-    assert_ne!(image(), hill, "a lower peak");
+    let low = image();
+    assert_ne!(low, hill, "a lower peak");
+
+    // A file the scene includes changes: the scene renders again.
+    std::fs::write(dir.join("parts.scene"), "def ball(r) { sphere radius=r }\n").unwrap();
+    std::fs::write(&tmp, "include \"parts.scene\"\nuse ball r=0.8\n").unwrap();
+    std::fs::rename(&tmp, &scene).unwrap();
+    w.next_render();
+    let ball = image();
+    std::fs::write(dir.join("parts.scene"), "def ball(r) { box half=(r, r, r) }\n").unwrap();
+    w.next_render();
+    assert_ne!(image(), ball, "the part is a box now");
     assert!(w.err.try_recv().is_err(), "no stderr output");
 }
 

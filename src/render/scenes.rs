@@ -183,6 +183,15 @@ impl CompiledScene {
         })
     }
 
+    /// The files the scene read besides its own: those it included and the
+    /// height-map images of its height fields (what a watch of it needs).
+    #[must_use]
+    pub fn read_files(&self) -> Vec<PathBuf> {
+        let mut files = self.scene.included.0.clone();
+        files.extend(super::heights::height_map_paths(&self.scene.root, &self.file));
+        files
+    }
+
     /// A scene file, compiled at run time through the cache in `cache_dir` (none:
     /// always compile).
     ///

@@ -491,6 +491,8 @@ struct Ctx<'a> {
     time: f64,
     params: Vec<f32>,
     file: &'a str,
+    /// The files the scene included, for the names of errors in them.
+    included: &'a super::model::Included,
     /// The distinct height maps met so far, in atlas order.
     maps: Vec<Arc<HeightMap>>,
     /// Nodes from the root down to the one being lowered.
@@ -499,7 +501,7 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn err(&self, span: Span, message: impl Into<String>) -> SceneError {
-        SceneError { file: self.file.to_owned(), span, message: message.into() }
+        SceneError { file: self.included.name(span, self.file), span, message: message.into() }
     }
 
     /// A slot for a value that depends on `dynamic` things; checks it is finite,
@@ -1196,7 +1198,8 @@ pub fn bend_lipschitz(k: f64, r: f64) -> f64 {
 /// A value that is not finite at this time, a singular matrix, a twist of an
 /// unbounded shape, or repeated copies that would overlap, each at its span.
 pub fn lower(scene: &Scene, time: f64, file: &str) -> Result<Lowered, SceneError> {
-    let mut cx = Ctx { time, params: Vec::new(), file, maps: Vec::new(), depth: 0 };
+    let mut cx =
+        Ctx { time, params: Vec::new(), file, included: &scene.included, maps: Vec::new(), depth: 0 };
     let mut root = lower_node(&scene.root, scene, 0, &mut cx)?;
     let mut sites = Vec::new();
     mark_sites(&mut root, &mut cx.params, &mut sites);

@@ -11,6 +11,9 @@ pub struct Span {
     pub line: u32,
     /// 1-based column, 0 when not from a file.
     pub col: u32,
+    /// The file: 0 the scene file itself, i the i-th file it included
+    /// ([`Scene::included`]).
+    pub file: u32,
 }
 
 impl PartialEq for Span {
@@ -769,6 +772,31 @@ pub struct Scene {
     /// The `param` items, in order: each one's value is already in place
     /// wherever its name was used.
     pub params: Vec<SceneParam>,
+    /// The files `include` read (for a watch), which never affect equality.
+    pub included: Included,
+}
+
+/// The files a scene file included, canonical, each once. Like a [`Span`]
+/// it is provenance: two scenes that differ only in it are equal.
+#[derive(Clone, Debug, Default, Eq)]
+pub struct Included(pub Vec<std::path::PathBuf>);
+
+impl PartialEq for Included {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl Included {
+    /// The name errors give the file of `span`: `file` (the scene file) or the
+    /// included file it came from.
+    #[must_use]
+    pub fn name(&self, span: Span, file: &str) -> String {
+        match span.file.checked_sub(1).and_then(|i| self.0.get(i as usize)) {
+            Some(path) => path.display().to_string(),
+            None => file.to_owned(),
+        }
+    }
 }
 
 /// A named number of a scene file (`param name=radius value=0.5 min=0 max=2`),
@@ -821,6 +849,7 @@ impl Scene {
             max_dist: None,
             root,
             params: Vec::new(),
+            included: Included::default(),
         }
     }
 

@@ -29,6 +29,8 @@ use super::model::{
     SceneParam, Span, Vec3Param,
 };
 use super::SceneError;
+use std::path::PathBuf;
+use std::rc::Rc;
 
 /// The symbol `..` stands for among the tokens.
 const RANGE: char = '…';
@@ -55,11 +57,11 @@ struct Lexer<'a> {
     col: u32,
 }
 
-fn lex(text: &str, err: &dyn Fn(Span, String) -> SceneError) -> Result<Vec<Token>, SceneError> {
+fn lex(text: &str, file: u32, err: &dyn Fn(Span, String) -> SceneError) -> Result<Vec<Token>, SceneError> {
     let mut lx = Lexer { chars: text.char_indices().peekable(), line: 1, col: 1 };
     let mut out = Vec::new();
     loop {
-        let span = Span { line: lx.line, col: lx.col };
+        let span = Span { line: lx.line, col: lx.col, file };
         let Some((start, c)) = lx.chars.next() else {
             out.push(Token { tok: Tok::Eof, span });
             return Ok(out);
@@ -199,9 +201,12 @@ pub const MAX_LOOP_ITEMS: usize = 100_000;
 pub const MAX_SUBSTITUTED: usize = 1_000_000;
 
 struct Parser<'a> {
-    toks: Vec<Token>,
+    /// The tokens being read: the file's, an included file's, or those of the
+    /// file a part was defined in while it is put in place.
+    toks: Rc<Vec<Token>>,
     pos: usize,
-    file: &'a str,
+    /// The file `toks` come from, for errors.
+    file: Rc<str>,
     /// Inside a height field's `function`, where x and z are variables.
     xz: bool,
     /// Blocks open around the current item.
@@ -219,7 +224,33 @@ struct Parser<'a> {
     overrides: &'a [(String, f64)],
     /// The `param` items read so far.
     params: Vec<SceneParam>,
+    /// The parts `def` made so far.
+    defs: Vec<Def>,
+    /// The parts being put in place, outermost first (a part may not use itself).
+    using: Vec<String>,
+    /// The files being included, outermost first (an include may not close a cycle).
+    including: Vec<PathBuf>,
+    /// Every file included, once each.
+    included: Vec<PathBuf>,
 }
+
+/// A part: `def NAME(a, b) { … }`, its block read again at each `use`.
+struct Def {
+    name: String,
+    args: Vec<String>,
+    span: Span,
+    toks: Rc<Vec<Token>>,
+    /// The token after the block's `{`.
+    body: usize,
+    file: Rc<str>,
+}
+
+/// The most files a scene may include, and how deep includes may nest.
+pub const MAX_INCLUDES: usize = 1000;
+/// How deep includes and parts may nest.
+pub const MAX_NESTING: usize = 64;
+/// The largest file `include` reads.
+pub const MAX_INCLUDE_BYTES: u64 = 16 << 20;
 
 /// A `let` name: its value, and the deepest and the total of its expressions'
 /// trees, which each use adds to the expression it stands in.
@@ -321,8 +352,252 @@ impl Parser<'_> {
         Ok(out)
     }
 
-    /// `let NAME = VALUE`: a number, an expression of time or a vector, for the
-    /// rest of the enclosing block.
+    /// Counts `n` items (and passes) that loops, parts and includes made;
+    /// refuses more than [`MAX_LOOP_ITEMS`] at `at`.
+    fn made(&mut self, n: usize, at: Span) -> Result<(), SceneError> {
+        self.loop_items += n;
+        if self.loop_items > MAX_LOOP_ITEMS {
+            return Err(
+                self.err(at, format!("loops, parts and includes make more than {MAX_LOOP_ITEMS} items"))
+            );
+        }
+        Ok(())
+    }
+
+    fn end_of_line(&self, after: &str) -> Result<(), SceneError> {
+        let end = self.peek();
+        if matches!(end.tok, Tok::Newline | Tok::Sym(';' | '}') | Tok::Eof) {
+            return Ok(());
+        }
+        Err(self.err(
+            end.span,
+            format!("expected the end of the line after {after}, found {}", Self::describe(&end.tok)),
+        ))
+    }
+
+    /// `def NAME(a, b) { … }`: a part, its block put in place by each `use`.
+    fn def_item(&mut self, at: Span) -> Result<(), SceneError> {
+        let t = self.next();
+        let Tok::Ident(name) = t.tok else {
+            return Err(self
+                .err(t.span, format!("expected a part's name after def, found {}", Self::describe(&t.tok))));
+        };
+        if let Some(d) = self.defs.iter().find(|d| d.name == name) {
+            let first = d.span;
+            return Err(
+                self.err(at, format!("a second part {name} (the first is at {}:{})", first.line, first.col))
+            );
+        }
+        self.expect_sym('(', &format!("after def {name}, for its arguments"))?;
+        let mut args: Vec<String> = Vec::new();
+        loop {
+            let t = self.next();
+            match t.tok {
+                Tok::Sym(')') if args.is_empty() => break,
+                Tok::Ident(a) if !args.contains(&a) => args.push(a),
+                Tok::Ident(a) => {
+                    return Err(self.err(t.span, format!("def {name} names the argument {a} twice")))
+                }
+                other => {
+                    return Err(self.err(
+                        t.span,
+                        format!(
+                            "expected an argument name in def {name}(…), found {}",
+                            Self::describe(&other)
+                        ),
+                    ));
+                }
+            }
+            let t = self.next();
+            match t.tok {
+                Tok::Sym(',') => {}
+                Tok::Sym(')') => break,
+                other => {
+                    return Err(self.err(
+                        t.span,
+                        format!("expected ',' or ')' in def {name}(…), found {}", Self::describe(&other)),
+                    ));
+                }
+            }
+        }
+        self.skip_newlines();
+        self.expect_sym('{', &format!("to open def {name}'s block"))?;
+        let body = self.pos;
+        // Skip to the matching '}': the block is read at each use, where its names are bound.
+        let mut depth = 1usize;
+        loop {
+            let t = self.next();
+            match t.tok {
+                Tok::Sym('{') => depth += 1,
+                Tok::Sym('}') if depth == 1 => break,
+                Tok::Sym('}') => depth -= 1,
+                Tok::Eof => {
+                    return Err(self.err(t.span, format!("missing '}}': the file ends inside def {name}")))
+                }
+                _ => {}
+            }
+        }
+        self.defs.push(Def {
+            name,
+            args,
+            span: at,
+            toks: Rc::clone(&self.toks),
+            body,
+            file: Rc::clone(&self.file),
+        });
+        Ok(())
+    }
+
+    /// `use NAME a=… b=…`: the part's items, its arguments bound like `let`s.
+    fn use_item(&mut self, at: Span) -> Result<Vec<Item>, SceneError> {
+        if !matches!(self.peek().tok, Tok::Ident(_)) {
+            let found = Self::describe(&self.peek().tok);
+            return Err(
+                self.err(self.peek().span, format!("expected a part's name after use, found {found}"))
+            );
+        }
+        let item = self.item()?;
+        let Some(d) = self.defs.iter().position(|d| d.name == item.name) else {
+            let names: Vec<&str> = self.defs.iter().map(|d| d.name.as_str()).collect();
+            let near =
+                suggestion(&item.name, &names).map(|k| format!("; did you mean {k:?}?")).unwrap_or_default();
+            return Err(self.err(
+                item.span,
+                format!("no part named {:?}{near} (def NAME(…) {{ … }} makes one)", item.name),
+            ));
+        };
+        if item.block.is_some() {
+            return Err(self.err(item.span, format!("use {} takes no block", item.name)));
+        }
+        if self.using.contains(&item.name) {
+            let chain = self.using.join(" → ");
+            return Err(
+                self.err(item.span, format!("part {} uses itself ({chain} → {})", item.name, item.name))
+            );
+        }
+        if self.using.len() + self.including.len() >= MAX_NESTING || self.blocks >= MAX_BLOCK_DEPTH {
+            return Err(
+                self.err(item.span, format!("parts and includes nest deeper than {MAX_NESTING} levels"))
+            );
+        }
+        let args: Vec<&str> = self.defs[d].args.iter().map(String::as_str).collect();
+        let mut scope = Vec::new();
+        for f in &item.fields {
+            if !args.contains(&f.key.as_str()) {
+                let near =
+                    suggestion(&f.key, &args).map(|k| format!("; did you mean {k:?}?")).unwrap_or_default();
+                return Err(
+                    self.err(f.key_span, format!("part {} has no argument {:?}{near}", item.name, f.key))
+                );
+            }
+            let (depth, size) = match &f.value {
+                Value::Expr(e) => e.depth_and_size(),
+                Value::Vector(v) => {
+                    v.iter().map(Expr::depth_and_size).fold((0, 0), |(d, n), (ed, en)| (d.max(ed), n + en))
+                }
+                _ => {
+                    return Err(
+                        self.err(f.span, format!("{} needs a number, an expression or a vector", f.key))
+                    )
+                }
+            };
+            scope.push(Binding { name: f.key.clone(), value: f.value.clone(), depth, size });
+        }
+        if let Some(missing) = args.iter().find(|a| !item.fields.iter().any(|f| f.key == **a)) {
+            return Err(self.err(item.span, format!("use {} needs {missing}=", item.name)));
+        }
+        let def = &self.defs[d];
+        let (toks, file) = (Rc::clone(&def.toks), Rc::clone(&def.file));
+        let saved = (
+            std::mem::replace(&mut self.toks, toks),
+            std::mem::replace(&mut self.pos, def.body),
+            std::mem::replace(&mut self.file, file),
+        );
+        self.using.push(item.name.clone());
+        self.scopes.push(scope);
+        self.blocks += 1;
+        let items = self.items_here(true);
+        self.blocks -= 1;
+        self.scopes.pop();
+        self.using.pop();
+        (self.toks, self.pos, self.file) = saved;
+        let items = items?;
+        self.made(items.len() + 1, at)?;
+        Ok(items)
+    }
+
+    /// `include "file.scene"`: the file's items, its `def`s, `let`s and
+    /// `param`s with them; the name is relative to the including file.
+    fn include_item(&mut self, at: Span, nested: bool) -> Result<Vec<Item>, SceneError> {
+        if nested {
+            return Err(self.err(at, "include belongs at the top level of the file, not in a block"));
+        }
+        let t = self.next();
+        let Tok::Str(name) = t.tok else {
+            return Err(self.err(
+                t.span,
+                format!("include needs a file name in quotes, found {}", Self::describe(&t.tok)),
+            ));
+        };
+        self.end_of_line(&format!("include \"{name}\""))?;
+        let path = std::path::Path::new(&*self.file).parent().unwrap_or(std::path::Path::new("")).join(&name);
+        let includer = self.file.to_string();
+        let read = |e: String| SceneError {
+            file: includer.clone(),
+            span: t.span,
+            message: format!("cannot read the included file {name:?}: {e}"),
+        };
+        let canonical = std::fs::canonicalize(&path).map_err(|e| read(e.to_string()))?;
+        if !canonical.is_file() {
+            return Err(read("not a file".into()));
+        }
+        if self.including.contains(&canonical) {
+            let chain: Vec<String> =
+                self.including.iter().chain([&canonical]).map(|p| p.display().to_string()).collect();
+            return Err(self.err(t.span, format!("include cycle: {}", chain.join(" → "))));
+        }
+        if self.using.len() + self.including.len() >= MAX_NESTING {
+            return Err(self.err(t.span, format!("parts and includes nest deeper than {MAX_NESTING} levels")));
+        }
+        let id = match self.included.iter().position(|p| *p == canonical) {
+            Some(i) => i + 1,
+            None if self.included.len() == MAX_INCLUDES => {
+                return Err(self.err(t.span, format!("more than {MAX_INCLUDES} included files")));
+            }
+            None => {
+                self.included.push(canonical.clone());
+                self.included.len()
+            }
+        };
+        let mut bytes = Vec::new();
+        let file = std::fs::File::open(&canonical).map_err(|e| read(e.to_string()))?;
+        std::io::Read::read_to_end(&mut std::io::Read::take(file, MAX_INCLUDE_BYTES + 1), &mut bytes)
+            .map_err(|e| read(e.to_string()))?;
+        if bytes.len() as u64 > MAX_INCLUDE_BYTES {
+            return Err(read(format!("larger than {} MiB", MAX_INCLUDE_BYTES >> 20)));
+        }
+        let text = String::from_utf8(bytes).map_err(|e| {
+            read(format!("not text (invalid UTF-8 at byte {})", e.utf8_error().valid_up_to()))
+        })?;
+        let shown: Rc<str> = canonical.display().to_string().into();
+        let lex_err = |span, message| SceneError { file: shown.to_string(), span, message };
+        #[allow(clippy::cast_possible_truncation)] // at most MAX_INCLUDES
+        let toks = Rc::new(lex(&text, id as u32, &lex_err)?);
+        let saved = (
+            std::mem::replace(&mut self.toks, toks),
+            std::mem::replace(&mut self.pos, 0),
+            std::mem::replace(&mut self.file, shown),
+        );
+        self.including.push(canonical);
+        // The included file's names stay for the rest of the includer, as if written there.
+        let items = self.items_here(false);
+        self.including.pop();
+        (self.toks, self.pos, self.file) = saved;
+        let items = items?;
+        self.made(items.len() + 1, at)?;
+        Ok(items)
+    }
+
     /// `param name=N value=V [min=A] [max=B]`: a named constant number of the
     /// whole file, which an override (`-D N=…`) may replace within [A, B].
     fn param_item(&mut self, item: &Item, nested: bool) -> Result<(), SceneError> {
@@ -397,6 +672,8 @@ impl Parser<'_> {
         Ok(())
     }
 
+    /// `let NAME = VALUE`: a number, an expression of time or a vector, for the
+    /// rest of the enclosing block.
     fn let_item(&mut self) -> Result<(), SceneError> {
         let t = self.next();
         let Tok::Ident(name) = t.tok else {
@@ -434,7 +711,7 @@ impl Parser<'_> {
     }
 
     fn err(&self, span: Span, message: impl Into<String>) -> SceneError {
-        SceneError { file: self.file.to_owned(), span, message: message.into() }
+        SceneError { file: self.file.to_string(), span, message: message.into() }
     }
 
     fn peek(&self) -> &Token {
@@ -501,6 +778,20 @@ impl Parser<'_> {
                 Tok::Ident(name) if name == "param" => {
                     let item = self.item()?;
                     self.param_item(&item, nested)?;
+                }
+                Tok::Ident(name) if name == "def" => {
+                    self.pos += 1;
+                    self.def_item(t.span)?;
+                }
+                Tok::Ident(name) if name == "use" => {
+                    self.pos += 1;
+                    let expanded = self.use_item(t.span)?;
+                    items.extend(expanded);
+                }
+                Tok::Ident(name) if name == "include" => {
+                    self.pos += 1;
+                    let expanded = self.include_item(t.span, nested)?;
+                    items.extend(expanded);
                 }
                 Tok::Ident(name) if name == "for" => {
                     self.pos += 1;
@@ -860,6 +1151,8 @@ fn edit_distance(a: &str, b: &str) -> usize {
 /// Gives the parsed items their meaning, checking every field.
 struct Builder<'a> {
     file: &'a str,
+    /// The files the scene included, for the names of errors in them.
+    included: &'a super::model::Included,
 }
 
 /// How a field is used.
@@ -877,7 +1170,7 @@ enum Want {
 
 impl Builder<'_> {
     fn err(&self, span: Span, message: impl Into<String>) -> SceneError {
-        SceneError { file: self.file.to_owned(), span, message: message.into() }
+        SceneError { file: self.included.name(span, self.file), span, message: message.into() }
     }
 
     /// Checks that `item` has only `allowed` fields and every one of `required`.
@@ -1726,12 +2019,12 @@ pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
 /// As [`parse`].
 pub fn parse_with(text: &str, file: &str, overrides: &[(String, f64)]) -> Result<Scene, SceneError> {
     let err = |span, message| SceneError { file: file.to_owned(), span, message };
-    let toks = lex(text, &err)?;
-    let end = toks.last().map_or(Span { line: 1, col: 1 }, |t| t.span);
+    let toks = lex(text, 0, &err)?;
+    let end = toks.last().map_or(Span { line: 1, col: 1, file: 0 }, |t| t.span);
     let mut parser = Parser {
-        toks,
+        toks: Rc::new(toks),
         pos: 0,
-        file,
+        file: file.into(),
         xz: false,
         blocks: 0,
         expr_depth: 0,
@@ -1740,9 +2033,16 @@ pub fn parse_with(text: &str, file: &str, overrides: &[(String, f64)]) -> Result
         substituted: 0,
         overrides,
         params: Vec::new(),
+        defs: Vec::new(),
+        using: Vec::new(),
+        // The scene file itself, so an include of it is a cycle at once.
+        including: std::fs::canonicalize(file).into_iter().collect(),
+        included: Vec::new(),
     };
     let items = parser.items(false)?;
-    let mut scene = Builder { file }.scene(&items, end)?;
+    let included = super::model::Included(parser.included);
+    let mut scene = Builder { file, included: &included }.scene(&items, end)?;
     scene.params = parser.params;
+    scene.included = included;
     Ok(scene)
 }

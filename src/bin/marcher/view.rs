@@ -15,9 +15,7 @@ use std::path::PathBuf;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
-use marcher::render::{
-    cache, heights, load_scene_with, Camera, CompiledScene, Lens, RenderSettings, Renderer, View,
-};
+use marcher::render::{cache, load_scene_with, Camera, CompiledScene, Lens, RenderSettings, Renderer, View};
 use marcher::watch::{FileWatch, QUIET};
 use marcher::Error;
 use winit::application::ApplicationHandler;
@@ -158,7 +156,7 @@ fn camera_options(c: &Camera) -> String {
 impl App<'_> {
     fn send_files(&self) {
         if let Some(scene) = &self.scene {
-            let _ = self.files.send(heights::height_map_paths(&scene.scene.root, &scene.file));
+            let _ = self.files.send(scene.read_files());
         }
     }
 

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use marcher::output;
-use marcher::render::{cache, heights, load_scene_with, Renderer};
+use marcher::render::{cache, load_scene_with, Renderer};
 use marcher::watch::{FileWatch, QUIET};
 use marcher::Error;
 
@@ -54,7 +54,7 @@ fn render_once(
     let start = Instant::now();
     let scene = load_scene_with(&cli.scene, cache::default_dir().as_deref(), &cli.define)?;
     files.truncate(1);
-    files.extend(heights::height_map_paths(&scene.scene.root, &scene.file));
+    files.extend(scene.read_files());
     let mut settings = settings_from(cli, &scene, format)?;
     settings.pixel_data = true; // the evaluation count of the render's line
     let frame = draw(cli, renderer, &scene, &settings, format, start)?;
