@@ -263,7 +263,7 @@ fn parts_are_defined_once_and_used_with_checked_arguments() {
         .chain(["use a20\n".to_owned()])
         .collect();
     assert!(
-        err(&doubling).contains("loops, parts and includes make more than 100000 items"),
+        err(&doubling).contains("loops, parts and includes run past 100000 passes and items"),
         "{}",
         err(&doubling)
     );
@@ -363,7 +363,7 @@ fn let_and_for_are_bounded() {
     let err = parse(&format!("{doubling}sphere radius=1 + a40 * 0"), "f").unwrap_err().to_string();
     assert!(err.contains("let names put more than 1000000 terms in place"), "{err}");
     let err = parse("for i in 0..100000 { for j in 0..100000 { } }", "f").unwrap_err().to_string();
-    assert_eq!(err, "f:1:1: loops run past 100000 passes and items");
+    assert_eq!(err, "f:1:1: loops, parts and includes run past 100000 passes and items");
     let nesting = String::from("let a0 = 1\n")
         + &(0..200)
             .map(|i| format!("let a{} = ((((((a{i} * 1 * 1 * 1 * 1 * 1 * 1))))))\n", i + 1))
@@ -399,7 +399,11 @@ const BAD: &[(&str, &str, &str)] = &[
     ),
     ("for i 0..2 { sphere radius=1 }", "1:7", "expected `in` after for i"),
     ("for i in 0 2 { sphere radius=1 }", "1:12", "expected '..' in for i in A..B"),
-    ("for i in 0..1000000 { sphere radius=1 }", "1:1", "loops run past 100000 passes and items"),
+    (
+        "for i in 0..1000000 { sphere radius=1 }",
+        "1:1",
+        "loops, parts and includes run past 100000 passes and items",
+    ),
     ("for i in 0..2 { sphere radius=-i }", "1:31", "radius must be > 0, found -0"),
     ("let c = red", "1:9", "let c needs a number, an expression or a vector"),
     ("let c 1", "1:7", "expected '=' after let c"),

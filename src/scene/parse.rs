@@ -191,9 +191,9 @@ pub const MAX_BLOCK_DEPTH: usize = 256;
 /// each operator of a chain (`1 + 1 + …` is a tree as deep as it is long).
 pub const MAX_EXPR_DEPTH: usize = 1000;
 
-/// The items the `for` loops of one file may make, and the passes they may
-/// read, nested loops multiplied: a bound on the scene's size and the
-/// parser's work before any of it is built.
+/// The items the `for` loops, `use`s of parts and `include`s of one scene may
+/// make, and the passes they may read, nested ones multiplied: a bound on the
+/// scene's size and the parser's work before any of it is built.
 pub const MAX_LOOP_ITEMS: usize = 100_000;
 
 /// The expression nodes the `let` names of one file may put in place: a name
@@ -245,7 +245,7 @@ struct Def {
     file: Rc<str>,
 }
 
-/// The most files a scene may include, and how deep includes may nest.
+/// The most files a scene may include.
 pub const MAX_INCLUDES: usize = 1000;
 /// How deep includes and parts may nest.
 pub const MAX_NESTING: usize = 64;
@@ -333,17 +333,12 @@ impl Parser<'_> {
             self.scopes.pop();
             let items = items?;
             // Each pass counts, so that loops over empty blocks end too.
-            self.loop_items += 1;
-            if self.loop_items > MAX_LOOP_ITEMS {
+            let made = if i < to { 1 + items.len() } else { 1 };
+            if let Err(e) = self.made(made, at) {
                 self.blocks -= 1;
-                return Err(self.err(at, format!("loops run past {MAX_LOOP_ITEMS} passes and items")));
+                return Err(e);
             }
             if i < to {
-                self.loop_items += items.len();
-                if self.loop_items > MAX_LOOP_ITEMS {
-                    self.blocks -= 1;
-                    return Err(self.err(at, format!("loops run past {MAX_LOOP_ITEMS} passes and items")));
-                }
                 out.extend(items);
             }
         }
@@ -358,7 +353,7 @@ impl Parser<'_> {
         self.loop_items += n;
         if self.loop_items > MAX_LOOP_ITEMS {
             return Err(
-                self.err(at, format!("loops, parts and includes make more than {MAX_LOOP_ITEMS} items"))
+                self.err(at, format!("loops, parts and includes run past {MAX_LOOP_ITEMS} passes and items"))
             );
         }
         Ok(())
