@@ -511,6 +511,48 @@ fn d_sets_a_param_within_its_range_and_a_bad_one_writes_nothing() {
 }
 
 #[test]
+fn a_batch_task_renders_its_share_of_frames_as_the_whole_run_does() {
+    let dir = temp_dir();
+    for (args, mentions) in [
+        (&["--frames", "4", "--frame-range", "2..9"][..], "frames 2..9 reach past the sequence's 4 frames"),
+        (&["--frames", "4", "--frame-range", "3..1"][..], "A must be below B"),
+        (&["--frame-range", "0..1"][..], "--frames"),
+        (&["--frames", "4", "--index-from-env"][..], "neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX"),
+    ] {
+        let mut all = vec!["transform", "--size", "16x9", "-o", "f_%d.png"];
+        all.extend(args);
+        assert_refused(&render(&dir, &all), 2, mentions);
+    }
+    assert!(pngs_in(&dir).is_empty(), "a refused task wrote {:?}", pngs_in(&dir));
+    if !has_vulkan() {
+        return;
+    }
+    let seq = ["transform", "--size", "32x18", "--frames", "4", "--fps", "2"];
+    let run = |extra: &[&str], env: Option<(&str, &str)>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_marcher"));
+        c.args(seq).args(extra).current_dir(&dir).env("VK_INSTANCE_LAYERS", "VK_LAYER_KHRONOS_validation");
+        c.env("MARCHER_CACHE_DIR", dir.join("cache"))
+            .env_remove("SLURM_ARRAY_TASK_ID")
+            .env_remove("JOB_COMPLETION_INDEX");
+        if let Some((k, v)) = env {
+            c.env(k, v);
+        }
+        let o = c.output().expect("run");
+        assert_clean_success(&o);
+    };
+    run(&["-o", "all_%d.png"], None);
+    run(&["--frame-range", "1..3", "-o", "part_%d.png"], None);
+    run(&["--index-from-env", "-o", "task_%d.png"], Some(("SLURM_ARRAY_TASK_ID", "3")));
+    run(&["--index-from-env", "-o", "task_%d.png"], Some(("JOB_COMPLETION_INDEX", "0")));
+    let bytes = |name: &str| std::fs::read(dir.join(name)).ok();
+    assert_eq!((bytes("part_0.png"), bytes("part_3.png")), (None, None), "only frames 1 and 2");
+    for (i, name) in [(1, "part_1.png"), (2, "part_2.png"), (3, "task_3.png"), (0, "task_0.png")] {
+        assert_eq!(bytes(name), bytes(&format!("all_{i}.png")), "{name} is frame {i} of the whole run");
+    }
+    assert_eq!(bytes("task_1.png"), None);
+}
+
+#[test]
 fn exr_output_and_a_refused_view_format_pair() {
     if !has_vulkan() {
         return;

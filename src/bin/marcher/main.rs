@@ -140,6 +140,15 @@ struct Cli {
     /// frame-number pattern, and time advances by 1 / --fps a frame.
     #[arg(long, value_name = "N", allow_negative_numbers = true, conflicts_with = "frames", help_heading = OUTPUT)]
     turntable: Option<u32>,
+    /// Render only frames A to B − 1 of the sequence (--frames or --turntable),
+    /// named by their place in it: one machine's share of a batch job.
+    #[arg(long, value_name = "A..B", value_parser = parse_range, requires = "sequence", help_heading = OUTPUT)]
+    frame_range: Option<(u32, u32)>,
+    /// Render the one frame of the sequence that the batch scheduler's index
+    /// names: SLURM_ARRAY_TASK_ID (a Slurm job array) or JOB_COMPLETION_INDEX
+    /// (a Kubernetes Indexed Job).
+    #[arg(long, requires = "sequence", conflicts_with = "frame_range", help_heading = OUTPUT)]
+    index_from_env: bool,
     /// Frames per second of an animation: frame i is at time T + i / F.
     #[arg(
         long,
@@ -287,6 +296,50 @@ impl Cli {
     /// The frames of a sequence: --frames or --turntable.
     fn frame_count(&self) -> Option<u32> {
         self.frames.or(self.turntable)
+    }
+}
+
+fn parse_range(s: &str) -> Result<(u32, u32), String> {
+    let (a, b) = s.split_once("..").ok_or_else(|| format!("{s:?} is not A..B, e.g. 0..24"))?;
+    let num =
+        |v: &str| v.trim().parse::<u32>().map_err(|e| format!("{v:?} in {s:?} is not a frame number: {e}"));
+    let (a, b) = (num(a)?, num(b)?);
+    if a >= b {
+        return Err(format!("{s:?} is empty: A must be below B"));
+    }
+    Ok((a, b))
+}
+
+/// The frame index a batch scheduler gives this task.
+fn index_from_env() -> Result<u32, Error> {
+    for var in ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX"] {
+        if let Ok(v) = std::env::var(var) {
+            return v.trim().parse().map_err(|_| {
+                Error::BadSetting(format!("--index-from-env: {var}={v:?} is not a frame number"))
+            });
+        }
+    }
+    Err(Error::BadSetting(
+        "--index-from-env: neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX is set".into(),
+    ))
+}
+
+impl Cli {
+    /// The frames this run renders of a sequence of `n`: all, --frame-range's
+    /// or the scheduler's one.
+    fn frames_to_render(&self, n: u32) -> Result<std::ops::Range<u32>, Error> {
+        let (a, b) = match (self.frame_range, self.index_from_env) {
+            (Some(r), _) => r,
+            (None, true) => {
+                let i = index_from_env()?;
+                (i, i.saturating_add(1))
+            }
+            (None, false) => (0, n),
+        };
+        if b > n {
+            return Err(Error::BadSetting(format!("frames {a}..{b} reach past the sequence's {n} frames")));
+        }
+        Ok(a..b)
     }
 }
 
@@ -620,6 +673,9 @@ fn settings_from(
             )));
         }
     }
+    if let Some(n) = cli.frame_count() {
+        cli.frames_to_render(n)?;
+    }
     settings.check_values()?;
     Ok(settings)
 }
@@ -690,13 +746,14 @@ fn animate(
     n: u32,
     format: output::Format,
 ) -> Result<Frame, Error> {
-    let bar = indicatif::ProgressBar::new(u64::from(n));
+    let frames = cli.frames_to_render(n)?;
+    let bar = indicatif::ProgressBar::new(u64::from(frames.end - frames.start));
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames, {elapsed} ({eta} left)")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let mut last = None;
-    for i in 0..n {
+    for i in frames {
         #[allow(clippy::cast_precision_loss)]
         let time = cli.time + i as f32 / cli.fps;
         let camera = match cli.turntable {
