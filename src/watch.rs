@@ -75,17 +75,32 @@ impl FileWatch {
     /// # Errors
     /// [`Error::Watch`] where the system's watcher reports an error.
     pub fn wait(&self, quiet: Duration) -> Result<Vec<PathBuf>> {
+        self.wait_at_most(quiet, None)
+    }
+
+    /// As [`FileWatch::wait`], but gives up when no change has come within
+    /// `limit` (an empty list), so a caller can change the files it watches.
+    ///
+    /// # Errors
+    /// As [`FileWatch::wait`].
+    pub fn wait_at_most(&self, quiet: Duration, limit: Option<Duration>) -> Result<Vec<PathBuf>> {
+        let stopped = || Error::Watch("the file watcher stopped".into());
         let mut changed = BTreeSet::new();
         loop {
             let event = if changed.is_empty() {
-                self.events.recv().map_err(|_| Error::Watch("the file watcher stopped".into()))?
+                match limit {
+                    None => self.events.recv().map_err(|_| stopped())?,
+                    Some(limit) => match self.events.recv_timeout(limit) {
+                        Ok(event) => event,
+                        Err(RecvTimeoutError::Timeout) => return Ok(Vec::new()),
+                        Err(RecvTimeoutError::Disconnected) => return Err(stopped()),
+                    },
+                }
             } else {
                 match self.events.recv_timeout(quiet) {
                     Ok(event) => event,
                     Err(RecvTimeoutError::Timeout) => break,
-                    Err(RecvTimeoutError::Disconnected) => {
-                        return Err(Error::Watch("the file watcher stopped".into()))
-                    }
+                    Err(RecvTimeoutError::Disconnected) => return Err(stopped()),
                 }
             };
             let event = event.map_err(|e| watch_error(&e))?;

@@ -58,7 +58,7 @@ struct App<'a> {
     overrides: Vec<(String, f64)>,
     /// The param the step keys change.
     selected: usize,
-    /// Height maps the scene reads, for the watcher.
+    /// The files the scene reads besides itself, for the watcher.
     files: std::sync::mpsc::Sender<Vec<PathBuf>>,
     error: Option<Error>,
 }
@@ -124,13 +124,14 @@ fn spawn_watcher(
     let mut watch = FileWatch::new()?;
     watch.set_files(std::slice::from_ref(&scene))?;
     std::thread::spawn(move || loop {
-        if let Some(maps) = wanted.try_iter().last() {
-            let files: Vec<PathBuf> = std::iter::once(scene.clone()).chain(maps).collect();
+        if let Some(read) = wanted.try_iter().last() {
+            let files: Vec<PathBuf> = std::iter::once(scene.clone()).chain(read).collect();
             if watch.set_files(&files).is_err() {
                 return;
             }
         }
-        match watch.wait(QUIET) {
+        // At most a quarter second blocked, so a new list of files is taken up.
+        match watch.wait_at_most(QUIET, Some(Duration::from_millis(250))) {
             Ok(changed) if !changed.is_empty() => {
                 if proxy.send_event(Wake::SceneChanged).is_err() {
                     return; // the window is gone
