@@ -250,6 +250,7 @@ fn parts_are_defined_once_and_used_with_checked_arguments() {
         (&format!("{part}use p h=1 r=-1"), "p.scene:1:54: radius must be > 0, found -1"),
         (&format!("{part}{part}"), "p.scene:2:1: a second part p (the first is at 1:1)"),
         ("def p(h, h) { }", "p.scene:1:10: def p names the argument h twice"),
+        ("for i in 0..2 { def q() { } }", "p.scene:1:17: def belongs at the top level of the file"),
         ("def p(h) { sphere radius=h", "missing '}': the file ends inside def p"),
         ("def a(x) { use b x=x }\ndef b(x) { use a x=x }\nuse a x=1", "part a uses itself (a → b → a)"),
     ] {

@@ -775,6 +775,11 @@ impl Parser<'_> {
                     self.param_item(&item, nested)?;
                 }
                 Tok::Ident(name) if name == "def" => {
+                    if nested {
+                        return Err(
+                            self.err(t.span, "def belongs at the top level of the file, not in a block")
+                        );
+                    }
                     self.pos += 1;
                     self.def_item(t.span)?;
                 }
