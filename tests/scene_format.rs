@@ -251,13 +251,16 @@ fn parts_are_defined_once_and_used_with_checked_arguments() {
         (&format!("{part}{part}"), "p.scene:2:1: a second part p (the first is at 1:1)"),
         ("def p(h, h) { }", "p.scene:1:10: def p names the argument h twice"),
         ("for i in 0..2 { def q() { } }", "p.scene:1:17: def belongs at the top level of the file"),
-        ("def p(h) { sphere radius=h", "missing '}': the file ends inside def p"),
+        ("def p(h) { sphere radius=h", "p.scene:1:27: missing '}': the file ends inside a block"),
+        ("def p(h) {\n  sphere radius=h +\n}", "p.scene:2:20: expected a number or expression"),
         ("def a(x) { use b x=x }\ndef b(x) { use a x=x }\nuse a x=1", "part a uses itself (a → b → a)"),
     ] {
         let msg = err(bad);
         assert!(msg.contains(says), "{bad:?}: {msg}");
         assert_eq!(msg.lines().count(), 1, "{msg}");
     }
+    // A part may use one defined further on.
+    parse("def p() { use q }\ndef q() { sphere radius=1 }\nuse p", "p").expect("a later part");
     // Parts that double at each level stop at the item limit, at the use.
     let doubling: String = std::iter::once("def a0() { sphere radius=1 }\n".to_owned())
         .chain((1..=20).map(|i| format!("def a{i}() {{ use a{j}\n use a{j} }}\n", j = i - 1)))

@@ -232,6 +232,8 @@ struct Parser<'a> {
     including: Vec<PathBuf>,
     /// Every file included, once each.
     included: Vec<PathBuf>,
+    /// Above 0 while a `def`'s block is read for its check, where `use` puts nothing in place.
+    checking: usize,
 }
 
 /// A part: `def NAME(a, b) { … }`, its block read again at each `use`.
@@ -416,22 +418,30 @@ impl Parser<'_> {
             }
         }
         self.skip_newlines();
-        self.expect_sym('{', &format!("to open def {name}'s block"))?;
-        let body = self.pos;
-        // Skip to the matching '}': the block is read at each use, where its names are bound.
-        let mut depth = 1usize;
-        loop {
-            let t = self.next();
-            match t.tok {
-                Tok::Sym('{') => depth += 1,
-                Tok::Sym('}') if depth == 1 => break,
-                Tok::Sym('}') => depth -= 1,
-                Tok::Eof => {
-                    return Err(self.err(t.span, format!("missing '}}': the file ends inside def {name}")))
-                }
-                _ => {}
-            }
+        let open = self.expect_sym('{', &format!("to open def {name}'s block"))?;
+        if self.blocks == MAX_BLOCK_DEPTH {
+            return Err(self.err(open, format!("blocks nest deeper than {MAX_BLOCK_DEPTH} levels")));
         }
+        let body = self.pos;
+        // Read once now with every argument 1, so a mistake in a part shows even
+        // if nothing uses it; each use reads it again with its arguments.
+        let counts = (self.loop_items, self.substituted);
+        let scope = args.iter().map(|a| Binding {
+            name: a.clone(),
+            value: Value::Expr(Expr::Num(1.0)),
+            depth: 1,
+            size: 1,
+        });
+        self.scopes.push(scope.collect());
+        self.checking += 1;
+        self.blocks += 1;
+        let read = self.items_here(true);
+        self.blocks -= 1;
+        self.checking -= 1;
+        self.scopes.pop();
+        (self.loop_items, self.substituted) = counts;
+        read?;
+        self.expect_sym('}', &format!("to close def {name}'s block"))?;
         self.defs.push(Def {
             name,
             args,
@@ -452,6 +462,10 @@ impl Parser<'_> {
             );
         }
         let item = self.item()?;
+        if self.checking > 0 {
+            // A part's own check: the part used may be defined further on.
+            return Ok(Vec::new());
+        }
         let Some(d) = self.defs.iter().position(|d| d.name == item.name) else {
             let names: Vec<&str> = self.defs.iter().map(|d| d.name.as_str()).collect();
             let near =
@@ -2038,6 +2052,7 @@ pub fn parse_with(text: &str, file: &str, overrides: &[(String, f64)]) -> Result
         // The scene file itself, so an include of it is a cycle at once.
         including: std::fs::canonicalize(file).into_iter().collect(),
         included: Vec::new(),
+        checking: 0,
     };
     let items = parser.items(false)?;
     let included = super::model::Included(parser.included);
