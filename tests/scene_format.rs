@@ -259,6 +259,11 @@ fn parts_are_defined_once_and_used_with_checked_arguments() {
         assert!(msg.contains(says), "{bad:?}: {msg}");
         assert_eq!(msg.lines().count(), 1, "{msg}");
     }
+    // A part's check reads a loop's block once, not its passes: only a use
+    // makes the items, and is held to the limit.
+    let big = "def d() { for j in 0..200000 { sphere radius=1 } }\nsphere radius=1\n";
+    parse(big, "p").expect("an unused part with a big loop");
+    assert!(err(&format!("{big}use d")).contains("run past 100000 passes and items"));
     // A part may use one defined further on.
     parse("def p() { use q }\ndef q() { sphere radius=1 }\nuse p", "p").expect("a later part");
     // Parts that double at each level stop at the item limit, at the use.

@@ -325,8 +325,10 @@ impl Parser<'_> {
         let body = self.pos;
         let mut out = Vec::new();
         self.blocks += 1;
-        // An empty range still reads its block once, so its errors show.
-        for i in from..to.max(from + 1) {
+        // An empty range still reads its block once, so its errors show; so
+        // does a part's check, whose work stays that of reading its text.
+        let last = if self.checking > 0 { from + 1 } else { to.max(from + 1) };
+        for i in from..last {
             self.pos = body;
             #[allow(clippy::cast_precision_loss)]
             let value = Value::Expr(Expr::Num(i as f64));
