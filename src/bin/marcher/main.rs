@@ -68,8 +68,8 @@ enum Command {
     },
     /// Print the manual page (roff; `marcher man > marcher.1`, then `man ./marcher.1`).
     Man,
-    /// Render a scene file, then again whenever it or a height map it reads
-    /// changes (every render option applies); Ctrl-C ends it.
+    /// Render a scene file, then again whenever it, a file it includes or a
+    /// height map it reads changes (every render option applies); Ctrl-C ends it.
     Watch(Cli),
     /// Show a scene in a window with an orbit camera (drag: orbit, shift- or
     /// right-drag: pan, wheel: dolly; keys 1–5: views, space: play, Escape:

@@ -1,5 +1,5 @@
-//! `marcher watch SCENE …`: renders a scene file, then again whenever it or a
-//! height map it reads changes. A broken edit prints its error and keeps the
+//! `marcher watch SCENE …`: renders a scene file, then again whenever it, a
+//! file it includes or a height map it reads changes. A broken edit prints its error and keeps the
 //! last good image; only a Vulkan failure ends the loop.
 
 use std::path::PathBuf;
@@ -44,7 +44,7 @@ pub(crate) fn watch(cli: &Cli) -> Result<(), Error> {
 }
 
 /// One render of the scene file and its line; `files` becomes the scene file
-/// and the height maps it reads.
+/// and the files it reads (includes, height maps).
 fn render_once(
     cli: &Cli,
     renderer: &Renderer,
