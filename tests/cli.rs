@@ -519,9 +519,15 @@ fn a_batch_task_renders_its_share_of_frames_as_the_whole_run_does() {
         (&["--frame-range", "0..1"][..], "--frames"),
         (&["--frames", "4", "--index-from-env"][..], "neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX"),
     ] {
-        let mut all = vec!["transform", "--size", "16x9", "-o", "f_%d.png"];
-        all.extend(args);
-        assert_refused(&render(&dir, &all), 2, mentions);
+        let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+            .args(["transform", "--size", "16x9", "-o", "f_%d.png"])
+            .args(args)
+            .current_dir(&dir)
+            .env_remove("SLURM_ARRAY_TASK_ID")
+            .env_remove("JOB_COMPLETION_INDEX")
+            .output()
+            .expect("run");
+        assert_refused(&o, 2, mentions);
     }
     assert!(pngs_in(&dir).is_empty(), "a refused task wrote {:?}", pngs_in(&dir));
     if !has_vulkan() {
