@@ -198,11 +198,13 @@ impl App<'_> {
             Some((since, from)) => from + since.elapsed().as_secs_f32(),
             None => self.settings.time,
         };
+        // A preview reads back only its colour; a frame at rest, the counts for the title.
         let settings = RenderSettings {
             width: rw,
             height: rh,
             camera: Some(self.camera),
             time,
+            pixel_data: !moving,
             ..self.settings.clone()
         };
         let start = Instant::now();
@@ -234,11 +236,10 @@ impl App<'_> {
             .get(self.selected)
             .map(|p| format!(", {}={}", p.name, p.value))
             .unwrap_or_default();
+        let evals = if moving { String::new() } else { format!(", {} evaluations", frame.map_evals().total) };
         window.set_title(&format!(
-            "marcher: {} #{} {rw}x{rh} {ms:.1} ms, {} evaluations{param}{paused}{state}",
-            self.cli.scene,
-            self.frames,
-            frame.map_evals().total
+            "marcher: {} #{} {rw}x{rh} {ms:.1} ms{evals}{param}{paused}{state}",
+            self.cli.scene, self.frames
         ));
         Ok(())
     }
