@@ -30,9 +30,9 @@ pub(crate) fn watch(cli: &Cli) -> Result<(), Error> {
     let renderer = new_renderer(cli)?;
     let mut watch = FileWatch::new()?;
     let mut files = vec![path];
+    // Watched before the first render, so a change made while it runs is seen.
+    watch.set_files(&files)?;
     loop {
-        // Watched before the render, so a change made while it runs is seen.
-        watch.set_files(&files)?;
         match render_once(cli, &renderer, format, &mut files) {
             Ok(line) => println!("{line}"),
             Err(e @ Error::Vk(_)) => return Err(e),
