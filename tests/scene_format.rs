@@ -575,7 +575,7 @@ fn deep_nesting_is_refused_where_it_goes_too_deep() {
     let sum = |n: usize| format!("sphere radius={}", vec!["1"; n].join("+"));
     let s = parse(&sum(MAX_EXPR_DEPTH - 1), "deep").expect("the longest sum allowed");
     let radius = |s: &Scene| match &s.root.kind {
-        marcher::scene::Kind::Sphere { radius } => radius.at(0.0),
+        marcher::scene::Kind::Shape(sh) if sh.kind == marcher::scene::ShapeKind::Sphere => sh.args[0].at(0.0),
         k => panic!("not a sphere: {k:?}"),
     };
     assert!((radius(&s) - (MAX_EXPR_DEPTH - 1) as f64).abs() < 1e-9, "{}", radius(&s));

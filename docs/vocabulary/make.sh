@@ -1,10 +1,10 @@
 #!/bin/sh
 # Renders the picture of every row of docs/scene-format.md's vocabulary table into this
 # folder: one small scene per item, each shape standing on a floor, lit the same.
-#   sh docs/vocabulary/make.sh [path/to/render]
+#   sh docs/vocabulary/make.sh [path/to/marcher]
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
-render=${1:-"$here/../../target/release/render"}
+render=${1:-"$here/../../target/release/marcher"}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cp "$here/../terrain.png" "$work/"

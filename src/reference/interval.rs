@@ -13,6 +13,7 @@ use glam::DVec3;
 
 use crate::scene::lower::{LNode, Op, Slot};
 use crate::scene::sdf;
+use crate::scene::ShapeKind;
 
 /// A closed range [lo, hi].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -251,34 +252,31 @@ fn extrude(d: Iv, y: Iv, h: f64) -> Iv {
     length(&w.map(|x| x.max(zero))).add(w[0].max(w[1]).min(zero))
 }
 
-/// A range holding the distance of `node` at every point of `b`.
-#[must_use]
-pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
-    let c = &node.children;
-    let fold = |f: &dyn Fn(Iv, Iv) -> Iv| c[1..].iter().fold(bound(&c[0], b), |acc, k| f(acc, bound(k, b)));
-    match &node.op {
-        Op::Sphere(r) => length(b).shift(-r.value),
-        Op::Box(h) => {
-            let h = v3(h);
+/// The range of a primitive's distance over box `b`, from its GLSL arguments `s`.
+fn shape_bound(kind: ShapeKind, s: &[Slot], b: &IvVec3) -> Iv {
+    match kind {
+        ShapeKind::Sphere => length(b).shift(-s[0].value),
+        ShapeKind::Box => {
+            let h = v3(s);
             let q: IvVec3 = [0, 1, 2].map(|i| b[i].abs().shift(-h[i]));
             let zero = Iv::point(0.0);
             let outside = length(&q.map(|x| x.max(zero)));
             let inside = q[0].max(q[1]).max(q[2]).min(zero);
             outside.add(inside)
         }
-        Op::Cylinder(s) => length(&[b[0].shift(-s[0].value), b[2].shift(-s[1].value)]).shift(-s[2].value),
-        Op::Torus(t) => {
-            let ring = length(&[b[0], b[2]]).shift(-t[0].value);
-            length(&[ring, b[1]]).shift(-t[1].value)
+        ShapeKind::Cylinder => length(&[b[0].shift(-s[0].value), b[2].shift(-s[1].value)]).shift(-s[2].value),
+        ShapeKind::Torus => {
+            let ring = length(&[b[0], b[2]]).shift(-s[0].value);
+            length(&[ring, b[1]]).shift(-s[1].value)
         }
-        Op::Capsule(c) => {
+        ShapeKind::Capsule => {
             // y − clamp(y, −h, h) does not decrease with y.
-            let h = 0.5 * c[0].value;
+            let h = 0.5 * s[0].value;
             let off = |y: f64| y - y.clamp(-h, h);
             let q = [b[0], Iv::new(off(b[1].lo), off(b[1].hi)), b[2]];
-            length(&q).shift(-c[1].value)
+            length(&q).shift(-s[1].value)
         }
-        Op::RoundBox(s) => {
+        ShapeKind::RoundBox => {
             let (h, r) = (v3(&s[..3]), s[3].value);
             let q: IvVec3 = [0, 1, 2].map(|i| b[i].abs().shift(r - h[i]));
             let zero = Iv::point(0.0);
@@ -286,19 +284,19 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             let inside = q[0].max(q[1]).max(q[2]).min(zero);
             outside.add(inside).shift(-r)
         }
-        Op::Ellipsoid(s) => {
+        ShapeKind::Ellipsoid => {
             let r = v3(s);
             length(&[0, 1, 2].map(|i| b[i].scale(1.0 / r[i]))).shift(-1.0).scale(r[0].min(r[1]).min(r[2]))
         }
-        Op::CappedCylinder(c) => {
-            let d = [length(&[b[0], b[2]]).shift(-c[1].value), b[1].abs().shift(-0.5 * c[0].value)];
+        ShapeKind::CappedCylinder => {
+            let d = [length(&[b[0], b[2]]).shift(-s[1].value), b[1].abs().shift(-0.5 * s[0].value)];
             let zero = Iv::point(0.0);
             length(&d.map(|x| x.max(zero))).add(d[0].max(d[1]).min(zero))
         }
-        Op::Octahedron(s) => {
-            b[0].abs().add(b[1].abs()).add(b[2].abs()).shift(-s.value).scale(0.577_350_269_189_625_8)
+        ShapeKind::Octahedron => {
+            b[0].abs().add(b[1].abs()).add(b[2].abs()).shift(-s[0].value).scale(0.577_350_269_189_625_8)
         }
-        Op::BoxFrame(s) => {
+        ShapeKind::BoxFrame => {
             let (h, e) = (v3(&s[..3]), 0.5 * s[3].value);
             let a: IvVec3 = [0, 1, 2].map(|i| b[i].abs().shift(-h[i]));
             let q: IvVec3 = [0, 1, 2].map(|i| a[i].shift(e).abs().shift(-e));
@@ -306,10 +304,10 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             let bar = |v: IvVec3| length(&v.map(|x| x.max(zero))).add(v[0].max(v[1]).max(v[2]).min(zero));
             bar([a[0], q[1], q[2]]).min(bar([q[0], a[1], q[2]])).min(bar([q[0], q[1], a[2]]))
         }
-        Op::CappedCone(c) => {
-            let (hh, rb, rt) = (0.5 * c[0].value, c[1].value, c[2].value);
+        ShapeKind::CappedCone => {
+            let (hh, rb, rt) = (0.5 * s[0].value, s[1].value, s[2].value);
             let q = [length(&[b[0], b[2]]), b[1]];
-            let e = [rt - rb, c[0].value];
+            let e = [rt - rb, s[0].value];
             let side = segment_sqr(q, [rb, -hh], e);
             let cap = |r: f64, y: f64| q[0].shift(-r).max(Iv::point(0.0)).sqr().add(q[1].shift(-y).sqr());
             let d = side.min(cap(rb, -hh)).min(cap(rt, hh)).sqrt();
@@ -323,8 +321,8 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             };
             signed(d, inside)
         }
-        Op::RoundCone(c) => {
-            let (h, rb, rt) = (c[0].value, c[1].value, c[2].value);
+        ShapeKind::RoundCone => {
+            let (h, rb, rt) = (s[0].value, s[1].value, s[2].value);
             let q = [length(&[b[0], b[2]]), b[1]];
             let s = (rb - rt) / h;
             let n = [(1.0 - s * s).sqrt(), s];
@@ -338,16 +336,16 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
                 || length(&[q[0], q[1].shift(-0.5 * h)]).shift(-rt),
             )
         }
-        Op::HexPrism(c) => {
+        ShapeKind::HexPrism => {
             let q = fold2([b[0].abs(), b[2].abs()], [-0.866_025_403_784_438_6, 0.5]);
-            extrude(polygon_edge(q, c[0].value, c[0].value / 3.0_f64.sqrt()), b[1], c[1].value)
+            extrude(polygon_edge(q, s[0].value, s[0].value / 3.0_f64.sqrt()), b[1], s[1].value)
         }
-        Op::TriPrism(c) => {
+        ShapeKind::TriPrism => {
             let q = fold2([b[0].abs(), b[2]], [-0.5, -0.866_025_403_784_438_6]);
-            extrude(polygon_edge(q, c[0].value, c[0].value * 3.0_f64.sqrt()), b[1], c[1].value)
+            extrude(polygon_edge(q, s[0].value, s[0].value * 3.0_f64.sqrt()), b[1], s[1].value)
         }
-        Op::CappedTorus(t) => {
-            let (ra, rb, sin, cos) = (t[0].value, t[1].value, t[2].value, t[3].value);
+        ShapeKind::CappedTorus => {
+            let (ra, rb, sin, cos) = (s[0].value, s[1].value, s[2].value, s[3].value);
             let q = [b[0].abs(), b[1], b[2]];
             let l = length(&[q[0], q[2]]);
             let on_arc = || length(&[l.shift(-ra), q[1]]);
@@ -359,13 +357,13 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             };
             d.shift(-rb)
         }
-        Op::Link(l) => {
+        ShapeKind::Link => {
             // max(|x| − length/2, 0) does not decrease with |x|.
-            let x = b[0].abs().shift(-0.5 * l[0].value).max(Iv::point(0.0));
-            length(&[length(&[x, b[2]]).shift(-l[1].value), b[1]]).shift(-l[2].value)
+            let x = b[0].abs().shift(-0.5 * s[0].value).max(Iv::point(0.0));
+            length(&[length(&[x, b[2]]).shift(-s[1].value), b[1]]).shift(-s[2].value)
         }
-        Op::SolidAngle(c) => {
-            let (sin, cos, r) = (c[0].value, c[1].value, c[2].value);
+        ShapeKind::SolidAngle => {
+            let (sin, cos, r) = (s[0].value, s[1].value, s[2].value);
             let q = [length(&[b[0], b[2]]), b[1]];
             let l = length(&q).shift(-r);
             let m = segment_sqr(q, [0.0, 0.0], [sin * r, cos * r]).sqrt();
@@ -377,6 +375,16 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             };
             l.max(m)
         }
+    }
+}
+
+/// A range holding the distance of `node` at every point of `b`.
+#[must_use]
+pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
+    let c = &node.children;
+    let fold = |f: &dyn Fn(Iv, Iv) -> Iv| c[1..].iter().fold(bound(&c[0], b), |acc, k| f(acc, bound(k, b)));
+    match &node.op {
+        Op::Shape(kind, s) => shape_bound(*kind, s, b),
         Op::HeightField(hf) => {
             let [sx, sz, height, inv] = hf.s.map(|s| s.value);
             let half = [0.5 * sx, 0.5 * height, 0.5 * sz];

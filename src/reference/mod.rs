@@ -37,7 +37,7 @@ use rayon::prelude::*;
 
 use crate::scene::eval;
 use crate::scene::lower::{LNode, Op, Slot};
-use crate::scene::Scene;
+use crate::scene::{Scene, ShapeKind};
 use crate::util::{load_blob, store_blob, Fnv};
 use crate::view::{Camera, CameraBasis, Lens, RenderSettings, Shadows};
 use crate::Result;
@@ -532,9 +532,9 @@ pub fn analytic_hit(node: &LNode, ro: DVec3, rd: DVec3) -> Option<Option<(f64, D
             best
         }
         Op::Translate(t) => analytic_hit(&node.children[0], ro - v(t), rd)?,
-        Op::Sphere(r) => {
+        Op::Shape(ShapeKind::Sphere, r) => {
             let b = ro.dot(rd);
-            let disc = b * b - ro.length_squared() + r.value * r.value;
+            let disc = b * b - ro.length_squared() + r[0].value * r[0].value;
             if disc < 0.0 {
                 None
             } else {
@@ -557,7 +557,7 @@ pub fn analytic_hit(node: &LNode, ro: DVec3, rd: DVec3) -> Option<Option<(f64, D
                 Some((-s / along, n))
             }
         }
-        Op::Box(half) => {
+        Op::Shape(ShapeKind::Box, half) => {
             let half = v(half);
             let (mut t_in, mut t_out, mut axis, mut out_axis) = (f64::NEG_INFINITY, f64::INFINITY, 0, 0);
             for i in 0..3 {

@@ -9,107 +9,118 @@
 
 use glam::{Mat4, Vec2, Vec3};
 
-use super::model::{HeightMap, Kind, MatrixOp, Node, Param, RepeatOptions};
+use super::model::{HeightMap, Kind, MatrixOp, Node, Param, RepeatOptions, Shape, ShapeKind};
 
 fn p3(v: Vec3) -> [Param; 3] {
     v.to_array().map(Param::from)
 }
 
+/// The primitive `kind` with its fields' numbers `args`, flattened in the
+/// order of its table entry's fields ([`super::shapes::SHAPES`]).
+///
+/// # Panics
+/// If `args` holds another number of values than the shape has.
+#[must_use]
+pub fn shape(kind: ShapeKind, args: Vec<Param>) -> Node {
+    assert_eq!(args.len(), kind.def().len(), "{} takes {} numbers", kind.def().name, kind.def().len());
+    Node::new(Kind::Shape(Shape { kind, args }))
+}
+
 /// A sphere of radius `r` at the origin.
 #[must_use]
 pub fn sphere(r: impl Into<Param>) -> Node {
-    Node::new(Kind::Sphere { radius: r.into() })
+    shape(ShapeKind::Sphere, vec![r.into()])
 }
 
 /// A box with half-extents `half` (the lecture's cube).
 #[must_use]
 pub fn cube(half: Vec3) -> Node {
-    Node::new(Kind::Box { half: p3(half) })
+    shape(ShapeKind::Box, p3(half).to_vec())
 }
 
 /// The lecture's infinite cylinder along y, axis through (center.x, ·, center.y).
 #[must_use]
 pub fn cylinder(center: Vec2, radius: impl Into<Param>) -> Node {
-    Node::new(Kind::Cylinder { center: [center.x.into(), center.y.into()], radius: radius.into() })
+    shape(ShapeKind::Cylinder, vec![center.x.into(), center.y.into(), radius.into()])
 }
 
 /// A torus in the xz plane.
 #[must_use]
 pub fn torus(major: impl Into<Param>, minor: impl Into<Param>) -> Node {
-    Node::new(Kind::Torus { major: major.into(), minor: minor.into() })
+    shape(ShapeKind::Torus, vec![major.into(), minor.into()])
 }
 
 /// A capsule along y: within `radius` of the segment of length `height` centred
 /// on the origin.
 #[must_use]
 pub fn capsule(height: impl Into<Param>, radius: impl Into<Param>) -> Node {
-    Node::new(Kind::Capsule { height: height.into(), radius: radius.into() })
+    shape(ShapeKind::Capsule, vec![height.into(), radius.into()])
 }
 
 /// A box with half-extents `half` whose edges are rounded by `radius`.
 #[must_use]
 pub fn round_box(half: Vec3, radius: impl Into<Param>) -> Node {
-    Node::new(Kind::RoundBox { half: p3(half), radius: radius.into() })
+    shape(ShapeKind::RoundBox, [p3(half).to_vec(), vec![radius.into()]].concat())
 }
 
 /// An ellipsoid with semi-axes `radii`.
 #[must_use]
 pub fn ellipsoid(radii: Vec3) -> Node {
-    Node::new(Kind::Ellipsoid { radii: p3(radii) })
+    shape(ShapeKind::Ellipsoid, p3(radii).to_vec())
 }
 
 /// A cylinder along y with flat caps, `height` tall, centred on the origin.
 #[must_use]
 pub fn capped_cylinder(height: impl Into<Param>, radius: impl Into<Param>) -> Node {
-    Node::new(Kind::CappedCylinder { height: height.into(), radius: radius.into() })
+    shape(ShapeKind::CappedCylinder, vec![height.into(), radius.into()])
 }
 
 /// The octahedron |x| + |y| + |z| ≤ size.
 #[must_use]
 pub fn octahedron(size: impl Into<Param>) -> Node {
-    Node::new(Kind::Octahedron { size: size.into() })
+    shape(ShapeKind::Octahedron, vec![size.into()])
 }
 
 /// A cone along y cut flat at y = ±height/2, radius `bottom` below and `top` above.
 #[must_use]
 pub fn capped_cone(height: impl Into<Param>, bottom: impl Into<Param>, top: impl Into<Param>) -> Node {
-    Node::new(Kind::CappedCone { height: height.into(), bottom: bottom.into(), top: top.into() })
+    shape(ShapeKind::CappedCone, vec![height.into(), bottom.into(), top.into()])
 }
 
 /// The hull of two spheres on the y axis `height` apart, radius `bottom` below and `top` above.
 #[must_use]
 pub fn round_cone(height: impl Into<Param>, bottom: impl Into<Param>, top: impl Into<Param>) -> Node {
-    Node::new(Kind::RoundCone { height: height.into(), bottom: bottom.into(), top: top.into() })
+    shape(ShapeKind::RoundCone, vec![height.into(), bottom.into(), top.into()])
 }
 
 /// A prism along y over the regular hexagon in xz with sides `radius` from the centre.
 #[must_use]
 pub fn hex_prism(radius: impl Into<Param>, height: impl Into<Param>) -> Node {
-    Node::new(Kind::HexPrism { radius: radius.into(), height: height.into() })
+    shape(ShapeKind::HexPrism, vec![radius.into(), height.into()])
 }
 
 /// A prism along y over the equilateral triangle in xz with sides `radius` from the centre.
 #[must_use]
 pub fn tri_prism(radius: impl Into<Param>, height: impl Into<Param>) -> Node {
-    Node::new(Kind::TriPrism { radius: radius.into(), height: height.into() })
+    shape(ShapeKind::TriPrism, vec![radius.into(), height.into()])
 }
 
 /// A torus in the xz plane kept within `angle` radians of +z either way, ends rounded.
 #[must_use]
 pub fn capped_torus(major: impl Into<Param>, minor: impl Into<Param>, angle: impl Into<Param>) -> Node {
-    Node::new(Kind::CappedTorus { major: major.into(), minor: minor.into(), angle: angle.into() })
+    shape(ShapeKind::CappedTorus, vec![major.into(), minor.into(), angle.into()])
 }
 
 /// A chain link in the xz plane: straight tubes `length` long between rounded ends.
 #[must_use]
 pub fn link(length: impl Into<Param>, major: impl Into<Param>, minor: impl Into<Param>) -> Node {
-    Node::new(Kind::Link { length: length.into(), major: major.into(), minor: minor.into() })
+    shape(ShapeKind::Link, vec![length.into(), major.into(), minor.into()])
 }
 
 /// The part of the ball of `radius` within `angle` radians of +y, apex at the origin.
 #[must_use]
 pub fn solid_angle(angle: impl Into<Param>, radius: impl Into<Param>) -> Node {
-    Node::new(Kind::SolidAngle { angle: angle.into(), radius: radius.into() })
+    shape(ShapeKind::SolidAngle, vec![angle.into(), radius.into()])
 }
 
 /// A height field over the block of `size` (x, z), `height` tall, its terrain
@@ -130,7 +141,7 @@ pub fn height_field(map: HeightMap, size: Vec2, height: impl Into<Param>) -> Nod
 /// The twelve edges of the box of half-extents `half` as square bars `width` wide.
 #[must_use]
 pub fn box_frame(half: Vec3, width: impl Into<Param>) -> Node {
-    Node::new(Kind::BoxFrame { half: p3(half), width: width.into() })
+    shape(ShapeKind::BoxFrame, [p3(half).to_vec(), vec![width.into()]].concat())
 }
 
 /// The half-space dot(p, normal) + offset ≤ 0.

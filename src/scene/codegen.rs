@@ -9,7 +9,7 @@ use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
 use super::lower::{Aabb, LNode, Lowered, Op, Repetition, Slot, CELL_MATERIAL};
-use super::model::Scene;
+use super::model::{Scene, ShapeKind};
 
 /// Bumped whenever the generated code changes for the same scene (part of the
 /// run-time cache key).
@@ -51,8 +51,8 @@ fn analytic_parts(n: &LNode, offset: &[String], out: &mut Analytic) -> Option<()
             o.push(format!("vec3({})", slots(t)));
             analytic_parts(&n.children[0], &o, out)
         }
-        Op::Sphere(r) => {
-            out.spheres.push((shift(), slot(r)));
+        Op::Shape(ShapeKind::Sphere, r) => {
+            out.spheres.push((shift(), slot(&r[0])));
             Some(())
         }
         Op::Plane(nrm, h) => {
@@ -330,70 +330,10 @@ impl Emitter {
             k
         };
         match &n.op {
-            Op::Sphere(r) => {
-                let a = self.slot(r);
-                leaf(self, "sd_sphere", a)
-            }
-            Op::Box(h) => {
-                let a = format!("vec3({})", self.slots(h));
-                leaf(self, "sd_box", a)
-            }
-            Op::Cylinder(c) => {
-                let a = format!("vec3({})", self.slots(c));
-                leaf(self, "sd_cylinder", a)
-            }
-            Op::Torus(t) => {
-                let a = format!("vec2({})", self.slots(t));
-                leaf(self, "sd_torus", a)
-            }
-            Op::Capsule(c) => {
-                let a = format!("vec2({})", self.slots(c));
-                leaf(self, "sd_capsule", a)
-            }
-            Op::RoundBox(b) => {
-                let a = format!("vec4({})", self.slots(b));
-                leaf(self, "sd_round_box", a)
-            }
-            Op::Ellipsoid(r) => {
-                let a = format!("vec3({})", self.slots(r));
-                leaf(self, "sd_ellipsoid", a)
-            }
-            Op::CappedCylinder(c) => {
-                let a = format!("vec2({})", self.slots(c));
-                leaf(self, "sd_capped_cylinder", a)
-            }
-            Op::Octahedron(s) => {
-                let a = self.slot(s);
-                leaf(self, "sd_octahedron", a)
-            }
-            Op::BoxFrame(b) => {
-                let a = format!("vec4({})", self.slots(b));
-                leaf(self, "sd_box_frame", a)
-            }
-            Op::CappedCone(c) => {
-                let a = format!("vec3({})", self.slots(c));
-                leaf(self, "sd_capped_cone", a)
-            }
-            Op::RoundCone(c) => {
-                let a = format!("vec3({})", self.slots(c));
-                leaf(self, "sd_round_cone", a)
-            }
-            Op::HexPrism(c) | Op::TriPrism(c) => {
-                let a = format!("vec2({})", self.slots(c));
-                let f = if matches!(n.op, Op::HexPrism(_)) { "sd_hex_prism" } else { "sd_tri_prism" };
-                leaf(self, f, a)
-            }
-            Op::CappedTorus(c) => {
-                let a = format!("vec4({})", self.slots(c));
-                leaf(self, "sd_capped_torus", a)
-            }
-            Op::Link(c) => {
-                let a = format!("vec3({})", self.slots(c));
-                leaf(self, "sd_link", a)
-            }
-            Op::SolidAngle(c) => {
-                let a = format!("vec3({})", self.slots(c));
-                leaf(self, "sd_solid_angle", a)
+            Op::Shape(kind, args) => {
+                let a = self.slots(args);
+                let a = if args.len() == 1 { a } else { format!("vec{}({a})", args.len()) };
+                leaf(self, kind.def().glsl[0], a)
             }
             Op::HeightField(h) => {
                 let s = self.slots(&h.s);

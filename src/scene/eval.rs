@@ -25,32 +25,13 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
     let c = &node.children;
     let leaf = |d: f64| (d, node.material);
     match &node.op {
-        Op::Sphere(r) => leaf(sdf::sd_sphere(p, r.value)),
-        Op::Box(h) => leaf(sdf::sd_box(p, v3(h))),
-        Op::Cylinder(s) => leaf(sdf::sd_cylinder(p, v3(s))),
-        Op::Torus(t) => leaf(sdf::sd_torus(p, glam::DVec2::new(t[0].value, t[1].value))),
-        Op::Capsule(c) => leaf(sdf::sd_capsule(p, glam::DVec2::new(c[0].value, c[1].value))),
-        Op::RoundBox(b) => {
-            leaf(sdf::sd_round_box(p, DVec3::new(b[0].value, b[1].value, b[2].value), b[3].value))
+        Op::Shape(kind, args) => {
+            let s: Vec<f64> = args.iter().map(|a| a.value).collect();
+            leaf((kind.def().distance)(p, &s))
         }
-        Op::Ellipsoid(r) => leaf(sdf::sd_ellipsoid(p, DVec3::new(r[0].value, r[1].value, r[2].value))),
-        Op::CappedCylinder(c) => leaf(sdf::sd_capped_cylinder(p, glam::DVec2::new(c[0].value, c[1].value))),
-        Op::Octahedron(s) => leaf(sdf::sd_octahedron(p, s.value)),
-        Op::CappedCone(c) => leaf(sdf::sd_capped_cone(p, v3(c))),
-        Op::RoundCone(c) => leaf(sdf::sd_round_cone(p, v3(c))),
-        Op::HexPrism(c) => leaf(sdf::sd_hex_prism(p, glam::DVec2::new(c[0].value, c[1].value))),
-        Op::TriPrism(c) => leaf(sdf::sd_tri_prism(p, glam::DVec2::new(c[0].value, c[1].value))),
-        Op::CappedTorus(c) => {
-            leaf(sdf::sd_capped_torus(p, glam::DVec4::new(c[0].value, c[1].value, c[2].value, c[3].value)))
-        }
-        Op::Link(c) => leaf(sdf::sd_link(p, v3(c))),
-        Op::SolidAngle(c) => leaf(sdf::sd_solid_angle(p, v3(c))),
         Op::HeightField(h) => {
             let s = glam::DVec4::new(h.s[0].value, h.s[1].value, h.s[2].value, h.s[3].value);
             leaf(sdf::sd_height_field(p, &*h.map, s))
-        }
-        Op::BoxFrame(b) => {
-            leaf(sdf::sd_box_frame(p, DVec3::new(b[0].value, b[1].value, b[2].value), b[3].value))
         }
         Op::Plane(n, h) => leaf(sdf::sd_plane(p, v3(n), h.value)),
         Op::Union => fold(c, p, |a, b| if b.0 < a.0 { b } else { a }),

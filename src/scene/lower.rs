@@ -5,12 +5,12 @@
 //! Codegen and the CPU evaluator both read this tree, so the GPU and the CPU
 //! compute from the same numbers.
 
-use std::f64::consts::FRAC_PI_2;
 use std::sync::Arc;
 
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
-use super::model::{HeightMap, Kind, MatrixOp, Node, Param, Scene, Span};
+pub use super::aabb::Aabb;
+use super::model::{HeightMap, Kind, MatrixOp, Node, Param, Scene, ShapeKind, Span};
 use super::SceneError;
 
 /// A number that is either a literal in the generated code, or (when it depends
@@ -28,126 +28,11 @@ pub struct Slot {
     pub site: bool,
 }
 
-/// An axis-aligned box, possibly infinite on any side.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Aabb {
-    /// Lower corner.
-    pub min: DVec3,
-    /// Upper corner.
-    pub max: DVec3,
-}
-
-impl Aabb {
-    /// All of space.
-    pub const INFINITE: Self =
-        Self { min: DVec3::splat(f64::NEG_INFINITY), max: DVec3::splat(f64::INFINITY) };
-
-    /// The box ±half.
-    #[must_use]
-    pub fn centred(half: DVec3) -> Self {
-        Self { min: -half, max: half }
-    }
-
-    /// The smallest box holding both.
-    #[must_use]
-    pub fn union(self, o: Self) -> Self {
-        Self { min: self.min.min(o.min), max: self.max.max(o.max) }
-    }
-
-    /// The overlap of both (may be empty: min > max).
-    #[must_use]
-    pub fn intersection(self, o: Self) -> Self {
-        Self { min: self.min.max(o.min), max: self.max.min(o.max) }
-    }
-
-    /// Grown by `r` on every side.
-    #[must_use]
-    pub fn expand(self, r: f64) -> Self {
-        Self { min: self.min - r, max: self.max + r }
-    }
-
-    /// Whether `p` lies inside (with tolerance `tol`).
-    #[must_use]
-    pub fn contains(&self, p: DVec3, tol: f64) -> bool {
-        p.cmpge(self.min - tol).all() && p.cmple(self.max + tol).all()
-    }
-
-    /// The image under p ↦ m·p + t, by interval arithmetic (infinite sides stay
-    /// infinite only where the matrix mixes them in).
-    #[must_use]
-    pub fn transformed(self, m: DMat3, t: DVec3) -> Self {
-        let mut min = t;
-        let mut max = t;
-        for i in 0..3 {
-            for j in 0..3 {
-                let a = m.col(j)[i];
-                if a == 0.0 {
-                    continue;
-                }
-                let (lo, hi) = (a * self.min[j], a * self.max[j]);
-                min[i] += lo.min(hi);
-                max[i] += lo.max(hi);
-            }
-        }
-        Self { min, max }
-    }
-
-    /// The box in float32, grown by about ten ulps of its largest coordinate
-    /// so that rounding never shrinks it (bound tests in generated code).
-    #[must_use]
-    #[allow(clippy::cast_possible_truncation)]
-    pub fn outward_f32(self) -> ([f32; 3], [f32; 3]) {
-        let m = self.min.abs().max(self.max.abs()).max_element() * 1e-6;
-        let f = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
-        (f(self.min - m), f(self.max + m))
-    }
-
-    /// Largest distance from the y axis of any point inside.
-    #[must_use]
-    pub fn radius_about_y(&self) -> f64 {
-        let x = self.min.x.abs().max(self.max.x.abs());
-        let z = self.min.z.abs().max(self.max.z.abs());
-        x.hypot(z)
-    }
-}
-
 /// A node with every number resolved.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Op {
-    /// Radius.
-    Sphere(Slot),
-    /// Half-extents.
-    Box([Slot; 3]),
-    /// (x, z, radius).
-    Cylinder([Slot; 3]),
-    /// (major, minor).
-    Torus([Slot; 2]),
-    /// (height, radius).
-    Capsule([Slot; 2]),
-    /// Half-extents and rounding radius.
-    RoundBox([Slot; 4]),
-    /// Semi-axes.
-    Ellipsoid([Slot; 3]),
-    /// (height, radius).
-    CappedCylinder([Slot; 2]),
-    /// Centre-to-vertex size.
-    Octahedron(Slot),
-    /// Half-extents and bar width.
-    BoxFrame([Slot; 4]),
-    /// (height, bottom radius, top radius).
-    CappedCone([Slot; 3]),
-    /// (height, bottom radius, top radius).
-    RoundCone([Slot; 3]),
-    /// (centre-to-side distance, height).
-    HexPrism([Slot; 2]),
-    /// (centre-to-side distance, height).
-    TriPrism([Slot; 2]),
-    /// (major, minor, sin angle, cos angle).
-    CappedTorus([Slot; 4]),
-    /// (straight length, major, minor).
-    Link([Slot; 3]),
-    /// (sin angle, cos angle, radius).
-    SolidAngle([Slot; 3]),
+    /// A primitive and its GLSL function's arguments ([`super::shapes::ShapeDef::args`]).
+    Shape(ShapeKind, Vec<Slot>),
     /// A height field.
     HeightField(Box<HeightLeaf>),
     /// Unit normal and offset.
@@ -219,28 +104,7 @@ impl Op {
     /// Whether the node is a primitive (a leaf).
     #[must_use]
     pub fn is_primitive(&self) -> bool {
-        matches!(
-            self,
-            Self::Sphere(_)
-                | Self::Box(_)
-                | Self::Cylinder(_)
-                | Self::Torus(_)
-                | Self::Capsule(_)
-                | Self::RoundBox(_)
-                | Self::Ellipsoid(_)
-                | Self::CappedCylinder(_)
-                | Self::Octahedron(_)
-                | Self::BoxFrame(_)
-                | Self::CappedCone(_)
-                | Self::RoundCone(_)
-                | Self::HexPrism(_)
-                | Self::TriPrism(_)
-                | Self::CappedTorus(_)
-                | Self::Link(_)
-                | Self::SolidAngle(_)
-                | Self::HeightField(_)
-                | Self::Plane(..)
-        )
+        matches!(self, Self::Shape(..) | Self::HeightField(_) | Self::Plane(..))
     }
 }
 
@@ -641,127 +505,18 @@ fn lower_node_here(
         node.children().into_iter().map(|c| lower_node(c, scene, material, cx)).collect()
     };
     let mut lipschitz = 1.0;
+    let mut own_reach = None;
     let (op, children, bounds) = match &node.kind {
-        Kind::Sphere { radius } => {
-            let r = cx.param(radius, "radius")?;
-            (Op::Sphere(r), Vec::new(), Aabb::centred(DVec3::splat(r.value)))
-        }
-        Kind::Box { half } => {
-            let h = cx.params3(half, "half-extent")?;
-            (Op::Box(h), Vec::new(), Aabb::centred(DVec3::new(h[0].value, h[1].value, h[2].value)))
-        }
-        Kind::Cylinder { center, radius } => {
-            let c = [
-                cx.param(&center[0], "centre")?,
-                cx.param(&center[1], "centre")?,
-                cx.param(radius, "radius")?,
-            ];
-            let (x, z, r) = (c[0].value, c[1].value, c[2].value);
-            let b = Aabb {
-                min: DVec3::new(x - r, f64::NEG_INFINITY, z - r),
-                max: DVec3::new(x + r, f64::INFINITY, z + r),
-            };
-            (Op::Cylinder(c), Vec::new(), b)
-        }
-        Kind::Torus { major, minor } => {
-            let (a, b) = (cx.param(major, "major radius")?, cx.param(minor, "minor radius")?);
-            let e = a.value + b.value;
-            (Op::Torus([a, b]), Vec::new(), Aabb::centred(DVec3::new(e, b.value, e)))
-        }
-        Kind::Capsule { height, radius } => {
-            let h = cx.param(height, "height")?;
-            let r = cx.param(radius, "radius")?;
-            let b = Aabb::centred(DVec3::new(r.value, 0.5 * h.value + r.value, r.value));
-            (Op::Capsule([h, r]), Vec::new(), b)
-        }
-        Kind::RoundBox { half, radius } => {
-            let h = cx.params3(half, "half-extent")?;
-            let r = cx.param(radius, "rounding radius")?;
-            let b = Aabb::centred(DVec3::new(h[0].value, h[1].value, h[2].value));
-            (Op::RoundBox([h[0], h[1], h[2], r]), Vec::new(), b)
-        }
-        Kind::Ellipsoid { radii } => {
-            let r = cx.params3(radii, "semi-axis")?;
-            (Op::Ellipsoid(r), Vec::new(), Aabb::centred(DVec3::new(r[0].value, r[1].value, r[2].value)))
-        }
-        Kind::CappedCylinder { height, radius } => {
-            let (h, r) = (cx.param(height, "height")?, cx.param(radius, "radius")?);
-            let b = Aabb::centred(DVec3::new(r.value, 0.5 * h.value, r.value));
-            (Op::CappedCylinder([h, r]), Vec::new(), b)
-        }
-        Kind::Octahedron { size } => {
-            let s = cx.param(size, "size")?;
-            (Op::Octahedron(s), Vec::new(), Aabb::centred(DVec3::splat(s.value)))
-        }
-        Kind::BoxFrame { half, width } => {
-            let h = cx.params3(half, "half-extent")?;
-            let w = cx.param(width, "bar width")?;
-            let b = Aabb::centred(DVec3::new(h[0].value, h[1].value, h[2].value));
-            (Op::BoxFrame([h[0], h[1], h[2], w]), Vec::new(), b)
-        }
-        Kind::CappedCone { height, bottom, top } => {
-            let h = cx.param(height, "height")?;
-            let (b, t) = (cx.param(bottom, "bottom radius")?, cx.param(top, "top radius")?);
-            let r = b.value.max(t.value);
-            (Op::CappedCone([h, b, t]), Vec::new(), Aabb::centred(DVec3::new(r, 0.5 * h.value, r)))
-        }
-        Kind::RoundCone { height, bottom, top } => {
-            let h = cx.param(height, "height")?;
-            let (b, t) = (cx.param(bottom, "bottom radius")?, cx.param(top, "top radius")?);
-            let r = b.value.max(t.value);
-            let bounds = Aabb {
-                min: DVec3::new(-r, -0.5 * h.value - b.value, -r),
-                max: DVec3::new(r, 0.5 * h.value + t.value, r),
-            };
-            (Op::RoundCone([h, b, t]), Vec::new(), bounds)
-        }
-        Kind::HexPrism { radius, height } => {
-            let (r, h) = (cx.param(radius, "radius")?, cx.param(height, "height")?);
-            // Vertices on the x axis, 2r/√3 from the centre; sides r from it along z.
-            let b = Aabb::centred(DVec3::new(2.0 * r.value / 3.0_f64.sqrt(), 0.5 * h.value, r.value));
-            (Op::HexPrism([r, h]), Vec::new(), b)
-        }
-        Kind::TriPrism { radius, height } => {
-            let (r, h) = (cx.param(radius, "radius")?, cx.param(height, "height")?);
-            // A vertex at z = 2r, the opposite side at z = −r, the other vertices at x = ±√3·r.
-            let (x, y) = (3.0_f64.sqrt() * r.value, 0.5 * h.value);
-            let b = Aabb { min: DVec3::new(-x, -y, -r.value), max: DVec3::new(x, y, 2.0 * r.value) };
-            (Op::TriPrism([r, h]), Vec::new(), b)
-        }
-        Kind::CappedTorus { major, minor, angle } => {
-            let (a, b) = (cx.param(major, "major radius")?, cx.param(minor, "minor radius")?);
-            let theta = angle.at(t);
-            let dynamic = angle.expr.uses_time();
-            let sin = cx.slot(theta.sin(), dynamic, angle.span, "angle")?;
-            let cos = cx.slot(theta.cos(), dynamic, angle.span, "angle")?;
-            // The arc runs through angles within θ of +z in xz.
-            let (ra, rb) = (a.value, b.value);
-            let x = if theta >= FRAC_PI_2 { ra } else { ra * theta.sin() };
-            let bounds = Aabb {
-                min: DVec3::new(-x - rb, -rb, ra * theta.cos() - rb),
-                max: DVec3::new(x + rb, rb, ra + rb),
-            };
-            (Op::CappedTorus([a, b, sin, cos]), Vec::new(), bounds)
-        }
-        Kind::Link { length, major, minor } => {
-            let l = cx.param(length, "length")?;
-            let (a, b) = (cx.param(major, "major radius")?, cx.param(minor, "minor radius")?);
-            let e = a.value + b.value;
-            (Op::Link([l, a, b]), Vec::new(), Aabb::centred(DVec3::new(0.5 * l.value + e, b.value, e)))
-        }
-        Kind::SolidAngle { angle, radius } => {
-            let theta = angle.at(t);
-            let dynamic = angle.expr.uses_time();
-            let sin = cx.slot(theta.sin(), dynamic, angle.span, "angle")?;
-            let cos = cx.slot(theta.cos(), dynamic, angle.span, "angle")?;
-            let r = cx.param(radius, "radius")?;
-            // Apex at the origin, the cap up to y = r, the rim at y = r·cos θ.
-            let side = if theta >= FRAC_PI_2 { r.value } else { r.value * theta.sin() };
-            let bounds = Aabb {
-                min: DVec3::new(-side, (r.value * theta.cos()).min(0.0), -side),
-                max: DVec3::new(side, r.value, side),
-            };
-            (Op::SolidAngle([sin, cos, r]), Vec::new(), bounds)
+        Kind::Shape(shape) => {
+            let def = shape.kind.def();
+            let values: Vec<f64> = shape.args.iter().map(|a| a.at(t)).collect();
+            let mut slots = Vec::with_capacity(values.len() + 1);
+            for (value, i) in def.args(&values) {
+                let a = &shape.args[i];
+                slots.push(cx.slot(value, a.expr.uses_time(), a.span, def.field_of(i).what)?);
+            }
+            own_reach = Some((def.reach)(&values));
+            (Op::Shape(shape.kind, slots), Vec::new(), (def.bounds)(&values))
         }
         Kind::HeightField { image, image_span, map, size, height, .. } => {
             let Some(map) = map else {
@@ -1066,7 +821,7 @@ fn lower_node_here(
         }
     };
     let dynamic = cx.params.len() > params_before;
-    let reach = reach_of(&op, &children, lipschitz);
+    let reach = own_reach.unwrap_or_else(|| reach_of(&op, &children, lipschitz));
     Ok(LNode {
         op,
         children,
@@ -1088,30 +843,8 @@ fn widest_reach(children: &[LNode]) -> [f64; 2] {
 /// A node's (α, β) from its children's (see [`LNode::reach`]).
 fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
     match op {
-        Op::Ellipsoid(r) => {
-            let r = DVec3::new(r[0].value, r[1].value, r[2].value);
-            [r.max_element() / r.min_element(), 0.0]
-        }
-        Op::Octahedron(_) => [3.0_f64.sqrt(), 0.0],
-        // The other primitives are exact (the box frame outside, which is what
-        // counts here). Listed, not `is_primitive`, so a new kind must choose.
-        Op::Sphere(_)
-        | Op::Box(_)
-        | Op::Cylinder(_)
-        | Op::Torus(_)
-        | Op::Capsule(_)
-        | Op::RoundBox(_)
-        | Op::CappedCylinder(_)
-        | Op::BoxFrame(_)
-        | Op::CappedCone(_)
-        | Op::RoundCone(_)
-        | Op::HexPrism(_)
-        | Op::TriPrism(_)
-        | Op::CappedTorus(_)
-        | Op::Link(_)
-        | Op::SolidAngle(_)
-        | Op::HeightField(_)
-        | Op::Plane(..) => [1.0, 0.0],
+        // A shape's reach comes from its table entry, when it is lowered.
+        Op::Shape(..) | Op::HeightField(_) | Op::Plane(..) => [1.0, 0.0],
         // Where the value is at most δ, so is some child's (union), or the
         // first child's (difference), or every child's (intersection: within ρ
         // of every box is within ρ of their intersection in each axis, so

@@ -6,6 +6,7 @@
 //! `#[path]` and compiles the bundled scenes through this very generator.
 #![forbid(unsafe_code)]
 
+pub mod aabb;
 pub mod builder;
 pub mod codegen;
 pub mod eval;
@@ -14,6 +15,7 @@ pub mod lower;
 pub mod model;
 pub mod parse;
 pub mod sdf;
+pub mod shapes;
 pub mod table;
 pub mod write;
 
@@ -21,9 +23,11 @@ pub use codegen::{generate, Generated};
 pub use expr::Expr;
 pub use lower::{lower, Aabb, LNode, Lowered};
 pub use model::{
-    HeightMap, Kind, Material, MatrixOp, Node, Param, RepeatOptions, Scene, SceneParam, Span, MAX_LIGHTS,
+    HeightMap, Kind, Material, MatrixOp, Node, Param, RepeatOptions, Scene, SceneParam, Shape, Span,
+    MAX_LIGHTS,
 };
 pub use parse::{parse, parse_with};
+pub use shapes::ShapeKind;
 pub use write::to_text;
 
 /// A problem with a scene, at a place in its file when it came from one.

@@ -1,6 +1,7 @@
 //! The scene model: a tree of SDF nodes with materials, lights and a camera.
 
 use super::expr::Expr;
+pub use super::shapes::ShapeKind;
 
 /// Where a value stands in a scene file: 1-based line and column (0 for values
 /// made in Rust). Spans never affect equality, so a parsed scene equals the one
@@ -94,136 +95,8 @@ pub enum MatrixOp {
 /// What a node is.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Kind {
-    /// Sphere of `radius` at the origin. Exact.
-    Sphere {
-        /// Radius, > 0.
-        radius: Param,
-    },
-    /// Box with half-extents `half` (the lecture's cube). Exact.
-    Box {
-        /// Half-extents, each > 0.
-        half: Vec3Param,
-    },
-    /// The lecture's infinite cylinder along y through (center.x, ·, center.z). Exact.
-    Cylinder {
-        /// (x, z) of the axis.
-        center: [Param; 2],
-        /// Radius, > 0.
-        radius: Param,
-    },
-    /// Torus in the xz plane. Exact.
-    Torus {
-        /// Distance from the centre to the tube's centre, > 0.
-        major: Param,
-        /// Tube radius, > 0.
-        minor: Param,
-    },
-    /// Capsule along y: within `radius` of the segment of length `height`
-    /// centred on the origin. Exact.
-    Capsule {
-        /// Distance between the two cap centres, ≥ 0.
-        height: Param,
-        /// Radius, > 0.
-        radius: Param,
-    },
-    /// Box with half-extents `half` and edges rounded by `radius`. Exact.
-    RoundBox {
-        /// Half-extents, each > 0 (the rounding is inside them).
-        half: Vec3Param,
-        /// Rounding radius, 0 ≤ radius ≤ the smallest half-extent.
-        radius: Param,
-    },
-    /// Ellipsoid with semi-axes `radii`. A bound (at least min/max of the radii
-    /// times the distance).
-    Ellipsoid {
-        /// Semi-axes, each > 0.
-        radii: Vec3Param,
-    },
-    /// Cylinder along y with flat caps, `height` tall, centred on the origin. Exact.
-    CappedCylinder {
-        /// Height, > 0.
-        height: Param,
-        /// Radius, > 0.
-        radius: Param,
-    },
-    /// Octahedron |x| + |y| + |z| ≤ size. A bound (at least 1/√3 of the distance).
-    Octahedron {
-        /// Distance from the centre to a vertex, > 0.
-        size: Param,
-    },
-    /// The twelve edges of a box as square bars `width` wide, inside `half`: the
-    /// union of three boxes in the folded octant, so exact outside and a bound
-    /// inside (the depth in the deepest bar, at least 1/√2 of the true depth).
-    BoxFrame {
-        /// Half-extents of the outer box, each > 0.
-        half: Vec3Param,
-        /// Bar width, 0 < width ≤ the smallest half-extent.
-        width: Param,
-    },
-    /// Cone along y cut flat at y = ±height/2, radius `bottom` at the bottom and
-    /// `top` at the top. Exact.
-    CappedCone {
-        /// Height, > 0.
-        height: Param,
-        /// Radius at y = −height/2, ≥ 0.
-        bottom: Param,
-        /// Radius at y = height/2, ≥ 0 (not both 0).
-        top: Param,
-    },
-    /// The hull of two spheres on the y axis `height` apart: radius `bottom` at
-    /// y = −height/2, `top` at y = height/2. Exact.
-    RoundCone {
-        /// Distance between the centres, > |bottom − top|.
-        height: Param,
-        /// Radius of the lower sphere, ≥ 0.
-        bottom: Param,
-        /// Radius of the upper sphere, ≥ 0 (not both 0).
-        top: Param,
-    },
-    /// Prism along y over a regular hexagon in xz with its sides `radius` from
-    /// the centre (vertices on the x axis). Exact.
-    HexPrism {
-        /// Centre-to-side distance, > 0.
-        radius: Param,
-        /// Height, > 0.
-        height: Param,
-    },
-    /// Prism along y over an equilateral triangle in xz with its sides `radius`
-    /// from the centre (a vertex on +z). Exact.
-    TriPrism {
-        /// Centre-to-side distance, > 0.
-        radius: Param,
-        /// Height, > 0.
-        height: Param,
-    },
-    /// A torus in the xz plane kept within `angle` of +z either way, its ends
-    /// rounded. Exact.
-    CappedTorus {
-        /// Radius of the arc, > 0.
-        major: Param,
-        /// Tube radius, > 0.
-        minor: Param,
-        /// Half the arc's angle in radians, 0 < angle ≤ π.
-        angle: Param,
-    },
-    /// A chain link in the xz plane: a torus cut at x = 0 with its halves moved
-    /// `length` apart along x and joined by straight tubes. Exact.
-    Link {
-        /// Length of the straight tubes, ≥ 0.
-        length: Param,
-        /// Radius of the rounded ends, > 0.
-        major: Param,
-        /// Tube radius, > 0.
-        minor: Param,
-    },
-    /// The part of the ball of `radius` about the origin within `angle` of +y:
-    /// a cone with a spherical cap, apex at the origin. Exact.
-    SolidAngle {
-        /// Half-angle of the cone in radians, 0 < angle < π.
-        angle: Param,
-        /// Radius of the ball, > 0.
-        radius: Param,
-    },
+    /// A primitive from the shape table ([`super::shapes::SHAPES`]).
+    Shape(Shape),
     /// A height field: the block |x| ≤ size.x/2, |z| ≤ size.y/2, 0 ≤ y ≤ height
     /// below the terrain y = height·h(x, z), h bilinear between the samples of
     /// a height map (corner to corner over the block). A bound: the terrain's
@@ -410,6 +283,16 @@ pub enum Kind {
     },
 }
 
+/// A primitive: which one, and its fields' numbers flattened in the order of
+/// its table entry's fields (a vector field gives its components).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shape {
+    /// Which primitive.
+    pub kind: ShapeKind,
+    /// Its numbers, [`super::shapes::ShapeDef::len`] of them.
+    pub args: Vec<Param>,
+}
+
 /// How a repetition's copies are counted and told apart. Copies are numbered
 /// along each repeated axis: 0 … count − 1 from the negative end where counted,
 /// and 0 at the origin (negative below it) where not.
@@ -456,25 +339,7 @@ pub struct Node {
 macro_rules! children_of {
     ($kind:expr, $iter:ident, $as:ident) => {
         match $kind {
-            Kind::Sphere { .. }
-            | Kind::Box { .. }
-            | Kind::Cylinder { .. }
-            | Kind::Torus { .. }
-            | Kind::Capsule { .. }
-            | Kind::RoundBox { .. }
-            | Kind::Ellipsoid { .. }
-            | Kind::CappedCylinder { .. }
-            | Kind::Octahedron { .. }
-            | Kind::BoxFrame { .. }
-            | Kind::CappedCone { .. }
-            | Kind::RoundCone { .. }
-            | Kind::HexPrism { .. }
-            | Kind::TriPrism { .. }
-            | Kind::CappedTorus { .. }
-            | Kind::Link { .. }
-            | Kind::SolidAngle { .. }
-            | Kind::HeightField { .. }
-            | Kind::Plane { .. } => Vec::new(),
+            Kind::Shape(_) | Kind::HeightField { .. } | Kind::Plane { .. } => Vec::new(),
             Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => c.$iter().collect(),
             Kind::SmoothUnion { children, .. }
             | Kind::PowBlend { children, .. }
@@ -538,21 +403,8 @@ impl Node {
     pub fn label(&self) -> super::sdf::Label {
         use super::sdf::Label::{Bound, Exact};
         match &self.kind {
-            Kind::Sphere { .. }
-            | Kind::Box { .. }
-            | Kind::Cylinder { .. }
-            | Kind::Torus { .. }
-            | Kind::Capsule { .. }
-            | Kind::RoundBox { .. }
-            | Kind::CappedCylinder { .. }
-            | Kind::CappedCone { .. }
-            | Kind::RoundCone { .. }
-            | Kind::HexPrism { .. }
-            | Kind::TriPrism { .. }
-            | Kind::CappedTorus { .. }
-            | Kind::Link { .. }
-            | Kind::SolidAngle { .. }
-            | Kind::Plane { .. }
+            Kind::Shape(s) => s.kind.def().label,
+            Kind::Plane { .. }
             | Kind::Translate { .. }
             | Kind::Rotate { .. }
             | Kind::Euler { .. }
@@ -566,9 +418,6 @@ impl Node {
             | Kind::SmoothDifference { .. }
             | Kind::ExpSmoothUnion { .. }
             | Kind::PowBlend { .. }
-            | Kind::Ellipsoid { .. }
-            | Kind::Octahedron { .. }
-            | Kind::BoxFrame { .. }
             | Kind::Matrix { .. }
             | Kind::HeightField { .. }
             | Kind::Stretch { .. }
@@ -586,23 +435,7 @@ impl Node {
     #[must_use]
     pub fn glsl_functions(&self) -> &'static [&'static str] {
         match &self.kind {
-            Kind::Sphere { .. } => &["sd_sphere"],
-            Kind::Box { .. } => &["sd_box"],
-            Kind::Cylinder { .. } => &["sd_cylinder"],
-            Kind::Torus { .. } => &["sd_torus"],
-            Kind::Capsule { .. } => &["sd_capsule"],
-            Kind::RoundBox { .. } => &["sd_round_box"],
-            Kind::Ellipsoid { .. } => &["sd_ellipsoid"],
-            Kind::CappedCylinder { .. } => &["sd_capped_cylinder"],
-            Kind::Octahedron { .. } => &["sd_octahedron"],
-            Kind::BoxFrame { .. } => &["sd_box_frame"],
-            Kind::CappedCone { .. } => &["sd_capped_cone"],
-            Kind::RoundCone { .. } => &["sd_round_cone"],
-            Kind::HexPrism { .. } => &["sd_hex_prism", "polygon_edge", "op_extrude"],
-            Kind::TriPrism { .. } => &["sd_tri_prism", "polygon_edge", "op_extrude"],
-            Kind::CappedTorus { .. } => &["sd_capped_torus"],
-            Kind::Link { .. } => &["sd_link"],
-            Kind::SolidAngle { .. } => &["sd_solid_angle"],
+            Kind::Shape(s) => s.kind.def().glsl,
             Kind::Plane { .. } => &["sd_plane"],
             Kind::HeightField { .. } => &["sd_height_field", "sd_box"],
             Kind::Union(_) => &["op_union"],
@@ -634,23 +467,7 @@ impl Node {
     #[must_use]
     pub fn kind_name(&self) -> &'static str {
         match &self.kind {
-            Kind::Sphere { .. } => "sphere",
-            Kind::Box { .. } => "box",
-            Kind::Cylinder { .. } => "cylinder",
-            Kind::Torus { .. } => "torus",
-            Kind::Capsule { .. } => "capsule",
-            Kind::RoundBox { .. } => "round_box",
-            Kind::Ellipsoid { .. } => "ellipsoid",
-            Kind::CappedCylinder { .. } => "capped_cylinder",
-            Kind::Octahedron { .. } => "octahedron",
-            Kind::BoxFrame { .. } => "box_frame",
-            Kind::CappedCone { .. } => "capped_cone",
-            Kind::RoundCone { .. } => "round_cone",
-            Kind::HexPrism { .. } => "hex_prism",
-            Kind::TriPrism { .. } => "tri_prism",
-            Kind::CappedTorus { .. } => "capped_torus",
-            Kind::Link { .. } => "link",
-            Kind::SolidAngle { .. } => "solid_angle",
+            Kind::Shape(s) => s.kind.def().name,
             Kind::Plane { .. } => "plane",
             Kind::HeightField { .. } => "height_field",
             Kind::Union(_) => "union",

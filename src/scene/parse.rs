@@ -26,8 +26,9 @@
 use super::expr::{BinOp, Expr, Func};
 use super::model::{
     CameraSpec, Fog, HeightMap, Kind, Light, Material, MatrixOp, Node, Param, RepeatOptions, Scene,
-    SceneParam, Span, Vec3Param,
+    SceneParam, Shape, Span, Vec3Param,
 };
+use super::shapes::{self, ShapeKind, SHAPES};
 use super::SceneError;
 use std::path::PathBuf;
 use std::rc::Rc;
@@ -1077,24 +1078,8 @@ impl Parser<'_> {
 }
 
 /// The node names a scene file may use, for messages.
-const NODE_NAMES: &[&str] = &[
-    "sphere",
-    "box",
-    "cylinder",
-    "torus",
-    "capsule",
-    "round_box",
-    "ellipsoid",
-    "capped_cylinder",
-    "octahedron",
-    "box_frame",
-    "capped_cone",
-    "round_cone",
-    "hex_prism",
-    "tri_prism",
-    "capped_torus",
-    "link",
-    "solid_angle",
+/// The node names besides the shapes' ([`ShapeKind`]), for suggestions.
+const OTHER_NODE_NAMES: &[&str] = &[
     "height_field",
     "plane",
     "union",
@@ -1324,44 +1309,6 @@ impl Builder<'_> {
         }
     }
 
-    /// A primitive's constant numbers, every one of `keys` required (with an
-    /// optional material), no block.
-    fn numbers<const N: usize>(&self, item: &Item, keys: [&str; N]) -> Result<[Param; N], SceneError> {
-        let mut allowed = keys.to_vec();
-        allowed.push("material");
-        self.check_fields(item, &allowed, &keys)?;
-        self.no_block(item)?;
-        let mut out = Vec::with_capacity(N);
-        for k in keys {
-            out.push(self.req_param(item, k, Want::Const)?);
-        }
-        out.try_into().map_err(|_| self.err(item.span, "internal: wrong number of fields"))
-    }
-
-    /// Checks 0 < angle < max (≤ max where `inclusive`), in radians.
-    fn angle_within(&self, angle: &Param, max: f64, inclusive: bool) -> Result<(), SceneError> {
-        let a = angle.at(0.0);
-        let ok = a > 0.0 && if inclusive { a <= max } else { a < max };
-        if ok {
-            Ok(())
-        } else {
-            let op = if inclusive { "≤" } else { "<" };
-            Err(self.err(angle.span, format!("angle must be > 0 and {op} π ({max:.6}) radians, found {a}")))
-        }
-    }
-
-    /// Checks `p` ≤ the smallest of `half` at time 0, pointing at the value.
-    fn within_half(&self, p: &Param, half: &Vec3Param, what: &str) -> Result<(), SceneError> {
-        let smallest = half.iter().map(|h| h.at(0.0)).fold(f64::INFINITY, f64::min);
-        if p.at(0.0) > smallest {
-            return Err(self.err(
-                p.span,
-                format!("{what} {} is more than the smallest half-extent {smallest}", p.at(0.0)),
-            ));
-        }
-        Ok(())
-    }
-
     fn nonzero3(&self, v: &Vec3Param, what: &str) -> Result<(), SceneError> {
         if v.iter().all(|p| p.at(0.0) == 0.0) {
             return Err(self.err(v[0].span, format!("{what} must not be zero")));
@@ -1396,65 +1343,43 @@ impl Builder<'_> {
         Ok(())
     }
 
+    /// A primitive from its table entry: the fields it allows (and material),
+    /// every one without a default required, no block; each field's rule, then
+    /// the checks between fields.
+    fn shape(&self, item: &Item, kind: ShapeKind) -> Result<Shape, SceneError> {
+        let def = kind.def();
+        let mut allowed: Vec<&str> = def.fields.iter().map(|f| f.name).collect();
+        allowed.push("material");
+        let required: Vec<&str> = def.fields.iter().filter(|f| f.default.is_none()).map(|f| f.name).collect();
+        self.check_fields(item, &allowed, &required)?;
+        self.no_block(item)?;
+        let mut args = Vec::with_capacity(def.len());
+        for f in def.fields {
+            let want = if f.len == 1 { Want::Const } else { Want::ConstVector(f.len) };
+            match (self.exprs(item, f.name, want)?, f.default) {
+                (Some((v, span)), _) => args.extend(v.into_iter().map(|expr| Param { expr, span })),
+                (None, Some(d)) => args.extend(d.iter().map(|x| Param::num(*x))),
+                (None, None) => return Err(self.err(item.span, format!("{} needs {:?}", item.name, f.name))),
+            }
+        }
+        let values: Vec<f64> = args.iter().map(|a| a.at(0.0)).collect();
+        for (i, v) in values.iter().enumerate() {
+            if let Some(message) = shapes::rule_broken(def.field_of(i), *v) {
+                return Err(self.err(args[i].span, message));
+            }
+        }
+        (def.check)(&values).map_err(|(i, message)| self.err(args[i].span, message))?;
+        Ok(Shape { kind, args })
+    }
+
     fn node(&self, item: &Item) -> Result<Node, SceneError> {
         use Want::{Const, ConstVector, Scalar, Vector};
         let m = "material";
+        if let Some(shape) = ShapeKind::by_name(&item.name) {
+            let shape = self.shape(item, shape)?;
+            return Ok(Node { kind: Kind::Shape(shape), material: self.name(item, m)?, span: item.span });
+        }
         let kind = match item.name.as_str() {
-            "sphere" => {
-                let [radius] = self.numbers(item, ["radius"])?;
-                self.positive(&radius, "radius", false)?;
-                Kind::Sphere { radius }
-            }
-            "box" | "cube" => {
-                self.check_fields(item, &["half", m], &["half"])?;
-                self.no_block(item)?;
-                let half = self.req_vec3(item, "half", ConstVector(3))?;
-                for h in &half {
-                    self.positive(h, "each half-extent", false)?;
-                }
-                Kind::Box { half }
-            }
-            "cylinder" => {
-                self.check_fields(item, &["center", "radius", m], &["radius"])?;
-                self.no_block(item)?;
-                let center = match self.exprs(item, "center", ConstVector(2))? {
-                    Some((v, span)) => [0, 1].map(|i| Param { expr: v[i].clone(), span }),
-                    None => [Param::num(0.0), Param::num(0.0)],
-                };
-                let radius = self.req_param(item, "radius", Const)?;
-                self.positive(&radius, "radius", false)?;
-                Kind::Cylinder { center, radius }
-            }
-            "torus" => {
-                let [major, minor] = self.numbers(item, ["major", "minor"])?;
-                self.positive(&major, "major radius", false)?;
-                self.positive(&minor, "minor radius", false)?;
-                Kind::Torus { major, minor }
-            }
-            "capsule" => {
-                let [height, radius] = self.numbers(item, ["height", "radius"])?;
-                self.positive(&height, "height", true)?;
-                self.positive(&radius, "radius", false)?;
-                Kind::Capsule { height, radius }
-            }
-            "round_box" => {
-                self.check_fields(item, &["half", "radius", m], &["half", "radius"])?;
-                self.no_block(item)?;
-                let half = self.req_vec3(item, "half", ConstVector(3))?;
-                for h in &half {
-                    self.positive(h, "each half-extent", false)?;
-                }
-                let radius = self.req_param(item, "radius", Const)?;
-                self.positive(&radius, "rounding radius", true)?;
-                self.within_half(&radius, &half, "rounding radius")?;
-                Kind::RoundBox { half, radius }
-            }
-            "capped_cylinder" => {
-                let [height, radius] = self.numbers(item, ["height", "radius"])?;
-                self.positive(&height, "height", false)?;
-                self.positive(&radius, "radius", false)?;
-                Kind::CappedCylinder { height, radius }
-            }
             "height_field" => {
                 self.check_fields(
                     item,
@@ -1546,86 +1471,6 @@ impl Builder<'_> {
                         }
                     }
                 }
-            }
-            "capped_cone" | "round_cone" => {
-                let [height, bottom, top] = self.numbers(item, ["height", "bottom", "top"])?;
-                self.positive(&height, "height", false)?;
-                self.positive(&bottom, "bottom radius", true)?;
-                self.positive(&top, "top radius", true)?;
-                if bottom.at(0.0) + top.at(0.0) <= 0.0 {
-                    return Err(self.err(top.span, "the bottom and top radii cannot both be 0"));
-                }
-                if item.name == "capped_cone" {
-                    Kind::CappedCone { height, bottom, top }
-                } else {
-                    let gap = (bottom.at(0.0) - top.at(0.0)).abs();
-                    if gap >= height.at(0.0) {
-                        return Err(self.err(
-                            height.span,
-                            format!(
-                                "height {} must exceed the difference of the radii {gap} (one sphere would hold the other)",
-                                height.at(0.0)
-                            ),
-                        ));
-                    }
-                    Kind::RoundCone { height, bottom, top }
-                }
-            }
-            "hex_prism" | "tri_prism" => {
-                let [radius, height] = self.numbers(item, ["radius", "height"])?;
-                self.positive(&radius, "radius", false)?;
-                self.positive(&height, "height", false)?;
-                if item.name == "hex_prism" {
-                    Kind::HexPrism { radius, height }
-                } else {
-                    Kind::TriPrism { radius, height }
-                }
-            }
-            "capped_torus" => {
-                let [major, minor, angle] = self.numbers(item, ["major", "minor", "angle"])?;
-                self.positive(&major, "major radius", false)?;
-                self.positive(&minor, "minor radius", false)?;
-                self.angle_within(&angle, std::f64::consts::PI, true)?;
-                Kind::CappedTorus { major, minor, angle }
-            }
-            "link" => {
-                let [length, major, minor] = self.numbers(item, ["length", "major", "minor"])?;
-                self.positive(&length, "length", true)?;
-                self.positive(&major, "major radius", false)?;
-                self.positive(&minor, "minor radius", false)?;
-                Kind::Link { length, major, minor }
-            }
-            "solid_angle" => {
-                let [angle, radius] = self.numbers(item, ["angle", "radius"])?;
-                self.angle_within(&angle, std::f64::consts::PI, false)?;
-                self.positive(&radius, "radius", false)?;
-                Kind::SolidAngle { angle, radius }
-            }
-            "octahedron" => {
-                let [size] = self.numbers(item, ["size"])?;
-                self.positive(&size, "size", false)?;
-                Kind::Octahedron { size }
-            }
-            "box_frame" => {
-                self.check_fields(item, &["half", "width", m], &["half", "width"])?;
-                self.no_block(item)?;
-                let half = self.req_vec3(item, "half", ConstVector(3))?;
-                for h in &half {
-                    self.positive(h, "each half-extent", false)?;
-                }
-                let width = self.req_param(item, "width", Const)?;
-                self.positive(&width, "bar width", false)?;
-                self.within_half(&width, &half, "bar width")?;
-                Kind::BoxFrame { half, width }
-            }
-            "ellipsoid" => {
-                self.check_fields(item, &["radii", m], &["radii"])?;
-                self.no_block(item)?;
-                let radii = self.req_vec3(item, "radii", ConstVector(3))?;
-                for r in &radii {
-                    self.positive(r, "each semi-axis", false)?;
-                }
-                Kind::Ellipsoid { radii }
             }
             "plane" => {
                 self.check_fields(item, &["normal", "offset", m], &["normal"])?;
@@ -1790,7 +1635,9 @@ impl Builder<'_> {
                 );
             }
             other => {
-                return Err(self.err(item.span, unknown("node", other, NODE_NAMES)));
+                let known: Vec<&str> =
+                    SHAPES.iter().map(|d| d.name).chain(OTHER_NODE_NAMES.iter().copied()).collect();
+                return Err(self.err(item.span, unknown("node", other, &known)));
             }
         };
         Ok(Node { kind, material: self.name(item, m)?, span: item.span })

@@ -34,44 +34,14 @@ fn node(out: &mut String, n: &Node, depth: usize) {
     let mut block: Vec<&Node> = Vec::new();
     let mut steps: Vec<String> = Vec::new();
     match &n.kind {
-        Kind::Sphere { radius } => {
-            let _ = write!(out, " radius={}", expr(&radius.expr));
-        }
-        Kind::Box { half } => {
-            let _ = write!(out, " half={}", params(half));
-        }
-        Kind::Cylinder { center, radius } => {
-            let _ = write!(out, " center={} radius={}", params(center), expr(&radius.expr));
-        }
-        Kind::Torus { major, minor } => {
-            let _ = write!(out, " major={} minor={}", expr(&major.expr), expr(&minor.expr));
-        }
-        Kind::Capsule { height, radius } => {
-            let _ = write!(out, " height={} radius={}", expr(&height.expr), expr(&radius.expr));
-        }
-        Kind::RoundBox { half, radius } => {
-            let _ = write!(out, " half={} radius={}", params(half), expr(&radius.expr));
-        }
-        Kind::Ellipsoid { radii } => {
-            let _ = write!(out, " radii={}", params(radii));
-        }
-        Kind::CappedCone { height, bottom, top } | Kind::RoundCone { height, bottom, top } => {
-            let (h, b, t) = (expr(&height.expr), expr(&bottom.expr), expr(&top.expr));
-            let _ = write!(out, " height={h} bottom={b} top={t}");
-        }
-        Kind::HexPrism { radius, height } | Kind::TriPrism { radius, height } => {
-            let _ = write!(out, " radius={} height={}", expr(&radius.expr), expr(&height.expr));
-        }
-        Kind::CappedTorus { major, minor, angle } => {
-            let (a, b, t) = (expr(&major.expr), expr(&minor.expr), expr(&angle.expr));
-            let _ = write!(out, " major={a} minor={b} angle={t}");
-        }
-        Kind::Link { length, major, minor } => {
-            let (l, a, b) = (expr(&length.expr), expr(&major.expr), expr(&minor.expr));
-            let _ = write!(out, " length={l} major={a} minor={b}");
-        }
-        Kind::SolidAngle { angle, radius } => {
-            let _ = write!(out, " angle={} radius={}", expr(&angle.expr), expr(&radius.expr));
+        Kind::Shape(shape) => {
+            let mut at = 0;
+            for f in shape.kind.def().fields {
+                let v = &shape.args[at..at + f.len];
+                let text = if f.len == 1 { expr(&v[0].expr) } else { params(v) };
+                let _ = write!(out, " {}={text}", f.name);
+                at += f.len;
+            }
         }
         Kind::HeightField { image, function, size, height, .. } => {
             match function {
@@ -83,15 +53,6 @@ fn node(out: &mut String, n: &Node, depth: usize) {
                 }
             }
             let _ = write!(out, " size={} height={}", params(size), expr(&height.expr));
-        }
-        Kind::CappedCylinder { height, radius } => {
-            let _ = write!(out, " height={} radius={}", expr(&height.expr), expr(&radius.expr));
-        }
-        Kind::Octahedron { size } => {
-            let _ = write!(out, " size={}", expr(&size.expr));
-        }
-        Kind::BoxFrame { half, width } => {
-            let _ = write!(out, " half={} width={}", params(half), expr(&width.expr));
         }
         Kind::Plane { normal, offset } => {
             let _ = write!(out, " normal={} offset={}", params(normal), expr(&offset.expr));
