@@ -80,6 +80,7 @@ fn vocabulary() -> Vec<(&'static str, Node, f32)> {
         ("round", cube(vec3(0.7, 0.4, 0.5)).material("a").round(0.2), 0.0),
         ("onion", sphere(0.9).material("a").onion(0.1).intersection(cube(vec3(1.0, 0.3, 1.0))), 0.0),
         ("elongate", torus(0.6, 0.2).material("b").elongate(vec3(0.4, 0.2, 0.0)), 0.0),
+        ("polar", round_box(vec3(0.6, 0.5, 0.5), 0.1).material("a").translate(Vec3::X * 1.5).polar(3), 0.0),
         ("union", u_a.union(u_b), 0.0),
         ("intersection", sphere(1.0).material("a").intersection(cube(Vec3::splat(0.8)).material("b")), 0.0),
         ("difference", cube(Vec3::splat(0.8)).material("a").difference(sphere(1.0).material("b")), 0.0),

@@ -291,6 +291,7 @@ fn labels_agree_with_the_glsl_comments_and_the_generated_calls() {
                solid_angle angle=0.7 radius=1\n mirror normal=(1, 0, 0) { sphere radius=1 }\n \
                round radius=0.1 { box half=(1, 1, 1) }\n onion thickness=0.1 { sphere radius=1 }\n \
                elongate by=(1, 0, 0) { sphere radius=1 }\n \
+               polar count=5 { translate by=(3, 0, 0) { sphere radius=1 } }\n \
                height_field image=\"terrain.png\" size=(2, 2) height=1\n}";
     let mut scene = parse(all, "all").expect("parse");
     marcher::render::heights::load_height_maps(&mut scene.root, "docs/all.scene").expect("docs/terrain.png");
@@ -322,5 +323,5 @@ fn labels_agree_with_the_glsl_comments_and_the_generated_calls() {
             }
         }
     }
-    assert_eq!(kinds.len(), 38, "{kinds:?}");
+    assert_eq!(kinds.len(), 39, "{kinds:?}");
 }

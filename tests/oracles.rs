@@ -912,6 +912,8 @@ fn every_combination_transform_and_distortion_is_1_lipschitz_and_in_its_box() {
         ("twist", cube(vec3(1.0, 2.0, 0.5)).twist(2.0, 0.3)),
         ("bend", cube(vec3(1.2, 0.2, 0.4)).bend(1.5)),
         ("repeat", cube(Vec3::splat(0.5)).translate(Vec3::X * 0.3).repeat(vec3(2.0, 0.0, 2.5))),
+        ("polar", cube(vec3(0.4, 0.5, 0.25)).rotate(Vec3::Y, 0.3).translate(vec3(1.6, 0.2, 0.1)).polar(5)),
+        ("polar (two)", torus(0.5, 0.2).translate(Vec3::X * 1.2).polar(2)),
         (
             "repeat (counted, sizes by cell)",
             torus(0.5, 0.2).translate(Vec3::X * 0.2).repeat_with(
@@ -975,6 +977,49 @@ fn every_combination_transform_and_distortion_is_1_lipschitz_and_in_its_box() {
         println!("{name}: steepest slope {steepest:.6}; {found} surface points in its box");
         assert!(steepest <= 1.0 + 1e-9, "{name}: slope {steepest}");
         assert!(found > 100, "{name}: only {found} surface points found");
+    }
+}
+
+/// Polar repetition against the union of its copies, each the child's exact
+/// distance at the point turned back by its angle (brute force over all
+/// copies): never above it, and equal where the own copy is nearer than any
+/// wall of its sector can be (its value below the gap).
+#[test]
+fn polar_repetition_is_its_nearest_copy_where_that_is_sure_and_a_bound_everywhere() {
+    use glam::{vec3, DMat3, Vec3};
+    for n in [2_u32, 3, 7, 12] {
+        let child = || cube(vec3(0.3, 0.6, 0.2)).rotate(Vec3::Y, 0.4).translate(vec3(2.0, 0.3, 0.05));
+        let polar = root(&child().polar(n));
+        let copy = root(&child());
+        // The root is the translation lowering puts above the world's first node.
+        let mut gap = f64::NAN;
+        polar.visit(&mut |node| {
+            if let lower::Op::Warp(_, _, e) = &node.op {
+                gap = e[0].value;
+            }
+        });
+        assert!(gap > 0.0, "{n} copies: gap {gap}");
+        let mut rng = Lcg(u64::from(n));
+        let (mut equal, mut below) = (0, 0);
+        for _ in 0..20_000 {
+            let p = rng.point_in(DVec3::splat(-4.0), DVec3::splat(4.0));
+            let nearest = (0..n)
+                .map(|k| {
+                    let turn = DMat3::from_rotation_y(f64::from(k) * TAU / f64::from(n));
+                    eval::distance(&copy, turn * p)
+                })
+                .fold(f64::INFINITY, f64::min);
+            let d = eval::distance(&polar, p);
+            assert!(d <= nearest + 1e-9, "{n} copies: {d} above the nearest copy's {nearest} at {p}");
+            if d < gap {
+                assert!((d - nearest).abs() < 1e-9, "{n} copies: {d} != {nearest} at {p}");
+                equal += 1;
+            } else if d < nearest - 1e-9 {
+                below += 1;
+            }
+        }
+        println!("{n} copies: gap {gap:.3}, {equal} points exact, {below} below the distance");
+        assert!(equal > 200, "{n} copies: only {equal} points near a copy");
     }
 }
 

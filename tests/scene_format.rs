@@ -50,6 +50,7 @@ fn a_builder_scene_with_every_item_round_trips() {
         .union(cube(Vec3::ONE).rotate_euler(vec3(0.5, 0.25, 1.0)).scale_xyz(vec3(2.0, 1.0, 0.5)))
         .union(sphere(0.5).translate(Vec3::X).mirror(vec3(1.0, 0.0, 0.0), 0.25).round(0.125))
         .union(torus(1.0, 0.25).onion(0.0625).elongate(vec3(0.5, 0.0, 0.25)))
+        .union(sphere(0.5).translate(Vec3::X * 2.0).polar(6))
         .union(sphere(0.5).repeat_with(
             vec3(2.0, 0.0, 3.0),
             RepeatOptions {
@@ -461,6 +462,15 @@ const BAD: &[(&str, &str, &str)] = &[
     ("round radius=0 { sphere radius=1 }", "1:14", "radius must be > 0"),
     ("onion thickness=-1 { sphere radius=1 }", "1:17", "thickness must be > 0"),
     ("elongate by=(1, -1, 0) { sphere radius=1 }", "1:13", "each elongation must be ≥ 0"),
+    ("polar count=2.5 { sphere radius=1 }", "1:13", "count must be a whole number from 2 to 4096, found 2.5"),
+    ("polar count=1 { sphere radius=1 }", "1:13", "count must be a whole number from 2 to 4096, found 1"),
+    ("polar count=6 { sphere radius=1 }", "1:1", "polar needs a bounded shape inside its sector of 60°"),
+    (
+        "polar count=6 { translate by=(2, 0, 0) { plane normal=(0, 1, 0) } }",
+        "1:1",
+        "polar needs a bounded shape",
+    ),
+    ("polar count=6", "1:1", "polar needs a block"),
     ("rotate euler=(1, 2) { sphere radius=1 }", "1:14", "euler needs 3 components"),
     (
         "repeat period=(2, 0, 2) count=(2.5, 0, 1) { sphere radius=0.5 }",

@@ -75,3 +75,5 @@ picture twist 'translate by=(0, 0.8, 0) { twist rate=1.5 { box half=(0.4, 0.8, 0
 picture bend 'translate by=(0, 0.5, 0) { bend rate=0.8 { box half=(1, 0.15, 0.35) } }'
 picture repeat 'translate by=(0, 0.2, 0) { repeat period=(0.6, 0, 0.6) count=(5, 0, 3) materials=(shape, other) sizes=(0.5, 1) {
         sphere radius=0.25 } }'
+picture polar 'polar count=6 { translate by=(0.75, 0.3, 0) { rotate axis=(0, 1, 0) angle=0.5 {
+        box half=(0.22, 0.3, 0.12) } } }'

@@ -259,3 +259,29 @@ int cell_pick(vec3 cell, int n) {
     return ((s % n) + n) % n;
 }
 #endif
+
+// Polar repetition about the y axis, count copies 360°/count apart: p moved
+// into the sector within 180°/count of +x. A bound once op_polar_bound runs.
+vec3 p_polar(vec3 p, float count) {
+    float sector = 6.283185307179586 / count;
+    float r = length(p.xz);
+    float a = r > 0.0 ? atan(p.z, p.x) : 0.0;
+    a -= sector * floor(a / sector + 0.5);
+    return vec3(r * cos(a), p.y, r * sin(a));
+}
+
+// Makes the distance d of a polar repetition's own copy (at q, in its
+// sector's frame) a bound: every other copy lies past a wall of the sector by
+// at least gap, and inside the cylinder of radius about y from y = lo to hi,
+// so min(d, max(wall distance + gap, distance to the cylinder)) never exceeds
+// the distance to the nearest copy. Exact where the own copy is nearest.
+float op_polar_bound(float d, vec3 q, float count, float gap, float radius, float lo, float hi) {
+    float r = length(q.xz);
+    float a = r > 0.0 ? abs(atan(q.z, q.x)) : 0.0;
+    // The nearer wall is (pi/count - a) away in angle; past a right angle the
+    // nearest point of that half-plane is on the axis.
+    float off = 3.141592653589793 / count - a;
+    float wall = off < 1.5707963267948966 ? r * sin(off) : r;
+    vec2 outside = max(vec2(r - radius, max(lo - q.y, q.y - hi)), 0.0);
+    return min(d, max(wall + gap, length(outside)));
+}

@@ -13,7 +13,7 @@ use glam::DVec3;
 
 use crate::scene::lower::{LNode, Op, Slot};
 use crate::scene::sdf;
-use crate::scene::ShapeKind;
+use crate::scene::{ShapeKind, WarpKind};
 
 /// A closed range [lo, hi].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -378,6 +378,85 @@ fn shape_bound(kind: ShapeKind, s: &[Slot], b: &IvVec3) -> Iv {
     }
 }
 
+/// The range of a warp's value over box `b`, from its arguments `a`, its
+/// extras `e` and its child.
+fn warp_bound(kind: WarpKind, a: &[Slot], e: &[Slot], child: &LNode, b: &IvVec3) -> Iv {
+    match kind {
+        WarpKind::Mirror => {
+            let (n, h) = (v3(a), &a[3]);
+            let side = (0..3).fold(Iv::point(h.value), |acc, i| acc.add(b[i].scale(n[i])));
+            // p − 2(p·n + h)n for the points on the far side.
+            let reflected = || {
+                bound(
+                    child,
+                    &linear(
+                        |i, j| if i == j { 1.0 } else { 0.0 } - 2.0 * n[i] * n[j],
+                        b,
+                        [0, 1, 2].map(|i| -2.0 * h.value * n[i]),
+                    ),
+                )
+            };
+            match positive(side) {
+                Some(true) => bound(child, b),
+                // Where p·n + h = 0 the reflection leaves the point alone.
+                Some(false) => reflected(),
+                None => hull(bound(child, b), reflected()),
+            }
+        }
+        WarpKind::Round => bound(child, b).shift(-a[0].value),
+        WarpKind::Onion => bound(child, b).abs().shift(-a[0].value),
+        WarpKind::Elongate => {
+            let h = v3(a);
+            // x − clamp(x, −h, h) does not decrease with x.
+            let off = |x: f64, i: usize| x - x.clamp(-h[i], h[i]);
+            bound(child, &[0, 1, 2].map(|i| Iv::new(off(b[i].lo, i), off(b[i].hi, i))))
+        }
+        WarpKind::Polar => polar_bound(a[0].value, e, child, b),
+    }
+}
+
+/// A polar repetition's range over `b`: the child's over the box turned
+/// into each sector the box reaches (so over every folded point), and at
+/// least the wall term's least value, max(gap, distance to the copies' cylinder).
+fn polar_bound(count: f64, e: &[Slot], child: &LNode, b: &IvVec3) -> Iv {
+    let sector = TAU / count;
+    let n = count as i64;
+    let (x, z) = (b[0], b[2]);
+    let sectors: Vec<i64> = if x.contains(0.0) && z.contains(0.0) {
+        (0..n).collect()
+    } else {
+        // The box's angles about y span less than π: measure them from its centre's.
+        let centre = (0.5 * (z.lo + z.hi)).atan2(0.5 * (x.lo + x.hi));
+        let rel = |zc: f64, xc: f64| {
+            let d = zc.atan2(xc) - centre;
+            d - TAU * (d / TAU).round()
+        };
+        let corners = [(x.lo, z.lo), (x.lo, z.hi), (x.hi, z.lo), (x.hi, z.hi)];
+        let (lo, hi) = corners.iter().fold((0.0_f64, 0.0_f64), |(lo, hi), &(xc, zc)| {
+            let r = rel(zc, xc);
+            (lo.min(r), hi.max(r))
+        });
+        let first = ((centre + lo) / sector + 0.5).floor() as i64;
+        let last = ((centre + hi) / sector + 0.5).floor() as i64;
+        (first..=last.min(first + n - 1)).collect()
+    };
+    let child_range = sectors
+        .iter()
+        .map(|k| {
+            let (s, c) = (k.rem_euclid(n) as f64 * sector).sin_cos();
+            // The point turned back by k sectors: x' = x cos + z sin, z' = z cos − x sin.
+            let m = [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]];
+            bound(child, &linear(|i, j| m[i][j], b, [0.0; 3]))
+        })
+        .reduce(hull)
+        .unwrap_or(Iv::point(0.0));
+    let (gap, radius, lo, hi) = (e[0].value, e[1].value, e[2].value, e[3].value);
+    let zero = Iv::point(0.0);
+    let along = b[1].neg().shift(lo).max(b[1].shift(-hi));
+    let cylinder = length(&[length(&[x, z]).shift(-radius).max(zero), along.max(zero)]);
+    Iv::new(child_range.lo.min(gap.max(cylinder.lo)), child_range.hi)
+}
+
 /// A range holding the distance of `node` at every point of `b`.
 #[must_use]
 pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
@@ -440,35 +519,7 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             let smallest = s[0].min(s[1]).min(s[2]);
             bound(&c[0], &[0, 1, 2].map(|i| b[i].scale(1.0 / s[i]))).scale(smallest)
         }
-        Op::Mirror(n, h) => {
-            let n = v3(n);
-            let side = (0..3).fold(Iv::point(h.value), |acc, i| acc.add(b[i].scale(n[i])));
-            // p − 2(p·n + h)n for the points on the far side.
-            let reflected = || {
-                bound(
-                    &c[0],
-                    &linear(
-                        |i, j| if i == j { 1.0 } else { 0.0 } - 2.0 * n[i] * n[j],
-                        b,
-                        [0, 1, 2].map(|i| -2.0 * h.value * n[i]),
-                    ),
-                )
-            };
-            match positive(side) {
-                Some(true) => bound(&c[0], b),
-                // Where p·n + h = 0 the reflection leaves the point alone.
-                Some(false) => reflected(),
-                None => hull(bound(&c[0], b), reflected()),
-            }
-        }
-        Op::Round(r) => bound(&c[0], b).shift(-r.value),
-        Op::Onion(t) => bound(&c[0], b).abs().shift(-t.value),
-        Op::Elongate(h) => {
-            let h = v3(h);
-            // x − clamp(x, −h, h) does not decrease with x.
-            let off = |x: f64, i: usize| x - x.clamp(-h[i], h[i]);
-            bound(&c[0], &[0, 1, 2].map(|i| Iv::new(off(b[i].lo, i), off(b[i].hi, i))))
-        }
+        Op::Warp(kind, a, e) => warp_bound(*kind, a, e, &c[0], b),
         Op::Matrix(m, div) => {
             let t = [m[12].value, m[13].value, m[14].value];
             bound(&c[0], &linear(|i, j| m[j * 4 + i].value, b, t)).scale(1.0 / div.value)

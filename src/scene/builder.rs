@@ -9,7 +9,7 @@
 
 use glam::{Mat4, Vec2, Vec3};
 
-use super::model::{HeightMap, Kind, MatrixOp, Node, Param, RepeatOptions, Shape, ShapeKind};
+use super::model::{HeightMap, Kind, MatrixOp, Node, Param, RepeatOptions, Shape, ShapeKind, WarpKind};
 
 fn p3(v: Vec3) -> [Param; 3] {
     v.to_array().map(Param::from)
@@ -214,25 +214,43 @@ impl Node {
     /// Mirror symmetry about dot(p, normal) + offset = 0, keeping the side `normal` points to.
     #[must_use]
     pub fn mirror(self, normal: Vec3, offset: impl Into<Param>) -> Node {
-        Node::new(Kind::Mirror { normal: p3(normal), offset: offset.into(), child: boxed(self) })
+        self.warp(WarpKind::Mirror, [p3(normal).to_vec(), vec![offset.into()]].concat())
     }
 
     /// Dilates by `radius` (rounds edges and corners, grows the shape).
     #[must_use]
     pub fn round(self, radius: impl Into<Param>) -> Node {
-        Node::new(Kind::Round { radius: radius.into(), child: boxed(self) })
+        self.warp(WarpKind::Round, vec![radius.into()])
     }
 
     /// A shell of half-thickness `thickness` about the surface.
     #[must_use]
     pub fn onion(self, thickness: impl Into<Param>) -> Node {
-        Node::new(Kind::Onion { thickness: thickness.into(), child: boxed(self) })
+        self.warp(WarpKind::Onion, vec![thickness.into()])
     }
 
     /// Inserts `by` (half-lengths) along each axis at the shape's centre.
     #[must_use]
     pub fn elongate(self, by: Vec3) -> Node {
-        Node::new(Kind::Elongate { by: p3(by), child: boxed(self) })
+        self.warp(WarpKind::Elongate, p3(by).to_vec())
+    }
+
+    /// `count` copies about the y axis, 360°/count apart (polar repetition);
+    /// the shape is the copy on the +x side and must keep within 180°/count of +x.
+    #[must_use]
+    pub fn polar(self, count: u32) -> Node {
+        self.warp(WarpKind::Polar, vec![f64::from(count).into()])
+    }
+
+    /// The warp `kind` of this node with its fields' numbers `args`, flattened
+    /// in the order of its table entry's fields ([`super::warps::WARPS`]).
+    ///
+    /// # Panics
+    /// If `args` holds another number of values than the warp has.
+    #[must_use]
+    pub fn warp(self, kind: WarpKind, args: Vec<Param>) -> Node {
+        assert_eq!(args.len(), kind.def().len(), "{} takes {} numbers", kind.def().name, kind.def().len());
+        Node::new(Kind::Warp { kind, args, child: boxed(self) })
     }
 
     /// Applies an object → world matrix (its inverse is applied to the point).

@@ -10,6 +10,7 @@ use std::fmt::Write as _;
 
 use super::lower::{Aabb, LNode, Lowered, Op, Repetition, Slot, CELL_MATERIAL};
 use super::model::{Scene, ShapeKind};
+use super::warps::{self, WarpDef};
 
 /// Bumped whenever the generated code changes for the same scene (part of the
 /// run-time cache key).
@@ -403,26 +404,7 @@ impl Emitter {
                 self.pass_material(k, c);
                 k
             }
-            Op::Mirror(nrm, h) => {
-                let f = self.call("p_mirror");
-                let a = format!("vec3({}), {}", self.slots(nrm), self.slot(h));
-                self.line(&format!("vec3 p{k} = {f}({p}, {a});"));
-                self.node(&n.children[0], &format!("p{k}"), false)
-            }
-            Op::Round(r) | Op::Onion(r) => {
-                let c = self.node(&n.children[0], p, false);
-                let g = self.call(if matches!(n.op, Op::Round(_)) { "op_round" } else { "op_onion" });
-                let a = self.slot(r);
-                self.line(&format!("float d{k} = {g}(d{c}, {a});"));
-                self.pass_material(k, c);
-                k
-            }
-            Op::Elongate(h) => {
-                let f = self.call("p_elongate");
-                let a = self.slots(h);
-                self.line(&format!("vec3 p{k} = {f}({p}, vec3({a}));"));
-                self.node(&n.children[0], &format!("p{k}"), false)
-            }
+            Op::Warp(kind, args, extras) => self.warp(kind.def(), args, extras, &n.children[0], k, p),
             Op::Matrix(m, div) => {
                 let f = self.call("p_matrix");
                 let a = self.slots(m);
@@ -489,6 +471,33 @@ impl Emitter {
                 k
             }
         }
+    }
+
+    /// A warp of `child` at point `p`: `vec3 p<k>` its point map, the child
+    /// there, then `float d<k>` its distance correction, where the warp has them.
+    fn warp(&mut self, def: &WarpDef, args: &[Slot], extras: &[Slot], child: &LNode, k: u32, p: &str) -> u32 {
+        let q = match def.point {
+            Some(f) => {
+                let f = self.call(f);
+                let a: Vec<String> = args.iter().map(|s| self.slot(s)).collect();
+                self.line(&format!("vec3 p{k} = {f}({p}, {});", warps::grouped(def.fields, &a)));
+                format!("p{k}")
+            }
+            None => p.to_owned(),
+        };
+        let c = self.node(child, &q, false);
+        let Some(g) = def.after else { return c };
+        let g = self.call(g);
+        let mut all = vec![format!("d{c}")];
+        if def.after_point {
+            all.push(q);
+        }
+        let a: Vec<String> = args.iter().map(|s| self.slot(s)).collect();
+        all.push(warps::grouped(def.fields, &a));
+        all.extend(extras.iter().map(|s| self.slot(s)));
+        self.line(&format!("float d{k} = {g}({});", all.join(", ")));
+        self.pass_material(k, c);
+        k
     }
 
     /// `float d<k> = op_repeat_bound(…)` for repetition `r` over child `c`.

@@ -77,16 +77,14 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
             let (d, id) = eval(&c[0], sdf::p_stretch(p, v3(f)));
             (sdf::op_stretch(d, v3(f)), id)
         }
-        Op::Mirror(n, h) => eval(&c[0], sdf::p_mirror(p, v3(n), h.value)),
-        Op::Round(r) => {
-            let (d, id) = eval(&c[0], p);
-            (sdf::op_round(d, r.value), id)
+        Op::Warp(kind, args, extras) => {
+            let def = kind.def();
+            let a: Vec<f64> = args.iter().map(|s| s.value).collect();
+            let e: Vec<f64> = extras.iter().map(|s| s.value).collect();
+            let q = (def.point_twin)(p, &a);
+            let (d, id) = eval(&c[0], q);
+            ((def.after_twin)(d, q, &a, &e), id)
         }
-        Op::Onion(t) => {
-            let (d, id) = eval(&c[0], p);
-            (sdf::op_onion(d, t.value), id)
-        }
-        Op::Elongate(h) => eval(&c[0], sdf::p_elongate(p, v3(h))),
         Op::Repeat(r) if r.is_plain() => {
             let (q, _) = sdf::p_repeat(p, r.period);
             let (d, id) = eval(&c[0], q);

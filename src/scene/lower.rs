@@ -10,7 +10,8 @@ use std::sync::Arc;
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
 pub use super::aabb::Aabb;
-use super::model::{HeightMap, Kind, MatrixOp, Node, Param, Scene, ShapeKind, Span};
+use super::fields;
+use super::model::{HeightMap, Kind, MatrixOp, Node, Param, Scene, ShapeKind, Span, WarpKind};
 use super::SceneError;
 
 /// A number that is either a literal in the generated code, or (when it depends
@@ -33,6 +34,9 @@ pub struct Slot {
 pub enum Op {
     /// A primitive and its GLSL function's arguments ([`super::shapes::ShapeDef::args`]).
     Shape(ShapeKind, Vec<Slot>),
+    /// A warp, its GLSL arguments (one per field number) and the numbers it
+    /// takes from its child's box ([`super::warps::WarpDef::extras`]).
+    Warp(WarpKind, Vec<Slot>, Vec<Slot>),
     /// A height field.
     HeightField(Box<HeightLeaf>),
     /// Unit normal and offset.
@@ -61,14 +65,6 @@ pub enum Op {
     Scale(Slot),
     /// Factors per axis.
     Stretch([Slot; 3]),
-    /// Unit normal of the kept side and offset.
-    Mirror([Slot; 3], Slot),
-    /// Dilation radius.
-    Round(Slot),
-    /// Shell half-thickness.
-    Onion(Slot),
-    /// Half-widths inserted per axis.
-    Elongate([Slot; 3]),
     /// world → object affine matrix (column-major 4×4, last row 0 0 0 1) and the
     /// divisor: the largest singular value of its linear part, at least 1.
     Matrix([Slot; 16], Slot),
@@ -670,37 +666,24 @@ fn lower_node_here(
             let b = c[0].bounds.transformed(DMat3::from_diagonal(s), DVec3::ZERO);
             (Op::Stretch(f), c, b)
         }
-        Kind::Mirror { normal, offset, .. } => {
-            let Some(n) = values3(normal, t).try_normalize() else {
-                return Err(cx.err(normal[0].span, "the mirror's normal is zero"));
-            };
-            let ns = [
-                cx.slot(n.x, false, normal[0].span, "normal")?,
-                cx.slot(n.y, false, normal[1].span, "normal")?,
-                cx.slot(n.z, false, normal[2].span, "normal")?,
-            ];
-            let h = cx.param(offset, "offset")?;
+        Kind::Warp { kind, args, .. } => {
+            let def = kind.def();
+            let values: Vec<f64> = args.iter().map(|a| a.at(t)).collect();
+            let arg_values = (def.args)(&values);
+            let mut slots = Vec::with_capacity(arg_values.len());
+            for (i, v) in arg_values.iter().enumerate() {
+                let what = fields::field_of(def.fields, i).what;
+                slots.push(cx.slot(*v, args[i].expr.uses_time(), args[i].span, what)?);
+            }
             let c = kids(cx)?;
-            // The child's box and its reflection p ↦ (I − 2nnᵀ)p − 2hn.
-            let reflect = DMat3::IDENTITY - 2.0 * DMat3::from_cols(n * n.x, n * n.y, n * n.z);
-            let b = c[0].bounds.union(c[0].bounds.transformed(reflect, -2.0 * h.value * n));
-            (Op::Mirror(ns, h), c, b)
-        }
-        Kind::Round { radius, .. } | Kind::Onion { thickness: radius, .. } => {
-            let r = cx.param(radius, "radius")?;
-            let c = kids(cx)?;
-            // Where the value is r, the child's is at most r: within α·r + β of its box.
-            let [alpha, beta] = c[0].reach;
-            let b = c[0].bounds.expand(alpha * r.value + beta);
-            let op = if matches!(node.kind, Kind::Round { .. }) { Op::Round(r) } else { Op::Onion(r) };
-            (op, c, b)
-        }
-        Kind::Elongate { by, .. } => {
-            let h = cx.params3(by, "elongation")?;
-            let c = kids(cx)?;
-            let e = DVec3::new(h[0].value, h[1].value, h[2].value);
-            let b = Aabb { min: c[0].bounds.min - e, max: c[0].bounds.max + e };
-            (Op::Elongate(h), c, b)
+            let extra_values = (def.extras)(&arg_values, c[0].bounds).map_err(|m| cx.err(node.span, m))?;
+            let mut extras = Vec::with_capacity(extra_values.len());
+            for v in &extra_values {
+                extras.push(cx.slot(*v, c[0].dynamic, node.span, def.name)?);
+            }
+            own_reach = Some((def.reach)(c[0].reach));
+            let b = (def.bounds)(&arg_values, &extra_values, c[0].bounds, c[0].reach);
+            (Op::Warp(*kind, slots, extras), c, b)
         }
         Kind::Matrix { ops, .. } => {
             let m = matrix_of(ops, t);
@@ -843,8 +826,8 @@ fn widest_reach(children: &[LNode]) -> [f64; 2] {
 /// A node's (α, β) from its children's (see [`LNode::reach`]).
 fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
     match op {
-        // A shape's reach comes from its table entry, when it is lowered.
-        Op::Shape(..) | Op::HeightField(_) | Op::Plane(..) => [1.0, 0.0],
+        // A shape's and a warp's reach come from their table entries, when lowered.
+        Op::Shape(..) | Op::Warp(..) | Op::HeightField(_) | Op::Plane(..) => [1.0, 0.0],
         // Where the value is at most δ, so is some child's (union), or the
         // first child's (difference), or every child's (intersection: within ρ
         // of every box is within ρ of their intersection in each axis, so
@@ -859,7 +842,7 @@ fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
             let [alpha, beta] = widest_reach(c);
             [alpha * 2.0_f64.powf(1.0 / k.value), beta]
         }
-        Op::Translate(_) | Op::Rotate(_) | Op::Mirror(..) | Op::Elongate(_) => c[0].reach,
+        Op::Translate(_) | Op::Rotate(_) => c[0].reach,
         // Where the value is at most δ, the own copy's is (within α·δ + β·s of
         // its box, s its scale) or the distance to the row's box is.
         Op::Repeat(r) => [c[0].reach[0], c[0].reach[1] * r.sizes[1].max(1.0)],
@@ -871,7 +854,6 @@ fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
             [c[0].reach[0] * k, c[0].reach[1] * s.max_element()]
         }
         // Their boxes already hold the child's box grown by α·r + β.
-        Op::Round(_) | Op::Onion(_) => [c[0].reach[0], 0.0],
         Op::Scale(s) => [c[0].reach[0], c[0].reach[1] * s.value],
         // The child is at most div·δ at the point mapped back, within α·div·δ + β
         // of its box there; the forward map stretches that by at most its norm.

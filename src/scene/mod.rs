@@ -11,12 +11,14 @@ pub mod builder;
 pub mod codegen;
 pub mod eval;
 pub mod expr;
+pub mod fields;
 pub mod lower;
 pub mod model;
 pub mod parse;
 pub mod sdf;
 pub mod shapes;
 pub mod table;
+pub mod warps;
 pub mod write;
 
 pub use codegen::{generate, Generated};
@@ -28,6 +30,7 @@ pub use model::{
 };
 pub use parse::{parse, parse_with};
 pub use shapes::ShapeKind;
+pub use warps::WarpKind;
 pub use write::to_text;
 
 /// A problem with a scene, at a place in its file when it came from one.

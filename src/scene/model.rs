@@ -2,6 +2,7 @@
 
 use super::expr::Expr;
 pub use super::shapes::ShapeKind;
+pub use super::warps::WarpKind;
 
 /// Where a value stands in a scene file: 1-based line and column (0 for values
 /// made in Rust). Spans never affect equality, so a parsed scene equals the one
@@ -208,38 +209,14 @@ pub enum Kind {
         /// What is scaled.
         child: Box<Node>,
     },
-    /// Mirror symmetry about the plane dot(p, n) + offset = 0: the child's part
-    /// on the side n points to, and its reflection on the other. A bound (exact
-    /// where the child lies on the kept side).
-    Mirror {
-        /// The kept side's normal, non-zero (normalised on use).
-        normal: Vec3Param,
-        /// Offset of the plane along the normal.
-        offset: Param,
-        /// What is mirrored.
-        child: Box<Node>,
-    },
-    /// Dilates the child by `radius`: its distance minus the radius. A bound
-    /// (exact outside where the child is exact).
-    Round {
-        /// Radius, > 0.
-        radius: Param,
-        /// What is rounded.
-        child: Box<Node>,
-    },
-    /// A shell `thickness` thick about the child's surface: |d| − thickness. A bound.
-    Onion {
-        /// Half the shell's thickness, > 0.
-        thickness: Param,
-        /// What is hollowed.
-        child: Box<Node>,
-    },
-    /// Stretches the child by inserting `by` along each axis at its centre: the
-    /// child at p − clamp(p, −by, by). A bound (exact outside where the child is).
-    Elongate {
-        /// Half-lengths inserted per axis, each ≥ 0.
-        by: Vec3Param,
-        /// What is elongated.
+    /// A warp from the warp table ([`super::warps::WARPS`]): the child at a
+    /// moved point, its distance corrected, or both.
+    Warp {
+        /// Which warp.
+        kind: WarpKind,
+        /// Its fields' numbers, flattened in the order of its table entry's fields.
+        args: Vec<Param>,
+        /// What is warped.
         child: Box<Node>,
     },
     /// A general affine matrix; its inverse is applied to the point, as the
@@ -351,10 +328,7 @@ macro_rules! children_of {
             | Kind::Scale { child, .. }
             | Kind::Euler { child, .. }
             | Kind::Stretch { child, .. }
-            | Kind::Mirror { child, .. }
-            | Kind::Round { child, .. }
-            | Kind::Onion { child, .. }
-            | Kind::Elongate { child, .. }
+            | Kind::Warp { child, .. }
             | Kind::Matrix { child, .. }
             | Kind::Twist { child, .. }
             | Kind::Bend { child, .. }
@@ -404,6 +378,7 @@ impl Node {
         use super::sdf::Label::{Bound, Exact};
         match &self.kind {
             Kind::Shape(s) => s.kind.def().label,
+            Kind::Warp { kind, .. } => kind.def().label,
             Kind::Plane { .. }
             | Kind::Translate { .. }
             | Kind::Rotate { .. }
@@ -421,10 +396,6 @@ impl Node {
             | Kind::Matrix { .. }
             | Kind::HeightField { .. }
             | Kind::Stretch { .. }
-            | Kind::Mirror { .. }
-            | Kind::Round { .. }
-            | Kind::Onion { .. }
-            | Kind::Elongate { .. }
             | Kind::Twist { .. }
             | Kind::Bend { .. }
             | Kind::Repeat { .. } => Bound,
@@ -436,6 +407,7 @@ impl Node {
     pub fn glsl_functions(&self) -> &'static [&'static str] {
         match &self.kind {
             Kind::Shape(s) => s.kind.def().glsl,
+            Kind::Warp { kind, .. } => kind.def().glsl,
             Kind::Plane { .. } => &["sd_plane"],
             Kind::HeightField { .. } => &["sd_height_field", "sd_box"],
             Kind::Union(_) => &["op_union"],
@@ -452,10 +424,6 @@ impl Node {
             Kind::Matrix { .. } => &["p_matrix"],
             Kind::Euler { .. } => &["p_rotate"],
             Kind::Stretch { .. } => &["op_stretch", "p_stretch"],
-            Kind::Mirror { .. } => &["p_mirror"],
-            Kind::Round { .. } => &["op_round"],
-            Kind::Onion { .. } => &["op_onion"],
-            Kind::Elongate { .. } => &["p_elongate"],
             Kind::Twist { .. } => &["p_twist", "onto_circle", "op_outside"],
             Kind::Bend { .. } => &["p_bend", "onto_circle", "op_outside"],
             Kind::Repeat { options, .. } if !options.is_plain() => &["p_repeat_count", "op_repeat_bound"],
@@ -468,6 +436,7 @@ impl Node {
     pub fn kind_name(&self) -> &'static str {
         match &self.kind {
             Kind::Shape(s) => s.kind.def().name,
+            Kind::Warp { kind, .. } => kind.def().name,
             Kind::Plane { .. } => "plane",
             Kind::HeightField { .. } => "height_field",
             Kind::Union(_) => "union",
@@ -484,10 +453,6 @@ impl Node {
             Kind::Matrix { .. } => "matrix",
             Kind::Euler { .. } => "rotate",
             Kind::Stretch { .. } => "scale",
-            Kind::Mirror { .. } => "mirror",
-            Kind::Round { .. } => "round",
-            Kind::Onion { .. } => "onion",
-            Kind::Elongate { .. } => "elongate",
             Kind::Twist { .. } => "twist",
             Kind::Bend { .. } => "bend",
             Kind::Repeat { .. } => "repeat",

@@ -24,11 +24,13 @@
 //! (`+ - * /`, `pi`, `sin cos abs sqrt`), vectors `(x, y, z)` or names.
 
 use super::expr::{BinOp, Expr, Func};
+use super::fields::{self, Check, Field as TableField};
 use super::model::{
     CameraSpec, Fog, HeightMap, Kind, Light, Material, MatrixOp, Node, Param, RepeatOptions, Scene,
     SceneParam, Shape, Span, Vec3Param,
 };
-use super::shapes::{self, ShapeKind, SHAPES};
+use super::shapes::{ShapeKind, SHAPES};
+use super::warps::{WarpKind, WARPS};
 use super::SceneError;
 use std::path::PathBuf;
 use std::rc::Rc;
@@ -1078,7 +1080,7 @@ impl Parser<'_> {
 }
 
 /// The node names a scene file may use, for messages.
-/// The node names besides the shapes' ([`ShapeKind`]), for suggestions.
+/// The node names besides the shapes' and warps' (their tables), for suggestions.
 const OTHER_NODE_NAMES: &[&str] = &[
     "height_field",
     "plane",
@@ -1093,10 +1095,6 @@ const OTHER_NODE_NAMES: &[&str] = &[
     "translate",
     "rotate",
     "scale",
-    "mirror",
-    "round",
-    "onion",
-    "elongate",
     "matrix",
     "twist",
     "bend",
@@ -1343,18 +1341,21 @@ impl Builder<'_> {
         Ok(())
     }
 
-    /// A primitive from its table entry: the fields it allows (and material),
-    /// every one without a default required, no block; each field's rule, then
-    /// the checks between fields.
-    fn shape(&self, item: &Item, kind: ShapeKind) -> Result<Shape, SceneError> {
-        let def = kind.def();
-        let mut allowed: Vec<&str> = def.fields.iter().map(|f| f.name).collect();
+    /// The numbers of a table-driven node's `fields`: only those (and
+    /// material) allowed, every one without a default required; each number's
+    /// rule, then `check` between them.
+    fn table_fields(
+        &self,
+        item: &Item,
+        table: &[TableField],
+        check: Check,
+    ) -> Result<Vec<Param>, SceneError> {
+        let mut allowed: Vec<&str> = table.iter().map(|f| f.name).collect();
         allowed.push("material");
-        let required: Vec<&str> = def.fields.iter().filter(|f| f.default.is_none()).map(|f| f.name).collect();
+        let required: Vec<&str> = table.iter().filter(|f| f.default.is_none()).map(|f| f.name).collect();
         self.check_fields(item, &allowed, &required)?;
-        self.no_block(item)?;
-        let mut args = Vec::with_capacity(def.len());
-        for f in def.fields {
+        let mut args = Vec::with_capacity(fields::count(table));
+        for f in table {
             let want = if f.len == 1 { Want::Const } else { Want::ConstVector(f.len) };
             match (self.exprs(item, f.name, want)?, f.default) {
                 (Some((v, span)), _) => args.extend(v.into_iter().map(|expr| Param { expr, span })),
@@ -1364,20 +1365,29 @@ impl Builder<'_> {
         }
         let values: Vec<f64> = args.iter().map(|a| a.at(0.0)).collect();
         for (i, v) in values.iter().enumerate() {
-            if let Some(message) = shapes::rule_broken(def.field_of(i), *v) {
+            if let Some(message) = fields::rule_broken(fields::field_of(table, i), *v) {
                 return Err(self.err(args[i].span, message));
             }
         }
-        (def.check)(&values).map_err(|(i, message)| self.err(args[i].span, message))?;
-        Ok(Shape { kind, args })
+        check(&values).map_err(|(i, message)| self.err(args[i].span, message))?;
+        Ok(args)
     }
 
     fn node(&self, item: &Item) -> Result<Node, SceneError> {
         use Want::{Const, ConstVector, Scalar, Vector};
         let m = "material";
-        if let Some(shape) = ShapeKind::by_name(&item.name) {
-            let shape = self.shape(item, shape)?;
-            return Ok(Node { kind: Kind::Shape(shape), material: self.name(item, m)?, span: item.span });
+        if let Some(kind) = ShapeKind::by_name(&item.name) {
+            let def = kind.def();
+            let args = self.table_fields(item, def.fields, def.check)?;
+            self.no_block(item)?;
+            let kind = Kind::Shape(Shape { kind, args });
+            return Ok(Node { kind, material: self.name(item, m)?, span: item.span });
+        }
+        if let Some(kind) = WarpKind::by_name(&item.name) {
+            let def = kind.def();
+            let args = self.table_fields(item, def.fields, def.check)?;
+            let kind = Kind::Warp { kind, args, child: self.one_child(item)? };
+            return Ok(Node { kind, material: self.name(item, m)?, span: item.span });
         }
         let kind = match item.name.as_str() {
             "height_field" => {
@@ -1537,33 +1547,6 @@ impl Builder<'_> {
                 }
                 Kind::Stretch { factor, child: self.one_child(item)? }
             }
-            "mirror" => {
-                self.check_fields(item, &["normal", "offset", m], &["normal"])?;
-                let normal = self.req_vec3(item, "normal", ConstVector(3))?;
-                self.nonzero3(&normal, "the mirror's normal")?;
-                let offset = self.param(item, "offset", Const)?.unwrap_or_else(|| Param::num(0.0));
-                Kind::Mirror { normal, offset, child: self.one_child(item)? }
-            }
-            "round" | "onion" => {
-                let key = if item.name == "round" { "radius" } else { "thickness" };
-                self.check_fields(item, &[key, m], &[key])?;
-                let value = self.req_param(item, key, Const)?;
-                self.positive(&value, key, false)?;
-                let child = self.one_child(item)?;
-                if item.name == "round" {
-                    Kind::Round { radius: value, child }
-                } else {
-                    Kind::Onion { thickness: value, child }
-                }
-            }
-            "elongate" => {
-                self.check_fields(item, &["by", m], &["by"])?;
-                let by = self.req_vec3(item, "by", ConstVector(3))?;
-                for b in &by {
-                    self.positive(b, "each elongation", true)?;
-                }
-                Kind::Elongate { by, child: self.one_child(item)? }
-            }
             "scale" => {
                 self.check_fields(item, &["factor", m], &["factor"])?;
                 let factor = self.req_param(item, "factor", Scalar)?;
@@ -1635,8 +1618,9 @@ impl Builder<'_> {
                 );
             }
             other => {
-                let known: Vec<&str> =
-                    SHAPES.iter().map(|d| d.name).chain(OTHER_NODE_NAMES.iter().copied()).collect();
+                let shapes = SHAPES.iter().map(|d| d.name);
+                let warps = WARPS.iter().map(|d| d.name);
+                let known: Vec<&str> = shapes.chain(OTHER_NODE_NAMES.iter().copied()).chain(warps).collect();
                 return Err(self.err(item.span, unknown("node", other, &known)));
             }
         };

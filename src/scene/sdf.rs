@@ -407,6 +407,35 @@ pub fn p_bend(p: DVec3, rate: f64) -> DVec3 {
     DVec3::new(c * p.x - s * p.y, s * p.x + c * p.y, p.z)
 }
 
+/// Polar repetition about the y axis, `count` copies 360°/count apart: `p`
+/// moved into the sector within 180°/count of +x. A bound once
+/// [`op_polar_bound`] runs.
+#[must_use]
+pub fn p_polar(p: DVec3, count: f64) -> DVec3 {
+    let sector = std::f64::consts::TAU / count;
+    let r = p.x.hypot(p.z);
+    let mut a = if r > 0.0 { p.z.atan2(p.x) } else { 0.0 };
+    a -= sector * (a / sector + 0.5).floor();
+    DVec3::new(r * a.cos(), p.y, r * a.sin())
+}
+
+/// Makes the distance `d` of a polar repetition's own copy (at `q`, in its
+/// sector's frame) a bound: every other copy lies past a wall of the sector
+/// by at least `gap`, and inside the cylinder of `radius` about y from y = `lo`
+/// to `hi`, so min(d, max(wall distance + gap, distance to the cylinder)) never
+/// exceeds the distance to the nearest copy. Exact where the own copy is nearest.
+#[must_use]
+pub fn op_polar_bound(d: f64, q: DVec3, count: f64, gap: f64, radius: f64, lo: f64, hi: f64) -> f64 {
+    let r = q.x.hypot(q.z);
+    let a = if r > 0.0 { q.z.atan2(q.x).abs() } else { 0.0 };
+    // The nearer wall is (π/count − a) away in angle; past a right angle the
+    // nearest point of that half-plane is on the axis.
+    let off = std::f64::consts::PI / count - a;
+    let wall = if off < std::f64::consts::FRAC_PI_2 { r * off.sin() } else { r };
+    let out = DVec2::new(r - radius, (lo - q.y).max(q.y - hi)).max(DVec2::ZERO);
+    d.min((wall + gap).max(out.length()))
+}
+
 /// GLSL's mod: x − y·floor(x / y).
 #[must_use]
 pub fn glsl_mod(x: f64, y: f64) -> f64 {

@@ -14,11 +14,12 @@
 //! Values are handled flattened: every field's numbers in field order (a
 //! vector field gives its components), as the shape's `args` hold them.
 
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::FRAC_PI_2;
 
 use glam::{DVec2, DVec3, DVec4};
 
 use super::aabb::Aabb;
+use super::fields::{self, field, no_check, Check, Field};
 use super::sdf::{self, Label};
 
 /// Which primitive a shape is: an index into [`SHAPES`].
@@ -57,40 +58,6 @@ impl ShapeKind {
         SHAPES.iter().find(|d| d.name == name || d.aliases.contains(&name)).map(|d| d.kind)
     }
 }
-
-/// How a field's numbers are checked when the scene is read.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Rule {
-    /// Each number > 0.
-    Positive,
-    /// Each number ≥ 0.
-    NonNegative,
-    /// Any finite number.
-    Any,
-    /// An angle in radians, > 0 and ≤ π (`inclusive`) or < π.
-    Angle {
-        /// Whether π itself is allowed.
-        inclusive: bool,
-    },
-}
-
-/// One field of a shape.
-#[derive(Clone, Copy, Debug)]
-pub struct Field {
-    /// Its name in scene files.
-    pub name: &'static str,
-    /// How many numbers: 1 (a scalar) or a vector's components.
-    pub len: usize,
-    /// What a message calls it ("major radius"; "each half-extent" for a vector's rule).
-    pub what: &'static str,
-    /// How it is checked.
-    pub rule: Rule,
-    /// Its value when not written; None makes it required.
-    pub default: Option<&'static [f64]>,
-}
-
-/// A check between a shape's fields: Err(index of the value to point at, message).
-pub type Check = fn(&[f64]) -> Result<(), (usize, String)>;
 
 /// Everything about one primitive.
 #[derive(Debug)]
@@ -145,20 +112,13 @@ impl ShapeDef {
     /// The field a flattened value belongs to.
     #[must_use]
     pub fn field_of(&self, value: usize) -> &Field {
-        let mut at = 0;
-        for f in self.fields {
-            if value < at + f.len {
-                return f;
-            }
-            at += f.len;
-        }
-        &self.fields[self.fields.len() - 1]
+        fields::field_of(self.fields, value)
     }
 
     /// How many flattened values the shape has.
     #[must_use]
     pub fn len(&self) -> usize {
-        self.fields.iter().map(|f| f.len).sum()
+        fields::count(self.fields)
     }
 
     /// Whether the shape has no fields (none has).
@@ -166,14 +126,6 @@ impl ShapeDef {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
-}
-
-const fn field(name: &'static str, len: usize, what: &'static str, rule: Rule) -> Field {
-    Field { name, len, what, rule, default: None }
-}
-
-fn no_check(_: &[f64]) -> Result<(), (usize, String)> {
-    Ok(())
 }
 
 fn exact(_: &[f64]) -> [f64; 2] {
@@ -205,7 +157,7 @@ fn some_radius(v: &[f64]) -> Result<(), (usize, String)> {
     Ok(())
 }
 
-use Rule::{Any, NonNegative, Positive};
+use super::fields::Rule::{self, Any, NonNegative, Positive};
 
 /// Every primitive, in [`ShapeKind`] order.
 pub static SHAPES: [ShapeDef; 17] = [
@@ -510,27 +462,12 @@ pub static SHAPES: [ShapeDef; 17] = [
     },
 ];
 
-/// The message for a value that breaks its field's rule, if it does.
-#[must_use]
-pub fn rule_broken(f: &Field, v: f64) -> Option<String> {
-    let what = if f.len > 1 { format!("each {}", f.what) } else { f.what.to_owned() };
-    match f.rule {
-        Any => None,
-        Positive if v > 0.0 => None,
-        NonNegative if v >= 0.0 => None,
-        Positive => Some(format!("{what} must be > 0, found {v}")),
-        NonNegative => Some(format!("{what} must be ≥ 0, found {v}")),
-        Rule::Angle { inclusive } => {
-            let ok = v > 0.0 && if inclusive { v <= PI } else { v < PI };
-            let op = if inclusive { "≤" } else { "<" };
-            (!ok).then(|| format!("angle must be > 0 and {op} π ({PI:.6}) radians, found {v}"))
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
+    use std::f64::consts::PI;
+
     use super::*;
+    use crate::scene::fields::rule_broken;
 
     #[test]
     fn the_table_is_in_kind_order_and_names_are_unique() {

@@ -3,6 +3,7 @@
 use std::fmt::{self, Write as _};
 
 use super::expr::{fmt_num, Expr};
+use super::fields::Field;
 use super::model::{Kind, MatrixOp, Node, Param, Scene};
 
 struct Num(f64);
@@ -28,21 +29,24 @@ fn params(v: &[Param]) -> String {
     format!("({})", v.iter().map(|p| expr(&p.expr)).collect::<Vec<_>>().join(", "))
 }
 
+/// A table-driven node's fields, ` name=value` each in table order.
+fn table_fields(out: &mut String, fields: &[Field], args: &[Param]) {
+    let mut at = 0;
+    for f in fields {
+        let v = &args[at..at + f.len];
+        let text = if f.len == 1 { expr(&v[0].expr) } else { params(v) };
+        let _ = write!(out, " {}={text}", f.name);
+        at += f.len;
+    }
+}
+
 fn node(out: &mut String, n: &Node, depth: usize) {
     let pad = "    ".repeat(depth);
     let _ = write!(out, "{pad}{}", n.kind_name());
     let mut block: Vec<&Node> = Vec::new();
     let mut steps: Vec<String> = Vec::new();
     match &n.kind {
-        Kind::Shape(shape) => {
-            let mut at = 0;
-            for f in shape.kind.def().fields {
-                let v = &shape.args[at..at + f.len];
-                let text = if f.len == 1 { expr(&v[0].expr) } else { params(v) };
-                let _ = write!(out, " {}={text}", f.name);
-                at += f.len;
-            }
-        }
+        Kind::Shape(shape) => table_fields(out, shape.kind.def().fields, &shape.args),
         Kind::HeightField { image, function, size, height, .. } => {
             match function {
                 Some((f, [n, m])) => {
@@ -86,20 +90,8 @@ fn node(out: &mut String, n: &Node, depth: usize) {
             let _ = write!(out, " factor={}", params(factor));
             block.push(child);
         }
-        Kind::Mirror { normal, offset, child } => {
-            let _ = write!(out, " normal={} offset={}", params(normal), expr(&offset.expr));
-            block.push(child);
-        }
-        Kind::Round { radius, child } => {
-            let _ = write!(out, " radius={}", expr(&radius.expr));
-            block.push(child);
-        }
-        Kind::Onion { thickness, child } => {
-            let _ = write!(out, " thickness={}", expr(&thickness.expr));
-            block.push(child);
-        }
-        Kind::Elongate { by, child } => {
-            let _ = write!(out, " by={}", params(by));
+        Kind::Warp { kind, args, child } => {
+            table_fields(out, kind.def().fields, args);
             block.push(child);
         }
         Kind::Matrix { ops, child } => {
