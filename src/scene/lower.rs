@@ -11,7 +11,9 @@ use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
 pub use super::aabb::Aabb;
 use super::fields;
-use super::model::{HeightMap, Kind, MatrixOp, Node, Param, Scene, ShapeKind, Span, WarpKind};
+use super::model::{
+    HeightMap, Kind, MatrixOp, Node, Param, RepeatOptions, Scene, Shape, ShapeKind, Span, Vec3Param, WarpKind,
+};
 use super::SceneError;
 
 /// A number that is either a literal in the generated code, or (when it depends
@@ -482,6 +484,37 @@ fn lower_node(node: &Node, scene: &Scene, inherited: u32, cx: &mut Ctx<'_>) -> R
     lowered
 }
 
+/// The node being lowered, with what lowering its children needs.
+struct Here<'a> {
+    node: &'a Node,
+    scene: &'a Scene,
+    /// Its material index, which its children inherit.
+    material: u32,
+}
+
+impl Here<'_> {
+    fn kids(&self, cx: &mut Ctx<'_>) -> Result<Vec<LNode>, SceneError> {
+        self.node.children().into_iter().map(|c| lower_node(c, self.scene, self.material, cx)).collect()
+    }
+}
+
+/// What a node's kind lowers to, before what every node has is added.
+struct Lowering {
+    op: Op,
+    children: Vec<LNode>,
+    bounds: Aabb,
+    /// See [`LNode::lipschitz`].
+    lipschitz: f64,
+    /// The node's reach where its kind knows it; else from its children ([`reach_of`]).
+    reach: Option<[f64; 2]>,
+}
+
+impl Lowering {
+    fn new(op: Op, children: Vec<LNode>, bounds: Aabb) -> Self {
+        Self { op, children, bounds, lipschitz: 1.0, reach: None }
+    }
+}
+
 fn lower_node_here(
     node: &Node,
     scene: &Scene,
@@ -495,316 +528,34 @@ fn lower_node_here(
             .ok_or_else(|| cx.err(node.span, format!("no material called {name:?}")))?,
         None => inherited,
     };
-    let t = cx.time;
     let params_before = cx.params.len();
-    let kids = |cx: &mut Ctx<'_>| -> Result<Vec<LNode>, SceneError> {
-        node.children().into_iter().map(|c| lower_node(c, scene, material, cx)).collect()
-    };
-    let mut lipschitz = 1.0;
-    let mut own_reach = None;
-    let (op, children, bounds) = match &node.kind {
-        Kind::Shape(shape) => {
-            let def = shape.kind.def();
-            let values: Vec<f64> = shape.args.iter().map(|a| a.at(t)).collect();
-            let mut slots = Vec::with_capacity(values.len() + 1);
-            for (value, i) in def.args(&values) {
-                let a = &shape.args[i];
-                slots.push(cx.slot(value, a.expr.uses_time(), a.span, def.field_of(i).what)?);
-            }
-            own_reach = Some((def.reach)(&values));
-            (Op::Shape(shape.kind, slots), Vec::new(), (def.bounds)(&values))
-        }
+    let here = Here { node, scene, material };
+    let Lowering { op, children, bounds, lipschitz, reach } = match &node.kind {
+        Kind::Shape(shape) => lower_shape(shape, cx)?,
         Kind::HeightField { image, image_span, map, size, height, .. } => {
-            let Some(map) = map else {
-                return Err(cx.err(*image_span, format!("the height map {image:?} is not loaded")));
-            };
-            let (sx, sz) = (cx.param(&size[0], "size")?, cx.param(&size[1], "size")?);
-            let h = cx.param(height, "height")?;
-            // The bilinear surface's slope along x is at most the largest step
-            // between neighbours over their spacing, and likewise along z.
-            let (step_x, step_z) = map.steepest_steps();
-            let lx = h.value * step_x * f64::from(map.width - 1) / sx.value;
-            let lz = h.value * step_z * f64::from(map.depth - 1) / sz.value;
-            let dynamic = size.iter().chain([height]).any(|p| p.expr.uses_time());
-            let inv = cx.slot(1.0 / (1.0 + lx * lx + lz * lz).sqrt(), dynamic, height.span, "slope")?;
-            let row = match cx.maps.iter().position(|m| Arc::ptr_eq(m, map)) {
-                Some(k) => cx.maps[..k].iter().map(|m| m.depth).sum(),
-                None => {
-                    let row = cx.maps.iter().map(|m| m.depth).sum();
-                    cx.maps.push(Arc::clone(map));
-                    row
-                }
-            };
-            let b = Aabb {
-                min: DVec3::new(-0.5 * sx.value, 0.0, -0.5 * sz.value),
-                max: DVec3::new(0.5 * sx.value, h.value, 0.5 * sz.value),
-            };
-            (
-                Op::HeightField(Box::new(HeightLeaf { map: Arc::clone(map), row, s: [sx, sz, h, inv] })),
-                Vec::new(),
-                b,
-            )
+            lower_height_field(image, *image_span, map.as_ref(), size, height, cx)?
         }
-        Kind::Plane { normal, offset } => {
-            let n = values3(normal, t);
-            let Some(n) = n.try_normalize() else {
-                return Err(cx.err(normal[0].span, "the plane's normal is zero"));
-            };
-            let ns = [
-                cx.slot(n.x, false, normal[0].span, "normal")?,
-                cx.slot(n.y, false, normal[1].span, "normal")?,
-                cx.slot(n.z, false, normal[2].span, "normal")?,
-            ];
-            let h = cx.param(offset, "offset")?;
-            // dot(p, n) + h ≤ 0 is bounded on one side only where n is an axis.
-            let mut b = Aabb::INFINITE;
-            for i in 0..3 {
-                if (n[i].abs() - 1.0).abs() < 1e-12 {
-                    if n[i] > 0.0 {
-                        b.max[i] = -h.value;
-                    } else {
-                        b.min[i] = h.value;
-                    }
-                }
-            }
-            (Op::Plane(ns, h), Vec::new(), b)
-        }
-        Kind::Union(_) | Kind::Intersection(_) | Kind::Difference(_) => {
-            let c = kids(cx)?;
-            let mut b = c[0].bounds;
-            let op = match node.kind {
-                Kind::Union(_) => {
-                    b = c.iter().fold(b, |acc, k| acc.union(k.bounds));
-                    Op::Union
-                }
-                Kind::Intersection(_) => {
-                    b = c.iter().fold(b, |acc, k| acc.intersection(k.bounds));
-                    Op::Intersection
-                }
-                _ => Op::Difference,
-            };
-            (op, c, b)
-        }
+        Kind::Plane { normal, offset } => lower_plane(normal, offset, cx)?,
+        Kind::Union(_) | Kind::Intersection(_) | Kind::Difference(_) => lower_combination(&here, cx)?,
         Kind::SmoothIntersection { k, .. } | Kind::SmoothDifference { k, .. } => {
-            let ks = cx.param(k, "k")?;
-            let c = kids(cx)?;
-            // The smooth maximum is at least the maximum: its surface lies inside
-            // the intersection's (of the first child's, for a difference).
-            if matches!(node.kind, Kind::SmoothIntersection { .. }) {
-                let b = c.iter().fold(c[0].bounds, |acc, n| acc.intersection(n.bounds));
-                (Op::SmoothIntersection(ks), c, b)
-            } else {
-                let b = c[0].bounds;
-                (Op::SmoothDifference(ks), c, b)
-            }
+            lower_smooth_max(&here, k, cx)?
         }
         Kind::SmoothUnion { k, .. } | Kind::PowBlend { k, .. } | Kind::ExpSmoothUnion { k, .. } => {
-            let ks = cx.param(k, "k")?;
-            let c = kids(cx)?;
-            let b = c.iter().fold(c[0].bounds, |acc, n| acc.union(n.bounds));
-            // A blend lowers the field by at most `lowers` (polynomial k/4,
-            // exponential k·ln 2): its surface lies where a child's value is at
-            // most that, within α·lowers + β of the children's boxes.
-            let [alpha, beta] = widest_reach(&c);
-            match node.kind {
-                Kind::SmoothUnion { .. } => {
-                    (Op::SmoothUnion(ks), c, b.expand(beta + alpha * ks.value * 0.25))
-                }
-                Kind::ExpSmoothUnion { .. } => {
-                    let lowers = ks.value * std::f64::consts::LN_2;
-                    (Op::ExpSmoothUnion(ks), c, b.expand(beta + alpha * lowers))
-                }
-                _ => (Op::PowBlend(ks), c, b),
-            }
+            lower_smooth_min(&here, k, cx)?
         }
-        Kind::Translate { by, .. } => {
-            let s = cx.params3(by, "offset")?;
-            let c = kids(cx)?;
-            let b = c[0].bounds.transformed(DMat3::IDENTITY, DVec3::new(s[0].value, s[1].value, s[2].value));
-            (Op::Translate(s), c, b)
-        }
-        Kind::Rotate { axis, angle, .. } => {
-            let a = values3(axis, t).normalize();
-            let r = DMat3::from_axis_angle(a, angle.at(t));
-            let dynamic = angle.expr.uses_time() || uses_time3(axis);
-            let s = cx.rotation(r, dynamic, angle.span)?;
-            let c = kids(cx)?;
-            let b = c[0].bounds.transformed(r, DVec3::ZERO);
-            (Op::Rotate(s), c, b)
-        }
-        Kind::Scale { factor, .. } => {
-            let f = cx.param(factor, "scale factor")?;
-            if f.value <= 0.0 {
-                return Err(cx.err(
-                    factor.span,
-                    format!("the scale factor is {} at time {t}: it must stay > 0", f.value),
-                ));
-            }
-            let c = kids(cx)?;
-            let b = c[0].bounds.transformed(DMat3::from_diagonal(DVec3::splat(f.value)), DVec3::ZERO);
-            (Op::Scale(f), c, b)
-        }
-        Kind::Euler { angles, .. } => {
-            let a = values3(angles, t);
-            let r = DMat3::from_rotation_z(a.z) * DMat3::from_rotation_y(a.y) * DMat3::from_rotation_x(a.x);
-            let dynamic = uses_time3(angles);
-            let s = cx.rotation(r, dynamic, angles[0].span)?;
-            let c = kids(cx)?;
-            let b = c[0].bounds.transformed(r, DVec3::ZERO);
-            (Op::Rotate(s), c, b)
-        }
-        Kind::Stretch { factor, .. } => {
-            let f = cx.params3(factor, "scale factor")?;
-            if let Some(bad) = f.iter().position(|x| x.value <= 0.0) {
-                return Err(cx.err(
-                    factor[bad].span,
-                    format!("the scale factor is {} at time {t}: it must stay > 0", f[bad].value),
-                ));
-            }
-            let c = kids(cx)?;
-            let s = DVec3::new(f[0].value, f[1].value, f[2].value);
-            let b = c[0].bounds.transformed(DMat3::from_diagonal(s), DVec3::ZERO);
-            (Op::Stretch(f), c, b)
-        }
-        Kind::Warp { kind, args, .. } => {
-            let def = kind.def();
-            let values: Vec<f64> = args.iter().map(|a| a.at(t)).collect();
-            let arg_values = (def.args)(&values);
-            let mut slots = Vec::with_capacity(arg_values.len());
-            for (i, v) in arg_values.iter().enumerate() {
-                let what = fields::field_of(def.fields, i).what;
-                slots.push(cx.slot(*v, args[i].expr.uses_time(), args[i].span, what)?);
-            }
-            let c = kids(cx)?;
-            let extra_values = (def.extras)(&arg_values, c[0].bounds).map_err(|m| cx.err(node.span, m))?;
-            let mut extras = Vec::with_capacity(extra_values.len());
-            for v in &extra_values {
-                extras.push(cx.slot(*v, c[0].dynamic, node.span, def.name)?);
-            }
-            own_reach = Some((def.reach)(c[0].reach));
-            let b = (def.bounds)(&arg_values, &extra_values, c[0].bounds, c[0].reach);
-            (Op::Warp(*kind, slots, extras), c, b)
-        }
-        Kind::Matrix { ops, .. } => {
-            let m = matrix_of(ops, t);
-            let linear = DMat3::from_mat4(m);
-            if linear.determinant().abs() < 1e-12 {
-                return Err(
-                    cx.err(node.span, format!("the matrix is singular at time {t}: it has no inverse"))
-                );
-            }
-            let inv = m.inverse();
-            let norm = spectral_norm(DMat3::from_mat4(inv));
-            lipschitz = norm;
-            let dynamic = matrix_uses_time(ops);
-            let mut s = [Slot { value: 0.0, index: None, site: false }; 16];
-            for (i, v) in inv.to_cols_array().iter().enumerate() {
-                s[i] = cx.slot(*v, dynamic, node.span, "matrix")?;
-            }
-            let div = cx.slot(norm.max(1.0), dynamic, node.span, "matrix norm")?;
-            let c = kids(cx)?;
-            let b = c[0].bounds.transformed(linear, m.w_axis.truncate());
-            (Op::Matrix(s, div), c, b)
-        }
-        Kind::Twist { rate, offset, .. } => {
-            let rs = cx.param(rate, "twist rate")?;
-            let os = cx.param(offset, "twist offset")?;
-            let before = cx.params.len();
-            let c = kids(cx)?;
-            // The radius follows the child, which may change with time.
-            let child_dynamic = cx.params.len() > before;
-            let dynamic = rate.expr.uses_time() || child_dynamic;
-            let r = c[0].bounds.radius_about_y();
-            if !r.is_finite() {
-                return Err(cx.err(node.span, "twist needs a shape bounded around the y axis (its Lipschitz factor grows with the radius)"));
-            }
-            let guard = twist_guard_radius(rs.value, r);
-            lipschitz = twist_lipschitz(rs.value, guard);
-            let div = cx.slot(lipschitz, dynamic, rate.span, "twist Lipschitz factor")?;
-            let radius = cx.slot(guard, dynamic, node.span, "twist radius")?;
-            let cb = c[0].bounds;
-            let b = Aabb { min: DVec3::new(-r, cb.min.y, -r), max: DVec3::new(r, cb.max.y, r) };
-            (Op::Twist(rs, os, div, radius), c, b)
-        }
-        Kind::Bend { rate, .. } => {
-            let rs = cx.param(rate, "bend rate")?;
-            let before = cx.params.len();
-            let c = kids(cx)?;
-            let child_dynamic = cx.params.len() > before;
-            let dynamic = rate.expr.uses_time() || child_dynamic;
-            let cb = c[0].bounds;
-            let r = cb.min.x.abs().max(cb.max.x.abs()).hypot(cb.min.y.abs().max(cb.max.y.abs()));
-            if !r.is_finite() {
-                return Err(cx.err(node.span, "bend needs a shape bounded in x and y (its Lipschitz factor grows with the distance from the z axis)"));
-            }
-            lipschitz = bend_lipschitz(rs.value, r);
-            let div = cx.slot(lipschitz, dynamic, rate.span, "bend Lipschitz factor")?;
-            let radius = cx.slot(r, child_dynamic, node.span, "bend radius")?;
-            // The bend rotates each point about z, so it stays within r of the axis.
-            let b = Aabb { min: DVec3::new(-r, -r, cb.min.z), max: DVec3::new(r, r, cb.max.z) };
-            (Op::Bend(rs, div, radius), c, b)
-        }
-        Kind::Repeat { period, options, child } => {
-            let p = values3(period, t);
-            // Where the repetition picks materials by cell, the child's own
-            // default is the cell's.
-            let inner = if options.materials.is_empty() { material } else { CELL_MATERIAL };
-            let c = vec![lower_node(child, scene, inner, cx)?];
-            let materials = options
-                .materials
-                .iter()
-                .map(|name| {
-                    scene
-                        .material_index(name)
-                        .and_then(|i| u32::try_from(i).ok())
-                        .ok_or_else(|| cx.err(node.span, format!("no material called {name:?}")))
-                })
-                .collect::<Result<Vec<_>, _>>()?;
-            // The child scaled by any factor in [lo, hi] lies in the union of its
-            // box scaled by each end.
-            let [lo, hi] = options.sizes;
-            let cb = c[0].bounds;
-            let cb = Aabb { min: cb.min * lo, max: cb.max * lo }
-                .union(Aabb { min: cb.min * hi, max: cb.max * hi });
-            let mut gap = DVec3::ZERO;
-            let mut b = cb;
-            for i in 0..3 {
-                if p[i] > 0.0 {
-                    let extent = cb.min[i].abs().max(cb.max[i].abs());
-                    gap[i] = 0.5 * p[i] - extent;
-                    if gap[i].is_nan() || gap[i] < 0.0 {
-                        return Err(cx.err(
-                            period[i].span,
-                            format!(
-                                "the repeated shape reaches {extent} from its centre along {}, more than half the period {}: copies would overlap",
-                                ["x", "y", "z"][i],
-                                p[i]
-                            ),
-                        ));
-                    }
-                    if options.count[i] > 0 {
-                        let reach = 0.5 * f64::from(options.count[i] - 1) * p[i];
-                        b.min[i] = cb.min[i] - reach;
-                        b.max[i] = cb.max[i] + reach;
-                    } else {
-                        b.min[i] = f64::NEG_INFINITY;
-                        b.max[i] = f64::INFINITY;
-                    }
-                }
-            }
-            let r = Repetition {
-                period: p,
-                gap,
-                count: options.count,
-                materials,
-                sizes: options.sizes,
-                copy: cb,
-            };
-            (Op::Repeat(Box::new(r)), c, b)
-        }
+        Kind::Translate { by, .. } => lower_translate(&here, by, cx)?,
+        Kind::Rotate { axis, angle, .. } => lower_rotate(&here, axis, angle, cx)?,
+        Kind::Scale { factor, .. } => lower_scale(&here, factor, cx)?,
+        Kind::Euler { angles, .. } => lower_euler(&here, angles, cx)?,
+        Kind::Stretch { factor, .. } => lower_stretch(&here, factor, cx)?,
+        Kind::Warp { kind, args, .. } => lower_warp(&here, kind, args, cx)?,
+        Kind::Matrix { ops, .. } => lower_matrix(&here, ops, cx)?,
+        Kind::Twist { rate, offset, .. } => lower_twist(&here, rate, offset, cx)?,
+        Kind::Bend { rate, .. } => lower_bend(&here, rate, cx)?,
+        Kind::Repeat { period, options, child } => lower_repeat(&here, period, options, child, cx)?,
     };
     let dynamic = cx.params.len() > params_before;
-    let reach = own_reach.unwrap_or_else(|| reach_of(&op, &children, lipschitz));
+    let reach = reach.unwrap_or_else(|| reach_of(&op, &children, lipschitz));
     Ok(LNode {
         op,
         children,
@@ -816,6 +567,389 @@ fn lower_node_here(
         span: node.span,
         name: node.kind_name(),
     })
+}
+
+fn lower_shape(shape: &Shape, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
+    let t = cx.time;
+    let def = shape.kind.def();
+    let values: Vec<f64> = shape.args.iter().map(|a| a.at(t)).collect();
+    let mut slots = Vec::with_capacity(values.len() + 1);
+    for (value, i) in def.args(&values) {
+        let a = &shape.args[i];
+        slots.push(cx.slot(value, a.expr.uses_time(), a.span, def.field_of(i).what)?);
+    }
+    let reach = Some((def.reach)(&values));
+    Ok(Lowering {
+        op: Op::Shape(shape.kind, slots),
+        children: Vec::new(),
+        bounds: (def.bounds)(&values),
+        lipschitz: 1.0,
+        reach,
+    })
+}
+
+fn lower_height_field(
+    image: &str,
+    image_span: Span,
+    map: Option<&Arc<HeightMap>>,
+    size: &[Param; 2],
+    height: &Param,
+    cx: &mut Ctx<'_>,
+) -> Result<Lowering, SceneError> {
+    let (op, children, bounds) = {
+        let Some(map) = map else {
+            return Err(cx.err(image_span, format!("the height map {image:?} is not loaded")));
+        };
+        let (sx, sz) = (cx.param(&size[0], "size")?, cx.param(&size[1], "size")?);
+        let h = cx.param(height, "height")?;
+        // The bilinear surface's slope along x is at most the largest step
+        // between neighbours over their spacing, and likewise along z.
+        let (step_x, step_z) = map.steepest_steps();
+        let lx = h.value * step_x * f64::from(map.width - 1) / sx.value;
+        let lz = h.value * step_z * f64::from(map.depth - 1) / sz.value;
+        let dynamic = size.iter().chain([height]).any(|p| p.expr.uses_time());
+        let inv = cx.slot(1.0 / (1.0 + lx * lx + lz * lz).sqrt(), dynamic, height.span, "slope")?;
+        let row = match cx.maps.iter().position(|m| Arc::ptr_eq(m, map)) {
+            Some(k) => cx.maps[..k].iter().map(|m| m.depth).sum(),
+            None => {
+                let row = cx.maps.iter().map(|m| m.depth).sum();
+                cx.maps.push(Arc::clone(map));
+                row
+            }
+        };
+        let b = Aabb {
+            min: DVec3::new(-0.5 * sx.value, 0.0, -0.5 * sz.value),
+            max: DVec3::new(0.5 * sx.value, h.value, 0.5 * sz.value),
+        };
+        (
+            Op::HeightField(Box::new(HeightLeaf { map: Arc::clone(map), row, s: [sx, sz, h, inv] })),
+            Vec::new(),
+            b,
+        )
+    };
+    Ok(Lowering::new(op, children, bounds))
+}
+
+fn lower_plane(normal: &Vec3Param, offset: &Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
+    let t = cx.time;
+    let (op, children, bounds) = {
+        let n = values3(normal, t);
+        let Some(n) = n.try_normalize() else {
+            return Err(cx.err(normal[0].span, "the plane's normal is zero"));
+        };
+        let ns = [
+            cx.slot(n.x, false, normal[0].span, "normal")?,
+            cx.slot(n.y, false, normal[1].span, "normal")?,
+            cx.slot(n.z, false, normal[2].span, "normal")?,
+        ];
+        let h = cx.param(offset, "offset")?;
+        // dot(p, n) + h ≤ 0 is bounded on one side only where n is an axis.
+        let mut b = Aabb::INFINITE;
+        for i in 0..3 {
+            if (n[i].abs() - 1.0).abs() < 1e-12 {
+                if n[i] > 0.0 {
+                    b.max[i] = -h.value;
+                } else {
+                    b.min[i] = h.value;
+                }
+            }
+        }
+        (Op::Plane(ns, h), Vec::new(), b)
+    };
+    Ok(Lowering::new(op, children, bounds))
+}
+
+fn lower_combination(here: &Here<'_>, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
+    let (op, children, bounds) = {
+        let c = here.kids(cx)?;
+        let mut b = c[0].bounds;
+        let op = match here.node.kind {
+            Kind::Union(_) => {
+                b = c.iter().fold(b, |acc, k| acc.union(k.bounds));
+                Op::Union
+            }
+            Kind::Intersection(_) => {
+                b = c.iter().fold(b, |acc, k| acc.intersection(k.bounds));
+                Op::Intersection
+            }
+            _ => Op::Difference,
+        };
+        (op, c, b)
+    };
+    Ok(Lowering::new(op, children, bounds))
+}
+
+fn lower_smooth_max(here: &Here<'_>, k: &Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
+    let (op, children, bounds) = {
+        let ks = cx.param(k, "k")?;
+        let c = here.kids(cx)?;
+        // The smooth maximum is at least the maximum: its surface lies inside
+        // the intersection's (of the first child's, for a difference).
+        if matches!(here.node.kind, Kind::SmoothIntersection { .. }) {
+            let b = c.iter().fold(c[0].bounds, |acc, n| acc.intersection(n.bounds));
+            (Op::SmoothIntersection(ks), c, b)
+        } else {
+            let b = c[0].bounds;
+            (Op::SmoothDifference(ks), c, b)
+        }
+    };
+    Ok(Lowering::new(op, children, bounds))
+}
+
+fn lower_smooth_min(here: &Here<'_>, k: &Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
+    let (op, children, bounds) = {
+        let ks = cx.param(k, "k")?;
+        let c = here.kids(cx)?;
+        let b = c.iter().fold(c[0].bounds, |acc, n| acc.union(n.bounds));
+        // A blend lowers the field by at most `lowers` (polynomial k/4,
+        // exponential k·ln 2): its surface lies where a child's value is at
+        // most that, within α·lowers + β of the children's boxes.
+        let [alpha, beta] = widest_reach(&c);
+        match here.node.kind {
+            Kind::SmoothUnion { .. } => (Op::SmoothUnion(ks), c, b.expand(beta + alpha * ks.value * 0.25)),
+            Kind::ExpSmoothUnion { .. } => {
+                let lowers = ks.value * std::f64::consts::LN_2;
+                (Op::ExpSmoothUnion(ks), c, b.expand(beta + alpha * lowers))
+            }
+            _ => (Op::PowBlend(ks), c, b),
+        }
+    };
+    Ok(Lowering::new(op, children, bounds))
+}
+
+fn lower_translate(here: &Here<'_>, by: &Vec3Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
+    let (op, children, bounds) = {
+        let s = cx.params3(by, "offset")?;
+        let c = here.kids(cx)?;
+        let b = c[0].bounds.transformed(DMat3::IDENTITY, DVec3::new(s[0].value, s[1].value, s[2].value));
+        (Op::Translate(s), c, b)
+    };
+    Ok(Lowering::new(op, children, bounds))
+}
+
+fn lower_rotate(
+    here: &Here<'_>,
+    axis: &Vec3Param,
+    angle: &Param,
+    cx: &mut Ctx<'_>,
+) -> Result<Lowering, SceneError> {
+    let t = cx.time;
+    let (op, children, bounds) = {
+        let a = values3(axis, t).normalize();
+        let r = DMat3::from_axis_angle(a, angle.at(t));
+        let dynamic = angle.expr.uses_time() || uses_time3(axis);
+        let s = cx.rotation(r, dynamic, angle.span)?;
+        let c = here.kids(cx)?;
+        let b = c[0].bounds.transformed(r, DVec3::ZERO);
+        (Op::Rotate(s), c, b)
+    };
+    Ok(Lowering::new(op, children, bounds))
+}
+
+fn lower_scale(here: &Here<'_>, factor: &Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
+    let t = cx.time;
+    let (op, children, bounds) = {
+        let f = cx.param(factor, "scale factor")?;
+        if f.value <= 0.0 {
+            return Err(
+                cx.err(factor.span, format!("the scale factor is {} at time {t}: it must stay > 0", f.value))
+            );
+        }
+        let c = here.kids(cx)?;
+        let b = c[0].bounds.transformed(DMat3::from_diagonal(DVec3::splat(f.value)), DVec3::ZERO);
+        (Op::Scale(f), c, b)
+    };
+    Ok(Lowering::new(op, children, bounds))
+}
+
+fn lower_euler(here: &Here<'_>, angles: &Vec3Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
+    let t = cx.time;
+    let (op, children, bounds) = {
+        let a = values3(angles, t);
+        let r = DMat3::from_rotation_z(a.z) * DMat3::from_rotation_y(a.y) * DMat3::from_rotation_x(a.x);
+        let dynamic = uses_time3(angles);
+        let s = cx.rotation(r, dynamic, angles[0].span)?;
+        let c = here.kids(cx)?;
+        let b = c[0].bounds.transformed(r, DVec3::ZERO);
+        (Op::Rotate(s), c, b)
+    };
+    Ok(Lowering::new(op, children, bounds))
+}
+
+fn lower_stretch(here: &Here<'_>, factor: &Vec3Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
+    let t = cx.time;
+    let (op, children, bounds) = {
+        let f = cx.params3(factor, "scale factor")?;
+        if let Some(bad) = f.iter().position(|x| x.value <= 0.0) {
+            return Err(cx.err(
+                factor[bad].span,
+                format!("the scale factor is {} at time {t}: it must stay > 0", f[bad].value),
+            ));
+        }
+        let c = here.kids(cx)?;
+        let s = DVec3::new(f[0].value, f[1].value, f[2].value);
+        let b = c[0].bounds.transformed(DMat3::from_diagonal(s), DVec3::ZERO);
+        (Op::Stretch(f), c, b)
+    };
+    Ok(Lowering::new(op, children, bounds))
+}
+
+fn lower_warp(
+    here: &Here<'_>,
+    kind: &WarpKind,
+    args: &[Param],
+    cx: &mut Ctx<'_>,
+) -> Result<Lowering, SceneError> {
+    let t = cx.time;
+    let def = kind.def();
+    let values: Vec<f64> = args.iter().map(|a| a.at(t)).collect();
+    let arg_values = (def.args)(&values);
+    let mut slots = Vec::with_capacity(arg_values.len());
+    for (i, v) in arg_values.iter().enumerate() {
+        let what = fields::field_of(def.fields, i).what;
+        slots.push(cx.slot(*v, args[i].expr.uses_time(), args[i].span, what)?);
+    }
+    let c = here.kids(cx)?;
+    let extra_values = (def.extras)(&arg_values, c[0].bounds).map_err(|m| cx.err(here.node.span, m))?;
+    let mut extras = Vec::with_capacity(extra_values.len());
+    for v in &extra_values {
+        extras.push(cx.slot(*v, c[0].dynamic, here.node.span, def.name)?);
+    }
+    let reach = Some((def.reach)(c[0].reach));
+    let b = (def.bounds)(&arg_values, &extra_values, c[0].bounds, c[0].reach);
+    Ok(Lowering { op: Op::Warp(*kind, slots, extras), children: c, bounds: b, lipschitz: 1.0, reach })
+}
+
+fn lower_matrix(here: &Here<'_>, ops: &[MatrixOp], cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
+    let t = cx.time;
+    let m = matrix_of(ops, t);
+    let linear = DMat3::from_mat4(m);
+    if linear.determinant().abs() < 1e-12 {
+        return Err(cx.err(here.node.span, format!("the matrix is singular at time {t}: it has no inverse")));
+    }
+    let inv = m.inverse();
+    let norm = spectral_norm(DMat3::from_mat4(inv));
+    let lipschitz = norm;
+    let dynamic = matrix_uses_time(ops);
+    let mut s = [Slot { value: 0.0, index: None, site: false }; 16];
+    for (i, v) in inv.to_cols_array().iter().enumerate() {
+        s[i] = cx.slot(*v, dynamic, here.node.span, "matrix")?;
+    }
+    let div = cx.slot(norm.max(1.0), dynamic, here.node.span, "matrix norm")?;
+    let c = here.kids(cx)?;
+    let b = c[0].bounds.transformed(linear, m.w_axis.truncate());
+    Ok(Lowering { op: Op::Matrix(s, div), children: c, bounds: b, lipschitz, reach: None })
+}
+
+fn lower_twist(
+    here: &Here<'_>,
+    rate: &Param,
+    offset: &Param,
+    cx: &mut Ctx<'_>,
+) -> Result<Lowering, SceneError> {
+    let rs = cx.param(rate, "twist rate")?;
+    let os = cx.param(offset, "twist offset")?;
+    let before = cx.params.len();
+    let c = here.kids(cx)?;
+    // The radius follows the child, which may change with time.
+    let child_dynamic = cx.params.len() > before;
+    let dynamic = rate.expr.uses_time() || child_dynamic;
+    let r = c[0].bounds.radius_about_y();
+    if !r.is_finite() {
+        return Err(cx.err(
+            here.node.span,
+            "twist needs a shape bounded around the y axis (its Lipschitz factor grows with the radius)",
+        ));
+    }
+    let guard = twist_guard_radius(rs.value, r);
+    let lipschitz = twist_lipschitz(rs.value, guard);
+    let div = cx.slot(lipschitz, dynamic, rate.span, "twist Lipschitz factor")?;
+    let radius = cx.slot(guard, dynamic, here.node.span, "twist radius")?;
+    let cb = c[0].bounds;
+    let b = Aabb { min: DVec3::new(-r, cb.min.y, -r), max: DVec3::new(r, cb.max.y, r) };
+    Ok(Lowering { op: Op::Twist(rs, os, div, radius), children: c, bounds: b, lipschitz, reach: None })
+}
+
+fn lower_bend(here: &Here<'_>, rate: &Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
+    let rs = cx.param(rate, "bend rate")?;
+    let before = cx.params.len();
+    let c = here.kids(cx)?;
+    let child_dynamic = cx.params.len() > before;
+    let dynamic = rate.expr.uses_time() || child_dynamic;
+    let cb = c[0].bounds;
+    let r = cb.min.x.abs().max(cb.max.x.abs()).hypot(cb.min.y.abs().max(cb.max.y.abs()));
+    if !r.is_finite() {
+        return Err(cx.err(here.node.span, "bend needs a shape bounded in x and y (its Lipschitz factor grows with the distance from the z axis)"));
+    }
+    let lipschitz = bend_lipschitz(rs.value, r);
+    let div = cx.slot(lipschitz, dynamic, rate.span, "bend Lipschitz factor")?;
+    let radius = cx.slot(r, child_dynamic, here.node.span, "bend radius")?;
+    // The bend rotates each point about z, so it stays within r of the axis.
+    let b = Aabb { min: DVec3::new(-r, -r, cb.min.z), max: DVec3::new(r, r, cb.max.z) };
+    Ok(Lowering { op: Op::Bend(rs, div, radius), children: c, bounds: b, lipschitz, reach: None })
+}
+
+fn lower_repeat(
+    here: &Here<'_>,
+    period: &Vec3Param,
+    options: &RepeatOptions,
+    child: &Node,
+    cx: &mut Ctx<'_>,
+) -> Result<Lowering, SceneError> {
+    let t = cx.time;
+    let (op, children, bounds) = {
+        let p = values3(period, t);
+        // Where the repetition picks materials by cell, the child's own
+        // default is the cell's.
+        let inner = if options.materials.is_empty() { here.material } else { CELL_MATERIAL };
+        let c = vec![lower_node(child, here.scene, inner, cx)?];
+        let materials = options
+            .materials
+            .iter()
+            .map(|name| {
+                here.scene
+                    .material_index(name)
+                    .and_then(|i| u32::try_from(i).ok())
+                    .ok_or_else(|| cx.err(here.node.span, format!("no material called {name:?}")))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        // The child scaled by any factor in [lo, hi] lies in the union of its
+        // box scaled by each end.
+        let [lo, hi] = options.sizes;
+        let cb = c[0].bounds;
+        let cb =
+            Aabb { min: cb.min * lo, max: cb.max * lo }.union(Aabb { min: cb.min * hi, max: cb.max * hi });
+        let mut gap = DVec3::ZERO;
+        let mut b = cb;
+        for i in 0..3 {
+            if p[i] > 0.0 {
+                let extent = cb.min[i].abs().max(cb.max[i].abs());
+                gap[i] = 0.5 * p[i] - extent;
+                if gap[i].is_nan() || gap[i] < 0.0 {
+                    return Err(cx.err(
+                            period[i].span,
+                            format!(
+                                "the repeated shape reaches {extent} from its centre along {}, more than half the period {}: copies would overlap",
+                                ["x", "y", "z"][i],
+                                p[i]
+                            ),
+                        ));
+                }
+                if options.count[i] > 0 {
+                    let reach = 0.5 * f64::from(options.count[i] - 1) * p[i];
+                    b.min[i] = cb.min[i] - reach;
+                    b.max[i] = cb.max[i] + reach;
+                } else {
+                    b.min[i] = f64::NEG_INFINITY;
+                    b.max[i] = f64::INFINITY;
+                }
+            }
+        }
+        let r =
+            Repetition { period: p, gap, count: options.count, materials, sizes: options.sizes, copy: cb };
+        (Op::Repeat(Box::new(r)), c, b)
+    };
+    Ok(Lowering::new(op, children, bounds))
 }
 
 /// The largest (α, β) of `children` (see [`LNode::reach`]).
