@@ -11,7 +11,7 @@ use std::f64::consts::{FRAC_PI_2, TAU};
 
 use glam::DVec3;
 
-use crate::scene::lower::{LNode, Op, Slot};
+use crate::scene::lower::{LNode, Op, Repetition, Slot};
 use crate::scene::sdf;
 use crate::scene::{ShapeKind, WarpKind};
 
@@ -457,6 +457,86 @@ fn polar_bound(count: f64, e: &[Slot], child: &LNode, b: &IvVec3) -> Iv {
     Iv::new(child_range.lo.min(gap.max(cylinder.lo)), child_range.hi)
 }
 
+/// A repetition's range over `b`: the child's over the cells the box spans
+/// (scaled by the sizes they may take), and the bound's wall and row terms.
+fn repeat_bound(r: &Repetition, child: &LNode, b: &IvVec3) -> Iv {
+    let (period, gap, count) = (r.period, r.gap, r.counts());
+    let mut q = *b;
+    // Per axis: the range of cell numbers the box spans, and whether
+    // the walls below and above its points may be missing (the ends
+    // of a counted row).
+    let mut spans = [(0.0, 0.0); 3];
+    for i in 0..3 {
+        let p = period[i];
+        if p > 0.0 && count[i] > 0.0 {
+            // The cell number does not decrease with x.
+            let o = 0.5 * (count[i] - 1.0);
+            let cell = |x: f64| (x / p + o + 0.5).floor().clamp(0.0, count[i] - 1.0);
+            let (lo, hi) = (cell(b[i].lo), cell(b[i].hi));
+            spans[i] = (lo, hi);
+            let off = |x: f64, c: f64| x - (c - o) * p;
+            q[i] = if lo == hi {
+                b[i].shift(-(lo - o) * p)
+            } else {
+                Iv::new(off(b[i].lo, lo).min(-0.5 * p), off(b[i].hi, hi).max(0.5 * p))
+            };
+        } else if p > 0.0 {
+            let u = b[i].shift(0.5 * p);
+            let cell = (u.lo / p).floor();
+            spans[i] = (cell, (u.hi / p).floor());
+            q[i] = if (u.hi / p).floor() == cell {
+                u.shift(-p * cell - 0.5 * p)
+            } else {
+                Iv::new(-0.5 * p, 0.5 * p)
+            };
+        }
+    }
+    // Copies scaled by s in [lo, hi]: s·d(q / s).
+    let [lo, hi] = r.sizes;
+    let s = if lo == hi {
+        Iv::point(lo)
+    } else if spans.iter().all(|s| s.0 == s.1) {
+        Iv::point(lo + (hi - lo) * sdf::cell_hash(DVec3::new(spans[0].0, spans[1].0, spans[2].0)))
+    } else {
+        Iv::new(lo, hi)
+    };
+    let inv = Iv::new(1.0 / s.hi, 1.0 / s.lo);
+    let d = bound(child, &q.map(|x| x.mul(inv))).mul(s);
+    // min(d, max(wall, out of the row)), the wall the least over the
+    // walls with a copy beyond; where a wall may be missing, the range
+    // holds both.
+    let zero = Iv::point(0.0);
+    let mut out_of_row = [zero; 3];
+    let mut wall = Iv::point(f64::INFINITY);
+    for i in 0..3 {
+        if period[i] <= 0.0 {
+            let (lo, hi) = (r.copy.min[i], r.copy.max[i]);
+            out_of_row[i] = q[i].neg().shift(lo).max(q[i].shift(-hi)).max(zero);
+            continue;
+        }
+        if count[i] > 0.0 {
+            // Cell m's frame: the row runs from lo − m·p to hi + (n − 1 − m)·p.
+            // Over the cells m the box spans: the widest row bounds the
+            // least distance out of it, the narrowest the greatest.
+            let (p, n) = (period[i], count[i]);
+            let out = |m_first: f64, m_last: f64| {
+                let (first, last) = (r.copy.min[i] - m_first * p, r.copy.max[i] + (n - 1.0 - m_last) * p);
+                q[i].neg().shift(first).max(q[i].shift(-last)).max(zero)
+            };
+            let (wide, narrow) = (out(spans[i].1, spans[i].0), out(spans[i].0, spans[i].1));
+            out_of_row[i] = Iv::new(wide.lo, narrow.hi);
+        }
+        let half = 0.5 * period[i] + gap[i];
+        for (w, exists) in [
+            (q[i].shift(half), count[i] == 0.0 || spans[i].0 > 0.0),
+            (q[i].neg().shift(half), count[i] == 0.0 || spans[i].1 < count[i] - 1.0),
+        ] {
+            wall = if exists { wall.min(w) } else { hull(wall, wall.min(w)) };
+        }
+    }
+    d.min(wall.max(length(&out_of_row)))
+}
+
 /// A range holding the distance of `node` at every point of `b`.
 #[must_use]
 pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
@@ -536,84 +616,7 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             let q = [b[0].mul(co).sub(b[1].mul(s)), b[0].mul(s).add(b[1].mul(co)), b[2]];
             outside_cylinder(bound(&c[0], &q).scale(1.0 / div.value), length(&[b[0], b[1]]), radius.value)
         }
-        Op::Repeat(r) => {
-            let (period, gap, count) = (r.period, r.gap, r.counts());
-            let mut q = *b;
-            // Per axis: the range of cell numbers the box spans, and whether
-            // the walls below and above its points may be missing (the ends
-            // of a counted row).
-            let mut spans = [(0.0, 0.0); 3];
-            for i in 0..3 {
-                let p = period[i];
-                if p > 0.0 && count[i] > 0.0 {
-                    // The cell number does not decrease with x.
-                    let o = 0.5 * (count[i] - 1.0);
-                    let cell = |x: f64| (x / p + o + 0.5).floor().clamp(0.0, count[i] - 1.0);
-                    let (lo, hi) = (cell(b[i].lo), cell(b[i].hi));
-                    spans[i] = (lo, hi);
-                    let off = |x: f64, c: f64| x - (c - o) * p;
-                    q[i] = if lo == hi {
-                        b[i].shift(-(lo - o) * p)
-                    } else {
-                        Iv::new(off(b[i].lo, lo).min(-0.5 * p), off(b[i].hi, hi).max(0.5 * p))
-                    };
-                } else if p > 0.0 {
-                    let u = b[i].shift(0.5 * p);
-                    let cell = (u.lo / p).floor();
-                    spans[i] = (cell, (u.hi / p).floor());
-                    q[i] = if (u.hi / p).floor() == cell {
-                        u.shift(-p * cell - 0.5 * p)
-                    } else {
-                        Iv::new(-0.5 * p, 0.5 * p)
-                    };
-                }
-            }
-            // Copies scaled by s in [lo, hi]: s·d(q / s).
-            let [lo, hi] = r.sizes;
-            let s = if lo == hi {
-                Iv::point(lo)
-            } else if spans.iter().all(|s| s.0 == s.1) {
-                Iv::point(lo + (hi - lo) * sdf::cell_hash(DVec3::new(spans[0].0, spans[1].0, spans[2].0)))
-            } else {
-                Iv::new(lo, hi)
-            };
-            let inv = Iv::new(1.0 / s.hi, 1.0 / s.lo);
-            let d = bound(&c[0], &q.map(|x| x.mul(inv))).mul(s);
-            // min(d, max(wall, out of the row)), the wall the least over the
-            // walls with a copy beyond; where a wall may be missing, the range
-            // holds both.
-            let zero = Iv::point(0.0);
-            let mut out_of_row = [zero; 3];
-            let mut wall = Iv::point(f64::INFINITY);
-            for i in 0..3 {
-                if period[i] <= 0.0 {
-                    let (lo, hi) = (r.copy.min[i], r.copy.max[i]);
-                    out_of_row[i] = q[i].neg().shift(lo).max(q[i].shift(-hi)).max(zero);
-                    continue;
-                }
-                if count[i] > 0.0 {
-                    // Cell m's frame: the row runs from lo − m·p to hi + (n − 1 − m)·p.
-                    // Over the cells m the box spans: the widest row bounds the
-                    // least distance out of it, the narrowest the greatest.
-                    let (p, n) = (period[i], count[i]);
-                    let out = |m_first: f64, m_last: f64| {
-                        let (first, last) =
-                            (r.copy.min[i] - m_first * p, r.copy.max[i] + (n - 1.0 - m_last) * p);
-                        q[i].neg().shift(first).max(q[i].shift(-last)).max(zero)
-                    };
-                    let (wide, narrow) = (out(spans[i].1, spans[i].0), out(spans[i].0, spans[i].1));
-                    out_of_row[i] = Iv::new(wide.lo, narrow.hi);
-                }
-                let half = 0.5 * period[i] + gap[i];
-                for (w, exists) in [
-                    (q[i].shift(half), count[i] == 0.0 || spans[i].0 > 0.0),
-                    (q[i].neg().shift(half), count[i] == 0.0 || spans[i].1 < count[i] - 1.0),
-                ] {
-                    wall = if exists { wall.min(w) } else { hull(wall, wall.min(w)) };
-                }
-            }
-            d.min(wall.max(length(&out_of_row)))
-        }
+        Op::Repeat(r) => repeat_bound(r, &c[0], b),
     }
 }
 

@@ -438,39 +438,42 @@ impl Emitter {
                 self.pass_material(k, c);
                 k
             }
-            Op::Repeat(r) => {
-                let f = self.call("p_repeat_count");
-                let (period, count) = (vec3_lit(r.period), vec3_lit(r.counts()));
-                self.line(&format!("vec3 p{k} = {p};"));
-                self.line(&format!("vec3 cell{k} = {f}(p{k}, {period}, {count});"));
-                let scaled = r.sizes != [1.0, 1.0];
-                let c = if scaled {
-                    let h = self.call("cell_hash");
-                    let (lo, hi) = (float_lit(r.sizes[0]), float_lit(r.sizes[1]));
-                    self.line(&format!("float s{k} = mix({lo}, {hi}, {h}(cell{k}));"));
-                    self.line(&format!("vec3 q{k} = p{k} / s{k};"));
-                    let c = self.node(&n.children[0], &format!("q{k}"), false);
-                    self.line(&format!("d{c} *= s{k};"));
-                    c
-                } else {
-                    self.node(&n.children[0], &format!("p{k}"), false)
-                };
-                let bound = self.repeat_bound(r, c, k, &format!("cell{k}"), &count);
-                self.line(&bound);
-                if self.ids && !r.materials.is_empty() {
-                    let pick = self.call("cell_pick");
-                    let list = r.materials.iter().map(u32::to_string).collect::<Vec<_>>().join(", ");
-                    let n = r.materials.len();
-                    self.line(&format!("int cm{k}[{n}] = int[{n}]({list});"));
-                    self.line(&format!(
-                        "int m{k} = m{c} == {CELL_MATERIAL} ? cm{k}[{pick}(cell{k}, {n})] : m{c};"
-                    ));
-                } else {
-                    self.pass_material(k, c);
-                }
-                k
-            }
+            Op::Repeat(r) => self.repeat_counted(r, &n.children[0], k, p),
         }
+    }
+
+    /// A repetition with counts, cell sizes or cell materials of `child` at
+    /// point `p`: the cell numbers, the child in its cell's frame (scaled by
+    /// the cell's size), the bound and the cell's material.
+    fn repeat_counted(&mut self, r: &Repetition, child: &LNode, k: u32, p: &str) -> u32 {
+        let f = self.call("p_repeat_count");
+        let (period, count) = (vec3_lit(r.period), vec3_lit(r.counts()));
+        self.line(&format!("vec3 p{k} = {p};"));
+        self.line(&format!("vec3 cell{k} = {f}(p{k}, {period}, {count});"));
+        let scaled = r.sizes != [1.0, 1.0];
+        let c = if scaled {
+            let h = self.call("cell_hash");
+            let (lo, hi) = (float_lit(r.sizes[0]), float_lit(r.sizes[1]));
+            self.line(&format!("float s{k} = mix({lo}, {hi}, {h}(cell{k}));"));
+            self.line(&format!("vec3 q{k} = p{k} / s{k};"));
+            let c = self.node(child, &format!("q{k}"), false);
+            self.line(&format!("d{c} *= s{k};"));
+            c
+        } else {
+            self.node(child, &format!("p{k}"), false)
+        };
+        let bound = self.repeat_bound(r, c, k, &format!("cell{k}"), &count);
+        self.line(&bound);
+        if self.ids && !r.materials.is_empty() {
+            let pick = self.call("cell_pick");
+            let list = r.materials.iter().map(u32::to_string).collect::<Vec<_>>().join(", ");
+            let n = r.materials.len();
+            self.line(&format!("int cm{k}[{n}] = int[{n}]({list});"));
+            self.line(&format!("int m{k} = m{c} == {CELL_MATERIAL} ? cm{k}[{pick}(cell{k}, {n})] : m{c};"));
+        } else {
+            self.pass_material(k, c);
+        }
+        k
     }
 
     /// A warp of `child` at point `p`: `vec3 p<k>` its point map, the child

@@ -1373,6 +1373,151 @@ impl Builder<'_> {
         Ok(args)
     }
 
+    /// A height field from an image or a function of x and z, sampled here.
+    fn height_field(&self, item: &Item) -> Result<Kind, SceneError> {
+        use Want::{Const, ConstVector};
+        let m = "material";
+        let kind = {
+            self.check_fields(
+                item,
+                &["image", "function", "samples", "size", "height", m],
+                &["size", "height"],
+            )?;
+            self.no_block(item)?;
+            let size = self.exprs(item, "size", ConstVector(2))?.map(|(v, span)| {
+                let mut it = v.into_iter().map(|expr| Param { expr, span });
+                [(); 2].map(|()| it.next().unwrap_or_else(|| Param::num(1.0)))
+            });
+            let size = size.ok_or_else(|| self.err(item.span, "height_field needs \"size\""))?;
+            for s in &size {
+                self.positive(s, "each size", false)?;
+            }
+            let height = self.req_param(item, "height", Const)?;
+            self.positive(&height, "height", false)?;
+            match (self.field(item, "image"), self.field(item, "function")) {
+                (Some(_), Some(f)) => {
+                    return Err(self.err(f.key_span, "a height field takes an image or a function, not both"));
+                }
+                (None, None) => {
+                    return Err(self.err(item.span, "height_field needs \"image\" or \"function\""));
+                }
+                (Some(f), None) => {
+                    let Value::Str(image) = &f.value else {
+                        return Err(
+                            self.err(f.span, "image needs a file name in quotes, like \"terrain.png\"")
+                        );
+                    };
+                    if image.is_empty() {
+                        return Err(
+                            self.err(f.span, "image needs a file name in quotes, like \"terrain.png\"")
+                        );
+                    }
+                    if self.field(item, "samples").is_some() {
+                        return Err(self.err(item.span, "samples belongs with a function, not an image"));
+                    }
+                    let (image, image_span) = (image.clone(), f.span);
+                    Kind::HeightField { image, function: None, image_span, map: None, size, height }
+                }
+                (None, Some(f)) => {
+                    let function = self.req_param(item, "function", Const)?;
+                    let mut samples = [129_u32; 2];
+                    if let Some(n) = self.consts(item, "samples", 2)? {
+                        let span = self.field(item, "samples").map_or(item.span, |f| f.span);
+                        for (k, v) in n.iter().enumerate() {
+                            if v.fract() != 0.0 || !(2.0..=f64::from(HeightMap::MAX_SIDE)).contains(v) {
+                                return Err(self.err(
+                                    span,
+                                    format!(
+                                        "samples must be whole numbers from 2 to {}, found {v}",
+                                        HeightMap::MAX_SIDE
+                                    ),
+                                ));
+                            }
+                            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                            {
+                                samples[k] = *v as u32;
+                            }
+                        }
+                    }
+                    // Sampled once, here: x and z across the block, the value
+                    // the fraction of the height (clamped to [0, 1]).
+                    let (sx, sz) = (size[0].at(0.0), size[1].at(0.0));
+                    let e = &function.expr;
+                    let bad = std::cell::Cell::new(None);
+                    let map = HeightMap::from_fn(samples[0], samples[1], |u, v| {
+                        let (x, z) = ((u - 0.5) * sx, (v - 0.5) * sz);
+                        let h = e.eval_at(0.0, x, z);
+                        if !h.is_finite() && bad.get().is_none() {
+                            bad.set(Some((x, z, h)));
+                        }
+                        h
+                    });
+                    if let Some((x, z, h)) = bad.get() {
+                        return Err(self.err(f.span, format!("the function is {h} at x = {x}, z = {z}")));
+                    }
+                    let map = map.map_err(|e| self.err(f.span, e))?;
+                    Kind::HeightField {
+                        image: String::new(),
+                        function: Some((function.expr, samples)),
+                        image_span: f.span,
+                        map: Some(std::sync::Arc::new(map)),
+                        size,
+                        height,
+                    }
+                }
+            }
+        };
+        Ok(kind)
+    }
+
+    /// A repetition by period, with its counts, cell materials and sizes.
+    fn repeat(&self, item: &Item) -> Result<Kind, SceneError> {
+        use Want::ConstVector;
+        let m = "material";
+        self.check_fields(item, &["period", "count", "materials", "sizes", m], &["period"])?;
+        let period = self.req_vec3(item, "period", ConstVector(3))?;
+        for p in &period {
+            self.positive(p, "each period (0 leaves an axis alone)", true)?;
+        }
+        self.nonzero3(&period, "the period")?;
+        let mut options = RepeatOptions::default();
+        if let Some(count) = self.vec3(item, "count", ConstVector(3))? {
+            for (i, c) in count.iter().enumerate() {
+                let n = c.at(0.0);
+                if n < 0.0 || n.fract() != 0.0 || n > 1e6 {
+                    return Err(self.err(
+                        c.span,
+                        format!("each count must be a whole number from 0 to 1000000, found {n}"),
+                    ));
+                }
+                if n > 0.0 && period[i].at(0.0) == 0.0 {
+                    return Err(self.err(
+                        c.span,
+                        format!("a count along {} needs a period along it", ["x", "y", "z"][i]),
+                    ));
+                }
+                #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                {
+                    options.count[i] = n as u32;
+                }
+            }
+        }
+        if let Some(names) = self.names(item, "materials")? {
+            options.materials = names;
+        }
+        if let Some(sizes) = self.consts(item, "sizes", 2)? {
+            if !(sizes[0] > 0.0 && sizes[0] <= sizes[1]) {
+                let span = self.field(item, "sizes").map_or(item.span, |f| f.span);
+                return Err(self.err(
+                    span,
+                    format!("sizes needs 0 < smallest ≤ largest, found ({}, {})", sizes[0], sizes[1]),
+                ));
+            }
+            options.sizes = [sizes[0], sizes[1]];
+        }
+        Ok(Kind::Repeat { period, options, child: self.one_child(item)? })
+    }
+
     fn node(&self, item: &Item) -> Result<Node, SceneError> {
         use Want::{Const, ConstVector, Scalar, Vector};
         let m = "material";
@@ -1390,98 +1535,7 @@ impl Builder<'_> {
             return Ok(Node { kind, material: self.name(item, m)?, span: item.span });
         }
         let kind = match item.name.as_str() {
-            "height_field" => {
-                self.check_fields(
-                    item,
-                    &["image", "function", "samples", "size", "height", m],
-                    &["size", "height"],
-                )?;
-                self.no_block(item)?;
-                let size = self.exprs(item, "size", ConstVector(2))?.map(|(v, span)| {
-                    let mut it = v.into_iter().map(|expr| Param { expr, span });
-                    [(); 2].map(|()| it.next().unwrap_or_else(|| Param::num(1.0)))
-                });
-                let size = size.ok_or_else(|| self.err(item.span, "height_field needs \"size\""))?;
-                for s in &size {
-                    self.positive(s, "each size", false)?;
-                }
-                let height = self.req_param(item, "height", Const)?;
-                self.positive(&height, "height", false)?;
-                match (self.field(item, "image"), self.field(item, "function")) {
-                    (Some(_), Some(f)) => {
-                        return Err(
-                            self.err(f.key_span, "a height field takes an image or a function, not both")
-                        );
-                    }
-                    (None, None) => {
-                        return Err(self.err(item.span, "height_field needs \"image\" or \"function\""));
-                    }
-                    (Some(f), None) => {
-                        let Value::Str(image) = &f.value else {
-                            return Err(
-                                self.err(f.span, "image needs a file name in quotes, like \"terrain.png\"")
-                            );
-                        };
-                        if image.is_empty() {
-                            return Err(
-                                self.err(f.span, "image needs a file name in quotes, like \"terrain.png\"")
-                            );
-                        }
-                        if self.field(item, "samples").is_some() {
-                            return Err(self.err(item.span, "samples belongs with a function, not an image"));
-                        }
-                        let (image, image_span) = (image.clone(), f.span);
-                        Kind::HeightField { image, function: None, image_span, map: None, size, height }
-                    }
-                    (None, Some(f)) => {
-                        let function = self.req_param(item, "function", Const)?;
-                        let mut samples = [129_u32; 2];
-                        if let Some(n) = self.consts(item, "samples", 2)? {
-                            let span = self.field(item, "samples").map_or(item.span, |f| f.span);
-                            for (k, v) in n.iter().enumerate() {
-                                if v.fract() != 0.0 || !(2.0..=f64::from(HeightMap::MAX_SIDE)).contains(v) {
-                                    return Err(self.err(
-                                        span,
-                                        format!(
-                                            "samples must be whole numbers from 2 to {}, found {v}",
-                                            HeightMap::MAX_SIDE
-                                        ),
-                                    ));
-                                }
-                                #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-                                {
-                                    samples[k] = *v as u32;
-                                }
-                            }
-                        }
-                        // Sampled once, here: x and z across the block, the value
-                        // the fraction of the height (clamped to [0, 1]).
-                        let (sx, sz) = (size[0].at(0.0), size[1].at(0.0));
-                        let e = &function.expr;
-                        let bad = std::cell::Cell::new(None);
-                        let map = HeightMap::from_fn(samples[0], samples[1], |u, v| {
-                            let (x, z) = ((u - 0.5) * sx, (v - 0.5) * sz);
-                            let h = e.eval_at(0.0, x, z);
-                            if !h.is_finite() && bad.get().is_none() {
-                                bad.set(Some((x, z, h)));
-                            }
-                            h
-                        });
-                        if let Some((x, z, h)) = bad.get() {
-                            return Err(self.err(f.span, format!("the function is {h} at x = {x}, z = {z}")));
-                        }
-                        let map = map.map_err(|e| self.err(f.span, e))?;
-                        Kind::HeightField {
-                            image: String::new(),
-                            function: Some((function.expr, samples)),
-                            image_span: f.span,
-                            map: Some(std::sync::Arc::new(map)),
-                            size,
-                            height,
-                        }
-                    }
-                }
-            }
+            "height_field" => self.height_field(item)?,
             "plane" => {
                 self.check_fields(item, &["normal", "offset", m], &["normal"])?;
                 self.no_block(item)?;
@@ -1568,50 +1622,7 @@ impl Builder<'_> {
                 let rate = self.req_param(item, "rate", Scalar)?;
                 Kind::Bend { rate, child: self.one_child(item)? }
             }
-            "repeat" => {
-                self.check_fields(item, &["period", "count", "materials", "sizes", m], &["period"])?;
-                let period = self.req_vec3(item, "period", ConstVector(3))?;
-                for p in &period {
-                    self.positive(p, "each period (0 leaves an axis alone)", true)?;
-                }
-                self.nonzero3(&period, "the period")?;
-                let mut options = RepeatOptions::default();
-                if let Some(count) = self.vec3(item, "count", ConstVector(3))? {
-                    for (i, c) in count.iter().enumerate() {
-                        let n = c.at(0.0);
-                        if n < 0.0 || n.fract() != 0.0 || n > 1e6 {
-                            return Err(self.err(
-                                c.span,
-                                format!("each count must be a whole number from 0 to 1000000, found {n}"),
-                            ));
-                        }
-                        if n > 0.0 && period[i].at(0.0) == 0.0 {
-                            return Err(self.err(
-                                c.span,
-                                format!("a count along {} needs a period along it", ["x", "y", "z"][i]),
-                            ));
-                        }
-                        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-                        {
-                            options.count[i] = n as u32;
-                        }
-                    }
-                }
-                if let Some(names) = self.names(item, "materials")? {
-                    options.materials = names;
-                }
-                if let Some(sizes) = self.consts(item, "sizes", 2)? {
-                    if !(sizes[0] > 0.0 && sizes[0] <= sizes[1]) {
-                        let span = self.field(item, "sizes").map_or(item.span, |f| f.span);
-                        return Err(self.err(
-                            span,
-                            format!("sizes needs 0 < smallest ≤ largest, found ({}, {})", sizes[0], sizes[1]),
-                        ));
-                    }
-                    options.sizes = [sizes[0], sizes[1]];
-                }
-                Kind::Repeat { period, options, child: self.one_child(item)? }
-            }
+            "repeat" => self.repeat(item)?,
             "camera" | "light" | "material" | "sky" | "ambient" | "fog" | "far" => {
                 return Err(
                     self.err(item.span, format!("{} belongs at the top level of the file", item.name))
