@@ -68,12 +68,12 @@ void main() {
     load_frame();
     load_scene_params();
     uvec2 pixel = invocation_pixel();  // scheduled as the renderer is, one pixel an invocation
-    uvec2 size = uvec2(iResolution.xy);
+    uvec2 size = uvec2(uint(iResolution.x), rows);  // the band this frame holds
     if (pixel.x >= size.x || pixel.y >= size.y) {
         return;
     }
     vec3 ro = iRayOrigin.xyz;
-    vec3 rd = getRayDir(iRayDir.xyz, iRayUp.xyz, pixel_tex_coord(pixel));
+    vec3 rd = getRayDir(iRayDir.xyz, iRayUp.xyz, pixel_tex_coord(pixel + uvec2(0u, first_row)));
     float t = 0.0;
     float d = sdf(ro);
     int step = 0;

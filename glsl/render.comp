@@ -24,17 +24,19 @@ layout(std430, set = 0, binding = BINDING_COLORS) writeonly buffer Colors {
 void main() {
     load_frame();
     load_scene_params();
-    uvec2 size = uvec2(iResolution.xy);
+    // The band of rows this frame holds; its pixels are the image's from row first_row on.
+    uvec2 size = uvec2(uint(iResolution.x), rows);
     uvec2 pixel = invocation_pixel();
     uint pass = 0u;
-    // The passes stop at the image's last row: a stack of tiles the image
+    // The passes stop at the band's last row: a stack of tiles the band
     // ends in would otherwise run its passes below it under an empty mask.
     [[dont_unroll]] do {
         if (pixel.x < size.x && pixel.y < size.y) {
+            uvec2 image_pixel = pixel + uvec2(0u, first_row);
             reset_counters();
-            march_start = cone_start(pixel);
-            PixelResult r = render_pixel(pixel);
-            count_cone(pixel);
+            march_start = cone_start(image_pixel);
+            PixelResult r = render_pixel(image_pixel);
+            count_cone(image_pixel);
             uint cut = cut_short();
             colors[pixel.y * size.x + pixel.x] = vec4(r.color, color_alpha(cut));
             store_pixel(pixel, r, cut);

@@ -19,10 +19,12 @@ layout(location = 0) out vec4 out_color;
 void main() {
     load_frame();
     load_scene_params();
+    // The attachment holds the band of rows from first_row on.
     uvec2 pixel = uvec2(gl_FragCoord.xy);
-    march_start = cone_start(pixel);
-    PixelResult r = render_pixel(pixel);
-    count_cone(pixel);
+    uvec2 image_pixel = pixel + uvec2(0u, first_row);
+    march_start = cone_start(image_pixel);
+    PixelResult r = render_pixel(image_pixel);
+    count_cone(image_pixel);
     uint cut = cut_short();
     out_color = vec4(r.color, color_alpha(cut));
     store_pixel(pixel, r, cut);

@@ -86,8 +86,9 @@ fn frame_uniforms_match_the_compiled_block() {
     let spirv = marcher::shaders::spirv("render.comp", "lecture").expect("embedded");
     let layouts = struct_layouts(&spirv);
     assert_eq!(layouts["Frame"], rust_layout(frame_uniform_offsets()));
-    // 12 vec4s of fields, then the 16 vec4s of clip pieces (stride 16 in std140).
-    assert_eq!(size_of::<FrameUniforms>(), 16 * (4 + 4 + 4 + 16), "std140 block size");
+    // 13 vec4s of fields (the last half padding), then the 16 vec4s of clip
+    // pieces (stride 16 in std140).
+    assert_eq!(size_of::<FrameUniforms>(), 16 * (4 + 4 + 5 + 16), "std140 block size");
 }
 
 /// The shaders write a pixel's record as four uvec4s holding Pixel's members

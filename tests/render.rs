@@ -239,6 +239,45 @@ fn colour_only_frames_equal_full_frames_without_the_record() {
     }
 }
 
+/// A band of rows (`RenderSettings::rows`) starting on a multiple of
+/// `BAND_ALIGN` renders bit for bit what the whole frame has in those rows:
+/// colour and record, in both pipelines and with the naive baseline.
+#[test]
+fn bands_of_rows_are_the_whole_frames_rows() {
+    use marcher::render::{PipelineKind, Rows, BAND_ALIGN};
+    let Some(ctx) = validated() else { return };
+    let (w, h) = (40, 2 * BAND_ALIGN + 45);
+    for name in ["hand", "repeat", "twist"] {
+        let scene = CompiledScene::bundled(name).expect("bundled");
+        for pipeline in [PipelineKind::Compute, PipelineKind::Fragment] {
+            let whole = RenderSettings { pipeline, ..RenderSettings::new(w, h) };
+            let full = ctx.renderer().render(&scene, &whole).expect("whole");
+            for first in (0..h).step_by(BAND_ALIGN as usize) {
+                let count = BAND_ALIGN.min(h - first);
+                let rows = Some(Rows { first, count });
+                let band =
+                    ctx.renderer().render(&scene, &RenderSettings { rows, ..whole.clone() }).expect("band");
+                assert_eq!((band.width, band.height), (w, count));
+                let at = (first * w) as usize..((first + count) * w) as usize;
+                assert!(band.color == full.color[at.clone()], "{name} {pipeline:?} rows {first}..: colour");
+                assert!(band.pixels == full.pixels[at], "{name} {pipeline:?} rows {first}..: record");
+            }
+        }
+        let whole = RenderSettings::new(w, h);
+        let (full, _) = ctx.renderer().render_naive(&scene, &whole, false).expect("naive");
+        let rows = Some(Rows { first: BAND_ALIGN, count: h - BAND_ALIGN });
+        let (band, _) =
+            ctx.renderer().render_naive(&scene, &RenderSettings { rows, ..whole }, false).expect("band");
+        assert!(band.color == full.color[(BAND_ALIGN * w) as usize..], "{name}: naive band");
+    }
+    let bad = RenderSettings { rows: Some(Rows { first: 10, count: 0 }), ..RenderSettings::new(8, 8) };
+    let e = ctx
+        .renderer()
+        .render(&CompiledScene::bundled("lecture").expect("bundled"), &bad)
+        .expect_err("no rows");
+    assert!(e.to_string().contains("at least one row"), "{e}");
+}
+
 /// The naive baseline (the lecture's loop around the scene's map()) renders
 /// every bundled scene under validation: a counting run draws the same picture
 /// as a timed one, every pixel evaluates map() at least at the eye, and the

@@ -33,6 +33,8 @@ layout(std140, set = 0, binding = BINDING_FRAME) uniform Frame {
     float omega;                      // relaxed sphere tracing's over-relaxation factor
     uint tile_stride;                 // compute: the spread order's multiplier over runs of tiles (0: row order)
     uint loop_probe;                  // 2: the trip count of the loop-limit probe (store.glsl), from the host so that no compiler unrolls it
+    uint first_row;                   // the first image row this frame holds (a band of the image; 0: all of it)
+    uint rows;                        // the rows it holds: pixels are stored from row first_row on
     // The scene's bounds as up to 8 pieces; a ray is marched only over the hull
     // of the parts of it inside them. Piece i: clip[2i].w = 0 for a box from
     // clip[2i].xyz to clip[2i+1].xyz, clip[2i+1].w the box's reach (how far
@@ -68,6 +70,8 @@ float depth_scale;
 float omega;
 uint tile_stride;
 uint loop_probe;
+uint first_row;
+uint rows;
 vec4 clip[16];
 
 void load_frame() {
@@ -95,6 +99,8 @@ void load_frame() {
     omega = frame_block.omega;
     tile_stride = frame_block.tile_stride;
     loop_probe = frame_block.loop_probe;
+    first_row = frame_block.first_row;
+    rows = frame_block.rows;
     clip = frame_block.clip;
 }
 

@@ -61,6 +61,12 @@ pub struct FrameUniforms {
     pub tile_stride: u32,
     /// 2: the trip count of the loop-limit probe (glsl/include/store.glsl).
     pub loop_probe: u32,
+    /// The first image row this frame holds (a band; 0 for the whole image).
+    pub first_row: u32,
+    /// The rows this frame holds.
+    pub rows: u32,
+    /// Keeps `clip` on a 16-byte boundary, as std140 places it.
+    pub _pad: [u32; 2],
     /// The scene's clip pieces, two vec4 each (see uniforms.glsl).
     pub clip: [[f32; 4]; 16],
 }
@@ -118,6 +124,8 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
         omega,
         tile_stride,
         loop_probe,
+        first_row,
+        rows,
         clip
     )
 }

@@ -12,7 +12,8 @@ pub mod scenes;
 
 pub use crate::view::{
     camera, clip, options, srgb8, Camera, CameraBasis, Frame, Lanes, Lens, MapEvals, Normals, PipelineKind,
-    Pixel, RenderSettings, Shadows, StepStats, Strategy, Timings, Tracer, View, WorkgroupOrder,
+    Pixel, RenderSettings, Rows, Shadows, StepStats, Strategy, Timings, Tracer, View, WorkgroupOrder,
+    BAND_ALIGN,
 };
 pub use gpu_types::{FrameUniforms, GpuLight};
 pub use renderer::{

@@ -29,6 +29,10 @@ use crate::vk::{
 /// ([`BYTES_PER_PIXEL`]: 80 bytes a pixel), 67 million without (16 bytes).
 pub const FRAME_MEMORY_CAP: u64 = 1 << 30;
 
+/// The most pixels an image may have per side, in bands ([`RenderSettings::rows`]):
+/// its pixel coordinates stay exact in float32.
+pub const MAX_IMAGE_SIDE: u32 = 1 << 20;
+
 /// Bytes of an RGBA32F colour.
 const COLOR_BYTES_PER_PIXEL: u64 = 16;
 
@@ -48,7 +52,17 @@ impl RenderSettings {
     /// # Errors
     /// [`Error::BadSize`] or [`Error::BadSetting`] naming the value.
     pub fn validate(&self, device: &Device) -> Result<()> {
-        check_size(self.width, self.height, self.pixel_data, device)?;
+        self.check_rows()?;
+        // A band's rows are what the device holds; the image's rays need only
+        // exact pixel coordinates in float32.
+        if self.height > MAX_IMAGE_SIDE || self.width > MAX_IMAGE_SIDE {
+            return Err(Error::BadSize {
+                width: self.width,
+                height: self.height,
+                reason: format!("an image may have at most {MAX_IMAGE_SIDE} pixels per side"),
+            });
+        }
+        check_size(self.width, self.band().count, self.pixel_data, device)?;
         self.check_values()
     }
 }
@@ -455,7 +469,7 @@ impl Renderer {
     ) -> Result<(Frame, Option<u64>)> {
         let mut plan = self.plan(scene, settings, pass)?;
         let (pipeline, pipeline_ms) = self.choose_pipeline(scene, &plan, pass)?;
-        let (w, h) = (settings.width, settings.height);
+        let (w, h) = (settings.width, settings.band().count);
         let (groups, tile_stride) = dispatch_grid(self.workgroup_order(settings), w, h, plan.passes);
         plan.uniforms.tile_stride = tile_stride;
         let outputs = self.outputs(w, h, plan.fragment, plan.record)?;
@@ -673,7 +687,7 @@ impl Renderer {
         pipeline_ms: f64,
     ) -> Result<(Frame, Option<u64>)> {
         let device = &self.device;
-        let (w, h) = (settings.width, settings.height);
+        let (w, h) = (settings.width, settings.band().count);
         let (color_bytes, _) = Outputs::sizes(w, h);
         let dispatch = stamps.millis_between(device, 0, 1)?;
         let copies = stamps.millis_between(device, 1, 2)?;
@@ -977,6 +991,9 @@ pub fn frame_uniforms(
         omega: settings.omega,
         tile_stride: 0,
         loop_probe: 2,
+        first_row: settings.band().first,
+        rows: settings.band().count,
+        _pad: [0; 2],
         clip,
     }
 }

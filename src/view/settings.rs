@@ -88,7 +88,26 @@ pub struct RenderSettings {
     /// only and the shader writes no record and keeps no counter: what a plain
     /// image needs (`marcher` turns it on for `--stats`, `--error` and EXR output).
     pub pixel_data: bool,
+    /// Render only rows `first..first + count` of the `width`×`height` image
+    /// (a band: the rays are the whole image's, the frame holds those rows);
+    /// `None` renders them all. Bands that start on a multiple of
+    /// [`BAND_ALIGN`] rows render bit for bit what the whole frame has there.
+    pub rows: Option<Rows>,
 }
+
+/// Rows of an image: the first and how many.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Rows {
+    /// The first row (0 at the top).
+    pub first: u32,
+    /// How many rows, at least 1.
+    pub count: u32,
+}
+
+/// The rows a band should start on a multiple of: a compute invocation's stack
+/// of tiles (8 rows by up to 16 pixels an invocation), so each pixel shares its
+/// SIMD row and invocation with the same neighbours as in the whole frame.
+pub const BAND_ALIGN: u32 = 128;
 
 impl RenderSettings {
     /// Default settings at the given size.
@@ -125,7 +144,32 @@ impl RenderSettings {
             skip: true,
             graze_test: false,
             pixel_data: true,
+            rows: None,
         }
+    }
+
+    /// Checks that [`RenderSettings::rows`], if set, are rows of the image.
+    ///
+    /// # Errors
+    /// [`Error::BadSetting`] naming them.
+    pub fn check_rows(&self) -> Result<()> {
+        if let Some(Rows { first, count }) = self
+            .rows
+            .filter(|r| r.count == 0 || u64::from(r.first) + u64::from(r.count) > u64::from(self.height))
+        {
+            return Err(Error::BadSetting(format!(
+                "rows {first}..{} must be at least one row of the image's {}",
+                u64::from(first) + u64::from(count),
+                self.height
+            )));
+        }
+        Ok(())
+    }
+
+    /// The rows this frame renders: [`RenderSettings::rows`], or all of them.
+    #[must_use]
+    pub fn band(&self) -> Rows {
+        self.rows.unwrap_or(Rows { first: 0, count: self.height })
     }
 
     /// The far distance for `scene`: the setting, else the scene's `far`, else 100.
@@ -223,6 +267,7 @@ impl RenderSettings {
         if !(self.omega.is_finite() && (1.0..2.0).contains(&self.omega)) {
             return Err(Error::BadSetting(format!("omega = {} must lie in [1, 2)", self.omega)));
         }
+        self.check_rows()?;
         Ok(())
     }
 }
