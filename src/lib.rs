@@ -27,6 +27,8 @@
 //! - [`render`]: the GPU renderer and compiled scenes (it re-exports the
 //!   `view` types).
 //! - [`output`]: PNG and EXR files and the `--stats` object.
+//! - [`tiles`]: images in bands past the memory cap, tiles of a still for
+//!   batch jobs (`marcher --tile I/N`) and merging them.
 //! - [`watch`]: waiting for a scene's files to change (`marcher watch`).
 //! - [`gpu_check`]: a device's images against lavapipe references, and its
 //!   timings (`marcher gpu-check`, `scripts/gpu-check.sh`).
@@ -50,6 +52,7 @@ pub mod shaders;
 #[cfg(any(test, feature = "testing"))]
 #[doc(hidden)]
 pub mod testing;
+pub mod tiles;
 pub mod util;
 pub mod view;
 #[doc(hidden)]

@@ -77,25 +77,38 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     util::write_atomic(path, bytes).map_err(|source| Error::Io { path: path.to_path_buf(), source })
 }
 
-/// The float channels an EXR of `frame` holds, sorted by name as EXR requires.
-fn exr_channels(frame: &Frame) -> Result<Vec<(&'static str, Vec<f32>)>> {
-    let c = |k: usize| frame.color.iter().map(|p| p[k]).collect::<Vec<f32>>();
-    #[allow(clippy::cast_precision_loss)]
-    Ok(match frame.view {
-        View::Shaded => vec![("A", c(3)), ("B", c(2)), ("G", c(1)), ("R", c(0))],
-        View::Depth => vec![("Z", frame.pixels.iter().map(|p| p.depth).collect())],
-        View::Normals => vec![
-            ("B", frame.pixels.iter().map(|p| p.normal_z).collect()),
-            ("G", frame.pixels.iter().map(|p| p.normal_y).collect()),
-            ("R", frame.pixels.iter().map(|p| p.normal_x).collect()),
-        ],
-        View::Steps => vec![("Y", frame.pixels.iter().map(|p| p.steps as f32).collect())],
+/// The names of the float channels an EXR of `view` holds, sorted as EXR requires.
+fn exr_channel_names(view: View) -> Result<&'static [&'static str]> {
+    Ok(match view {
+        View::Shaded => &["A", "B", "G", "R"],
+        View::Depth => &["Z"],
+        View::Normals => &["B", "G", "R"],
+        View::Steps => &["Y"],
         View::Distance => return Err(Error::BadSetting("the distance view cannot be written as EXR".into())),
     })
 }
 
-/// An uncompressed single-part scanline OpenEXR file of 32-bit float channels.
-fn encode_exr(width: u32, height: u32, channels: &[(&str, Vec<f32>)]) -> Vec<u8> {
+/// The float channels of `frame`'s pixels, in [`exr_channel_names`]' order.
+fn exr_channels(frame: &Frame) -> Result<Vec<Vec<f32>>> {
+    let c = |k: usize| frame.color.iter().map(|p| p[k]).collect::<Vec<f32>>();
+    #[allow(clippy::cast_precision_loss)]
+    Ok(match frame.view {
+        View::Shaded => vec![c(3), c(2), c(1), c(0)],
+        View::Depth => vec![frame.pixels.iter().map(|p| p.depth).collect()],
+        View::Normals => vec![
+            frame.pixels.iter().map(|p| p.normal_z).collect(),
+            frame.pixels.iter().map(|p| p.normal_y).collect(),
+            frame.pixels.iter().map(|p| p.normal_x).collect(),
+        ],
+        View::Steps => vec![frame.pixels.iter().map(|p| p.steps as f32).collect()],
+        View::Distance => return Err(Error::BadSetting("the distance view cannot be written as EXR".into())),
+    })
+}
+
+/// The header and line offset table of an uncompressed single-part scanline
+/// OpenEXR file of 32-bit float `channels`; the lines follow, each
+/// [`exr_line_bytes`] long.
+fn exr_header(width: u32, height: u32, channels: &[&str]) -> Vec<u8> {
     fn attr(out: &mut Vec<u8>, name: &str, kind: &str, value: &[u8]) {
         for s in [name, kind] {
             out.extend_from_slice(s.as_bytes());
@@ -108,7 +121,7 @@ fn encode_exr(width: u32, height: u32, channels: &[(&str, Vec<f32>)]) -> Vec<u8>
     let (w, h) = (i32::try_from(width).unwrap_or(0), i32::try_from(height).unwrap_or(0));
     let mut out = vec![0x76, 0x2f, 0x31, 0x01, 2, 0, 0, 0];
     let mut chlist = Vec::new();
-    for (name, _) in channels {
+    for name in channels {
         chlist.extend_from_slice(name.as_bytes());
         chlist.push(0);
         chlist.extend_from_slice(&i32s(&[2, 0, 1, 1])); // FLOAT, pLinear + reserved, x/y sampling
@@ -123,24 +136,217 @@ fn encode_exr(width: u32, height: u32, channels: &[(&str, Vec<f32>)]) -> Vec<u8>
     attr(&mut out, "screenWindowCenter", "v2f", &[0; 8]);
     attr(&mut out, "screenWindowWidth", "float", &1.0_f32.to_le_bytes());
     out.push(0);
-    let width = width as usize;
-    let line_bytes = 8 + width * 4 * channels.len();
-    let table_start = out.len();
-    let first_line = table_start + 8 * height as usize;
-    for y in 0..height as usize {
-        out.extend_from_slice(&((first_line + y * line_bytes) as u64).to_le_bytes());
-    }
-    for y in 0..height {
-        out.extend_from_slice(&y.to_le_bytes());
-        out.extend_from_slice(&u32::try_from(width * 4 * channels.len()).unwrap_or(0).to_le_bytes());
-        let row = y as usize * width;
-        for (_, data) in channels {
-            for v in &data[row..row + width] {
-                out.extend_from_slice(&v.to_le_bytes());
-            }
-        }
+    let line_bytes = exr_line_bytes(width, channels.len());
+    let first_line = out.len() as u64 + 8 * u64::from(height);
+    for y in 0..u64::from(height) {
+        out.extend_from_slice(&(first_line + y * line_bytes).to_le_bytes());
     }
     out
+}
+
+/// Bytes of one line of the EXR [`exr_header`] describes: its row number, its
+/// size and `channels` × `width` floats.
+fn exr_line_bytes(width: u32, channels: usize) -> u64 {
+    8 + u64::from(width) * 4 * channels as u64
+}
+
+/// Where an image's rows go as they are rendered: a PNG or EXR encoder
+/// writing into a file or a buffer. Rows come band by band, top to bottom
+/// ([`RowSink::push`]); the image is whole once all its rows are in.
+pub struct RowSink<'w> {
+    /// The PNG encoder's stream of rows, or the EXR file after its header.
+    out: &'w mut (dyn std::io::Write + 'w),
+    format: Format,
+    view: View,
+    width: u32,
+    height: u32,
+    next_row: u32,
+    path: &'w Path,
+}
+
+impl std::fmt::Debug for RowSink<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RowSink")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .field("next_row", &self.next_row)
+            .finish_non_exhaustive()
+    }
+}
+
+impl RowSink<'_> {
+    /// Adds `frame`'s rows (its colour; for an EXR of a data view, its
+    /// record), the next rows of the image: `frame` must be as wide as the
+    /// image and no taller than what is left of it.
+    ///
+    /// # Errors
+    /// [`Error::BadSetting`] for a frame that does not fit, [`Error::Encode`]
+    /// or [`Error::Io`] from the encoder.
+    pub fn push(&mut self, frame: &Frame) -> Result<()> {
+        if frame.width != self.width || frame.height > self.height - self.next_row || frame.view != self.view
+        {
+            return Err(Error::BadSetting(format!(
+                "a {}×{} {:?} band does not fit rows {}.. of the {}×{} {:?} image {}",
+                frame.width,
+                frame.height,
+                frame.view,
+                self.next_row,
+                self.width,
+                self.height,
+                self.view,
+                self.path.display()
+            )));
+        }
+        let io = |source| Error::Io { path: self.path.to_path_buf(), source };
+        let w = &mut self.out;
+        match self.format {
+            Format::Png => {
+                // Row by row, so the encoder sees the same writes however the
+                // rows were split into bands (and writes the same bytes).
+                let rgba = frame.to_srgb8();
+                for row in rgba.chunks(4 * self.width as usize) {
+                    w.write_all(row).map_err(io)?;
+                }
+            }
+            Format::Exr => {
+                let channels = exr_channels(frame)?;
+                let width = self.width as usize;
+                let mut line = Vec::with_capacity(
+                    usize::try_from(exr_line_bytes(self.width, channels.len())).unwrap_or(0),
+                );
+                for y in 0..frame.height {
+                    line.clear();
+                    line.extend_from_slice(&(self.next_row + y).to_le_bytes());
+                    line.extend_from_slice(
+                        &u32::try_from(width * 4 * channels.len()).unwrap_or(0).to_le_bytes(),
+                    );
+                    let row = y as usize * width;
+                    for data in &channels {
+                        for v in &data[row..row + width] {
+                            line.extend_from_slice(&v.to_le_bytes());
+                        }
+                    }
+                    w.write_all(&line).map_err(io)?;
+                }
+            }
+        }
+        self.next_row += frame.height;
+        Ok(())
+    }
+
+    /// Adds whole rows of 8-bit RGBA (sRGB) to a PNG, as [`RowSink::push`]
+    /// adds a frame's.
+    ///
+    /// # Errors
+    /// [`Error::BadSetting`] for an EXR, a part of a row or more rows than are
+    /// left; [`Error::Io`] from the encoder.
+    pub fn push_rgba8(&mut self, rgba: &[u8]) -> Result<()> {
+        let row_bytes = 4 * self.width as usize;
+        let rows = rgba.len() / row_bytes.max(1);
+        if self.format != Format::Png
+            || rgba.len() % row_bytes.max(1) != 0
+            || rows > (self.height - self.next_row) as usize
+        {
+            return Err(Error::BadSetting(format!(
+                "{} bytes are not whole RGBA8 rows of the rest of the {}×{} PNG {}",
+                rgba.len(),
+                self.width,
+                self.height,
+                self.path.display()
+            )));
+        }
+        for row in rgba.chunks(row_bytes) {
+            self.out.write_all(row).map_err(|source| Error::Io { path: self.path.to_path_buf(), source })?;
+        }
+        self.next_row += u32::try_from(rows).unwrap_or(u32::MAX);
+        Ok(())
+    }
+}
+
+use std::io::Write as _;
+
+/// Encodes a `width`×`height` image of `view` in `format` into `out`, its
+/// rows pushed by `fill`; a PNG carries the `text` chunks (keyword, text).
+/// The same rows give the same bytes however they were split into bands.
+///
+/// # Errors
+/// `fill`'s error; [`Error::Encode`] or [`Error::Io`] (naming `path`) from
+/// the encoder; [`Error::BadSetting`] where `fill` left rows out.
+pub fn encode_rows(
+    out: &mut dyn std::io::Write,
+    path: &Path,
+    format: Format,
+    (view, width, height): (View, u32, u32),
+    text: &[(String, String)],
+    fill: impl FnOnce(&mut RowSink<'_>) -> Result<()>,
+) -> Result<()> {
+    format.check_view(view)?;
+    let encode = |e: png::EncodingError| Error::Encode { path: path.to_path_buf(), message: e.to_string() };
+    let short = |next: u32| Error::BadSetting(format!("{} got {next} of its {height} rows", path.display()));
+    match format {
+        Format::Png => {
+            let mut encoder = png::Encoder::new(out, width, height);
+            encoder.set_color(png::ColorType::Rgba);
+            encoder.set_depth(png::BitDepth::Eight);
+            encoder.set_compression(png::Compression::Fast);
+            for (k, t) in text {
+                encoder.add_text_chunk(k.clone(), t.clone()).map_err(encode)?;
+            }
+            let mut writer = encoder.write_header().map_err(encode)?;
+            let mut stream = writer.stream_writer().map_err(encode)?;
+            let mut sink = RowSink { out: &mut stream, format, view, width, height, next_row: 0, path };
+            fill(&mut sink)?;
+            if sink.next_row != height {
+                return Err(short(sink.next_row));
+            }
+            stream.finish().map_err(encode)?;
+            writer.finish().map_err(encode)
+        }
+        Format::Exr => {
+            let names = exr_channel_names(view)?;
+            out.write_all(&exr_header(width, height, names))
+                .map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+            let mut sink = RowSink { out, format, view, width, height, next_row: 0, path };
+            fill(&mut sink)?;
+            if sink.next_row != height {
+                return Err(short(sink.next_row));
+            }
+            Ok(())
+        }
+    }
+}
+
+/// [`encode_rows`] into the file `path`, atomically: nothing is there until
+/// every row is in, and a failure leaves no file (nor a temporary).
+///
+/// # Errors
+/// As [`encode_rows`].
+pub fn write_rows(
+    path: &Path,
+    format: Format,
+    image: (View, u32, u32),
+    text: &[(String, String)],
+    fill: impl FnOnce(&mut RowSink<'_>) -> Result<()>,
+) -> Result<()> {
+    let failed = util::write_atomic_with(path, |file| {
+        encode_rows(file, path, format, image, text, fill).map_err(Failed::Other)
+    });
+    failed.map_err(|f| match f {
+        Failed::Io(source) => Error::Io { path: path.to_path_buf(), source },
+        Failed::Other(e) => e,
+    })
+}
+
+/// Why [`write_rows`] failed: the temporary file's I/O, or the encoding.
+enum Failed {
+    Io(std::io::Error),
+    Other(Error),
+}
+
+impl From<std::io::Error> for Failed {
+    fn from(e: std::io::Error) -> Self {
+        Self::Io(e)
+    }
 }
 
 /// Encodes `frame` in `format`.
@@ -148,13 +354,11 @@ fn encode_exr(width: u32, height: u32, channels: &[(&str, Vec<f32>)]) -> Vec<u8>
 /// # Errors
 /// [`Error::Encode`], or [`Error::BadSetting`] for a view the format cannot hold.
 pub fn encode(frame: &Frame, format: Format, path: &Path) -> Result<Vec<u8>> {
-    match format {
-        Format::Exr => {
-            format.check_view(frame.view)?;
-            Ok(encode_exr(frame.width, frame.height, &exr_channels(frame)?))
-        }
-        Format::Png => encode_png(frame.width, frame.height, &frame.to_srgb8(), path),
-    }
+    let mut out = Vec::new();
+    encode_rows(&mut out, path, format, (frame.view, frame.width, frame.height), &[], |sink| {
+        sink.push(frame)
+    })?;
+    Ok(out)
 }
 
 /// Encodes `width`×`height` RGBA8 pixels as a PNG (`path` names it in errors).
@@ -175,7 +379,7 @@ pub fn encode_png(width: u32, height: u32, rgba: &[u8], path: &Path) -> Result<V
 /// [`Error::BadSetting`], [`Error::Encode`] or [`Error::Io`].
 pub fn save(frame: &Frame, path: &Path) -> Result<()> {
     let format = Format::from_path(path)?;
-    write_atomic(path, &encode(frame, format, path)?)
+    write_rows(path, format, (frame.view, frame.width, frame.height), &[], |sink| sink.push(frame))
 }
 
 /// `timings_ms` of the stats object.

@@ -85,10 +85,23 @@ static TEMP_CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::
 /// # Errors
 /// The I/O error of creating, writing, syncing or renaming.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_atomic_with(path, |w| w.write_all(bytes))
+}
+
+/// [`write_atomic`] for a file written piece by piece: `write` fills the
+/// temporary through a buffer; only when it succeeds is the file flushed,
+/// synced and renamed over `path`. On any error the temporary is removed.
+///
+/// # Errors
+/// `write`'s error, or the I/O error of creating, syncing or renaming.
+pub fn write_atomic_with<E: From<std::io::Error>>(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<fs::File>) -> Result<(), E>,
+) -> Result<(), E> {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     // A name already taken (a temporary a crashed process with this id left)
     // is passed over for the next.
-    let (tmp, mut file) = (|| loop {
+    let (tmp, file) = (|| loop {
         let call = TEMP_CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let tmp = parent_dir(path).join(format!(".{name}.{}-{call}.tmp", std::process::id()));
         match fs::File::options().write(true).create_new(true).open(&tmp) {
@@ -96,12 +109,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
             opened => return opened.map(|f| (tmp, f)),
         }
     })()?;
-    let written = (|| {
-        file.write_all(bytes)?;
+    let mut out = std::io::BufWriter::with_capacity(1 << 20, file);
+    let written = write(&mut out).and_then(|()| {
+        let file = out.into_inner().map_err(std::io::IntoInnerError::into_error)?;
         file.sync_all()?;
         drop(file);
-        fs::rename(&tmp, path)
-    })();
+        Ok(fs::rename(&tmp, path)?)
+    });
     if written.is_err() {
         let _ = fs::remove_file(&tmp);
     }

@@ -218,16 +218,18 @@ fn bad_sizes_exit_2_with_one_line_and_no_file() {
     let mut cases = vec![("0x0", "at least 1"), ("abc", "abc"), ("12x", "height"), ("-3x4", "width")];
     if vulkan {
         // Checked against the device's limits and the memory cap.
-        cases.extend([
-            ("100000x100000", "100000x100000"),
-            ("16385x16", "pixels per side"),
-            ("16384x16384", "MiB"),
-        ]);
+        cases.extend([("100000x100000", "100000x100000"), ("16385x16", "pixels per side")]);
     }
     for (size, mentions) in cases {
         let o = render(&dir, &["--size", size, "-o", "keep.png"]);
         assert_refused(&o, 2, mentions);
         assert_eq!(std::fs::read(dir.join("keep.png")).expect("read"), b"old", "{size} touched the output");
+    }
+    if vulkan {
+        // Past the memory cap an image renders in bands, which --stats cannot sum up.
+        let o = render(&dir, &["--size", "16384x16384", "--stats", "-o", "keep.png"]);
+        assert_refused(&o, 2, "in one piece");
+        assert_eq!(std::fs::read(dir.join("keep.png")).expect("read"), b"old", "--stats touched the output");
     }
     assert_eq!(pngs_in(&dir).len(), 1, "stray files: {:?}", pngs_in(&dir));
 }
@@ -556,6 +558,74 @@ fn a_batch_task_renders_its_share_of_frames_as_the_whole_run_does() {
         assert_eq!(bytes(name), bytes(&format!("all_{i}.png")), "{name} is frame {i} of the whole run");
     }
     assert_eq!(bytes("task_1.png"), None);
+}
+
+/// Four tiles of a still, each rendered by its own process (one through the
+/// scheduler's index), merged: the one-process PNG byte for byte. A missing,
+/// repeated or foreign tile is refused by name and nothing is written.
+#[test]
+fn four_tiles_from_four_processes_merge_into_the_one_process_image() {
+    let dir = temp_dir();
+    for (args, mentions) in [
+        (&["--tile", "4/4", "-o", "t.png"][..], "0 ≤ I < N"),
+        (&["--tile", "2", "-o", "t.png"][..], "needs --index-from-env"),
+        (&["--tile", "20/30", "-o", "t.png"][..], "at most 2"),
+        (&["--tile", "1/2", "-o", "t.exr"][..], "PNG tiles"),
+        (&["--tile", "1/2", "--frames", "3", "-o", "t_%d.png"][..], "cannot be used with"),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+            .args(["hand", "--size", "40x200"])
+            .args(args)
+            .current_dir(&dir)
+            .env_remove("SLURM_ARRAY_TASK_ID")
+            .env_remove("JOB_COMPLETION_INDEX")
+            .output()
+            .expect("run");
+        assert_refused(&o, 2, mentions);
+    }
+    assert!(pngs_in(&dir).is_empty(), "a refused task wrote {:?}", pngs_in(&dir));
+    if !has_vulkan() {
+        return;
+    }
+    let still = ["hand", "--size", "64x600"];
+    let run = |extra: &[&str], env: Option<(&str, &str)>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_marcher"));
+        c.args(still).args(extra).current_dir(&dir).env("VK_INSTANCE_LAYERS", "VK_LAYER_KHRONOS_validation");
+        c.env("MARCHER_CACHE_DIR", dir.join("cache"))
+            .env_remove("SLURM_ARRAY_TASK_ID")
+            .env_remove("JOB_COMPLETION_INDEX");
+        if let Some((k, v)) = env {
+            c.env(k, v);
+        }
+        let o = c.output().expect("run");
+        assert_clean_success(&o);
+    };
+    run(&["-o", "whole.png"], None);
+    for i in 0..3 {
+        run(&["--tile", &format!("{i}/4"), "-o", &format!("tile{i}.png")], None);
+    }
+    run(&["--tile", "4", "--index-from-env", "-o", "tile3.png"], Some(("SLURM_ARRAY_TASK_ID", "3")));
+    let merge = |out: &str, tiles: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_marcher"))
+            .args(["merge", "-o", out])
+            .args(tiles)
+            .current_dir(&dir)
+            .output()
+            .expect("run merge")
+    };
+    assert_clean_success(&merge("merged.png", &["tile2.png", "tile0.png", "tile3.png", "tile1.png"]));
+    let bytes = |name: &str| std::fs::read(dir.join(name)).expect(name);
+    assert!(bytes("merged.png") == bytes("whole.png"), "the merged tiles differ from the one-process image");
+    run(&["--time", "1", "--tile", "1/4", "-o", "other.png"], None);
+    for (tiles, mentions) in [
+        (&["tile0.png", "tile1.png", "tile3.png"][..], "tile 2 of 4 missing"),
+        (&["tile0.png", "tile1.png", "tile1.png", "tile2.png", "tile3.png"][..], "tile 1/4 is given twice"),
+        (&["tile0.png", "other.png", "tile2.png", "tile3.png"][..], "another render"),
+        (&["tile0.png", "whole.png"][..], "whole.png is not a tile"),
+    ] {
+        assert_refused(&merge("bad.png", tiles), 2, mentions);
+        assert!(!dir.join("bad.png").exists(), "a refused merge wrote a file");
+    }
 }
 
 #[test]

@@ -18,7 +18,8 @@ pub use crate::view::{
 pub use gpu_types::{FrameUniforms, GpuLight};
 pub use renderer::{
     check_size, dispatch_grid, frame_uniforms, gpu_lights, rebase_origin, spread_stride, Renderer,
-    RendererDesc, BYTES_PER_PIXEL, FRAME_MEMORY_CAP, REBASE_DISTANCE, SPREAD_RUN, WORKGROUP,
+    RendererDesc, BYTES_PER_PIXEL, COLOR_BYTES_PER_PIXEL, FRAME_MEMORY_CAP, MAX_IMAGE_SIDE, REBASE_DISTANCE,
+    SPREAD_RUN, WORKGROUP,
 };
 pub use scenes::{
     bundled_scenes, load_scene, load_scene_with, BundledInfo, CompiledScene, ShaderCache, DEFAULT_SCENE,

@@ -34,7 +34,7 @@ pub const FRAME_MEMORY_CAP: u64 = 1 << 30;
 pub const MAX_IMAGE_SIDE: u32 = 1 << 20;
 
 /// Bytes of an RGBA32F colour.
-const COLOR_BYTES_PER_PIXEL: u64 = 16;
+pub const COLOR_BYTES_PER_PIXEL: u64 = 16;
 
 /// Bytes of device memory per pixel: an RGBA32F colour and a [`Pixel`].
 pub const BYTES_PER_PIXEL: u64 = COLOR_BYTES_PER_PIXEL + size_of::<Pixel>() as u64;

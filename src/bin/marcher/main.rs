@@ -17,6 +17,7 @@ use marcher::render::{
     bundled_scenes, cache, load_scene_with, Camera, Frame, Lanes, Lens, Normals, PipelineKind,
     RenderSettings, Renderer, RendererDesc, Shadows, Strategy, Tracer, View, WorkgroupOrder, DEFAULT_SCENE,
 };
+use marcher::tiles;
 use marcher::vk::{list_devices, Instance, InstanceDesc};
 use marcher::Error;
 
@@ -80,6 +81,17 @@ enum Command {
     /// lavapipe references, under validation; then warm timings
     /// (scripts/gpu-check.sh runs it; docs/testing.md).
     GpuCheck(GpuCheckArgs),
+    /// Put the tiles of one still (`marcher … --tile I/N` each) together into
+    /// the PNG one process would have written; a missing, repeated or foreign
+    /// tile is refused and nothing is written.
+    Merge {
+        /// Where the image goes (.png).
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+        /// The tiles' files, in any order.
+        #[arg(required = true, value_name = "TILE")]
+        tiles: Vec<PathBuf>,
+    },
 }
 
 #[derive(Debug, Args)]
@@ -116,6 +128,7 @@ const DIAGNOSTICS: &str = "Diagnostics and research";
 
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("sequence").args(["frames", "turntable"])))]
+#[command(group(clap::ArgGroup::new("batch").args(["frames", "turntable", "tile"])))]
 struct Cli {
     /// A bundled scene (see `marcher list scenes`), a scene file, or grid:N (the
     /// benchmark scene of N spheres and boxes on a grid).
@@ -144,11 +157,16 @@ struct Cli {
     /// named by their place in it: one machine's share of a batch job.
     #[arg(long, value_name = "A..B", value_parser = parse_range, requires = "sequence", help_heading = OUTPUT)]
     frame_range: Option<(u32, u32)>,
-    /// Render the one frame of the sequence that the batch scheduler's index
-    /// names: SLURM_ARRAY_TASK_ID (a Slurm job array) or JOB_COMPLETION_INDEX
-    /// (a Kubernetes Indexed Job).
-    #[arg(long, requires = "sequence", conflicts_with = "frame_range", help_heading = OUTPUT)]
+    /// Render the one frame of the sequence (or the one tile, with `--tile N`)
+    /// that the batch scheduler's index names: SLURM_ARRAY_TASK_ID (a Slurm
+    /// job array) or JOB_COMPLETION_INDEX (a Kubernetes Indexed Job).
+    #[arg(long, requires = "batch", conflicts_with = "frame_range", help_heading = OUTPUT)]
     index_from_env: bool,
+    /// Render only tile I of N of the still: a band of whole 128-row strips,
+    /// written as a PNG that `marcher merge` puts together with the others
+    /// (`--tile N` with --index-from-env takes I from the scheduler).
+    #[arg(long, value_name = "I/N", value_parser = parse_tile, conflicts_with_all = ["sequence", "naive", "error"], help_heading = OUTPUT)]
+    tile: Option<(Option<u32>, u32)>,
     /// Frames per second of an animation: frame i is at time T + i / F.
     #[arg(
         long,
@@ -310,7 +328,21 @@ fn parse_range(s: &str) -> Result<(u32, u32), String> {
     Ok((a, b))
 }
 
-/// The frame index a batch scheduler gives this task.
+fn parse_tile(s: &str) -> Result<(Option<u32>, u32), String> {
+    let num = |v: &str, what: &str| {
+        v.trim().parse::<u32>().map_err(|e| format!("{v:?} in {s:?} is not a {what}: {e}"))
+    };
+    let (index, count) = match s.split_once('/') {
+        Some((i, n)) => (Some(num(i, "tile number")?), num(n, "tile count")?),
+        None => (None, num(s, "tile count")?),
+    };
+    if count == 0 || index.is_some_and(|i| i >= count) {
+        return Err(format!("{s:?}: tile I of N needs 0 ≤ I < N"));
+    }
+    Ok((index, count))
+}
+
+/// The frame (or tile) index a batch scheduler gives this task.
 fn index_from_env() -> Result<u32, Error> {
     for var in ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX"] {
         if let Ok(v) = std::env::var(var) {
@@ -325,6 +357,21 @@ fn index_from_env() -> Result<u32, Error> {
 }
 
 impl Cli {
+    /// The tile --tile asks for, its index from the scheduler where not given.
+    fn tile(&self) -> Option<Result<tiles::Tile, Error>> {
+        let (index, count) = self.tile?;
+        Some(match (index, self.index_from_env) {
+            (Some(index), false) => Ok(tiles::Tile { index, count }),
+            (None, true) => index_from_env().map(|index| tiles::Tile { index, count }),
+            (Some(_), true) => Err(Error::BadSetting(
+                "--tile I/N names its tile: with --index-from-env give only the count, --tile N".into(),
+            )),
+            (None, false) => Err(Error::BadSetting(format!(
+                "--tile {count} needs --index-from-env, or name the tile: --tile I/{count}"
+            ))),
+        })
+    }
+
     /// The frames this run renders of a sequence of `n`: all, --frame-range's
     /// or the scheduler's one.
     fn frames_to_render(&self, n: u32) -> Result<std::ops::Range<u32>, Error> {
@@ -451,6 +498,9 @@ fn main() -> ExitCode {
             print_all(&text)
         }
         Some(Command::GpuCheck(args)) => gpu_check(args),
+        Some(Command::Merge { output, tiles }) => {
+            output::check_output_path(output).and_then(|_| tiles::merge(output, tiles)).map(drop)
+        }
         Some(Command::Watch(cli)) => watch::watch(cli),
         Some(Command::View(cli)) => view::view(cli),
         Some(Command::Man) => {
@@ -526,8 +576,9 @@ fn new_renderer(cli: &Cli) -> Result<Renderer, Error> {
     })
 }
 
-/// Renders what `cli` asks for (one image or a sequence), writes it and prints
-/// its stats where asked; the last frame.
+/// Renders what `cli` asks for (one image, a tile or a sequence), writes it and
+/// prints its stats where asked; the last frame (none where the image took
+/// several bands).
 fn draw(
     cli: &Cli,
     renderer: &Renderer,
@@ -535,32 +586,76 @@ fn draw(
     settings: &RenderSettings,
     format: output::Format,
     start: Instant,
-) -> Result<Frame, Error> {
-    // Checked once before the first frame (also for animations).
-    settings.validate(renderer.device())?;
+) -> Result<Option<Frame>, Error> {
     if let Some(n) = cli.frame_count() {
-        return animate(cli, renderer, scene, settings, n, format);
+        // Checked once before the first frame.
+        settings.validate(renderer.device())?;
+        return animate(cli, renderer, scene, settings, n, format).map(Some);
     }
-    let frame = if cli.naive {
-        renderer.render_naive(scene, settings, false)?.0
-    } else {
-        renderer.render(scene, settings)?
-    };
-    let error = if cli.error {
-        let dir = cache::default_dir().unwrap_or_else(std::env::temp_dir);
-        let reference = marcher::reference::Reference::cached(&scene.scene, settings, &dir)?;
-        Some(marcher::reference::compare(&frame, &reference))
-    } else {
-        None
-    };
-    let encode_start = Instant::now();
-    let bytes = output::encode(&frame, format, &cli.output)?;
-    output::write_atomic(&cli.output, &bytes)?;
-    let encode_ms = encode_start.elapsed().as_secs_f64() * 1e3;
-    if cli.stats {
-        print_stats(renderer, scene, settings, &frame, error, encode_ms, start)?;
+    if cli.naive {
+        settings.validate(renderer.device())?;
+        let frame = renderer.render_naive(scene, settings, false)?.0;
+        let encode_start = Instant::now();
+        output::save(&frame, &cli.output)?;
+        if cli.stats {
+            print_stats(
+                renderer,
+                scene,
+                settings,
+                &frame,
+                None,
+                encode_start.elapsed().as_secs_f64() * 1e3,
+                start,
+            )?;
+        }
+        return Ok(Some(frame));
     }
-    Ok(frame)
+    // Past the memory cap the image renders in bands, streamed to the file.
+    let bands = tiles::bands(settings, renderer, marcher::render::FRAME_MEMORY_CAP)?;
+    if bands.len() > 1 && (cli.stats || cli.error) {
+        return Err(Error::BadSetting(format!(
+            "a {}×{} image renders in {} bands past the memory cap, and --stats and --error need it in one piece",
+            settings.width,
+            settings.band().count,
+            bands.len()
+        )));
+    }
+    let text = match cli.tile() {
+        Some(tile) => {
+            let tile = tile?;
+            let rows = settings.band();
+            tiles::tile_text(&tiles::TileInfo {
+                index: tile.index,
+                count: tile.count,
+                width: settings.width,
+                height: settings.height,
+                first_row: rows.first,
+                rows: rows.count,
+                render: tiles::render_key(scene, settings),
+            })
+        }
+        None => Vec::new(),
+    };
+    let rendered = tiles::render_to_file(
+        renderer,
+        scene,
+        settings,
+        &cli.output,
+        marcher::render::FRAME_MEMORY_CAP,
+        &text,
+    )?;
+    let Some(frame) = rendered.frame else { return Ok(None) };
+    if cli.stats || cli.error {
+        let error = if cli.error {
+            let dir = cache::default_dir().unwrap_or_else(std::env::temp_dir);
+            let reference = marcher::reference::Reference::cached(&scene.scene, settings, &dir)?;
+            Some(marcher::reference::compare(&frame, &reference))
+        } else {
+            None
+        };
+        print_stats(renderer, scene, settings, &frame, error, rendered.encode_ms, start)?;
+    }
+    Ok(Some(frame))
 }
 
 /// `marcher gpu-check`: makes the references or runs the check, prints its table.
@@ -675,6 +770,15 @@ fn settings_from(
     }
     if let Some(n) = cli.frame_count() {
         cli.frames_to_render(n)?;
+    }
+    if let Some(tile) = cli.tile() {
+        if format != output::Format::Png {
+            return Err(Error::BadSetting(format!(
+                "--tile writes PNG tiles for `marcher merge`; {} is not a .png",
+                cli.output.display()
+            )));
+        }
+        settings.rows = Some(tile?.rows(settings.height)?);
     }
     settings.check_values()?;
     Ok(settings)

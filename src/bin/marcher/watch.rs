@@ -57,7 +57,17 @@ fn render_once(
     files.extend(scene.read_files());
     let mut settings = settings_from(cli, &scene, format)?;
     settings.pixel_data = true; // the evaluation count of the render's line
-    let frame = draw(cli, renderer, &scene, &settings, format, start)?;
+    let ms = |start: Instant| start.elapsed().as_secs_f64() * 1e3;
+    let Some(frame) = draw(cli, renderer, &scene, &settings, format, start)? else {
+        return Ok(format!(
+            "{}: {}x{} in bands past the memory cap, in {:.0} ms → {}",
+            cli.scene,
+            settings.width,
+            settings.height,
+            ms(start),
+            cli.output.display()
+        ));
+    };
     let (frames, evals) = match cli.frame_count() {
         Some(n) => (format!("{n} frames of "), "map() evaluations in the last"),
         None => (String::new(), "map() evaluations"),
@@ -67,7 +77,7 @@ fn render_once(
         cli.scene,
         frame.width,
         frame.height,
-        start.elapsed().as_secs_f64() * 1e3,
+        ms(start),
         frame.map_evals().total,
         cli.output.display()
     ))
