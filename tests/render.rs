@@ -278,6 +278,52 @@ fn bands_of_rows_are_the_whole_frames_rows() {
     assert!(e.to_string().contains("at least one row"), "{e}");
 }
 
+/// `scenes/many.scene` is written with parts and loops; the 210 lines it
+/// stands for (spheres where column + row is even, boxes where odd, row by
+/// row) give the same generated code, the same lowered tree and the same
+/// frame, bit for bit.
+#[test]
+fn the_looped_many_scene_is_its_flat_list() {
+    use std::fmt::Write as _;
+    let looped =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/many.scene")).expect("read");
+    let head: String = looped
+        .lines()
+        .filter(|l| l.starts_with("camera") || l.starts_with("light") || l.starts_with("material"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let mut flat = head + "union {\n    plane normal=(0, 1, 0) material=floor\n";
+    for j in 0..14 {
+        for i in 0..15 {
+            let (x, z) = (-10.5 + 1.5 * f64::from(i), -9.75 + 1.5 * f64::from(j));
+            let _ = if (i + j) % 2 == 0 {
+                writeln!(flat, "    translate by=({x}, 0.5, {z}) {{ sphere radius=0.5 material=a }}")
+            } else {
+                writeln!(flat, "    translate by=({x}, 0.4, {z}) {{ box half=(0.4, 0.4, 0.4) material=b }}")
+            };
+        }
+    }
+    flat.push_str("}\n");
+    let lib = marcher::render::scenes::library();
+    let parse = |text: &str| marcher::scene::parse(text, "many.scene").expect("parse");
+    let (a, b) = (parse(&looped), parse(&flat));
+    let (la, lb) = (
+        marcher::scene::lower(&a, 0.0, "a").expect("lower"),
+        marcher::scene::lower(&b, 0.0, "b").expect("lower"),
+    );
+    assert_eq!(la, lb, "the lowered trees differ");
+    let ga = marcher::scene::glsl_for(&a, "a", "many", &lib).expect("glsl").glsl;
+    let gb = marcher::scene::glsl_for(&b, "b", "many", &lib).expect("glsl").glsl;
+    assert!(ga == gb, "the generated code differs");
+    let Some(ctx) = validated() else { return };
+    let settings = RenderSettings::new(160, 90);
+    let bundled =
+        ctx.renderer().render(&CompiledScene::bundled("many").expect("bundled"), &settings).expect("render");
+    let from_flat = CompiledScene::from_scene(b, "flat", "flat", None).expect("compile");
+    let frame = ctx.renderer().render(&from_flat, &settings).expect("render");
+    assert!(frame.color == bundled.color && frame.pixels == bundled.pixels, "the frames differ");
+}
+
 /// The naive baseline (the lecture's loop around the scene's map()) renders
 /// every bundled scene under validation: a counting run draws the same picture
 /// as a timed one, every pixel evaluates map() at least at the eye, and the
