@@ -560,6 +560,36 @@ fn a_batch_task_renders_its_share_of_frames_as_the_whole_run_does() {
     assert_eq!(bytes("task_1.png"), None);
 }
 
+/// `marcher check` lists every problem it finds with its line and a caret
+/// (exit 2, nothing written), and says ok for a good file (exit 0), with no
+/// device needed for either.
+#[test]
+fn check_shows_every_problem_with_its_line_and_passes_a_good_file() {
+    let dir = temp_dir();
+    std::fs::write(dir.join("bad.scene"), "union {\n    sphere radius=-1\n    spere radius=1\n}\n")
+        .expect("write");
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args(["check", "bad.scene"])
+        .current_dir(&dir)
+        .output()
+        .expect("run");
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("error: radius must be > 0, found -1\n --> bad.scene:2:19\n"), "{err}");
+    assert!(err.contains("3 |     spere radius=1\n  |     ^^^^^\n"), "{err}");
+    assert!(err.trim_end().ends_with("marcher: error: bad.scene: 2 problems (above)"), "{err}");
+    std::fs::write(dir.join("good.scene"), "sphere radius=1\n").expect("write");
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args(["check", "good.scene"])
+        .current_dir(&dir)
+        .env("MARCHER_CACHE_DIR", dir.join("cache"))
+        .output()
+        .expect("run");
+    assert_clean_success(&o);
+    assert_eq!(String::from_utf8_lossy(&o.stdout), "good.scene: ok, 1 nodes, 1 lights, 1 materials\n");
+    assert!(pngs_in(&dir).iter().all(|p| p.extension().is_none_or(|e| e != "png")), "check wrote an image");
+}
+
 /// Four tiles of a still, each rendered by its own process (one through the
 /// scheduler's index), merged: the one-process PNG byte for byte. A missing,
 /// repeated or foreign tile is refused by name and nothing is written.

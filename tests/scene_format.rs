@@ -563,6 +563,37 @@ fn every_bad_input_names_file_line_and_column() {
     }
 }
 
+/// `parse_all` goes on past a shape with a problem: each shape's first
+/// problem, in file order, inside blocks too, and a problem outside the shapes
+/// ends the list there; `snippet` shows the line with a caret under the word.
+#[test]
+fn parse_all_reports_each_shapes_problem_and_snippets_point_at_them() {
+    let text = "camera eye=(0, 2, 5)\nunion {\n    sphere radius=-1\n    spere radius=1\n    \
+                translate by=(1, 0, 0) { box half=(1, 0, 1) }\n    torus major=1 minor=0.2 materal=x\n}\n";
+    let errors = marcher::scene::parse_all(text, "bad.scene").expect_err("four problems");
+    let found: Vec<String> = errors.iter().map(ToString::to_string).collect();
+    assert_eq!(
+        found,
+        [
+            "bad.scene:3:19: radius must be > 0, found -1",
+            "bad.scene:4:5: unknown node \"spere\"; did you mean \"sphere\"?",
+            "bad.scene:5:39: each half-extent must be > 0, found 0",
+            "bad.scene:6:29: torus has no field \"materal\"; did you mean \"material\"?",
+        ]
+    );
+    // parse stops at the first, the same one.
+    assert_eq!(parse(text, "bad.scene").expect_err("bad").to_string(), found[0]);
+    assert_eq!(
+        errors[1].snippet(text),
+        "error: unknown node \"spere\"; did you mean \"sphere\"?\n --> bad.scene:4:5\n  |\n4 |     spere radius=1\n  |     ^^^^^\n"
+    );
+    // A problem outside the shapes (a second camera) ends the list; a good file has none.
+    let later = "sphere radius=0\ncamera\ncamera\nsphere radius=0\n";
+    let errors = marcher::scene::parse_all(later, "l.scene").expect_err("problems");
+    assert_eq!(errors.iter().map(|e| e.span.line).collect::<Vec<_>>(), [1, 3]);
+    assert!(marcher::scene::parse_all("sphere radius=1", "ok.scene").is_ok());
+}
+
 /// Every pass over a scene recurses through it: nesting past the parser's
 /// limits is an error at the token that goes too deep, not a stack overflow,
 /// and nesting up to them lowers.

@@ -28,7 +28,7 @@ pub use model::{
     HeightMap, Kind, Material, MatrixOp, Node, Param, RepeatOptions, Scene, SceneParam, Shape, Span,
     MAX_LIGHTS,
 };
-pub use parse::{parse, parse_with};
+pub use parse::{parse, parse_all, parse_with};
 pub use shapes::ShapeKind;
 pub use warps::WarpKind;
 pub use write::to_text;
@@ -55,6 +55,40 @@ impl std::fmt::Display for SceneError {
 }
 
 impl std::error::Error for SceneError {}
+
+impl SceneError {
+    /// The error as a compiler shows one: the message, the place, the source
+    /// line (from `source`, the text of [`SceneError::file`]) and a caret
+    /// under the word it points at.
+    #[must_use]
+    pub fn snippet(&self, source: &str) -> String {
+        let Some(text) =
+            (self.span.line > 0).then(|| source.lines().nth(self.span.line as usize - 1)).flatten()
+        else {
+            return format!("error: {}\n  --> {}\n", self.message, self.file);
+        };
+        let number = self.span.line.to_string();
+        let pad = " ".repeat(number.len());
+        let text = text.replace('\t', " ");
+        let col = (self.span.col as usize).max(1) - 1;
+        // The word at the column: up to a space or a delimiter, at least one character.
+        let width = text
+            .chars()
+            .skip(col)
+            .take_while(|c| !c.is_whitespace() && !"{}(),;=".contains(*c))
+            .count()
+            .max(1);
+        format!(
+            "error: {}\n{pad}--> {}:{}:{}\n{pad} |\n{number} | {text}\n{pad} | {}{}\n",
+            self.message,
+            self.file,
+            self.span.line,
+            self.span.col,
+            " ".repeat(col),
+            "^".repeat(width)
+        )
+    }
+}
 
 /// Parses, checks and generates GLSL for scene text at time 0: what build.rs and
 /// the run-time path both do.

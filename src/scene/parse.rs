@@ -1152,6 +1152,18 @@ struct Builder<'a> {
     file: &'a str,
     /// The files the scene included, for the names of errors in them.
     included: &'a super::model::Included,
+    /// Where the errors of shapes go when the parse goes on past them
+    /// ([`parse_all`]); None stops at the first.
+    errors: Option<&'a std::cell::RefCell<Vec<SceneError>>>,
+}
+
+/// The error a node returns when the errors below it were collected already.
+fn reported() -> SceneError {
+    SceneError { file: String::new(), span: Span::default(), message: String::new() }
+}
+
+fn is_reported(e: &SceneError) -> bool {
+    e.message.is_empty()
 }
 
 /// How a field is used.
@@ -1321,7 +1333,33 @@ impl Builder<'_> {
         if block.is_empty() {
             return Err(self.err(item.span, format!("{} is empty: it needs at least one shape", item.name)));
         }
-        block.iter().map(|i| self.node(i)).collect()
+        let mut kids = Vec::with_capacity(block.len());
+        let mut failed = false;
+        for i in block {
+            match self.go_on(self.node(i))? {
+                Some(n) => kids.push(n),
+                None => failed = true,
+            }
+        }
+        // A node missing children would only add errors that follow from the first.
+        if failed {
+            return Err(reported());
+        }
+        Ok(kids)
+    }
+
+    /// `r`, or where errors are collected, None with its error kept.
+    fn go_on<T>(&self, r: Result<T, SceneError>) -> Result<Option<T>, SceneError> {
+        match (r, self.errors) {
+            (Ok(v), _) => Ok(Some(v)),
+            (Err(e), Some(errors)) => {
+                if !is_reported(&e) {
+                    errors.borrow_mut().push(e);
+                }
+                Ok(None)
+            }
+            (Err(e), None) => Err(e),
+        }
     }
 
     fn one_child(&self, item: &Item) -> Result<Box<Node>, SceneError> {
@@ -1824,8 +1862,15 @@ impl Builder<'_> {
                         ambient = c;
                     }
                 }
-                _ => shapes.push(self.node(item)?),
+                _ => {
+                    if let Some(n) = self.go_on(self.node(item))? {
+                        shapes.push(n);
+                    }
+                }
             }
+        }
+        if self.errors.is_some_and(|e| !e.borrow().is_empty()) {
+            return Err(reported());
         }
         let root = match shapes.len() {
             0 => return Err(self.err(end, "the scene has no shape")),
@@ -1876,6 +1921,37 @@ pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
 /// # Errors
 /// As [`parse`].
 pub fn parse_with(text: &str, file: &str, overrides: &[(String, f64)]) -> Result<Scene, SceneError> {
+    parse_collecting(text, file, overrides, None)
+}
+
+/// [`parse`], going on past a shape with a problem to report the problems of
+/// the others too (each shape's first; a problem in the syntax, or outside
+/// the shapes, ends the parse there): all of them, in file order, if any.
+///
+/// # Errors
+/// Every problem found, each with file:line:col.
+pub fn parse_all(text: &str, file: &str) -> Result<Scene, Vec<SceneError>> {
+    let errors = std::cell::RefCell::new(Vec::new());
+    let parsed = parse_collecting(text, file, &[], Some(&errors));
+    let mut errors = errors.into_inner();
+    match parsed {
+        Ok(scene) if errors.is_empty() => Ok(scene),
+        Ok(_) => Err(errors),
+        Err(e) => {
+            if !is_reported(&e) {
+                errors.push(e);
+            }
+            Err(errors)
+        }
+    }
+}
+
+fn parse_collecting(
+    text: &str,
+    file: &str,
+    overrides: &[(String, f64)],
+    errors: Option<&std::cell::RefCell<Vec<SceneError>>>,
+) -> Result<Scene, SceneError> {
     let err = |span, message| SceneError { file: file.to_owned(), span, message };
     let toks = lex(text, 0, &err)?;
     let end = toks.last().map_or(Span { line: 1, col: 1, file: 0 }, |t| t.span);
@@ -1900,7 +1976,7 @@ pub fn parse_with(text: &str, file: &str, overrides: &[(String, f64)]) -> Result
     };
     let items = parser.items(false)?;
     let included = super::model::Included(parser.included);
-    let mut scene = Builder { file, included: &included }.scene(&items, end)?;
+    let mut scene = Builder { file, included: &included, errors }.scene(&items, end)?;
     scene.params = parser.params;
     scene.included = included;
     Ok(scene)

@@ -81,6 +81,13 @@ enum Command {
     /// lavapipe references, under validation; then warm timings
     /// (scripts/gpu-check.sh runs it; docs/testing.md).
     GpuCheck(GpuCheckArgs),
+    /// Check a scene file without rendering: every problem the parser can
+    /// find (each shape's first), shown with its source line and a caret,
+    /// then the checks of loading it (height maps, bounds, code generation).
+    Check {
+        /// The scene file.
+        scene: PathBuf,
+    },
     /// Put the tiles of one still (`marcher … --tile I/N` each) together into
     /// the PNG one process would have written; a missing, repeated or foreign
     /// tile is refused and nothing is written.
@@ -498,6 +505,7 @@ fn main() -> ExitCode {
             print_all(&text)
         }
         Some(Command::GpuCheck(args)) => gpu_check(args),
+        Some(Command::Check { scene }) => check(scene),
         Some(Command::Merge { output, tiles }) => {
             output::check_output_path(output).and_then(|_| tiles::merge(output, tiles)).map(drop)
         }
@@ -518,6 +526,48 @@ fn main() -> ExitCode {
             ExitCode::from(if e.is_usage() { 2 } else { 1 })
         }
     }
+}
+
+/// `marcher check SCENE_FILE`: prints each problem with its source line on
+/// stderr, or one line on stdout for a scene that loads.
+fn check(path: &std::path::Path) -> Result<(), Error> {
+    let name = path.display().to_string();
+    let text =
+        std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    let problems = match marcher::scene::parse_all(&text, &name) {
+        // Parsed: the rest of loading may still refuse it (one problem).
+        Ok(_) => match load_scene_with(&name, cache::default_dir().as_deref(), &[]) {
+            Ok(scene) => {
+                let mut nodes = 0;
+                let mut stack = vec![&scene.scene.root];
+                while let Some(n) = stack.pop() {
+                    nodes += 1;
+                    stack.extend(n.children());
+                }
+                println!(
+                    "{name}: ok, {nodes} nodes, {} lights, {} materials",
+                    scene.scene.lights.len(),
+                    scene.scene.materials.len()
+                );
+                return Ok(());
+            }
+            Err(Error::Scene(e)) => vec![e],
+            Err(e) => return Err(e),
+        },
+        Err(all) => all,
+    };
+    let mut sources = std::collections::HashMap::new();
+    for p in &problems {
+        let source = sources
+            .entry(p.file.clone())
+            .or_insert_with(|| std::fs::read_to_string(&p.file).unwrap_or_default());
+        eprintln!("{}", p.snippet(source));
+    }
+    Err(Error::Scene(marcher::scene::SceneError {
+        file: name,
+        span: marcher::scene::Span::default(),
+        message: format!("{} problem{} (above)", problems.len(), if problems.len() == 1 { "" } else { "s" }),
+    }))
 }
 
 /// Writes `bytes` to stdout; a reader that stopped early (`| head`) is no error.
