@@ -7,7 +7,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 render=${1:-"$here/../../target/release/marcher"}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-cp "$here/../terrain.png" "$work/"
+cp "$here/../terrain.png" "$here/twirl.glsl" "$work/"
 
 picture() { # name, shape lifted so it stands on the floor at y = 0
     cat > "$work/$1.scene" <<SCENE
@@ -77,3 +77,4 @@ picture repeat 'translate by=(0, 0.2, 0) { repeat period=(0.6, 0, 0.6) count=(5,
         sphere radius=0.25 } }'
 picture polar 'polar count=6 { translate by=(0.75, 0.3, 0) { rotate axis=(0, 1, 0) angle=0.5 {
         box half=(0.22, 0.3, 0.12) } } }'
+picture glsl 'translate by=(0, 0.8, 0) { glsl file="twirl.glsl" function=sd_twirl bounds=(-0.5, -0.8, -0.5, 0.5, 0.8, 0.5) lipschitz=1.5 }'

@@ -544,6 +544,8 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
     let fold = |f: &dyn Fn(Iv, Iv) -> Iv| c[1..].iter().fold(bound(&c[0], b), |acc, k| f(acc, bound(k, b)));
     match &node.op {
         Op::Shape(kind, s) => shape_bound(*kind, s, b),
+        // The author's GLSL has no f64 twin to bound: any value.
+        Op::Glsl(_) => Iv::new(f64::NEG_INFINITY, f64::INFINITY),
         Op::HeightField(hf) => {
             let [sx, sz, height, inv] = hf.s.map(|s| s.value);
             let half = [0.5 * sx, 0.5 * height, 0.5 * sz];

@@ -150,6 +150,13 @@ impl Reference {
     pub fn render(scene: &Scene, settings: &RenderSettings) -> Result<Self> {
         let basis = settings.camera.unwrap_or_else(|| Camera::from(&scene.camera)).basis()?;
         let lowered = crate::scene::lower(scene, f64::from(settings.time), "<reference>")?;
+        let mut authored = false;
+        lowered.root.visit(&mut |n| authored |= matches!(n.op, Op::Glsl(_)));
+        if authored {
+            return Err(crate::Error::BadSetting(
+                "the f64 reference cannot evaluate a glsl node (its GLSL has no f64 twin), so --error cannot measure this scene".into(),
+            ));
+        }
         let cx = Ctx {
             root: &lowered.root,
             scene,

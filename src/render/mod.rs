@@ -3,6 +3,7 @@
 //! re-exports the `view` types it takes and returns, so `marcher::render` is
 //! the one import a user of the renderer needs.
 
+mod authored;
 pub mod cache;
 pub mod gpu_types;
 pub mod heights;
@@ -15,6 +16,7 @@ pub use crate::view::{
     Pixel, RenderSettings, Rows, Shadows, StepStats, Strategy, Timings, Tracer, View, WorkgroupOrder,
     BAND_ALIGN,
 };
+pub use authored::LIPSCHITZ_TOLERANCE;
 pub use gpu_types::{FrameUniforms, GpuLight};
 pub use renderer::{
     check_size, dispatch_grid, frame_uniforms, gpu_lights, rebase_origin, spread_stride, Renderer,

@@ -467,6 +467,7 @@ impl Renderer {
         settings: &RenderSettings,
         pass: Pass,
     ) -> Result<(Frame, Option<u64>)> {
+        self.check_authored(scene)?;
         let mut plan = self.plan(scene, settings, pass)?;
         let (pipeline, pipeline_ms) = self.choose_pipeline(scene, &plan, pass)?;
         let (w, h) = (settings.width, settings.band().count);

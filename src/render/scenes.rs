@@ -121,6 +121,8 @@ pub struct CompiledScene {
     /// Made only of spheres and planes: the analytic tracer can render it.
     pub analytic: bool,
     code: Code,
+    /// The check of its `glsl` nodes' claims, once made ([`Renderer::check_authored`](super::Renderer::check_authored)).
+    authored: std::sync::OnceLock<std::result::Result<(), SceneError>>,
 }
 
 /// The entry shader for rendering.
@@ -180,15 +182,29 @@ impl CompiledScene {
             compile_ms: 0.0,
             analytic,
             code: Code::Bundled { name, hand_written },
+            authored: std::sync::OnceLock::new(),
         })
     }
 
-    /// The files the scene read besides its own: those it included and the
-    /// height-map images of its height fields (what a watch of it needs).
+    /// The files the scene read besides its own: those it included, the
+    /// height-map images of its height fields and its glsl nodes' sources
+    /// (what a watch of it needs).
     #[must_use]
     pub fn read_files(&self) -> Vec<PathBuf> {
         let mut files = self.scene.included.0.clone();
         files.extend(super::heights::height_map_paths(&self.scene.root, &self.file));
+        // The glsl nodes' files, beside the files that name them.
+        let mut stack = vec![&self.scene.root];
+        while let Some(n) = stack.pop() {
+            if let scene::Kind::Glsl { file, file_span, .. } = &n.kind {
+                let naming = self.scene.included.name(*file_span, &self.file);
+                let path = Path::new(&naming).parent().unwrap_or(Path::new("")).join(file);
+                if !file.is_empty() && !files.contains(&path) {
+                    files.push(path);
+                }
+            }
+            stack.extend(n.children());
+        }
         files
     }
 
@@ -254,6 +270,7 @@ impl CompiledScene {
             cache: ShaderCache::Miss,
             compile_ms: 0.0,
             analytic: generated.analytic,
+            authored: std::sync::OnceLock::new(),
             code: Code::Generated {
                 glsl: generated.glsl,
                 key: key.finish(),
@@ -263,10 +280,20 @@ impl CompiledScene {
         };
         // The render shader is compiled (or loaded) now, so stats can say which.
         let start = Instant::now();
-        let hit = compiled.load_or_compile(RENDER_ENTRY)?.1;
+        let hit = compiled.load_or_compile(RENDER_ENTRY).map_err(|e| authored_error(&compiled, e))?.1;
         compiled.cache = if hit { ShaderCache::Hit } else { ShaderCache::Miss };
         compiled.compile_ms = if hit { 0.0 } else { start.elapsed().as_secs_f64() * 1e3 };
         Ok(compiled)
+    }
+
+    /// The verdict of the check of its `glsl` nodes, once made.
+    pub(crate) fn authored_verdict(&self) -> Option<&std::result::Result<(), SceneError>> {
+        self.authored.get()
+    }
+
+    /// Keeps the verdict of the check of its `glsl` nodes.
+    pub(crate) fn set_authored_verdict(&self, verdict: std::result::Result<(), SceneError>) {
+        let _ = self.authored.set(verdict);
     }
 
     /// The generated GLSL (None for bundled scenes, whose code is in the binary).
@@ -390,6 +417,27 @@ fn compile_entry(entry: &str, scene_glsl: &str, file: &str) -> Result<Vec<u32>> 
     glsl::compile(entry, source, stage, &resolve)
         .map(|c| c.words)
         .map_err(|m| Error::Shader(format!("{entry} for {file}: {m}")))
+}
+
+/// A compiler error inside a `glsl` node's file as a scene error at its
+/// file:line (a bad request, like any other mistake in a scene); others as they are.
+fn authored_error(scene: &CompiledScene, e: Error) -> Error {
+    let (Error::Shader(message), Some(glsl)) = (&e, scene.generated_glsl()) else { return e };
+    let files = glsl.lines().filter_map(|l| l.strip_prefix("#line 1 \"")?.strip_suffix('"'));
+    for file in files {
+        let Some(at) = message.find(&format!("{file}:")) else { continue };
+        let rest = &message[at + file.len() + 1..];
+        let digits: String = rest.chars().take_while(char::is_ascii_digit).collect();
+        let Ok(line) = digits.parse::<u32>() else { continue };
+        let what = rest[digits.len()..].trim_start_matches(':').trim().trim_start_matches("error:").trim();
+        let what = what.lines().next().unwrap_or_default();
+        return Error::Scene(SceneError {
+            file: file.to_owned(),
+            span: scene::Span { line, col: 1, file: 0 },
+            message: format!("the GLSL does not compile: {what}"),
+        });
+    }
+    e
 }
 
 /// The largest `grid:N` benchmark scene [`load_scene`] makes.

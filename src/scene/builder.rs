@@ -138,6 +138,23 @@ pub fn height_field(map: HeightMap, size: Vec2, height: impl Into<Param>) -> Nod
     })
 }
 
+/// A distance function of your own in GLSL: `source` holds `float
+/// function(vec3 p)` (and any helpers), its surface inside the box `min`…`max`
+/// and its value changing by at most `lipschitz` per unit (made in code: it
+/// has no file, so [`to_text`](crate::scene::to_text) writes an empty name).
+#[must_use]
+pub fn glsl(source: &str, function: &str, min: Vec3, max: Vec3, lipschitz: impl Into<Param>) -> Node {
+    let b = [min.to_array(), max.to_array()].concat();
+    Node::new(Kind::Glsl {
+        file: String::new(),
+        file_span: super::model::Span::default(),
+        function: function.to_owned(),
+        source: source.into(),
+        bounds: Box::new([0, 1, 2, 3, 4, 5].map(|i| Param::from(b[i]))),
+        lipschitz: lipschitz.into(),
+    })
+}
+
 /// The twelve edges of the box of half-extents `half` as square bars `width` wide.
 #[must_use]
 pub fn box_frame(half: Vec3, width: impl Into<Param>) -> Node {

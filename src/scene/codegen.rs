@@ -345,6 +345,18 @@ impl Emitter {
                 let a = format!("vec3({}), {}", self.slots(nrm), self.slot(h));
                 leaf(self, "sd_plane", a)
             }
+            Op::Glsl(g) => {
+                // The author's value over its factor, never below the distance to its box.
+                let sd = self.call("sd_box");
+                let (c, h, l) = (self.slots(&g.centre), self.slots(&g.half), self.slot(&g.lipschitz));
+                let f = &g.function;
+                self.line(&format!("float d{k} = max({f}({p}) / {l}, {sd}({p} - vec3({c}), vec3({h})));"));
+                self.line("primitive_evals++;");
+                if self.ids {
+                    self.line(&format!("int m{k} = {};", n.material));
+                }
+                k
+            }
             Op::Union if self.tables.is_some() && tabled(n).len() >= TABLE_MIN_CHILDREN => {
                 self.table_union(n, k, p, world)
             }
@@ -693,6 +705,26 @@ impl Emitter {
     }
 }
 
+/// The `glsl` nodes' functions under `root` (name, source, file), each once;
+/// two sources for one name are refused.
+fn authored_functions(root: &LNode) -> Result<Vec<(String, std::sync::Arc<str>, String)>, String> {
+    let mut out: Vec<(String, std::sync::Arc<str>, String)> = Vec::new();
+    let mut clash = None;
+    root.visit(&mut |n| {
+        if let Op::Glsl(g) = &n.op {
+            match out.iter().find(|(f, ..)| *f == g.function) {
+                Some((_, source, _)) if **source != *g.source => clash = Some(g.function.clone()),
+                Some(_) => {}
+                None => out.push((g.function.clone(), std::sync::Arc::clone(&g.source), g.file.clone())),
+            }
+        }
+    });
+    match clash {
+        Some(f) => Err(format!("two glsl nodes define {f} with different sources")),
+        None => Ok(out),
+    }
+}
+
 /// Whether a bound test in front of `c` pays: it evaluates two primitives or
 /// more, or one through a distortion (the test costs about one box).
 fn guard_worth(c: &LNode) -> bool {
@@ -928,6 +960,10 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
         );
     }
     g.push_str(&fn_text);
+    let authored = authored_functions(&lowered.root)?;
+    for (f, ..) in &authored {
+        let _ = writeln!(g, "float {f}(vec3 p); // the scene author's, at the end\n");
+    }
     let tables = body.tables.unwrap_or_default();
     if !tables.unions.is_empty() {
         g.push_str(TABLE_PRELUDE);
@@ -963,5 +999,11 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
     }
     let globals = param_globals(&g);
     g.insert_str(globals_at, &globals);
+    // The authors' sources last, each under a #line naming its file, so the
+    // compiler's messages point into it.
+    for (_, source, file) in &authored {
+        let name = if file.is_empty() { "glsl node" } else { file.as_str() };
+        let _ = write!(g, "\n#line 1 \"{}\"\n{source}\n", name.replace(['"', '\\'], "_"));
+    }
     Ok(Generated { glsl: g, functions, param_count, analytic: analytic.is_some() })
 }

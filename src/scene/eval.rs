@@ -34,6 +34,8 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
             leaf(sdf::sd_height_field(p, &*h.map, s))
         }
         Op::Plane(n, h) => leaf(sdf::sd_plane(p, v3(n), h.value)),
+        // The author's GLSL has no f64 twin: NaN, which the CPU reference refuses beforehand.
+        Op::Glsl(_) => leaf(f64::NAN),
         Op::Union => fold(c, p, |a, b| if b.0 < a.0 { b } else { a }),
         Op::Intersection => fold(c, p, |a, b| if b.0 > a.0 { b } else { a }),
         Op::Difference => fold(c, p, |a, b| if -b.0 > a.0 { (-b.0, b.1) } else { a }),

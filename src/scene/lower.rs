@@ -41,6 +41,8 @@ pub enum Op {
     Warp(WarpKind, Vec<Slot>, Vec<Slot>),
     /// A height field.
     HeightField(Box<HeightLeaf>),
+    /// The author's GLSL function, its box and its Lipschitz factor.
+    Glsl(Box<GlslLeaf>),
     /// Unit normal and offset.
     Plane([Slot; 3], Slot),
     /// min.
@@ -144,6 +146,23 @@ impl Repetition {
     }
 }
 
+/// A `glsl` node's function and numbers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GlslLeaf {
+    /// The function's name.
+    pub function: String,
+    /// Its source, spliced into the generated code.
+    pub source: Arc<str>,
+    /// The file it came from (for the compiler's messages; empty: made in code).
+    pub file: String,
+    /// The box's centre and half-extents.
+    pub centre: [Slot; 3],
+    /// Half-extents.
+    pub half: [Slot; 3],
+    /// The declared Lipschitz factor, the divisor.
+    pub lipschitz: Slot,
+}
+
 /// A height field's resolved numbers.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeightLeaf {
@@ -190,7 +209,7 @@ impl LNode {
     /// in the subtree.
     #[must_use]
     pub fn exact_bound(&self) -> bool {
-        !matches!(self.op, Op::Twist(..) | Op::Bend(..) | Op::HeightField(_))
+        !matches!(self.op, Op::Twist(..) | Op::Bend(..) | Op::HeightField(_) | Op::Glsl(_))
             && self.children.iter().all(LNode::exact_bound)
     }
 }
@@ -536,6 +555,9 @@ fn lower_node_here(
             lower_height_field(image, *image_span, map.as_ref(), size, height, cx)?
         }
         Kind::Plane { normal, offset } => lower_plane(normal, offset, cx)?,
+        Kind::Glsl { file, file_span, function, source, bounds, lipschitz } => {
+            lower_glsl((file, *file_span), function, source, bounds, lipschitz, cx)?
+        }
         Kind::Union(_) | Kind::Intersection(_) | Kind::Difference(_) => lower_combination(&here, cx)?,
         Kind::SmoothIntersection { k, .. } | Kind::SmoothDifference { k, .. } => {
             lower_smooth_max(&here, k, cx)?
@@ -566,6 +588,52 @@ fn lower_node_here(
         reach,
         span: node.span,
         name: node.kind_name(),
+    })
+}
+
+/// The author's function at the box's numbers; the value divided by the
+/// declared factor and kept at least the distance to the box, so where it is
+/// at most δ the point is within δ of the box (reach (1, 0)).
+fn lower_glsl(
+    (file, file_span): (&str, Span),
+    function: &str,
+    source: &Arc<str>,
+    bounds: &[Param; 6],
+    lipschitz: &Param,
+    cx: &mut Ctx<'_>,
+) -> Result<Lowering, SceneError> {
+    let t = cx.time;
+    let lo = DVec3::new(bounds[0].at(t), bounds[1].at(t), bounds[2].at(t));
+    let hi = DVec3::new(bounds[3].at(t), bounds[4].at(t), bounds[5].at(t));
+    let (c, h) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
+    let span = bounds[0].span;
+    let centre = [
+        cx.slot(c.x, false, span, "bounds")?,
+        cx.slot(c.y, false, span, "bounds")?,
+        cx.slot(c.z, false, span, "bounds")?,
+    ];
+    let half = [
+        cx.slot(h.x, false, span, "bounds")?,
+        cx.slot(h.y, false, span, "bounds")?,
+        cx.slot(h.z, false, span, "bounds")?,
+    ];
+    let lipschitz = cx.param(lipschitz, "lipschitz")?;
+    // The compiler's messages name the file as it was found: beside the file that names it.
+    let file = if file.is_empty() {
+        String::new()
+    } else {
+        let naming = cx.included.name(file_span, cx.file);
+        let dir = std::path::Path::new(&naming).parent().unwrap_or(std::path::Path::new(""));
+        dir.join(file).display().to_string()
+    };
+    let leaf =
+        GlslLeaf { function: function.to_owned(), source: Arc::clone(source), file, centre, half, lipschitz };
+    Ok(Lowering {
+        op: Op::Glsl(Box::new(leaf)),
+        children: Vec::new(),
+        bounds: Aabb { min: lo, max: hi },
+        lipschitz: 1.0,
+        reach: Some([1.0, 0.0]),
     })
 }
 
@@ -961,7 +1029,7 @@ fn widest_reach(children: &[LNode]) -> [f64; 2] {
 fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
     match op {
         // A shape's and a warp's reach come from their table entries, when lowered.
-        Op::Shape(..) | Op::Warp(..) | Op::HeightField(_) | Op::Plane(..) => [1.0, 0.0],
+        Op::Shape(..) | Op::Warp(..) | Op::HeightField(_) | Op::Glsl(_) | Op::Plane(..) => [1.0, 0.0],
         // Where the value is at most δ, so is some child's (union), or the
         // first child's (difference), or every child's (intersection: within ρ
         // of every box is within ρ of their intersection in each axis, so

@@ -119,6 +119,26 @@ pub enum Kind {
         /// Height of a sample of 1, > 0.
         height: Param,
     },
+    /// A distance function written in GLSL by the scene's author, `float
+    /// function(vec3 p)` in `source`, trusted to keep its surface inside the
+    /// box `bounds` and to change by at most `lipschitz` per unit: its value is
+    /// divided by that, and never less than the distance to the box. A bound;
+    /// the renderer samples it against both claims before its first frame.
+    Glsl {
+        /// The file the source came from, as written (relative to the file
+        /// that names it); empty for source given in code.
+        file: String,
+        /// Where the file name was written, for its errors.
+        file_span: Span,
+        /// The function's name.
+        function: String,
+        /// The GLSL source: the function and any helpers it calls.
+        source: std::sync::Arc<str>,
+        /// The box holding the surface: its lower corner, then its upper.
+        bounds: Box<[Param; 6]>,
+        /// How much the function's value changes per unit of distance, at most; > 0.
+        lipschitz: Param,
+    },
     /// The half-space dot(p, n) + offset ≤ 0 (n normalised). Exact.
     Plane {
         /// Outward normal, non-zero.
@@ -316,7 +336,7 @@ pub struct Node {
 macro_rules! children_of {
     ($kind:expr, $iter:ident, $as:ident) => {
         match $kind {
-            Kind::Shape(_) | Kind::HeightField { .. } | Kind::Plane { .. } => Vec::new(),
+            Kind::Shape(_) | Kind::Glsl { .. } | Kind::HeightField { .. } | Kind::Plane { .. } => Vec::new(),
             Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => c.$iter().collect(),
             Kind::SmoothUnion { children, .. }
             | Kind::PowBlend { children, .. }
@@ -395,6 +415,7 @@ impl Node {
             | Kind::PowBlend { .. }
             | Kind::Matrix { .. }
             | Kind::HeightField { .. }
+            | Kind::Glsl { .. }
             | Kind::Stretch { .. }
             | Kind::Twist { .. }
             | Kind::Bend { .. }
@@ -409,6 +430,7 @@ impl Node {
             Kind::Shape(s) => s.kind.def().glsl,
             Kind::Warp { kind, .. } => kind.def().glsl,
             Kind::Plane { .. } => &["sd_plane"],
+            Kind::Glsl { .. } => &["sd_box"],
             Kind::HeightField { .. } => &["sd_height_field", "sd_box"],
             Kind::Union(_) => &["op_union"],
             Kind::Intersection(_) => &["op_intersection"],
@@ -438,6 +460,7 @@ impl Node {
             Kind::Shape(s) => s.kind.def().name,
             Kind::Warp { kind, .. } => kind.def().name,
             Kind::Plane { .. } => "plane",
+            Kind::Glsl { .. } => "glsl",
             Kind::HeightField { .. } => "height_field",
             Kind::Union(_) => "union",
             Kind::Intersection(_) => "intersection",

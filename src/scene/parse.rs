@@ -1080,9 +1080,61 @@ impl Parser<'_> {
 }
 
 /// The node names a scene file may use, for messages.
+/// The most bytes a `glsl` node's file may hold.
+pub const MAX_GLSL_BYTES: u64 = 1 << 20;
+
+/// The folder `path` lies in (`.` for a bare name).
+fn parent_of(path: &std::path::Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// A `glsl` node's source: a regular file of at most [`MAX_GLSL_BYTES`].
+fn read_glsl(path: &std::path::Path) -> Result<String, String> {
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if !file.metadata().is_ok_and(|m| m.is_file()) {
+        return Err(format!("{} is not a file", path.display()));
+    }
+    let mut text = String::new();
+    file.take(MAX_GLSL_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if text.len() as u64 > MAX_GLSL_BYTES {
+        return Err(format!("{} is over {} bytes", path.display(), MAX_GLSL_BYTES));
+    }
+    Ok(text)
+}
+
+/// Whether `source` defines `float name(vec3 …)`: the words in that order,
+/// comments aside (the compiler checks the rest).
+fn defines_function(source: &str, name: &str) -> bool {
+    let mut tokens: Vec<String> = Vec::new();
+    for line in source.lines() {
+        let code = line.split("//").next().unwrap_or_default();
+        let mut word = String::new();
+        for c in code.chars().chain([' ']) {
+            if c.is_alphanumeric() || c == '_' {
+                word.push(c);
+                continue;
+            }
+            if !word.is_empty() {
+                tokens.push(std::mem::take(&mut word));
+            }
+            if c == '(' {
+                tokens.push("(".into());
+            }
+        }
+    }
+    tokens.windows(4).any(|w| w[0] == "float" && w[1] == name && w[2] == "(" && w[3] == "vec3")
+}
+
 /// The node names besides the shapes' and warps' (their tables), for suggestions.
 const OTHER_NODE_NAMES: &[&str] = &[
     "height_field",
+    "glsl",
     "plane",
     "union",
     "intersection",
@@ -1508,6 +1560,61 @@ impl Builder<'_> {
         Ok(kind)
     }
 
+    /// A node of the author's GLSL: the file read (relative to the file that
+    /// names it, at most [`MAX_GLSL_BYTES`]), the function found in it, the box
+    /// and the Lipschitz factor checked.
+    fn glsl(&self, item: &Item) -> Result<Kind, SceneError> {
+        let keys = ["file", "function", "bounds", "lipschitz"];
+        self.check_fields(item, &["file", "function", "bounds", "lipschitz", "material"], &keys)?;
+        self.no_block(item)?;
+        let Some(f) = self.field(item, "file").filter(|f| matches!(&f.value, Value::Str(s) if !s.is_empty()))
+        else {
+            let span = self.field(item, "file").map_or(item.span, |f| f.span);
+            return Err(self.err(span, "file needs a file name in quotes, like \"twirl.glsl\""));
+        };
+        let Value::Str(file) = &f.value else { return Err(self.err(f.span, "file needs a name in quotes")) };
+        let function = self.name(item, "function")?.ok_or_else(|| {
+            self.err(item.span, "function needs the GLSL function's name, like function=sd_twirl")
+        })?;
+        let function_span = self.field(item, "function").map_or(item.span, |f| f.span);
+        let (b, bounds_span) = self
+            .exprs(item, "bounds", Want::ConstVector(6))?
+            .ok_or_else(|| self.err(item.span, "glsl needs \"bounds\""))?;
+        let bounds: [Param; 6] = [0, 1, 2, 3, 4, 5].map(|i| Param { expr: b[i].clone(), span: bounds_span });
+        for i in 0..3 {
+            let (lo, hi) = (bounds[i].at(0.0), bounds[i + 3].at(0.0));
+            if lo >= hi {
+                return Err(self.err(
+                    bounds_span,
+                    format!(
+                        "bounds are (min x, min y, min z, max x, max y, max z): min {} {lo} is not below max {hi}",
+                        ["x", "y", "z"][i]
+                    ),
+                ));
+            }
+        }
+        let lipschitz = self.req_param(item, "lipschitz", Want::Const)?;
+        self.positive(&lipschitz, "lipschitz", false)?;
+        // Relative to the file that names it: the scene file, or an included one.
+        let names = self.included.name(f.span, self.file);
+        let path = parent_of(std::path::Path::new(&names)).join(file);
+        let source = read_glsl(&path).map_err(|m| self.err(f.span, m))?;
+        if !defines_function(&source, &function) {
+            return Err(self.err(
+                function_span,
+                format!("{} defines no function `float {function}(vec3 p)`", path.display()),
+            ));
+        }
+        Ok(Kind::Glsl {
+            file: file.clone(),
+            file_span: f.span,
+            function,
+            source: source.into(),
+            bounds: Box::new(bounds),
+            lipschitz,
+        })
+    }
+
     /// A repetition by period, with its counts, cell materials and sizes.
     fn repeat(&self, item: &Item) -> Result<Kind, SceneError> {
         use Want::ConstVector;
@@ -1574,6 +1681,7 @@ impl Builder<'_> {
         }
         let kind = match item.name.as_str() {
             "height_field" => self.height_field(item)?,
+            "glsl" => self.glsl(item)?,
             "plane" => {
                 self.check_fields(item, &["normal", "offset", m], &["normal"])?;
                 self.no_block(item)?;

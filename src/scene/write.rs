@@ -58,6 +58,14 @@ fn node(out: &mut String, n: &Node, depth: usize) {
             }
             let _ = write!(out, " size={} height={}", params(size), expr(&height.expr));
         }
+        Kind::Glsl { file, function, bounds, lipschitz, .. } => {
+            let _ = write!(
+                out,
+                " file=\"{file}\" function={function} bounds={} lipschitz={}",
+                params(&bounds[..]),
+                expr(&lipschitz.expr)
+            );
+        }
         Kind::Plane { normal, offset } => {
             let _ = write!(out, " normal={} offset={}", params(normal), expr(&offset.expr));
         }
