@@ -213,6 +213,72 @@ impl Expr {
         Self::Call(Func::Cos, vec![self])
     }
 
+    /// `f(args…)`, as a scene file writes it.
+    ///
+    /// # Panics
+    /// If `args` are not [`Func::arity`] of them.
+    #[must_use]
+    pub fn call(f: Func, args: Vec<Self>) -> Self {
+        assert_eq!(args.len(), f.arity(), "{} takes {} arguments", f.name(), f.arity());
+        Self::Call(f, args)
+    }
+}
+
+/// The builder's names for the functions scene files call, one method each.
+macro_rules! expr_functions {
+    ($($(#[$doc:meta])* $name:ident($($arg:ident),*) => $func:ident;)*) => {
+        impl Expr {
+            $(
+                $(#[$doc])*
+                #[must_use]
+                pub fn $name(self $(, $arg: impl Into<Expr>)*) -> Self {
+                    Self::Call(Func::$func, vec![self $(, $arg.into())*])
+                }
+            )*
+        }
+    };
+}
+
+expr_functions! {
+    /// tan(self).
+    tan() => Tan;
+    /// atan(self).
+    atan() => Atan;
+    /// |self|.
+    abs() => Abs;
+    /// √self.
+    sqrt() => Sqrt;
+    /// e^self.
+    exp() => Exp;
+    /// log(self), the natural logarithm.
+    ln() => Log;
+    /// floor(self).
+    floor() => Floor;
+    /// ceil(self).
+    ceil() => Ceil;
+    /// fract(self).
+    fract() => Fract;
+    /// deg(self): self degrees in radians.
+    deg() => Deg;
+    /// min(self, b).
+    min(b) => Min;
+    /// max(self, b).
+    max(b) => Max;
+    /// pow(self, b).
+    pow(b) => Pow;
+    /// mod(self, b), as GLSL's.
+    modulo(b) => Mod;
+    /// atan2(self, x): the angle of (x, self).
+    atan2(x) => Atan2;
+    /// clamp(self, lo, hi).
+    clamp(lo, hi) => Clamp;
+    /// mix(self, b, t).
+    mix(b, t) => Mix;
+    /// smoothstep(self, e1, x): self is the lower edge, as GLSL's first argument.
+    smoothstep(e1, x) => Smoothstep;
+}
+
+impl Expr {
     /// The levels of the tree (a number: 1) and its nodes.
     #[must_use]
     pub fn depth_and_size(&self) -> (usize, usize) {
@@ -413,5 +479,58 @@ impl fmt::Display for Expr {
                 f.write_str(")")
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod builder_tests {
+    use super::*;
+
+    #[test]
+    fn every_function_has_a_builder_method_that_writes_what_a_file_would() {
+        let t = Expr::time;
+        let built = [
+            t().tan(),
+            t().atan(),
+            t().abs(),
+            t().sqrt(),
+            t().exp(),
+            t().ln(),
+            t().floor(),
+            t().ceil(),
+            t().fract(),
+            t().deg(),
+            t().min(2.0),
+            t().max(2.0),
+            t().pow(2.0),
+            t().modulo(2.0),
+            t().atan2(2.0),
+            t().clamp(0.0, 1.0),
+            t().mix(2.0, 0.5),
+            t().smoothstep(2.0, 0.5),
+        ];
+        let mut names: Vec<&str> = built
+            .iter()
+            .map(|e| match e {
+                Expr::Call(f, args) => {
+                    assert_eq!(args.len(), f.arity(), "{}", f.name());
+                    f.name()
+                }
+                _ => unreachable!("every method makes a call"),
+            })
+            .collect();
+        names.extend(["sin", "cos"]);
+        names.sort_unstable();
+        let mut all: Vec<&str> = Func::names().collect();
+        all.sort_unstable();
+        assert_eq!(names, all, "a function without a builder method, or one twice");
+        // The text is GLSL's: arguments in order, self first.
+        assert_eq!(t().clamp(0.0, 1.0).to_string(), "clamp(time, 0, 1)");
+        assert!((Expr::Num(0.0).smoothstep(1.0, 0.5).eval(0.0) - 0.5).abs() < 1e-12);
+        assert!(
+            (Expr::call(Func::Mix, vec![Expr::Num(1.0), Expr::Num(3.0), Expr::Num(0.5)]).eval(0.0) - 2.0)
+                .abs()
+                < 1e-12
+        );
     }
 }
