@@ -161,7 +161,7 @@ pub fn par_map<T: Sync, R: Send>(items: &[T], work: impl Fn(&Renderer, &T) -> R 
 /// Where the skip policy does not allow skipping.
 #[must_use]
 pub fn unvalidated() -> Option<Renderer> {
-    let desc = InstanceDesc { validation: crate::vk::Validation::Off, echo_messages: true };
+    let desc = InstanceDesc { validation: crate::vk::Validation::Off, echo_messages: true, surface: false };
     match Renderer::new(&RendererDesc { instance: desc, device_name: None, driver_specialization: false }) {
         Ok(r) => Some(r),
         Err(e) => {

@@ -587,7 +587,7 @@ fn check_shows_every_problem_with_its_line_and_passes_a_good_file() {
         .expect("run");
     assert_clean_success(&o);
     assert_eq!(String::from_utf8_lossy(&o.stdout), "good.scene: ok, 1 nodes, 1 lights, 1 materials\n");
-    assert!(pngs_in(&dir).iter().all(|p| p.extension().is_none_or(|e| e != "png")), "check wrote an image");
+    assert!(pngs_in(&dir).iter().all(|p| p.extension().map_or(true, |e| e != "png")), "check wrote an image");
 }
 
 /// Four tiles of a still, each rendered by its own process (one through the

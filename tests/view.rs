@@ -40,14 +40,38 @@ impl Drop for Killed {
     }
 }
 
+/// An X server asked to end with SIGTERM, so it removes its lock file and
+/// socket (SIGKILL would leave them in /tmp); killed after 5 s.
+struct Server(Child);
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = Command::new("kill").args(["-TERM", &self.0.id().to_string()]).status();
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(5) {
+            if self.0.try_wait().ok().flatten().is_some() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Whether display `n` is held by a live X server: its lock file names a
+/// running process (Xvfb replaces a lock whose process is gone).
+fn display_taken(n: u32) -> bool {
+    let Ok(lock) = std::fs::read_to_string(format!("/tmp/.X{n}-lock")) else { return false };
+    lock.trim().parse::<u32>().map_or(true, |pid| Path::new(&format!("/proc/{pid}")).exists())
+}
+
 /// A fresh Xvfb on a free display, or `None` (after saying why) where it is not
 /// installed and `CI` is unset.
-fn xvfb() -> Option<(Killed, String)> {
+fn xvfb() -> Option<(Server, String)> {
     let ci = std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && v != "false");
     for n in 70..100 {
-        if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists()
-            || Path::new(&format!("/tmp/.X{n}-lock")).exists()
-        {
+        if display_taken(n) {
             continue;
         }
         let display = format!(":{n}");
@@ -57,7 +81,7 @@ fn xvfb() -> Option<(Killed, String)> {
             .stderr(Stdio::null())
             .spawn()
         {
-            Ok(c) => Killed(c),
+            Ok(c) => Server(c),
             Err(e) => {
                 assert!(!ci, "Xvfb cannot be started ({e}); .ci/install installs it");
                 eprintln!("SKIPPED: no Xvfb on this machine ({e}); set CI=true to make this a failure");
@@ -140,6 +164,22 @@ fn pixels(conn: &RustConnection, window: u32) -> Vec<u8> {
 
 #[test]
 fn the_window_shows_what_an_offscreen_render_of_its_camera_shows() {
+    shows_what_an_offscreen_render_shows("softbuffer");
+}
+
+/// The same through a Vulkan swapchain of the window (what a GPU uses; on
+/// lavapipe the X11 swapchain of its WSI, under validation).
+#[test]
+fn a_swapchain_window_shows_what_an_offscreen_render_of_its_camera_shows() {
+    shows_what_an_offscreen_render_shows("swapchain");
+}
+
+/// Opens `marcher view --present PRESENT`, drives it, and compares its pixels
+/// with an offscreen render of the camera it prints on close.
+fn shows_what_an_offscreen_render_shows(present: &str) {
+    // One window test at a time: two would race for the same free display.
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     if marcher::testing::unvalidated().is_none() {
         return;
     }
@@ -148,7 +188,7 @@ fn the_window_shows_what_an_offscreen_render_of_its_camera_shows() {
     std::fs::write(dir.join("ball.scene"), BALL.replace("RADIUS", "1")).unwrap();
     let size = format!("{}x{}", SIZE.0, SIZE.1);
     let child = Command::new(env!("CARGO_BIN_EXE_marcher"))
-        .args(["view", "ball.scene", "--size", &size])
+        .args(["view", "ball.scene", "--size", &size, "--present", present])
         .current_dir(&dir)
         .env("DISPLAY", &display)
         .env("VK_INSTANCE_LAYERS", "VK_LAYER_KHRONOS_validation")

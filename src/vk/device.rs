@@ -32,6 +32,8 @@ struct Candidate {
     /// Fragment-stage storage writes and subgroup votes: what the fragment
     /// pipeline needs besides dynamic rendering.
     fragment_stores: bool,
+    /// `VK_KHR_swapchain` is offered.
+    swapchain: bool,
 }
 
 fn kind_and_rank(t: vk::PhysicalDeviceType) -> (&'static str, u32) {
@@ -98,6 +100,11 @@ fn candidates(instance: &Instance) -> Result<Vec<Candidate>> {
         };
         let graphics =
             queue_family.is_some_and(|i| families[i].queue_flags.contains(vk::QueueFlags::GRAPHICS));
+        // SAFETY: as above.
+        let device_ext = unsafe { raw.enumerate_device_extension_properties(physical) }.unwrap_or_default();
+        let swapchain = device_ext
+            .iter()
+            .any(|p| p.extension_name_as_c_str().is_ok_and(|n| n == ash::khr::swapchain::NAME));
         out.push(Candidate {
             physical,
             info: DeviceInfo { name, kind, api_version, unusable },
@@ -105,6 +112,7 @@ fn candidates(instance: &Instance) -> Result<Vec<Candidate>> {
             queue_family: u32::try_from(queue_family.unwrap_or(0)).unwrap_or(0),
             dynamic_rendering: graphics && dynamic_rendering,
             fragment_stores: graphics && fragment_stores && votes(vk::ShaderStageFlags::FRAGMENT),
+            swapchain,
         });
     }
     Ok(out)
@@ -150,6 +158,8 @@ pub struct Device {
     queue_family: u32,
     info: DeviceInfo,
     limits: DeviceLimits,
+    /// `VK_KHR_swapchain` is on.
+    swapchain: bool,
     instance: Arc<Instance>,
 }
 
@@ -213,9 +223,13 @@ impl Device {
             .dynamic_rendering(c.dynamic_rendering);
         // Fragment-stage storage writes carry the per-pixel data in the fragment pipeline.
         let features = vk::PhysicalDeviceFeatures::default().fragment_stores_and_atomics(c.fragment_stores);
+        // Presenting to a window, where the instance can make its surface.
+        let swapchain = instance.has_surface() && c.swapchain;
+        let extensions = if swapchain { vec![ash::khr::swapchain::NAME.as_ptr()] } else { Vec::new() };
         let info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
             .enabled_features(&features)
+            .enabled_extension_names(&extensions)
             .push_next(&mut v13);
         // SAFETY: valid physical device; the create info refers to live locals.
         let raw = unsafe { raw_instance.create_device(c.physical, &info, None) }.vk("vkCreateDevice")?;
@@ -273,10 +287,17 @@ impl Device {
             queue_family: c.queue_family,
             info: c.info,
             limits,
+            swapchain,
             instance: Arc::clone(instance),
         });
         device.set_name(queue, "compute queue");
         Ok(device)
+    }
+
+    /// Whether it can present to a window (`VK_KHR_swapchain` on, the instance's surfaces too).
+    #[must_use]
+    pub fn has_swapchain(&self) -> bool {
+        self.swapchain
     }
 
     /// The raw `ash` device.

@@ -31,19 +31,22 @@ pub struct InstanceDesc {
     pub validation: Validation,
     /// Print recorded messages to stderr as they arrive.
     pub echo_messages: bool,
+    /// Enable presenting to X11 windows (`VK_KHR_surface`, `VK_KHR_xlib_surface`)
+    /// where the loader offers it, for [`super::Presenter`].
+    pub surface: bool,
 }
 
 impl InstanceDesc {
     /// No validation; messages (from a layer forced on from outside) go to stderr.
     #[must_use]
     pub fn new() -> Self {
-        Self { validation: Validation::Off, echo_messages: true }
+        Self { validation: Validation::Off, echo_messages: true, surface: false }
     }
 
     /// Validation and synchronization validation on; messages recorded quietly.
     #[must_use]
     pub fn validated() -> Self {
-        Self { validation: Validation::On, echo_messages: false }
+        Self { validation: Validation::On, echo_messages: false, surface: false }
     }
 }
 
@@ -62,6 +65,8 @@ pub struct Instance {
     messenger: vk::DebugUtilsMessengerEXT,
     recorder: Arc<MessageRecorder>,
     entry: ash::Entry,
+    /// Whether the X11 surface extensions are on.
+    surface: bool,
 }
 
 impl std::fmt::Debug for Instance {
@@ -119,6 +124,12 @@ impl Instance {
         if has_debug_utils {
             extensions.push(ash::ext::debug_utils::NAME.as_ptr());
         }
+        let surface = desc.surface
+            && has_extension(&ext_props, ash::khr::surface::NAME)
+            && has_extension(&ext_props, ash::khr::xlib_surface::NAME);
+        if surface {
+            extensions.extend([ash::khr::surface::NAME.as_ptr(), ash::khr::xlib_surface::NAME.as_ptr()]);
+        }
 
         let recorder = MessageRecorder::new(desc.echo_messages);
         let mut messenger_info = debug::messenger_info(&recorder);
@@ -153,8 +164,14 @@ impl Instance {
             }
             result => VkError::Vulkan { call: "vkCreateInstance", result },
         })?;
-        let mut instance =
-            Self { raw, debug_utils: None, messenger: vk::DebugUtilsMessengerEXT::null(), recorder, entry };
+        let mut instance = Self {
+            raw,
+            debug_utils: None,
+            messenger: vk::DebugUtilsMessengerEXT::null(),
+            recorder,
+            entry,
+            surface,
+        };
         if has_debug_utils {
             let loader = ash::ext::debug_utils::Instance::new(&instance.entry, &instance.raw);
             let info = debug::messenger_info(&instance.recorder);
@@ -176,6 +193,12 @@ impl Instance {
     #[must_use]
     pub fn entry(&self) -> &ash::Entry {
         &self.entry
+    }
+
+    /// Whether presenting to X11 windows is on ([`InstanceDesc::surface`]).
+    #[must_use]
+    pub fn has_surface(&self) -> bool {
+        self.surface
     }
 
     /// Whether `VK_EXT_debug_utils` is on (object names, messenger).

@@ -13,6 +13,7 @@ mod image;
 mod instance;
 mod owned;
 mod pipeline;
+mod present;
 mod record;
 pub mod specialize;
 
@@ -28,4 +29,5 @@ pub use owned::{
     ShaderModule,
 };
 pub use pipeline::{Binding, BoundSet, ComputePipeline, GraphicsPipeline};
+pub use present::Presenter;
 pub use record::{submit_once, upload_sampled_r32f, Access, Recording};

@@ -133,6 +133,17 @@ const SHADING: &str = "Shading";
 const QUALITY: &str = "Quality";
 const DIAGNOSTICS: &str = "Diagnostics and research";
 
+/// How `marcher view` shows its frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Present {
+    /// The swapchain on a GPU that can present, else softbuffer.
+    Auto,
+    /// A Vulkan swapchain of the window.
+    Swapchain,
+    /// The read-back frame through softbuffer.
+    Softbuffer,
+}
+
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("sequence").args(["frames", "turntable"])))]
 #[command(group(clap::ArgGroup::new("batch").args(["frames", "turntable", "tile"])))]
@@ -309,6 +320,12 @@ struct Cli {
     /// time, --max-dist and --shadows none; a shaded PNG or EXR only.
     #[arg(long, conflicts_with_all = ["stats", "error", "sequence", "view", "pipeline", "tracer", "samples", "ao"], help_heading = DIAGNOSTICS)]
     naive: bool,
+    /// How `marcher view` shows frames: a Vulkan swapchain (on a GPU), the
+    /// read-back frame through softbuffer (on a CPU device such as lavapipe,
+    /// whose frames are in host memory anyway), or auto: the swapchain on a
+    /// GPU that can present, else softbuffer.
+    #[arg(long, value_enum, default_value_t = Present::Auto, help_heading = OUTPUT)]
+    present: Present,
     /// List the Vulkan devices, best first, and exit (`marcher list devices`).
     #[arg(long, hide = true)]
     list_devices: bool,
@@ -619,8 +636,13 @@ fn run(cli: &Cli) -> Result<(), Error> {
 
 /// The renderer on the device `cli` names.
 fn new_renderer(cli: &Cli) -> Result<Renderer, Error> {
+    new_renderer_with(cli, InstanceDesc::new())
+}
+
+/// [`new_renderer`] with the instance `instance` describes.
+fn new_renderer_with(cli: &Cli, instance: InstanceDesc) -> Result<Renderer, Error> {
     Renderer::new(&RendererDesc {
-        instance: InstanceDesc::new(),
+        instance,
         device_name: cli.device.clone(),
         driver_specialization: cli.driver_specialization,
     })

@@ -1,7 +1,8 @@
 //! `marcher view SCENE …`: a live window with an orbit camera. Each frame is
-//! rendered, read back and shown through softbuffer (on lavapipe the frame is
-//! in host memory anyway); a scene file is watched and drawn again when it or
-//! a height map it reads changes.
+//! rendered, read back and shown through a Vulkan swapchain of the window (on
+//! a GPU) or softbuffer (on a CPU device such as lavapipe, whose frames are in
+//! host memory anyway; `--present` chooses); a scene file is watched and drawn
+//! again when it or a height map it reads changes.
 //!
 //! Mouse: drag to orbit about the look-at point, shift-drag or right-drag to
 //! pan, the wheel to dolly. Keys: 1–5 the views (shaded, steps, depth,
@@ -25,7 +26,7 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy}
 use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
-use super::{new_renderer, settings_from, Cli};
+use super::{new_renderer_with, settings_from, Cli, Present};
 
 /// How long after the last camera move a frame is still a preview.
 const SETTLE: Duration = Duration::from_millis(200);
@@ -39,14 +40,23 @@ enum Wake {
     SceneChanged,
 }
 
+/// Where the frames are shown.
+enum Shown {
+    /// softbuffer's copy into the window.
+    Soft(softbuffer::Surface<Rc<Window>, Rc<Window>>),
+    /// A swapchain of the window.
+    Swap(Box<marcher::vk::Presenter>),
+}
+
 struct App<'a> {
     cli: &'a Cli,
+    // Declared before the window and the renderer: dropped before them.
+    surface: Option<Shown>,
     renderer: Renderer,
     scene: Option<CompiledScene>,
     settings: RenderSettings,
     camera: Camera,
     window: Option<Rc<Window>>,
-    surface: Option<softbuffer::Surface<Rc<Window>, Rc<Window>>>,
     cursor: PhysicalPosition<f64>,
     /// The button held, if any, and whether it pans.
     drag: Option<bool>,
@@ -77,7 +87,11 @@ pub(crate) fn view(cli: &Cli) -> Result<(), Error> {
                 .into(),
         ));
     }
-    let renderer = new_renderer(cli)?;
+    let surfaces = marcher::vk::InstanceDesc {
+        surface: cli.present != Present::Softbuffer,
+        ..marcher::vk::InstanceDesc::new()
+    };
+    let renderer = new_renderer_with(cli, surfaces)?;
     settings.validate(renderer.device())?;
     let event_loop = EventLoop::<Wake>::with_user_event()
         .build()
@@ -113,6 +127,24 @@ pub(crate) fn view(cli: &Cli) -> Result<(), Error> {
     let defines: String = app.overrides.iter().map(|(n, v)| format!(" -D {n}={v}")).collect();
     println!("{}{defines}", camera_options(&app.camera));
     Ok(())
+}
+
+/// A swapchain presenter for the X11 window `w` (winit's Xlib handles).
+fn presenter(
+    w: &Window,
+    device: &std::sync::Arc<marcher::vk::Device>,
+) -> Result<marcher::vk::Presenter, Error> {
+    use winit::raw_window_handle::{
+        HasDisplayHandle as _, HasWindowHandle as _, RawDisplayHandle, RawWindowHandle,
+    };
+    let handles = (w.window_handle().map(|h| h.as_raw()), w.display_handle().map(|h| h.as_raw()));
+    let (Ok(RawWindowHandle::Xlib(window)), Ok(RawDisplayHandle::Xlib(display))) = handles else {
+        return Err(Error::Window("not an Xlib window: --present softbuffer shows it".into()));
+    };
+    let display = display.display.map_or(std::ptr::null_mut(), std::ptr::NonNull::as_ptr);
+    // SAFETY: winit's display and window live as long as the window, which the
+    // presenter is dropped before (App's field order).
+    Ok(unsafe { marcher::vk::Presenter::new(device, display, window.window) }?)
 }
 
 /// Watches `scene` and the files the window sends, waking it on a change.
@@ -217,16 +249,30 @@ impl App<'_> {
             }
         };
         let ms = start.elapsed().as_secs_f64() * 1e3;
-        surface.resize(w, h).map_err(|e| Error::Window(format!("its buffer: {e}")))?;
-        let mut buffer = surface.buffer_mut().map_err(|e| Error::Window(format!("its buffer: {e}")))?;
+        // The frame scaled to the window, nearest pixel.
         let rgba = frame.to_srgb8();
-        let width = w.get() as usize;
-        for (i, px) in buffer.iter_mut().enumerate() {
-            let (x, y) = (i % width / scale as usize, i / width / scale as usize);
-            let j = 4 * (y * rw as usize + x);
-            *px = u32::from(rgba[j]) << 16 | u32::from(rgba[j + 1]) << 8 | u32::from(rgba[j + 2]);
+        let (width, height) = (w.get() as usize, h.get() as usize);
+        let at = |i: usize| 4 * ((i / width / scale as usize) * rw as usize + i % width / scale as usize);
+        match surface {
+            Shown::Soft(surface) => {
+                surface.resize(w, h).map_err(|e| Error::Window(format!("its buffer: {e}")))?;
+                let mut buffer =
+                    surface.buffer_mut().map_err(|e| Error::Window(format!("its buffer: {e}")))?;
+                for (i, px) in buffer.iter_mut().enumerate() {
+                    let j = at(i);
+                    *px = u32::from(rgba[j]) << 16 | u32::from(rgba[j + 1]) << 8 | u32::from(rgba[j + 2]);
+                }
+                buffer.present().map_err(|e| Error::Window(format!("showing the frame: {e}")))?;
+            }
+            Shown::Swap(presenter) => {
+                let mut scaled = vec![0_u8; 4 * width * height];
+                for (i, px) in scaled.chunks_exact_mut(4).enumerate() {
+                    let j = at(i);
+                    px.copy_from_slice(&rgba[j..j + 4]);
+                }
+                presenter.present(&scaled, w.get(), h.get())?;
+            }
         }
-        buffer.present().map_err(|e| Error::Window(format!("showing the frame: {e}")))?;
         self.frames += 1;
         let state = if moving { " (moving)" } else { "" };
         let paused = if self.playing.is_some() { format!(", time {time:.2}") } else { String::new() };
@@ -314,9 +360,20 @@ impl ApplicationHandler<Wake> for App<'_> {
             .with_inner_size(PhysicalSize::new(self.settings.width, self.settings.height));
         let made = event_loop.create_window(attributes).map_err(|e| e.to_string()).and_then(|w| {
             let w = Rc::new(w);
-            let context = softbuffer::Context::new(Rc::clone(&w)).map_err(|e| e.to_string())?;
-            let surface = softbuffer::Surface::new(&context, Rc::clone(&w)).map_err(|e| e.to_string())?;
-            Ok((w, surface))
+            let device = self.renderer.device();
+            let gpu = device.info().kind != "cpu";
+            let swap = match self.cli.present {
+                Present::Swapchain => true,
+                Present::Softbuffer => false,
+                Present::Auto => gpu && device.has_swapchain(),
+            };
+            let shown = if swap {
+                Shown::Swap(Box::new(presenter(&w, device).map_err(|e| format!("no swapchain: {e}"))?))
+            } else {
+                let context = softbuffer::Context::new(Rc::clone(&w)).map_err(|e| e.to_string())?;
+                Shown::Soft(softbuffer::Surface::new(&context, Rc::clone(&w)).map_err(|e| e.to_string())?)
+            };
+            Ok((w, shown))
         });
         match made {
             Ok((w, surface)) => {
