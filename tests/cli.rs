@@ -588,6 +588,22 @@ fn check_shows_every_problem_with_its_line_and_passes_a_good_file() {
     assert_clean_success(&o);
     assert_eq!(String::from_utf8_lossy(&o.stdout), "good.scene: ok, 1 nodes, 1 lights, 1 materials\n");
     assert!(pngs_in(&dir).iter().all(|p| p.extension().map_or(true, |e| e != "png")), "check wrote an image");
+    // A glsl node whose GLSL does not compile: exit 2, one line at its file:line, nothing written.
+    if has_vulkan() {
+        std::fs::write(dir.join("typo.glsl"), "float f(vec3 p) {\n    return lenth(p) - 1.0;\n}\n")
+            .expect("write");
+        std::fs::write(
+            dir.join("t.scene"),
+            "glsl file=\"typo.glsl\" function=f bounds=(-1, -1, -1, 1, 1, 1) lipschitz=1\n",
+        )
+        .expect("write");
+        assert_refused(
+            &render(&dir, &["t.scene", "-o", "t.png"]),
+            2,
+            "typo.glsl:2:1: the GLSL does not compile",
+        );
+        assert!(!dir.join("t.png").exists(), "a refused glsl scene wrote its image");
+    }
 }
 
 /// Four tiles of a still, each rendered by its own process (one through the

@@ -119,6 +119,10 @@ fn expressions_call_glsl_functions() {
         ("atan2(1, 0)", 0.0, PI / 2.0),
         ("deg(180)", 0.0, PI),
         ("sqrt(abs(-4)) + sin(0) + cos(0)", 0.0, 3.0),
+        ("step(1, time)", 0.5, 0.0),
+        ("step(1, time)", 1.0, 1.0),
+        ("sign(time - 2) * 3", 1.0, -3.0),
+        ("mix(0, 5, step(2, time))", 3.0, 5.0),
     ];
     for (text, time, want) in cases {
         let scene = parse(&format!("translate by=({text}, 0, 0) {{ sphere radius=1 }}"), "f").expect(text);

@@ -86,10 +86,14 @@ pub enum Func {
     Mix,
     /// `smoothstep(e0, e1, x)`: 0 below e0, 1 above e1, the cubic 3t² − 2t³ between
     Smoothstep,
+    /// `step(edge, x)`: 0 where x < edge, else 1 (GLSL's comparison)
+    Step,
+    /// −1, 0 or 1 as x is negative, zero or positive
+    Sign,
 }
 
 /// Every function, for names and messages.
-const FUNCS: [Func; 20] = [
+const FUNCS: [Func; 22] = [
     Func::Sin,
     Func::Cos,
     Func::Tan,
@@ -110,6 +114,8 @@ const FUNCS: [Func; 20] = [
     Func::Clamp,
     Func::Mix,
     Func::Smoothstep,
+    Func::Step,
+    Func::Sign,
 ];
 
 impl Func {
@@ -148,6 +154,8 @@ impl Func {
             Self::Clamp => "clamp",
             Self::Mix => "mix",
             Self::Smoothstep => "smoothstep",
+            Self::Step => "step",
+            Self::Sign => "sign",
         }
     }
 
@@ -155,7 +163,7 @@ impl Func {
     #[must_use]
     pub fn arity(self) -> usize {
         match self {
-            Self::Min | Self::Max | Self::Pow | Self::Mod | Self::Atan2 => 2,
+            Self::Min | Self::Max | Self::Pow | Self::Mod | Self::Atan2 | Self::Step => 2,
             Self::Clamp | Self::Mix | Self::Smoothstep => 3,
             _ => 1,
         }
@@ -189,6 +197,22 @@ impl Func {
             Self::Smoothstep => {
                 let t = ((c - a) / (b - a)).clamp(0.0, 1.0);
                 t * t * (3.0 - 2.0 * t)
+            }
+            Self::Step => {
+                if b < a {
+                    0.0
+                } else {
+                    1.0
+                }
+            }
+            Self::Sign => {
+                if a > 0.0 {
+                    1.0
+                } else if a < 0.0 {
+                    -1.0
+                } else {
+                    a
+                }
             }
         }
     }
@@ -276,6 +300,10 @@ expr_functions! {
     mix(b, t) => Mix;
     /// smoothstep(self, e1, x): self is the lower edge, as GLSL's first argument.
     smoothstep(e1, x) => Smoothstep;
+    /// step(self, x): 0 where x < self, else 1.
+    step(x) => Step;
+    /// sign(self).
+    sign() => Sign;
 }
 
 impl Expr {
@@ -508,6 +536,8 @@ mod builder_tests {
             t().clamp(0.0, 1.0),
             t().mix(2.0, 0.5),
             t().smoothstep(2.0, 0.5),
+            t().step(2.0),
+            t().sign(),
         ];
         let mut names: Vec<&str> = built
             .iter()
@@ -527,6 +557,9 @@ mod builder_tests {
         // The text is GLSL's: arguments in order, self first.
         assert_eq!(t().clamp(0.0, 1.0).to_string(), "clamp(time, 0, 1)");
         assert!((Expr::Num(0.0).smoothstep(1.0, 0.5).eval(0.0) - 0.5).abs() < 1e-12);
+        // step is GLSL's comparison: 0 below the edge, 1 from it on.
+        assert_eq!((Expr::Num(1.0).step(0.5).eval(0.0), Expr::Num(1.0).step(1.0).eval(0.0)), (0.0, 1.0));
+        assert_eq!([-2.0, 0.0, 3.0].map(|x| Expr::Num(x).sign().eval(0.0)), [-1.0, 0.0, 1.0]);
         assert!(
             (Expr::call(Func::Mix, vec![Expr::Num(1.0), Expr::Num(3.0), Expr::Num(0.5)]).eval(0.0) - 2.0)
                 .abs()
