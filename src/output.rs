@@ -1,6 +1,7 @@
 //! Output files, written atomically, and the `--stats` JSON object.
 #![forbid(unsafe_code)]
 
+use std::io::Write as _;
 use std::path::Path;
 
 use serde::Serialize;
@@ -209,6 +210,12 @@ impl RowSink<'_> {
                 }
             }
             Format::Exr => {
+                if frame.view != View::Shaded && frame.pixels.len() != frame.color.len() {
+                    return Err(Error::BadSetting(format!(
+                        "an EXR of the {:?} view needs the frame's per-pixel data (RenderSettings::pixel_data)",
+                        frame.view
+                    )));
+                }
                 let channels = exr_channels(frame)?;
                 let width = self.width as usize;
                 let mut line = Vec::with_capacity(
@@ -262,8 +269,6 @@ impl RowSink<'_> {
         Ok(())
     }
 }
-
-use std::io::Write as _;
 
 /// Encodes a `width`×`height` image of `view` in `format` into `out`, its
 /// rows pushed by `fill`; a PNG carries the `text` chunks (keyword, text).
@@ -367,9 +372,7 @@ pub fn encode(frame: &Frame, format: Format, path: &Path) -> Result<Vec<u8>> {
 /// [`Error::Encode`].
 pub fn encode_png(width: u32, height: u32, rgba: &[u8], path: &Path) -> Result<Vec<u8>> {
     let mut out = Vec::new();
-    let encoder = image::codecs::png::PngEncoder::new(&mut out);
-    image::ImageEncoder::write_image(encoder, rgba, width, height, image::ExtendedColorType::Rgba8)
-        .map_err(|e| Error::Encode { path: path.to_path_buf(), message: e.to_string() })?;
+    encode_rows(&mut out, path, Format::Png, (View::Shaded, width, height), &[], |sink| sink.push_rgba8(rgba))?;
     Ok(out)
 }
 
