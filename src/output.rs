@@ -372,7 +372,9 @@ pub fn encode(frame: &Frame, format: Format, path: &Path) -> Result<Vec<u8>> {
 /// [`Error::Encode`].
 pub fn encode_png(width: u32, height: u32, rgba: &[u8], path: &Path) -> Result<Vec<u8>> {
     let mut out = Vec::new();
-    encode_rows(&mut out, path, Format::Png, (View::Shaded, width, height), &[], |sink| sink.push_rgba8(rgba))?;
+    encode_rows(&mut out, path, Format::Png, (View::Shaded, width, height), &[], |sink| {
+        sink.push_rgba8(rgba)
+    })?;
     Ok(out)
 }
 
