@@ -512,6 +512,27 @@ fn d_sets_a_param_within_its_range_and_a_bad_one_writes_nothing() {
     assert_eq!(pixels("big.png"), pixels("plain.png"), "-D r=1.5 -D k=0.25 is the file with them written in");
 }
 
+/// `marcher BASE… EXTRA…` in `dir` as a batch task: the scheduler's
+/// variables cleared but `env`, validation on where `validated`.
+fn batch_task(
+    dir: &Path,
+    base: &[&str],
+    extra: &[&str],
+    env: Option<(&str, &str)>,
+    validated: bool,
+) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_marcher"));
+    c.args(base).args(extra).current_dir(dir).env("MARCHER_CACHE_DIR", dir.join("cache"));
+    c.env_remove("SLURM_ARRAY_TASK_ID").env_remove("JOB_COMPLETION_INDEX");
+    if validated {
+        c.env("VK_INSTANCE_LAYERS", "VK_LAYER_KHRONOS_validation");
+    }
+    if let Some((k, v)) = env {
+        c.env(k, v);
+    }
+    c.output().expect("run marcher")
+}
+
 #[test]
 fn a_batch_task_renders_its_share_of_frames_as_the_whole_run_does() {
     let dir = temp_dir();
@@ -521,14 +542,7 @@ fn a_batch_task_renders_its_share_of_frames_as_the_whole_run_does() {
         (&["--frame-range", "0..1"][..], "--frames"),
         (&["--frames", "4", "--index-from-env"][..], "neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX"),
     ] {
-        let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
-            .args(["transform", "--size", "16x9", "-o", "f_%d.png"])
-            .args(args)
-            .current_dir(&dir)
-            .env_remove("SLURM_ARRAY_TASK_ID")
-            .env_remove("JOB_COMPLETION_INDEX")
-            .output()
-            .expect("run");
+        let o = batch_task(&dir, &["transform", "--size", "16x9", "-o", "f_%d.png"], args, None, false);
         assert_refused(&o, 2, mentions);
     }
     assert!(pngs_in(&dir).is_empty(), "a refused task wrote {:?}", pngs_in(&dir));
@@ -536,18 +550,7 @@ fn a_batch_task_renders_its_share_of_frames_as_the_whole_run_does() {
         return;
     }
     let seq = ["transform", "--size", "32x18", "--frames", "4", "--fps", "2"];
-    let run = |extra: &[&str], env: Option<(&str, &str)>| {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_marcher"));
-        c.args(seq).args(extra).current_dir(&dir).env("VK_INSTANCE_LAYERS", "VK_LAYER_KHRONOS_validation");
-        c.env("MARCHER_CACHE_DIR", dir.join("cache"))
-            .env_remove("SLURM_ARRAY_TASK_ID")
-            .env_remove("JOB_COMPLETION_INDEX");
-        if let Some((k, v)) = env {
-            c.env(k, v);
-        }
-        let o = c.output().expect("run");
-        assert_clean_success(&o);
-    };
+    let run = |extra: &[&str], env| assert_clean_success(&batch_task(&dir, &seq, extra, env, true));
     run(&["-o", "all_%d.png"], None);
     run(&["--frame-range", "1..3", "-o", "part_%d.png"], None);
     run(&["--index-from-env", "-o", "task_%d.png"], Some(("SLURM_ARRAY_TASK_ID", "3")));
@@ -619,33 +622,14 @@ fn four_tiles_from_four_processes_merge_into_the_one_process_image() {
         (&["--tile", "1/2", "-o", "t.exr"][..], "PNG tiles"),
         (&["--tile", "1/2", "--frames", "3", "-o", "t_%d.png"][..], "cannot be used with"),
     ] {
-        let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
-            .args(["hand", "--size", "40x200"])
-            .args(args)
-            .current_dir(&dir)
-            .env_remove("SLURM_ARRAY_TASK_ID")
-            .env_remove("JOB_COMPLETION_INDEX")
-            .output()
-            .expect("run");
-        assert_refused(&o, 2, mentions);
+        assert_refused(&batch_task(&dir, &["hand", "--size", "40x200"], args, None, false), 2, mentions);
     }
     assert!(pngs_in(&dir).is_empty(), "a refused task wrote {:?}", pngs_in(&dir));
     if !has_vulkan() {
         return;
     }
     let still = ["hand", "--size", "64x600"];
-    let run = |extra: &[&str], env: Option<(&str, &str)>| {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_marcher"));
-        c.args(still).args(extra).current_dir(&dir).env("VK_INSTANCE_LAYERS", "VK_LAYER_KHRONOS_validation");
-        c.env("MARCHER_CACHE_DIR", dir.join("cache"))
-            .env_remove("SLURM_ARRAY_TASK_ID")
-            .env_remove("JOB_COMPLETION_INDEX");
-        if let Some((k, v)) = env {
-            c.env(k, v);
-        }
-        let o = c.output().expect("run");
-        assert_clean_success(&o);
-    };
+    let run = |extra: &[&str], env| assert_clean_success(&batch_task(&dir, &still, extra, env, true));
     run(&["-o", "whole.png"], None);
     for i in 0..3 {
         run(&["--tile", &format!("{i}/4"), "-o", &format!("tile{i}.png")], None);
