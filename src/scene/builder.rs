@@ -22,7 +22,8 @@ fn p3(v: Vec3) -> [Param; 3] {
 /// If `args` holds another number of values than the shape has.
 #[must_use]
 pub fn shape(kind: ShapeKind, args: Vec<Param>) -> Node {
-    assert_eq!(args.len(), kind.def().len(), "{} takes {} numbers", kind.def().name, kind.def().len());
+    let n = super::fields::count(kind.def().fields);
+    assert_eq!(args.len(), n, "{} takes {n} numbers", kind.def().name);
     Node::new(Kind::Shape(Shape { kind, args }))
 }
 
@@ -266,7 +267,8 @@ impl Node {
     /// If `args` holds another number of values than the warp has.
     #[must_use]
     pub fn warp(self, kind: WarpKind, args: Vec<Param>) -> Node {
-        assert_eq!(args.len(), kind.def().len(), "{} takes {} numbers", kind.def().name, kind.def().len());
+        let n = super::fields::count(kind.def().fields);
+        assert_eq!(args.len(), n, "{} takes {n} numbers", kind.def().name);
         Node::new(Kind::Warp { kind, args, child: boxed(self) })
     }
 

@@ -114,18 +114,6 @@ impl ShapeDef {
     pub fn field_of(&self, value: usize) -> &Field {
         fields::field_of(self.fields, value)
     }
-
-    /// How many flattened values the shape has.
-    #[must_use]
-    pub fn len(&self) -> usize {
-        fields::count(self.fields)
-    }
-
-    /// Whether the shape has no fields (none has).
-    #[must_use]
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
 }
 
 fn exact(_: &[f64]) -> [f64; 2] {

@@ -17,7 +17,7 @@ use std::f64::consts::{PI, TAU};
 use glam::{DMat3, DVec3};
 
 use super::aabb::Aabb;
-use super::fields::{self, field, no_check, Check, Field, Rule};
+use super::fields::{field, no_check, Check, Field, Rule};
 use super::sdf::{self, Label};
 
 /// Which warp a node is: an index into [`WARPS`].
@@ -271,20 +271,6 @@ pub fn grouped(fields_of: &[Field], args: &[String]) -> String {
         at += f.len;
     }
     out.join(", ")
-}
-
-impl WarpDef {
-    /// How many flattened values the warp has.
-    #[must_use]
-    pub fn len(&self) -> usize {
-        fields::count(self.fields)
-    }
-
-    /// Whether the warp has no fields (none has).
-    #[must_use]
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
 }
 
 #[cfg(test)]
