@@ -13,7 +13,7 @@ use glam::DVec3;
 
 use crate::scene::lower::{LNode, Op, Repetition, Slot};
 use crate::scene::sdf;
-use crate::scene::{ShapeKind, WarpKind};
+use crate::scene::{BlendKind, ShapeKind, WarpKind};
 
 /// A closed range [lo, hi].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -578,18 +578,25 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             (0..3).fold(Iv::point(h.value), |acc, i| acc.add(b[i].scale(n[i])))
         }
         Op::Union => fold(&Iv::min),
-        Op::Intersection => fold(&Iv::max),
-        Op::Difference => fold(&|a, k| a.max(k.neg())),
-        Op::SmoothUnion(k) => fold(&|a, o| a.monotone2(o, |x, y| sdf::op_smooth_union(x, y, k.value))),
-        Op::SmoothIntersection(k) => {
-            fold(&|a, o| a.monotone2(o, |x, y| sdf::op_smooth_intersection(x, y, k.value)))
+        Op::Blend(kind, k) => {
+            let k = k.first().map_or(0.0, |s| s.value);
+            match kind {
+                BlendKind::Intersection => fold(&Iv::max),
+                BlendKind::Difference => fold(&|a, o| a.max(o.neg())),
+                BlendKind::SmoothUnion => fold(&|a, o| a.monotone2(o, |x, y| sdf::op_smooth_union(x, y, k))),
+                BlendKind::SmoothIntersection => {
+                    fold(&|a, o| a.monotone2(o, |x, y| sdf::op_smooth_intersection(x, y, k)))
+                }
+                // Rising in a, falling in b: the smooth maximum of a and −b.
+                BlendKind::SmoothDifference => {
+                    fold(&|a, o| a.monotone2(o.neg(), |x, y| sdf::op_smooth_intersection(x, y, k)))
+                }
+                BlendKind::ExpSmoothUnion => {
+                    fold(&|a, o| a.monotone2(o, |x, y| sdf::op_exp_smooth_union(x, y, k)))
+                }
+                BlendKind::PowBlend => fold(&|a, o| a.monotone2(o, |x, y| sdf::op_pow_blend(x, y, k))),
+            }
         }
-        // Rising in a, falling in b: the smooth maximum of a and −b.
-        Op::SmoothDifference(k) => {
-            fold(&|a, o| a.monotone2(o.neg(), |x, y| sdf::op_smooth_intersection(x, y, k.value)))
-        }
-        Op::ExpSmoothUnion(k) => fold(&|a, o| a.monotone2(o, |x, y| sdf::op_exp_smooth_union(x, y, k.value))),
-        Op::PowBlend(k) => fold(&|a, o| a.monotone2(o, |x, y| sdf::op_pow_blend(x, y, k.value))),
         Op::Translate(t) => {
             let t = v3(t);
             bound(&c[0], &[0, 1, 2].map(|i| b[i].shift(-t[i])))

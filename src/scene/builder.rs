@@ -9,6 +9,7 @@
 
 use glam::{Mat4, Vec2, Vec3};
 
+use super::blends::BlendKind;
 use super::model::{HeightMap, Kind, MatrixOp, Node, Param, RepeatOptions, Shape, ShapeKind, WarpKind};
 
 fn p3(v: Vec3) -> [Param; 3] {
@@ -178,18 +179,24 @@ fn boxed(n: Node) -> Box<Node> {
     Box::new(n)
 }
 
-fn flatten(kind_is: fn(&Kind) -> bool, a: Node, b: Node, make: fn(Vec<Node>) -> Kind) -> Node {
+/// The children of `a` and `b` as one list, each taken apart where `flat`
+/// takes its children out (and it names no material).
+fn flatten(flat: fn(&mut Kind) -> Option<Vec<Node>>, a: Node, b: Node) -> Vec<Node> {
     let mut children = Vec::new();
-    for n in [a, b] {
-        match n.kind {
-            k if kind_is(&k) && n.material.is_none() => match k {
-                Kind::Union(c) | Kind::Intersection(c) => children.extend(c),
-                _ => unreachable!("checked by kind_is"),
-            },
-            kind => children.push(Node { kind, ..n }),
+    for mut n in [a, b] {
+        if n.material.is_none() {
+            if let Some(c) = flat(&mut n.kind) {
+                children.extend(c);
+                continue;
+            }
         }
+        children.push(n);
     }
-    Node::new(make(children))
+    children
+}
+
+fn blend(kind: BlendKind, args: Vec<Param>, children: Vec<Node>) -> Node {
+    Node::new(Kind::Blend { kind, args, children })
 }
 
 impl Node {
@@ -312,49 +319,54 @@ impl Node {
     /// Union (min).
     #[must_use]
     pub fn union(self, other: Node) -> Node {
-        flatten(|k| matches!(k, Kind::Union(_)), self, other, Kind::Union)
+        let flat = |k: &mut Kind| if let Kind::Union(c) = k { Some(std::mem::take(c)) } else { None };
+        Node::new(Kind::Union(flatten(flat, self, other)))
     }
 
     /// Intersection (max).
     #[must_use]
     pub fn intersection(self, other: Node) -> Node {
-        flatten(|k| matches!(k, Kind::Intersection(_)), self, other, Kind::Intersection)
+        let flat = |k: &mut Kind| match k {
+            Kind::Blend { kind: BlendKind::Intersection, children, .. } => Some(std::mem::take(children)),
+            _ => None,
+        };
+        blend(BlendKind::Intersection, Vec::new(), flatten(flat, self, other))
     }
 
     /// self minus other.
     #[must_use]
     pub fn difference(self, other: Node) -> Node {
-        Node::new(Kind::Difference(vec![self, other]))
+        blend(BlendKind::Difference, Vec::new(), vec![self, other])
     }
 
     /// Polynomial smooth union with blend radius `k` (distance units).
     #[must_use]
     pub fn smooth_union(self, other: Node, k: impl Into<Param>) -> Node {
-        Node::new(Kind::SmoothUnion { k: k.into(), children: vec![self, other] })
+        blend(BlendKind::SmoothUnion, vec![k.into()], vec![self, other])
     }
 
     /// Polynomial smooth intersection with blend radius `k` (distance units).
     #[must_use]
     pub fn smooth_intersection(self, other: Node, k: impl Into<Param>) -> Node {
-        Node::new(Kind::SmoothIntersection { k: k.into(), children: vec![self, other] })
+        blend(BlendKind::SmoothIntersection, vec![k.into()], vec![self, other])
     }
 
     /// `self` minus `other` with a seam blended over `k` (distance units).
     #[must_use]
     pub fn smooth_difference(self, other: Node, k: impl Into<Param>) -> Node {
-        Node::new(Kind::SmoothDifference { k: k.into(), children: vec![self, other] })
+        blend(BlendKind::SmoothDifference, vec![k.into()], vec![self, other])
     }
 
     /// Exponential smooth union with blend radius `k` (distance units).
     #[must_use]
     pub fn exp_smooth_union(self, other: Node, k: impl Into<Param>) -> Node {
-        Node::new(Kind::ExpSmoothUnion { k: k.into(), children: vec![self, other] })
+        blend(BlendKind::ExpSmoothUnion, vec![k.into()], vec![self, other])
     }
 
     /// The lecture's pow blend with exponent `k`.
     #[must_use]
     pub fn pow_blend(self, other: Node, k: impl Into<Param>) -> Node {
-        Node::new(Kind::PowBlend { k: k.into(), children: vec![self, other] })
+        blend(BlendKind::PowBlend, vec![k.into()], vec![self, other])
     }
 
     /// Gives this subtree the material called `name`.

@@ -8,6 +8,7 @@
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
+use super::blends::Pick;
 use super::lower::{Aabb, LNode, Lowered, Op, Repetition, Slot, CELL_MATERIAL};
 use super::model::{Scene, ShapeKind};
 use super::warps::{self, WarpDef};
@@ -360,14 +361,7 @@ impl Emitter {
             Op::Union if self.tables.is_some() && tabled(n).len() >= TABLE_MIN_CHILDREN => {
                 self.table_union(n, k, p, world)
             }
-            Op::Union
-            | Op::Intersection
-            | Op::Difference
-            | Op::SmoothUnion(_)
-            | Op::PowBlend(_)
-            | Op::SmoothIntersection(_)
-            | Op::SmoothDifference(_)
-            | Op::ExpSmoothUnion(_) => {
+            Op::Union | Op::Blend(..) => {
                 let first = self.node(&n.children[0], p, world);
                 self.line(&format!("float d{k} = d{first};"));
                 if self.ids {
@@ -596,7 +590,7 @@ impl Emitter {
         }
         match op {
             Op::Union => Some(String::new()),
-            Op::SmoothUnion(k) => Some(format!(" + {}", self.slot(k))),
+            Op::Blend(kind, k) if kind.def().skips_far => Some(format!(" + {}", self.slot(&k[0]))),
             _ => None,
         }
     }
@@ -677,23 +671,17 @@ impl Emitter {
 
     /// Folds child b into accumulator k.
     fn combine(&mut self, op: &Op, k: u32, b: u32) {
-        let (f, arg) = match op {
-            Op::Union => ("op_union", None),
-            Op::Intersection => ("op_intersection", None),
-            Op::Difference => ("op_difference", None),
-            Op::SmoothUnion(s) => ("op_smooth_union", Some(self.slot(s))),
-            Op::SmoothIntersection(s) => ("op_smooth_intersection", Some(self.slot(s))),
-            Op::SmoothDifference(s) => ("op_smooth_difference", Some(self.slot(s))),
-            Op::ExpSmoothUnion(s) => ("op_exp_smooth_union", Some(self.slot(s))),
-            Op::PowBlend(s) => ("op_pow_blend", Some(self.slot(s))),
+        let (f, arg, picks) = match op {
+            Op::Union => ("op_union", None, Pick::Smaller),
+            Op::Blend(kind, k) => (kind.def().glsl[0], k.first().map(|s| self.slot(s)), kind.def().picks),
             _ => unreachable!("not a combination"),
         };
         if self.ids {
             // The material follows whichever input decides the result.
-            let cond = match op {
-                Op::Intersection | Op::SmoothIntersection(_) => format!("d{b} > d{k}"),
-                Op::Difference | Op::SmoothDifference(_) => format!("-d{b} > d{k}"),
-                _ => format!("d{b} < d{k}"),
+            let cond = match picks {
+                Pick::Larger => format!("d{b} > d{k}"),
+                Pick::Cut => format!("-d{b} > d{k}"),
+                Pick::Smaller => format!("d{b} < d{k}"),
             };
             self.line(&format!("m{k} = ({cond}) ? m{b} : m{k};"));
         }

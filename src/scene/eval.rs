@@ -3,6 +3,7 @@
 
 use glam::{DMat3, DMat4, DVec3};
 
+use super::blends::Pick;
 use super::lower::{LNode, Op, Slot, CELL_MATERIAL};
 use super::sdf;
 
@@ -37,22 +38,17 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
         // The author's GLSL has no f64 twin: NaN, which the CPU reference refuses beforehand.
         Op::Glsl(_) => leaf(f64::NAN),
         Op::Union => fold(c, p, |a, b| if b.0 < a.0 { b } else { a }),
-        Op::Intersection => fold(c, p, |a, b| if b.0 > a.0 { b } else { a }),
-        Op::Difference => fold(c, p, |a, b| if -b.0 > a.0 { (-b.0, b.1) } else { a }),
-        Op::SmoothUnion(k) => {
-            fold(c, p, |a, b| (sdf::op_smooth_union(a.0, b.0, k.value), if b.0 < a.0 { b.1 } else { a.1 }))
-        }
-        Op::SmoothIntersection(k) => fold(c, p, |a, b| {
-            (sdf::op_smooth_intersection(a.0, b.0, k.value), if b.0 > a.0 { b.1 } else { a.1 })
-        }),
-        Op::SmoothDifference(k) => fold(c, p, |a, b| {
-            (sdf::op_smooth_difference(a.0, b.0, k.value), if -b.0 > a.0 { b.1 } else { a.1 })
-        }),
-        Op::ExpSmoothUnion(k) => fold(c, p, |a, b| {
-            (sdf::op_exp_smooth_union(a.0, b.0, k.value), if b.0 < a.0 { b.1 } else { a.1 })
-        }),
-        Op::PowBlend(k) => {
-            fold(c, p, |a, b| (sdf::op_pow_blend(a.0, b.0, k.value), if b.0 < a.0 { b.1 } else { a.1 }))
+        Op::Blend(kind, k) => {
+            let def = kind.def();
+            let k = k.first().map_or(0.0, |s| s.value);
+            fold(c, p, |a, b| {
+                let takes_b = match def.picks {
+                    Pick::Smaller => b.0 < a.0,
+                    Pick::Larger => b.0 > a.0,
+                    Pick::Cut => -b.0 > a.0,
+                };
+                ((def.twin)(a.0, b.0, k), if takes_b { b.1 } else { a.1 })
+            })
         }
         Op::Translate(t) => eval(&c[0], sdf::p_translate(p, v3(t))),
         Op::Rotate(m) => eval(&c[0], sdf::p_rotate(p, mat3(m))),

@@ -12,7 +12,8 @@ use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 pub use super::aabb::Aabb;
 use super::fields;
 use super::model::{
-    HeightMap, Kind, MatrixOp, Node, Param, RepeatOptions, Scene, Shape, ShapeKind, Span, Vec3Param, WarpKind,
+    BlendKind, HeightMap, Kind, MatrixOp, Node, Param, RepeatOptions, Scene, Shape, ShapeKind, Span,
+    Vec3Param, WarpKind,
 };
 use super::SceneError;
 
@@ -47,20 +48,8 @@ pub enum Op {
     Plane([Slot; 3], Slot),
     /// min.
     Union,
-    /// max.
-    Intersection,
-    /// max(a, −b, −c …).
-    Difference,
-    /// k.
-    SmoothUnion(Slot),
-    /// k.
-    SmoothIntersection(Slot),
-    /// k.
-    SmoothDifference(Slot),
-    /// k.
-    ExpSmoothUnion(Slot),
-    /// k.
-    PowBlend(Slot),
+    /// A blend and its number (`k`, or none) ([`super::blends::BLENDS`]).
+    Blend(BlendKind, Vec<Slot>),
     /// Offset.
     Translate([Slot; 3]),
     /// world → object rotation, column-major.
@@ -88,17 +77,7 @@ impl Op {
     /// difference and the blends), with no transform of the point.
     #[must_use]
     pub fn is_combination(&self) -> bool {
-        matches!(
-            self,
-            Self::Union
-                | Self::Intersection
-                | Self::Difference
-                | Self::SmoothUnion(_)
-                | Self::PowBlend(_)
-                | Self::SmoothIntersection(_)
-                | Self::SmoothDifference(_)
-                | Self::ExpSmoothUnion(_)
-        )
+        matches!(self, Self::Union | Self::Blend(..))
     }
 
     /// Whether the node is a primitive (a leaf).
@@ -558,13 +537,8 @@ fn lower_node_here(
         Kind::Glsl { file, file_span, function, source, bounds, lipschitz } => {
             lower_glsl((file, *file_span), function, source, bounds, lipschitz, cx)?
         }
-        Kind::Union(_) | Kind::Intersection(_) | Kind::Difference(_) => lower_combination(&here, cx)?,
-        Kind::SmoothIntersection { k, .. } | Kind::SmoothDifference { k, .. } => {
-            lower_smooth_max(&here, k, cx)?
-        }
-        Kind::SmoothUnion { k, .. } | Kind::PowBlend { k, .. } | Kind::ExpSmoothUnion { k, .. } => {
-            lower_smooth_min(&here, k, cx)?
-        }
+        Kind::Union(_) => lower_union(&here, cx)?,
+        Kind::Blend { kind, args, .. } => lower_blend(&here, *kind, args, cx)?,
         Kind::Translate { by, .. } => lower_translate(&here, by, cx)?,
         Kind::Rotate { axis, angle, .. } => lower_rotate(&here, axis, angle, cx)?,
         Kind::Scale { factor, .. } => lower_scale(&here, factor, cx)?,
@@ -727,62 +701,27 @@ fn lower_plane(normal: &Vec3Param, offset: &Param, cx: &mut Ctx<'_>) -> Result<L
     Ok(Lowering::new(op, children, bounds))
 }
 
-fn lower_combination(here: &Here<'_>, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
-    let (op, children, bounds) = {
-        let c = here.kids(cx)?;
-        let mut b = c[0].bounds;
-        let op = match here.node.kind {
-            Kind::Union(_) => {
-                b = c.iter().fold(b, |acc, k| acc.union(k.bounds));
-                Op::Union
-            }
-            Kind::Intersection(_) => {
-                b = c.iter().fold(b, |acc, k| acc.intersection(k.bounds));
-                Op::Intersection
-            }
-            _ => Op::Difference,
-        };
-        (op, c, b)
-    };
-    Ok(Lowering::new(op, children, bounds))
+fn lower_union(here: &Here<'_>, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
+    let c = here.kids(cx)?;
+    let b = c.iter().fold(c[0].bounds, |acc, k| acc.union(k.bounds));
+    Ok(Lowering::new(Op::Union, c, b))
 }
 
-fn lower_smooth_max(here: &Here<'_>, k: &Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
-    let (op, children, bounds) = {
-        let ks = cx.param(k, "k")?;
-        let c = here.kids(cx)?;
-        // The smooth maximum is at least the maximum: its surface lies inside
-        // the intersection's (of the first child's, for a difference).
-        if matches!(here.node.kind, Kind::SmoothIntersection { .. }) {
-            let b = c.iter().fold(c[0].bounds, |acc, n| acc.intersection(n.bounds));
-            (Op::SmoothIntersection(ks), c, b)
-        } else {
-            let b = c[0].bounds;
-            (Op::SmoothDifference(ks), c, b)
-        }
-    };
-    Ok(Lowering::new(op, children, bounds))
-}
-
-fn lower_smooth_min(here: &Here<'_>, k: &Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
-    let (op, children, bounds) = {
-        let ks = cx.param(k, "k")?;
-        let c = here.kids(cx)?;
-        let b = c.iter().fold(c[0].bounds, |acc, n| acc.union(n.bounds));
-        // A blend lowers the field by at most `lowers` (polynomial k/4,
-        // exponential k·ln 2): its surface lies where a child's value is at
-        // most that, within α·lowers + β of the children's boxes.
-        let [alpha, beta] = widest_reach(&c);
-        match here.node.kind {
-            Kind::SmoothUnion { .. } => (Op::SmoothUnion(ks), c, b.expand(beta + alpha * ks.value * 0.25)),
-            Kind::ExpSmoothUnion { .. } => {
-                let lowers = ks.value * std::f64::consts::LN_2;
-                (Op::ExpSmoothUnion(ks), c, b.expand(beta + alpha * lowers))
-            }
-            _ => (Op::PowBlend(ks), c, b),
-        }
-    };
-    Ok(Lowering::new(op, children, bounds))
+/// A blend: its number, then its children, its box and reach from theirs.
+fn lower_blend(
+    here: &Here<'_>,
+    kind: BlendKind,
+    args: &[Param],
+    cx: &mut Ctx<'_>,
+) -> Result<Lowering, SceneError> {
+    let def = kind.def();
+    let slots = args.iter().map(|a| cx.param(a, "k")).collect::<Result<Vec<_>, _>>()?;
+    let c = here.kids(cx)?;
+    let k = slots.first().map_or(0.0, |s| s.value);
+    let boxes: Vec<(Aabb, [f64; 2])> = c.iter().map(|n| (n.bounds, n.reach)).collect();
+    let bounds = (def.bounds)(&boxes, k);
+    let reach = Some((def.reach)(&boxes, k));
+    Ok(Lowering { op: Op::Blend(kind, slots), children: c, bounds, lipschitz: 1.0, reach })
 }
 
 fn lower_translate(here: &Here<'_>, by: &Vec3Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
@@ -1022,28 +961,18 @@ fn lower_repeat(
 
 /// The largest (α, β) of `children` (see [`LNode::reach`]).
 fn widest_reach(children: &[LNode]) -> [f64; 2] {
-    children.iter().fold([1.0, 0.0], |acc, n| [acc[0].max(n.reach[0]), acc[1].max(n.reach[1])])
+    super::blends::widest(children.iter().map(|n| n.reach))
 }
 
 /// A node's (α, β) from its children's (see [`LNode::reach`]).
 fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
     match op {
-        // A shape's and a warp's reach come from their table entries, when lowered.
-        Op::Shape(..) | Op::Warp(..) | Op::HeightField(_) | Op::Glsl(_) | Op::Plane(..) => [1.0, 0.0],
-        // Where the value is at most δ, so is some child's (union), or the
-        // first child's (difference), or every child's (intersection: within ρ
-        // of every box is within ρ of their intersection in each axis, so
-        // within √3·ρ of it).
-        Op::Union => widest_reach(c),
-        Op::Intersection | Op::SmoothIntersection(_) => widest_reach(c).map(|x| x * 3.0_f64.sqrt()),
-        Op::Difference | Op::SmoothDifference(_) => c[0].reach,
-        // Their boxes already hold the moved surface; a child is at most δ + lowers.
-        Op::SmoothUnion(_) | Op::ExpSmoothUnion(_) => [widest_reach(c)[0], 0.0],
-        // At least 2^(−1/k) of the smaller child's value.
-        Op::PowBlend(k) => {
-            let [alpha, beta] = widest_reach(c);
-            [alpha * 2.0_f64.powf(1.0 / k.value), beta]
+        // A shape's, a warp's and a blend's reach come from their table entries, when lowered.
+        Op::Shape(..) | Op::Warp(..) | Op::Blend(..) | Op::HeightField(_) | Op::Glsl(_) | Op::Plane(..) => {
+            [1.0, 0.0]
         }
+        // Where the value is at most δ, so is some child's.
+        Op::Union => widest_reach(c),
         Op::Translate(_) | Op::Rotate(_) => c[0].reach,
         // Where the value is at most δ, the own copy's is (within α·δ + β·s of
         // its box, s its scale) or the distance to the row's box is.

@@ -7,6 +7,7 @@
 #![forbid(unsafe_code)]
 
 pub mod aabb;
+pub mod blends;
 pub mod builder;
 pub mod codegen;
 pub mod eval;
@@ -21,6 +22,7 @@ pub mod table;
 pub mod warps;
 pub mod write;
 
+pub use blends::BlendKind;
 pub use codegen::{generate, Generated};
 pub use expr::Expr;
 pub use lower::{lower, Aabb, LNode, Lowered};

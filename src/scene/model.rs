@@ -1,5 +1,6 @@
 //! The scene model: a tree of SDF nodes with materials, lights and a camera.
 
+pub use super::blends::BlendKind;
 use super::expr::Expr;
 pub use super::shapes::ShapeKind;
 pub use super::warps::WarpKind;
@@ -148,44 +149,13 @@ pub enum Kind {
     },
     /// min of the children. Exact outside, a bound inside.
     Union(Vec<Node>),
-    /// max of the children. A bound.
-    Intersection(Vec<Node>),
-    /// The first child minus the others: max(a, −b). A bound.
-    Difference(Vec<Node>),
-    /// Polynomial smooth minimum with blend radius `k` (distance units). A bound.
-    SmoothUnion {
-        /// Blend radius, > 0.
-        k: Param,
-        /// Children, folded left to right.
-        children: Vec<Node>,
-    },
-    /// Polynomial smooth maximum with blend radius `k`. A bound.
-    SmoothIntersection {
-        /// Blend radius, > 0.
-        k: Param,
-        /// Children, folded left to right.
-        children: Vec<Node>,
-    },
-    /// The first child minus the others with blended seams: the smooth
-    /// intersection with each one's complement. A bound.
-    SmoothDifference {
-        /// Blend radius, > 0.
-        k: Param,
-        /// Children, folded left to right.
-        children: Vec<Node>,
-    },
-    /// Exponential smooth minimum with blend radius `k`. A bound.
-    ExpSmoothUnion {
-        /// Blend radius, > 0.
-        k: Param,
-        /// Children, folded left to right.
-        children: Vec<Node>,
-    },
-    /// The lecture's blend pow((a^k·b^k)/(a^k + b^k), 1/k), defined where both
-    /// distances are positive; min(a, b) elsewhere. A bound.
-    PowBlend {
-        /// Exponent, > 0.
-        k: Param,
+    /// A blend from the blend table ([`super::blends::BLENDS`]): intersection,
+    /// difference and the smooth and pow blends, folding the children left to right.
+    Blend {
+        /// Which blend.
+        kind: BlendKind,
+        /// Its fields' numbers (`k`, or none).
+        args: Vec<Param>,
         /// Children, folded left to right.
         children: Vec<Node>,
     },
@@ -337,12 +307,8 @@ macro_rules! children_of {
     ($kind:expr, $iter:ident, $as:ident) => {
         match $kind {
             Kind::Shape(_) | Kind::Glsl { .. } | Kind::HeightField { .. } | Kind::Plane { .. } => Vec::new(),
-            Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => c.$iter().collect(),
-            Kind::SmoothUnion { children, .. }
-            | Kind::PowBlend { children, .. }
-            | Kind::SmoothIntersection { children, .. }
-            | Kind::SmoothDifference { children, .. }
-            | Kind::ExpSmoothUnion { children, .. } => children.$iter().collect(),
+            Kind::Union(c) => c.$iter().collect(),
+            Kind::Blend { children, .. } => children.$iter().collect(),
             Kind::Translate { child, .. }
             | Kind::Rotate { child, .. }
             | Kind::Scale { child, .. }
@@ -399,6 +365,7 @@ impl Node {
         match &self.kind {
             Kind::Shape(s) => s.kind.def().label,
             Kind::Warp { kind, .. } => kind.def().label,
+            Kind::Blend { kind, .. } => kind.def().label,
             Kind::Plane { .. }
             | Kind::Translate { .. }
             | Kind::Rotate { .. }
@@ -406,13 +373,6 @@ impl Node {
             | Kind::Scale { .. } => Exact,
             // A union of exact distances is exact outside, a bound inside.
             Kind::Union(_)
-            | Kind::Intersection(_)
-            | Kind::Difference(_)
-            | Kind::SmoothUnion { .. }
-            | Kind::SmoothIntersection { .. }
-            | Kind::SmoothDifference { .. }
-            | Kind::ExpSmoothUnion { .. }
-            | Kind::PowBlend { .. }
             | Kind::Matrix { .. }
             | Kind::HeightField { .. }
             | Kind::Glsl { .. }
@@ -429,17 +389,11 @@ impl Node {
         match &self.kind {
             Kind::Shape(s) => s.kind.def().glsl,
             Kind::Warp { kind, .. } => kind.def().glsl,
+            Kind::Blend { kind, .. } => kind.def().glsl,
             Kind::Plane { .. } => &["sd_plane"],
             Kind::Glsl { .. } => &["sd_box"],
             Kind::HeightField { .. } => &["sd_height_field", "sd_box"],
             Kind::Union(_) => &["op_union"],
-            Kind::Intersection(_) => &["op_intersection"],
-            Kind::Difference(_) => &["op_difference"],
-            Kind::SmoothUnion { .. } => &["op_smooth_union"],
-            Kind::SmoothIntersection { .. } => &["op_smooth_intersection"],
-            Kind::SmoothDifference { .. } => &["op_smooth_difference", "op_smooth_intersection"],
-            Kind::ExpSmoothUnion { .. } => &["op_exp_smooth_union"],
-            Kind::PowBlend { .. } => &["op_pow_blend"],
             Kind::Translate { .. } => &["p_translate"],
             Kind::Rotate { .. } => &["p_rotate"],
             Kind::Scale { .. } => &["p_scale", "op_scale"],
@@ -459,17 +413,11 @@ impl Node {
         match &self.kind {
             Kind::Shape(s) => s.kind.def().name,
             Kind::Warp { kind, .. } => kind.def().name,
+            Kind::Blend { kind, .. } => kind.def().name,
             Kind::Plane { .. } => "plane",
             Kind::Glsl { .. } => "glsl",
             Kind::HeightField { .. } => "height_field",
             Kind::Union(_) => "union",
-            Kind::Intersection(_) => "intersection",
-            Kind::Difference(_) => "difference",
-            Kind::SmoothUnion { .. } => "smooth_union",
-            Kind::SmoothIntersection { .. } => "smooth_intersection",
-            Kind::SmoothDifference { .. } => "smooth_difference",
-            Kind::ExpSmoothUnion { .. } => "exp_smooth_union",
-            Kind::PowBlend { .. } => "pow_blend",
             Kind::Translate { .. } => "translate",
             Kind::Rotate { .. } => "rotate",
             Kind::Scale { .. } => "scale",

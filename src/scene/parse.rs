@@ -23,6 +23,7 @@
 //! items, ended by a newline or `;`. Values are numbers, expressions of `time`
 //! (`+ - * /`, `pi`, `sin cos abs sqrt`), vectors `(x, y, z)` or names.
 
+use super::blends::{BlendKind, BLENDS};
 use super::expr::{BinOp, Expr, Func};
 use super::fields::{self, Check, Field as TableField};
 use super::model::{
@@ -1137,13 +1138,6 @@ const OTHER_NODE_NAMES: &[&str] = &[
     "glsl",
     "plane",
     "union",
-    "intersection",
-    "difference",
-    "smooth_union",
-    "smooth_intersection",
-    "smooth_difference",
-    "exp_smooth_union",
-    "pow_blend",
     "translate",
     "rotate",
     "scale",
@@ -1673,6 +1667,19 @@ impl Builder<'_> {
             let kind = Kind::Shape(Shape { kind, args });
             return Ok(Node { kind, material: self.name(item, m)?, span: item.span });
         }
+        if let Some(kind) = BlendKind::by_name(&item.name) {
+            let def = kind.def();
+            let args = self.table_fields(item, def.fields, fields::no_check)?;
+            let children = self.children(item)?;
+            if children.len() < def.min_children {
+                return Err(self.err(
+                    item.span,
+                    format!("{} needs at least two shapes: a, then what to cut", item.name),
+                ));
+            }
+            let kind = Kind::Blend { kind, args, children };
+            return Ok(Node { kind, material: self.name(item, m)?, span: item.span });
+        }
         if let Some(kind) = WarpKind::by_name(&item.name) {
             let def = kind.def();
             let args = self.table_fields(item, def.fields, def.check)?;
@@ -1690,36 +1697,9 @@ impl Builder<'_> {
                 let offset = self.param(item, "offset", Const)?.unwrap_or_else(|| Param::num(0.0));
                 Kind::Plane { normal, offset }
             }
-            "union" | "intersection" | "difference" => {
+            "union" => {
                 self.check_fields(item, &[m], &[])?;
-                let c = self.children(item)?;
-                match item.name.as_str() {
-                    "union" => Kind::Union(c),
-                    "intersection" => Kind::Intersection(c),
-                    _ if c.len() < 2 => {
-                        return Err(
-                            self.err(item.span, "difference needs at least two shapes: a, then what to cut")
-                        );
-                    }
-                    _ => Kind::Difference(c),
-                }
-            }
-            "smooth_union"
-            | "pow_blend"
-            | "smooth_intersection"
-            | "smooth_difference"
-            | "exp_smooth_union" => {
-                self.check_fields(item, &["k", m], &["k"])?;
-                let k = self.req_param(item, "k", Const)?;
-                self.positive(&k, "k", false)?;
-                let children = self.children(item)?;
-                match item.name.as_str() {
-                    "smooth_union" => Kind::SmoothUnion { k, children },
-                    "smooth_intersection" => Kind::SmoothIntersection { k, children },
-                    "smooth_difference" => Kind::SmoothDifference { k, children },
-                    "exp_smooth_union" => Kind::ExpSmoothUnion { k, children },
-                    _ => Kind::PowBlend { k, children },
-                }
+                Kind::Union(self.children(item)?)
             }
             "translate" => {
                 self.check_fields(item, &["by", m], &["by"])?;
@@ -1777,7 +1757,9 @@ impl Builder<'_> {
             other => {
                 let shapes = SHAPES.iter().map(|d| d.name);
                 let warps = WARPS.iter().map(|d| d.name);
-                let known: Vec<&str> = shapes.chain(OTHER_NODE_NAMES.iter().copied()).chain(warps).collect();
+                let blends = BLENDS.iter().map(|d| d.name);
+                let known: Vec<&str> =
+                    shapes.chain(OTHER_NODE_NAMES.iter().copied()).chain(blends).chain(warps).collect();
                 return Err(self.err(item.span, unknown("node", other, &known)));
             }
         };
@@ -1845,6 +1827,48 @@ impl Builder<'_> {
         })
     }
 
+    /// A light: a point (`position`) or a direction, its colour, intensity
+    /// and soft-shadow sharpness.
+    fn light(&self, item: &Item) -> Result<Light, SceneError> {
+        self.check_fields(item, &["position", "direction", "color", "intensity", "shadow_k"], &[])?;
+        self.no_block(item)?;
+        let d = super::model::default_light();
+        let position = self.const3(item, "position")?;
+        let direction = self.const3(item, "direction")?;
+        let (position, directional) = match (position, direction) {
+            (Some(p), None) => (p, false),
+            (None, Some(dir)) => {
+                let len = dir.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if len == 0.0 {
+                    let span = self.field(item, "direction").map_or(item.span, |f| f.span);
+                    return Err(self.err(span, "the light's direction must not be zero"));
+                }
+                (dir, true)
+            }
+            _ => {
+                return Err(self.err(
+                    item.span,
+                    "a light needs either position= (a point light) or direction= (a directional one)",
+                ))
+            }
+        };
+        let light = Light {
+            position,
+            directional,
+            color: self.const3(item, "color")?.unwrap_or(d.color),
+            intensity: self.consts(item, "intensity", 1)?.map_or(d.intensity, |v| v[0]),
+            shadow_k: self.consts(item, "shadow_k", 1)?.map_or(d.shadow_k, |v| v[0]),
+            span: item.span,
+        };
+        for (key, v) in [("intensity", light.intensity), ("shadow_k", light.shadow_k)] {
+            if v <= 0.0 {
+                let span = self.field(item, key).map_or(item.span, |f| f.span);
+                return Err(self.err(span, format!("{key} must be > 0, found {v}")));
+            }
+        }
+        Ok(light)
+    }
+
     fn scene(&self, items: &[Item], end: Span) -> Result<Scene, SceneError> {
         let mut shapes = Vec::new();
         let mut camera = None;
@@ -1884,42 +1908,7 @@ impl Builder<'_> {
                         let most = super::model::MAX_LIGHTS;
                         return Err(self.err(item.span, format!("more than {most} lights")));
                     }
-                    self.check_fields(
-                        item,
-                        &["position", "direction", "color", "intensity", "shadow_k"],
-                        &[],
-                    )?;
-                    self.no_block(item)?;
-                    let d = super::model::default_light();
-                    let position = self.const3(item, "position")?;
-                    let direction = self.const3(item, "direction")?;
-                    let (position, directional) = match (position, direction) {
-                        (Some(p), None) => (p, false),
-                        (None, Some(dir)) => {
-                            let len = dir.iter().map(|v| v * v).sum::<f64>().sqrt();
-                            if len == 0.0 {
-                                let span = self.field(item, "direction").map_or(item.span, |f| f.span);
-                                return Err(self.err(span, "the light's direction must not be zero"));
-                            }
-                            (dir, true)
-                        }
-                        _ => return Err(self.err(item.span, "a light needs either position= (a point light) or direction= (a directional one)")),
-                    };
-                    let light = Light {
-                        position,
-                        directional,
-                        color: self.const3(item, "color")?.unwrap_or(d.color),
-                        intensity: self.consts(item, "intensity", 1)?.map_or(d.intensity, |v| v[0]),
-                        shadow_k: self.consts(item, "shadow_k", 1)?.map_or(d.shadow_k, |v| v[0]),
-                        span: item.span,
-                    };
-                    for (key, v) in [("intensity", light.intensity), ("shadow_k", light.shadow_k)] {
-                        if v <= 0.0 {
-                            let span = self.field(item, key).map_or(item.span, |f| f.span);
-                            return Err(self.err(span, format!("{key} must be > 0, found {v}")));
-                        }
-                    }
-                    lights.push(light);
+                    lights.push(self.light(item)?);
                 }
                 "material" => {
                     self.check_fields(item, &["name", "color", "specular"], &["name"])?;

@@ -69,13 +69,9 @@ fn node(out: &mut String, n: &Node, depth: usize) {
         Kind::Plane { normal, offset } => {
             let _ = write!(out, " normal={} offset={}", params(normal), expr(&offset.expr));
         }
-        Kind::Union(c) | Kind::Intersection(c) | Kind::Difference(c) => block.extend(c),
-        Kind::SmoothUnion { k, children }
-        | Kind::PowBlend { k, children }
-        | Kind::SmoothIntersection { k, children }
-        | Kind::SmoothDifference { k, children }
-        | Kind::ExpSmoothUnion { k, children } => {
-            let _ = write!(out, " k={}", expr(&k.expr));
+        Kind::Union(c) => block.extend(c),
+        Kind::Blend { kind, args, children } => {
+            table_fields(out, kind.def().fields, args);
             block.extend(children);
         }
         Kind::Translate { by, child } => {

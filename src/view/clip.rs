@@ -10,6 +10,7 @@ use glam::DMat3;
 
 use crate::scene::eval::{mat3, mat4, v3 as v};
 use crate::scene::lower::{Aabb, LNode, Op};
+use crate::scene::BlendKind;
 
 /// The most pieces the `Frame` block holds.
 pub const MAX_PIECES: usize = 8;
@@ -155,7 +156,9 @@ fn collect<'a>(
             // least √3 times theirs). Only under translations alone, since a
             // rotated axis-aligned margin is not one.
             let translated = frame.a == DMat3::IDENTITY && frame.f == 1.0;
-            if translated && matches!(node.op, Op::Intersection | Op::SmoothIntersection(_)) {
+            if translated
+                && matches!(node.op, Op::Blend(BlendKind::Intersection | BlendKind::SmoothIntersection, _))
+            {
                 reach = reach.map(|r| r / 3.0_f64.sqrt());
             }
             boxes.push((node.bounds.transformed(inv, -(inv * frame.b)), reach));
