@@ -197,8 +197,8 @@ impl CompiledScene {
         let mut stack = vec![&self.scene.root];
         while let Some(n) = stack.pop() {
             if let scene::Kind::Glsl { file, file_span, .. } = &n.kind {
-                let naming = self.scene.included.name(*file_span, &self.file);
-                let path = Path::new(&naming).parent().unwrap_or(Path::new("")).join(file);
+                let path =
+                    scene::parse::beside(Path::new(&self.scene.included.name(*file_span, &self.file)), file);
                 if !file.is_empty() && !files.contains(&path) {
                     files.push(path);
                 }

@@ -596,9 +596,9 @@ fn lower_glsl(
     let file = if file.is_empty() {
         String::new()
     } else {
-        let naming = cx.included.name(file_span, cx.file);
-        let dir = std::path::Path::new(&naming).parent().unwrap_or(std::path::Path::new(""));
-        dir.join(file).display().to_string()
+        super::parse::beside(std::path::Path::new(&cx.included.name(file_span, cx.file)), file)
+            .display()
+            .to_string()
     };
     let leaf =
         GlslLeaf { function: function.to_owned(), source: Arc::clone(source), file, centre, half, lipschitz };

@@ -555,7 +555,7 @@ impl Parser<'_> {
             ));
         };
         self.end_of_line(&format!("include \"{name}\""))?;
-        let path = std::path::Path::new(&*self.file).parent().unwrap_or(std::path::Path::new("")).join(&name);
+        let path = beside(std::path::Path::new(&*self.file), &name);
         let includer = self.file.to_string();
         let read = |e: String| SceneError {
             file: includer.clone(),
@@ -584,16 +584,7 @@ impl Parser<'_> {
                 self.included.len()
             }
         };
-        let mut bytes = Vec::new();
-        let file = std::fs::File::open(&canonical).map_err(|e| read(e.to_string()))?;
-        std::io::Read::read_to_end(&mut std::io::Read::take(file, MAX_INCLUDE_BYTES + 1), &mut bytes)
-            .map_err(|e| read(e.to_string()))?;
-        if bytes.len() as u64 > MAX_INCLUDE_BYTES {
-            return Err(read(format!("larger than {} MiB", MAX_INCLUDE_BYTES >> 20)));
-        }
-        let text = String::from_utf8(bytes).map_err(|e| {
-            read(format!("not text (invalid UTF-8 at byte {})", e.utf8_error().valid_up_to()))
-        })?;
+        let text = read_text(&canonical, MAX_INCLUDE_BYTES).map_err(read)?;
         let shown: Rc<str> = canonical.display().to_string().into();
         let lex_err = |span, message| SceneError { file: shown.to_string(), span, message };
         #[allow(clippy::cast_possible_truncation)] // at most MAX_INCLUDES
@@ -1080,33 +1071,29 @@ impl Parser<'_> {
     }
 }
 
-/// The node names a scene file may use, for messages.
 /// The most bytes a `glsl` node's file may hold.
 pub const MAX_GLSL_BYTES: u64 = 1 << 20;
 
-/// The folder `path` lies in (`.` for a bare name).
-fn parent_of(path: &std::path::Path) -> PathBuf {
-    match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
+/// The file `name` names when the file `naming` names it: beside `naming`.
+#[must_use]
+pub fn beside(naming: &std::path::Path, name: &str) -> PathBuf {
+    naming.parent().unwrap_or(std::path::Path::new("")).join(name)
 }
 
-/// A `glsl` node's source: a regular file of at most [`MAX_GLSL_BYTES`].
-fn read_glsl(path: &std::path::Path) -> Result<String, String> {
+/// The text of the regular file `path`, at most `limit` bytes; Err(why) otherwise.
+fn read_text(path: &std::path::Path, limit: u64) -> Result<String, String> {
     use std::io::Read as _;
-    let file = std::fs::File::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
     if !file.metadata().is_ok_and(|m| m.is_file()) {
-        return Err(format!("{} is not a file", path.display()));
+        return Err("not a file".into());
     }
-    let mut text = String::new();
-    file.take(MAX_GLSL_BYTES + 1)
-        .read_to_string(&mut text)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    if text.len() as u64 > MAX_GLSL_BYTES {
-        return Err(format!("{} is over {} bytes", path.display(), MAX_GLSL_BYTES));
+    let mut bytes = Vec::new();
+    file.take(limit + 1).read_to_end(&mut bytes).map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > limit {
+        return Err(format!("larger than {} MiB", limit >> 20));
     }
-    Ok(text)
+    String::from_utf8(bytes)
+        .map_err(|e| format!("not text (invalid UTF-8 at byte {})", e.utf8_error().valid_up_to()))
 }
 
 /// Whether `source` defines `float name(vec3 …)`: the words in that order,
@@ -1132,7 +1119,7 @@ fn defines_function(source: &str, name: &str) -> bool {
     tokens.windows(4).any(|w| w[0] == "float" && w[1] == name && w[2] == "(" && w[3] == "vec3")
 }
 
-/// The node names besides the shapes' and warps' (their tables), for suggestions.
+/// The node names besides the shapes', warps' and blends' (their tables), for suggestions.
 const OTHER_NODE_NAMES: &[&str] = &[
     "height_field",
     "glsl",
@@ -1590,9 +1577,9 @@ impl Builder<'_> {
         let lipschitz = self.req_param(item, "lipschitz", Want::Const)?;
         self.positive(&lipschitz, "lipschitz", false)?;
         // Relative to the file that names it: the scene file, or an included one.
-        let names = self.included.name(f.span, self.file);
-        let path = parent_of(std::path::Path::new(&names)).join(file);
-        let source = read_glsl(&path).map_err(|m| self.err(f.span, m))?;
+        let path = beside(std::path::Path::new(&self.included.name(f.span, self.file)), file);
+        let source = read_text(&path, MAX_GLSL_BYTES)
+            .map_err(|why| self.err(f.span, format!("cannot read {}: {why}", path.display())))?;
         if !defines_function(&source, &function) {
             return Err(self.err(
                 function_span,
