@@ -256,7 +256,7 @@ pub enum Kind {
 pub struct Shape {
     /// Which primitive.
     pub kind: ShapeKind,
-    /// Its numbers, [`super::shapes::ShapeDef::len`] of them.
+    /// Its numbers, as many as its fields take ([`super::fields::count`]).
     pub args: Vec<Param>,
 }
 
