@@ -35,6 +35,17 @@ impl Renderer {
         if let Some(verdict) = scene.authored_verdict() {
             return verdict.clone().map_err(Error::Scene);
         }
+        // Most scenes have no glsl node: a walk of the model, not a lowering, tells.
+        let mut stack = vec![&scene.scene.root];
+        let mut any = false;
+        while let Some(n) = stack.pop() {
+            any |= matches!(n.kind, crate::scene::Kind::Glsl { .. });
+            stack.extend(n.children());
+        }
+        if !any {
+            scene.set_authored_verdict(Ok(()));
+            return Ok(());
+        }
         let lowered = scene.lower(0.0)?;
         let mut leaves: Vec<(GlslLeaf, Aabb, Span)> = Vec::new();
         lowered.root.visit(&mut |n| {
