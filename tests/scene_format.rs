@@ -75,7 +75,11 @@ fn a_builder_scene_with_every_item_round_trips() {
 #[test]
 fn expressions_parse_with_precedence_and_print_back() {
     let scene = parse("twist rate=1 + 2 * sin(time) / -(3 - pi) { sphere radius=1 }", "e").expect("parse");
-    let marcher::scene::Kind::Twist { rate, .. } = &scene.root.kind else { panic!("not a twist") };
+    let marcher::scene::Kind::Warp { kind: marcher::scene::WarpKind::Twist, args, .. } = &scene.root.kind
+    else {
+        panic!("not a twist")
+    };
+    let rate = &args[0];
     let t = 0.4_f64;
     let expected = 1.0 + 2.0 * t.sin() / -(3.0 - std::f64::consts::PI);
     assert!((rate.at(t) - expected).abs() < 1e-15);

@@ -133,7 +133,7 @@ vec3 p_matrix(vec3 p, mat4 world_to_object) {
 }
 
 // The lecture's twist about y: the angle (y + offset)·rate. A bound once divided
-// by its Lipschitz factor (u + sqrt(u² + 4))/2, u = |rate|·r (lower::twist_lipschitz).
+// by its Lipschitz factor (u + sqrt(u² + 4))/2, u = |rate|·r (warps::twist_lipschitz).
 vec3 p_twist(vec3 p, float rate, float offset) {
     float t = (p.y + offset) * rate;
     float c = cos(t);
@@ -163,13 +163,41 @@ float op_outside(float d, float e) {
 }
 
 // Quilez's bend: the xy plane rotated by the angle rate·x. A bound once divided
-// by its Lipschitz factor (lower::bend_lipschitz: the Jacobian's largest
+// by its Lipschitz factor (warps::bend_lipschitz: the Jacobian's largest
 // singular value within the child's radius about z).
 vec3 p_bend(vec3 p, float rate) {
     float t = rate * p.x;
     float c = cos(t);
     float s = sin(t);
     return vec3(c * p.x - s * p.y, s * p.x + c * p.y, p.z);
+}
+
+// The twist table entry's point map: p moved onto the guard cylinder of
+// `radius` about y, then twisted. A bound with op_twist_outside.
+vec3 p_twist_within(vec3 p, float rate, float offset, float lipschitz, float radius) {
+    onto_circle(p.xz, radius);
+    return p_twist(p, rate, offset);
+}
+
+// The twist's child distance d divided by its Lipschitz factor, and outside
+// the guard cylinder combined with how far p lies outside it. A bound.
+float op_twist_outside(float d, vec3 p, float rate, float offset, float lipschitz, float radius) {
+    vec2 q = p.xz;
+    return op_outside(d / lipschitz, onto_circle(q, radius));
+}
+
+// The bend table entry's point map: p moved onto the guard cylinder of
+// `radius` about z, then bent. A bound with op_bend_outside.
+vec3 p_bend_within(vec3 p, float rate, float lipschitz, float radius) {
+    onto_circle(p.xy, radius);
+    return p_bend(p, rate);
+}
+
+// The bend's child distance d divided by its Lipschitz factor, and outside
+// the guard cylinder combined with how far p lies outside it. A bound.
+float op_bend_outside(float d, vec3 p, float rate, float lipschitz, float radius) {
+    vec2 q = p.xy;
+    return op_outside(d / lipschitz, onto_circle(q, radius));
 }
 
 // The lecture's repetition by mod along the axes where period > 0; returns the

@@ -405,6 +405,20 @@ fn warp_bound(kind: WarpKind, a: &[Slot], e: &[Slot], child: &LNode, b: &IvVec3)
         }
         WarpKind::Round => bound(child, b).shift(-a[0].value),
         WarpKind::Onion => bound(child, b).abs().shift(-a[0].value),
+        WarpKind::Twist => {
+            let (rate, offset, div, radius) = (&a[0], &a[1], &e[0], &e[1]);
+            let angle = b[1].shift(offset.value).scale(rate.value);
+            let (s, co) = (angle.sin(), angle.cos());
+            let q = [b[0].mul(co).sub(b[2].mul(s)), b[1], b[0].mul(s).add(b[2].mul(co))];
+            outside_cylinder(bound(child, &q).scale(1.0 / div.value), length(&[b[0], b[2]]), radius.value)
+        }
+        WarpKind::Bend => {
+            let (rate, div, radius) = (&a[0], &e[0], &e[1]);
+            let angle = b[0].scale(rate.value);
+            let (s, co) = (angle.sin(), angle.cos());
+            let q = [b[0].mul(co).sub(b[1].mul(s)), b[0].mul(s).add(b[1].mul(co)), b[2]];
+            outside_cylinder(bound(child, &q).scale(1.0 / div.value), length(&[b[0], b[1]]), radius.value)
+        }
         WarpKind::Elongate => {
             let h = v3(a);
             // x − clamp(x, −h, h) does not decrease with x.
@@ -612,18 +626,6 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
         Op::Matrix(m, div) => {
             let t = [m[12].value, m[13].value, m[14].value];
             bound(&c[0], &linear(|i, j| m[j * 4 + i].value, b, t)).scale(1.0 / div.value)
-        }
-        Op::Twist(rate, offset, div, radius) => {
-            let angle = b[1].shift(offset.value).scale(rate.value);
-            let (s, co) = (angle.sin(), angle.cos());
-            let q = [b[0].mul(co).sub(b[2].mul(s)), b[1], b[0].mul(s).add(b[2].mul(co))];
-            outside_cylinder(bound(&c[0], &q).scale(1.0 / div.value), length(&[b[0], b[2]]), radius.value)
-        }
-        Op::Bend(rate, div, radius) => {
-            let angle = b[0].scale(rate.value);
-            let (s, co) = (angle.sin(), angle.cos());
-            let q = [b[0].mul(co).sub(b[1].mul(s)), b[0].mul(s).add(b[1].mul(co)), b[2]];
-            outside_cylinder(bound(&c[0], &q).scale(1.0 / div.value), length(&[b[0], b[1]]), radius.value)
         }
         Op::Repeat(r) => repeat_bound(r, &c[0], b),
     }

@@ -295,13 +295,13 @@ impl Node {
     /// The lecture's twist about y: angle (y + offset)·rate.
     #[must_use]
     pub fn twist(self, rate: impl Into<Param>, offset: impl Into<Param>) -> Node {
-        Node::new(Kind::Twist { rate: rate.into(), offset: offset.into(), child: boxed(self) })
+        self.warp(WarpKind::Twist, vec![rate.into(), offset.into()])
     }
 
     /// Quilez's bend: the xy plane rotated by the angle rate·x.
     #[must_use]
     pub fn bend(self, rate: impl Into<Param>) -> Node {
-        Node::new(Kind::Bend { rate: rate.into(), child: boxed(self) })
+        self.warp(WarpKind::Bend, vec![rate.into()])
     }
 
     /// The lecture's repetition by mod; a zero component leaves that axis alone.

@@ -11,11 +11,11 @@ use std::fmt::Write as _;
 use super::blends::Pick;
 use super::lower::{Aabb, LNode, Lowered, Op, Repetition, Slot, CELL_MATERIAL};
 use super::model::{Scene, ShapeKind};
-use super::warps::{self, WarpDef};
+use super::warps::{self, AfterPoint, WarpDef};
 
 /// Bumped whenever the generated code changes for the same scene (part of the
 /// run-time cache key).
-pub const GENERATOR_VERSION: u32 = 9;
+pub const GENERATOR_VERSION: u32 = 10;
 
 /// The library files generated code draws its functions from, in order.
 pub const LIBRARY_FILES: [&str; 2] = ["sdf_primitives.glsl", "sdf_ops.glsl"];
@@ -418,22 +418,6 @@ impl Emitter {
                 let c = self.node(&n.children[0], &format!("p{k}"), false);
                 self.divide(k, c, div)
             }
-            Op::Twist(rate, offset, div, radius) => {
-                self.onto_cylinder(k, p, "xz", radius);
-                let f = self.call("p_twist");
-                let (r, o) = (self.slot(rate), self.slot(offset));
-                self.line(&format!("p{k} = {f}(p{k}, {r}, {o});"));
-                let c = self.node(&n.children[0], &format!("p{k}"), false);
-                self.outside(k, c, div)
-            }
-            Op::Bend(rate, div, radius) => {
-                self.onto_cylinder(k, p, "xy", radius);
-                let f = self.call("p_bend");
-                let r = self.slot(rate);
-                self.line(&format!("p{k} = {f}(p{k}, {r});"));
-                let c = self.node(&n.children[0], &format!("p{k}"), false);
-                self.outside(k, c, div)
-            }
             Op::Repeat(r) if r.is_plain() => {
                 let f = self.call("p_repeat");
                 self.line(&format!("vec3 p{k} = {p};"));
@@ -489,7 +473,11 @@ impl Emitter {
             Some(f) => {
                 let f = self.call(f);
                 let a: Vec<String> = args.iter().map(|s| self.slot(s)).collect();
-                self.line(&format!("vec3 p{k} = {f}({p}, {});", warps::grouped(def.fields, &a)));
+                let mut all = vec![p.to_owned(), warps::grouped(def.fields, &a)];
+                if def.point_extras {
+                    all.extend(extras.iter().map(|s| self.slot(s)));
+                }
+                self.line(&format!("vec3 p{k} = {f}({});", all.join(", ")));
                 format!("p{k}")
             }
             None => p.to_owned(),
@@ -498,8 +486,10 @@ impl Emitter {
         let Some(g) = def.after else { return c };
         let g = self.call(g);
         let mut all = vec![format!("d{c}")];
-        if def.after_point {
-            all.push(q);
+        match def.after_point {
+            AfterPoint::No => {}
+            AfterPoint::Child => all.push(q),
+            AfterPoint::Node => all.push(p.to_owned()),
         }
         let a: Vec<String> = args.iter().map(|s| self.slot(s)).collect();
         all.push(warps::grouped(def.fields, &a));
@@ -651,24 +641,6 @@ impl Emitter {
         k
     }
 
-    /// p{k}: `p` moved onto the cylinder of `radius` about the axis across
-    /// the coordinates `across` ("xz": y), e{k}: how far.
-    fn onto_cylinder(&mut self, k: u32, p: &str, across: &str, radius: &Slot) {
-        let f = self.call("onto_circle");
-        self.line(&format!("vec3 p{k} = {p};"));
-        let r = self.slot(radius);
-        self.line(&format!("float e{k} = {f}(p{k}.{across}, {r});"));
-    }
-
-    /// d{k}: child c's result divided by `div`, combined with e{k} outside the cylinder.
-    fn outside(&mut self, k: u32, c: u32, div: &Slot) -> u32 {
-        let o = self.call("op_outside");
-        let a = self.slot(div);
-        self.line(&format!("float d{k} = {o}(d{c} / {a}, e{k});"));
-        self.pass_material(k, c);
-        k
-    }
-
     /// Folds child b into accumulator k.
     fn combine(&mut self, op: &Op, k: u32, b: u32) {
         let (f, arg, picks) = match op {
@@ -718,7 +690,7 @@ fn authored_functions(root: &LNode) -> Result<Vec<(String, std::sync::Arc<str>, 
 fn guard_worth(c: &LNode) -> bool {
     let mut cost = 0;
     c.visit(&mut |n| {
-        if n.op.is_primitive() || matches!(n.op, Op::Twist(..) | Op::Bend(..)) {
+        if n.op.is_primitive() || matches!(&n.op, Op::Warp(kind, ..) if kind.def().distorts) {
             cost += 1;
         }
     });

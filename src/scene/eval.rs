@@ -6,6 +6,7 @@ use glam::{DMat3, DMat4, DVec3};
 use super::blends::Pick;
 use super::lower::{LNode, Op, Slot, CELL_MATERIAL};
 use super::sdf;
+use super::warps::AfterPoint;
 
 pub(crate) fn v3(s: &[Slot]) -> DVec3 {
     DVec3::new(s[0].value, s[1].value, s[2].value)
@@ -60,17 +61,6 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
             let (d, id) = eval(&c[0], sdf::p_matrix(p, mat4(m)));
             (d / div.value, id)
         }
-        Op::Twist(rate, offset, div, radius) => {
-            let (xz, e) = sdf::onto_circle(glam::DVec2::new(p.x, p.z), radius.value);
-            let q = DVec3::new(xz.x, p.y, xz.y);
-            let (d, id) = eval(&c[0], sdf::p_twist(q, rate.value, offset.value));
-            (sdf::op_outside(d / div.value, e), id)
-        }
-        Op::Bend(rate, div, radius) => {
-            let (xy, e) = sdf::onto_circle(p.truncate(), radius.value);
-            let (d, id) = eval(&c[0], sdf::p_bend(xy.extend(p.z), rate.value));
-            (sdf::op_outside(d / div.value, e), id)
-        }
         Op::Stretch(f) => {
             let (d, id) = eval(&c[0], sdf::p_stretch(p, v3(f)));
             (sdf::op_stretch(d, v3(f)), id)
@@ -79,9 +69,10 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
             let def = kind.def();
             let a: Vec<f64> = args.iter().map(|s| s.value).collect();
             let e: Vec<f64> = extras.iter().map(|s| s.value).collect();
-            let q = (def.point_twin)(p, &a);
+            let q = (def.point_twin)(p, &a, &e);
             let (d, id) = eval(&c[0], q);
-            ((def.after_twin)(d, q, &a, &e), id)
+            let at = if def.after_point == AfterPoint::Node { p } else { q };
+            ((def.after_twin)(d, at, &a, &e), id)
         }
         Op::Repeat(r) if r.is_plain() => {
             let (q, _) = sdf::p_repeat(p, r.period);

@@ -38,13 +38,21 @@ pub struct Field {
     pub rule: Rule,
     /// Its value when not written; None makes it required.
     pub default: Option<&'static [f64]>,
+    /// Whether it may change with time and params (its rule then `Any`: the
+    /// parser checks rules at time 0); otherwise a constant.
+    pub timed: bool,
 }
 
 /// A check between a node's fields: Err(index of the value to point at, message).
 pub type Check = fn(&[f64]) -> Result<(), (usize, String)>;
 
 pub(crate) const fn field(name: &'static str, len: usize, what: &'static str, rule: Rule) -> Field {
-    Field { name, len, what, rule, default: None }
+    Field { name, len, what, rule, default: None, timed: false }
+}
+
+/// A field that may change with time: see [`Field::timed`].
+pub(crate) const fn timed(name: &'static str, len: usize, what: &'static str, rule: Rule) -> Field {
+    Field { name, len, what, rule, default: None, timed: true }
 }
 
 /// No check between fields.

@@ -61,13 +61,6 @@ pub enum Op {
     /// world → object affine matrix (column-major 4×4, last row 0 0 0 1) and the
     /// divisor: the largest singular value of its linear part, at least 1.
     Matrix([Slot; 16], Slot),
-    /// rate, offset, divisor [`twist_lipschitz`] at R, and R: the radius about y
-    /// within which the divisor holds (outside, `sdf::op_outside`), at least the
-    /// child's ([`twist_guard_radius`]).
-    Twist(Slot, Slot, Slot, Slot),
-    /// rate, divisor [`bend_lipschitz`], and r: the radius about z within
-    /// which it holds.
-    Bend(Slot, Slot, Slot),
     /// Period per axis (0: not repeated) and the gap to the neighbours' copies.
     Repeat(Box<Repetition>),
 }
@@ -188,7 +181,9 @@ impl LNode {
     /// in the subtree.
     #[must_use]
     pub fn exact_bound(&self) -> bool {
-        !matches!(self.op, Op::Twist(..) | Op::Bend(..) | Op::HeightField(_) | Op::Glsl(_))
+        let distorts = matches!(&self.op, Op::Warp(kind, ..) if kind.def().distorts);
+        !distorts
+            && !matches!(self.op, Op::HeightField(_) | Op::Glsl(_))
             && self.children.iter().all(LNode::exact_bound)
     }
 }
@@ -546,12 +541,10 @@ fn lower_node_here(
         Kind::Stretch { factor, .. } => lower_stretch(&here, factor, cx)?,
         Kind::Warp { kind, args, .. } => lower_warp(&here, kind, args, cx)?,
         Kind::Matrix { ops, .. } => lower_matrix(&here, ops, cx)?,
-        Kind::Twist { rate, offset, .. } => lower_twist(&here, rate, offset, cx)?,
-        Kind::Bend { rate, .. } => lower_bend(&here, rate, cx)?,
         Kind::Repeat { period, options, child } => lower_repeat(&here, period, options, child, cx)?,
     };
     let dynamic = cx.params.len() > params_before;
-    let reach = reach.unwrap_or_else(|| reach_of(&op, &children, lipschitz));
+    let reach = reach.unwrap_or_else(|| reach_of(&op, &children));
     Ok(LNode {
         op,
         children,
@@ -818,13 +811,16 @@ fn lower_warp(
     }
     let c = here.kids(cx)?;
     let extra_values = (def.extras)(&arg_values, c[0].bounds).map_err(|m| cx.err(here.node.span, m))?;
+    // The extras follow the child's box and the arguments, either of which may change with time.
+    let dynamic = c[0].dynamic || args.iter().any(|a| a.expr.uses_time());
     let mut extras = Vec::with_capacity(extra_values.len());
-    for v in &extra_values {
-        extras.push(cx.slot(*v, c[0].dynamic, here.node.span, def.name)?);
+    for (v, what) in extra_values.iter().zip(def.extra_names) {
+        extras.push(cx.slot(*v, dynamic, here.node.span, what)?);
     }
-    let reach = Some((def.reach)(c[0].reach));
+    let reach = Some((def.reach)(c[0].reach, &extra_values));
     let b = (def.bounds)(&arg_values, &extra_values, c[0].bounds, c[0].reach);
-    Ok(Lowering { op: Op::Warp(*kind, slots, extras), children: c, bounds: b, lipschitz: 1.0, reach })
+    let lipschitz = (def.lipschitz)(&extra_values);
+    Ok(Lowering { op: Op::Warp(*kind, slots, extras), children: c, bounds: b, lipschitz, reach })
 }
 
 fn lower_matrix(here: &Here<'_>, ops: &[MatrixOp], cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
@@ -846,54 +842,6 @@ fn lower_matrix(here: &Here<'_>, ops: &[MatrixOp], cx: &mut Ctx<'_>) -> Result<L
     let c = here.kids(cx)?;
     let b = c[0].bounds.transformed(linear, m.w_axis.truncate());
     Ok(Lowering { op: Op::Matrix(s, div), children: c, bounds: b, lipschitz, reach: None })
-}
-
-fn lower_twist(
-    here: &Here<'_>,
-    rate: &Param,
-    offset: &Param,
-    cx: &mut Ctx<'_>,
-) -> Result<Lowering, SceneError> {
-    let rs = cx.param(rate, "twist rate")?;
-    let os = cx.param(offset, "twist offset")?;
-    let before = cx.params.len();
-    let c = here.kids(cx)?;
-    // The radius follows the child, which may change with time.
-    let child_dynamic = cx.params.len() > before;
-    let dynamic = rate.expr.uses_time() || child_dynamic;
-    let r = c[0].bounds.radius_about_y();
-    if !r.is_finite() {
-        return Err(cx.err(
-            here.node.span,
-            "twist needs a shape bounded around the y axis (its Lipschitz factor grows with the radius)",
-        ));
-    }
-    let guard = twist_guard_radius(rs.value, r);
-    let lipschitz = twist_lipschitz(rs.value, guard);
-    let div = cx.slot(lipschitz, dynamic, rate.span, "twist Lipschitz factor")?;
-    let radius = cx.slot(guard, dynamic, here.node.span, "twist radius")?;
-    let cb = c[0].bounds;
-    let b = Aabb { min: DVec3::new(-r, cb.min.y, -r), max: DVec3::new(r, cb.max.y, r) };
-    Ok(Lowering { op: Op::Twist(rs, os, div, radius), children: c, bounds: b, lipschitz, reach: None })
-}
-
-fn lower_bend(here: &Here<'_>, rate: &Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
-    let rs = cx.param(rate, "bend rate")?;
-    let before = cx.params.len();
-    let c = here.kids(cx)?;
-    let child_dynamic = cx.params.len() > before;
-    let dynamic = rate.expr.uses_time() || child_dynamic;
-    let cb = c[0].bounds;
-    let r = cb.min.x.abs().max(cb.max.x.abs()).hypot(cb.min.y.abs().max(cb.max.y.abs()));
-    if !r.is_finite() {
-        return Err(cx.err(here.node.span, "bend needs a shape bounded in x and y (its Lipschitz factor grows with the distance from the z axis)"));
-    }
-    let lipschitz = bend_lipschitz(rs.value, r);
-    let div = cx.slot(lipschitz, dynamic, rate.span, "bend Lipschitz factor")?;
-    let radius = cx.slot(r, child_dynamic, here.node.span, "bend radius")?;
-    // The bend rotates each point about z, so it stays within r of the axis.
-    let b = Aabb { min: DVec3::new(-r, -r, cb.min.z), max: DVec3::new(r, r, cb.max.z) };
-    Ok(Lowering { op: Op::Bend(rs, div, radius), children: c, bounds: b, lipschitz, reach: None })
 }
 
 fn lower_repeat(
@@ -965,7 +913,7 @@ fn widest_reach(children: &[LNode]) -> [f64; 2] {
 }
 
 /// A node's (α, β) from its children's (see [`LNode::reach`]).
-fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
+fn reach_of(op: &Op, c: &[LNode]) -> [f64; 2] {
     match op {
         // A shape's, a warp's and a blend's reach come from their table entries, when lowered.
         Op::Shape(..) | Op::Warp(..) | Op::Blend(..) | Op::HeightField(_) | Op::Glsl(_) | Op::Plane(..) => {
@@ -992,50 +940,11 @@ fn reach_of(op: &Op, c: &[LNode], lipschitz: f64) -> [f64; 2] {
             let inv = DMat4::from_cols_array(&m.map(|s| s.value));
             let stretch = spectral_norm(DMat3::from_mat4(inv.inverse()));
             [stretch * div.value * c[0].reach[0], stretch * c[0].reach[1]]
-        }
-        // Divided by L; the map keeps heights and distances from the axis, which
-        // is what the node's box is made of. Outside the guard cylinder the
-        // value is hypot(e, d) (op_outside), e the distance moved onto it, and
-        // α·d + e is at most hypot(α, 1)·hypot(e, d).
-        Op::Twist(..) | Op::Bend(..) => [(lipschitz * c[0].reach[0]).hypot(1.0), c[0].reach[1]],
+        } // Divided by L; the map keeps heights and distances from the axis, which
+          // is what the node's box is made of. Outside the guard cylinder the
+          // value is hypot(e, d) (op_outside), e the distance moved onto it, and
+          // α·d + e is at most hypot(α, 1)·hypot(e, d).
     }
-}
-
-/// The Lipschitz factor of the twist (x, z) rotated by k·(y + offset) within
-/// radius r of the y axis: its Jacobian is a rotation times I + e_y·uᵀ, a shear
-/// by u ⊥ e_y with |u| = |k|·ρ, whose largest singular value is
-/// (u + √(u² + 4)) / 2 (not √(1 + u²): a gradient with parts both along u and
-/// along y, as above the top edge of a radial fin, is stretched by more).
-#[must_use]
-pub fn twist_lipschitz(k: f64, r: f64) -> f64 {
-    let u = k.abs() * r;
-    0.5 * (u + (u * u + 4.0).sqrt())
-}
-
-/// The radius R ≥ r of the cylinder within which a twist of rate k divides its
-/// child by the factor at R (outside it, `sdf::onto_circle` guards): as far as
-/// 2r while that factor stays within 1/64 of the one at r. A slow twist (at
-/// rate 0, the identity) is then its child's exact field out to 2r, past the
-/// corners of its clip box, instead of the guard's weaker bound there.
-#[must_use]
-pub fn twist_guard_radius(k: f64, r: f64) -> f64 {
-    let l = twist_lipschitz(k, r) * (1.0 + 1.0 / 64.0);
-    // λ = (u + √(u² + 4))/2 solves λ² − u·λ − 1 = 0: u = λ − 1/λ.
-    let u = l - 1.0 / l;
-    // At rate 0, u / 0 = ∞: 2r.
-    (u / k.abs()).clamp(r, 2.0 * r)
-}
-
-/// The Lipschitz factor of the bend q = R(k·x)·(x, y) within radius r of the z
-/// axis: its Jacobian is R(k·x)·M with M's columns (1 − k·y, k·x) and (0, 1),
-/// so it is the largest singular value of M, √((F + √(F² − 4a²)) / 2) with
-/// F = a² + b² + 1, which grows with a = |1 − k·y| and b = |k·x|: at most
-/// a = 1 + |k|·r, b = |k|·r.
-#[must_use]
-pub fn bend_lipschitz(k: f64, r: f64) -> f64 {
-    let (a, b) = (1.0 + k.abs() * r, k.abs() * r);
-    let f = a * a + b * b + 1.0;
-    ((f + (f * f - 4.0 * a * a).max(0.0).sqrt()) / 2.0).sqrt()
 }
 
 /// Resolves `scene` at `time`; `file` names it in errors.

@@ -218,25 +218,6 @@ pub enum Kind {
         /// What is transformed.
         child: Box<Node>,
     },
-    /// The lecture's twist about y: angle (y + offset)·rate. A bound; divided by
-    /// its Lipschitz factor (u + √(u² + 4))/2, u = |rate|·r, r the child's radius about y.
-    Twist {
-        /// Radians per unit of y.
-        rate: Param,
-        /// Added to y before multiplying by the rate.
-        offset: Param,
-        /// What is twisted.
-        child: Box<Node>,
-    },
-    /// Quilez's bend: the xy plane rotated by the angle rate·x. A bound; divided
-    /// by its Lipschitz factor, the largest singular value of its Jacobian
-    /// within the child's radius r about z (see `lower::bend_lipschitz`).
-    Bend {
-        /// Radians per unit of x.
-        rate: Param,
-        /// What is bent.
-        child: Box<Node>,
-    },
     /// The lecture's repetition by mod along each axis with a non-zero period,
     /// optionally a counted number of copies, and copies that differ by cell.
     /// A bound (exact where the own cell's copy is nearest).
@@ -316,8 +297,6 @@ macro_rules! children_of {
             | Kind::Stretch { child, .. }
             | Kind::Warp { child, .. }
             | Kind::Matrix { child, .. }
-            | Kind::Twist { child, .. }
-            | Kind::Bend { child, .. }
             | Kind::Repeat { child, .. } => vec![child.$as()],
         }
     };
@@ -377,8 +356,6 @@ impl Node {
             | Kind::HeightField { .. }
             | Kind::Glsl { .. }
             | Kind::Stretch { .. }
-            | Kind::Twist { .. }
-            | Kind::Bend { .. }
             | Kind::Repeat { .. } => Bound,
         }
     }
@@ -400,8 +377,6 @@ impl Node {
             Kind::Matrix { .. } => &["p_matrix"],
             Kind::Euler { .. } => &["p_rotate"],
             Kind::Stretch { .. } => &["op_stretch", "p_stretch"],
-            Kind::Twist { .. } => &["p_twist", "onto_circle", "op_outside"],
-            Kind::Bend { .. } => &["p_bend", "onto_circle", "op_outside"],
             Kind::Repeat { options, .. } if !options.is_plain() => &["p_repeat_count", "op_repeat_bound"],
             Kind::Repeat { .. } => &["p_repeat", "op_repeat_bound"],
         }
@@ -424,8 +399,6 @@ impl Node {
             Kind::Matrix { .. } => "matrix",
             Kind::Euler { .. } => "rotate",
             Kind::Stretch { .. } => "scale",
-            Kind::Twist { .. } => "twist",
-            Kind::Bend { .. } => "bend",
             Kind::Repeat { .. } => "repeat",
         }
     }

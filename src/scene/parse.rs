@@ -1120,19 +1120,8 @@ fn defines_function(source: &str, name: &str) -> bool {
 }
 
 /// The node names besides the shapes', warps' and blends' (their tables), for suggestions.
-const OTHER_NODE_NAMES: &[&str] = &[
-    "height_field",
-    "glsl",
-    "plane",
-    "union",
-    "translate",
-    "rotate",
-    "scale",
-    "matrix",
-    "twist",
-    "bend",
-    "repeat",
-];
+const OTHER_NODE_NAMES: &[&str] =
+    &["height_field", "glsl", "plane", "union", "translate", "rotate", "scale", "matrix", "repeat"];
 
 /// The names an expression may use but the functions' ([`Func::names`]).
 const EXPRESSION_CONSTANTS: &[&str] = &["time", "pi"];
@@ -1427,7 +1416,12 @@ impl Builder<'_> {
         self.check_fields(item, &allowed, &required)?;
         let mut args = Vec::with_capacity(fields::count(table));
         for f in table {
-            let want = if f.len == 1 { Want::Const } else { Want::ConstVector(f.len) };
+            let want = match (f.len, f.timed) {
+                (1, false) => Want::Const,
+                (n, false) => Want::ConstVector(n),
+                (1, true) => Want::Scalar,
+                (n, true) => Want::Vector(n),
+            };
             match (self.exprs(item, f.name, want)?, f.default) {
                 (Some((v, span)), _) => args.extend(v.into_iter().map(|expr| Param { expr, span })),
                 (None, Some(d)) => args.extend(d.iter().map(|x| Param::num(*x))),
@@ -1723,17 +1717,6 @@ impl Builder<'_> {
             "matrix" => {
                 self.check_fields(item, &[m], &[])?;
                 return self.matrix(item);
-            }
-            "twist" => {
-                self.check_fields(item, &["rate", "offset", m], &["rate"])?;
-                let rate = self.req_param(item, "rate", Scalar)?;
-                let offset = self.param(item, "offset", Scalar)?.unwrap_or_else(|| Param::num(0.0));
-                Kind::Twist { rate, offset, child: self.one_child(item)? }
-            }
-            "bend" => {
-                self.check_fields(item, &["rate", m], &["rate"])?;
-                let rate = self.req_param(item, "rate", Scalar)?;
-                Kind::Bend { rate, child: self.one_child(item)? }
             }
             "repeat" => self.repeat(item)?,
             "camera" | "light" | "material" | "sky" | "ambient" | "fog" | "far" => {

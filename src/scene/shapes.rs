@@ -181,7 +181,14 @@ pub static SHAPES: [ShapeDef; 17] = [
         name: "cylinder",
         aliases: &[],
         fields: &[
-            Field { name: "center", len: 2, what: "centre", rule: Any, default: Some(&[0.0, 0.0]) },
+            Field {
+                name: "center",
+                len: 2,
+                what: "centre",
+                rule: Any,
+                default: Some(&[0.0, 0.0]),
+                timed: false,
+            },
             field("radius", 1, "radius", Positive),
         ],
         label: Label::Exact,

@@ -8,16 +8,16 @@
 //! this table (`Kind::Warp`, `Op::Warp`), so a new warp is one [`WarpKind`]
 //! and one entry here, its GLSL functions (`glsl/include/sdf_ops.glsl`) and
 //! twins ([`super::sdf`]), and its arm in the interval oracle
-//! (`reference::interval`). Translations, rotations, scales, matrices,
-//! twists, bends and repetitions by a period keep nodes of their own: the
-//! camera-relative origin, the skipping tests and their guards reach into them.
+//! (`reference::interval`). Translations, rotations, scales, matrices and
+//! repetitions by a period keep nodes of their own: the camera-relative
+//! origin, the clip pieces and the skipping tests reach into them.
 
 use std::f64::consts::{PI, TAU};
 
-use glam::{DMat3, DVec3};
+use glam::{DMat3, DVec2, DVec3};
 
 use super::aabb::Aabb;
-use super::fields::{field, no_check, Check, Field, Rule};
+use super::fields::{field, no_check, timed, Check, Field, Rule};
 use super::sdf::{self, Label};
 
 /// Which warp a node is: an index into [`WARPS`].
@@ -29,6 +29,8 @@ pub enum WarpKind {
     Onion,
     Elongate,
     Polar,
+    Twist,
+    Bend,
 }
 
 impl WarpKind {
@@ -58,14 +60,20 @@ pub struct WarpDef {
     pub label: Label,
     /// Every GLSL library function its code calls; the first carries the label.
     pub glsl: &'static [&'static str],
-    /// The point map, `vec3 f(vec3 p, args…)`: where the child is evaluated
-    /// (None: at the node's point).
+    /// The point map, `vec3 f(vec3 p, args…[, extras…])`: where the child is
+    /// evaluated (None: at the node's point).
     pub point: Option<&'static str>,
+    /// Whether `point` takes the extras too.
+    pub point_extras: bool,
     /// The distance correction, `float g(float d, [vec3 q,] args…, extras…)`
-    /// with q the child's point where `after_point` (None: the child's distance).
+    /// (None: the child's distance).
     pub after: Option<&'static str>,
-    /// Whether `after` takes the child's point.
-    pub after_point: bool,
+    /// Which point `after` takes as q, if any.
+    pub after_point: AfterPoint,
+    /// Whether it distorts space by a factor bounded over the child's extent
+    /// (its value divided by an estimate, not bounded by construction: no
+    /// graze test below it), which a bound test in front of it pays for.
+    pub distorts: bool,
     /// Checks between fields, on the flattened values at time 0.
     pub check: Check,
     /// The GLSL arguments from the flattened values, one each.
@@ -73,14 +81,29 @@ pub struct WarpDef {
     /// Numbers the code takes from the child's box, after the arguments;
     /// Err(message) where the child does not suit the warp.
     pub extras: fn(&[f64], Aabb) -> Result<Vec<f64>, String>,
+    /// What messages call each extra.
+    pub extra_names: &'static [&'static str],
     /// The node's box from its arguments, extras, and the child's box and reach.
     pub bounds: fn(&[f64], &[f64], Aabb, [f64; 2]) -> Aabb,
-    /// The node's reach (`LNode::reach`) from the child's.
-    pub reach: fn([f64; 2]) -> [f64; 2],
-    /// The f64 twin of `point` (the identity where there is none).
-    pub point_twin: fn(DVec3, &[f64]) -> DVec3,
+    /// The node's reach (`LNode::reach`) from the child's and the extras.
+    pub reach: fn([f64; 2], &[f64]) -> [f64; 2],
+    /// The node's Lipschitz divisor (`LNode::lipschitz`) from the extras.
+    pub lipschitz: fn(&[f64]) -> f64,
+    /// The f64 twin of `point` on (p, args, extras) (the identity where there is none).
+    pub point_twin: fn(DVec3, &[f64], &[f64]) -> DVec3,
     /// The f64 twin of `after` on (d, q, args, extras) (d where there is none).
     pub after_twin: fn(f64, DVec3, &[f64], &[f64]) -> f64,
+}
+
+/// The point a warp's distance correction takes besides the child's distance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AfterPoint {
+    /// None.
+    No,
+    /// The child's point, where the point map took it.
+    Child,
+    /// The node's own point.
+    Node,
 }
 
 fn same(v: &[f64]) -> Vec<f64> {
@@ -91,11 +114,15 @@ fn none(_: &[f64], _: Aabb) -> Result<Vec<f64>, String> {
     Ok(Vec::new())
 }
 
-fn child_reach(r: [f64; 2]) -> [f64; 2] {
+fn child_reach(r: [f64; 2], _: &[f64]) -> [f64; 2] {
     r
 }
 
-fn at_point(p: DVec3, _: &[f64]) -> DVec3 {
+fn one(_: &[f64]) -> f64 {
+    1.0
+}
+
+fn at_point(p: DVec3, _: &[f64], _: &[f64]) -> DVec3 {
     p
 }
 
@@ -114,7 +141,7 @@ fn dilated(a: &[f64], _: &[f64], child: Aabb, [alpha, beta]: [f64; 2]) -> Aabb {
 }
 
 /// Every warp, in [`WarpKind`] order.
-pub static WARPS: [WarpDef; 5] = [
+pub static WARPS: [WarpDef; 7] = [
     // Mirror symmetry about dot(p, n) + offset = 0: the child's part on the
     // side n points to, and its reflection on the other. Exact where the
     // child lies on the kept side.
@@ -123,13 +150,22 @@ pub static WARPS: [WarpDef; 5] = [
         name: "mirror",
         fields: &[
             field("normal", 3, "normal", Rule::Any),
-            Field { name: "offset", len: 1, what: "offset", rule: Rule::Any, default: Some(&[0.0]) },
+            Field {
+                name: "offset",
+                len: 1,
+                what: "offset",
+                rule: Rule::Any,
+                default: Some(&[0.0]),
+                timed: false,
+            },
         ],
         label: Label::Bound,
         glsl: &["p_mirror"],
         point: Some("p_mirror"),
+        point_extras: false,
         after: None,
-        after_point: false,
+        after_point: AfterPoint::No,
+        distorts: false,
         check: |v| {
             if v[..3].iter().all(|x| *x == 0.0) {
                 return Err((0, "the mirror's normal must not be zero".to_owned()));
@@ -141,6 +177,7 @@ pub static WARPS: [WarpDef; 5] = [
             vec![n.x, n.y, n.z, v[3]]
         },
         extras: none,
+        extra_names: &[],
         bounds: |a, _, child, _| {
             // The child's box and its reflection p ↦ (I − 2nnᵀ)p − 2hn.
             let (n, h) = (v3(a), a[3]);
@@ -148,7 +185,8 @@ pub static WARPS: [WarpDef; 5] = [
             child.union(child.transformed(reflect, -2.0 * h * n))
         },
         reach: child_reach,
-        point_twin: |p, a| sdf::p_mirror(p, v3(a), a[3]),
+        lipschitz: one,
+        point_twin: |p, a, _| sdf::p_mirror(p, v3(a), a[3]),
         after_twin: as_is,
     },
     // Dilates the child by `radius`: its distance minus the radius.
@@ -159,13 +197,17 @@ pub static WARPS: [WarpDef; 5] = [
         label: Label::Bound,
         glsl: &["op_round"],
         point: None,
+        point_extras: false,
         after: Some("op_round"),
-        after_point: false,
+        after_point: AfterPoint::No,
+        distorts: false,
         check: no_check,
         args: same,
         extras: none,
+        extra_names: &[],
         bounds: dilated,
-        reach: |[alpha, _]| [alpha, 0.0],
+        reach: |[alpha, _], _| [alpha, 0.0],
+        lipschitz: one,
         point_twin: at_point,
         after_twin: |d, _, a, _| sdf::op_round(d, a[0]),
     },
@@ -177,13 +219,17 @@ pub static WARPS: [WarpDef; 5] = [
         label: Label::Bound,
         glsl: &["op_onion"],
         point: None,
+        point_extras: false,
         after: Some("op_onion"),
-        after_point: false,
+        after_point: AfterPoint::No,
+        distorts: false,
         check: no_check,
         args: same,
         extras: none,
+        extra_names: &[],
         bounds: dilated,
-        reach: |[alpha, _]| [alpha, 0.0],
+        reach: |[alpha, _], _| [alpha, 0.0],
+        lipschitz: one,
         point_twin: at_point,
         after_twin: |d, _, a, _| sdf::op_onion(d, a[0]),
     },
@@ -195,17 +241,21 @@ pub static WARPS: [WarpDef; 5] = [
         label: Label::Bound,
         glsl: &["p_elongate"],
         point: Some("p_elongate"),
+        point_extras: false,
         after: None,
-        after_point: false,
+        after_point: AfterPoint::No,
+        distorts: false,
         check: no_check,
         args: same,
         extras: none,
+        extra_names: &[],
         bounds: |a, _, child, _| {
             let e = v3(a);
             Aabb { min: child.min - e, max: child.max + e }
         },
         reach: child_reach,
-        point_twin: |p, a| sdf::p_elongate(p, v3(a)),
+        lipschitz: one,
+        point_twin: |p, a, _| sdf::p_elongate(p, v3(a)),
         after_twin: as_is,
     },
     // `count` copies of the child about the y axis, 360°/count apart; the
@@ -218,21 +268,124 @@ pub static WARPS: [WarpDef; 5] = [
         label: Label::Bound,
         glsl: &["p_polar", "op_polar_bound"],
         point: Some("p_polar"),
+        point_extras: false,
         after: Some("op_polar_bound"),
-        after_point: true,
+        after_point: AfterPoint::Child,
+        distorts: false,
         check: no_check,
         args: same,
         extras: polar_extras,
+        extra_names: &["polar's gap to its walls", "polar's radius", "polar's lowest y", "polar's highest y"],
         bounds: |_, e, child, _| {
             // Every copy lies within the copies' cylinder about y.
             let r = e[1];
             Aabb { min: DVec3::new(-r, child.min.y, -r), max: DVec3::new(r, child.max.y, r) }
         },
         reach: child_reach,
-        point_twin: |p, a| sdf::p_polar(p, a[0]),
+        lipschitz: one,
+        point_twin: |p, a, _| sdf::p_polar(p, a[0]),
         after_twin: |d, q, a, e| sdf::op_polar_bound(d, q, a[0], e[0], e[1], e[2], e[3]),
     },
+    // The lecture's twist about y by the angle (y + offset)·rate, divided by
+    // its Lipschitz factor within a cylinder about y that holds the child
+    // (twist_guard_radius; outside it the point moves onto the cylinder first
+    // and op_outside adds the distance moved).
+    WarpDef {
+        kind: WarpKind::Twist,
+        name: "twist",
+        fields: &[
+            timed("rate", 1, "twist rate", Rule::Any),
+            Field {
+                name: "offset",
+                len: 1,
+                what: "twist offset",
+                rule: Rule::Any,
+                default: Some(&[0.0]),
+                timed: true,
+            },
+        ],
+        label: Label::Bound,
+        glsl: &["p_twist_within", "op_twist_outside", "p_twist", "onto_circle", "op_outside"],
+        point: Some("p_twist_within"),
+        point_extras: true,
+        after: Some("op_twist_outside"),
+        after_point: AfterPoint::Node,
+        distorts: true,
+        check: no_check,
+        args: same,
+        extras: |a, child| {
+            let r = child.radius_about_y();
+            if !r.is_finite() {
+                return Err("twist needs a shape bounded around the y axis (its Lipschitz factor grows with the radius)"
+                    .to_owned());
+            }
+            let guard = twist_guard_radius(a[0], r);
+            Ok(vec![twist_lipschitz(a[0], guard), guard])
+        },
+        extra_names: &["twist Lipschitz factor", "twist radius"],
+        bounds: |_, _, child, _| {
+            let r = child.radius_about_y();
+            Aabb { min: DVec3::new(-r, child.min.y, -r), max: DVec3::new(r, child.max.y, r) }
+        },
+        reach: distorted_reach,
+        lipschitz: |e| e[0],
+        point_twin: |p, a, e| {
+            let (xz, _) = sdf::onto_circle(DVec2::new(p.x, p.z), e[1]);
+            sdf::p_twist(DVec3::new(xz.x, p.y, xz.y), a[0], a[1])
+        },
+        after_twin: |d, p, _, e| sdf::op_outside(d / e[0], sdf::onto_circle(DVec2::new(p.x, p.z), e[1]).1),
+    },
+    // Quilez's bend: the xy plane rotated by the angle rate·x, divided by its
+    // Lipschitz factor within the child's radius about z (outside it, as the
+    // twist's guard).
+    WarpDef {
+        kind: WarpKind::Bend,
+        name: "bend",
+        fields: &[timed("rate", 1, "bend rate", Rule::Any)],
+        label: Label::Bound,
+        glsl: &["p_bend_within", "op_bend_outside", "p_bend", "onto_circle", "op_outside"],
+        point: Some("p_bend_within"),
+        point_extras: true,
+        after: Some("op_bend_outside"),
+        after_point: AfterPoint::Node,
+        distorts: true,
+        check: no_check,
+        args: same,
+        extras: |a, child| {
+            let r = bend_radius(child);
+            if !r.is_finite() {
+                return Err("bend needs a shape bounded in x and y (its Lipschitz factor grows with the distance from the z axis)".to_owned());
+            }
+            Ok(vec![bend_lipschitz(a[0], r), r])
+        },
+        extra_names: &["bend Lipschitz factor", "bend radius"],
+        bounds: |_, _, child, _| {
+            // The bend rotates each point about z, so it stays within r of the axis.
+            let r = bend_radius(child);
+            Aabb { min: DVec3::new(-r, -r, child.min.z), max: DVec3::new(r, r, child.max.z) }
+        },
+        reach: distorted_reach,
+        lipschitz: |e| e[0],
+        point_twin: |p, a, e| {
+            let (xy, _) = sdf::onto_circle(p.truncate(), e[1]);
+            sdf::p_bend(xy.extend(p.z), a[0])
+        },
+        after_twin: |d, p, _, e| sdf::op_outside(d / e[0], sdf::onto_circle(p.truncate(), e[1]).1),
+    },
 ];
+
+/// A twist's or bend's reach: divided by L; the map keeps heights and
+/// distances from the axis, which is what the node's box is made of. Outside
+/// the guard cylinder the value is hypot(e, d) (op_outside), e the distance
+/// moved onto it, and α·d + e is at most hypot(α, 1)·hypot(e, d).
+fn distorted_reach([alpha, beta]: [f64; 2], e: &[f64]) -> [f64; 2] {
+    [(e[0] * alpha).hypot(1.0), beta]
+}
+
+/// How far the child's box reaches from the z axis (a bend's radius).
+fn bend_radius(child: Aabb) -> f64 {
+    child.min.x.abs().max(child.max.x.abs()).hypot(child.min.y.abs().max(child.max.y.abs()))
+}
 
 /// A polar repetition's numbers from its child's box: how far the box keeps
 /// from the walls of its sector (the planes through the y axis at ±180°/n
@@ -257,6 +410,43 @@ fn polar_extras(a: &[f64], child: Aabb) -> Result<Vec<f64>, String> {
         ));
     }
     Ok(vec![gap, child.radius_about_y(), child.min.y, child.max.y])
+}
+
+/// The Lipschitz factor of the twist (x, z) rotated by k·(y + offset) within
+/// radius r of the y axis: its Jacobian is a rotation times I + e_y·uᵀ, a shear
+/// by u ⊥ e_y with |u| = |k|·ρ, whose largest singular value is
+/// (u + √(u² + 4)) / 2 (not √(1 + u²): a gradient with parts both along u and
+/// along y, as above the top edge of a radial fin, is stretched by more).
+#[must_use]
+pub fn twist_lipschitz(k: f64, r: f64) -> f64 {
+    let u = k.abs() * r;
+    0.5 * (u + (u * u + 4.0).sqrt())
+}
+
+/// The radius R ≥ r of the cylinder within which a twist of rate k divides its
+/// child by the factor at R (outside it, `sdf::onto_circle` guards): as far as
+/// 2r while that factor stays within 1/64 of the one at r. A slow twist (at
+/// rate 0, the identity) is then its child's exact field out to 2r, past the
+/// corners of its clip box, instead of the guard's weaker bound there.
+#[must_use]
+pub fn twist_guard_radius(k: f64, r: f64) -> f64 {
+    let l = twist_lipschitz(k, r) * (1.0 + 1.0 / 64.0);
+    // λ = (u + √(u² + 4))/2 solves λ² − u·λ − 1 = 0: u = λ − 1/λ.
+    let u = l - 1.0 / l;
+    // At rate 0, u / 0 = ∞: 2r.
+    (u / k.abs()).clamp(r, 2.0 * r)
+}
+
+/// The Lipschitz factor of the bend q = R(k·x)·(x, y) within radius r of the z
+/// axis: its Jacobian is R(k·x)·M with M's columns (1 − k·y, k·x) and (0, 1),
+/// so it is the largest singular value of M, √((F + √(F² − 4a²)) / 2) with
+/// F = a² + b² + 1, which grows with a = |1 − k·y| and b = |k·x|: at most
+/// a = 1 + |k|·r, b = |k|·r.
+#[must_use]
+pub fn bend_lipschitz(k: f64, r: f64) -> f64 {
+    let (a, b) = (1.0 + k.abs() * r, k.abs() * r);
+    let f = a * a + b * b + 1.0;
+    ((f + (f * f - 4.0 * a * a).max(0.0).sqrt()) / 2.0).sqrt()
 }
 
 /// The GLSL arguments grouped as the functions take them: a field of one
@@ -286,8 +476,23 @@ mod tests {
                 assert!(d.glsl.contains(f), "{}: {f} is not in its functions", d.name);
             }
             assert!(d.point.is_some() || d.after.is_some(), "{} does nothing", d.name);
-            assert!(!d.after_point || d.after.is_some());
+            assert!(d.after_point == AfterPoint::No || d.after.is_some());
+            assert_eq!(
+                d.extra_names.len(),
+                (d.extras)(&[6.0; 4], unit_box()).expect("fits").len(),
+                "{}",
+                d.name
+            );
+            // The parser checks rules at time 0 only: a field that changes
+            // with time must take any number.
+            for f in d.fields.iter().filter(|f| f.timed) {
+                assert_eq!(f.rule, Rule::Any, "{}: {} changes with time", d.name, f.name);
+            }
         }
+    }
+
+    fn unit_box() -> Aabb {
+        Aabb { min: DVec3::new(1.0, -0.5, -0.5), max: DVec3::new(2.0, 0.5, 0.5) }
     }
 
     #[test]

@@ -111,14 +111,6 @@ fn node(out: &mut String, n: &Node, depth: usize) {
             }
             block.push(child);
         }
-        Kind::Twist { rate, offset, child } => {
-            let _ = write!(out, " rate={} offset={}", expr(&rate.expr), expr(&offset.expr));
-            block.push(child);
-        }
-        Kind::Bend { rate, child } => {
-            let _ = write!(out, " rate={}", expr(&rate.expr));
-            block.push(child);
-        }
         Kind::Repeat { period, options, child } => {
             let _ = write!(out, " period={}", params(period));
             if options.count != [0; 3] {
