@@ -325,3 +325,15 @@ fn labels_agree_with_the_glsl_comments_and_the_generated_calls() {
     }
     assert_eq!(kinds.len(), 39, "{kinds:?}");
 }
+
+#[test]
+fn a_factor_that_changes_with_time_keeps_its_rule_at_every_time() {
+    // The parser checks `factor` at time 0 (1); lowering at each time, so at
+    // t = 1.5 the scale is refused at the field, not rendered inside out.
+    let scene = parse("scale factor=1 - time / 2 { sphere radius=1 }", "t").expect("parse");
+    assert!(lower(&scene, 1.5, "t").is_ok());
+    let e = lower(&scene, 2.5, "t").expect_err("a negative factor");
+    let text = e.to_string();
+    assert!(text.starts_with("t:1:14: "), "{text}");
+    assert!(text.contains("the scale factor must be > 0, found -0.25 at time 2.5"), "{text}");
+}

@@ -419,6 +419,12 @@ fn warp_bound(kind: WarpKind, a: &[Slot], e: &[Slot], child: &LNode, b: &IvVec3)
             let q = [b[0].mul(co).sub(b[1].mul(s)), b[0].mul(s).add(b[1].mul(co)), b[2]];
             outside_cylinder(bound(child, &q).scale(1.0 / div.value), length(&[b[0], b[1]]), radius.value)
         }
+        WarpKind::Scale => bound(child, &b.map(|x| x.scale(1.0 / a[0].value))).scale(a[0].value),
+        WarpKind::Stretch => {
+            let s = v3(a);
+            let smallest = s[0].min(s[1]).min(s[2]);
+            bound(child, &[0, 1, 2].map(|i| b[i].scale(1.0 / s[i]))).scale(smallest)
+        }
         WarpKind::Elongate => {
             let h = v3(a);
             // x − clamp(x, −h, h) does not decrease with x.
@@ -616,12 +622,6 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             bound(&c[0], &[0, 1, 2].map(|i| b[i].shift(-t[i])))
         }
         Op::Rotate(m) => bound(&c[0], &linear(|i, j| m[j * 3 + i].value, b, [0.0; 3])),
-        Op::Scale(s) => bound(&c[0], &b.map(|x| x.scale(1.0 / s.value))).scale(s.value),
-        Op::Stretch(f) => {
-            let s = v3(f);
-            let smallest = s[0].min(s[1]).min(s[2]);
-            bound(&c[0], &[0, 1, 2].map(|i| b[i].scale(1.0 / s[i]))).scale(smallest)
-        }
         Op::Warp(kind, a, e) => warp_bound(*kind, a, e, &c[0], b),
         Op::Matrix(m, div) => {
             let t = [m[12].value, m[13].value, m[14].value];

@@ -221,7 +221,7 @@ impl Node {
     /// Scales uniformly by `factor`.
     #[must_use]
     pub fn scale(self, factor: impl Into<Param>) -> Node {
-        Node::new(Kind::Scale { factor: factor.into(), child: boxed(self) })
+        self.warp(WarpKind::Scale, vec![factor.into()])
     }
 
     /// Rotates by Euler angles (radians) about x, then y, then z.
@@ -233,7 +233,7 @@ impl Node {
     /// Scales by `factor` per axis (a bound unless uniform).
     #[must_use]
     pub fn scale_xyz(self, factor: Vec3) -> Node {
-        Node::new(Kind::Stretch { factor: p3(factor), child: boxed(self) })
+        self.warp(WarpKind::Stretch, p3(factor).to_vec())
     }
 
     /// Mirror symmetry about dot(p, normal) + offset = 0, keeping the side `normal` points to.

@@ -388,28 +388,6 @@ impl Emitter {
                 self.line(&format!("vec3 p{k} = {f}({p}, mat3({a}));"));
                 self.node(&n.children[0], &format!("p{k}"), false)
             }
-            Op::Scale(s) => {
-                let f = self.call("p_scale");
-                let a = self.slot(s);
-                self.line(&format!("vec3 p{k} = {f}({p}, {a});"));
-                let c = self.node(&n.children[0], &format!("p{k}"), false);
-                let g = self.call("op_scale");
-                let a = self.slot(s);
-                self.line(&format!("float d{k} = {g}(d{c}, {a});"));
-                self.pass_material(k, c);
-                k
-            }
-            Op::Stretch(f3) => {
-                let f = self.call("p_stretch");
-                let a = self.slots(f3);
-                self.line(&format!("vec3 s{k} = vec3({a});"));
-                self.line(&format!("vec3 p{k} = {f}({p}, s{k});"));
-                let c = self.node(&n.children[0], &format!("p{k}"), false);
-                let g = self.call("op_stretch");
-                self.line(&format!("float d{k} = {g}(d{c}, s{k});"));
-                self.pass_material(k, c);
-                k
-            }
             Op::Warp(kind, args, extras) => self.warp(kind.def(), args, extras, &n.children[0], k, p),
             Op::Matrix(m, div) => {
                 let f = self.call("p_matrix");

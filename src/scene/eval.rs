@@ -53,17 +53,9 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
         }
         Op::Translate(t) => eval(&c[0], sdf::p_translate(p, v3(t))),
         Op::Rotate(m) => eval(&c[0], sdf::p_rotate(p, mat3(m))),
-        Op::Scale(s) => {
-            let (d, m) = eval(&c[0], sdf::p_scale(p, s.value));
-            (sdf::op_scale(d, s.value), m)
-        }
         Op::Matrix(m, div) => {
             let (d, id) = eval(&c[0], sdf::p_matrix(p, mat4(m)));
             (d / div.value, id)
-        }
-        Op::Stretch(f) => {
-            let (d, id) = eval(&c[0], sdf::p_stretch(p, v3(f)));
-            (sdf::op_stretch(d, v3(f)), id)
         }
         Op::Warp(kind, args, extras) => {
             let def = kind.def();

@@ -38,8 +38,9 @@ pub struct Field {
     pub rule: Rule,
     /// Its value when not written; None makes it required.
     pub default: Option<&'static [f64]>,
-    /// Whether it may change with time and params (its rule then `Any`: the
-    /// parser checks rules at time 0); otherwise a constant.
+    /// Whether it may change with time and params (its rule is checked at
+    /// time 0 when parsed and at each time the scene is lowered); otherwise a
+    /// constant.
     pub timed: bool,
 }
 

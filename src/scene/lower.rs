@@ -54,10 +54,6 @@ pub enum Op {
     Translate([Slot; 3]),
     /// world → object rotation, column-major.
     Rotate([Slot; 9]),
-    /// Factor.
-    Scale(Slot),
-    /// Factors per axis.
-    Stretch([Slot; 3]),
     /// world → object affine matrix (column-major 4×4, last row 0 0 0 1) and the
     /// divisor: the largest singular value of its linear part, at least 1.
     Matrix([Slot; 16], Slot),
@@ -536,9 +532,7 @@ fn lower_node_here(
         Kind::Blend { kind, args, .. } => lower_blend(&here, *kind, args, cx)?,
         Kind::Translate { by, .. } => lower_translate(&here, by, cx)?,
         Kind::Rotate { axis, angle, .. } => lower_rotate(&here, axis, angle, cx)?,
-        Kind::Scale { factor, .. } => lower_scale(&here, factor, cx)?,
         Kind::Euler { angles, .. } => lower_euler(&here, angles, cx)?,
-        Kind::Stretch { factor, .. } => lower_stretch(&here, factor, cx)?,
         Kind::Warp { kind, args, .. } => lower_warp(&here, kind, args, cx)?,
         Kind::Matrix { ops, .. } => lower_matrix(&here, ops, cx)?,
         Kind::Repeat { period, options, child } => lower_repeat(&here, period, options, child, cx)?,
@@ -746,22 +740,6 @@ fn lower_rotate(
     Ok(Lowering::new(op, children, bounds))
 }
 
-fn lower_scale(here: &Here<'_>, factor: &Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
-    let t = cx.time;
-    let (op, children, bounds) = {
-        let f = cx.param(factor, "scale factor")?;
-        if f.value <= 0.0 {
-            return Err(
-                cx.err(factor.span, format!("the scale factor is {} at time {t}: it must stay > 0", f.value))
-            );
-        }
-        let c = here.kids(cx)?;
-        let b = c[0].bounds.transformed(DMat3::from_diagonal(DVec3::splat(f.value)), DVec3::ZERO);
-        (Op::Scale(f), c, b)
-    };
-    Ok(Lowering::new(op, children, bounds))
-}
-
 fn lower_euler(here: &Here<'_>, angles: &Vec3Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
     let t = cx.time;
     let (op, children, bounds) = {
@@ -772,24 +750,6 @@ fn lower_euler(here: &Here<'_>, angles: &Vec3Param, cx: &mut Ctx<'_>) -> Result<
         let c = here.kids(cx)?;
         let b = c[0].bounds.transformed(r, DVec3::ZERO);
         (Op::Rotate(s), c, b)
-    };
-    Ok(Lowering::new(op, children, bounds))
-}
-
-fn lower_stretch(here: &Here<'_>, factor: &Vec3Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
-    let t = cx.time;
-    let (op, children, bounds) = {
-        let f = cx.params3(factor, "scale factor")?;
-        if let Some(bad) = f.iter().position(|x| x.value <= 0.0) {
-            return Err(cx.err(
-                factor[bad].span,
-                format!("the scale factor is {} at time {t}: it must stay > 0", f[bad].value),
-            ));
-        }
-        let c = here.kids(cx)?;
-        let s = DVec3::new(f[0].value, f[1].value, f[2].value);
-        let b = c[0].bounds.transformed(DMat3::from_diagonal(s), DVec3::ZERO);
-        (Op::Stretch(f), c, b)
     };
     Ok(Lowering::new(op, children, bounds))
 }
@@ -806,8 +766,13 @@ fn lower_warp(
     let arg_values = (def.args)(&values);
     let mut slots = Vec::with_capacity(arg_values.len());
     for (i, v) in arg_values.iter().enumerate() {
-        let what = fields::field_of(def.fields, i).what;
-        slots.push(cx.slot(*v, args[i].expr.uses_time(), args[i].span, what)?);
+        let field = fields::field_of(def.fields, i);
+        let timed = args[i].expr.uses_time();
+        // The parser checked the rule at time 0; a value that changes keeps it at every time.
+        if let Some(message) = fields::rule_broken(field, *v).filter(|_| timed) {
+            return Err(cx.err(args[i].span, format!("{message} at time {t}")));
+        }
+        slots.push(cx.slot(*v, timed, args[i].span, field.what)?);
     }
     let c = here.kids(cx)?;
     let extra_values = (def.extras)(&arg_values, c[0].bounds).map_err(|m| cx.err(here.node.span, m))?;
@@ -817,7 +782,7 @@ fn lower_warp(
     for (v, what) in extra_values.iter().zip(def.extra_names) {
         extras.push(cx.slot(*v, dynamic, here.node.span, what)?);
     }
-    let reach = Some((def.reach)(c[0].reach, &extra_values));
+    let reach = Some((def.reach)(&arg_values, &extra_values, c[0].reach));
     let b = (def.bounds)(&arg_values, &extra_values, c[0].bounds, c[0].reach);
     let lipschitz = (def.lipschitz)(&extra_values);
     Ok(Lowering { op: Op::Warp(*kind, slots, extras), children: c, bounds: b, lipschitz, reach })
@@ -925,25 +890,13 @@ fn reach_of(op: &Op, c: &[LNode]) -> [f64; 2] {
         // Where the value is at most δ, the own copy's is (within α·δ + β·s of
         // its box, s its scale) or the distance to the row's box is.
         Op::Repeat(r) => [c[0].reach[0], c[0].reach[1] * r.sizes[1].max(1.0)],
-        // The child is at most δ/min(s) at p/s, within α·δ/min(s) + β of its
-        // box there; scaling back stretches that by at most max(s).
-        Op::Stretch(f) => {
-            let s = DVec3::new(f[0].value, f[1].value, f[2].value);
-            let k = s.max_element() / s.min_element();
-            [c[0].reach[0] * k, c[0].reach[1] * s.max_element()]
-        }
-        // Their boxes already hold the child's box grown by α·r + β.
-        Op::Scale(s) => [c[0].reach[0], c[0].reach[1] * s.value],
         // The child is at most div·δ at the point mapped back, within α·div·δ + β
         // of its box there; the forward map stretches that by at most its norm.
         Op::Matrix(m, div) => {
             let inv = DMat4::from_cols_array(&m.map(|s| s.value));
             let stretch = spectral_norm(DMat3::from_mat4(inv.inverse()));
             [stretch * div.value * c[0].reach[0], stretch * c[0].reach[1]]
-        } // Divided by L; the map keeps heights and distances from the axis, which
-          // is what the node's box is made of. Outside the guard cylinder the
-          // value is hypot(e, d) (op_outside), e the distance moved onto it, and
-          // α·d + e is at most hypot(α, 1)·hypot(e, d).
+        }
     }
 }
 

@@ -175,28 +175,12 @@ pub enum Kind {
         /// What is rotated.
         child: Box<Node>,
     },
-    /// Uniform scale by `factor`, distance rescaled. Exact.
-    Scale {
-        /// Factor, > 0.
-        factor: Param,
-        /// What is scaled.
-        child: Box<Node>,
-    },
     /// Rotates the child by Euler angles in radians: about x, then y, then z
     /// (object → world, R = Rz·Ry·Rx). Exact.
     Euler {
         /// Angles about x, y and z.
         angles: Vec3Param,
         /// What is rotated.
-        child: Box<Node>,
-    },
-    /// Non-uniform scale by `factor` per axis: the child at p / factor, its
-    /// distance times the smallest factor. A bound (exact when uniform), at
-    /// least min/max of the factors times the distance.
-    Stretch {
-        /// Factors, each > 0.
-        factor: Vec3Param,
-        /// What is scaled.
         child: Box<Node>,
     },
     /// A warp from the warp table ([`super::warps::WARPS`]): the child at a
@@ -292,9 +276,7 @@ macro_rules! children_of {
             Kind::Blend { children, .. } => children.$iter().collect(),
             Kind::Translate { child, .. }
             | Kind::Rotate { child, .. }
-            | Kind::Scale { child, .. }
             | Kind::Euler { child, .. }
-            | Kind::Stretch { child, .. }
             | Kind::Warp { child, .. }
             | Kind::Matrix { child, .. }
             | Kind::Repeat { child, .. } => vec![child.$as()],
@@ -345,17 +327,12 @@ impl Node {
             Kind::Shape(s) => s.kind.def().label,
             Kind::Warp { kind, .. } => kind.def().label,
             Kind::Blend { kind, .. } => kind.def().label,
-            Kind::Plane { .. }
-            | Kind::Translate { .. }
-            | Kind::Rotate { .. }
-            | Kind::Euler { .. }
-            | Kind::Scale { .. } => Exact,
+            Kind::Plane { .. } | Kind::Translate { .. } | Kind::Rotate { .. } | Kind::Euler { .. } => Exact,
             // A union of exact distances is exact outside, a bound inside.
             Kind::Union(_)
             | Kind::Matrix { .. }
             | Kind::HeightField { .. }
             | Kind::Glsl { .. }
-            | Kind::Stretch { .. }
             | Kind::Repeat { .. } => Bound,
         }
     }
@@ -373,10 +350,8 @@ impl Node {
             Kind::Union(_) => &["op_union"],
             Kind::Translate { .. } => &["p_translate"],
             Kind::Rotate { .. } => &["p_rotate"],
-            Kind::Scale { .. } => &["p_scale", "op_scale"],
             Kind::Matrix { .. } => &["p_matrix"],
             Kind::Euler { .. } => &["p_rotate"],
-            Kind::Stretch { .. } => &["op_stretch", "p_stretch"],
             Kind::Repeat { options, .. } if !options.is_plain() => &["p_repeat_count", "op_repeat_bound"],
             Kind::Repeat { .. } => &["p_repeat", "op_repeat_bound"],
         }
@@ -395,10 +370,8 @@ impl Node {
             Kind::Union(_) => "union",
             Kind::Translate { .. } => "translate",
             Kind::Rotate { .. } => "rotate",
-            Kind::Scale { .. } => "scale",
             Kind::Matrix { .. } => "matrix",
             Kind::Euler { .. } => "rotate",
-            Kind::Stretch { .. } => "scale",
             Kind::Repeat { .. } => "repeat",
         }
     }

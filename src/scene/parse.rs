@@ -1121,7 +1121,7 @@ fn defines_function(source: &str, name: &str) -> bool {
 
 /// The node names besides the shapes', warps' and blends' (their tables), for suggestions.
 const OTHER_NODE_NAMES: &[&str] =
-    &["height_field", "glsl", "plane", "union", "translate", "rotate", "scale", "matrix", "repeat"];
+    &["height_field", "glsl", "plane", "union", "translate", "rotate", "matrix", "repeat"];
 
 /// The names an expression may use but the functions' ([`Func::names`]).
 const EXPRESSION_CONSTANTS: &[&str] = &["time", "pi"];
@@ -1661,7 +1661,13 @@ impl Builder<'_> {
             let kind = Kind::Blend { kind, args, children };
             return Ok(Node { kind, material: self.name(item, m)?, span: item.span });
         }
-        if let Some(kind) = WarpKind::by_name(&item.name) {
+        let written: Vec<(&str, bool)> = item
+            .fields
+            .iter()
+            .filter(|f| f.key != m)
+            .map(|f| (f.key.as_str(), matches!(f.value, Value::Vector(_))))
+            .collect();
+        if let Some(kind) = WarpKind::by_fields(&item.name, &written) {
             let def = kind.def();
             let args = self.table_fields(item, def.fields, def.check)?;
             let kind = Kind::Warp { kind, args, child: self.one_child(item)? };
@@ -1699,20 +1705,6 @@ impl Builder<'_> {
                     angle: self.req_param(item, "angle", Scalar)?,
                     child: self.one_child(item)?,
                 }
-            }
-            "scale" if matches!(self.field(item, "factor"), Some(Field { value: Value::Vector(_), .. })) => {
-                self.check_fields(item, &["factor", m], &["factor"])?;
-                let factor = self.req_vec3(item, "factor", Vector(3))?;
-                for f in &factor {
-                    self.positive(f, "each scale factor", false)?;
-                }
-                Kind::Stretch { factor, child: self.one_child(item)? }
-            }
-            "scale" => {
-                self.check_fields(item, &["factor", m], &["factor"])?;
-                let factor = self.req_param(item, "factor", Scalar)?;
-                self.positive(&factor, "the scale factor", false)?;
-                Kind::Scale { factor, child: self.one_child(item)? }
             }
             "matrix" => {
                 self.check_fields(item, &[m], &[])?;

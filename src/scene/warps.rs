@@ -31,6 +31,8 @@ pub enum WarpKind {
     Polar,
     Twist,
     Bend,
+    Scale,
+    Stretch,
 }
 
 impl WarpKind {
@@ -40,10 +42,26 @@ impl WarpKind {
         &WARPS[self as usize]
     }
 
-    /// The warp called `name` in scene files.
+    /// The warp called `name` in scene files (the first, where two share
+    /// the name: see [`WarpKind::by_fields`]).
     #[must_use]
     pub fn by_name(name: &str) -> Option<Self> {
         WARPS.iter().find(|d| d.name == name).map(|d| d.kind)
+    }
+
+    /// The warp called `name` whose fields take what is written: each field
+    /// named by `written` (a name and whether its value is a vector) is one
+    /// of the entry's, a vector where the entry's takes several numbers
+    /// (`scale factor=2` and `scale factor=(1, 2, 1)` are two warps). The
+    /// first of that name where none fits, so its own check names the problem.
+    #[must_use]
+    pub fn by_fields(name: &str, written: &[(&str, bool)]) -> Option<Self> {
+        let fits = |d: &WarpDef| {
+            written.iter().all(|(w, vector)| d.fields.iter().any(|f| f.name == *w && (f.len > 1) == *vector))
+        };
+        let mut named = WARPS.iter().filter(|d| d.name == name);
+        let first = named.clone().next()?;
+        Some(named.find(|d| fits(d)).unwrap_or(first).kind)
     }
 }
 
@@ -85,8 +103,12 @@ pub struct WarpDef {
     pub extra_names: &'static [&'static str],
     /// The node's box from its arguments, extras, and the child's box and reach.
     pub bounds: fn(&[f64], &[f64], Aabb, [f64; 2]) -> Aabb,
-    /// The node's reach (`LNode::reach`) from the child's and the extras.
-    pub reach: fn([f64; 2], &[f64]) -> [f64; 2],
+    /// The node's reach (`LNode::reach`) from its arguments, extras and the child's reach.
+    pub reach: Reach,
+    /// Where the point map is affine, the frame it moves to: local' =
+    /// m·local + t, the field times f, from the arguments; clip pieces are
+    /// collected through it (`view::clip`).
+    pub frame: Option<fn(&[f64]) -> Frame>,
     /// The node's Lipschitz divisor (`LNode::lipschitz`) from the extras.
     pub lipschitz: fn(&[f64]) -> f64,
     /// The f64 twin of `point` on (p, args, extras) (the identity where there is none).
@@ -94,6 +116,12 @@ pub struct WarpDef {
     /// The f64 twin of `after` on (d, q, args, extras) (d where there is none).
     pub after_twin: fn(f64, DVec3, &[f64], &[f64]) -> f64,
 }
+
+/// A node's reach from its arguments, extras and the child's reach.
+pub type Reach = fn(&[f64], &[f64], [f64; 2]) -> [f64; 2];
+
+/// An affine change of frame: local' = m·local + t, the field times f.
+pub type Frame = (DMat3, DVec3, f64);
 
 /// The point a warp's distance correction takes besides the child's distance.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -114,7 +142,7 @@ fn none(_: &[f64], _: Aabb) -> Result<Vec<f64>, String> {
     Ok(Vec::new())
 }
 
-fn child_reach(r: [f64; 2], _: &[f64]) -> [f64; 2] {
+fn child_reach(_: &[f64], _: &[f64], r: [f64; 2]) -> [f64; 2] {
     r
 }
 
@@ -141,7 +169,7 @@ fn dilated(a: &[f64], _: &[f64], child: Aabb, [alpha, beta]: [f64; 2]) -> Aabb {
 }
 
 /// Every warp, in [`WarpKind`] order.
-pub static WARPS: [WarpDef; 7] = [
+pub static WARPS: [WarpDef; 9] = [
     // Mirror symmetry about dot(p, n) + offset = 0: the child's part on the
     // side n points to, and its reflection on the other. Exact where the
     // child lies on the kept side.
@@ -186,6 +214,7 @@ pub static WARPS: [WarpDef; 7] = [
         },
         reach: child_reach,
         lipschitz: one,
+        frame: None,
         point_twin: |p, a, _| sdf::p_mirror(p, v3(a), a[3]),
         after_twin: as_is,
     },
@@ -206,8 +235,9 @@ pub static WARPS: [WarpDef; 7] = [
         extras: none,
         extra_names: &[],
         bounds: dilated,
-        reach: |[alpha, _], _| [alpha, 0.0],
+        reach: |_, _, [alpha, _]| [alpha, 0.0],
         lipschitz: one,
+        frame: None,
         point_twin: at_point,
         after_twin: |d, _, a, _| sdf::op_round(d, a[0]),
     },
@@ -228,8 +258,9 @@ pub static WARPS: [WarpDef; 7] = [
         extras: none,
         extra_names: &[],
         bounds: dilated,
-        reach: |[alpha, _], _| [alpha, 0.0],
+        reach: |_, _, [alpha, _]| [alpha, 0.0],
         lipschitz: one,
+        frame: None,
         point_twin: at_point,
         after_twin: |d, _, a, _| sdf::op_onion(d, a[0]),
     },
@@ -255,6 +286,7 @@ pub static WARPS: [WarpDef; 7] = [
         },
         reach: child_reach,
         lipschitz: one,
+        frame: None,
         point_twin: |p, a, _| sdf::p_elongate(p, v3(a)),
         after_twin: as_is,
     },
@@ -283,6 +315,7 @@ pub static WARPS: [WarpDef; 7] = [
         },
         reach: child_reach,
         lipschitz: one,
+        frame: None,
         point_twin: |p, a, _| sdf::p_polar(p, a[0]),
         after_twin: |d, q, a, e| sdf::op_polar_bound(d, q, a[0], e[0], e[1], e[2], e[3]),
     },
@@ -329,6 +362,7 @@ pub static WARPS: [WarpDef; 7] = [
         },
         reach: distorted_reach,
         lipschitz: |e| e[0],
+        frame: None,
         point_twin: |p, a, e| {
             let (xz, _) = sdf::onto_circle(DVec2::new(p.x, p.z), e[1]);
             sdf::p_twist(DVec3::new(xz.x, p.y, xz.y), a[0], a[1])
@@ -366,11 +400,67 @@ pub static WARPS: [WarpDef; 7] = [
         },
         reach: distorted_reach,
         lipschitz: |e| e[0],
+        frame: None,
         point_twin: |p, a, e| {
             let (xy, _) = sdf::onto_circle(p.truncate(), e[1]);
             sdf::p_bend(xy.extend(p.z), a[0])
         },
         after_twin: |d, p, _, e| sdf::op_outside(d / e[0], sdf::onto_circle(p.truncate(), e[1]).1),
+    },
+    // Uniform scale by `factor`: the child at p / factor, its distance times
+    // the factor. Exact.
+    WarpDef {
+        kind: WarpKind::Scale,
+        name: "scale",
+        fields: &[timed("factor", 1, "the scale factor", Rule::Positive)],
+        label: Label::Exact,
+        glsl: &["p_scale", "op_scale"],
+        point: Some("p_scale"),
+        point_extras: false,
+        after: Some("op_scale"),
+        after_point: AfterPoint::No,
+        distorts: false,
+        check: no_check,
+        args: same,
+        extras: none,
+        extra_names: &[],
+        bounds: |a, _, child, _| child.transformed(DMat3::from_diagonal(DVec3::splat(a[0])), DVec3::ZERO),
+        // Its box already holds the child's box grown by α·r + β, scaled.
+        reach: |a, _, [alpha, beta]| [alpha, beta * a[0]],
+        lipschitz: one,
+        frame: Some(|a| (DMat3::from_diagonal(DVec3::splat(1.0 / a[0])), DVec3::ZERO, a[0])),
+        point_twin: |p, a, _| sdf::p_scale(p, a[0]),
+        after_twin: |d, _, a, _| sdf::op_scale(d, a[0]),
+    },
+    // Scale by `factor` per axis: the child at p / factor, its distance times
+    // the smallest factor. A bound (exact when uniform), at least min/max of
+    // the factors times the distance.
+    WarpDef {
+        kind: WarpKind::Stretch,
+        name: "scale",
+        fields: &[timed("factor", 3, "scale factor", Rule::Positive)],
+        label: Label::Bound,
+        glsl: &["op_stretch", "p_stretch"],
+        point: Some("p_stretch"),
+        point_extras: false,
+        after: Some("op_stretch"),
+        after_point: AfterPoint::No,
+        distorts: false,
+        check: no_check,
+        args: same,
+        extras: none,
+        extra_names: &[],
+        bounds: |a, _, child, _| child.transformed(DMat3::from_diagonal(v3(a)), DVec3::ZERO),
+        // The child is at most δ/min(s) at p/s, within α·δ/min(s) + β of its
+        // box there; scaling back stretches that by at most max(s).
+        reach: |a, _, [alpha, beta]| {
+            let s = v3(a);
+            [alpha * (s.max_element() / s.min_element()), beta * s.max_element()]
+        },
+        lipschitz: one,
+        frame: Some(|a| (DMat3::from_diagonal(1.0 / v3(a)), DVec3::ZERO, v3(a).min_element())),
+        point_twin: |p, a, _| sdf::p_stretch(p, v3(a)),
+        after_twin: |d, _, a, _| sdf::op_stretch(d, v3(a)),
     },
 ];
 
@@ -378,7 +468,7 @@ pub static WARPS: [WarpDef; 7] = [
 /// distances from the axis, which is what the node's box is made of. Outside
 /// the guard cylinder the value is hypot(e, d) (op_outside), e the distance
 /// moved onto it, and α·d + e is at most hypot(α, 1)·hypot(e, d).
-fn distorted_reach([alpha, beta]: [f64; 2], e: &[f64]) -> [f64; 2] {
+fn distorted_reach(_: &[f64], e: &[f64], [alpha, beta]: [f64; 2]) -> [f64; 2] {
     [(e[0] * alpha).hypot(1.0), beta]
 }
 
@@ -471,7 +561,8 @@ mod tests {
     fn the_table_is_in_kind_order_and_lists_what_it_calls() {
         for (i, d) in WARPS.iter().enumerate() {
             assert_eq!(d.kind as usize, i, "{} is out of order", d.name);
-            assert_eq!(WarpKind::by_name(d.name), Some(d.kind));
+            let written: Vec<(&str, bool)> = d.fields.iter().map(|f| (f.name, f.len > 1)).collect();
+            assert_eq!(WarpKind::by_fields(d.name, &written), Some(d.kind));
             for f in d.point.iter().chain(&d.after) {
                 assert!(d.glsl.contains(f), "{}: {f} is not in its functions", d.name);
             }
@@ -483,11 +574,6 @@ mod tests {
                 "{}",
                 d.name
             );
-            // The parser checks rules at time 0 only: a field that changes
-            // with time must take any number.
-            for f in d.fields.iter().filter(|f| f.timed) {
-                assert_eq!(f.rule, Rule::Any, "{}: {} changes with time", d.name, f.name);
-            }
         }
     }
 

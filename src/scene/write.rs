@@ -82,16 +82,8 @@ fn node(out: &mut String, n: &Node, depth: usize) {
             let _ = write!(out, " axis={} angle={}", params(axis), expr(&angle.expr));
             block.push(child);
         }
-        Kind::Scale { factor, child } => {
-            let _ = write!(out, " factor={}", expr(&factor.expr));
-            block.push(child);
-        }
         Kind::Euler { angles, child } => {
             let _ = write!(out, " euler={}", params(angles));
-            block.push(child);
-        }
-        Kind::Stretch { factor, child } => {
-            let _ = write!(out, " factor={}", params(factor));
             block.push(child);
         }
         Kind::Warp { kind, args, child } => {

@@ -121,6 +121,15 @@ fn collect<'a>(
     planes: &mut Vec<(DVec3, f64)>,
 ) {
     let top = top.or((!matches!(node.op, Op::Union)).then_some(node));
+    // A warp whose point map is affine (a scale) is seen through, as the transforms are.
+    let warp_frame = match &node.op {
+        Op::Warp(kind, a, _) => kind.def().frame.map(|to| to(&a.iter().map(|s| s.value).collect::<Vec<_>>())),
+        _ => None,
+    };
+    if let Some((m, t, f)) = warp_frame {
+        collect(&node.children[0], frame.then(m, t, f), top, boxes, planes);
+        return;
+    }
     let inner = match &node.op {
         Op::Union => {
             for c in &node.children {
@@ -130,11 +139,6 @@ fn collect<'a>(
         }
         Op::Translate(t) => frame.then(DMat3::IDENTITY, -v(t), 1.0),
         Op::Rotate(r) => frame.then(mat3(r), DVec3::ZERO, 1.0),
-        Op::Scale(s) => frame.then(DMat3::from_diagonal(DVec3::splat(1.0 / s.value)), DVec3::ZERO, s.value),
-        Op::Stretch(f) => {
-            let s = v(f);
-            frame.then(DMat3::from_diagonal(1.0 / s), DVec3::ZERO, s.min_element())
-        }
         Op::Matrix(m, div) => {
             let m = mat4(m);
             frame.then(DMat3::from_mat4(m), m.w_axis.truncate(), 1.0 / div.value)
