@@ -322,8 +322,11 @@ pub fn floor_points(
 /// The height of an up-facing plane among the root's unions.
 fn floor_height(node: &crate::scene::LNode) -> Option<f64> {
     use crate::scene::lower::Op;
+    use crate::scene::ShapeKind;
     match &node.op {
-        Op::Plane(n, h) if n[0].value == 0.0 && n[1].value == 1.0 && n[2].value == 0.0 => Some(-h.value),
+        Op::Shape(ShapeKind::Plane, s) if s[0].value == 0.0 && s[1].value == 1.0 && s[2].value == 0.0 => {
+            Some(-s[3].value)
+        }
         Op::Union => node.children.iter().find_map(floor_height),
         _ => None,
     }

@@ -994,7 +994,7 @@ fn polar_repetition_is_its_nearest_copy_where_that_is_sure_and_a_bound_everywher
         // The root is the translation lowering puts above the world's first node.
         let mut gap = f64::NAN;
         polar.visit(&mut |node| {
-            if let lower::Op::Warp(_, _, e) = &node.op {
+            if let lower::Op::Warp(marcher::scene::WarpKind::Polar, _, e) = &node.op {
                 gap = e[0].value;
             }
         });

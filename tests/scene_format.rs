@@ -94,7 +94,11 @@ fn a_minus_without_spaces_is_a_minus() {
     let tight = parse("translate by=(time-1, 2*time-pi, -1) { sphere radius=1 }", "e").expect("parse");
     let spaced = parse("translate by=(time - 1, 2 * time - pi, -1) { sphere radius=1 }", "e").expect("parse");
     assert_eq!(tight, spaced);
-    let marcher::scene::Kind::Translate { by, .. } = &tight.root.kind else { panic!("not a translate") };
+    let marcher::scene::Kind::Warp { kind: marcher::scene::WarpKind::Translate, args: by, .. } =
+        &tight.root.kind
+    else {
+        panic!("not a translate")
+    };
     assert!(
         (by[0].at(3.0) - 2.0).abs() < 1e-15 && (by[1].at(2.0) - (4.0 - std::f64::consts::PI)).abs() < 1e-15
     );
@@ -130,7 +134,11 @@ fn expressions_call_glsl_functions() {
     ];
     for (text, time, want) in cases {
         let scene = parse(&format!("translate by=({text}, 0, 0) {{ sphere radius=1 }}"), "f").expect(text);
-        let marcher::scene::Kind::Translate { by, .. } = &scene.root.kind else { panic!("not a translate") };
+        let marcher::scene::Kind::Warp { kind: marcher::scene::WarpKind::Translate, args: by, .. } =
+            &scene.root.kind
+        else {
+            panic!("not a translate")
+        };
         let got = by[0].at(time);
         assert!((got - want).abs() < 1e-12, "{text} at time {time}: {got}, not {want}");
         let written = to_text(&scene);

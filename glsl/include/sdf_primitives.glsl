@@ -218,4 +218,9 @@ float sd_height_field(vec3 p, vec4 s, ivec3 m) {
 float sd_plane(vec3 p, vec3 n, float h) {
     return dot(p, n) + h;
 }
+
+// The shape table's plane: sd_plane with (n, h) as one vec4. Exact.
+float sd_half_space(vec3 p, vec4 plane) {
+    return sd_plane(p, plane.xyz, plane.w);
+}
 #endif

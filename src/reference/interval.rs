@@ -255,6 +255,10 @@ fn extrude(d: Iv, y: Iv, h: f64) -> Iv {
 /// The range of a primitive's distance over box `b`, from its GLSL arguments `s`.
 fn shape_bound(kind: ShapeKind, s: &[Slot], b: &IvVec3) -> Iv {
     match kind {
+        ShapeKind::Plane => {
+            let n = v3(s);
+            (0..3).fold(Iv::point(s[3].value), |acc, i| acc.add(b[i].scale(n[i])))
+        }
         ShapeKind::Sphere => length(b).shift(-s[0].value),
         ShapeKind::Box => {
             let h = v3(s);
@@ -425,6 +429,11 @@ fn warp_bound(kind: WarpKind, a: &[Slot], e: &[Slot], child: &LNode, b: &IvVec3)
             let smallest = s[0].min(s[1]).min(s[2]);
             bound(child, &[0, 1, 2].map(|i| b[i].scale(1.0 / s[i]))).scale(smallest)
         }
+        WarpKind::Translate => {
+            let t = v3(a);
+            bound(child, &[0, 1, 2].map(|i| b[i].shift(-t[i])))
+        }
+        WarpKind::Rotate | WarpKind::Euler => bound(child, &linear(|i, j| a[j * 3 + i].value, b, [0.0; 3])),
         WarpKind::Elongate => {
             let h = v3(a);
             // x − clamp(x, −h, h) does not decrease with x.
@@ -593,10 +602,6 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             let terrain = b[1].sub(Iv::new(height * lo, height * hi)).scale(inv);
             block.max(terrain)
         }
-        Op::Plane(n, h) => {
-            let n = v3(n);
-            (0..3).fold(Iv::point(h.value), |acc, i| acc.add(b[i].scale(n[i])))
-        }
         Op::Union => fold(&Iv::min),
         Op::Blend(kind, k) => {
             let k = k.first().map_or(0.0, |s| s.value);
@@ -617,11 +622,6 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
                 BlendKind::PowBlend => fold(&|a, o| a.monotone2(o, |x, y| sdf::op_pow_blend(x, y, k))),
             }
         }
-        Op::Translate(t) => {
-            let t = v3(t);
-            bound(&c[0], &[0, 1, 2].map(|i| b[i].shift(-t[i])))
-        }
-        Op::Rotate(m) => bound(&c[0], &linear(|i, j| m[j * 3 + i].value, b, [0.0; 3])),
         Op::Warp(kind, a, e) => warp_bound(*kind, a, e, &c[0], b),
         Op::Matrix(m, div) => {
             let t = [m[12].value, m[13].value, m[14].value];

@@ -37,7 +37,7 @@ use rayon::prelude::*;
 
 use crate::scene::eval;
 use crate::scene::lower::{LNode, Op, Slot};
-use crate::scene::{Scene, ShapeKind};
+use crate::scene::{Scene, ShapeKind, WarpKind};
 use crate::util::{load_blob, store_blob, Fnv};
 use crate::view::{Camera, CameraBasis, Lens, RenderSettings, Shadows};
 use crate::Result;
@@ -538,7 +538,7 @@ pub fn analytic_hit(node: &LNode, ro: DVec3, rd: DVec3) -> Option<Option<(f64, D
             }
             best
         }
-        Op::Translate(t) => analytic_hit(&node.children[0], ro - v(t), rd)?,
+        Op::Warp(WarpKind::Translate, t, _) => analytic_hit(&node.children[0], ro - v(t), rd)?,
         Op::Shape(ShapeKind::Sphere, r) => {
             let b = ro.dot(rd);
             let disc = b * b - ro.length_squared() + r[0].value * r[0].value;
@@ -551,9 +551,9 @@ pub fn analytic_hit(node: &LNode, ro: DVec3, rd: DVec3) -> Option<Option<(f64, D
                 (t >= 0.0).then(|| (t, (ro + rd * t).normalize()))
             }
         }
-        Op::Plane(n, h) => {
-            let n = v(n);
-            let s = ro.dot(n) + h.value;
+        Op::Shape(ShapeKind::Plane, p) => {
+            let n = v(&p[..3]);
+            let s = ro.dot(n) + p[3].value;
             let along = rd.dot(n);
             if s <= 0.0 {
                 // From inside, the ray meets the plane where it leaves.

@@ -166,7 +166,7 @@ pub fn box_frame(half: Vec3, width: impl Into<Param>) -> Node {
 /// The half-space dot(p, normal) + offset ≤ 0.
 #[must_use]
 pub fn plane(normal: Vec3, offset: impl Into<Param>) -> Node {
-    Node::new(Kind::Plane { normal: p3(normal), offset: offset.into() })
+    shape(ShapeKind::Plane, [p3(normal).to_vec(), vec![offset.into()]].concat())
 }
 
 /// The ground: the half-space y ≤ 0.
@@ -203,19 +203,19 @@ impl Node {
     /// Moves the shape by `by`.
     #[must_use]
     pub fn translate(self, by: Vec3) -> Node {
-        Node::new(Kind::Translate { by: p3(by), child: boxed(self) })
+        self.warp(WarpKind::Translate, p3(by).to_vec())
     }
 
     /// Moves the shape by per-axis parameters (which may depend on time).
     #[must_use]
     pub fn translate_by(self, by: [Param; 3]) -> Node {
-        Node::new(Kind::Translate { by, child: boxed(self) })
+        self.warp(WarpKind::Translate, by.into())
     }
 
     /// Rotates by `angle` radians (or an expression of time) about `axis`.
     #[must_use]
     pub fn rotate(self, axis: Vec3, angle: impl Into<Param>) -> Node {
-        Node::new(Kind::Rotate { axis: p3(axis), angle: angle.into(), child: boxed(self) })
+        self.warp(WarpKind::Rotate, [p3(axis).to_vec(), vec![angle.into()]].concat())
     }
 
     /// Scales uniformly by `factor`.
@@ -227,7 +227,7 @@ impl Node {
     /// Rotates by Euler angles (radians) about x, then y, then z.
     #[must_use]
     pub fn rotate_euler(self, angles: Vec3) -> Node {
-        Node::new(Kind::Euler { angles: p3(angles), child: boxed(self) })
+        self.warp(WarpKind::Euler, p3(angles).to_vec())
     }
 
     /// Scales by `factor` per axis (a bound unless uniform).

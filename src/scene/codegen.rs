@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 use super::blends::Pick;
 use super::lower::{Aabb, LNode, Lowered, Op, Repetition, Slot, CELL_MATERIAL};
 use super::model::{Scene, ShapeKind};
-use super::warps::{self, AfterPoint, WarpDef};
+use super::warps::{self, AfterPoint, WarpDef, WarpKind};
 
 /// Bumped whenever the generated code changes for the same scene (part of the
 /// run-time cache key).
@@ -48,7 +48,7 @@ fn analytic_parts(n: &LNode, offset: &[String], out: &mut Analytic) -> Option<()
     let shift = || if offset.is_empty() { "vec3(0.0)".to_owned() } else { offset.join(" + ") };
     match &n.op {
         Op::Union => n.children.iter().try_for_each(|c| analytic_parts(c, offset, out)),
-        Op::Translate(t) => {
+        Op::Warp(WarpKind::Translate, t, _) => {
             let mut o = offset.to_vec();
             o.push(format!("vec3({})", slots(t)));
             analytic_parts(&n.children[0], &o, out)
@@ -57,10 +57,10 @@ fn analytic_parts(n: &LNode, offset: &[String], out: &mut Analytic) -> Option<()
             out.spheres.push((shift(), slot(&r[0])));
             Some(())
         }
-        Op::Plane(nrm, h) => {
+        Op::Shape(ShapeKind::Plane, s) => {
             // dot(p − T, n) + h = dot(p, n) + (h − dot(T, n)).
-            let normal = format!("vec3({})", slots(nrm));
-            out.planes.push((normal.clone(), format!("{} - dot({}, {normal})", slot(h), shift())));
+            let normal = format!("vec3({})", slots(&s[..3]));
+            out.planes.push((normal.clone(), format!("{} - dot({}, {normal})", slot(&s[3]), shift())));
             Some(())
         }
         _ => None,
@@ -342,10 +342,6 @@ impl Emitter {
                 let a = format!("vec4({s}), ivec3({}, {}, {})", h.map.width, h.map.depth, h.row);
                 leaf(self, "sd_height_field", a)
             }
-            Op::Plane(nrm, h) => {
-                let a = format!("vec3({}), {}", self.slots(nrm), self.slot(h));
-                leaf(self, "sd_plane", a)
-            }
             Op::Glsl(g) => {
                 // The author's value over its factor, never below the distance to its box.
                 let sd = self.call("sd_box");
@@ -376,22 +372,10 @@ impl Emitter {
                 }
                 k
             }
-            Op::Translate(t) => {
-                let f = self.call("p_translate");
-                let a = self.slots(t);
-                self.line(&format!("vec3 p{k} = {f}({p}, vec3({a}));"));
-                self.node(&n.children[0], &format!("p{k}"), false)
-            }
-            Op::Rotate(m) => {
-                let f = self.call("p_rotate");
-                let a = self.slots(m);
-                self.line(&format!("vec3 p{k} = {f}({p}, mat3({a}));"));
-                self.node(&n.children[0], &format!("p{k}"), false)
-            }
             Op::Warp(kind, args, extras) => self.warp(kind.def(), args, extras, &n.children[0], k, p),
             Op::Matrix(m, div) => {
                 let f = self.call("p_matrix");
-                let a = self.slots(m);
+                let a = self.slots(&m[..]);
                 self.line(&format!("vec3 p{k} = {f}({p}, mat4({a}));"));
                 let c = self.node(&n.children[0], &format!("p{k}"), false);
                 self.divide(k, c, div)
@@ -451,7 +435,7 @@ impl Emitter {
             Some(f) => {
                 let f = self.call(f);
                 let a: Vec<String> = args.iter().map(|s| self.slot(s)).collect();
-                let mut all = vec![p.to_owned(), warps::grouped(def.fields, &a)];
+                let mut all = vec![p.to_owned(), warps::grouped(def, &a)];
                 if def.point_extras {
                     all.extend(extras.iter().map(|s| self.slot(s)));
                 }
@@ -470,7 +454,7 @@ impl Emitter {
             AfterPoint::Node => all.push(p.to_owned()),
         }
         let a: Vec<String> = args.iter().map(|s| self.slot(s)).collect();
-        all.push(warps::grouped(def.fields, &a));
+        all.push(warps::grouped(def, &a));
         all.extend(extras.iter().map(|s| self.slot(s)));
         self.line(&format!("float d{k} = {g}({});", all.join(", ")));
         self.pass_material(k, c);
@@ -571,7 +555,7 @@ impl Emitter {
     fn guarded(&mut self, c: &LNode, p: &str, world: bool, k: u32, margin: &str) -> u32 {
         let (target, frame) = if !world {
             (c, p.to_owned())
-        } else if let Op::Translate(t) = &c.op {
+        } else if let Op::Warp(WarpKind::Translate, t, _) = &c.op {
             let f = self.call("p_translate");
             let a = self.slots(t);
             let id = self.fresh();

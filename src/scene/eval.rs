@@ -1,7 +1,7 @@
 //! The CPU evaluator: distance and material of a lowered scene at a point, in f64,
 //! computed the way the generated GLSL computes them.
 
-use glam::{DMat3, DMat4, DVec3};
+use glam::{DMat4, DVec3};
 
 use super::blends::Pick;
 use super::lower::{LNode, Op, Slot, CELL_MATERIAL};
@@ -10,10 +10,6 @@ use super::warps::AfterPoint;
 
 pub(crate) fn v3(s: &[Slot]) -> DVec3 {
     DVec3::new(s[0].value, s[1].value, s[2].value)
-}
-
-pub(crate) fn mat3(s: &[Slot; 9]) -> DMat3 {
-    DMat3::from_cols_array(&s.map(|x| x.value))
 }
 
 pub(crate) fn mat4(s: &[Slot; 16]) -> DMat4 {
@@ -35,7 +31,6 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
             let s = glam::DVec4::new(h.s[0].value, h.s[1].value, h.s[2].value, h.s[3].value);
             leaf(sdf::sd_height_field(p, &*h.map, s))
         }
-        Op::Plane(n, h) => leaf(sdf::sd_plane(p, v3(n), h.value)),
         // The author's GLSL has no f64 twin: NaN, which the CPU reference refuses beforehand.
         Op::Glsl(_) => leaf(f64::NAN),
         Op::Union => fold(c, p, |a, b| if b.0 < a.0 { b } else { a }),
@@ -51,8 +46,6 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
                 ((def.twin)(a.0, b.0, k), if takes_b { b.1 } else { a.1 })
             })
         }
-        Op::Translate(t) => eval(&c[0], sdf::p_translate(p, v3(t))),
-        Op::Rotate(m) => eval(&c[0], sdf::p_rotate(p, mat3(m))),
         Op::Matrix(m, div) => {
             let (d, id) = eval(&c[0], sdf::p_matrix(p, mat4(m)));
             (d / div.value, id)

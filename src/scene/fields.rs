@@ -18,6 +18,9 @@ pub enum Rule {
     Any,
     /// A whole number from 2 to [`MAX_COUNT`].
     Count,
+    /// A direction: any finite numbers, passed on as the unit vector (the
+    /// entry's check refuses the zero vector).
+    Direction,
     /// An angle in radians, > 0 and ≤ π (`inclusive`) or < π.
     Angle {
         /// Whether π itself is allowed.
@@ -66,7 +69,7 @@ pub(crate) fn no_check(_: &[f64]) -> Result<(), (usize, String)> {
 pub fn rule_broken(f: &Field, v: f64) -> Option<String> {
     let what = if f.len > 1 { format!("each {}", f.what) } else { f.what.to_owned() };
     match f.rule {
-        Rule::Any => None,
+        Rule::Any | Rule::Direction => None,
         Rule::Positive if v > 0.0 => None,
         Rule::NonNegative if v >= 0.0 => None,
         Rule::Positive => Some(format!("{what} must be > 0, found {v}")),

@@ -44,19 +44,13 @@ pub enum Op {
     HeightField(Box<HeightLeaf>),
     /// The author's GLSL function, its box and its Lipschitz factor.
     Glsl(Box<GlslLeaf>),
-    /// Unit normal and offset.
-    Plane([Slot; 3], Slot),
     /// min.
     Union,
     /// A blend and its number (`k`, or none) ([`super::blends::BLENDS`]).
     Blend(BlendKind, Vec<Slot>),
-    /// Offset.
-    Translate([Slot; 3]),
-    /// world → object rotation, column-major.
-    Rotate([Slot; 9]),
     /// world → object affine matrix (column-major 4×4, last row 0 0 0 1) and the
     /// divisor: the largest singular value of its linear part, at least 1.
-    Matrix([Slot; 16], Slot),
+    Matrix(Box<[Slot; 16]>, Slot),
     /// Period per axis (0: not repeated) and the gap to the neighbours' copies.
     Repeat(Box<Repetition>),
 }
@@ -72,7 +66,7 @@ impl Op {
     /// Whether the node is a primitive (a leaf).
     #[must_use]
     pub fn is_primitive(&self) -> bool {
-        matches!(self, Self::Shape(..) | Self::HeightField(_) | Self::Plane(..))
+        matches!(self, Self::Shape(..) | Self::HeightField(_))
     }
 }
 
@@ -277,7 +271,7 @@ fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
         s.index = Some(i);
         i
     };
-    let shift = |t: &mut [Slot; 3], params: &mut Vec<f32>, periods: DVec3| -> [u32; 3] {
+    let shift = |t: &mut [Slot], params: &mut Vec<f32>, periods: DVec3| -> [u32; 3] {
         let literal = periods == DVec3::ZERO;
         [
             dynamic(&mut t[0], params, literal),
@@ -296,14 +290,15 @@ fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
                 mark_sites(c, params, sites);
             }
         }
-        Op::Translate(t) => {
+        Op::Warp(WarpKind::Translate, t, _) => {
             let offset = DVec3::new(t[0].value, t[1].value, t[2].value);
             let periods = periods(&node.children[0]);
             let index = shift(t, params, periods);
             sites.push(Site::Shift { index, offset, periods });
         }
-        Op::Plane(n, h) => {
-            let normal = DVec3::new(n[0].value, n[1].value, n[2].value);
+        Op::Shape(ShapeKind::Plane, s) => {
+            let normal = DVec3::new(s[0].value, s[1].value, s[2].value);
+            let h = &mut s[3];
             let h_value = h.value;
             sites.push(Site::Plane { index: dynamic(h, params, true), normal, h: h_value });
         }
@@ -317,7 +312,7 @@ fn mark_sites(node: &mut LNode, params: &mut Vec<f32>, sites: &mut Vec<Site>) {
             let wrapper = LNode {
                 dynamic: true,
                 reach: node.reach,
-                op: Op::Translate(t),
+                op: Op::Warp(WarpKind::Translate, t.to_vec(), Vec::new()),
                 material: node.material,
                 bounds: node.bounds,
                 lipschitz: 1.0,
@@ -375,21 +370,8 @@ impl Ctx<'_> {
         Ok(Slot { value, index, site: false })
     }
 
-    /// The slots of the world → object matrix (the transpose) of rotation `r`.
-    fn rotation(&mut self, r: DMat3, dynamic: bool, span: Span) -> Result<[Slot; 9], SceneError> {
-        let mut s = [Slot { value: 0.0, index: None, site: false }; 9];
-        for (i, v) in r.transpose().to_cols_array().iter().enumerate() {
-            s[i] = self.slot(*v, dynamic, span, "rotation")?;
-        }
-        Ok(s)
-    }
-
     fn param(&mut self, p: &Param, what: &str) -> Result<Slot, SceneError> {
         self.slot(p.at(self.time), p.expr.uses_time(), p.span, what)
-    }
-
-    fn params3(&mut self, v: &[Param; 3], what: &str) -> Result<[Slot; 3], SceneError> {
-        Ok([self.param(&v[0], what)?, self.param(&v[1], what)?, self.param(&v[2], what)?])
     }
 }
 
@@ -524,15 +506,11 @@ fn lower_node_here(
         Kind::HeightField { image, image_span, map, size, height, .. } => {
             lower_height_field(image, *image_span, map.as_ref(), size, height, cx)?
         }
-        Kind::Plane { normal, offset } => lower_plane(normal, offset, cx)?,
         Kind::Glsl { file, file_span, function, source, bounds, lipschitz } => {
             lower_glsl((file, *file_span), function, source, bounds, lipschitz, cx)?
         }
         Kind::Union(_) => lower_union(&here, cx)?,
         Kind::Blend { kind, args, .. } => lower_blend(&here, *kind, args, cx)?,
-        Kind::Translate { by, .. } => lower_translate(&here, by, cx)?,
-        Kind::Rotate { axis, angle, .. } => lower_rotate(&here, axis, angle, cx)?,
-        Kind::Euler { angles, .. } => lower_euler(&here, angles, cx)?,
         Kind::Warp { kind, args, .. } => lower_warp(&here, kind, args, cx)?,
         Kind::Matrix { ops, .. } => lower_matrix(&here, ops, cx)?,
         Kind::Repeat { period, options, child } => lower_repeat(&here, period, options, child, cx)?,
@@ -659,35 +637,6 @@ fn lower_height_field(
     Ok(Lowering::new(op, children, bounds))
 }
 
-fn lower_plane(normal: &Vec3Param, offset: &Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
-    let t = cx.time;
-    let (op, children, bounds) = {
-        let n = values3(normal, t);
-        let Some(n) = n.try_normalize() else {
-            return Err(cx.err(normal[0].span, "the plane's normal is zero"));
-        };
-        let ns = [
-            cx.slot(n.x, false, normal[0].span, "normal")?,
-            cx.slot(n.y, false, normal[1].span, "normal")?,
-            cx.slot(n.z, false, normal[2].span, "normal")?,
-        ];
-        let h = cx.param(offset, "offset")?;
-        // dot(p, n) + h ≤ 0 is bounded on one side only where n is an axis.
-        let mut b = Aabb::INFINITE;
-        for i in 0..3 {
-            if (n[i].abs() - 1.0).abs() < 1e-12 {
-                if n[i] > 0.0 {
-                    b.max[i] = -h.value;
-                } else {
-                    b.min[i] = h.value;
-                }
-            }
-        }
-        (Op::Plane(ns, h), Vec::new(), b)
-    };
-    Ok(Lowering::new(op, children, bounds))
-}
-
 fn lower_union(here: &Here<'_>, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
     let c = here.kids(cx)?;
     let b = c.iter().fold(c[0].bounds, |acc, k| acc.union(k.bounds));
@@ -711,49 +660,6 @@ fn lower_blend(
     Ok(Lowering { op: Op::Blend(kind, slots), children: c, bounds, lipschitz: 1.0, reach })
 }
 
-fn lower_translate(here: &Here<'_>, by: &Vec3Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
-    let (op, children, bounds) = {
-        let s = cx.params3(by, "offset")?;
-        let c = here.kids(cx)?;
-        let b = c[0].bounds.transformed(DMat3::IDENTITY, DVec3::new(s[0].value, s[1].value, s[2].value));
-        (Op::Translate(s), c, b)
-    };
-    Ok(Lowering::new(op, children, bounds))
-}
-
-fn lower_rotate(
-    here: &Here<'_>,
-    axis: &Vec3Param,
-    angle: &Param,
-    cx: &mut Ctx<'_>,
-) -> Result<Lowering, SceneError> {
-    let t = cx.time;
-    let (op, children, bounds) = {
-        let a = values3(axis, t).normalize();
-        let r = DMat3::from_axis_angle(a, angle.at(t));
-        let dynamic = angle.expr.uses_time() || uses_time3(axis);
-        let s = cx.rotation(r, dynamic, angle.span)?;
-        let c = here.kids(cx)?;
-        let b = c[0].bounds.transformed(r, DVec3::ZERO);
-        (Op::Rotate(s), c, b)
-    };
-    Ok(Lowering::new(op, children, bounds))
-}
-
-fn lower_euler(here: &Here<'_>, angles: &Vec3Param, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
-    let t = cx.time;
-    let (op, children, bounds) = {
-        let a = values3(angles, t);
-        let r = DMat3::from_rotation_z(a.z) * DMat3::from_rotation_y(a.y) * DMat3::from_rotation_x(a.x);
-        let dynamic = uses_time3(angles);
-        let s = cx.rotation(r, dynamic, angles[0].span)?;
-        let c = here.kids(cx)?;
-        let b = c[0].bounds.transformed(r, DVec3::ZERO);
-        (Op::Rotate(s), c, b)
-    };
-    Ok(Lowering::new(op, children, bounds))
-}
-
 fn lower_warp(
     here: &Here<'_>,
     kind: &WarpKind,
@@ -763,21 +669,33 @@ fn lower_warp(
     let t = cx.time;
     let def = kind.def();
     let values: Vec<f64> = args.iter().map(|a| a.at(t)).collect();
+    // The parser checked the rules at time 0; a value that changes keeps its rule at every time.
+    for (i, (a, v)) in args.iter().zip(&values).enumerate() {
+        if let Some(message) = fields::rule_broken(fields::field_of(def.fields, i), *v) {
+            if a.expr.uses_time() {
+                return Err(cx.err(a.span, format!("{message} at time {t}")));
+            }
+        }
+    }
+    let timed = args.iter().any(|a| a.expr.uses_time());
     let arg_values = (def.args)(&values);
     let mut slots = Vec::with_capacity(arg_values.len());
     for (i, v) in arg_values.iter().enumerate() {
-        let field = fields::field_of(def.fields, i);
-        let timed = args[i].expr.uses_time();
-        // The parser checked the rule at time 0; a value that changes keeps it at every time.
-        if let Some(message) = fields::rule_broken(field, *v).filter(|_| timed) {
-            return Err(cx.err(args[i].span, format!("{message} at time {t}")));
-        }
-        slots.push(cx.slot(*v, timed, args[i].span, field.what)?);
+        let slot = match def.derived {
+            None => {
+                cx.slot(*v, args[i].expr.uses_time(), args[i].span, fields::field_of(def.fields, i).what)?
+            }
+            Some(what) => {
+                let last = args.len() - def.fields.last().map_or(1, |f| f.len);
+                cx.slot(*v, timed, args[last].span, what)?
+            }
+        };
+        slots.push(slot);
     }
     let c = here.kids(cx)?;
     let extra_values = (def.extras)(&arg_values, c[0].bounds).map_err(|m| cx.err(here.node.span, m))?;
     // The extras follow the child's box and the arguments, either of which may change with time.
-    let dynamic = c[0].dynamic || args.iter().any(|a| a.expr.uses_time());
+    let dynamic = c[0].dynamic || timed;
     let mut extras = Vec::with_capacity(extra_values.len());
     for (v, what) in extra_values.iter().zip(def.extra_names) {
         extras.push(cx.slot(*v, dynamic, here.node.span, what)?);
@@ -806,7 +724,7 @@ fn lower_matrix(here: &Here<'_>, ops: &[MatrixOp], cx: &mut Ctx<'_>) -> Result<L
     let div = cx.slot(norm.max(1.0), dynamic, here.node.span, "matrix norm")?;
     let c = here.kids(cx)?;
     let b = c[0].bounds.transformed(linear, m.w_axis.truncate());
-    Ok(Lowering { op: Op::Matrix(s, div), children: c, bounds: b, lipschitz, reach: None })
+    Ok(Lowering { op: Op::Matrix(Box::new(s), div), children: c, bounds: b, lipschitz, reach: None })
 }
 
 fn lower_repeat(
@@ -881,12 +799,9 @@ fn widest_reach(children: &[LNode]) -> [f64; 2] {
 fn reach_of(op: &Op, c: &[LNode]) -> [f64; 2] {
     match op {
         // A shape's, a warp's and a blend's reach come from their table entries, when lowered.
-        Op::Shape(..) | Op::Warp(..) | Op::Blend(..) | Op::HeightField(_) | Op::Glsl(_) | Op::Plane(..) => {
-            [1.0, 0.0]
-        }
+        Op::Shape(..) | Op::Warp(..) | Op::Blend(..) | Op::HeightField(_) | Op::Glsl(_) => [1.0, 0.0],
         // Where the value is at most δ, so is some child's.
         Op::Union => widest_reach(c),
-        Op::Translate(_) | Op::Rotate(_) => c[0].reach,
         // Where the value is at most δ, the own copy's is (within α·δ + β·s of
         // its box, s its scale) or the distance to the row's box is.
         Op::Repeat(r) => [c[0].reach[0], c[0].reach[1] * r.sizes[1].max(1.0)],

@@ -140,13 +140,6 @@ pub enum Kind {
         /// How much the function's value changes per unit of distance, at most; > 0.
         lipschitz: Param,
     },
-    /// The half-space dot(p, n) + offset ≤ 0 (n normalised). Exact.
-    Plane {
-        /// Outward normal, non-zero.
-        normal: Vec3Param,
-        /// Offset along the normal.
-        offset: Param,
-    },
     /// min of the children. Exact outside, a bound inside.
     Union(Vec<Node>),
     /// A blend from the blend table ([`super::blends::BLENDS`]): intersection,
@@ -158,30 +151,6 @@ pub enum Kind {
         args: Vec<Param>,
         /// Children, folded left to right.
         children: Vec<Node>,
-    },
-    /// Moves the child by `by`. Exact.
-    Translate {
-        /// Offset.
-        by: Vec3Param,
-        /// What is moved.
-        child: Box<Node>,
-    },
-    /// Rotates the child by `angle` radians about `axis`. Exact.
-    Rotate {
-        /// Axis, non-zero.
-        axis: Vec3Param,
-        /// Angle in radians.
-        angle: Param,
-        /// What is rotated.
-        child: Box<Node>,
-    },
-    /// Rotates the child by Euler angles in radians: about x, then y, then z
-    /// (object → world, R = Rz·Ry·Rx). Exact.
-    Euler {
-        /// Angles about x, y and z.
-        angles: Vec3Param,
-        /// What is rotated.
-        child: Box<Node>,
     },
     /// A warp from the warp table ([`super::warps::WARPS`]): the child at a
     /// moved point, its distance corrected, or both.
@@ -271,15 +240,12 @@ pub struct Node {
 macro_rules! children_of {
     ($kind:expr, $iter:ident, $as:ident) => {
         match $kind {
-            Kind::Shape(_) | Kind::Glsl { .. } | Kind::HeightField { .. } | Kind::Plane { .. } => Vec::new(),
+            Kind::Shape(_) | Kind::Glsl { .. } | Kind::HeightField { .. } => Vec::new(),
             Kind::Union(c) => c.$iter().collect(),
             Kind::Blend { children, .. } => children.$iter().collect(),
-            Kind::Translate { child, .. }
-            | Kind::Rotate { child, .. }
-            | Kind::Euler { child, .. }
-            | Kind::Warp { child, .. }
-            | Kind::Matrix { child, .. }
-            | Kind::Repeat { child, .. } => vec![child.$as()],
+            Kind::Warp { child, .. } | Kind::Matrix { child, .. } | Kind::Repeat { child, .. } => {
+                vec![child.$as()]
+            }
         }
     };
 }
@@ -322,12 +288,11 @@ impl Node {
     /// exact children (the label each GLSL function's comment states too).
     #[must_use]
     pub fn label(&self) -> super::sdf::Label {
-        use super::sdf::Label::{Bound, Exact};
+        use super::sdf::Label::Bound;
         match &self.kind {
             Kind::Shape(s) => s.kind.def().label,
             Kind::Warp { kind, .. } => kind.def().label,
             Kind::Blend { kind, .. } => kind.def().label,
-            Kind::Plane { .. } | Kind::Translate { .. } | Kind::Rotate { .. } | Kind::Euler { .. } => Exact,
             // A union of exact distances is exact outside, a bound inside.
             Kind::Union(_)
             | Kind::Matrix { .. }
@@ -344,14 +309,10 @@ impl Node {
             Kind::Shape(s) => s.kind.def().glsl,
             Kind::Warp { kind, .. } => kind.def().glsl,
             Kind::Blend { kind, .. } => kind.def().glsl,
-            Kind::Plane { .. } => &["sd_plane"],
             Kind::Glsl { .. } => &["sd_box"],
             Kind::HeightField { .. } => &["sd_height_field", "sd_box"],
             Kind::Union(_) => &["op_union"],
-            Kind::Translate { .. } => &["p_translate"],
-            Kind::Rotate { .. } => &["p_rotate"],
             Kind::Matrix { .. } => &["p_matrix"],
-            Kind::Euler { .. } => &["p_rotate"],
             Kind::Repeat { options, .. } if !options.is_plain() => &["p_repeat_count", "op_repeat_bound"],
             Kind::Repeat { .. } => &["p_repeat", "op_repeat_bound"],
         }
@@ -364,14 +325,10 @@ impl Node {
             Kind::Shape(s) => s.kind.def().name,
             Kind::Warp { kind, .. } => kind.def().name,
             Kind::Blend { kind, .. } => kind.def().name,
-            Kind::Plane { .. } => "plane",
             Kind::Glsl { .. } => "glsl",
             Kind::HeightField { .. } => "height_field",
             Kind::Union(_) => "union",
-            Kind::Translate { .. } => "translate",
-            Kind::Rotate { .. } => "rotate",
             Kind::Matrix { .. } => "matrix",
-            Kind::Euler { .. } => "rotate",
             Kind::Repeat { .. } => "repeat",
         }
     }

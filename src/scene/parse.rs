@@ -1120,8 +1120,7 @@ fn defines_function(source: &str, name: &str) -> bool {
 }
 
 /// The node names besides the shapes', warps' and blends' (their tables), for suggestions.
-const OTHER_NODE_NAMES: &[&str] =
-    &["height_field", "glsl", "plane", "union", "translate", "rotate", "matrix", "repeat"];
+const OTHER_NODE_NAMES: &[&str] = &["height_field", "glsl", "union", "matrix", "repeat"];
 
 /// The names an expression may use but the functions' ([`Func::names`]).
 const EXPRESSION_CONSTANTS: &[&str] = &["time", "pi"];
@@ -1639,7 +1638,6 @@ impl Builder<'_> {
     }
 
     fn node(&self, item: &Item) -> Result<Node, SceneError> {
-        use Want::{Const, ConstVector, Scalar, Vector};
         let m = "material";
         if let Some(kind) = ShapeKind::by_name(&item.name) {
             let def = kind.def();
@@ -1676,35 +1674,9 @@ impl Builder<'_> {
         let kind = match item.name.as_str() {
             "height_field" => self.height_field(item)?,
             "glsl" => self.glsl(item)?,
-            "plane" => {
-                self.check_fields(item, &["normal", "offset", m], &["normal"])?;
-                self.no_block(item)?;
-                let normal = self.req_vec3(item, "normal", ConstVector(3))?;
-                self.nonzero3(&normal, "the normal")?;
-                let offset = self.param(item, "offset", Const)?.unwrap_or_else(|| Param::num(0.0));
-                Kind::Plane { normal, offset }
-            }
             "union" => {
                 self.check_fields(item, &[m], &[])?;
                 Kind::Union(self.children(item)?)
-            }
-            "translate" => {
-                self.check_fields(item, &["by", m], &["by"])?;
-                Kind::Translate { by: self.req_vec3(item, "by", Vector(3))?, child: self.one_child(item)? }
-            }
-            "rotate" if self.field(item, "euler").is_some() => {
-                self.check_fields(item, &["euler", m], &["euler"])?;
-                Kind::Euler { angles: self.req_vec3(item, "euler", Vector(3))?, child: self.one_child(item)? }
-            }
-            "rotate" => {
-                self.check_fields(item, &["axis", "angle", "euler", m], &["axis", "angle"])?;
-                let axis = self.req_vec3(item, "axis", ConstVector(3))?;
-                self.nonzero3(&axis, "the rotation axis")?;
-                Kind::Rotate {
-                    axis,
-                    angle: self.req_param(item, "angle", Scalar)?,
-                    child: self.one_child(item)?,
-                }
             }
             "matrix" => {
                 self.check_fields(item, &[m], &[])?;

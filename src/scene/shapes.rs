@@ -7,9 +7,9 @@
 //! this table, so a new primitive is one [`ShapeKind`] and one entry here, its
 //! GLSL function (`glsl/include/sdf_primitives.glsl`) and f64 twin
 //! ([`super::sdf`]), and its arm in the independent interval oracle
-//! (`reference::interval`, which the compiler asks for). The plane (a
-//! world-space site the camera-relative origin moves) and the height field
-//! (an image) are nodes of their own.
+//! (`reference::interval`, which the compiler asks for). The plane is also a
+//! world-space site the camera-relative origin moves, and a clip piece; the
+//! height field (an image) is a node of its own.
 //!
 //! Values are handled flattened: every field's numbers in field order (a
 //! vector field gives its components), as the shape's `args` hold them.
@@ -43,6 +43,7 @@ pub enum ShapeKind {
     CappedTorus,
     Link,
     SolidAngle,
+    Plane,
 }
 
 impl ShapeKind {
@@ -96,6 +97,12 @@ impl ShapeDef {
         let mut out = Vec::with_capacity(values.len() + 1);
         let mut at = 0;
         for f in self.fields {
+            if f.rule == Rule::Direction {
+                let n = unit(&values[at..at + f.len]);
+                out.extend(n.iter().enumerate().map(|(k, x)| (*x, at + k)));
+                at += f.len;
+                continue;
+            }
             for (i, v) in values.iter().enumerate().skip(at).take(f.len) {
                 if matches!(f.rule, Rule::Angle { .. }) {
                     out.push((v.sin(), i));
@@ -114,6 +121,12 @@ impl ShapeDef {
     pub fn field_of(&self, value: usize) -> &Field {
         fields::field_of(self.fields, value)
     }
+}
+
+/// The unit vector along `v` (the zero vector stays zero: its check refuses it).
+fn unit(v: &[f64]) -> Vec<f64> {
+    let n = DVec3::new(v[0], v[1], v[2]).try_normalize().unwrap_or(DVec3::ZERO);
+    vec![n.x, n.y, n.z]
 }
 
 fn exact(_: &[f64]) -> [f64; 2] {
@@ -148,7 +161,7 @@ fn some_radius(v: &[f64]) -> Result<(), (usize, String)> {
 use super::fields::Rule::{self, Any, NonNegative, Positive};
 
 /// Every primitive, in [`ShapeKind`] order.
-pub static SHAPES: [ShapeDef; 17] = [
+pub static SHAPES: [ShapeDef; 18] = [
     // Sphere of `radius` at the origin.
     ShapeDef {
         kind: ShapeKind::Sphere,
@@ -454,6 +467,43 @@ pub static SHAPES: [ShapeDef; 17] = [
         },
         reach: exact,
         distance: |p, s| sdf::sd_solid_angle(p, v3(s)),
+    },
+    // The half-space dot(p, n) + offset ≤ 0, n the normal made unit. Its
+    // offset is a world-space site the camera-relative origin moves, and a
+    // plane among a union's children becomes a clip piece (`view::clip`).
+    ShapeDef {
+        kind: ShapeKind::Plane,
+        name: "plane",
+        aliases: &[],
+        fields: &[
+            field("normal", 3, "normal", Rule::Direction),
+            Field { name: "offset", len: 1, what: "offset", rule: Any, default: Some(&[0.0]), timed: false },
+        ],
+        label: Label::Exact,
+        glsl: &["sd_half_space", "sd_plane"],
+        check: |v| {
+            if v[..3].iter().all(|x| *x == 0.0) {
+                return Err((0, "the normal must not be zero".to_owned()));
+            }
+            Ok(())
+        },
+        bounds: |v| {
+            // dot(p, n) + h ≤ 0 is bounded on one side only where n is an axis.
+            let (n, h) = (v3(&unit(v)), v[3]);
+            let mut b = Aabb::INFINITE;
+            for i in 0..3 {
+                if (n[i].abs() - 1.0).abs() < 1e-12 {
+                    if n[i] > 0.0 {
+                        b.max[i] = -h;
+                    } else {
+                        b.min[i] = h;
+                    }
+                }
+            }
+            b
+        },
+        reach: exact,
+        distance: |p, s| sdf::sd_plane(p, v3(s), s[3]),
     },
 ];
 

@@ -1,16 +1,18 @@
 //! The warps: nodes of one child that evaluate it at a moved point, correct
-//! its distance, or both, one entry each in [`WARPS`]: the name and fields a
-//! scene file writes and their rules, exact or bound, the GLSL point map and
-//! distance correction with their f64 twins, the numbers taken from the
-//! child, and the box and reach.
+//! its distance, or both (the transforms, twists and bends among them), one
+//! entry each in [`WARPS`]: the name and fields a scene file writes and their
+//! rules, exact or bound, the GLSL point map and distance correction with
+//! their f64 twins, the numbers taken from the child, the box, reach and
+//! Lipschitz divisor, and the affine frame where the map is one.
 //!
-//! Parsing, writing, lowering, code generation and the f64 evaluator read
-//! this table (`Kind::Warp`, `Op::Warp`), so a new warp is one [`WarpKind`]
-//! and one entry here, its GLSL functions (`glsl/include/sdf_ops.glsl`) and
-//! twins ([`super::sdf`]), and its arm in the interval oracle
-//! (`reference::interval`). Translations, rotations, scales, matrices and
-//! repetitions by a period keep nodes of their own: the camera-relative
-//! origin, the clip pieces and the skipping tests reach into them.
+//! Parsing, writing, lowering, code generation, the clip pieces and the f64
+//! evaluator read this table (`Kind::Warp`, `Op::Warp`), so a new warp is one
+//! [`WarpKind`] and one entry here, its GLSL functions
+//! (`glsl/include/sdf_ops.glsl`) and twins ([`super::sdf`]), and its arm in
+//! the interval oracle (`reference::interval`). A translation is also where
+//! the camera-relative origin moves a subtree (`lower`'s sites) and what the
+//! analytic tracer and the skipping tests see through; matrices (a block of
+//! steps) and repetitions by a period keep nodes of their own.
 
 use std::f64::consts::{PI, TAU};
 
@@ -33,6 +35,9 @@ pub enum WarpKind {
     Bend,
     Scale,
     Stretch,
+    Translate,
+    Rotate,
+    Euler,
 }
 
 impl WarpKind {
@@ -52,16 +57,20 @@ impl WarpKind {
     /// The warp called `name` whose fields take what is written: each field
     /// named by `written` (a name and whether its value is a vector) is one
     /// of the entry's, a vector where the entry's takes several numbers
-    /// (`scale factor=2` and `scale factor=(1, 2, 1)` are two warps). The
-    /// first of that name where none fits, so its own check names the problem.
+    /// (`scale factor=2` and `scale factor=(1, 2, 1)` are two warps). Where
+    /// none fits, the first whose fields have those names, else the first of
+    /// that name, so that its own checks name the problem.
     #[must_use]
     pub fn by_fields(name: &str, written: &[(&str, bool)]) -> Option<Self> {
-        let fits = |d: &WarpDef| {
-            written.iter().all(|(w, vector)| d.fields.iter().any(|f| f.name == *w && (f.len > 1) == *vector))
+        let fits = |d: &&WarpDef, shape: bool| {
+            written.iter().all(|(w, vector)| {
+                d.fields.iter().any(|f| f.name == *w && (!shape || (f.len > 1) == *vector))
+            })
         };
-        let mut named = WARPS.iter().filter(|d| d.name == name);
-        let first = named.clone().next()?;
-        Some(named.find(|d| fits(d)).unwrap_or(first).kind)
+        let named = || WARPS.iter().filter(|d| d.name == name);
+        let def =
+            named().find(|d| fits(d, true)).or_else(|| named().find(|d| fits(d, false))).or(named().next());
+        def.map(|d| d.kind)
     }
 }
 
@@ -96,6 +105,12 @@ pub struct WarpDef {
     pub check: Check,
     /// The GLSL arguments from the flattened values, one each.
     pub args: fn(&[f64]) -> Vec<f64>,
+    /// Where `args` derives the GLSL arguments from all the fields together
+    /// (a rotation's matrix from its axis and angle): what messages call
+    /// them. They are passed as one vector or matrix, each changes with time
+    /// where any field does, and a message about one points at the last
+    /// field. None: one argument per number, grouped by field.
+    pub derived: Option<&'static str>,
     /// Numbers the code takes from the child's box, after the arguments;
     /// Err(message) where the child does not suit the warp.
     pub extras: fn(&[f64], Aabb) -> Result<Vec<f64>, String>,
@@ -169,7 +184,7 @@ fn dilated(a: &[f64], _: &[f64], child: Aabb, [alpha, beta]: [f64; 2]) -> Aabb {
 }
 
 /// Every warp, in [`WarpKind`] order.
-pub static WARPS: [WarpDef; 9] = [
+pub static WARPS: [WarpDef; 12] = [
     // Mirror symmetry about dot(p, n) + offset = 0: the child's part on the
     // side n points to, and its reflection on the other. Exact where the
     // child lies on the kept side.
@@ -204,6 +219,7 @@ pub static WARPS: [WarpDef; 9] = [
             let n = v3(v).try_normalize().unwrap_or(DVec3::X);
             vec![n.x, n.y, n.z, v[3]]
         },
+        derived: None,
         extras: none,
         extra_names: &[],
         bounds: |a, _, child, _| {
@@ -232,6 +248,7 @@ pub static WARPS: [WarpDef; 9] = [
         distorts: false,
         check: no_check,
         args: same,
+        derived: None,
         extras: none,
         extra_names: &[],
         bounds: dilated,
@@ -255,6 +272,7 @@ pub static WARPS: [WarpDef; 9] = [
         distorts: false,
         check: no_check,
         args: same,
+        derived: None,
         extras: none,
         extra_names: &[],
         bounds: dilated,
@@ -278,6 +296,7 @@ pub static WARPS: [WarpDef; 9] = [
         distorts: false,
         check: no_check,
         args: same,
+        derived: None,
         extras: none,
         extra_names: &[],
         bounds: |a, _, child, _| {
@@ -306,6 +325,7 @@ pub static WARPS: [WarpDef; 9] = [
         distorts: false,
         check: no_check,
         args: same,
+        derived: None,
         extras: polar_extras,
         extra_names: &["polar's gap to its walls", "polar's radius", "polar's lowest y", "polar's highest y"],
         bounds: |_, e, child, _| {
@@ -346,6 +366,7 @@ pub static WARPS: [WarpDef; 9] = [
         distorts: true,
         check: no_check,
         args: same,
+        derived: None,
         extras: |a, child| {
             let r = child.radius_about_y();
             if !r.is_finite() {
@@ -385,6 +406,7 @@ pub static WARPS: [WarpDef; 9] = [
         distorts: true,
         check: no_check,
         args: same,
+        derived: None,
         extras: |a, child| {
             let r = bend_radius(child);
             if !r.is_finite() {
@@ -422,6 +444,7 @@ pub static WARPS: [WarpDef; 9] = [
         distorts: false,
         check: no_check,
         args: same,
+        derived: None,
         extras: none,
         extra_names: &[],
         bounds: |a, _, child, _| child.transformed(DMat3::from_diagonal(DVec3::splat(a[0])), DVec3::ZERO),
@@ -448,6 +471,7 @@ pub static WARPS: [WarpDef; 9] = [
         distorts: false,
         check: no_check,
         args: same,
+        derived: None,
         extras: none,
         extra_names: &[],
         bounds: |a, _, child, _| child.transformed(DMat3::from_diagonal(v3(a)), DVec3::ZERO),
@@ -462,7 +486,105 @@ pub static WARPS: [WarpDef; 9] = [
         point_twin: |p, a, _| sdf::p_stretch(p, v3(a)),
         after_twin: |d, _, a, _| sdf::op_stretch(d, v3(a)),
     },
+    // Moves the child by `by`. Exact.
+    WarpDef {
+        kind: WarpKind::Translate,
+        name: "translate",
+        fields: &[timed("by", 3, "offset", Rule::Any)],
+        label: Label::Exact,
+        glsl: &["p_translate"],
+        point: Some("p_translate"),
+        point_extras: false,
+        after: None,
+        after_point: AfterPoint::No,
+        distorts: false,
+        check: no_check,
+        args: same,
+        derived: None,
+        extras: none,
+        extra_names: &[],
+        bounds: |a, _, child, _| child.transformed(DMat3::IDENTITY, v3(a)),
+        reach: child_reach,
+        lipschitz: one,
+        frame: Some(|a| (DMat3::IDENTITY, -v3(a), 1.0)),
+        point_twin: |p, a, _| sdf::p_translate(p, v3(a)),
+        after_twin: as_is,
+    },
+    // Rotates the child by `angle` radians about `axis`. Exact.
+    WarpDef {
+        kind: WarpKind::Rotate,
+        name: "rotate",
+        fields: &[field("axis", 3, "rotation axis", Rule::Any), timed("angle", 1, "angle", Rule::Any)],
+        label: Label::Exact,
+        glsl: &["p_rotate"],
+        point: Some("p_rotate"),
+        point_extras: false,
+        after: None,
+        after_point: AfterPoint::No,
+        distorts: false,
+        check: |v| {
+            if v[..3].iter().all(|x| *x == 0.0) {
+                return Err((0, "the rotation axis must not be zero".to_owned()));
+            }
+            Ok(())
+        },
+        args: |v| world_to_object(DMat3::from_axis_angle(v3(v).normalize(), v[3])),
+        derived: Some("rotation"),
+        extras: none,
+        extra_names: &[],
+        bounds: rotated,
+        reach: child_reach,
+        lipschitz: one,
+        frame: Some(|a| (mat3(a), DVec3::ZERO, 1.0)),
+        point_twin: |p, a, _| sdf::p_rotate(p, mat3(a)),
+        after_twin: as_is,
+    },
+    // Rotates the child by Euler angles in radians: about x, then y, then z
+    // (object → world, R = Rz·Ry·Rx). Exact.
+    WarpDef {
+        kind: WarpKind::Euler,
+        name: "rotate",
+        fields: &[timed("euler", 3, "Euler angles", Rule::Any)],
+        label: Label::Exact,
+        glsl: &["p_rotate"],
+        point: Some("p_rotate"),
+        point_extras: false,
+        after: None,
+        after_point: AfterPoint::No,
+        distorts: false,
+        check: no_check,
+        args: |v| {
+            world_to_object(
+                DMat3::from_rotation_z(v[2]) * DMat3::from_rotation_y(v[1]) * DMat3::from_rotation_x(v[0]),
+            )
+        },
+        derived: Some("rotation"),
+        extras: none,
+        extra_names: &[],
+        bounds: rotated,
+        reach: child_reach,
+        lipschitz: one,
+        frame: Some(|a| (mat3(a), DVec3::ZERO, 1.0)),
+        point_twin: |p, a, _| sdf::p_rotate(p, mat3(a)),
+        after_twin: as_is,
+    },
 ];
+
+/// A rotation's GLSL arguments: the world → object matrix (the transpose of
+/// object → world `r`), column-major.
+fn world_to_object(r: DMat3) -> Vec<f64> {
+    r.transpose().to_cols_array().to_vec()
+}
+
+/// The 3×3 matrix of nine column-major numbers.
+fn mat3(a: &[f64]) -> DMat3 {
+    DMat3::from_cols_slice(a)
+}
+
+/// A rotation's box: the child's, turned object → world.
+fn rotated(a: &[f64], _: &[f64], child: Aabb, _: [f64; 2]) -> Aabb {
+    child.transformed(mat3(a).transpose(), DVec3::ZERO)
+}
 
 /// A twist's or bend's reach: divided by L; the map keeps heights and
 /// distances from the axis, which is what the node's box is made of. Outside
@@ -540,14 +662,26 @@ pub fn bend_lipschitz(k: f64, r: f64) -> f64 {
 }
 
 /// The GLSL arguments grouped as the functions take them: a field of one
-/// number as a float, of n as a vecn.
+/// number as a float, of n as a vecn; derived arguments ([`WarpDef::derived`])
+/// as one float, vector or matrix (9: mat3, 16: mat4).
 #[must_use]
-pub fn grouped(fields_of: &[Field], args: &[String]) -> String {
-    let mut out = Vec::with_capacity(fields_of.len());
+pub fn grouped(def: &WarpDef, args: &[String]) -> String {
+    let group = |part: &[String]| {
+        let joined = part.join(", ");
+        match part.len() {
+            1 => joined,
+            9 => format!("mat3({joined})"),
+            16 => format!("mat4({joined})"),
+            n => format!("vec{n}({joined})"),
+        }
+    };
+    if def.derived.is_some() {
+        return group(args);
+    }
+    let mut out = Vec::with_capacity(def.fields.len());
     let mut at = 0;
-    for f in fields_of {
-        let part = args[at..at + f.len].join(", ");
-        out.push(if f.len == 1 { part } else { format!("vec{}({part})", f.len) });
+    for f in def.fields {
+        out.push(group(&args[at..at + f.len]));
         at += f.len;
     }
     out.join(", ")
@@ -601,6 +735,6 @@ mod tests {
     #[test]
     fn arguments_group_by_field() {
         let args: Vec<String> = ["1", "0", "0", "0.5"].map(str::to_owned).to_vec();
-        assert_eq!(grouped(WarpKind::Mirror.def().fields, &args), "vec3(1, 0, 0), 0.5");
+        assert_eq!(grouped(WarpKind::Mirror.def(), &args), "vec3(1, 0, 0), 0.5");
     }
 }

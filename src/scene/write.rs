@@ -66,25 +66,10 @@ fn node(out: &mut String, n: &Node, depth: usize) {
                 expr(&lipschitz.expr)
             );
         }
-        Kind::Plane { normal, offset } => {
-            let _ = write!(out, " normal={} offset={}", params(normal), expr(&offset.expr));
-        }
         Kind::Union(c) => block.extend(c),
         Kind::Blend { kind, args, children } => {
             table_fields(out, kind.def().fields, args);
             block.extend(children);
-        }
-        Kind::Translate { by, child } => {
-            let _ = write!(out, " by={}", params(by));
-            block.push(child);
-        }
-        Kind::Rotate { axis, angle, child } => {
-            let _ = write!(out, " axis={} angle={}", params(axis), expr(&angle.expr));
-            block.push(child);
-        }
-        Kind::Euler { angles, child } => {
-            let _ = write!(out, " euler={}", params(angles));
-            block.push(child);
         }
         Kind::Warp { kind, args, child } => {
             table_fields(out, kind.def().fields, args);

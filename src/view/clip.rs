@@ -8,9 +8,9 @@ use glam::DVec3;
 
 use glam::DMat3;
 
-use crate::scene::eval::{mat3, mat4, v3 as v};
+use crate::scene::eval::{mat4, v3 as v};
 use crate::scene::lower::{Aabb, LNode, Op};
-use crate::scene::BlendKind;
+use crate::scene::{BlendKind, ShapeKind};
 
 /// The most pieces the `Frame` block holds.
 pub const MAX_PIECES: usize = 8;
@@ -137,16 +137,14 @@ fn collect<'a>(
             }
             return;
         }
-        Op::Translate(t) => frame.then(DMat3::IDENTITY, -v(t), 1.0),
-        Op::Rotate(r) => frame.then(mat3(r), DVec3::ZERO, 1.0),
         Op::Matrix(m, div) => {
             let m = mat4(m);
             frame.then(DMat3::from_mat4(m), m.w_axis.truncate(), 1.0 / div.value)
         }
-        Op::Plane(n, h) => {
+        Op::Shape(ShapeKind::Plane, s) => {
             // f·(dot(a·p + b, n) + h) = dot(p, f·aᵀ·n) + f·(dot(b, n) + h).
-            let (n, f) = (v(n), frame.f);
-            planes.push((frame.a.transpose() * n * f, f * (frame.b.dot(n) + h.value)));
+            let (n, h, f) = (v(&s[..3]), s[3].value, frame.f);
+            planes.push((frame.a.transpose() * n * f, f * (frame.b.dot(n) + h)));
             return;
         }
         _ => {
