@@ -327,7 +327,7 @@ fn floor_height(node: &crate::scene::LNode) -> Option<f64> {
         Op::Shape(ShapeKind::Plane, s) if s[0].value == 0.0 && s[1].value == 1.0 && s[2].value == 0.0 => {
             Some(-s[3].value)
         }
-        Op::Union => node.children.iter().find_map(floor_height),
+        op if op.is_union() => node.children.iter().find_map(floor_height),
         _ => None,
     }
 }

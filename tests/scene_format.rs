@@ -368,7 +368,11 @@ fn for_loops_repeat_their_items() {
         page.find("```text\nunion {\n    plane normal=(0, 1, 0)\n    for j").expect("the example") + 8;
     let example =
         parse(&page[start..start + page[start..].find("```").expect("end")], "page").expect("parses");
-    let marcher::scene::Kind::Union(children) = &example.root.kind else { panic!("not a union") };
+    let marcher::scene::Kind::Blend { kind: marcher::scene::BlendKind::Union, children, .. } =
+        &example.root.kind
+    else {
+        panic!("not a union")
+    };
     assert_eq!(children.len(), 1 + 4 * 6);
     assert_eq!(a.root.children.len(), b.root.children.len());
     for (x, y) in a.root.children.iter().zip(&b.root.children) {
@@ -673,7 +677,7 @@ fn a_built_tree_too_deep_is_refused_before_any_pass_recurses() {
 #[test]
 fn a_top_level_list_is_an_implicit_union() {
     let s = parse("sphere radius=1\nbox half=(1, 1, 1)", "u").expect("parse");
-    assert!(matches!(&s.root.kind, marcher::scene::Kind::Union(c) if c.len() == 2));
+    assert!(matches!(&s.root.kind, marcher::scene::Kind::Blend { children, .. } if children.len() == 2));
 }
 
 /// The scene-format page's example parses and lowers, and shows every primitive of

@@ -656,7 +656,7 @@ mod random {
         leaf().prop_recursive(5, 32, 3, |inner| {
             let two = || (inner.clone(), inner.clone());
             prop_oneof![
-                3 => prop::collection::vec(inner.clone(), 2..=3).prop_map(|c| Node::new(Kind::Union(c))),
+                3 => prop::collection::vec(inner.clone(), 2..=3).prop_map(|c| Node::new(Kind::union(c))),
                 1 => two().prop_map(|(a, b)| a.intersection(b)),
                 1 => two().prop_map(|(a, b)| a.difference(b)),
                 2 => (two(), 0.02f32..0.8).prop_map(|((a, b), k)| a.smooth_union(b, k)),

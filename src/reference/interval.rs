@@ -602,10 +602,10 @@ pub fn bound(node: &LNode, b: &IvVec3) -> Iv {
             let terrain = b[1].sub(Iv::new(height * lo, height * hi)).scale(inv);
             block.max(terrain)
         }
-        Op::Union => fold(&Iv::min),
         Op::Blend(kind, k) => {
             let k = k.first().map_or(0.0, |s| s.value);
             match kind {
+                BlendKind::Union => fold(&Iv::min),
                 BlendKind::Intersection => fold(&Iv::max),
                 BlendKind::Difference => fold(&|a, o| a.max(o.neg())),
                 BlendKind::SmoothUnion => fold(&|a, o| a.monotone2(o, |x, y| sdf::op_smooth_union(x, y, k))),

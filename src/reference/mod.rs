@@ -527,7 +527,7 @@ impl Ctx<'_> {
 pub fn analytic_hit(node: &LNode, ro: DVec3, rd: DVec3) -> Option<Option<(f64, DVec3)>> {
     let v = |s: &[Slot]| DVec3::new(s[0].value, s[1].value, s[2].value);
     Some(match &node.op {
-        Op::Union => {
+        op if op.is_union() => {
             let mut best: Option<(f64, DVec3)> = None;
             for c in &node.children {
                 if let Some(h) = analytic_hit(c, ro, rd)? {

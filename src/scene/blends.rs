@@ -1,14 +1,14 @@
 //! The blends: nodes that fold their children's distances two at a time
-//! (intersection, difference and the smooth and pow blends), one entry each
+//! (union, intersection, difference and the smooth and pow blends), one entry each
 //! in [`BLENDS`]: the name and fields a scene file writes, the GLSL function
 //! that folds and its f64 twin, whose material the result takes, the box and
 //! the reach.
 //!
 //! Parsing, writing, lowering, code generation and the f64 evaluator read
 //! this table (`Kind::Blend`, `Op::Blend`); the interval oracle
-//! (`reference::interval`) keeps its own arm per kind. The union is a node of
-//! its own: the scene table, the skipping tests and the analytic tracer reach
-//! into it.
+//! (`reference::interval`) keeps its own arm per kind. The union is an entry
+//! too, which the scene table, the skipping tests, the clip pieces and the
+//! analytic tracer also look for (`Op::is_union`).
 
 use std::f64::consts::LN_2;
 
@@ -27,6 +27,7 @@ pub enum BlendKind {
     SmoothDifference,
     ExpSmoothUnion,
     PowBlend,
+    Union,
 }
 
 impl BlendKind {
@@ -130,7 +131,7 @@ fn blended(c: &[ChildBox], _: f64) -> [f64; 2] {
 const K: Field = field("k", 1, "k", Rule::Positive);
 
 /// Every blend, in [`BlendKind`] order.
-pub static BLENDS: [BlendDef; 7] = [
+pub static BLENDS: [BlendDef; 8] = [
     // max of the children.
     BlendDef {
         kind: BlendKind::Intersection,
@@ -239,6 +240,23 @@ pub static BLENDS: [BlendDef; 7] = [
             let [alpha, beta] = widest_of(c);
             [alpha * 2.0_f64.powf(1.0 / k), beta]
         },
+    },
+    // min of the children. Exact outside, a bound inside. The scene table
+    // holds a union's many children with finite boxes (`codegen`), a bound
+    // test may skip a far child, and a union of planes and spheres is what
+    // the analytic tracer renders.
+    BlendDef {
+        kind: BlendKind::Union,
+        name: "union",
+        fields: &[],
+        label: Label::Bound,
+        glsl: &["op_union"],
+        picks: Pick::Smaller,
+        min_children: 1,
+        skips_far: true,
+        twin: |a, b, _| if b < a { b } else { a },
+        bounds: |c, _| union_box(c),
+        reach: |c, _| widest_of(c),
     },
 ];
 

@@ -319,8 +319,11 @@ impl Node {
     /// Union (min).
     #[must_use]
     pub fn union(self, other: Node) -> Node {
-        let flat = |k: &mut Kind| if let Kind::Union(c) = k { Some(std::mem::take(c)) } else { None };
-        Node::new(Kind::Union(flatten(flat, self, other)))
+        let flat = |k: &mut Kind| match k {
+            Kind::Blend { kind: BlendKind::Union, children, .. } => Some(std::mem::take(children)),
+            _ => None,
+        };
+        Node::new(Kind::union(flatten(flat, self, other)))
     }
 
     /// Intersection (max).
@@ -403,7 +406,7 @@ pub fn grid_scene(n: usize) -> super::Scene {
     }
     // `many` frames a half-width of 10.5 from (0, 17, 15): the same angles.
     let h = (w.max(d) / 2.0 + 0.5) / 10.5;
-    super::Scene::new(Node::new(Kind::Union(children)))
+    super::Scene::new(Node::new(Kind::union(children)))
         .with_camera([0.0, 17.0 * h, 15.0 * h], [0.0, 0.0, 0.6 * h], 55.0)
         .with_light([6.0 * h, 18.0 * h, 10.0 * h], 16.0)
         .with_material("floor", [0.5, 0.5, 0.5], 0.0)

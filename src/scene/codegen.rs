@@ -8,7 +8,7 @@
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
-use super::blends::Pick;
+use super::blends::{BlendKind, Pick};
 use super::lower::{Aabb, LNode, Lowered, Op, Repetition, Slot, CELL_MATERIAL};
 use super::model::{Scene, ShapeKind};
 use super::warps::{self, AfterPoint, WarpDef, WarpKind};
@@ -47,7 +47,7 @@ struct Analytic {
 fn analytic_parts(n: &LNode, offset: &[String], out: &mut Analytic) -> Option<()> {
     let shift = || if offset.is_empty() { "vec3(0.0)".to_owned() } else { offset.join(" + ") };
     match &n.op {
-        Op::Union => n.children.iter().try_for_each(|c| analytic_parts(c, offset, out)),
+        Op::Blend(BlendKind::Union, _) => n.children.iter().try_for_each(|c| analytic_parts(c, offset, out)),
         Op::Warp(WarpKind::Translate, t, _) => {
             let mut o = offset.to_vec();
             o.push(format!("vec3({})", slots(t)));
@@ -354,10 +354,12 @@ impl Emitter {
                 }
                 k
             }
-            Op::Union if self.tables.is_some() && tabled(n).len() >= TABLE_MIN_CHILDREN => {
+            Op::Blend(BlendKind::Union, _)
+                if self.tables.is_some() && tabled(n).len() >= TABLE_MIN_CHILDREN =>
+            {
                 self.table_union(n, k, p, world)
             }
-            Op::Union | Op::Blend(..) => {
+            Op::Blend(..) => {
                 let first = self.node(&n.children[0], p, world);
                 self.line(&format!("float d{k} = d{first};"));
                 if self.ids {
@@ -541,8 +543,9 @@ impl Emitter {
             return None;
         }
         match op {
-            Op::Union => Some(String::new()),
-            Op::Blend(kind, k) if kind.def().skips_far => Some(format!(" + {}", self.slot(&k[0]))),
+            Op::Blend(kind, k) if kind.def().skips_far => {
+                Some(k.first().map(|k| format!(" + {}", self.slot(k))).unwrap_or_default())
+            }
             _ => None,
         }
     }
@@ -606,7 +609,6 @@ impl Emitter {
     /// Folds child b into accumulator k.
     fn combine(&mut self, op: &Op, k: u32, b: u32) {
         let (f, arg, picks) = match op {
-            Op::Union => ("op_union", None, Pick::Smaller),
             Op::Blend(kind, k) => (kind.def().glsl[0], k.first().map(|s| self.slot(s)), kind.def().picks),
             _ => unreachable!("not a combination"),
         };

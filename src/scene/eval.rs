@@ -24,8 +24,8 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
     let leaf = |d: f64| (d, node.material);
     match &node.op {
         Op::Shape(kind, args) => {
-            let s: Vec<f64> = args.iter().map(|a| a.value).collect();
-            leaf((kind.def().distance)(p, &s))
+            let mut buf = [0.0; STACK];
+            leaf((kind.def().distance)(p, &values(args, &mut buf)))
         }
         Op::HeightField(h) => {
             let s = glam::DVec4::new(h.s[0].value, h.s[1].value, h.s[2].value, h.s[3].value);
@@ -33,7 +33,6 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
         }
         // The author's GLSL has no f64 twin: NaN, which the CPU reference refuses beforehand.
         Op::Glsl(_) => leaf(f64::NAN),
-        Op::Union => fold(c, p, |a, b| if b.0 < a.0 { b } else { a }),
         Op::Blend(kind, k) => {
             let def = kind.def();
             let k = k.first().map_or(0.0, |s| s.value);
@@ -52,10 +51,13 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
         }
         Op::Warp(kind, args, extras) => {
             let def = kind.def();
-            let a: Vec<f64> = args.iter().map(|s| s.value).collect();
-            let e: Vec<f64> = extras.iter().map(|s| s.value).collect();
-            let q = (def.point_twin)(p, &a, &e);
+            let (mut abuf, mut ebuf) = ([0.0; STACK], [0.0; STACK]);
+            let (a, e) = (values(args, &mut abuf), values(extras, &mut ebuf));
+            let q = if def.point.is_some() { (def.point_twin)(p, &a, &e) } else { p };
             let (d, id) = eval(&c[0], q);
+            if def.after.is_none() {
+                return (d, id);
+            }
             let at = if def.after_point == AfterPoint::Node { p } else { q };
             ((def.after_twin)(d, at, &a, &e), id)
         }
@@ -78,6 +80,20 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
             (d, id)
         }
     }
+}
+
+/// Numbers a node's slots hold on the stack (more go to the heap): the
+/// evaluator runs per point, millions of times for a reference frame.
+const STACK: usize = 16;
+
+fn values<'a>(slots: &[Slot], buf: &'a mut [f64; STACK]) -> std::borrow::Cow<'a, [f64]> {
+    if slots.len() > STACK {
+        return slots.iter().map(|s| s.value).collect();
+    }
+    for (b, s) in buf.iter_mut().zip(slots) {
+        *b = s.value;
+    }
+    std::borrow::Cow::Borrowed(&buf[..slots.len()])
 }
 
 fn fold(children: &[LNode], p: DVec3, f: impl Fn((f64, u32), (f64, u32)) -> (f64, u32)) -> (f64, u32) {

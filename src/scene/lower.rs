@@ -44,8 +44,6 @@ pub enum Op {
     HeightField(Box<HeightLeaf>),
     /// The author's GLSL function, its box and its Lipschitz factor.
     Glsl(Box<GlslLeaf>),
-    /// min.
-    Union,
     /// A blend and its number (`k`, or none) ([`super::blends::BLENDS`]).
     Blend(BlendKind, Vec<Slot>),
     /// world → object affine matrix (column-major 4×4, last row 0 0 0 1) and the
@@ -60,7 +58,13 @@ impl Op {
     /// difference and the blends), with no transform of the point.
     #[must_use]
     pub fn is_combination(&self) -> bool {
-        matches!(self, Self::Union | Self::Blend(..))
+        matches!(self, Self::Blend(..))
+    }
+
+    /// Whether the node is a union (min of its children).
+    #[must_use]
+    pub fn is_union(&self) -> bool {
+        matches!(self, Self::Blend(BlendKind::Union, _))
     }
 
     /// Whether the node is a primitive (a leaf).
@@ -509,7 +513,6 @@ fn lower_node_here(
         Kind::Glsl { file, file_span, function, source, bounds, lipschitz } => {
             lower_glsl((file, *file_span), function, source, bounds, lipschitz, cx)?
         }
-        Kind::Union(_) => lower_union(&here, cx)?,
         Kind::Blend { kind, args, .. } => lower_blend(&here, *kind, args, cx)?,
         Kind::Warp { kind, args, .. } => lower_warp(&here, kind, args, cx)?,
         Kind::Matrix { ops, .. } => lower_matrix(&here, ops, cx)?,
@@ -635,12 +638,6 @@ fn lower_height_field(
         )
     };
     Ok(Lowering::new(op, children, bounds))
-}
-
-fn lower_union(here: &Here<'_>, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
-    let c = here.kids(cx)?;
-    let b = c.iter().fold(c[0].bounds, |acc, k| acc.union(k.bounds));
-    Ok(Lowering::new(Op::Union, c, b))
 }
 
 /// A blend: its number, then its children, its box and reach from theirs.
@@ -790,18 +787,11 @@ fn lower_repeat(
     Ok(Lowering::new(op, children, bounds))
 }
 
-/// The largest (α, β) of `children` (see [`LNode::reach`]).
-fn widest_reach(children: &[LNode]) -> [f64; 2] {
-    super::blends::widest(children.iter().map(|n| n.reach))
-}
-
 /// A node's (α, β) from its children's (see [`LNode::reach`]).
 fn reach_of(op: &Op, c: &[LNode]) -> [f64; 2] {
     match op {
         // A shape's, a warp's and a blend's reach come from their table entries, when lowered.
         Op::Shape(..) | Op::Warp(..) | Op::Blend(..) | Op::HeightField(_) | Op::Glsl(_) => [1.0, 0.0],
-        // Where the value is at most δ, so is some child's.
-        Op::Union => widest_reach(c),
         // Where the value is at most δ, the own copy's is (within α·δ + β·s of
         // its box, s its scale) or the distance to the row's box is.
         Op::Repeat(r) => [c[0].reach[0], c[0].reach[1] * r.sizes[1].max(1.0)],

@@ -140,8 +140,6 @@ pub enum Kind {
         /// How much the function's value changes per unit of distance, at most; > 0.
         lipschitz: Param,
     },
-    /// min of the children. Exact outside, a bound inside.
-    Union(Vec<Node>),
     /// A blend from the blend table ([`super::blends::BLENDS`]): intersection,
     /// difference and the smooth and pow blends, folding the children left to right.
     Blend {
@@ -182,6 +180,14 @@ pub enum Kind {
         /// What is repeated.
         child: Box<Node>,
     },
+}
+
+impl Kind {
+    /// A union of `children` (the blend table's `union`).
+    #[must_use]
+    pub fn union(children: Vec<Node>) -> Self {
+        Self::Blend { kind: BlendKind::Union, args: Vec::new(), children }
+    }
 }
 
 /// A primitive: which one, and its fields' numbers flattened in the order of
@@ -241,7 +247,6 @@ macro_rules! children_of {
     ($kind:expr, $iter:ident, $as:ident) => {
         match $kind {
             Kind::Shape(_) | Kind::Glsl { .. } | Kind::HeightField { .. } => Vec::new(),
-            Kind::Union(c) => c.$iter().collect(),
             Kind::Blend { children, .. } => children.$iter().collect(),
             Kind::Warp { child, .. } | Kind::Matrix { child, .. } | Kind::Repeat { child, .. } => {
                 vec![child.$as()]
@@ -293,12 +298,7 @@ impl Node {
             Kind::Shape(s) => s.kind.def().label,
             Kind::Warp { kind, .. } => kind.def().label,
             Kind::Blend { kind, .. } => kind.def().label,
-            // A union of exact distances is exact outside, a bound inside.
-            Kind::Union(_)
-            | Kind::Matrix { .. }
-            | Kind::HeightField { .. }
-            | Kind::Glsl { .. }
-            | Kind::Repeat { .. } => Bound,
+            Kind::Matrix { .. } | Kind::HeightField { .. } | Kind::Glsl { .. } | Kind::Repeat { .. } => Bound,
         }
     }
 
@@ -311,7 +311,6 @@ impl Node {
             Kind::Blend { kind, .. } => kind.def().glsl,
             Kind::Glsl { .. } => &["sd_box"],
             Kind::HeightField { .. } => &["sd_height_field", "sd_box"],
-            Kind::Union(_) => &["op_union"],
             Kind::Matrix { .. } => &["p_matrix"],
             Kind::Repeat { options, .. } if !options.is_plain() => &["p_repeat_count", "op_repeat_bound"],
             Kind::Repeat { .. } => &["p_repeat", "op_repeat_bound"],
@@ -327,7 +326,6 @@ impl Node {
             Kind::Blend { kind, .. } => kind.def().name,
             Kind::Glsl { .. } => "glsl",
             Kind::HeightField { .. } => "height_field",
-            Kind::Union(_) => "union",
             Kind::Matrix { .. } => "matrix",
             Kind::Repeat { .. } => "repeat",
         }

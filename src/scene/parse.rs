@@ -1120,7 +1120,7 @@ fn defines_function(source: &str, name: &str) -> bool {
 }
 
 /// The node names besides the shapes', warps' and blends' (their tables), for suggestions.
-const OTHER_NODE_NAMES: &[&str] = &["height_field", "glsl", "union", "matrix", "repeat"];
+const OTHER_NODE_NAMES: &[&str] = &["height_field", "glsl", "matrix", "repeat"];
 
 /// The names an expression may use but the functions' ([`Func::names`]).
 const EXPRESSION_CONSTANTS: &[&str] = &["time", "pi"];
@@ -1674,10 +1674,6 @@ impl Builder<'_> {
         let kind = match item.name.as_str() {
             "height_field" => self.height_field(item)?,
             "glsl" => self.glsl(item)?,
-            "union" => {
-                self.check_fields(item, &[m], &[])?;
-                Kind::Union(self.children(item)?)
-            }
             "matrix" => {
                 self.check_fields(item, &[m], &[])?;
                 return self.matrix(item);
@@ -1906,7 +1902,7 @@ impl Builder<'_> {
         let root = match shapes.len() {
             0 => return Err(self.err(end, "the scene has no shape")),
             1 => shapes.remove(0),
-            _ => Node::new(Kind::Union(shapes)),
+            _ => Node::new(Kind::union(shapes)),
         };
         let mut scene = Scene::new(root);
         if let Some(c) = camera {

@@ -66,7 +66,6 @@ fn node(out: &mut String, n: &Node, depth: usize) {
                 expr(&lipschitz.expr)
             );
         }
-        Kind::Union(c) => block.extend(c),
         Kind::Blend { kind, args, children } => {
             table_fields(out, kind.def().fields, args);
             block.extend(children);

@@ -120,7 +120,7 @@ fn collect<'a>(
     boxes: &mut Vec<(Aabb, [f64; 2])>,
     planes: &mut Vec<(DVec3, f64)>,
 ) {
-    let top = top.or((!matches!(node.op, Op::Union)).then_some(node));
+    let top = top.or((!node.op.is_union()).then_some(node));
     // A warp whose point map is affine (a scale) is seen through, as the transforms are.
     let warp_frame = match &node.op {
         Op::Warp(kind, a, _) => kind.def().frame.map(|to| to(&a.iter().map(|s| s.value).collect::<Vec<_>>())),
@@ -131,7 +131,7 @@ fn collect<'a>(
         return;
     }
     let inner = match &node.op {
-        Op::Union => {
+        op if op.is_union() => {
             for c in &node.children {
                 collect(c, frame, top, boxes, planes);
             }
@@ -390,9 +390,9 @@ mod tests {
             .scale(1.7)
             .translate(vec3(0.5, -0.2, 0.1))
             .matrix(vec![MatrixOp::Scale([1.3, 0.8, 1.1].map(Param::num))]);
-        let inner = Node::new(Kind::Union(vec![tilted.clone(), sphere(0.5).translate(vec3(3.0, 0.0, 0.0))]));
+        let inner = Node::new(Kind::union(vec![tilted.clone(), sphere(0.5).translate(vec3(3.0, 0.0, 0.0))]));
         let by = vec3(0.0, 2.0, -1.0);
-        let scene = Scene::new(Node::new(Kind::Union(vec![sphere(1.0), inner.translate(by)])));
+        let scene = Scene::new(Node::new(Kind::union(vec![sphere(1.0), inner.translate(by)])));
         let root = lower(&scene, 0.0, "test").expect("lower").root;
         let pieces = clip_pieces(&root, DVec3::ZERO, 100.0, |_| 0.0);
         let halves: Vec<_> = pieces.iter().filter(|p| matches!(p, ClipPiece::HalfSpace(..))).collect();
