@@ -183,6 +183,33 @@ fn dilated(a: &[f64], _: &[f64], child: Aabb, [alpha, beta]: [f64; 2]) -> Aabb {
     child.expand(alpha * a[0] + beta)
 }
 
+/// What an entry leaves unsaid: no point map and no correction, no checks
+/// between fields, the field values as the GLSL arguments, nothing from the
+/// child's box, the child's box, reach and divisor 1, no affine frame.
+const PLAIN: WarpDef = WarpDef {
+    kind: WarpKind::Mirror,
+    name: "",
+    fields: &[],
+    label: Label::Bound,
+    glsl: &[],
+    point: None,
+    point_extras: false,
+    after: None,
+    after_point: AfterPoint::No,
+    distorts: false,
+    check: no_check,
+    args: same,
+    derived: None,
+    extras: none,
+    extra_names: &[],
+    bounds: |_, _, child, _| child,
+    reach: child_reach,
+    lipschitz: one,
+    frame: None,
+    point_twin: at_point,
+    after_twin: as_is,
+};
+
 /// Every warp, in [`WarpKind`] order.
 pub static WARPS: [WarpDef; 12] = [
     // Mirror symmetry about dot(p, n) + offset = 0: the child's part on the
@@ -205,10 +232,6 @@ pub static WARPS: [WarpDef; 12] = [
         label: Label::Bound,
         glsl: &["p_mirror"],
         point: Some("p_mirror"),
-        point_extras: false,
-        after: None,
-        after_point: AfterPoint::No,
-        distorts: false,
         check: |v| {
             if v[..3].iter().all(|x| *x == 0.0) {
                 return Err((0, "the mirror's normal must not be zero".to_owned()));
@@ -219,20 +242,14 @@ pub static WARPS: [WarpDef; 12] = [
             let n = v3(v).try_normalize().unwrap_or(DVec3::X);
             vec![n.x, n.y, n.z, v[3]]
         },
-        derived: None,
-        extras: none,
-        extra_names: &[],
         bounds: |a, _, child, _| {
             // The child's box and its reflection p ↦ (I − 2nnᵀ)p − 2hn.
             let (n, h) = (v3(a), a[3]);
             let reflect = DMat3::IDENTITY - 2.0 * DMat3::from_cols(n * n.x, n * n.y, n * n.z);
             child.union(child.transformed(reflect, -2.0 * h * n))
         },
-        reach: child_reach,
-        lipschitz: one,
-        frame: None,
         point_twin: |p, a, _| sdf::p_mirror(p, v3(a), a[3]),
-        after_twin: as_is,
+        ..PLAIN
     },
     // Dilates the child by `radius`: its distance minus the radius.
     WarpDef {
@@ -241,22 +258,11 @@ pub static WARPS: [WarpDef; 12] = [
         fields: &[field("radius", 1, "radius", Rule::Positive)],
         label: Label::Bound,
         glsl: &["op_round"],
-        point: None,
-        point_extras: false,
         after: Some("op_round"),
-        after_point: AfterPoint::No,
-        distorts: false,
-        check: no_check,
-        args: same,
-        derived: None,
-        extras: none,
-        extra_names: &[],
         bounds: dilated,
         reach: |_, _, [alpha, _]| [alpha, 0.0],
-        lipschitz: one,
-        frame: None,
-        point_twin: at_point,
         after_twin: |d, _, a, _| sdf::op_round(d, a[0]),
+        ..PLAIN
     },
     // A shell `thickness` either side of the child's surface: |d| − thickness.
     WarpDef {
@@ -265,22 +271,11 @@ pub static WARPS: [WarpDef; 12] = [
         fields: &[field("thickness", 1, "thickness", Rule::Positive)],
         label: Label::Bound,
         glsl: &["op_onion"],
-        point: None,
-        point_extras: false,
         after: Some("op_onion"),
-        after_point: AfterPoint::No,
-        distorts: false,
-        check: no_check,
-        args: same,
-        derived: None,
-        extras: none,
-        extra_names: &[],
         bounds: dilated,
         reach: |_, _, [alpha, _]| [alpha, 0.0],
-        lipschitz: one,
-        frame: None,
-        point_twin: at_point,
         after_twin: |d, _, a, _| sdf::op_onion(d, a[0]),
+        ..PLAIN
     },
     // Stretches the child by inserting `by` along each axis at its centre.
     WarpDef {
@@ -290,24 +285,12 @@ pub static WARPS: [WarpDef; 12] = [
         label: Label::Bound,
         glsl: &["p_elongate"],
         point: Some("p_elongate"),
-        point_extras: false,
-        after: None,
-        after_point: AfterPoint::No,
-        distorts: false,
-        check: no_check,
-        args: same,
-        derived: None,
-        extras: none,
-        extra_names: &[],
         bounds: |a, _, child, _| {
             let e = v3(a);
             Aabb { min: child.min - e, max: child.max + e }
         },
-        reach: child_reach,
-        lipschitz: one,
-        frame: None,
         point_twin: |p, a, _| sdf::p_elongate(p, v3(a)),
-        after_twin: as_is,
+        ..PLAIN
     },
     // `count` copies of the child about the y axis, 360°/count apart; the
     // child as written is the copy in the sector within 180°/count of +x,
@@ -319,13 +302,8 @@ pub static WARPS: [WarpDef; 12] = [
         label: Label::Bound,
         glsl: &["p_polar", "op_polar_bound"],
         point: Some("p_polar"),
-        point_extras: false,
         after: Some("op_polar_bound"),
         after_point: AfterPoint::Child,
-        distorts: false,
-        check: no_check,
-        args: same,
-        derived: None,
         extras: polar_extras,
         extra_names: &["polar's gap to its walls", "polar's radius", "polar's lowest y", "polar's highest y"],
         bounds: |_, e, child, _| {
@@ -333,11 +311,9 @@ pub static WARPS: [WarpDef; 12] = [
             let r = e[1];
             Aabb { min: DVec3::new(-r, child.min.y, -r), max: DVec3::new(r, child.max.y, r) }
         },
-        reach: child_reach,
-        lipschitz: one,
-        frame: None,
         point_twin: |p, a, _| sdf::p_polar(p, a[0]),
         after_twin: |d, q, a, e| sdf::op_polar_bound(d, q, a[0], e[0], e[1], e[2], e[3]),
+        ..PLAIN
     },
     // The lecture's twist about y by the angle (y + offset)·rate, divided by
     // its Lipschitz factor within a cylinder about y that holds the child
@@ -364,9 +340,6 @@ pub static WARPS: [WarpDef; 12] = [
         after: Some("op_twist_outside"),
         after_point: AfterPoint::Node,
         distorts: true,
-        check: no_check,
-        args: same,
-        derived: None,
         extras: |a, child| {
             let r = child.radius_about_y();
             if !r.is_finite() {
@@ -383,12 +356,12 @@ pub static WARPS: [WarpDef; 12] = [
         },
         reach: distorted_reach,
         lipschitz: |e| e[0],
-        frame: None,
         point_twin: |p, a, e| {
             let (xz, _) = sdf::onto_circle(DVec2::new(p.x, p.z), e[1]);
             sdf::p_twist(DVec3::new(xz.x, p.y, xz.y), a[0], a[1])
         },
         after_twin: |d, p, _, e| sdf::op_outside(d / e[0], sdf::onto_circle(DVec2::new(p.x, p.z), e[1]).1),
+        ..PLAIN
     },
     // Quilez's bend: the xy plane rotated by the angle rate·x, divided by its
     // Lipschitz factor within the child's radius about z (outside it, as the
@@ -404,9 +377,6 @@ pub static WARPS: [WarpDef; 12] = [
         after: Some("op_bend_outside"),
         after_point: AfterPoint::Node,
         distorts: true,
-        check: no_check,
-        args: same,
-        derived: None,
         extras: |a, child| {
             let r = bend_radius(child);
             if !r.is_finite() {
@@ -422,12 +392,12 @@ pub static WARPS: [WarpDef; 12] = [
         },
         reach: distorted_reach,
         lipschitz: |e| e[0],
-        frame: None,
         point_twin: |p, a, e| {
             let (xy, _) = sdf::onto_circle(p.truncate(), e[1]);
             sdf::p_bend(xy.extend(p.z), a[0])
         },
         after_twin: |d, p, _, e| sdf::op_outside(d / e[0], sdf::onto_circle(p.truncate(), e[1]).1),
+        ..PLAIN
     },
     // Uniform scale by `factor`: the child at p / factor, its distance times
     // the factor. Exact.
@@ -438,22 +408,14 @@ pub static WARPS: [WarpDef; 12] = [
         label: Label::Exact,
         glsl: &["p_scale", "op_scale"],
         point: Some("p_scale"),
-        point_extras: false,
         after: Some("op_scale"),
-        after_point: AfterPoint::No,
-        distorts: false,
-        check: no_check,
-        args: same,
-        derived: None,
-        extras: none,
-        extra_names: &[],
         bounds: |a, _, child, _| child.transformed(DMat3::from_diagonal(DVec3::splat(a[0])), DVec3::ZERO),
         // Its box already holds the child's box grown by α·r + β, scaled.
         reach: |a, _, [alpha, beta]| [alpha, beta * a[0]],
-        lipschitz: one,
         frame: Some(|a| (DMat3::from_diagonal(DVec3::splat(1.0 / a[0])), DVec3::ZERO, a[0])),
         point_twin: |p, a, _| sdf::p_scale(p, a[0]),
         after_twin: |d, _, a, _| sdf::op_scale(d, a[0]),
+        ..PLAIN
     },
     // Scale by `factor` per axis: the child at p / factor, its distance times
     // the smallest factor. A bound (exact when uniform), at least min/max of
@@ -465,15 +427,7 @@ pub static WARPS: [WarpDef; 12] = [
         label: Label::Bound,
         glsl: &["op_stretch", "p_stretch"],
         point: Some("p_stretch"),
-        point_extras: false,
         after: Some("op_stretch"),
-        after_point: AfterPoint::No,
-        distorts: false,
-        check: no_check,
-        args: same,
-        derived: None,
-        extras: none,
-        extra_names: &[],
         bounds: |a, _, child, _| child.transformed(DMat3::from_diagonal(v3(a)), DVec3::ZERO),
         // The child is at most δ/min(s) at p/s, within α·δ/min(s) + β of its
         // box there; scaling back stretches that by at most max(s).
@@ -481,10 +435,10 @@ pub static WARPS: [WarpDef; 12] = [
             let s = v3(a);
             [alpha * (s.max_element() / s.min_element()), beta * s.max_element()]
         },
-        lipschitz: one,
         frame: Some(|a| (DMat3::from_diagonal(1.0 / v3(a)), DVec3::ZERO, v3(a).min_element())),
         point_twin: |p, a, _| sdf::p_stretch(p, v3(a)),
         after_twin: |d, _, a, _| sdf::op_stretch(d, v3(a)),
+        ..PLAIN
     },
     // Moves the child by `by`. Exact.
     WarpDef {
@@ -494,21 +448,10 @@ pub static WARPS: [WarpDef; 12] = [
         label: Label::Exact,
         glsl: &["p_translate"],
         point: Some("p_translate"),
-        point_extras: false,
-        after: None,
-        after_point: AfterPoint::No,
-        distorts: false,
-        check: no_check,
-        args: same,
-        derived: None,
-        extras: none,
-        extra_names: &[],
         bounds: |a, _, child, _| child.transformed(DMat3::IDENTITY, v3(a)),
-        reach: child_reach,
-        lipschitz: one,
         frame: Some(|a| (DMat3::IDENTITY, -v3(a), 1.0)),
         point_twin: |p, a, _| sdf::p_translate(p, v3(a)),
-        after_twin: as_is,
+        ..PLAIN
     },
     // Rotates the child by `angle` radians about `axis`. Exact.
     WarpDef {
@@ -518,10 +461,6 @@ pub static WARPS: [WarpDef; 12] = [
         label: Label::Exact,
         glsl: &["p_rotate"],
         point: Some("p_rotate"),
-        point_extras: false,
-        after: None,
-        after_point: AfterPoint::No,
-        distorts: false,
         check: |v| {
             if v[..3].iter().all(|x| *x == 0.0) {
                 return Err((0, "the rotation axis must not be zero".to_owned()));
@@ -530,14 +469,10 @@ pub static WARPS: [WarpDef; 12] = [
         },
         args: |v| world_to_object(DMat3::from_axis_angle(v3(v).normalize(), v[3])),
         derived: Some("rotation"),
-        extras: none,
-        extra_names: &[],
         bounds: rotated,
-        reach: child_reach,
-        lipschitz: one,
         frame: Some(|a| (mat3(a), DVec3::ZERO, 1.0)),
         point_twin: |p, a, _| sdf::p_rotate(p, mat3(a)),
-        after_twin: as_is,
+        ..PLAIN
     },
     // Rotates the child by Euler angles in radians: about x, then y, then z
     // (object → world, R = Rz·Ry·Rx). Exact.
@@ -548,25 +483,16 @@ pub static WARPS: [WarpDef; 12] = [
         label: Label::Exact,
         glsl: &["p_rotate"],
         point: Some("p_rotate"),
-        point_extras: false,
-        after: None,
-        after_point: AfterPoint::No,
-        distorts: false,
-        check: no_check,
         args: |v| {
             world_to_object(
                 DMat3::from_rotation_z(v[2]) * DMat3::from_rotation_y(v[1]) * DMat3::from_rotation_x(v[0]),
             )
         },
         derived: Some("rotation"),
-        extras: none,
-        extra_names: &[],
         bounds: rotated,
-        reach: child_reach,
-        lipschitz: one,
         frame: Some(|a| (mat3(a), DVec3::ZERO, 1.0)),
         point_twin: |p, a, _| sdf::p_rotate(p, mat3(a)),
-        after_twin: as_is,
+        ..PLAIN
     },
 ];
 
