@@ -37,8 +37,9 @@ pub struct Slot {
 pub enum Op {
     /// A primitive and its GLSL function's arguments ([`super::shapes::ShapeDef::args`]).
     Shape(ShapeKind, Vec<Slot>),
-    /// A warp, its GLSL arguments (one per field number) and the numbers it
-    /// takes from its child's box ([`super::warps::WarpDef::extras`]).
+    /// A warp, its GLSL arguments (one per field number, or those
+    /// [`super::warps::WarpDef::derived`] from them) and the numbers it takes
+    /// from its child's box ([`super::warps::WarpDef::extras`]).
     Warp(WarpKind, Vec<Slot>, Vec<Slot>),
     /// A height field.
     HeightField(Box<HeightLeaf>),
