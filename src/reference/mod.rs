@@ -235,7 +235,7 @@ fn cache_key(scene: &Scene, s: &RenderSettings) -> u64 {
 }
 
 fn feed_height_maps(h: &mut Fnv, node: &crate::scene::Node) {
-    if let crate::scene::Kind::HeightField { map: Some(m), .. } = &node.kind {
+    if let crate::scene::Kind::HeightField(crate::scene::HeightField { map: Some(m), .. }) = &node.kind {
         h.feed(&m.width.to_le_bytes()).feed(&m.depth.to_le_bytes()).feed(bytemuck::cast_slice(&m.heights));
     }
     for c in node.children() {

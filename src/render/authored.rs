@@ -39,7 +39,7 @@ impl Renderer {
         let mut stack = vec![&scene.scene.root];
         let mut any = false;
         while let Some(n) = stack.pop() {
-            any |= matches!(n.kind, crate::scene::Kind::Glsl { .. });
+            any |= matches!(n.kind, crate::scene::Kind::Glsl(_));
             stack.extend(n.children());
         }
         if !any {

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::error::{Error, Result};
-use crate::scene::{HeightMap, Kind, Node, SceneError};
+use crate::scene::{HeightField, HeightMap, Kind, Node, SceneError};
 use crate::vk::{upload_sampled_r32f, Binding, Device, Image, Sampler};
 
 /// The height-map texture and its sampler.
@@ -74,7 +74,7 @@ pub fn load_height_maps(node: &mut Node, file: &str) -> Result<()> {
 #[must_use]
 pub fn height_map_paths(node: &Node, file: &str) -> Vec<PathBuf> {
     fn walk(node: &Node, dir: &Path, out: &mut Vec<PathBuf>) {
-        if let Kind::HeightField { image, .. } = &node.kind {
+        if let Kind::HeightField(HeightField { image, .. }) = &node.kind {
             let path = dir.join(image);
             if !image.is_empty() && !out.contains(&path) {
                 out.push(path);
@@ -99,7 +99,7 @@ fn load_below(
     dir: &Path,
     loaded: &mut HashMap<PathBuf, Arc<HeightMap>>,
 ) -> Result<()> {
-    if let Kind::HeightField { image, image_span, map: map @ None, .. } = &mut node.kind {
+    if let Kind::HeightField(HeightField { image, image_span, map: map @ None, .. }) = &mut node.kind {
         let path = dir.join(&*image);
         let fail =
             |message: String| Error::Scene(SceneError { file: file.to_owned(), span: *image_span, message });

@@ -196,7 +196,7 @@ impl CompiledScene {
         // The glsl nodes' files, beside the files that name them.
         let mut stack = vec![&self.scene.root];
         while let Some(n) = stack.pop() {
-            if let scene::Kind::Glsl { file, file_span, .. } = &n.kind {
+            if let scene::Kind::Glsl(scene::Glsl { file, file_span, .. }) = &n.kind {
                 let path =
                     scene::parse::beside(Path::new(&self.scene.included.name(*file_span, &self.file)), file);
                 if !file.is_empty() && !files.contains(&path) {

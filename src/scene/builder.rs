@@ -10,7 +10,9 @@
 use glam::{Mat4, Vec2, Vec3};
 
 use super::blends::BlendKind;
-use super::model::{HeightMap, Kind, MatrixOp, Node, Param, RepeatOptions, Shape, ShapeKind, WarpKind};
+use super::model::{
+    Glsl, HeightField, HeightMap, Kind, MatrixOp, Node, Param, RepeatOptions, Shape, ShapeKind, WarpKind,
+};
 
 fn p3(v: Vec3) -> [Param; 3] {
     v.to_array().map(Param::from)
@@ -130,14 +132,14 @@ pub fn solid_angle(angle: impl Into<Param>, radius: impl Into<Param>) -> Node {
 /// [`to_text`](crate::scene::to_text) writes an empty image name).
 #[must_use]
 pub fn height_field(map: HeightMap, size: Vec2, height: impl Into<Param>) -> Node {
-    Node::new(Kind::HeightField {
+    Node::new(Kind::HeightField(HeightField {
         image: String::new(),
         function: None,
         image_span: super::model::Span::default(),
         map: Some(std::sync::Arc::new(map)),
         size: [size.x.into(), size.y.into()],
         height: height.into(),
-    })
+    }))
 }
 
 /// A distance function of your own in GLSL: `source` holds `float
@@ -147,14 +149,14 @@ pub fn height_field(map: HeightMap, size: Vec2, height: impl Into<Param>) -> Nod
 #[must_use]
 pub fn glsl(source: &str, function: &str, min: Vec3, max: Vec3, lipschitz: impl Into<Param>) -> Node {
     let b = [min.to_array(), max.to_array()].concat();
-    Node::new(Kind::Glsl {
+    Node::new(Kind::Glsl(Glsl {
         file: String::new(),
         file_span: super::model::Span::default(),
         function: function.to_owned(),
         source: source.into(),
         bounds: Box::new([0, 1, 2, 3, 4, 5].map(|i| Param::from(b[i]))),
         lipschitz: lipschitz.into(),
-    })
+    }))
 }
 
 /// The twelve edges of the box of half-extents `half` as square bars `width` wide.

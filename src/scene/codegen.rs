@@ -9,8 +9,11 @@ use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
 use super::blends::{BlendKind, Pick};
-use super::lower::{Aabb, LNode, Lowered, Op, Repetition, Slot, CELL_MATERIAL};
+use super::kinds::{glsl, height_field, matrix, repeat, Emit};
+use super::lower::{Aabb, LNode, Lowered, Op, Slot};
 use super::model::{Scene, ShapeKind};
+pub use super::param::float_lit;
+use super::param::vec3_lit;
 use super::warps::{self, AfterPoint, WarpDef, WarpKind};
 
 /// Bumped whenever the generated code changes for the same scene (part of the
@@ -161,19 +164,6 @@ fn calls(text: &str, name: &str) -> bool {
     })
 }
 
-/// A float literal GLSL reads back as the same f32.
-#[must_use]
-#[allow(clippy::cast_possible_truncation)]
-pub fn float_lit(v: f64) -> String {
-    let f = v as f32;
-    let s = format!("{f:?}");
-    if s.contains(['.', 'e']) {
-        s
-    } else {
-        format!("{s}.0")
-    }
-}
-
 fn slot(s: &Slot) -> String {
     match s.index {
         Some(i) if s.site => format!("site_param({i}u, {})", float_lit(s.value)),
@@ -215,10 +205,6 @@ fn param_globals(code: &str) -> String {
 
 fn slots(s: &[Slot]) -> String {
     s.iter().map(slot).collect::<Vec<_>>().join(", ")
-}
-
-fn vec3_lit(v: glam::DVec3) -> String {
-    format!("vec3({}, {}, {})", float_lit(v.x), float_lit(v.y), float_lit(v.z))
 }
 
 /// Unions with at least this many children of finite bounds evaluate those
@@ -322,38 +308,15 @@ impl Emitter {
     /// only combinations lie above (the point is in the world frame).
     fn node(&mut self, n: &LNode, p: &str, world: bool) -> u32 {
         let k = self.fresh();
-        let leaf = |e: &mut Self, f: &'static str, args: String| {
-            let f = e.call(f);
-            e.line(&format!("float d{k} = {f}({p}, {args});"));
-            e.line("primitive_evals++;");
-            if e.ids {
-                e.line(&format!("int m{k} = {};", n.material));
-            }
-            k
-        };
         match &n.op {
             Op::Shape(kind, args) => {
                 let a = self.slots(args);
                 let a = if args.len() == 1 { a } else { format!("vec{}({a})", args.len()) };
-                leaf(self, kind.def().glsl[0], a)
+                let f = self.call(kind.def().glsl[0]);
+                self.leaf(n, k, &format!("{f}({p}, {a})"))
             }
-            Op::HeightField(h) => {
-                let s = self.slots(&h.s);
-                let a = format!("vec4({s}), ivec3({}, {}, {})", h.map.width, h.map.depth, h.row);
-                leaf(self, "sd_height_field", a)
-            }
-            Op::Glsl(g) => {
-                // The author's value over its factor, never below the distance to its box.
-                let sd = self.call("sd_box");
-                let (c, h, l) = (self.slots(&g.centre), self.slots(&g.half), self.slot(&g.lipschitz));
-                let f = &g.function;
-                self.line(&format!("float d{k} = max({f}({p}) / {l}, {sd}({p} - vec3({c}), vec3({h})));"));
-                self.line("primitive_evals++;");
-                if self.ids {
-                    self.line(&format!("int m{k} = {};", n.material));
-                }
-                k
-            }
+            Op::HeightField(h) => height_field::emit(h, &mut KindEmitter { e: self, n }, k, p),
+            Op::Glsl(g) => glsl::emit(g, &mut KindEmitter { e: self, n }, k, p),
             Op::Blend(BlendKind::Union, _)
                 if self.tables.is_some() && tabled(n).len() >= TABLE_MIN_CHILDREN =>
             {
@@ -375,57 +338,18 @@ impl Emitter {
                 k
             }
             Op::Warp(kind, args, extras) => self.warp(kind.def(), args, extras, &n.children[0], k, p),
-            Op::Matrix(m, div) => {
-                let f = self.call("p_matrix");
-                let a = self.slots(&m[..]);
-                self.line(&format!("vec3 p{k} = {f}({p}, mat4({a}));"));
-                let c = self.node(&n.children[0], &format!("p{k}"), false);
-                self.divide(k, c, div)
-            }
-            Op::Repeat(r) if r.is_plain() => {
-                let f = self.call("p_repeat");
-                self.line(&format!("vec3 p{k} = {p};"));
-                self.line(&format!("{f}(p{k}, {});", vec3_lit(r.period)));
-                let c = self.node(&n.children[0], &format!("p{k}"), false);
-                let bound = self.repeat_bound(r, c, k, "vec3(0.0)", "vec3(0.0)");
-                self.line(&bound);
-                self.pass_material(k, c);
-                k
-            }
-            Op::Repeat(r) => self.repeat_counted(r, &n.children[0], k, p),
+            Op::Matrix(m, div) => matrix::emit(m, div, &mut KindEmitter { e: self, n }, k, p),
+            Op::Repeat(r) => repeat::emit(r, &mut KindEmitter { e: self, n }, k, p),
         }
     }
 
-    /// A repetition with counts, cell sizes or cell materials of `child` at
-    /// point `p`: the cell numbers, the child in its cell's frame (scaled by
-    /// the cell's size), the bound and the cell's material.
-    fn repeat_counted(&mut self, r: &Repetition, child: &LNode, k: u32, p: &str) -> u32 {
-        let f = self.call("p_repeat_count");
-        let (period, count) = (vec3_lit(r.period), vec3_lit(r.counts()));
-        self.line(&format!("vec3 p{k} = {p};"));
-        self.line(&format!("vec3 cell{k} = {f}(p{k}, {period}, {count});"));
-        let scaled = r.sizes != [1.0, 1.0];
-        let c = if scaled {
-            let h = self.call("cell_hash");
-            let (lo, hi) = (float_lit(r.sizes[0]), float_lit(r.sizes[1]));
-            self.line(&format!("float s{k} = mix({lo}, {hi}, {h}(cell{k}));"));
-            self.line(&format!("vec3 q{k} = p{k} / s{k};"));
-            let c = self.node(child, &format!("q{k}"), false);
-            self.line(&format!("d{c} *= s{k};"));
-            c
-        } else {
-            self.node(child, &format!("p{k}"), false)
-        };
-        let bound = self.repeat_bound(r, c, k, &format!("cell{k}"), &count);
-        self.line(&bound);
-        if self.ids && !r.materials.is_empty() {
-            let pick = self.call("cell_pick");
-            let list = r.materials.iter().map(u32::to_string).collect::<Vec<_>>().join(", ");
-            let n = r.materials.len();
-            self.line(&format!("int cm{k}[{n}] = int[{n}]({list});"));
-            self.line(&format!("int m{k} = m{c} == {CELL_MATERIAL} ? cm{k}[{pick}(cell{k}, {n})] : m{c};"));
-        } else {
-            self.pass_material(k, c);
+    /// `float d<k>` = `value` (a primitive's distance at the point), counted,
+    /// with the node's material.
+    fn leaf(&mut self, n: &LNode, k: u32, value: &str) -> u32 {
+        self.line(&format!("float d{k} = {value};"));
+        self.line("primitive_evals++;");
+        if self.ids {
+            self.line(&format!("int m{k} = {};", n.material));
         }
         k
     }
@@ -461,20 +385,6 @@ impl Emitter {
         self.line(&format!("float d{k} = {g}({});", all.join(", ")));
         self.pass_material(k, c);
         k
-    }
-
-    /// `float d<k> = op_repeat_bound(…)` for repetition `r` over child `c`.
-    fn repeat_bound(&mut self, r: &Repetition, c: u32, k: u32, cell: &str, count: &str) -> String {
-        let g = self.call("op_repeat_bound");
-        // Infinite sides of the copy's box as a large finite number GLSL can write.
-        let clamp = |v: glam::DVec3| vec3_lit(v.clamp(glam::DVec3::splat(-1e30), glam::DVec3::splat(1e30)));
-        format!(
-            "float d{k} = {g}(d{c}, p{k}, {cell}, {}, {count}, {}, {}, {});",
-            vec3_lit(r.period),
-            vec3_lit(r.gap),
-            clamp(r.copy.min),
-            clamp(r.copy.max)
-        )
     }
 
     /// A union with many children of finite bounds: those come from the table
@@ -629,23 +539,47 @@ impl Emitter {
     }
 }
 
-/// The `glsl` nodes' functions under `root` (name, source, file), each once;
-/// two sources for one name are refused.
-fn authored_functions(root: &LNode) -> Result<Vec<(String, std::sync::Arc<str>, String)>, String> {
-    let mut out: Vec<(String, std::sync::Arc<str>, String)> = Vec::new();
-    let mut clash = None;
-    root.visit(&mut |n| {
-        if let Op::Glsl(g) = &n.op {
-            match out.iter().find(|(f, ..)| *f == g.function) {
-                Some((_, source, _)) if **source != *g.source => clash = Some(g.function.clone()),
-                Some(_) => {}
-                None => out.push((g.function.clone(), std::sync::Arc::clone(&g.source), g.file.clone())),
-            }
-        }
-    });
-    match clash {
-        Some(f) => Err(format!("two glsl nodes define {f} with different sources")),
-        None => Ok(out),
+/// A node of a kind in [`super::kinds`] as its module writes it.
+struct KindEmitter<'a> {
+    e: &'a mut Emitter,
+    n: &'a LNode,
+}
+
+impl Emit for KindEmitter<'_> {
+    fn ids(&self) -> bool {
+        self.e.ids
+    }
+
+    fn call(&mut self, f: &'static str) -> &'static str {
+        self.e.call(f)
+    }
+
+    fn line(&mut self, s: &str) {
+        self.e.line(s);
+    }
+
+    fn slot(&mut self, s: &Slot) -> String {
+        self.e.slot(s)
+    }
+
+    fn slots(&mut self, s: &[Slot]) -> String {
+        self.e.slots(s)
+    }
+
+    fn child(&mut self, p: &str) -> u32 {
+        self.e.node(&self.n.children[0], p, false)
+    }
+
+    fn leaf(&mut self, k: u32, value: &str) -> u32 {
+        self.e.leaf(self.n, k, value)
+    }
+
+    fn pass_material(&mut self, k: u32, c: u32) {
+        self.e.pass_material(k, c);
+    }
+
+    fn divide(&mut self, k: u32, c: u32, div: &Slot) -> u32 {
+        self.e.divide(k, c, div)
     }
 }
 
@@ -875,16 +809,16 @@ pub fn generate(scene: &Scene, lowered: &Lowered, library: &str, name: &str) -> 
     );
     g.push_str(BOUND_PRELUDE);
     if body.used.contains("sd_height_field") {
-        g.push_str(
-            "// The scene's height maps, stacked along z (texel (i, row + j): column i,
-             // row j of a map), read texel by texel.
-             layout(set = 0, binding = BINDING_HEIGHT_MAPS) uniform sampler2D height_maps;
-
-",
-        );
+        g.push_str(height_field::GLSL_DECLARATIONS);
     }
     g.push_str(&fn_text);
-    let authored = authored_functions(&lowered.root)?;
+    let mut leaves = Vec::new();
+    lowered.root.visit(&mut |n| {
+        if let Op::Glsl(g) = &n.op {
+            leaves.push(g.as_ref().clone());
+        }
+    });
+    let authored = glsl::authored_functions(&leaves)?;
     for (f, ..) in &authored {
         let _ = writeln!(g, "float {f}(vec3 p); // the scene author's, at the end\n");
     }

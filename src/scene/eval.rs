@@ -1,19 +1,16 @@
 //! The CPU evaluator: distance and material of a lowered scene at a point, in f64,
 //! computed the way the generated GLSL computes them.
 
-use glam::{DMat4, DVec3};
+use glam::DVec3;
 
 use super::blends::Pick;
-use super::lower::{LNode, Op, Slot, CELL_MATERIAL};
-use super::sdf;
+pub(crate) use super::kinds::matrix::mat4;
+use super::kinds::{glsl, height_field, matrix, repeat};
+use super::lower::{LNode, Op, Slot};
 use super::warps::AfterPoint;
 
 pub(crate) fn v3(s: &[Slot]) -> DVec3 {
     DVec3::new(s[0].value, s[1].value, s[2].value)
-}
-
-pub(crate) fn mat4(s: &[Slot; 16]) -> DMat4 {
-    DMat4::from_cols_array(&s.map(|x| x.value))
 }
 
 /// Signed distance (1-Lipschitz) of `node` at `p`, and the material index at the
@@ -27,12 +24,8 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
             let mut buf = [0.0; STACK];
             leaf((kind.def().distance)(p, &values(args, &mut buf)))
         }
-        Op::HeightField(h) => {
-            let s = glam::DVec4::new(h.s[0].value, h.s[1].value, h.s[2].value, h.s[3].value);
-            leaf(sdf::sd_height_field(p, &*h.map, s))
-        }
-        // The author's GLSL has no f64 twin: NaN, which the CPU reference refuses beforehand.
-        Op::Glsl(_) => leaf(f64::NAN),
+        Op::HeightField(h) => leaf(height_field::distance(h, p)),
+        Op::Glsl(_) => leaf(glsl::distance(p)),
         Op::Blend(kind, k) => {
             let def = kind.def();
             let k = k.first().map_or(0.0, |s| s.value);
@@ -45,10 +38,7 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
                 ((def.twin)(a.0, b.0, k), if takes_b { b.1 } else { a.1 })
             })
         }
-        Op::Matrix(m, div) => {
-            let (d, id) = eval(&c[0], sdf::p_matrix(p, mat4(m)));
-            (d / div.value, id)
-        }
+        Op::Matrix(m, div) => matrix::eval(m, div, p, |q| eval(&c[0], q)),
         Op::Warp(kind, args, extras) => {
             let def = kind.def();
             let (mut abuf, mut ebuf) = ([0.0; STACK], [0.0; STACK]);
@@ -61,24 +51,7 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
             let at = if def.after_point == AfterPoint::Node { p } else { q };
             ((def.after_twin)(d, at, &a, &e), id)
         }
-        Op::Repeat(r) if r.is_plain() => {
-            let (q, _) = sdf::p_repeat(p, r.period);
-            let (d, id) = eval(&c[0], q);
-            let zero = DVec3::ZERO;
-            (sdf::op_repeat_bound(d, q, zero, r.period, zero, r.gap, r.copy.min, r.copy.max), id)
-        }
-        Op::Repeat(r) => {
-            let (q, cell) = sdf::p_repeat_count(p, r.period, r.counts());
-            let s = r.sizes[0] + (r.sizes[1] - r.sizes[0]) * sdf::cell_hash(cell);
-            let (d, id) = eval(&c[0], q / s);
-            let d = sdf::op_repeat_bound(d * s, q, cell, r.period, r.counts(), r.gap, r.copy.min, r.copy.max);
-            let id = if id == CELL_MATERIAL && !r.materials.is_empty() {
-                r.materials[sdf::cell_pick(cell, r.materials.len())]
-            } else {
-                id
-            };
-            (d, id)
-        }
+        Op::Repeat(r) => repeat::eval(r, p, |q| eval(&c[0], q)),
     }
 }
 

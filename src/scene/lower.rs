@@ -7,30 +7,19 @@
 
 use std::sync::Arc;
 
-use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
+use glam::{DVec2, DVec3};
 
 pub use super::aabb::Aabb;
 use super::fields;
-use super::model::{
-    BlendKind, HeightMap, Kind, MatrixOp, Node, Param, RepeatOptions, Scene, Shape, ShapeKind, Span,
-    Vec3Param, WarpKind,
-};
+pub use super::kinds::glsl::GlslLeaf;
+pub use super::kinds::height_field::HeightLeaf;
+pub use super::kinds::matrix::matrix_of;
+pub use super::kinds::matrix::spectral_norm;
+pub use super::kinds::repeat::{Repetition, CELL_MATERIAL};
+use super::kinds::{glsl, height_field, matrix, repeat, ChildBox, Resolve, Resolved};
+use super::model::{BlendKind, HeightMap, Kind, Node, Param, Scene, Shape, ShapeKind, Span, WarpKind};
+pub use super::param::Slot;
 use super::SceneError;
-
-/// A number that is either a literal in the generated code, or (when it depends
-/// on time, or is a world-frame offset that camera-relative evaluation moves) a
-/// slot of the `SceneParams` block, refilled every frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Slot {
-    /// The value at the time lowered.
-    pub value: f64,
-    /// Index into `scene_params` when it depends on time or is a site.
-    pub index: Option<u32>,
-    /// A slot only because it is a site (see [`Site`]): constant in time, so
-    /// where the frame's origin is the world's the generated code takes
-    /// `value` as a literal (the `REBASED` specialisation constant).
-    pub site: bool,
-}
 
 /// A node with every number resolved.
 #[derive(Clone, Debug, PartialEq)]
@@ -73,72 +62,6 @@ impl Op {
     pub fn is_primitive(&self) -> bool {
         matches!(self, Self::Shape(..) | Self::HeightField(_))
     }
-}
-
-/// The material index a repetition's child takes where the repetition picks
-/// its materials by cell: the repetition replaces it with the cell's.
-pub const CELL_MATERIAL: u32 = 0x7fff_fff0;
-
-/// A repetition's resolved numbers.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Repetition {
-    /// Cell size per axis (0: not repeated).
-    pub period: DVec3,
-    /// How far past a cell wall the nearest other copy lies, at least.
-    pub gap: DVec3,
-    /// Copies per axis (0: without end).
-    pub count: [u32; 3],
-    /// Material indices the copies take in turn (empty: the child's).
-    pub materials: Vec<u32>,
-    /// The least and greatest scale of a copy.
-    pub sizes: [f64; 2],
-    /// Every copy's box in its cell's frame (the child's, over all sizes),
-    /// for the bound's distance out of the row: it keeps the field at least
-    /// the distance to the row's box, which gives the repetition a reach
-    /// (shadow spans) and lets steps above a plain lattice grow.
-    pub copy: Aabb,
-}
-
-impl Repetition {
-    /// Whether this is the lecture's plain repetition (endless, copies alike).
-    #[must_use]
-    pub fn is_plain(&self) -> bool {
-        self.count == [0; 3] && self.materials.is_empty() && self.sizes == [1.0, 1.0]
-    }
-
-    /// The counts as floats (for GLSL and the twins).
-    #[must_use]
-    pub fn counts(&self) -> DVec3 {
-        DVec3::new(f64::from(self.count[0]), f64::from(self.count[1]), f64::from(self.count[2]))
-    }
-}
-
-/// A `glsl` node's function and numbers.
-#[derive(Clone, Debug, PartialEq)]
-pub struct GlslLeaf {
-    /// The function's name.
-    pub function: String,
-    /// Its source, spliced into the generated code.
-    pub source: Arc<str>,
-    /// The file it came from (for the compiler's messages; empty: made in code).
-    pub file: String,
-    /// The box's centre and half-extents.
-    pub centre: [Slot; 3],
-    /// Half-extents.
-    pub half: [Slot; 3],
-    /// The declared Lipschitz factor, the divisor.
-    pub lipschitz: Slot,
-}
-
-/// A height field's resolved numbers.
-#[derive(Clone, Debug, PartialEq)]
-pub struct HeightLeaf {
-    /// Its samples.
-    pub map: Arc<HeightMap>,
-    /// Its first row in the height-map texture.
-    pub row: u32,
-    /// (size x, size z, height, 1/√(1 + L²)).
-    pub s: [Slot; 4],
 }
 
 /// A resolved node.
@@ -380,73 +303,6 @@ impl Ctx<'_> {
     }
 }
 
-fn values3(v: &[Param; 3], time: f64) -> DVec3 {
-    DVec3::new(v[0].at(time), v[1].at(time), v[2].at(time))
-}
-
-fn uses_time3(v: &[Param; 3]) -> bool {
-    v.iter().any(|p| p.expr.uses_time())
-}
-
-/// Largest singular value of `m`, from the largest eigenvalue of mᵀm by power
-/// iteration, rounded up slightly so the division it feeds stays conservative.
-#[must_use]
-pub fn spectral_norm(m: DMat3) -> f64 {
-    let ata = m.transpose() * m;
-    let mut v = DVec3::new(0.577, 0.578, 0.579);
-    let mut lambda = 0.0;
-    for _ in 0..100 {
-        let w = ata * v;
-        let len = w.length();
-        if len == 0.0 {
-            return 0.0;
-        }
-        lambda = len;
-        v = w / len;
-    }
-    // Power iteration approaches from below; the Frobenius norm is an upper bound.
-    let frobenius =
-        (m.x_axis.length_squared() + m.y_axis.length_squared() + m.z_axis.length_squared()).sqrt();
-    (lambda.sqrt() * (1.0 + 1e-9)).min(frobenius)
-}
-
-/// The object → world matrix of a `matrix` node's steps at `time`.
-#[must_use]
-pub fn matrix_of(ops: &[MatrixOp], time: f64) -> DMat4 {
-    let mut m = DMat4::IDENTITY;
-    for op in ops {
-        let step = match op {
-            MatrixOp::Scale(s) => DMat4::from_scale(values3(s, time)),
-            MatrixOp::Rotate { axis, angle } => {
-                DMat4::from_axis_angle(values3(axis, time).normalize(), angle.at(time))
-            }
-            MatrixOp::Translate(t) => DMat4::from_translation(values3(t, time)),
-            MatrixOp::Rows(rows) => {
-                let r = |i: usize| {
-                    DVec4::new(
-                        rows[i].at(time),
-                        rows[i + 1].at(time),
-                        rows[i + 2].at(time),
-                        rows[i + 3].at(time),
-                    )
-                };
-                DMat4::from_cols(r(0), r(4), r(8), r(12)).transpose()
-            }
-        };
-        // Each step applies after the ones before it.
-        m = step * m;
-    }
-    m
-}
-
-fn matrix_uses_time(ops: &[MatrixOp]) -> bool {
-    ops.iter().any(|op| match op {
-        MatrixOp::Scale(v) | MatrixOp::Translate(v) => uses_time3(v),
-        MatrixOp::Rotate { axis, angle } => uses_time3(axis) || angle.expr.uses_time(),
-        MatrixOp::Rows(r) => r.iter().any(|p| p.expr.uses_time()),
-    })
-}
-
 /// [`lower_node_here`] one level deeper, refusing a tree deeper than
 /// [`MAX_TREE_DEPTH`] at its first node past it (so lowering, which runs every
 /// frame, needs no walk of its own to check).
@@ -481,14 +337,85 @@ struct Lowering {
     bounds: Aabb,
     /// See [`LNode::lipschitz`].
     lipschitz: f64,
-    /// The node's reach where its kind knows it; else from its children ([`reach_of`]).
-    reach: Option<[f64; 2]>,
+    /// See [`LNode::reach`].
+    reach: [f64; 2],
 }
 
-impl Lowering {
-    fn new(op: Op, children: Vec<LNode>, bounds: Aabb) -> Self {
-        Self { op, children, bounds, lipschitz: 1.0, reach: None }
+/// The node being lowered as a kind's module in [`super::kinds`] sees it;
+/// its lowered child kept for the node.
+struct KindCx<'h, 'c, 'f> {
+    here: &'h Here<'h>,
+    cx: &'c mut Ctx<'f>,
+    children: Vec<LNode>,
+}
+
+impl Resolve for KindCx<'_, '_, '_> {
+    fn time(&self) -> f64 {
+        self.cx.time
     }
+
+    fn span(&self) -> Span {
+        self.here.node.span
+    }
+
+    fn err(&self, span: Span, message: impl Into<String>) -> SceneError {
+        self.cx.err(span, message)
+    }
+
+    fn slot(&mut self, value: f64, dynamic: bool, span: Span, what: &str) -> Result<Slot, SceneError> {
+        self.cx.slot(value, dynamic, span, what)
+    }
+
+    fn param(&mut self, p: &Param, what: &str) -> Result<Slot, SceneError> {
+        self.cx.param(p, what)
+    }
+
+    fn child(&mut self, material: Option<u32>) -> Result<ChildBox, SceneError> {
+        let node = self.here.node.children()[0];
+        let n = lower_node(node, self.here.scene, material.unwrap_or(self.here.material), self.cx)?;
+        let child = ChildBox { bounds: n.bounds, reach: n.reach, dynamic: n.dynamic };
+        self.children.push(n);
+        Ok(child)
+    }
+
+    fn material_index(&self, name: &str) -> Option<u32> {
+        self.here.scene.material_index(name).and_then(|i| u32::try_from(i).ok())
+    }
+
+    fn map_row(&mut self, map: &Arc<HeightMap>) -> u32 {
+        let maps = &mut self.cx.maps;
+        match maps.iter().position(|m| Arc::ptr_eq(m, map)) {
+            Some(k) => maps[..k].iter().map(|m| m.depth).sum(),
+            None => {
+                let row = maps.iter().map(|m| m.depth).sum();
+                maps.push(Arc::clone(map));
+                row
+            }
+        }
+    }
+
+    fn file_of(&self, span: Span) -> String {
+        self.cx.included.name(span, self.cx.file)
+    }
+}
+
+/// Lowers a node of a kind in [`super::kinds`] with `lower`, its numbers
+/// becoming the operation `op` makes of them.
+fn lower_kind<T>(
+    here: &Here<'_>,
+    cx: &mut Ctx<'_>,
+    lower: impl FnOnce(&mut KindCx<'_, '_, '_>) -> Result<Resolved<T>, SceneError>,
+    op: impl FnOnce(T) -> Op,
+) -> Result<Lowering, SceneError> {
+    let mut k = KindCx { here, cx, children: Vec::new() };
+    let r = lower(&mut k)?;
+    Ok(Lowering {
+        op: op(r.op),
+        children: k.children,
+        bounds: r.bounds,
+        lipschitz: r.lipschitz,
+        reach: r.reach,
+    })
 }
 
 fn lower_node_here(
@@ -508,19 +435,18 @@ fn lower_node_here(
     let here = Here { node, scene, material };
     let Lowering { op, children, bounds, lipschitz, reach } = match &node.kind {
         Kind::Shape(shape) => lower_shape(shape, cx)?,
-        Kind::HeightField { image, image_span, map, size, height, .. } => {
-            lower_height_field(image, *image_span, map.as_ref(), size, height, cx)?
-        }
-        Kind::Glsl { file, file_span, function, source, bounds, lipschitz } => {
-            lower_glsl((file, *file_span), function, source, bounds, lipschitz, cx)?
-        }
+        Kind::HeightField(h) => lower_kind(&here, cx, |k| height_field::lower(h, k), Op::HeightField)?,
+        Kind::Glsl(g) => lower_kind(&here, cx, |k| glsl::lower(g, k), Op::Glsl)?,
         Kind::Blend { kind, args, .. } => lower_blend(&here, *kind, args, cx)?,
         Kind::Warp { kind, args, .. } => lower_warp(&here, kind, args, cx)?,
-        Kind::Matrix { ops, .. } => lower_matrix(&here, ops, cx)?,
-        Kind::Repeat { period, options, child } => lower_repeat(&here, period, options, child, cx)?,
+        Kind::Matrix { ops, .. } => {
+            lower_kind(&here, cx, |k| matrix::lower(ops, k), |(m, d)| Op::Matrix(m, d))?
+        }
+        Kind::Repeat { period, options, .. } => {
+            lower_kind(&here, cx, |k| repeat::lower(period, options, k), Op::Repeat)?
+        }
     };
     let dynamic = cx.params.len() > params_before;
-    let reach = reach.unwrap_or_else(|| reach_of(&op, &children));
     Ok(LNode {
         op,
         children,
@@ -534,52 +460,6 @@ fn lower_node_here(
     })
 }
 
-/// The author's function at the box's numbers; the value divided by the
-/// declared factor and kept at least the distance to the box, so where it is
-/// at most δ the point is within δ of the box (reach (1, 0)).
-fn lower_glsl(
-    (file, file_span): (&str, Span),
-    function: &str,
-    source: &Arc<str>,
-    bounds: &[Param; 6],
-    lipschitz: &Param,
-    cx: &mut Ctx<'_>,
-) -> Result<Lowering, SceneError> {
-    let t = cx.time;
-    let lo = DVec3::new(bounds[0].at(t), bounds[1].at(t), bounds[2].at(t));
-    let hi = DVec3::new(bounds[3].at(t), bounds[4].at(t), bounds[5].at(t));
-    let (c, h) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
-    let span = bounds[0].span;
-    let centre = [
-        cx.slot(c.x, false, span, "bounds")?,
-        cx.slot(c.y, false, span, "bounds")?,
-        cx.slot(c.z, false, span, "bounds")?,
-    ];
-    let half = [
-        cx.slot(h.x, false, span, "bounds")?,
-        cx.slot(h.y, false, span, "bounds")?,
-        cx.slot(h.z, false, span, "bounds")?,
-    ];
-    let lipschitz = cx.param(lipschitz, "lipschitz")?;
-    // The compiler's messages name the file as it was found: beside the file that names it.
-    let file = if file.is_empty() {
-        String::new()
-    } else {
-        super::parse::beside(std::path::Path::new(&cx.included.name(file_span, cx.file)), file)
-            .display()
-            .to_string()
-    };
-    let leaf =
-        GlslLeaf { function: function.to_owned(), source: Arc::clone(source), file, centre, half, lipschitz };
-    Ok(Lowering {
-        op: Op::Glsl(Box::new(leaf)),
-        children: Vec::new(),
-        bounds: Aabb { min: lo, max: hi },
-        lipschitz: 1.0,
-        reach: Some([1.0, 0.0]),
-    })
-}
-
 fn lower_shape(shape: &Shape, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
     let t = cx.time;
     let def = shape.kind.def();
@@ -589,7 +469,7 @@ fn lower_shape(shape: &Shape, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> 
         let a = &shape.args[i];
         slots.push(cx.slot(value, a.expr.uses_time(), a.span, def.field_of(i).what)?);
     }
-    let reach = Some((def.reach)(&values));
+    let reach = (def.reach)(&values);
     Ok(Lowering {
         op: Op::Shape(shape.kind, slots),
         children: Vec::new(),
@@ -597,48 +477,6 @@ fn lower_shape(shape: &Shape, cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> 
         lipschitz: 1.0,
         reach,
     })
-}
-
-fn lower_height_field(
-    image: &str,
-    image_span: Span,
-    map: Option<&Arc<HeightMap>>,
-    size: &[Param; 2],
-    height: &Param,
-    cx: &mut Ctx<'_>,
-) -> Result<Lowering, SceneError> {
-    let (op, children, bounds) = {
-        let Some(map) = map else {
-            return Err(cx.err(image_span, format!("the height map {image:?} is not loaded")));
-        };
-        let (sx, sz) = (cx.param(&size[0], "size")?, cx.param(&size[1], "size")?);
-        let h = cx.param(height, "height")?;
-        // The bilinear surface's slope along x is at most the largest step
-        // between neighbours over their spacing, and likewise along z.
-        let (step_x, step_z) = map.steepest_steps();
-        let lx = h.value * step_x * f64::from(map.width - 1) / sx.value;
-        let lz = h.value * step_z * f64::from(map.depth - 1) / sz.value;
-        let dynamic = size.iter().chain([height]).any(|p| p.expr.uses_time());
-        let inv = cx.slot(1.0 / (1.0 + lx * lx + lz * lz).sqrt(), dynamic, height.span, "slope")?;
-        let row = match cx.maps.iter().position(|m| Arc::ptr_eq(m, map)) {
-            Some(k) => cx.maps[..k].iter().map(|m| m.depth).sum(),
-            None => {
-                let row = cx.maps.iter().map(|m| m.depth).sum();
-                cx.maps.push(Arc::clone(map));
-                row
-            }
-        };
-        let b = Aabb {
-            min: DVec3::new(-0.5 * sx.value, 0.0, -0.5 * sz.value),
-            max: DVec3::new(0.5 * sx.value, h.value, 0.5 * sz.value),
-        };
-        (
-            Op::HeightField(Box::new(HeightLeaf { map: Arc::clone(map), row, s: [sx, sz, h, inv] })),
-            Vec::new(),
-            b,
-        )
-    };
-    Ok(Lowering::new(op, children, bounds))
 }
 
 /// A blend: its number, then its children, its box and reach from theirs.
@@ -654,7 +492,7 @@ fn lower_blend(
     let k = slots.first().map_or(0.0, |s| s.value);
     let boxes: Vec<(Aabb, [f64; 2])> = c.iter().map(|n| (n.bounds, n.reach)).collect();
     let bounds = (def.bounds)(&boxes, k);
-    let reach = Some((def.reach)(&boxes, k));
+    let reach = (def.reach)(&boxes, k);
     Ok(Lowering { op: Op::Blend(kind, slots), children: c, bounds, lipschitz: 1.0, reach })
 }
 
@@ -698,112 +536,10 @@ fn lower_warp(
     for (v, what) in extra_values.iter().zip(def.extra_names) {
         extras.push(cx.slot(*v, dynamic, here.node.span, what)?);
     }
-    let reach = Some((def.reach)(&arg_values, &extra_values, c[0].reach));
+    let reach = (def.reach)(&arg_values, &extra_values, c[0].reach);
     let b = (def.bounds)(&arg_values, &extra_values, c[0].bounds, c[0].reach);
     let lipschitz = (def.lipschitz)(&extra_values);
     Ok(Lowering { op: Op::Warp(*kind, slots, extras), children: c, bounds: b, lipschitz, reach })
-}
-
-fn lower_matrix(here: &Here<'_>, ops: &[MatrixOp], cx: &mut Ctx<'_>) -> Result<Lowering, SceneError> {
-    let t = cx.time;
-    let m = matrix_of(ops, t);
-    let linear = DMat3::from_mat4(m);
-    if linear.determinant().abs() < 1e-12 {
-        return Err(cx.err(here.node.span, format!("the matrix is singular at time {t}: it has no inverse")));
-    }
-    let inv = m.inverse();
-    let norm = spectral_norm(DMat3::from_mat4(inv));
-    let lipschitz = norm;
-    let dynamic = matrix_uses_time(ops);
-    let mut s = [Slot { value: 0.0, index: None, site: false }; 16];
-    for (i, v) in inv.to_cols_array().iter().enumerate() {
-        s[i] = cx.slot(*v, dynamic, here.node.span, "matrix")?;
-    }
-    let div = cx.slot(norm.max(1.0), dynamic, here.node.span, "matrix norm")?;
-    let c = here.kids(cx)?;
-    let b = c[0].bounds.transformed(linear, m.w_axis.truncate());
-    Ok(Lowering { op: Op::Matrix(Box::new(s), div), children: c, bounds: b, lipschitz, reach: None })
-}
-
-fn lower_repeat(
-    here: &Here<'_>,
-    period: &Vec3Param,
-    options: &RepeatOptions,
-    child: &Node,
-    cx: &mut Ctx<'_>,
-) -> Result<Lowering, SceneError> {
-    let t = cx.time;
-    let (op, children, bounds) = {
-        let p = values3(period, t);
-        // Where the repetition picks materials by cell, the child's own
-        // default is the cell's.
-        let inner = if options.materials.is_empty() { here.material } else { CELL_MATERIAL };
-        let c = vec![lower_node(child, here.scene, inner, cx)?];
-        let materials = options
-            .materials
-            .iter()
-            .map(|name| {
-                here.scene
-                    .material_index(name)
-                    .and_then(|i| u32::try_from(i).ok())
-                    .ok_or_else(|| cx.err(here.node.span, format!("no material called {name:?}")))
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        // The child scaled by any factor in [lo, hi] lies in the union of its
-        // box scaled by each end.
-        let [lo, hi] = options.sizes;
-        let cb = c[0].bounds;
-        let cb =
-            Aabb { min: cb.min * lo, max: cb.max * lo }.union(Aabb { min: cb.min * hi, max: cb.max * hi });
-        let mut gap = DVec3::ZERO;
-        let mut b = cb;
-        for i in 0..3 {
-            if p[i] > 0.0 {
-                let extent = cb.min[i].abs().max(cb.max[i].abs());
-                gap[i] = 0.5 * p[i] - extent;
-                if gap[i].is_nan() || gap[i] < 0.0 {
-                    return Err(cx.err(
-                            period[i].span,
-                            format!(
-                                "the repeated shape reaches {extent} from its centre along {}, more than half the period {}: copies would overlap",
-                                ["x", "y", "z"][i],
-                                p[i]
-                            ),
-                        ));
-                }
-                if options.count[i] > 0 {
-                    let reach = 0.5 * f64::from(options.count[i] - 1) * p[i];
-                    b.min[i] = cb.min[i] - reach;
-                    b.max[i] = cb.max[i] + reach;
-                } else {
-                    b.min[i] = f64::NEG_INFINITY;
-                    b.max[i] = f64::INFINITY;
-                }
-            }
-        }
-        let r =
-            Repetition { period: p, gap, count: options.count, materials, sizes: options.sizes, copy: cb };
-        (Op::Repeat(Box::new(r)), c, b)
-    };
-    Ok(Lowering::new(op, children, bounds))
-}
-
-/// A node's (α, β) from its children's (see [`LNode::reach`]).
-fn reach_of(op: &Op, c: &[LNode]) -> [f64; 2] {
-    match op {
-        // A shape's, a warp's and a blend's reach come from their table entries, when lowered.
-        Op::Shape(..) | Op::Warp(..) | Op::Blend(..) | Op::HeightField(_) | Op::Glsl(_) => [1.0, 0.0],
-        // Where the value is at most δ, the own copy's is (within α·δ + β·s of
-        // its box, s its scale) or the distance to the row's box is.
-        Op::Repeat(r) => [c[0].reach[0], c[0].reach[1] * r.sizes[1].max(1.0)],
-        // The child is at most div·δ at the point mapped back, within α·div·δ + β
-        // of its box there; the forward map stretches that by at most its norm.
-        Op::Matrix(m, div) => {
-            let inv = DMat4::from_cols_array(&m.map(|s| s.value));
-            let stretch = spectral_norm(DMat3::from_mat4(inv.inverse()));
-            [stretch * div.value * c[0].reach[0], stretch * c[0].reach[1]]
-        }
-    }
 }
 
 /// Resolves `scene` at `time`; `file` names it in errors.

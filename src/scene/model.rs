@@ -1,145 +1,26 @@
 //! The scene model: a tree of SDF nodes with materials, lights and a camera.
 
 pub use super::blends::BlendKind;
-use super::expr::Expr;
+pub use super::height_map::HeightMap;
+pub use super::kinds::glsl::Glsl;
+pub use super::kinds::height_field::HeightField;
+pub use super::kinds::matrix::MatrixOp;
+pub use super::kinds::repeat::RepeatOptions;
+use super::kinds::{glsl, height_field, matrix, repeat};
+pub use super::param::{vec3_param, Param, Span, Vec3Param};
 pub use super::shapes::ShapeKind;
 pub use super::warps::WarpKind;
-
-/// Where a value stands in a scene file: 1-based line and column (0 for values
-/// made in Rust). Spans never affect equality, so a parsed scene equals the one
-/// it was written from.
-#[derive(Clone, Copy, Debug, Default, Eq)]
-pub struct Span {
-    /// 1-based line, 0 when not from a file.
-    pub line: u32,
-    /// 1-based column, 0 when not from a file.
-    pub col: u32,
-    /// The file: 0 the scene file itself, i the i-th file it included
-    /// ([`Scene::included`]).
-    pub file: u32,
-}
-
-impl PartialEq for Span {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
-/// A scalar parameter: an expression (perhaps of `time`) and where it was written.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Param {
-    /// The value.
-    pub expr: Expr,
-    /// Where it was written.
-    pub span: Span,
-}
-
-impl Param {
-    /// A constant.
-    #[must_use]
-    pub fn num(v: f64) -> Self {
-        Self { expr: Expr::Num(v), span: Span::default() }
-    }
-
-    /// The value at `time`.
-    #[must_use]
-    pub fn at(&self, time: f64) -> f64 {
-        self.expr.eval(time)
-    }
-}
-
-impl From<f64> for Param {
-    fn from(v: f64) -> Self {
-        Self::num(v)
-    }
-}
-
-impl From<f32> for Param {
-    fn from(v: f32) -> Self {
-        Self::num(f64::from(v))
-    }
-}
-
-impl From<Expr> for Param {
-    fn from(expr: Expr) -> Self {
-        Self { expr, span: Span::default() }
-    }
-}
-
-/// Three parameters (x, y, z).
-pub type Vec3Param = [Param; 3];
-
-/// Makes a constant [`Vec3Param`].
-#[must_use]
-pub fn vec3_param(v: [f64; 3]) -> Vec3Param {
-    v.map(Param::num)
-}
-
-/// One step of a `matrix` node, applied to the object in the order listed
-/// (object → world), as the lecture's row-vector product `S * R * T` reads.
-#[derive(Clone, Debug, PartialEq)]
-pub enum MatrixOp {
-    /// Scale by (x, y, z).
-    Scale(Vec3Param),
-    /// Rotate by `angle` radians about `axis` (right-handed).
-    Rotate {
-        /// The axis (normalised on use).
-        axis: Vec3Param,
-        /// The angle in radians.
-        angle: Param,
-    },
-    /// Translate by (x, y, z).
-    Translate(Vec3Param),
-    /// A general object → world matrix, 16 numbers row by row (column vectors).
-    Rows(Box<[Param; 16]>),
-}
 
 /// What a node is.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Kind {
     /// A primitive from the shape table ([`super::shapes::SHAPES`]).
     Shape(Shape),
-    /// A height field: the block |x| ≤ size.x/2, |z| ≤ size.y/2, 0 ≤ y ≤ height
-    /// below the terrain y = height·h(x, z), h bilinear between the samples of
-    /// a height map (corner to corner over the block). A bound: the terrain's
-    /// vertical distance divided by √(1 + L²), L its steepest slope, and the
-    /// block's distance, the larger; at least 1/√(2 + L²) of the distance.
-    HeightField {
-        /// The image file the map came from, as written (relative to the scene
-        /// file); empty for a map made in code or from `function`.
-        image: String,
-        /// The function of x and z the map was sampled from, if any, and
-        /// the samples along x and z.
-        function: Option<(Expr, [u32; 2])>,
-        /// Where the file name was written, for its errors.
-        image_span: Span,
-        /// The samples, once loaded.
-        map: Option<std::sync::Arc<HeightMap>>,
-        /// Extent along x and z, each > 0.
-        size: [Param; 2],
-        /// Height of a sample of 1, > 0.
-        height: Param,
-    },
-    /// A distance function written in GLSL by the scene's author, `float
-    /// function(vec3 p)` in `source`, trusted to keep its surface inside the
-    /// box `bounds` and to change by at most `lipschitz` per unit: its value is
-    /// divided by that, and never less than the distance to the box. A bound;
-    /// the renderer samples it against both claims before its first frame.
-    Glsl {
-        /// The file the source came from, as written (relative to the file
-        /// that names it); empty for source given in code.
-        file: String,
-        /// Where the file name was written, for its errors.
-        file_span: Span,
-        /// The function's name.
-        function: String,
-        /// The GLSL source: the function and any helpers it calls.
-        source: std::sync::Arc<str>,
-        /// The box holding the surface: its lower corner, then its upper.
-        bounds: Box<[Param; 6]>,
-        /// How much the function's value changes per unit of distance, at most; > 0.
-        lipschitz: Param,
-    },
+    /// A terrain over a block from a height map ([`super::kinds::height_field`]).
+    HeightField(HeightField),
+    /// A distance function `float function(vec3 p)` written in GLSL by the
+    /// scene's author ([`super::kinds::glsl`]).
+    Glsl(Glsl),
     /// A blend from the blend table ([`super::blends::BLENDS`]): intersection,
     /// difference and the smooth and pow blends, folding the children left to right.
     Blend {
@@ -160,18 +41,15 @@ pub enum Kind {
         /// What is warped.
         child: Box<Node>,
     },
-    /// A general affine matrix; its inverse is applied to the point, as the
-    /// lecture does, and the result divided by the inverse's largest singular
-    /// value where that exceeds 1. Exact for rigid motions, a bound otherwise.
+    /// A general affine matrix from a block of steps ([`super::kinds::matrix`]).
     Matrix {
         /// The steps, object → world in order.
         ops: Vec<MatrixOp>,
         /// What is transformed.
         child: Box<Node>,
     },
-    /// The lecture's repetition by mod along each axis with a non-zero period,
-    /// optionally a counted number of copies, and copies that differ by cell.
-    /// A bound (exact where the own cell's copy is nearest).
+    /// The lecture's repetition by mod, counted or endless, its copies alike
+    /// or differing by cell ([`super::kinds::repeat`]).
     Repeat {
         /// Cell size per axis; 0 leaves the axis alone.
         period: Vec3Param,
@@ -200,36 +78,6 @@ pub struct Shape {
     pub args: Vec<Param>,
 }
 
-/// How a repetition's copies are counted and told apart. Copies are numbered
-/// along each repeated axis: 0 … count − 1 from the negative end where counted,
-/// and 0 at the origin (negative below it) where not.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RepeatOptions {
-    /// Copies per axis, centred on the origin; 0 repeats without end.
-    pub count: [u32; 3],
-    /// Materials the copies take in turn by the sum of their cell numbers
-    /// (parts of the child that name their own material keep it); empty: the
-    /// child's own.
-    pub materials: Vec<String>,
-    /// Each copy is scaled by a factor from `sizes[0]` to `sizes[1]` picked by
-    /// a hash of its cell numbers (1 to 1: all alike).
-    pub sizes: [f64; 2],
-}
-
-impl Default for RepeatOptions {
-    fn default() -> Self {
-        Self { count: [0; 3], materials: Vec::new(), sizes: [1.0, 1.0] }
-    }
-}
-
-impl RepeatOptions {
-    /// Whether this is the lecture's plain repetition: endless, all copies alike.
-    #[must_use]
-    pub fn is_plain(&self) -> bool {
-        self.count == [0; 3] && self.materials.is_empty() && self.sizes == [1.0, 1.0]
-    }
-}
-
 /// A node of the scene tree.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Node {
@@ -246,7 +94,7 @@ pub struct Node {
 macro_rules! children_of {
     ($kind:expr, $iter:ident, $as:ident) => {
         match $kind {
-            Kind::Shape(_) | Kind::Glsl { .. } | Kind::HeightField { .. } => Vec::new(),
+            Kind::Shape(_) | Kind::Glsl(_) | Kind::HeightField(_) => Vec::new(),
             Kind::Blend { children, .. } => children.$iter().collect(),
             Kind::Warp { child, .. } | Kind::Matrix { child, .. } | Kind::Repeat { child, .. } => {
                 vec![child.$as()]
@@ -293,12 +141,14 @@ impl Node {
     /// exact children (the label each GLSL function's comment states too).
     #[must_use]
     pub fn label(&self) -> super::sdf::Label {
-        use super::sdf::Label::Bound;
         match &self.kind {
             Kind::Shape(s) => s.kind.def().label,
             Kind::Warp { kind, .. } => kind.def().label,
             Kind::Blend { kind, .. } => kind.def().label,
-            Kind::Matrix { .. } | Kind::HeightField { .. } | Kind::Glsl { .. } | Kind::Repeat { .. } => Bound,
+            Kind::Glsl(_) => glsl::LABEL,
+            Kind::HeightField(_) => height_field::LABEL,
+            Kind::Matrix { .. } => matrix::LABEL,
+            Kind::Repeat { .. } => repeat::LABEL,
         }
     }
 
@@ -309,11 +159,10 @@ impl Node {
             Kind::Shape(s) => s.kind.def().glsl,
             Kind::Warp { kind, .. } => kind.def().glsl,
             Kind::Blend { kind, .. } => kind.def().glsl,
-            Kind::Glsl { .. } => &["sd_box"],
-            Kind::HeightField { .. } => &["sd_height_field", "sd_box"],
-            Kind::Matrix { .. } => &["p_matrix"],
-            Kind::Repeat { options, .. } if !options.is_plain() => &["p_repeat_count", "op_repeat_bound"],
-            Kind::Repeat { .. } => &["p_repeat", "op_repeat_bound"],
+            Kind::Glsl(_) => glsl::GLSL,
+            Kind::HeightField(_) => height_field::GLSL,
+            Kind::Matrix { .. } => matrix::GLSL,
+            Kind::Repeat { options, .. } => repeat::glsl_functions(options),
         }
     }
 
@@ -324,10 +173,10 @@ impl Node {
             Kind::Shape(s) => s.kind.def().name,
             Kind::Warp { kind, .. } => kind.def().name,
             Kind::Blend { kind, .. } => kind.def().name,
-            Kind::Glsl { .. } => "glsl",
-            Kind::HeightField { .. } => "height_field",
-            Kind::Matrix { .. } => "matrix",
-            Kind::Repeat { .. } => "repeat",
+            Kind::Glsl(_) => glsl::NAME,
+            Kind::HeightField(_) => height_field::NAME,
+            Kind::Matrix { .. } => matrix::NAME,
+            Kind::Repeat { .. } => repeat::NAME,
         }
     }
 }
@@ -563,102 +412,5 @@ impl Scene {
     #[must_use]
     pub fn material_index(&self, name: &str) -> Option<usize> {
         self.materials.iter().position(|m| m.name == name)
-    }
-}
-
-/// A grid of heights in [0, 1]: `width` samples along x by `depth` along z,
-/// row by row (z outer), spread corner to corner over a height field's block.
-#[derive(Clone, Debug, PartialEq)]
-pub struct HeightMap {
-    /// Samples along x, ≥ 2.
-    pub width: u32,
-    /// Samples along z, ≥ 2.
-    pub depth: u32,
-    /// `width × depth` heights in [0, 1].
-    pub heights: Vec<f32>,
-}
-
-impl super::sdf::Heights for HeightMap {
-    fn size(&self) -> (u32, u32) {
-        (self.width, self.depth)
-    }
-
-    fn at(&self, i: u32, j: u32) -> f64 {
-        HeightMap::at(self, i, j)
-    }
-}
-
-impl HeightMap {
-    /// The largest maps accepted, per side.
-    pub const MAX_SIDE: u32 = 4096;
-
-    /// A map of `width × depth` samples from `h(u, v)` at u, v in [0, 1]
-    /// (clamped to [0, 1]).
-    ///
-    /// # Errors
-    /// Fewer than 2 or more than [`Self::MAX_SIDE`] samples along a side.
-    pub fn from_fn(width: u32, depth: u32, h: impl Fn(f64, f64) -> f64) -> Result<Self, String> {
-        let mut heights = Vec::with_capacity(width as usize * depth as usize);
-        for j in 0..depth {
-            for i in 0..width {
-                let (u, v) =
-                    (f64::from(i) / f64::from(width.max(2) - 1), f64::from(j) / f64::from(depth.max(2) - 1));
-                #[allow(clippy::cast_possible_truncation)]
-                heights.push(h(u, v).clamp(0.0, 1.0) as f32);
-            }
-        }
-        Self::new(width, depth, heights)
-    }
-
-    /// Whether a map may have `width × depth` samples.
-    ///
-    /// # Errors
-    /// A side of fewer than 2 or more than [`Self::MAX_SIDE`] samples.
-    pub fn check_sides(width: u32, depth: u32) -> Result<(), String> {
-        let sides = 2..=Self::MAX_SIDE;
-        if sides.contains(&width) && sides.contains(&depth) {
-            Ok(())
-        } else {
-            Err(format!("a height map needs 2 to {} samples a side, found {width} × {depth}", Self::MAX_SIDE))
-        }
-    }
-
-    /// A map from its samples.
-    ///
-    /// # Errors
-    /// A side of fewer than 2 or more than [`Self::MAX_SIDE`] samples, a sample
-    /// count other than width × depth, or a sample outside [0, 1].
-    pub fn new(width: u32, depth: u32, heights: Vec<f32>) -> Result<Self, String> {
-        Self::check_sides(width, depth)?;
-        if heights.len() != width as usize * depth as usize {
-            return Err(format!("{} heights for a {width} × {depth} map", heights.len()));
-        }
-        if let Some(h) = heights.iter().find(|h| !(0.0..=1.0).contains(*h)) {
-            return Err(format!("a height map's samples lie in [0, 1], found {h}"));
-        }
-        Ok(Self { width, depth, heights })
-    }
-
-    /// The sample at column i (x), row j (z).
-    #[must_use]
-    pub fn at(&self, i: u32, j: u32) -> f64 {
-        f64::from(self.heights[(j * self.width + i) as usize])
-    }
-
-    /// The largest change between neighbouring samples along x and along z.
-    #[must_use]
-    pub fn steepest_steps(&self) -> (f64, f64) {
-        let (mut x, mut z) = (0.0_f64, 0.0_f64);
-        for j in 0..self.depth {
-            for i in 0..self.width {
-                if i + 1 < self.width {
-                    x = x.max((self.at(i + 1, j) - self.at(i, j)).abs());
-                }
-                if j + 1 < self.depth {
-                    z = z.max((self.at(i, j + 1) - self.at(i, j)).abs());
-                }
-            }
-        }
-        (x, z)
     }
 }

@@ -26,9 +26,12 @@
 use super::blends::{BlendKind, BLENDS};
 use super::expr::{BinOp, Expr, Func};
 use super::fields::{self, Check, Field as TableField};
+pub use super::files::beside;
+use super::files::read_text;
+pub use super::kinds::glsl::MAX_GLSL_BYTES;
+use super::kinds::{glsl, height_field, matrix, repeat, Fields, Want};
 use super::model::{
-    CameraSpec, Fog, HeightMap, Kind, Light, Material, MatrixOp, Node, Param, RepeatOptions, Scene,
-    SceneParam, Shape, Span, Vec3Param,
+    CameraSpec, Fog, Kind, Light, Material, Node, Param, Scene, SceneParam, Shape, Span, Vec3Param,
 };
 use super::shapes::{ShapeKind, SHAPES};
 use super::warps::{WarpKind, WARPS};
@@ -1071,57 +1074,6 @@ impl Parser<'_> {
     }
 }
 
-/// The most bytes a `glsl` node's file may hold.
-pub const MAX_GLSL_BYTES: u64 = 1 << 20;
-
-/// The file `name` names when the file `naming` names it: beside `naming`.
-#[must_use]
-pub fn beside(naming: &std::path::Path, name: &str) -> PathBuf {
-    naming.parent().unwrap_or(std::path::Path::new("")).join(name)
-}
-
-/// The text of the regular file `path`, at most `limit` bytes; Err(why) otherwise.
-fn read_text(path: &std::path::Path, limit: u64) -> Result<String, String> {
-    use std::io::Read as _;
-    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
-    if !file.metadata().is_ok_and(|m| m.is_file()) {
-        return Err("not a file".into());
-    }
-    let mut bytes = Vec::new();
-    file.take(limit + 1).read_to_end(&mut bytes).map_err(|e| e.to_string())?;
-    if bytes.len() as u64 > limit {
-        return Err(format!("larger than {} MiB", limit >> 20));
-    }
-    String::from_utf8(bytes)
-        .map_err(|e| format!("not text (invalid UTF-8 at byte {})", e.utf8_error().valid_up_to()))
-}
-
-/// Whether `source` defines `float name(vec3 …)`: the words in that order,
-/// comments aside (the compiler checks the rest).
-fn defines_function(source: &str, name: &str) -> bool {
-    let mut tokens: Vec<String> = Vec::new();
-    for line in source.lines() {
-        let code = line.split("//").next().unwrap_or_default();
-        let mut word = String::new();
-        for c in code.chars().chain([' ']) {
-            if c.is_alphanumeric() || c == '_' {
-                word.push(c);
-                continue;
-            }
-            if !word.is_empty() {
-                tokens.push(std::mem::take(&mut word));
-            }
-            if c == '(' {
-                tokens.push("(".into());
-            }
-        }
-    }
-    tokens.windows(4).any(|w| w[0] == "float" && w[1] == name && w[2] == "(" && w[3] == "vec3")
-}
-
-/// The node names besides the shapes', warps' and blends' (their tables), for suggestions.
-const OTHER_NODE_NAMES: &[&str] = &["height_field", "glsl", "matrix", "repeat"];
-
 /// The names an expression may use but the functions' ([`Func::names`]).
 const EXPRESSION_CONSTANTS: &[&str] = &["time", "pi"];
 
@@ -1187,17 +1139,105 @@ fn is_reported(e: &SceneError) -> bool {
     e.message.is_empty()
 }
 
-/// How a field is used.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Want {
-    /// A scalar that may depend on time.
-    Scalar,
-    /// A scalar that must be constant.
-    Const,
-    /// A vector of n components, possibly of time.
-    Vector(usize),
-    /// A vector of n constant components.
-    ConstVector(usize),
+/// An item with the builder that reads it: what a kind's parser in
+/// [`super::kinds`] sees.
+struct At<'a, 'b> {
+    b: &'a Builder<'b>,
+    item: &'a Item,
+}
+
+impl Fields for At<'_, '_> {
+    type Node = Box<Node>;
+
+    fn span(&self) -> Span {
+        self.item.span
+    }
+
+    fn name(&self) -> &str {
+        &self.item.name
+    }
+
+    fn err(&self, span: Span, message: impl Into<String>) -> SceneError {
+        self.b.err(span, message)
+    }
+
+    fn check(&self, allowed: &[&str], required: &[&str]) -> Result<(), SceneError> {
+        self.b.check_fields(self.item, allowed, required)
+    }
+
+    fn no_block(&self) -> Result<(), SceneError> {
+        self.b.no_block(self.item)
+    }
+
+    fn block(&self) -> Option<Vec<(Self, bool)>> {
+        let block = self.item.block.as_ref()?;
+        Some(block.iter().map(|item| (At { b: self.b, item }, item.block.is_some())).collect())
+    }
+
+    fn node(&self) -> Result<Box<Node>, SceneError> {
+        self.b.node(self.item).map(Box::new)
+    }
+
+    fn one_child(&self) -> Result<Box<Node>, SceneError> {
+        self.b.one_child(self.item)
+    }
+
+    fn spans(&self, key: &str) -> Option<(Span, Span)> {
+        self.b.field(self.item, key).map(|f| (f.key_span, f.span))
+    }
+
+    fn text(&self, key: &str) -> Option<Option<&str>> {
+        self.b.field(self.item, key).map(|f| match &f.value {
+            Value::Str(s) => Some(s.as_str()),
+            _ => None,
+        })
+    }
+
+    fn exprs(&self, key: &str, want: Want) -> Result<Option<(Vec<Expr>, Span)>, SceneError> {
+        self.b.exprs(self.item, key, want)
+    }
+
+    fn req_param(&self, key: &str, want: Want) -> Result<Param, SceneError> {
+        self.b.req_param(self.item, key, want)
+    }
+
+    fn vec3(&self, key: &str, want: Want) -> Result<Option<Vec3Param>, SceneError> {
+        self.b.vec3(self.item, key, want)
+    }
+
+    fn req_vec3(&self, key: &str, want: Want) -> Result<Vec3Param, SceneError> {
+        self.b.req_vec3(self.item, key, want)
+    }
+
+    fn consts(&self, key: &str, n: usize) -> Result<Option<Vec<f64>>, SceneError> {
+        self.b.consts(self.item, key, n)
+    }
+
+    fn word(&self, key: &str) -> Result<Option<String>, SceneError> {
+        self.b.name(self.item, key)
+    }
+
+    fn words(&self, key: &str) -> Result<Option<Vec<String>>, SceneError> {
+        self.b.names(self.item, key)
+    }
+
+    fn positive(&self, p: &Param, what: &str, allow_zero: bool) -> Result<(), SceneError> {
+        self.b.positive(p, what, allow_zero)
+    }
+
+    fn nonzero3(&self, v: &Vec3Param, what: &str) -> Result<(), SceneError> {
+        self.b.nonzero3(v, what)
+    }
+
+    fn file_of(&self, span: Span) -> String {
+        self.b.included.name(span, self.b.file)
+    }
+}
+
+impl<'b> Builder<'b> {
+    fn at<'a>(&'a self, item: &'a Item) -> At<'a, 'b> {
+        At { b: self, item }
+    }
 }
 
 impl Builder<'_> {
@@ -1437,206 +1477,6 @@ impl Builder<'_> {
         Ok(args)
     }
 
-    /// A height field from an image or a function of x and z, sampled here.
-    fn height_field(&self, item: &Item) -> Result<Kind, SceneError> {
-        use Want::{Const, ConstVector};
-        let m = "material";
-        let kind = {
-            self.check_fields(
-                item,
-                &["image", "function", "samples", "size", "height", m],
-                &["size", "height"],
-            )?;
-            self.no_block(item)?;
-            let size = self.exprs(item, "size", ConstVector(2))?.map(|(v, span)| {
-                let mut it = v.into_iter().map(|expr| Param { expr, span });
-                [(); 2].map(|()| it.next().unwrap_or_else(|| Param::num(1.0)))
-            });
-            let size = size.ok_or_else(|| self.err(item.span, "height_field needs \"size\""))?;
-            for s in &size {
-                self.positive(s, "each size", false)?;
-            }
-            let height = self.req_param(item, "height", Const)?;
-            self.positive(&height, "height", false)?;
-            match (self.field(item, "image"), self.field(item, "function")) {
-                (Some(_), Some(f)) => {
-                    return Err(self.err(f.key_span, "a height field takes an image or a function, not both"));
-                }
-                (None, None) => {
-                    return Err(self.err(item.span, "height_field needs \"image\" or \"function\""));
-                }
-                (Some(f), None) => {
-                    let Value::Str(image) = &f.value else {
-                        return Err(
-                            self.err(f.span, "image needs a file name in quotes, like \"terrain.png\"")
-                        );
-                    };
-                    if image.is_empty() {
-                        return Err(
-                            self.err(f.span, "image needs a file name in quotes, like \"terrain.png\"")
-                        );
-                    }
-                    if self.field(item, "samples").is_some() {
-                        return Err(self.err(item.span, "samples belongs with a function, not an image"));
-                    }
-                    let (image, image_span) = (image.clone(), f.span);
-                    Kind::HeightField { image, function: None, image_span, map: None, size, height }
-                }
-                (None, Some(f)) => {
-                    let function = self.req_param(item, "function", Const)?;
-                    let mut samples = [129_u32; 2];
-                    if let Some(n) = self.consts(item, "samples", 2)? {
-                        let span = self.field(item, "samples").map_or(item.span, |f| f.span);
-                        for (k, v) in n.iter().enumerate() {
-                            if v.fract() != 0.0 || !(2.0..=f64::from(HeightMap::MAX_SIDE)).contains(v) {
-                                return Err(self.err(
-                                    span,
-                                    format!(
-                                        "samples must be whole numbers from 2 to {}, found {v}",
-                                        HeightMap::MAX_SIDE
-                                    ),
-                                ));
-                            }
-                            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-                            {
-                                samples[k] = *v as u32;
-                            }
-                        }
-                    }
-                    // Sampled once, here: x and z across the block, the value
-                    // the fraction of the height (clamped to [0, 1]).
-                    let (sx, sz) = (size[0].at(0.0), size[1].at(0.0));
-                    let e = &function.expr;
-                    let bad = std::cell::Cell::new(None);
-                    let map = HeightMap::from_fn(samples[0], samples[1], |u, v| {
-                        let (x, z) = ((u - 0.5) * sx, (v - 0.5) * sz);
-                        let h = e.eval_at(0.0, x, z);
-                        if !h.is_finite() && bad.get().is_none() {
-                            bad.set(Some((x, z, h)));
-                        }
-                        h
-                    });
-                    if let Some((x, z, h)) = bad.get() {
-                        return Err(self.err(f.span, format!("the function is {h} at x = {x}, z = {z}")));
-                    }
-                    let map = map.map_err(|e| self.err(f.span, e))?;
-                    Kind::HeightField {
-                        image: String::new(),
-                        function: Some((function.expr, samples)),
-                        image_span: f.span,
-                        map: Some(std::sync::Arc::new(map)),
-                        size,
-                        height,
-                    }
-                }
-            }
-        };
-        Ok(kind)
-    }
-
-    /// A node of the author's GLSL: the file read (relative to the file that
-    /// names it, at most [`MAX_GLSL_BYTES`]), the function found in it, the box
-    /// and the Lipschitz factor checked.
-    fn glsl(&self, item: &Item) -> Result<Kind, SceneError> {
-        let keys = ["file", "function", "bounds", "lipschitz"];
-        self.check_fields(item, &["file", "function", "bounds", "lipschitz", "material"], &keys)?;
-        self.no_block(item)?;
-        let Some(f) = self.field(item, "file").filter(|f| matches!(&f.value, Value::Str(s) if !s.is_empty()))
-        else {
-            let span = self.field(item, "file").map_or(item.span, |f| f.span);
-            return Err(self.err(span, "file needs a file name in quotes, like \"twirl.glsl\""));
-        };
-        let Value::Str(file) = &f.value else { return Err(self.err(f.span, "file needs a name in quotes")) };
-        let function = self.name(item, "function")?.ok_or_else(|| {
-            self.err(item.span, "function needs the GLSL function's name, like function=sd_twirl")
-        })?;
-        let function_span = self.field(item, "function").map_or(item.span, |f| f.span);
-        let (b, bounds_span) = self
-            .exprs(item, "bounds", Want::ConstVector(6))?
-            .ok_or_else(|| self.err(item.span, "glsl needs \"bounds\""))?;
-        let bounds: [Param; 6] = [0, 1, 2, 3, 4, 5].map(|i| Param { expr: b[i].clone(), span: bounds_span });
-        for i in 0..3 {
-            let (lo, hi) = (bounds[i].at(0.0), bounds[i + 3].at(0.0));
-            if lo >= hi {
-                return Err(self.err(
-                    bounds_span,
-                    format!(
-                        "bounds are (min x, min y, min z, max x, max y, max z): min {} {lo} is not below max {hi}",
-                        ["x", "y", "z"][i]
-                    ),
-                ));
-            }
-        }
-        let lipschitz = self.req_param(item, "lipschitz", Want::Const)?;
-        self.positive(&lipschitz, "lipschitz", false)?;
-        // Relative to the file that names it: the scene file, or an included one.
-        let path = beside(std::path::Path::new(&self.included.name(f.span, self.file)), file);
-        let source = read_text(&path, MAX_GLSL_BYTES)
-            .map_err(|why| self.err(f.span, format!("cannot read {}: {why}", path.display())))?;
-        if !defines_function(&source, &function) {
-            return Err(self.err(
-                function_span,
-                format!("{} defines no function `float {function}(vec3 p)`", path.display()),
-            ));
-        }
-        Ok(Kind::Glsl {
-            file: file.clone(),
-            file_span: f.span,
-            function,
-            source: source.into(),
-            bounds: Box::new(bounds),
-            lipschitz,
-        })
-    }
-
-    /// A repetition by period, with its counts, cell materials and sizes.
-    fn repeat(&self, item: &Item) -> Result<Kind, SceneError> {
-        use Want::ConstVector;
-        let m = "material";
-        self.check_fields(item, &["period", "count", "materials", "sizes", m], &["period"])?;
-        let period = self.req_vec3(item, "period", ConstVector(3))?;
-        for p in &period {
-            self.positive(p, "each period (0 leaves an axis alone)", true)?;
-        }
-        self.nonzero3(&period, "the period")?;
-        let mut options = RepeatOptions::default();
-        if let Some(count) = self.vec3(item, "count", ConstVector(3))? {
-            for (i, c) in count.iter().enumerate() {
-                let n = c.at(0.0);
-                if n < 0.0 || n.fract() != 0.0 || n > 1e6 {
-                    return Err(self.err(
-                        c.span,
-                        format!("each count must be a whole number from 0 to 1000000, found {n}"),
-                    ));
-                }
-                if n > 0.0 && period[i].at(0.0) == 0.0 {
-                    return Err(self.err(
-                        c.span,
-                        format!("a count along {} needs a period along it", ["x", "y", "z"][i]),
-                    ));
-                }
-                #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-                {
-                    options.count[i] = n as u32;
-                }
-            }
-        }
-        if let Some(names) = self.names(item, "materials")? {
-            options.materials = names;
-        }
-        if let Some(sizes) = self.consts(item, "sizes", 2)? {
-            if !(sizes[0] > 0.0 && sizes[0] <= sizes[1]) {
-                let span = self.field(item, "sizes").map_or(item.span, |f| f.span);
-                return Err(self.err(
-                    span,
-                    format!("sizes needs 0 < smallest ≤ largest, found ({}, {})", sizes[0], sizes[1]),
-                ));
-            }
-            options.sizes = [sizes[0], sizes[1]];
-        }
-        Ok(Kind::Repeat { period, options, child: self.one_child(item)? })
-    }
-
     fn node(&self, item: &Item) -> Result<Node, SceneError> {
         let m = "material";
         if let Some(kind) = ShapeKind::by_name(&item.name) {
@@ -1672,13 +1512,16 @@ impl Builder<'_> {
             return Ok(Node { kind, material: self.name(item, m)?, span: item.span });
         }
         let kind = match item.name.as_str() {
-            "height_field" => self.height_field(item)?,
-            "glsl" => self.glsl(item)?,
+            "height_field" => Kind::HeightField(height_field::parse(&self.at(item))?),
+            "glsl" => Kind::Glsl(glsl::parse(&self.at(item))?),
             "matrix" => {
-                self.check_fields(item, &[m], &[])?;
-                return self.matrix(item);
+                let (ops, child) = matrix::parse(&self.at(item))?;
+                Kind::Matrix { ops, child }
             }
-            "repeat" => self.repeat(item)?,
+            "repeat" => {
+                let (period, options, child) = repeat::parse(&self.at(item))?;
+                Kind::Repeat { period, options, child }
+            }
             "camera" | "light" | "material" | "sky" | "ambient" | "fog" | "far" => {
                 return Err(
                     self.err(item.span, format!("{} belongs at the top level of the file", item.name))
@@ -1688,73 +1531,15 @@ impl Builder<'_> {
                 let shapes = SHAPES.iter().map(|d| d.name);
                 let warps = WARPS.iter().map(|d| d.name);
                 let blends = BLENDS.iter().map(|d| d.name);
-                let known: Vec<&str> =
-                    shapes.chain(OTHER_NODE_NAMES.iter().copied()).chain(blends).chain(warps).collect();
+                let known: Vec<&str> = shapes
+                    .chain([height_field::NAME, glsl::NAME, matrix::NAME, repeat::NAME])
+                    .chain(blends)
+                    .chain(warps)
+                    .collect();
                 return Err(self.err(item.span, unknown("node", other, &known)));
             }
         };
         Ok(Node { kind, material: self.name(item, m)?, span: item.span })
-    }
-
-    fn matrix(&self, item: &Item) -> Result<Node, SceneError> {
-        let Some(block) = &item.block else {
-            return Err(self.err(
-                item.span,
-                "matrix needs a block of steps (scale, rotate, translate, rows) and one shape",
-            ));
-        };
-        let mut ops = Vec::new();
-        let mut child = None;
-        for i in block {
-            let is_op =
-                i.block.is_none() && matches!(i.name.as_str(), "scale" | "rotate" | "translate" | "rows");
-            if !is_op {
-                if child.is_some() {
-                    return Err(self.err(i.span, "matrix takes exactly one shape"));
-                }
-                child = Some(self.node(i)?);
-                continue;
-            }
-            if child.is_some() {
-                return Err(self.err(i.span, "matrix steps come before its shape"));
-            }
-            ops.push(match i.name.as_str() {
-                "scale" => {
-                    self.check_fields(i, &["by"], &["by"])?;
-                    let by = self.req_vec3(i, "by", Want::Vector(3))?;
-                    for p in &by {
-                        if p.at(0.0) == 0.0 {
-                            return Err(self.err(p.span, "a matrix scale must not be zero"));
-                        }
-                    }
-                    MatrixOp::Scale(by)
-                }
-                "rotate" => {
-                    self.check_fields(i, &["axis", "angle"], &["axis", "angle"])?;
-                    let axis = self.req_vec3(i, "axis", Want::ConstVector(3))?;
-                    self.nonzero3(&axis, "the rotation axis")?;
-                    MatrixOp::Rotate { axis, angle: self.req_param(i, "angle", Want::Scalar)? }
-                }
-                "translate" => {
-                    self.check_fields(i, &["by"], &["by"])?;
-                    MatrixOp::Translate(self.req_vec3(i, "by", Want::Vector(3))?)
-                }
-                _ => {
-                    self.check_fields(i, &["m"], &["m"])?;
-                    let (v, span) = self.exprs(i, "m", Want::Vector(16))?.unwrap_or_default();
-                    let mut it = v.into_iter().map(|expr| Param { expr, span });
-                    MatrixOp::Rows(Box::new([(); 16].map(|()| it.next().unwrap_or_else(|| Param::num(0.0)))))
-                }
-            });
-        }
-        let Some(child) = child else {
-            return Err(self.err(item.span, "matrix needs a shape after its steps"));
-        };
-        Ok(Node {
-            kind: Kind::Matrix { ops, child: Box::new(child) },
-            material: self.name(item, "material")?,
-            span: item.span,
-        })
     }
 
     /// A light: a point (`position`) or a direction, its colour, intensity

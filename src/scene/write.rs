@@ -1,32 +1,14 @@
 //! Scene → text, in the format `parse` reads: `parse(to_text(s)) == s`.
 
-use std::fmt::{self, Write as _};
+use std::fmt::Write as _;
 
-use super::expr::{fmt_num, Expr};
 use super::fields::Field;
-use super::model::{Kind, MatrixOp, Node, Param, Scene};
-
-struct Num(f64);
-
-impl fmt::Display for Num {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        fmt_num(f, self.0)
-    }
-}
+use super::kinds::{glsl, height_field, matrix, repeat};
+use super::model::{Kind, Node, Param, Scene};
+use super::param::{expr_text as expr, params_text as params, Num};
 
 fn nums(v: &[f64]) -> String {
     format!("({})", v.iter().map(|x| Num(*x).to_string()).collect::<Vec<_>>().join(", "))
-}
-
-fn expr(e: &Expr) -> String {
-    match e {
-        Expr::Num(v) => Num(*v).to_string(),
-        e => e.to_string(),
-    }
-}
-
-fn params(v: &[Param]) -> String {
-    format!("({})", v.iter().map(|p| expr(&p.expr)).collect::<Vec<_>>().join(", "))
 }
 
 /// A table-driven node's fields, ` name=value` each in table order.
@@ -47,25 +29,8 @@ fn node(out: &mut String, n: &Node, depth: usize) {
     let mut steps: Vec<String> = Vec::new();
     match &n.kind {
         Kind::Shape(shape) => table_fields(out, shape.kind.def().fields, &shape.args),
-        Kind::HeightField { image, function, size, height, .. } => {
-            match function {
-                Some((f, [n, m])) => {
-                    let _ = write!(out, " function={} samples=({n}, {m})", expr(f));
-                }
-                None => {
-                    let _ = write!(out, " image=\"{image}\"");
-                }
-            }
-            let _ = write!(out, " size={} height={}", params(size), expr(&height.expr));
-        }
-        Kind::Glsl { file, function, bounds, lipschitz, .. } => {
-            let _ = write!(
-                out,
-                " file=\"{file}\" function={function} bounds={} lipschitz={}",
-                params(&bounds[..]),
-                expr(&lipschitz.expr)
-            );
-        }
+        Kind::HeightField(h) => height_field::write(out, h),
+        Kind::Glsl(g) => glsl::write(out, g),
         Kind::Blend { kind, args, children } => {
             table_fields(out, kind.def().fields, args);
             block.extend(children);
@@ -75,31 +40,11 @@ fn node(out: &mut String, n: &Node, depth: usize) {
             block.push(child);
         }
         Kind::Matrix { ops, child } => {
-            for op in ops {
-                steps.push(match op {
-                    MatrixOp::Scale(v) => format!("scale by={}", params(v)),
-                    MatrixOp::Rotate { axis, angle } => {
-                        format!("rotate axis={} angle={}", params(axis), expr(&angle.expr))
-                    }
-                    MatrixOp::Translate(v) => format!("translate by={}", params(v)),
-                    MatrixOp::Rows(m) => format!("rows m={}", params(&m[..])),
-                });
-            }
+            steps = matrix::steps(ops);
             block.push(child);
         }
         Kind::Repeat { period, options, child } => {
-            let _ = write!(out, " period={}", params(period));
-            if options.count != [0; 3] {
-                let [x, y, z] = options.count;
-                let _ = write!(out, " count=({x}, {y}, {z})");
-            }
-            if !options.materials.is_empty() {
-                let _ = write!(out, " materials=({})", options.materials.join(", "));
-            }
-            if options.sizes != [1.0, 1.0] {
-                let [lo, hi] = options.sizes;
-                let _ = write!(out, " sizes=({lo}, {hi})");
-            }
+            repeat::write(out, period, options);
             block.push(child);
         }
     }
