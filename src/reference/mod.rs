@@ -41,6 +41,7 @@ use crate::scene::{Scene, ShapeKind, WarpKind};
 use crate::util::{load_blob, store_blob, Fnv};
 use crate::view::{Camera, CameraBasis, Lens, RenderSettings, Shadows};
 use crate::Result;
+use interval::Iv;
 
 pub use metrics::{compare, ErrorReport};
 
@@ -122,8 +123,8 @@ pub struct Reference {
 /// What [`Ctx::crossing`] found along a ray.
 enum Crossing {
     /// The field changes sign between the two distances; whether it is positive
-    /// at the first.
-    Sign(f64, f64, bool),
+    /// at the first; the parts that come near there ([`Ctx::parts`]).
+    Sign(f64, f64, bool, Vec<u32>),
     /// The ray grazes a surface, closest at this distance.
     Grazing(f64),
     /// Nothing.
@@ -132,12 +133,29 @@ enum Crossing {
 
 struct Ctx<'a> {
     root: &'a LNode,
+    /// The root's union split into its parts (nested unions flattened; the
+    /// root itself where it is no union). The searches drop, for a segment and
+    /// its halves, the parts whose interval there keeps them farther than the
+    /// search looks: their values on the halves lie in that interval too.
+    parts: Vec<&'a LNode>,
     scene: &'a Scene,
     settings: &'a RenderSettings,
     basis: CameraBasis,
     cone: f64,
     max_dist: f64,
     analytic: bool,
+}
+
+/// The parts of `n`'s union, nested unions flattened, left to right; `n`
+/// itself where it is no union.
+fn union_parts<'a>(n: &'a LNode, out: &mut Vec<&'a LNode>) {
+    if n.op.is_union() {
+        for c in &n.children {
+            union_parts(c, out);
+        }
+    } else {
+        out.push(n);
+    }
 }
 
 impl Reference {
@@ -157,15 +175,7 @@ impl Reference {
                 "the f64 reference cannot evaluate a glsl node (its GLSL has no f64 twin), so --error cannot measure this scene".into(),
             ));
         }
-        let cx = Ctx {
-            root: &lowered.root,
-            scene,
-            settings,
-            cone: basis.pixel_cone(settings.height),
-            basis,
-            max_dist: settings.far(scene),
-            analytic: analytic_hit(&lowered.root, DVec3::ZERO, DVec3::X).is_some(),
-        };
+        let cx = Ctx::new(&lowered.root, scene, settings, basis);
         let (w, h) = (settings.width, settings.height);
         let mut pixels = vec![RefPixel::default(); (w as usize) * (h as usize)];
         pixels.par_chunks_mut(w as usize).enumerate().for_each(|(y, row)| {
@@ -243,9 +253,66 @@ fn feed_height_maps(h: &mut Fnv, node: &crate::scene::Node) {
     }
 }
 
-impl Ctx<'_> {
+impl<'a> Ctx<'a> {
+    fn new(root: &'a LNode, scene: &'a Scene, settings: &'a RenderSettings, basis: CameraBasis) -> Self {
+        let mut parts = Vec::new();
+        union_parts(root, &mut parts);
+        Ctx {
+            root,
+            parts,
+            scene,
+            settings,
+            cone: basis.pixel_cone(settings.height),
+            basis,
+            max_dist: settings.far(scene),
+            analytic: analytic_hit(root, DVec3::ZERO, DVec3::X).is_some(),
+        }
+    }
+
     fn d(&self, p: DVec3) -> f64 {
         eval::distance(self.root, p)
+    }
+
+    /// The field at `p` from the parts in `active`, folded as the union folds.
+    fn d_in(&self, active: &[u32], p: DVec3) -> f64 {
+        let mut d = active.iter().map(|&i| eval::distance(self.parts[i as usize], p));
+        let first = d.next().unwrap_or(f64::INFINITY);
+        d.fold(first, |a, b| if b < a { b } else { a })
+    }
+
+    /// The interval of the field over the segment from `a` to `b` from the
+    /// parts `arena[from..to]`, and the range of `arena` listing those whose
+    /// interval's low end is at most `near` (appended, where any is dropped).
+    fn bound_in(
+        &self,
+        arena: &mut Vec<u32>,
+        (from, to): (usize, usize),
+        (a, b): (DVec3, DVec3),
+        near: f64,
+    ) -> (Iv, (usize, usize)) {
+        let seg = interval::segment_box(a, b);
+        let start = arena.len();
+        let mut range: Option<Iv> = None;
+        for j in from..to {
+            let i = arena[j];
+            let r = interval::bound(self.parts[i as usize], &seg);
+            if r.lo <= near {
+                arena.push(i);
+            }
+            range = Some(range.map_or(r, |u| Iv::new(u.lo.min(r.lo), u.hi.min(r.hi))));
+        }
+        let range = range.unwrap_or(Iv::new(f64::INFINITY, f64::INFINITY));
+        if arena.len() - start == to - from {
+            // Nothing dropped: the halves share the segment's list.
+            arena.truncate(start);
+            return (range, (from, to));
+        }
+        (range, (start, arena.len()))
+    }
+
+    /// Every part, as the list a search starts from.
+    fn all_parts(&self) -> Vec<u32> {
+        (0..u32::try_from(self.parts.len()).unwrap_or(u32::MAX)).collect()
     }
 
     /// Half the pixel footprint at t: nearer than this, a ray grazes.
@@ -261,7 +328,9 @@ impl Ctx<'_> {
     #[cfg(test)]
     fn trace(&self, ro: DVec3, rd: DVec3, t0: f64, t1: f64) -> (RefKind, f64) {
         match self.crossing(ro, rd, t0, t1) {
-            Crossing::Sign(lo, hi, lo_outside) => (RefKind::Hit, self.bisect(ro, rd, lo, hi, lo_outside)),
+            Crossing::Sign(lo, hi, lo_outside, near) => {
+                (RefKind::Hit, self.bisect(&near, ro, rd, lo, hi, lo_outside))
+            }
             Crossing::Grazing(t) => (RefKind::Grazing, t),
             Crossing::Miss => (RefKind::Miss, f64::INFINITY),
         }
@@ -271,12 +340,15 @@ impl Ctx<'_> {
     /// that take an analytic depth, or only ask whether there is a hit, need no
     /// bisection.
     fn crossing(&self, ro: DVec3, rd: DVec3, t0: f64, t1: f64) -> Crossing {
-        let mut stack = vec![(t0, t1)];
+        let mut arena = self.all_parts();
+        let mut stack = vec![(t0, t1, (0, arena.len()))];
         // The closest approach inside the band so far: (t, |d|).
         let mut grazed: Option<(f64, f64)> = None;
-        while let Some((a, b)) = stack.pop() {
+        while let Some((a, b, parts)) = stack.pop() {
             let thr = self.graze(b);
-            let range = interval::bound(self.root, &interval::segment_box(ro + rd * a, ro + rd * b));
+            // A part whose low end is above thr (which only shrinks on the
+            // halves) can neither change the sign nor come within the band.
+            let (range, near) = self.bound_in(&mut arena, parts, (ro + rd * a, ro + rd * b), thr);
             if range.lo > thr || range.hi < -thr {
                 if let Some((t, _)) = grazed {
                     return Crossing::Grazing(t);
@@ -285,15 +357,16 @@ impl Ctx<'_> {
             }
             if b - a > 0.5 * self.graze(a) {
                 let mid = 0.5 * (a + b);
-                stack.push((mid, b));
-                stack.push((a, mid));
+                stack.push((mid, b, near));
+                stack.push((a, mid, near));
                 continue;
             }
             let ts = [a, 0.5 * (a + b), b];
-            let ds = ts.map(|t| self.d(ro + rd * t));
+            let active = &arena[near.0..near.1];
+            let ds = ts.map(|t| self.d_in(active, ro + rd * t));
             for i in 0..2 {
                 if (ds[i] > 0.0) != (ds[i + 1] > 0.0) {
-                    return Crossing::Sign(ts[i], ts[i + 1], ds[i] > 0.0);
+                    return Crossing::Sign(ts[i], ts[i + 1], ds[i] > 0.0, active.to_vec());
                 }
             }
             for (t, d) in ts.into_iter().zip(ds.map(f64::abs)) {
@@ -317,20 +390,24 @@ impl Ctx<'_> {
     /// without a sign change at its samples, which lie nearer to zero than the
     /// Lipschitz bound can rule out (a tangent the search cannot resolve).
     fn centre_crossing(&self, ro: DVec3, rd: DVec3, t0: f64, t1: f64) -> Option<bool> {
-        let mut stack = vec![(t0, t1)];
+        let mut arena = self.all_parts();
+        let mut stack = vec![(t0, t1, (0, arena.len()))];
         let mut undecided = false;
-        while let Some((a, b)) = stack.pop() {
-            let range = interval::bound(self.root, &interval::segment_box(ro + rd * a, ro + rd * b));
+        while let Some((a, b, parts)) = stack.pop() {
+            // A part whose low end is above a quarter of the segment (which
+            // only shrinks on the halves) changes no sign and leaves no sample undecided.
+            let (range, near) = self.bound_in(&mut arena, parts, (ro + rd * a, ro + rd * b), 0.25 * (b - a));
             if range.lo > 0.0 || range.hi < 0.0 {
                 continue;
             }
             if b - a > 2e-4 * self.graze(a) {
                 let mid = 0.5 * (a + b);
-                stack.push((mid, b));
-                stack.push((a, mid));
+                stack.push((mid, b, near));
+                stack.push((a, mid, near));
                 continue;
             }
-            let ds = [a, 0.5 * (a + b), b].map(|t| self.d(ro + rd * t));
+            let active = &arena[near.0..near.1];
+            let ds = [a, 0.5 * (a + b), b].map(|t| self.d_in(active, ro + rd * t));
             if ds.iter().any(|d| *d <= 0.0) && ds.iter().any(|d| *d > 0.0) {
                 return Some(true);
             }
@@ -341,13 +418,15 @@ impl Ctx<'_> {
         (!undecided).then_some(false)
     }
 
-    fn bisect(&self, ro: DVec3, rd: DVec3, mut lo: f64, mut hi: f64, lo_outside: bool) -> f64 {
+    /// The sign change between `lo` and `hi`, halved down to the floats, from
+    /// the parts that come near there.
+    fn bisect(&self, near: &[u32], ro: DVec3, rd: DVec3, mut lo: f64, mut hi: f64, lo_outside: bool) -> f64 {
         for _ in 0..64 {
             let mid = 0.5 * (lo + hi);
             if mid <= lo || mid >= hi {
                 break;
             }
-            if (self.d(ro + rd * mid) > 0.0) == lo_outside {
+            if (self.d_in(near, ro + rd * mid) > 0.0) == lo_outside {
                 lo = mid;
             } else {
                 hi = mid;
@@ -372,7 +451,7 @@ impl Ctx<'_> {
         // interval tracer still decides which pixels graze a surface.
         let hit = match self.crossing(ro, rd, 0.0, self.max_dist) {
             Crossing::Miss => None,
-            Crossing::Sign(lo, hi, lo_outside) => {
+            Crossing::Sign(lo, hi, lo_outside, near) => {
                 let analytic = if self.analytic && self.d(ro) > 0.0 {
                     analytic_hit(self.root, ro, rd).flatten().filter(|(ta, _)| *ta <= self.max_dist)
                 } else {
@@ -380,7 +459,7 @@ impl Ctx<'_> {
                 };
                 Some(match analytic {
                     Some((ta, n)) => (RefKind::Hit, ta, Some(n)),
-                    None => (RefKind::Hit, self.bisect(ro, rd, lo, hi, lo_outside), None),
+                    None => (RefKind::Hit, self.bisect(&near, ro, rd, lo, hi, lo_outside), None),
                 })
             }
             Crossing::Grazing(t) => Some((RefKind::Grazing, t, None)),
@@ -607,6 +686,36 @@ pub fn analytic_hit(node: &LNode, ro: DVec3, rd: DVec3) -> Option<Option<(f64, D
 mod tests {
     use super::*;
 
+    /// Dropping the parts an interval keeps far from a segment changes no
+    /// pixel: `many` (a union of 210 parts) and `csg` (a union whose parts
+    /// are blends and warps), with soft shadows, at the scene's camera and at
+    /// 90°, traced by the whole tree and by its parts, every pixel equal.
+    #[test]
+    fn dropping_far_parts_changes_no_pixel() {
+        for name in ["many", "csg"] {
+            let scene = crate::render::CompiledScene::bundled(name).expect("bundled").scene;
+            let lowered = crate::scene::lower(&scene, 0.0, name).expect("lower");
+            let wide = Camera { lens: Lens::FovY(90.0), ..Camera::from(&scene.camera) };
+            for camera in [Camera::from(&scene.camera), wide] {
+                let settings = RenderSettings { camera: Some(camera), ..RenderSettings::new(48, 27) };
+                let parts = Ctx::new(&lowered.root, &scene, &settings, camera.basis().expect("camera"));
+                assert!(parts.parts.len() > 2, "{name}: {} parts", parts.parts.len());
+                let mut whole = Ctx::new(&lowered.root, &scene, &settings, camera.basis().expect("camera"));
+                whole.parts = vec![&lowered.root];
+                let mut hits = 0;
+                for y in 0..27 {
+                    for x in 0..48 {
+                        let rd = parts.basis.ray_dir(48, 27, x, y);
+                        let p = parts.pixel(rd);
+                        assert_eq!(p, whole.pixel(rd), "{name} ({x},{y})");
+                        hits += usize::from(p.kind() == RefKind::Hit);
+                    }
+                }
+                assert!(hits > 200, "{name}: {hits} hits");
+            }
+        }
+    }
+
     /// The interval tracer and the analytic intersections are two independent
     /// answers on `spheres`: wherever the tracer finds a hit, the analytic depth
     /// agrees to 1e-9 relative; where it reports a miss, so does the analytic one;
@@ -618,15 +727,8 @@ mod tests {
         let settings = RenderSettings::new(160, 90);
         let lowered = crate::scene::lower(&scene, 0.0, "spheres").expect("lower");
         let basis = Camera::from(&scene.camera).basis().expect("camera");
-        let cx = Ctx {
-            root: &lowered.root,
-            scene: &scene,
-            settings: &settings,
-            cone: basis.pixel_cone(90),
-            basis,
-            max_dist: settings.far(&scene),
-            analytic: true,
-        };
+        let cx = Ctx::new(&lowered.root, &scene, &settings, basis);
+        assert!(cx.analytic, "spheres has analytic intersections");
         let (mut hits, mut grazing, mut centre_misses) = (0, 0, 0);
         for y in 0..90 {
             for x in 0..160 {
