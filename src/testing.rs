@@ -347,17 +347,37 @@ pub fn soft_shadow_reference(
     steps: u32,
     threshold: impl Fn(f64) -> f64,
 ) -> f64 {
+    use crate::reference::interval;
     let to = light - p;
     let dist = to.length();
     let dir = to / dist;
+    let at = |j: u32| start + (dist - start) * f64::from(j) / f64::from(steps);
+    let mut parts = Vec::new();
+    crate::reference::union_parts(root, &mut parts);
+    // Pieces of the ray evaluate only the union's parts whose interval there
+    // reaches below every part's upper end: the others are never the nearest.
+    const PIECE: u32 = 64;
     let mut kd: f64 = 1.0;
-    for j in 0..=steps {
-        let t = start + (dist - start) * f64::from(j) / f64::from(steps);
-        let d = crate::scene::eval::distance(root, p + dir * t).abs();
-        if d < threshold(t) {
-            return 0.0;
+    let mut near = Vec::with_capacity(parts.len());
+    for first in (0..=steps).step_by(PIECE as usize) {
+        let last = (first + PIECE - 1).min(steps);
+        let piece = interval::segment_box(p + dir * at(first), p + dir * at(last));
+        let ranges: Vec<interval::Iv> = parts.iter().map(|n| interval::bound(n, &piece)).collect();
+        let top = ranges.iter().map(|r| r.hi).fold(f64::INFINITY, f64::min);
+        let top = top + crate::reference::ROUNDING * (1.0 + top.abs());
+        near.clear();
+        near.extend(parts.iter().zip(&ranges).filter(|(_, r)| r.lo <= top).map(|(n, _)| *n));
+        for j in first..=last {
+            let t = at(j);
+            let q = p + dir * t;
+            let mut d = near.iter().map(|n| crate::scene::eval::distance(n, q));
+            let first = d.next().unwrap_or(f64::INFINITY);
+            let d = d.fold(first, |a, b| if b < a { b } else { a }).abs();
+            if d < threshold(t) {
+                return 0.0;
+            }
+            kd = kd.min(k * d / t);
         }
-        kd = kd.min(k * d / t);
     }
     kd
 }

@@ -146,9 +146,13 @@ struct Ctx<'a> {
     analytic: bool,
 }
 
+/// How far an interval's end may stand off the f64 value it bounds (its
+/// arithmetic rounds to nearest, not outward): a part is left out only past it.
+pub(crate) const ROUNDING: f64 = 1e-9;
+
 /// The parts of `n`'s union, nested unions flattened, left to right; `n`
 /// itself where it is no union.
-fn union_parts<'a>(n: &'a LNode, out: &mut Vec<&'a LNode>) {
+pub(crate) fn union_parts<'a>(n: &'a LNode, out: &mut Vec<&'a LNode>) {
     if n.op.is_union() {
         for c in &n.children {
             union_parts(c, out);
@@ -296,7 +300,7 @@ impl<'a> Ctx<'a> {
         for j in from..to {
             let i = arena[j];
             let r = interval::bound(self.parts[i as usize], &seg);
-            if r.lo <= near {
+            if r.lo <= near + ROUNDING * (1.0 + near.abs()) {
                 arena.push(i);
             }
             range = Some(range.map_or(r, |u| Iv::new(u.lo.min(r.lo), u.hi.min(r.hi))));
