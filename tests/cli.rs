@@ -365,15 +365,20 @@ fn bad_scene_files_exit_2_naming_the_place() {
     std::fs::write(dir.join("negative.scene"), "sphere radius=-1\n").expect("write");
     std::fs::write(dir.join("binary.scene"), [0x89_u8, 0x50, 0x4e, 0x47, 0, 0xff, 0xfe]).expect("write");
     std::fs::create_dir_all(dir.join("folder.scene")).expect("dir");
+    // One byte past the limit: refused before it is read to the end.
+    let huge = vec![b'\n'; (marcher::scene::parse::MAX_INCLUDE_BYTES + 1) as usize];
+    std::fs::write(dir.join("huge.scene"), huge).expect("write");
     std::fs::write(dir.join("heightless.scene"), "height_field image=\"nope.png\" size=(2, 2) height=1\n")
         .expect("write");
     let cases: &[(&str, &str)] = &[
         ("heightless.scene", "heightless.scene:1:20: cannot read the height map \"nope.png\""),
         ("typo.scene", "typo.scene:3:5: unknown node \"spere\""),
         ("negative.scene", "negative.scene:1:15: radius must be > 0"),
-        ("binary.scene", "not a text scene file"),
+        ("binary.scene", "cannot read the scene file: not text (invalid UTF-8 at byte 0)"),
         ("folder.scene", "is a directory"),
         ("missing.scene", "cannot read the scene file"),
+        ("huge.scene", "cannot read the scene file: larger than 16 MiB"),
+        ("/dev/zero", "cannot read the scene file: not a file"),
     ];
     for (file, mentions) in cases {
         let o = render(&dir, &[file, "--size", "8x8", "-o", "out.png"]);
@@ -581,6 +586,11 @@ fn check_shows_every_problem_with_its_line_and_passes_a_good_file() {
     assert!(err.contains("error: radius must be > 0, found -1\n --> bad.scene:2:19\n"), "{err}");
     assert!(err.contains("3 |     spere radius=1\n  |     ^^^^^\n"), "{err}");
     assert!(err.trim_end().ends_with("marcher: error: bad.scene: 2 problems (above)"), "{err}");
+    // Not a file: one line, exit 2.
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher")).args(["check", "/dev/zero"]).output().expect("run");
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err, "marcher: error: /dev/zero: cannot read the scene file: not a file\n");
     std::fs::write(dir.join("good.scene"), "sphere radius=1\n").expect("write");
     let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
         .args(["check", "good.scene"])

@@ -235,10 +235,8 @@ impl CompiledScene {
         if path.is_dir() {
             return Err(err("is a directory, not a scene file".into()).into());
         }
-        let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read the scene file: {e}")))?;
-        let text = String::from_utf8(bytes).map_err(|e| {
-            err(format!("not a text scene file (invalid UTF-8 at byte {})", e.utf8_error().valid_up_to()))
-        })?;
+        let text = scene::files::read_text(path, scene::parse::MAX_INCLUDE_BYTES)
+            .map_err(|why| err(format!("cannot read the scene file: {why}")))?;
         let parsed = scene::parse_with(&text, &file, overrides)?;
         check_overrides(&parsed, &file, overrides)?;
         let name = path.file_stem().map_or_else(|| file.clone(), |s| s.to_string_lossy().into_owned());

@@ -258,7 +258,7 @@ struct Def {
 pub const MAX_INCLUDES: usize = 1000;
 /// How deep includes and parts may nest.
 pub const MAX_NESTING: usize = 64;
-/// The largest file `include` reads.
+/// The largest scene file read: the one named, and each one it includes.
 pub const MAX_INCLUDE_BYTES: u64 = 16 << 20;
 
 /// A `let` name: its value, and the deepest and the total of its expressions'

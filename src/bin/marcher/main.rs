@@ -550,7 +550,13 @@ fn main() -> ExitCode {
 fn check(path: &std::path::Path) -> Result<(), Error> {
     let name = path.display().to_string();
     let text =
-        std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+        marcher::scene::files::read_text(path, marcher::scene::parse::MAX_INCLUDE_BYTES).map_err(|why| {
+            marcher::scene::SceneError {
+                file: name.clone(),
+                span: marcher::scene::Span::default(),
+                message: format!("cannot read the scene file: {why}"),
+            }
+        })?;
     let problems = match marcher::scene::parse_all(&text, &name) {
         // Parsed: the rest of loading may still refuse it (one problem).
         Ok(_) => match load_scene_with(&name, cache::default_dir().as_deref(), &[]) {
