@@ -347,7 +347,6 @@ pub fn soft_shadow_reference(
     steps: u32,
     threshold: impl Fn(f64) -> f64,
 ) -> f64 {
-    use crate::reference::interval;
     let to = light - p;
     let dist = to.length();
     let dir = to / dist;
@@ -361,18 +360,11 @@ pub fn soft_shadow_reference(
     let mut near = Vec::with_capacity(parts.len());
     for first in (0..=steps).step_by(PIECE as usize) {
         let last = (first + PIECE - 1).min(steps);
-        let piece = interval::segment_box(p + dir * at(first), p + dir * at(last));
-        let ranges: Vec<interval::Iv> = parts.iter().map(|n| interval::bound(n, &piece)).collect();
-        let top = ranges.iter().map(|r| r.hi).fold(f64::INFINITY, f64::min);
-        let top = top + crate::reference::ROUNDING * (1.0 + top.abs());
-        near.clear();
-        near.extend(parts.iter().zip(&ranges).filter(|(_, r)| r.lo <= top).map(|(n, _)| *n));
+        crate::reference::nearest_candidates(&parts, p + dir * at(first), p + dir * at(last), &mut near);
         for j in first..=last {
             let t = at(j);
             let q = p + dir * t;
-            let mut d = near.iter().map(|n| crate::scene::eval::distance(n, q));
-            let first = d.next().unwrap_or(f64::INFINITY);
-            let d = d.fold(first, |a, b| if b < a { b } else { a }).abs();
+            let d = crate::reference::union_of(near.iter().map(|n| crate::scene::eval::distance(n, q))).abs();
             if d < threshold(t) {
                 return 0.0;
             }

@@ -146,6 +146,50 @@ struct Ctx<'a> {
     analytic: bool,
 }
 
+/// The union's fold of its parts' distances: the smaller, the earlier on a tie.
+pub(crate) fn union_of(mut d: impl Iterator<Item = f64>) -> f64 {
+    let first = d.next().unwrap_or(f64::INFINITY);
+    d.fold(first, |a, b| if b < a { b } else { a })
+}
+
+/// Of `parts`, those that can be the nearest somewhere on the segment from `a`
+/// to `b` (into `out`): whose interval there reaches below every part's upper end.
+pub(crate) fn nearest_candidates<'a>(parts: &[&'a LNode], a: DVec3, b: DVec3, out: &mut Vec<&'a LNode>) {
+    let seg = interval::segment_box(a, b);
+    let ranges: Vec<Iv> = parts.iter().map(|n| interval::bound(n, &seg)).collect();
+    let top = ranges.iter().map(|r| r.hi).fold(f64::INFINITY, f64::min);
+    let top = top + ROUNDING * (1.0 + top.abs());
+    out.clear();
+    out.extend(parts.iter().zip(&ranges).filter(|(_, r)| r.lo <= top).map(|(n, _)| *n));
+}
+
+/// A soft-shadow ray's field, from the parts that can be nearest on the piece
+/// of the ray around the last distance asked (pieces from t to 2t, rebuilt
+/// as the distances leave them).
+struct Pieces<'a> {
+    parts: &'a [&'a LNode],
+    p: DVec3,
+    l: DVec3,
+    dist: f64,
+    /// The piece the candidates hold for.
+    span: (f64, f64),
+    near: Vec<&'a LNode>,
+}
+
+impl Pieces<'_> {
+    fn cover(&mut self, a: f64, b: f64) {
+        self.span = (a, b);
+        nearest_candidates(self.parts, self.p + self.l * a, self.p + self.l * b, &mut self.near);
+    }
+
+    fn d(&mut self, t: f64) -> f64 {
+        if !(self.span.0 <= t && t <= self.span.1) {
+            self.cover(t, (2.0 * t).min(self.dist).max(t));
+        }
+        union_of(self.near.iter().map(|n| eval::distance(n, self.p + self.l * t)))
+    }
+}
+
 /// How far an interval's end may stand off the f64 value it bounds (its
 /// arithmetic rounds to nearest, not outward): a part is left out only past it.
 pub(crate) const ROUNDING: f64 = 1e-9;
@@ -277,11 +321,9 @@ impl<'a> Ctx<'a> {
         eval::distance(self.root, p)
     }
 
-    /// The field at `p` from the parts in `active`, folded as the union folds.
+    /// The field at `p` from the parts in `active`.
     fn d_in(&self, active: &[u32], p: DVec3) -> f64 {
-        let mut d = active.iter().map(|&i| eval::distance(self.parts[i as usize], p));
-        let first = d.next().unwrap_or(f64::INFINITY);
-        d.fold(first, |a, b| if b < a { b } else { a })
+        union_of(active.iter().map(|&i| eval::distance(self.parts[i as usize], p)))
     }
 
     /// The interval of the field over the segment from `a` to `b` from the
@@ -560,7 +602,9 @@ impl<'a> Ctx<'a> {
         if self.settings.shadows == Shadows::Hard {
             return 1.0;
         }
-        let g = |t: f64| self.d(p + l * t).abs() / t;
+        let mut pieces =
+            Pieces { parts: &self.parts, p, l, dist, span: (f64::NAN, f64::NAN), near: Vec::new() };
+        let mut g = |t: f64| pieces.d(t).abs() / t;
         // Half sphere steps, never shorter than 1e-4 of the distance travelled.
         let (mut t, mut best, mut best_t, mut prev_t) = (start, f64::INFINITY, start, start);
         let mut around = (start, start);
@@ -586,6 +630,8 @@ impl<'a> Ctx<'a> {
         }
         // Golden-section search around the smallest sample.
         let (mut a, mut b) = around;
+        pieces.cover(a, b);
+        let mut g = |t: f64| pieces.d(t).abs() / t;
         const R: f64 = 0.381_966_011_250_105_1;
         for _ in 0..60 {
             let (x, y) = (a + R * (b - a), b - R * (b - a));
@@ -690,10 +736,11 @@ pub fn analytic_hit(node: &LNode, ro: DVec3, rd: DVec3) -> Option<Option<(f64, D
 mod tests {
     use super::*;
 
-    /// Dropping the parts an interval keeps far from a segment changes no
-    /// pixel: `many` (a union of 210 parts) and `csg` (a union whose parts
-    /// are blends and warps), with soft shadows, at the scene's camera and at
-    /// 90°, traced by the whole tree and by its parts, every pixel equal.
+    /// Dropping the parts an interval keeps far from a segment, or that cannot
+    /// be nearest on a piece of a shadow ray, changes no pixel: `many` (a
+    /// union of 210 parts) and `csg` (a union whose parts are blends and
+    /// warps), with soft shadows, at the scene's camera and at 90°, traced by
+    /// the whole tree and by its parts, every pixel equal.
     #[test]
     fn dropping_far_parts_changes_no_pixel() {
         for name in ["many", "csg"] {
