@@ -481,12 +481,14 @@ impl<'a> Ctx<'a> {
         0.5 * (lo + hi)
     }
 
-    fn normal(&self, p: DVec3, rd: DVec3) -> DVec3 {
-        let h = 1e-6 * p.abs().max_element().max(1.0);
+    /// The central-difference normal at `p`, `h` apart, from the parts in `near`
+    /// (those that can be nearest within `h` of `p` along each axis).
+    fn normal(near: &[&LNode], p: DVec3, h: f64, rd: DVec3) -> DVec3 {
+        let d = |q: DVec3| union_of(near.iter().map(|n| eval::distance(n, q)));
         let g = DVec3::new(
-            self.d(p + DVec3::X * h) - self.d(p - DVec3::X * h),
-            self.d(p + DVec3::Y * h) - self.d(p - DVec3::Y * h),
-            self.d(p + DVec3::Z * h) - self.d(p - DVec3::Z * h),
+            d(p + DVec3::X * h) - d(p - DVec3::X * h),
+            d(p + DVec3::Y * h) - d(p - DVec3::Y * h),
+            d(p + DVec3::Z * h) - d(p - DVec3::Z * h),
         );
         g.try_normalize().unwrap_or(-rd)
     }
@@ -524,8 +526,18 @@ impl<'a> Ctx<'a> {
             },
         };
         let p = ro + rd * t;
-        let n = n.unwrap_or_else(|| self.normal(p, rd));
-        let (_, material) = eval::eval(self.root, p);
+        // The normal's samples and the material read only the parts that can
+        // be nearest in the box the samples span.
+        let h = 1e-6 * p.abs().max_element().max(1.0);
+        let mut near = Vec::new();
+        nearest_candidates(&self.parts, p - DVec3::splat(h), p + DVec3::splat(h), &mut near);
+        let n = n.unwrap_or_else(|| Self::normal(&near, p, h, rd));
+        // The union's material: the earliest nearest part's.
+        let material = near
+            .iter()
+            .map(|n| eval::eval(n, p))
+            .reduce(|a, b| if b.0 < a.0 { b } else { a })
+            .map_or(0, |(_, m)| m);
         let c = self.shade(p, n, rd, material, t);
         #[allow(clippy::cast_possible_truncation)]
         RefPixel {
@@ -737,7 +749,7 @@ mod tests {
     use super::*;
 
     /// Dropping the parts an interval keeps far from a segment, or that cannot
-    /// be nearest on a piece of a shadow ray, changes no pixel: `many` (a
+    /// be nearest on a piece of a shadow ray or around a hit, changes no pixel: `many` (a
     /// union of 210 parts) and `csg` (a union whose parts are blends and
     /// warps), with soft shadows, at the scene's camera and at 90°, traced by
     /// the whole tree and by its parts, every pixel equal.
