@@ -364,7 +364,7 @@ pub fn soft_shadow_reference(
         for j in first..=last {
             let t = at(j);
             let q = p + dir * t;
-            let d = crate::reference::union_of(near.iter().map(|n| crate::scene::eval::distance(n, q))).abs();
+            let d = crate::reference::union_at(near.iter().copied(), q).0.abs();
             if d < threshold(t) {
                 return 0.0;
             }

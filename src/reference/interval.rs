@@ -97,7 +97,7 @@ impl Iv {
         Self::new(self.lo.max(0.0).sqrt(), self.hi.max(0.0).sqrt())
     }
 
-    fn min(self, o: Self) -> Self {
+    pub(crate) fn min(self, o: Self) -> Self {
         Self::new(self.lo.min(o.lo), self.hi.min(o.hi))
     }
 

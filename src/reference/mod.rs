@@ -37,7 +37,7 @@ use rayon::prelude::*;
 
 use crate::scene::eval;
 use crate::scene::lower::{LNode, Op, Slot};
-use crate::scene::{Scene, ShapeKind, WarpKind};
+use crate::scene::{BlendKind, Scene, ShapeKind, WarpKind};
 use crate::util::{load_blob, store_blob, Fnv};
 use crate::view::{Camera, CameraBasis, Lens, RenderSettings, Shadows};
 use crate::Result;
@@ -146,10 +146,11 @@ struct Ctx<'a> {
     analytic: bool,
 }
 
-/// The union's fold of its parts' distances: the smaller, the earlier on a tie.
-pub(crate) fn union_of(mut d: impl Iterator<Item = f64>) -> f64 {
-    let first = d.next().unwrap_or(f64::INFINITY);
-    d.fold(first, |a, b| if b < a { b } else { a })
+/// The union of `parts` at `p` (distance and material), folded as the union
+/// node folds its children.
+pub(crate) fn union_at<'a>(parts: impl IntoIterator<Item = &'a LNode>, p: DVec3) -> (f64, u32) {
+    let fold = |a, b| eval::combine(BlendKind::Union, 0.0, a, b);
+    parts.into_iter().map(|n| eval::eval(n, p)).reduce(fold).unwrap_or((f64::INFINITY, 0))
 }
 
 /// Of `parts`, those that can be the nearest somewhere on the segment from `a`
@@ -186,7 +187,7 @@ impl Pieces<'_> {
         if !(self.span.0 <= t && t <= self.span.1) {
             self.cover(t, (2.0 * t).min(self.dist).max(t));
         }
-        union_of(self.near.iter().map(|n| eval::distance(n, self.p + self.l * t)))
+        union_at(self.near.iter().copied(), self.p + self.l * t).0
     }
 }
 
@@ -323,7 +324,7 @@ impl<'a> Ctx<'a> {
 
     /// The field at `p` from the parts in `active`.
     fn d_in(&self, active: &[u32], p: DVec3) -> f64 {
-        union_of(active.iter().map(|&i| eval::distance(self.parts[i as usize], p)))
+        union_at(active.iter().map(|&i| self.parts[i as usize]), p).0
     }
 
     /// The interval of the field over the segment from `a` to `b` from the
@@ -345,7 +346,7 @@ impl<'a> Ctx<'a> {
             if r.lo <= near + ROUNDING * (1.0 + near.abs()) {
                 arena.push(i);
             }
-            range = Some(range.map_or(r, |u| Iv::new(u.lo.min(r.lo), u.hi.min(r.hi))));
+            range = Some(range.map_or(r, |u| u.min(r)));
         }
         let range = range.unwrap_or(Iv::new(f64::INFINITY, f64::INFINITY));
         if arena.len() - start == to - from {
@@ -484,7 +485,7 @@ impl<'a> Ctx<'a> {
     /// The central-difference normal at `p`, `h` apart, from the parts in `near`
     /// (those that can be nearest within `h` of `p` along each axis).
     fn normal(near: &[&LNode], p: DVec3, h: f64, rd: DVec3) -> DVec3 {
-        let d = |q: DVec3| union_of(near.iter().map(|n| eval::distance(n, q)));
+        let d = |q: DVec3| union_at(near.iter().copied(), q).0;
         let g = DVec3::new(
             d(p + DVec3::X * h) - d(p - DVec3::X * h),
             d(p + DVec3::Y * h) - d(p - DVec3::Y * h),
@@ -532,12 +533,7 @@ impl<'a> Ctx<'a> {
         let mut near = Vec::new();
         nearest_candidates(&self.parts, p - DVec3::splat(h), p + DVec3::splat(h), &mut near);
         let n = n.unwrap_or_else(|| Self::normal(&near, p, h, rd));
-        // The union's material: the earliest nearest part's.
-        let material = near
-            .iter()
-            .map(|n| eval::eval(n, p))
-            .reduce(|a, b| if b.0 < a.0 { b } else { a })
-            .map_or(0, |(_, m)| m);
+        let (_, material) = union_at(near.iter().copied(), p);
         let c = self.shade(p, n, rd, material, t);
         #[allow(clippy::cast_possible_truncation)]
         RefPixel {

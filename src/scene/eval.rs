@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use super::blends::Pick;
+use super::blends::{BlendKind, Pick};
 pub(crate) use super::kinds::matrix::mat4;
 use super::kinds::{glsl, height_field, matrix, repeat};
 use super::lower::{LNode, Op, Slot};
@@ -27,16 +27,8 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
         Op::HeightField(h) => leaf(height_field::distance(h, p)),
         Op::Glsl(_) => leaf(glsl::distance(p)),
         Op::Blend(kind, k) => {
-            let def = kind.def();
             let k = k.first().map_or(0.0, |s| s.value);
-            fold(c, p, |a, b| {
-                let takes_b = match def.picks {
-                    Pick::Smaller => b.0 < a.0,
-                    Pick::Larger => b.0 > a.0,
-                    Pick::Cut => -b.0 > a.0,
-                };
-                ((def.twin)(a.0, b.0, k), if takes_b { b.1 } else { a.1 })
-            })
+            fold(c, p, |a, b| combine(*kind, k, a, b))
         }
         Op::Matrix(m, div) => matrix::eval(m, div, p, |q| eval(&c[0], q)),
         Op::Warp(kind, args, extras) => {
@@ -53,6 +45,18 @@ pub fn eval(node: &LNode, p: DVec3) -> (f64, u32) {
         }
         Op::Repeat(r) => repeat::eval(r, p, |q| eval(&c[0], q)),
     }
+}
+
+/// One step of a blend's fold over (distance, material) pairs: the result so
+/// far `a` and the next child `b`, the material of whichever decides.
+pub(crate) fn combine(kind: BlendKind, k: f64, a: (f64, u32), b: (f64, u32)) -> (f64, u32) {
+    let def = kind.def();
+    let takes_b = match def.picks {
+        Pick::Smaller => b.0 < a.0,
+        Pick::Larger => b.0 > a.0,
+        Pick::Cut => -b.0 > a.0,
+    };
+    ((def.twin)(a.0, b.0, k), if takes_b { b.1 } else { a.1 })
 }
 
 /// Numbers a node's slots hold on the stack (more go to the heap): the

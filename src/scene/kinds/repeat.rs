@@ -52,8 +52,13 @@ impl RepeatOptions {
     /// Whether this is the lecture's plain repetition: endless, all copies alike.
     #[must_use]
     pub fn is_plain(&self) -> bool {
-        self.count == [0; 3] && self.materials.is_empty() && self.sizes == [1.0, 1.0]
+        plain(self.count, self.materials.is_empty(), self.sizes)
     }
+}
+
+/// The lecture's plain repetition: endless, no cell materials, every copy alike.
+fn plain(count: [u32; 3], no_materials: bool, sizes: [f64; 2]) -> bool {
+    count == [0; 3] && no_materials && sizes == [1.0, 1.0]
 }
 
 /// The material index a repetition's child takes where the repetition picks
@@ -84,7 +89,7 @@ impl Repetition {
     /// Whether this is the lecture's plain repetition (endless, copies alike).
     #[must_use]
     pub fn is_plain(&self) -> bool {
-        self.count == [0; 3] && self.materials.is_empty() && self.sizes == [1.0, 1.0]
+        plain(self.count, self.materials.is_empty(), self.sizes)
     }
 
     /// The counts as floats (for GLSL and the twins).
@@ -171,57 +176,51 @@ pub fn lower(
     cx: &mut impl Resolve,
 ) -> Result<Resolved<Box<Repetition>>, SceneError> {
     let t = cx.time();
-    let (op, bounds, c) = {
-        let p = values3(period, t);
-        // Where the repetition picks materials by cell, the child's own
-        // default is the cell's.
-        let c = cx.child((!options.materials.is_empty()).then_some(CELL_MATERIAL))?;
-        let materials = options
-            .materials
-            .iter()
-            .map(|name| {
-                cx.material_index(name)
-                    .ok_or_else(|| cx.err(cx.span(), format!("no material called {name:?}")))
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        // The child scaled by any factor in [lo, hi] lies in the union of its
-        // box scaled by each end.
-        let [lo, hi] = options.sizes;
-        let cb = c.bounds;
-        let cb =
-            Aabb { min: cb.min * lo, max: cb.max * lo }.union(Aabb { min: cb.min * hi, max: cb.max * hi });
-        let mut gap = DVec3::ZERO;
-        let mut b = cb;
-        for i in 0..3 {
-            if p[i] > 0.0 {
-                let extent = cb.min[i].abs().max(cb.max[i].abs());
-                gap[i] = 0.5 * p[i] - extent;
-                if gap[i].is_nan() || gap[i] < 0.0 {
-                    return Err(cx.err(
-                            period[i].span,
-                            format!(
-                                "the repeated shape reaches {extent} from its centre along {}, more than half the period {}: copies would overlap",
-                                ["x", "y", "z"][i],
-                                p[i]
-                            ),
-                        ));
-                }
-                if options.count[i] > 0 {
-                    let reach = 0.5 * f64::from(options.count[i] - 1) * p[i];
-                    b.min[i] = cb.min[i] - reach;
-                    b.max[i] = cb.max[i] + reach;
-                } else {
-                    b.min[i] = f64::NEG_INFINITY;
-                    b.max[i] = f64::INFINITY;
-                }
+    let p = values3(period, t);
+    // Where the repetition picks materials by cell, the child's own
+    // default is the cell's.
+    let c = cx.child((!options.materials.is_empty()).then_some(CELL_MATERIAL))?;
+    let materials = options
+        .materials
+        .iter()
+        .map(|name| {
+            cx.material_index(name).ok_or_else(|| cx.err(cx.span(), format!("no material called {name:?}")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    // The child scaled by any factor in [lo, hi] lies in the union of its
+    // box scaled by each end.
+    let [lo, hi] = options.sizes;
+    let cb = c.bounds;
+    let cb = Aabb { min: cb.min * lo, max: cb.max * lo }.union(Aabb { min: cb.min * hi, max: cb.max * hi });
+    let mut gap = DVec3::ZERO;
+    let mut b = cb;
+    for i in 0..3 {
+        if p[i] > 0.0 {
+            let extent = cb.min[i].abs().max(cb.max[i].abs());
+            gap[i] = 0.5 * p[i] - extent;
+            if gap[i].is_nan() || gap[i] < 0.0 {
+                return Err(cx.err(
+                    period[i].span,
+                    format!(
+                        "the repeated shape reaches {extent} from its centre along {}, more than half the period {}: copies would overlap",
+                        ["x", "y", "z"][i],
+                        p[i]
+                    ),
+                ));
+            }
+            if options.count[i] > 0 {
+                let reach = 0.5 * f64::from(options.count[i] - 1) * p[i];
+                b.min[i] = cb.min[i] - reach;
+                b.max[i] = cb.max[i] + reach;
+            } else {
+                b.min[i] = f64::NEG_INFINITY;
+                b.max[i] = f64::INFINITY;
             }
         }
-        let r =
-            Repetition { period: p, gap, count: options.count, materials, sizes: options.sizes, copy: cb };
-        (Box::new(r), b, c)
-    };
-    let reach = reach(&op, c.reach);
-    Ok(Resolved { op, bounds, lipschitz: 1.0, reach })
+    }
+    let r = Repetition { period: p, gap, count: options.count, materials, sizes: options.sizes, copy: cb };
+    let reach = reach(&r, c.reach);
+    Ok(Resolved { op: Box::new(r), bounds: b, lipschitz: 1.0, reach })
 }
 
 /// Where the value is at most δ, the own copy's is (within α·δ + β·s of its
