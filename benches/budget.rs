@@ -35,6 +35,7 @@ fn main() {
         ("strategy enhanced", with_strategy(Strategy::Enhanced)),
         ("strategy relaxed", with_strategy(Strategy::Relaxed)),
         ("no skipping", RenderSettings { skip: false, ..base.clone() }),
+        ("graze test on", RenderSettings { graze_test: true, ..base.clone() }),
     ];
     println!("budget bench: {w}x{h}, {rounds} rounds, device {}", renderer.device().info().name);
     for info in bundled_scenes() {

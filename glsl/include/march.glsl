@@ -319,14 +319,16 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, out float side) {
             // A ray the secant did not bring within GRAZE_SCALE of the
             // threshold may be grazing the surface: it marches on at the finer
             // threshold, from the far sample where the two samples' spheres
-            // cover the ray between them, else a sphere step on.
+            // cover the ray between them, else from the refined point, whose
+            // sphere step the loop takes: a map() call here would run under
+            // llvmpipe's mask in every vector, grazing or not.
             grazed = GRAZE != 0u && scale == 1.0 && r.y > GRAZE_SCALE * thr && dc > r.y && dc < 3.0e38;
             if (grazed) {
                 coarse_t = r.x;
                 bool far = tc - r.x <= r.y + dc;
-                t = far ? tc : r.x + r.y;
+                t = far ? tc : r.x;
                 p = ro + rd * t;
-                d = far ? side * dc : map_primary(p);
+                d = side * (far ? dc : r.y);
                 scale = GRAZE_SCALE;
             } else {
                 t = r.x;
