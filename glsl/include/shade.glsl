@@ -67,6 +67,10 @@ vec3 surface_normal(vec3 p, float t, vec3 rd, vec3 plane) {
     return safe_normal(g, rd);
 }
 
+// The sampled d/t of a dip slot that holds none: a dip's is below it, the
+// value the last samples' g start at.
+const float NO_DIP = 1e20;
+
 // The smallest d/t along the shadow ray at the dips two sphere steps passed
 // (the two remembered: lo, hi their brackets, g their sampled d/t), taken into
 // kd: per dip a scan of 7 points, then golden-section search around each local
@@ -76,15 +80,15 @@ vec3 surface_normal(vec3 p, float t, vec3 rd, vec3 plane) {
 // and the searches taking turns in it: llvmpipe runs a nested loop's body at
 // least once in every pass of the outer one, and map() is inlined at every
 // call site.
-float refine_dips(vec3 pt, vec3 dir, vec2 dip_lo, vec2 dip_hi, vec2 dip_g, uint dips, float k, float kd) {
+float refine_dips(vec3 pt, vec3 dir, vec2 dip_lo, vec2 dip_hi, vec2 dip_g, float k, float kd) {
     const int SCAN = 6;
     const float r = 0.381966;  // 2 − golden ratio
     // The dip refined now (1: the second), and whether there is one.
     uint i = 0u;
-    bool live = dips > 0u && kd > 0.001;
+    bool live = dip_g.x < NO_DIP && kd > 0.001;
     if (live && !(k * dip_g.x < 2.0 * kd)) {
         i = 1u;
-        live = dips > 1u && k * dip_g.y < 2.0 * kd;
+        live = dip_g.y < NO_DIP && k * dip_g.y < 2.0 * kd;
     }
     float lo = i == 0u ? dip_lo.x : dip_lo.y;
     float span = ((i == 0u ? dip_hi.x : dip_hi.y) - lo) / float(SCAN);
@@ -153,7 +157,7 @@ float refine_dips(vec3 pt, vec3 dir, vec2 dip_lo, vec2 dip_hi, vec2 dip_g, uint 
         if (j > SCAN) {
             // The dip is done: on to the second, if it could still darken kd.
             kd = min(kd, k * best);
-            live = i == 0u && dips > 1u && kd > 0.001 && k * dip_g.y < 2.0 * kd;
+            live = i == 0u && dip_g.y < NO_DIP && kd > 0.001 && k * dip_g.y < 2.0 * kd;
             i = 1u;
             lo = dip_lo.y;
             span = (dip_hi.y - lo) / float(SCAN);
@@ -170,12 +174,13 @@ float refine_dips(vec3 pt, vec3 dir, vec2 dip_lo, vec2 dip_hi, vec2 dip_g, uint 
 // bracket [lo, hi]): a new one replaces the higher when both are taken. Two
 // hold the banding test's bound where one does not; each slot more is state
 // the loop carries through every step under llvmpipe's masks.
-void remember_dip(inout vec2 lo, inout vec2 hi, inout vec2 g, inout uint count, float a, float b, float ga) {
-    bool to_y = count == 1u || (count == 2u && g.y > g.x);
-    if (count == 2u && (to_y ? g.y : g.x) <= ga) {
+void remember_dip(inout vec2 lo, inout vec2 hi, inout vec2 g, float a, float b, float ga) {
+    // An empty slot's g is NO_DIP, above any dip's: the slot with the higher
+    // g (x where they tie) is empty or the one to replace.
+    bool to_y = g.y > g.x;
+    if ((to_y ? g.y : g.x) <= ga) {
         return;
     }
-    count = min(count + 1u, 2u);
     if (to_y) {
         lo.y = a;
         hi.y = b;
@@ -278,8 +283,7 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
     float t1 = 0.0, g1 = 1e20, t2 = 0.0, g2 = 1e20;
     vec2 dip_lo = vec2(0.0);
     vec2 dip_hi = vec2(0.0);
-    vec2 dip_g = vec2(1e20);  // the sampled d/t at each dip; the two lowest are kept
-    uint dips = 0u;
+    vec2 dip_g = vec2(NO_DIP);  // the sampled d/t at each dip; the two lowest are kept
     uint steps = 0u;
     float t = shadow_start;
     float end = dist;
@@ -302,7 +306,7 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
             // neighbours), golden-section search between the neighbours finds
             // the minimum of d/t.
             if (SHADOW_REFINE > 0u && g1 < g2 && g1 <= g && k * g1 < 2.0 * kd) {
-                remember_dip(dip_lo, dip_hi, dip_g, dips, t2, t + d, g1);
+                remember_dip(dip_lo, dip_hi, dip_g, t2, t + d, g1);
             }
             t2 = t1; g2 = g1; t1 = t; g1 = g;
         } else if (SHADOWS != SHADOWS_HARD) {
@@ -321,10 +325,10 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
     } while (t < end && steps < shadow_steps && kd > 0.001);
     // Still falling at the light: the lowest point may lie in the last two steps.
     if (SHADOWS == SHADOWS_SOFT && SHADOW_REFINE > 0u && g1 < g2 && kd > 0.001 && k * g1 < 2.0 * kd) {
-        remember_dip(dip_lo, dip_hi, dip_g, dips, t2, min(t, end), g1);
+        remember_dip(dip_lo, dip_hi, dip_g, t2, min(t, end), g1);
     }
     if (SHADOWS == SHADOWS_SOFT && SHADOW_REFINE > 0u) {
-        kd = refine_dips(pt, dir, dip_lo, dip_hi, dip_g, dips, k, kd);
+        kd = refine_dips(pt, dir, dip_lo, dip_hi, dip_g, k, kd);
     }
     return SHADOWS == SHADOWS_HARD ? 1.0 : clamp(kd, 0.0, 1.0);
 }
