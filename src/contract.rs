@@ -21,7 +21,7 @@ pub const BINDINGS: &[(&str, u32)] = &[
 ];
 
 /// Specialisation-constant ids, in the order `gpu_types::spec_constants` fills
-/// them (ids 0 to 18 are render.comp's; 19 is naive.comp's own).
+/// them (ids 0 to 19 are render.comp's; 20 is naive.comp's own).
 pub const SPEC_IDS: &[(&str, u32)] = &[
     ("WORKGROUP_X", 0),
     ("WORKGROUP_Y", 1),
@@ -42,7 +42,8 @@ pub const SPEC_IDS: &[(&str, u32)] = &[
     ("CLIP_PLANES", 16),
     ("PIXEL_PASSES", 17),
     ("GRAZE", 18),
-    ("NAIVE_COUNT", 19),
+    ("SELECT_MINMAX", 19),
+    ("NAIVE_COUNT", 20),
 ];
 
 /// The binding of `name`.

@@ -57,11 +57,8 @@ fn compute_and_fragment_agree_bit_for_bit_on_every_scene_and_view() {
 fn every_workgroup_order_renders_the_same_frame() {
     let Some(ctx) = validated() else { return };
     let base = RenderSettings::new(150, 86);
-    let expected = if ctx.renderer().device().info().kind == "cpu" {
-        WorkgroupOrder::Spread
-    } else {
-        WorkgroupOrder::Rows
-    };
+    let expected =
+        if ctx.renderer().device().info().is_cpu() { WorkgroupOrder::Spread } else { WorkgroupOrder::Rows };
     assert_eq!(ctx.renderer().workgroup_order(&base), expected);
     drop(ctx);
     par_map(&bundled_scenes(), |renderer, info| {

@@ -1,6 +1,7 @@
 #ifndef MARCHER_MARCH_GLSL
 #define MARCHER_MARCH_GLSL
 #include "counters.glsl"
+#include "minmax.glsl"
 // ---------------------------------------------------------------------------
 // Tracers along a ray: sphere tracing by STRATEGY, and fixed-step marching.
 // Needs uniforms.glsl, options.glsl and the scene's map() (through counters.glsl).
@@ -15,7 +16,7 @@ struct MarchResult {
 // A few float32 ulps of the point's coordinates and of t: no threshold is below it.
 float ulp_floor(vec3 p, float t) {
     vec3 a = abs(p);
-    return 4.0 * 1.1920929e-7 * max(max(a.x, a.y), max(a.z, t));
+    return 4.0 * 1.1920929e-7 * max2(max2(a.x, a.y), max2(a.z, t));
 }
 
 // The hit threshold at p, t along a ray: the lecture's absolute eps for the plain
@@ -26,7 +27,7 @@ float hit_threshold(vec3 p, float t) {
     if (STRATEGY == STRATEGY_PLAIN) {
         return eps;
     }
-    return max(eps * pixel_cone * t, ulp_floor(p, t));
+    return max2(eps * pixel_cone * t, ulp_floor(p, t));
 }
 
 // The span [lo, hi] of the ray inside box piece i (lo > hi: it misses), with

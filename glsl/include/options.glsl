@@ -29,6 +29,8 @@ layout(constant_id = SPEC_ID_PIXEL_PASSES) const uint PIXEL_PASSES = 1u;
 // bound the distance by construction (no twist, bend or height field: their
 // divisors are estimates).
 layout(constant_id = SPEC_ID_GRAZE) const uint GRAZE = 0u;
+// 1 on a CPU device: min2 and max2 (minmax.glsl) as a comparison and a select.
+layout(constant_id = SPEC_ID_SELECT_MINMAX) const uint SELECT_MINMAX = 0u;
 
 const uint VIEW_SHADED = 0u;
 const uint VIEW_STEPS = 1u;

@@ -1,5 +1,6 @@
 #ifndef MARCHER_SDF_OPS_GLSL
 #define MARCHER_SDF_OPS_GLSL
+#include "minmax.glsl"
 // ---------------------------------------------------------------------------
 // Combinations (op_*) and domain operators (p_*). Each says whether the result
 // is an exact distance or only a bound, given exact inputs. Generated scene code
@@ -8,17 +9,17 @@
 
 // Union: min. Exact outside both shapes, a bound inside.
 float op_union(float a, float b) {
-    return min(a, b);
+    return min2(a, b);
 }
 
 // Intersection: max. A bound.
 float op_intersection(float a, float b) {
-    return max(a, b);
+    return max2(a, b);
 }
 
 // Difference a − b: max(a, −b). A bound.
 float op_difference(float a, float b) {
-    return max(a, -b);
+    return max2(a, -b);
 }
 
 // Polynomial smooth minimum, blend radius k in distance units (k > 0). A bound:

@@ -18,8 +18,8 @@
 // never below a few ulps of |p| (float32 has 2^-23 relative precision).
 float normal_step(vec3 p, float t) {
     vec3 a = abs(p);
-    float ulps = 8.0 * max(max(a.x, a.y), max(a.z, 1.0)) * 1.1920929e-7;
-    return max(0.5 * pixel_cone * t, ulps);
+    float ulps = 8.0 * max2(max2(a.x, a.y), max(a.z, 1.0)) * 1.1920929e-7;
+    return max2(0.5 * pixel_cone * t, ulps);
 }
 
 // A unit gradient, or — where it vanishes (a crease, a medial axis) — the
@@ -206,7 +206,7 @@ float shadow_threshold(vec3 q, float t, float slope) {
     if (STRATEGY == STRATEGY_PLAIN) {
         return eps;
     }
-    return max(slope * t, ulp_floor(q, t));
+    return max2(slope * t, ulp_floor(q, t));
 }
 
 // Narrows [lo, hi] to where c + s·t ≥ 0.
@@ -300,7 +300,7 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
         }
         if (SHADOWS == SHADOWS_SOFT) {
             float g = d / t;
-            kd = min(kd, k * g);
+            kd = min2(kd, k * g);
             // Sphere steps pass the closest approach to a shape beside the ray,
             // which bands the penumbra. Where the samples dip (g1 below both
             // neighbours), golden-section search between the neighbours finds

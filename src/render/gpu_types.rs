@@ -162,7 +162,8 @@ pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
 /// ([`crate::render::clip::clip_kinds`]); `passes`: the pixels each compute
 /// invocation renders ([`crate::render::Renderer::pixels_per_invocation`]);
 /// `graze`: march_sphere's graze test on (asked for, and the field bounds the
-/// distance by construction: [`crate::scene::LNode::exact_bound`]).
+/// distance by construction: [`crate::scene::LNode::exact_bound`]); `cpu`: the
+/// device is a CPU (minmax.glsl's selects).
 #[must_use]
 pub fn spec_constants(
     workgroup: [u32; 2],
@@ -171,6 +172,7 @@ pub fn spec_constants(
     clip: [u32; 2],
     passes: u32,
     graze: bool,
+    cpu: bool,
 ) -> [u32; SPEC_CONSTANTS] {
     let values = [
         ("WORKGROUP_X", workgroup[0]),
@@ -192,6 +194,7 @@ pub fn spec_constants(
         ("CLIP_PLANES", clip[1]),
         ("PIXEL_PASSES", passes),
         ("GRAZE", u32::from(graze)),
+        ("SELECT_MINMAX", u32::from(cpu)),
     ];
     let mut spec = [0; SPEC_CONSTANTS];
     for (name, v) in values {

@@ -121,7 +121,8 @@ impl Renderer {
         settings: &RenderSettings,
         points: &[[f32; 3]],
     ) -> Result<Vec<(f32, u32)>> {
-        let spec = spec_constants(WORKGROUP, settings, false, [0, 0], 1, false);
+        let spec =
+            spec_constants(WORKGROUP, settings, false, [0, 0], 1, false, self.device().info().is_cpu());
         let (pipeline, _) = self.pipeline(scene, MAP_PROBE_ENTRY, PROBE_BINDINGS, &spec)?;
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
         let out =
@@ -151,7 +152,7 @@ impl Renderer {
         // marched (shade.glsl, shadow_span).
         let frame = probe_frame(scene, settings, true)?;
         let clip = clip_kinds(&frame.1.clip, frame.1.clip_count);
-        let spec = spec_constants(WORKGROUP, settings, false, clip, 1, false);
+        let spec = spec_constants(WORKGROUP, settings, false, clip, 1, false, self.device().info().is_cpu());
         let (pipeline, _) = self.pipeline(scene, SHADOW_PROBE_ENTRY, PROBE_BINDINGS, &spec)?;
         #[allow(clippy::cast_precision_loss)]
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], light as f32]).collect();

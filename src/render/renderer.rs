@@ -366,7 +366,7 @@ impl Renderer {
     #[must_use]
     pub fn workgroup_order(&self, settings: &RenderSettings) -> WorkgroupOrder {
         match settings.workgroup_order {
-            WorkgroupOrder::Auto if self.device.info().kind == "cpu" => WorkgroupOrder::Spread,
+            WorkgroupOrder::Auto if self.device.info().is_cpu() => WorkgroupOrder::Spread,
             WorkgroupOrder::Auto => WorkgroupOrder::Rows,
             order => order,
         }
@@ -378,7 +378,7 @@ impl Renderer {
     #[must_use]
     pub fn pixels_per_invocation(&self, settings: &RenderSettings) -> u32 {
         match settings.pixels_per_invocation {
-            0 if self.device.info().kind == "cpu" => 4,
+            0 if self.device.info().is_cpu() => 4,
             0 => 1,
             n => n,
         }
@@ -522,6 +522,7 @@ impl Renderer {
             clip,
             passes,
             settings.graze_test && lowered.root.exact_bound(),
+            self.device.info().is_cpu(),
         )
         .to_vec();
         if let Pass::Naive { count } = pass {

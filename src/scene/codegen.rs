@@ -667,11 +667,12 @@ float site_param(uint i, float literal) {
 
 /// Bound tests, in every generated scene: `SKIP` and the box distance.
 const BOUND_PRELUDE: &str = "#include \"options.glsl\"
+#include \"minmax.glsl\"
 
 // Distance from p to the box [lo, hi] (0 inside).
 float bound_box(vec3 p, vec3 lo, vec3 hi) {
     bound_tests++;
-    return length(max(max(lo - p, p - hi), vec3(0.0)));
+    return length(max(max2(lo - p, p - hi), vec3(0.0)));
 }
 
 // The bound test in front of a subtree or a table node: whether to skip it,

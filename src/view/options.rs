@@ -208,6 +208,7 @@ mod tests {
             (14, "RECORD", u32::from(crate::render::RenderSettings::new(1, 1).pixel_data)),
             (15, "CLIP_BOXES", 0),
             (16, "CLIP_PLANES", 0),
+            (19, "SELECT_MINMAX", 0),
         ] {
             assert!(
                 glsl.contains(&format!(

@@ -23,6 +23,15 @@ pub struct DeviceInfo {
     pub unusable: Option<String>,
 }
 
+impl DeviceInfo {
+    /// Whether the device is a CPU (lavapipe): the renderer schedules and
+    /// specialises its shaders for SIMD lanes under one mask there.
+    #[must_use]
+    pub fn is_cpu(&self) -> bool {
+        self.kind == "cpu"
+    }
+}
+
 struct Candidate {
     physical: vk::PhysicalDevice,
     info: DeviceInfo,

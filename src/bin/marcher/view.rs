@@ -361,7 +361,7 @@ impl ApplicationHandler<Wake> for App<'_> {
         let made = event_loop.create_window(attributes).map_err(|e| e.to_string()).and_then(|w| {
             let w = Rc::new(w);
             let device = self.renderer.device();
-            let gpu = device.info().kind != "cpu";
+            let gpu = !device.info().is_cpu();
             let swap = match self.cli.present {
                 Present::Swapchain => true,
                 Present::Softbuffer => false,
