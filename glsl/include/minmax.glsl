@@ -5,8 +5,8 @@
 // min and max of two values that are never NaN. On a CPU device
 // (SELECT_MINMAX) a comparison and a select: llvmpipe's min and max return the
 // other operand where one is NaN, three instructions where these take two.
-// Distances and the marchers' thresholds use them; code that relies on the
-// NaN rule (clip_box) keeps min and max.
+// Distances and the marchers' thresholds use them; clip_box, which relies on
+// the NaN rule, and op_repeat_bound (tests/parity.rs) keep min and max.
 // ---------------------------------------------------------------------------
 float min2(float a, float b) {
     return SELECT_MINMAX != 0u ? (a < b ? a : b) : min(a, b);

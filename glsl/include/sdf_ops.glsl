@@ -246,6 +246,8 @@ vec3 p_repeat_count(inout vec3 p, vec3 period, vec3 count) {
 // box)) never exceeds the distance to the nearest copy. Exact where the own
 // copy is nearest.
 float op_repeat_bound(float d, vec3 p_cell, vec3 cell, vec3 period, vec3 count, vec3 gap, vec3 lo, vec3 hi) {
+    // min and max, not min2 and max2: with selects the driver's specialisation
+    // and ours rounded repeat's central-difference normals 8e-5 apart.
     float wall = 3.0e38;
     vec3 out_of_row = vec3(0.0);
     for (int i = 0; i < 3; i++) {
