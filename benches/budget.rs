@@ -35,7 +35,7 @@ fn main() {
         ("strategy enhanced", with_strategy(Strategy::Enhanced)),
         ("strategy relaxed", with_strategy(Strategy::Relaxed)),
         ("no skipping", RenderSettings { skip: false, ..base.clone() }),
-        ("graze test on", RenderSettings { graze_test: true, ..base.clone() }),
+        ("coarse silhouettes", RenderSettings { fine_silhouettes: false, ..base.clone() }),
     ];
     println!("budget bench: {w}x{h}, {rounds} rounds, device {}", renderer.device().info().name);
     for info in bundled_scenes() {

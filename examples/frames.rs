@@ -3,7 +3,7 @@
 //! frames and a run of one, halved, is one frame's work (BENCHMARKS.md).
 //!
 //! `cargo run --release --example frames -- SCENE N [OPTIONS]`, OPTIONS a
-//! `;`-separated list of `naive`, `graze`, `strategy=S`, `shadows=S`, `refine=N`,
+//! `;`-separated list of `naive`, `coarse`, `strategy=S`, `shadows=S`, `refine=N`,
 //! `view=V`, `max_dist=D`, `size=WxH` (default 640x360, colour only),
 //! `pixels=N` (pixels per invocation).
 //!
@@ -31,7 +31,7 @@ fn main() {
         let (k, v) = option.split_once('=').unwrap_or((option, ""));
         match k {
             "naive" => naive = true,
-            "graze" => s.graze_test = true,
+            "coarse" => s.fine_silhouettes = false,
             "strategy" => s.set_strategy(value::<Strategy>(v)),
             "shadows" => s.shadows = value::<Shadows>(v),
             "refine" => s.shadow_refine = v.parse().expect("refine: a number"),

@@ -41,7 +41,7 @@ pub const SPEC_IDS: &[(&str, u32)] = &[
     ("CLIP_BOXES", 15),
     ("CLIP_PLANES", 16),
     ("PIXEL_PASSES", 17),
-    ("GRAZE", 18),
+    ("FINE_SILHOUETTES", 18),
     ("SELECT_MINMAX", 19),
     ("NAIVE_COUNT", 20),
 ];

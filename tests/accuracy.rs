@@ -174,23 +174,27 @@ fn silhouettes_match_the_pixel_centre_ray_at_a_wide_angle() {
     // Every bundled scene at its camera's position with a 90° field of view,
     // where a pixel's footprint is widest: the frame's hit or miss against the
     // pixel-centre ray's own (the reference's interval search with no grazing
-    // band). `repeat` is held to 240 pixels at the defaults, above the goal:
-    // its rows of cubes shrink to sub-pixel size at the horizon, where rays
-    // graze one cube after another; with the graze test
-    // (`RenderSettings::graze_test`) it meets the goal too.
+    // band). The finer threshold of rays with no plane behind them
+    // (`RenderSettings::fine_silhouettes`, on by default) is what holds
+    // `repeat` to it: its rows of cubes run out to max_dist at the horizon,
+    // where a ray that grazes one meets nothing behind; with the coarse
+    // threshold those silhouettes grow by up to a quarter footprint, and the
+    // case below shows that the assertion sees it.
+    let wide = |name: &str| {
+        let scene = CompiledScene::bundled(name).expect("bundled");
+        let camera = marcher::render::Camera { lens: marcher::render::Lens::FovY(90.0), ..scene.camera() };
+        let settings = RenderSettings { camera: Some(camera), ..base() };
+        (scene, settings)
+    };
     let cases: Vec<(&str, CompiledScene, RenderSettings)> = bundled_scenes()
         .into_iter()
         .map(|info| {
-            let scene = CompiledScene::bundled(info.name).expect("bundled");
-            let camera =
-                marcher::render::Camera { lens: marcher::render::Lens::FovY(90.0), ..scene.camera() };
-            (info.name, scene, RenderSettings { camera: Some(camera), ..base() })
+            let (scene, settings) = wide(info.name);
+            (info.name, scene, settings)
         })
         .chain(std::iter::once({
-            let scene = CompiledScene::bundled("repeat").expect("bundled");
-            let camera =
-                marcher::render::Camera { lens: marcher::render::Lens::FovY(90.0), ..scene.camera() };
-            ("repeat, graze test", scene, RenderSettings { camera: Some(camera), graze_test: true, ..base() })
+            let (scene, settings) = wide("repeat");
+            ("repeat, coarse silhouettes", scene, RenderSettings { fine_silhouettes: false, ..settings })
         }))
         .collect();
     let Some(reports) = par_map(&cases, |renderer, (name, scene, settings)| {
@@ -208,12 +212,16 @@ fn silhouettes_match_the_pixel_centre_ray_at_a_wide_angle() {
             e.grazing,
             e.centre_undecided
         );
-        let held = if *name == "repeat" { e.centre_mismatches <= 240 } else { centre_within_goal(e) };
-        assert!(
-            held,
-            "{name} at 90°: {} centre-ray mismatches, {} undecided",
-            e.centre_mismatches, e.centre_undecided
-        );
+        if name.ends_with("coarse silhouettes") {
+            assert!(!centre_within_goal(e), "{name} at 90°: within the goal with the coarse threshold");
+        } else {
+            assert!(
+                centre_within_goal(e),
+                "{name} at 90°: {} centre-ray mismatches, {} undecided",
+                e.centre_mismatches,
+                e.centre_undecided
+            );
+        }
     }
 }
 

@@ -85,7 +85,9 @@ fn a_glsl_ball_renders_the_built_in_sphere_bit_for_bit_and_false_claims_are_refu
     write("steep.glsl", "float sd_steep(vec3 p) {\n    return 2.0 * (length(p) - 1.0);\n}\n");
     write("typo.glsl", "float sd_ball(vec3 p) {\n    return lenth(p) - 1.0;\n}\n");
     let load = |path: &std::path::Path| CompiledScene::from_file(path, None);
-    let settings = RenderSettings::new(96, 54);
+    // The same threshold for both: a GLSL field's bound is its author's claim,
+    // so it keeps the coarse one where the sphere's exact field takes the finer.
+    let settings = RenderSettings { fine_silhouettes: false, ..RenderSettings::new(96, 54) };
     let authored = scene_with(
         &dir,
         "a.scene",

@@ -173,7 +173,7 @@ fn stats_prints_the_schema() {
             "--cone",
             "--pixels-per-invocation",
             "2",
-            "--graze-test",
+            "--coarse-silhouettes",
             "-o",
             "r.png",
         ],

@@ -133,7 +133,7 @@ fn specialised_spirv_renders_what_the_driver_specialises() {
             s.tracer = Tracer::Fixed;
             s.fixed_step = 0.05;
         }),
-        with(&|s| s.graze_test = true),
+        with(&|s| s.fine_silhouettes = false),
     ];
     let scenes = bundled_scenes();
     let names: Vec<(usize, &str)> = scenes.iter().map(|s| s.name).enumerate().collect();

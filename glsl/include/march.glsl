@@ -153,9 +153,10 @@ bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out float tp, out ve
 // two starts of the same ray; march_relaxed's bracket, below, needs the six.)
 const uint REFINE_STEPS = 6u;
 
-// The finer threshold a grazing ray marches on with, as a fraction of the
-// threshold: a ray whose closest approach stays above it is a miss there.
-const float GRAZE_SCALE = 0.125;
+// The threshold's scale on a primary ray that has no plane behind it within
+// max_dist (march_sphere): a ray passing a surface farther than this fraction
+// of the threshold is a miss there.
+const float SILHOUETTE_SCALE = 0.125;
 
 // How close to the surface a refined hit needs to be, as a fraction of the
 // threshold.
@@ -169,19 +170,13 @@ float secant(float ta, float da, float tb, float db) {
     return tb + db * (tb - ta) / (da - db);
 }
 
-// refine_hit's (t, d) at the hit, and the last sample it did not keep, (tc,
-// dc) (dc = 3e38: none): a dc above the kept d shows where the ray went on
-// past its closest approach.
-vec2 refine_hit_graze(vec3 ro, vec3 rd, float side, float ta, float da, float tb, float db, float thr,
-                      out float tc, out float dc) {
+float refine_hit(vec3 ro, vec3 rd, float side, float ta, float da, float tb, float db, float thr) {
     // Loops here are tested at the end: llvmpipe runs a loop tested at the
     // top once more than its trip count, map() and all (docs/performance.md).
     uint i = 0u;
-    tc = tb;
-    dc = 3.0e38;
     if (worth_refining(da, db, thr)) do {
-        tc = secant(ta, da, tb, db);
-        dc = side * map_primary(ro + rd * tc);
+        float tc = secant(ta, da, tb, db);
+        float dc = side * map_primary(ro + rd * tc);
         if (abs(dc) >= abs(db)) {
             break;
         }
@@ -189,15 +184,9 @@ vec2 refine_hit_graze(vec3 ro, vec3 rd, float side, float ta, float da, float tb
         da = db;
         tb = tc;
         db = dc;
-        dc = 3.0e38;
         i++;
     } while (i < REFINE_STEPS && worth_refining(da, db, thr));
-    return vec2(tb, db);
-}
-
-float refine_hit(vec3 ro, vec3 rd, float side, float ta, float da, float tb, float db, float thr) {
-    float tc, dc;
-    return refine_hit_graze(ro, rd, side, ta, da, tb, db, thr, tc, dc).x;
+    return tb;
 }
 
 // The grazing band at t along a primary ray: the pixel cone's radius, half a
@@ -280,11 +269,12 @@ const float GRAZE_MARGIN = 1.5;
 // ray that leaves the clip range or passes max_dist stops as a miss. The step is
 // |d|, taken away from the side the ray starts on, so a camera inside a shape
 // finds its inside (the lecture's t += d would walk backwards out of it). With
-// the relative strategy the threshold grows with t, and a hit the secant does
-// not bring close may be a graze: the ray marches on at GRAZE_SCALE of the
-// threshold (an outer loop that takes a second pass only for such rays), so a
-// ray passing a silhouette within a quarter footprint is not a hit for that.
-MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, out float side) {
+// the relative strategy the threshold grows with t. A ray from outside with no
+// plane behind it within max_dist (`backed` false) marches to SILHOUETTE_SCALE
+// of it, so one passing a silhouette against the sky within a quarter footprint
+// is a miss, as the pixel-centre ray is; a backed ray keeps the threshold, as
+// march() takes the plane where it misses: a hit either way.
+MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, bool backed, out float side) {
     float t = t0;
     uint steps = 0u;
     vec3 p = ro + rd * t;
@@ -292,55 +282,23 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, out float side) {
     side = d >= 0.0 ? 1.0 : -1.0;
     float prev_t = t;
     float prev_d = 3.0e38;
+    float scale = FINE_SILHOUETTES != 0u && !(backed && side > 0.0) ? SILHOUETTE_SCALE : 1.0;
     // A first sample (where the ray enters a clip piece) already within the
     // threshold still takes one plain step, so the secant has two samples.
-    bool first = STRATEGY != STRATEGY_PLAIN && worth_refining(3.0e38, side * d, hit_threshold(p, t));
-    // The threshold's scale: 1, then GRAZE_SCALE once the ray has grazed.
-    float scale = 1.0;
-    bool hit = false;
-    bool grazed = false;
-    float coarse_t = -1.0;  // the hit a graze's second pass set aside
-    [[dont_unroll]] do {
-        if ((abs(d) > scale * hit_threshold(p, t) || first) && steps < max_steps && t <= t1) do {
-            prev_t = t;
-            prev_d = side * d;
-            t += side * d;
-            p = ro + rd * t;
-            d = map_primary(p);
-            steps++;
-        } while ((abs(d) > scale * hit_threshold(p, t) || (first && steps == 0u)) && steps < max_steps && t <= t1);
-        first = false;
-        hit = abs(d) <= scale * hit_threshold(p, t) && t <= t1;
-        grazed = false;
-        if (hit && STRATEGY != STRATEGY_PLAIN && steps > 0u) {
-            // A surface the secant finds beyond the clip range or max_dist is a miss.
-            float thr = scale * hit_threshold(p, t);
-            float tc, dc;
-            vec2 r = refine_hit_graze(ro, rd, side, prev_t, prev_d, t, side * d, thr, tc, dc);
-            // A ray the secant did not bring within GRAZE_SCALE of the
-            // threshold may be grazing the surface: it marches on at the finer
-            // threshold, from the far sample where the two samples' spheres
-            // cover the ray between them, else from the refined point, whose
-            // sphere step the loop takes: a map() call here would run under
-            // llvmpipe's mask in every vector, grazing or not.
-            grazed = GRAZE != 0u && scale == 1.0 && r.y > GRAZE_SCALE * thr && dc > r.y && dc < 3.0e38;
-            if (grazed) {
-                coarse_t = r.x;
-                bool far = tc - r.x <= r.y + dc;
-                t = far ? tc : r.x;
-                p = ro + rd * t;
-                d = side * (far ? dc : r.y);
-                scale = GRAZE_SCALE;
-            } else {
-                t = r.x;
-                hit = t <= t1;
-            }
-        }
-    } while (grazed);
-    // A second pass the step cap ended decided nothing: the first pass's hit stands.
-    if (!hit && coarse_t >= 0.0 && steps >= max_steps && coarse_t <= t1) {
-        t = coarse_t;
-        hit = true;
+    bool first = STRATEGY != STRATEGY_PLAIN && worth_refining(3.0e38, side * d, scale * hit_threshold(p, t));
+    if ((abs(d) > scale * hit_threshold(p, t) || first) && steps < max_steps && t <= t1) do {
+        prev_t = t;
+        prev_d = side * d;
+        t += side * d;
+        p = ro + rd * t;
+        d = map_primary(p);
+        steps++;
+    } while ((abs(d) > scale * hit_threshold(p, t) || (first && steps == 0u)) && steps < max_steps && t <= t1);
+    bool hit = abs(d) <= scale * hit_threshold(p, t) && t <= t1;
+    if (hit && STRATEGY != STRATEGY_PLAIN && steps > 0u) {
+        // A surface the secant finds beyond the clip range or max_dist is a miss.
+        t = refine_hit(ro, rd, side, prev_t, prev_d, t, side * d, scale * hit_threshold(p, t));
+        hit = t <= t1;
     }
     return MarchResult(t, steps, hit);
 }
@@ -732,7 +690,7 @@ MarchResult march(vec3 ro, vec3 rd) {
     float t_end = t0 > 0.0 ? min(t1, tp) : t1;
     float side;
     MarchResult m = STRATEGY >= STRATEGY_RELAXED ? march_relaxed(ro, rd, t0, t_end, side)
-                                                 : march_sphere(ro, rd, t0, t_end, side);
+                                                 : march_sphere(ro, rd, t0, t_end, tp <= max_dist, side);
     // Past the other pieces, with steps to spare, from outside: the plane.
     if (!m.hit && side > 0.0 && m.steps < max_steps && tp <= max_dist) {
         march_plane_normal = tp_n;

@@ -161,8 +161,9 @@ pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
 /// `clip`: how many box and half-space pieces the frame's `clip` holds
 /// ([`crate::render::clip::clip_kinds`]); `passes`: the pixels each compute
 /// invocation renders ([`crate::render::Renderer::pixels_per_invocation`]);
-/// `graze`: march_sphere's graze test on (asked for, and the field bounds the
-/// distance by construction: [`crate::scene::LNode::exact_bound`]); `cpu`: the
+/// `fine_silhouettes`: march_sphere's finer threshold where no plane lies
+/// behind a ray (asked for, and the field bounds the distance by construction:
+/// [`crate::scene::LNode::exact_bound`]); `cpu`: the
 /// device is a CPU (minmax.glsl's selects).
 #[must_use]
 pub fn spec_constants(
@@ -171,7 +172,7 @@ pub fn spec_constants(
     rebased: bool,
     clip: [u32; 2],
     passes: u32,
-    graze: bool,
+    fine_silhouettes: bool,
     cpu: bool,
 ) -> [u32; SPEC_CONSTANTS] {
     let values = [
@@ -193,7 +194,7 @@ pub fn spec_constants(
         ("CLIP_BOXES", clip[0]),
         ("CLIP_PLANES", clip[1]),
         ("PIXEL_PASSES", passes),
-        ("GRAZE", u32::from(graze)),
+        ("FINE_SILHOUETTES", u32::from(fine_silhouettes)),
         ("SELECT_MINMAX", u32::from(cpu)),
     ];
     let mut spec = [0; SPEC_CONSTANTS];

@@ -521,7 +521,7 @@ impl Renderer {
             origin != glam::DVec3::ZERO,
             clip,
             passes,
-            settings.graze_test && lowered.root.exact_bound(),
+            settings.fine_silhouettes && lowered.root.exact_bound(),
             self.device.info().is_cpu(),
         )
         .to_vec();

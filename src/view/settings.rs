@@ -76,13 +76,14 @@ pub struct RenderSettings {
     /// box is no nearer than the nearest distance found (`marcher --no-skip`
     /// turns it off; ray clipping to the scene's bounds stays either way).
     pub skip: bool,
-    /// The graze test (`relative` strategy): a hit the secant does not bring
-    /// within an eighth of the threshold marches on at that finer threshold,
-    /// so a ray passing a silhouette within a quarter footprint is not a hit
-    /// for that. On fields that bound the distance by construction (no twist,
-    /// bend or height field); it costs a few per cent of a frame
-    /// (docs/accuracy.md).
-    pub graze_test: bool,
+    /// Silhouettes as the pixel-centre ray sees them (`relative` strategy; on
+    /// by default): a ray from outside with no plane behind it within
+    /// `max_dist` marches to an eighth of the hit threshold, so one passing a
+    /// silhouette against the sky within a quarter footprint is a miss, not a
+    /// hit; where a plane lies behind, such a ray is a hit either way and
+    /// keeps the threshold. On fields that bound the distance by construction
+    /// (no twist, bend or height field) (docs/accuracy.md).
+    pub fine_silhouettes: bool,
     /// Write the per-pixel record ([`Frame::pixels`](crate::view::Frame::pixels): depth, normal, steps,
     /// material and the evaluation counters). Off, a frame carries its colour
     /// only and the shader writes no record and keeps no counter: what a plain
@@ -142,7 +143,7 @@ impl RenderSettings {
             slice_plane: [0.0, 0.0, 1.0, 0.0],
             slice_spacing: 0.25,
             skip: true,
-            graze_test: false,
+            fine_silhouettes: true,
             pixel_data: true,
             rows: None,
         }

@@ -259,12 +259,11 @@ struct Cli {
     /// A ray that passes this distance is a miss (default: the scene's `far`, else 100).
     #[arg(long, allow_negative_numbers = true, help_heading = QUALITY)]
     max_dist: Option<f32>,
-    /// The graze test (--strategy relative): a hit the secant does not bring
-    /// close marches on at an eighth of the threshold, so silhouettes match the
-    /// pixel-centre ray; a few per cent slower. Fields with a twist, bend or
-    /// height field keep the plain test.
+    /// Rays with no plane behind them keep the hit threshold (--strategy
+    /// relative) rather than an eighth of it: silhouettes against the sky then
+    /// grow by up to a quarter footprint beyond the pixel-centre ray's.
     #[arg(long, help_heading = QUALITY)]
-    graze_test: bool,
+    coarse_silhouettes: bool,
     /// Use the first Vulkan device whose name contains NAME (any case).
     #[arg(long, value_name = "NAME", help_heading = DIAGNOSTICS)]
     device: Option<String>,
@@ -821,7 +820,7 @@ fn settings_from(
     settings.omega = cli.omega.unwrap_or(settings.omega);
     settings.max_dist = cli.max_dist.or(settings.max_dist);
     settings.skip = !cli.no_skip;
-    settings.graze_test = cli.graze_test;
+    settings.fine_silhouettes = !cli.coarse_silhouettes;
     // The per-pixel record only where something reads it: an EXR's data,
     // --stats and --error.
     settings.pixel_data = cli.stats || cli.error || format == output::Format::Exr;
