@@ -273,7 +273,8 @@ const float GRAZE_MARGIN = 1.5;
 // plane behind it within max_dist (`backed` false) marches to SILHOUETTE_SCALE
 // of it, so one passing a silhouette against the sky within a quarter footprint
 // is a miss, as the pixel-centre ray is; a backed ray keeps the threshold, as
-// march() takes the plane where it misses: a hit either way.
+// march() takes the plane where it misses: a hit either way. (A ray from
+// inside a shape meets its inside surface.)
 MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, bool backed, out float side) {
     float t = t0;
     uint steps = 0u;
@@ -282,7 +283,9 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, bool backed, out 
     side = d >= 0.0 ? 1.0 : -1.0;
     float prev_t = t;
     float prev_d = 3.0e38;
-    float scale = FINE_SILHOUETTES != 0u && !(backed && side > 0.0) ? SILHOUETTE_SCALE : 1.0;
+    // plain keeps the lecture's absolute threshold.
+    bool fine = STRATEGY != STRATEGY_PLAIN && FINE_SILHOUETTES != 0u && side > 0.0 && !backed;
+    float scale = fine ? SILHOUETTE_SCALE : 1.0;
     // A first sample (where the ray enters a clip piece) already within the
     // threshold still takes one plain step, so the secant has two samples.
     bool first = STRATEGY != STRATEGY_PLAIN && worth_refining(3.0e38, side * d, scale * hit_threshold(p, t));
@@ -294,7 +297,9 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, bool backed, out 
         d = map_primary(p);
         steps++;
     } while ((abs(d) > scale * hit_threshold(p, t) || (first && steps == 0u)) && steps < max_steps && t <= t1);
-    bool hit = abs(d) <= scale * hit_threshold(p, t) && t <= t1;
+    // A fine ray the step cap ends within the threshold is crawling along a
+    // surface, not passing it: a hit, as it would be without the finer scale.
+    bool hit = abs(d) <= (fine && steps >= max_steps ? 1.0 : scale) * hit_threshold(p, t) && t <= t1;
     if (hit && STRATEGY != STRATEGY_PLAIN && steps > 0u) {
         // A surface the secant finds beyond the clip range or max_dist is a miss.
         t = refine_hit(ro, rd, side, prev_t, prev_d, t, side * d, scale * hit_threshold(p, t));

@@ -295,8 +295,10 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
     if (t < end && shadow_steps > 0u) do {
         vec3 q = pt + t * dir;
         float d = abs(map_shadow(q));
+        // A hit ends the loop through kd rather than a return, which llvmpipe
+        // would carry as one more mask through every step.
         if (d < shadow_threshold(q, t, slope)) {
-            return 0.0;
+            kd = 0.0;
         }
         if (SHADOWS == SHADOWS_SOFT) {
             float g = d / t;
@@ -330,7 +332,7 @@ float shadow(vec3 pt, vec3 dir, float dist, float k) {
     if (SHADOWS == SHADOWS_SOFT && SHADOW_REFINE > 0u) {
         kd = refine_dips(pt, dir, dip_lo, dip_hi, dip_g, k, kd);
     }
-    return SHADOWS == SHADOWS_HARD ? 1.0 : clamp(kd, 0.0, 1.0);
+    return clamp(kd, 0.0, 1.0);
 }
 
 // Ambient occlusion from the distance field: five samples along the normal, each
