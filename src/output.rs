@@ -449,6 +449,10 @@ pub struct Stats {
     pub skip: bool,
     /// Whether the cone pre-pass ran (`--cone`).
     pub cone: bool,
+    /// Whether rays with no plane behind them were asked to take the finer
+    /// threshold (`--coarse-silhouettes`: false; `relative` only, on fields
+    /// that bound the distance).
+    pub fine_silhouettes: bool,
     /// Primitive functions evaluated, for every purpose.
     pub primitive_evals: u64,
     /// Bound tests (a subtree's or a table node's box), for every purpose.

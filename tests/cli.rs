@@ -141,6 +141,7 @@ fn stats_prints_the_schema() {
     assert!(v["steps"]["max"].as_u64().expect("steps.max") <= v["max_steps"].as_u64().expect("max_steps"));
     assert!(v["capped"].as_u64().is_some());
     assert_eq!(v["skip"], true);
+    assert_eq!(v["fine_silhouettes"], true);
     assert!(v["primitive_evals"].as_u64().expect("primitive_evals") > 0);
     assert_eq!(v["bound_tests"], 0, "spheres has no union big enough for a table");
     let img = image::open(dir.join("s.png")).expect("s.png");
@@ -181,8 +182,14 @@ fn stats_prints_the_schema() {
     assert_clean_success(&o);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
     assert_eq!(
-        (&v["lanes"], &v["cone"], &v["pixels_per_invocation"], &on.0),
-        (&serde_json::json!("rows"), &serde_json::json!(true), &serde_json::json!(2), &Some(true))
+        (&v["lanes"], &v["cone"], &v["pixels_per_invocation"], &v["fine_silhouettes"], &on.0),
+        (
+            &serde_json::json!("rows"),
+            &serde_json::json!(true),
+            &serde_json::json!(2),
+            &serde_json::json!(false),
+            &Some(true)
+        )
     );
     let (skips, coherent) =
         (v["skips"].as_u64().expect("skips"), v["coherent_skips"].as_u64().expect("coherent"));

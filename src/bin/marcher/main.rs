@@ -903,6 +903,7 @@ fn print_stats(
         map_evals: frame.map_evals(),
         skip: settings.skip,
         cone: settings.cone,
+        fine_silhouettes: settings.fine_silhouettes,
         primitive_evals: frame.primitive_evals(),
         bound_tests: frame.bound_tests(),
         skips,
