@@ -351,3 +351,39 @@ fn the_naive_baseline_renders_every_scene_and_counts_its_evaluations() {
         assert!(psnr > 15.0, "{}: naive and renderer disagree, {psnr:.1} dB", info.name);
     }
 }
+
+/// The finer threshold of `fine_silhouettes` reaches only rays with no plane
+/// behind them: at `repeat`'s camera every ray meets the floor within
+/// max_dist, and the frame, record included, is the same with the coarse
+/// threshold; with a 90° field of view the top rows run out to max_dist over
+/// the cubes, and there the finer threshold takes more primary evaluations
+/// and calls fewer rays hits.
+#[test]
+fn fine_silhouettes_reach_only_rays_with_nothing_behind_them() {
+    let Some(ctx) = validated() else { return };
+    let scene = CompiledScene::bundled("repeat").expect("bundled");
+    let frames = |camera: Option<Camera>| {
+        let fine = RenderSettings { camera, ..RenderSettings::new(160, 90) };
+        let coarse = RenderSettings { fine_silhouettes: false, ..fine.clone() };
+        (
+            ctx.renderer().render(&scene, &fine).expect("fine"),
+            ctx.renderer().render(&scene, &coarse).expect("coarse"),
+        )
+    };
+    let (fine, coarse) = frames(None);
+    assert!(
+        fine.color == coarse.color && fine.pixels == coarse.pixels,
+        "a frame with the floor behind every ray changed"
+    );
+    let (fine, coarse) = frames(Some(Camera { lens: Lens::FovY(90.0), ..scene.camera() }));
+    let hits = |f: &marcher::view::Frame| f.pixels.iter().filter(|p| p.depth.is_finite()).count();
+    println!(
+        "repeat at 90°: primary evaluations {} fine, {} coarse; hits {} fine, {} coarse",
+        fine.map_evals().primary,
+        coarse.map_evals().primary,
+        hits(&fine),
+        hits(&coarse)
+    );
+    assert!(fine.map_evals().primary > coarse.map_evals().primary);
+    assert!(hits(&fine) < hits(&coarse));
+}
