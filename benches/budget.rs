@@ -32,6 +32,11 @@ fn main() {
             RenderSettings { shadows: Shadows::None, view: View::Depth, ..base.clone() },
         ),
         ("strategy plain", with_strategy(Strategy::Plain)),
+        // plain's cheapest point as accurate as the default (tests/accuracy.rs).
+        (
+            "plain, eps 3e-5, 512 steps",
+            RenderSettings { eps: 3e-5, max_steps: 512, ..with_strategy(Strategy::Plain) },
+        ),
         ("strategy enhanced", with_strategy(Strategy::Enhanced)),
         ("strategy relaxed", with_strategy(Strategy::Relaxed)),
         ("no skipping", RenderSettings { skip: false, ..base.clone() }),
