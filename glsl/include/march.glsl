@@ -283,8 +283,7 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, bool backed, out 
     side = d >= 0.0 ? 1.0 : -1.0;
     float prev_t = t;
     float prev_d = 3.0e38;
-    // plain keeps the lecture's absolute threshold.
-    bool fine = STRATEGY != STRATEGY_PLAIN && FINE_SILHOUETTES != 0u && side > 0.0 && !backed;
+    bool fine = FINE_SILHOUETTES != 0u && side > 0.0 && !backed;
     float scale = fine ? SILHOUETTE_SCALE : 1.0;
     // A first sample (where the ray enters a clip piece) already within the
     // threshold still takes one plain step, so the secant has two samples.
@@ -297,12 +296,13 @@ MarchResult march_sphere(vec3 ro, vec3 rd, float t0, float t1, bool backed, out 
         d = map_primary(p);
         steps++;
     } while ((abs(d) > scale * hit_threshold(p, t) || (first && steps == 0u)) && steps < max_steps && t <= t1);
+    float thr = hit_threshold(p, t);
     // A fine ray the step cap ends within the threshold is crawling along a
     // surface, not passing it: a hit, as it would be without the finer scale.
-    bool hit = abs(d) <= (fine && steps >= max_steps ? 1.0 : scale) * hit_threshold(p, t) && t <= t1;
+    bool hit = abs(d) <= (fine && steps >= max_steps ? 1.0 : scale) * thr && t <= t1;
     if (hit && STRATEGY != STRATEGY_PLAIN && steps > 0u) {
         // A surface the secant finds beyond the clip range or max_dist is a miss.
-        t = refine_hit(ro, rd, side, prev_t, prev_d, t, side * d, scale * hit_threshold(p, t));
+        t = refine_hit(ro, rd, side, prev_t, prev_d, t, side * d, scale * thr);
         hit = t <= t1;
     }
     return MarchResult(t, steps, hit);

@@ -26,7 +26,8 @@ layout(constant_id = SPEC_ID_CLIP_PLANES) const uint CLIP_PLANES = 0u;
 // Compute: the pixels each invocation renders, one after another (dispatch.glsl).
 layout(constant_id = SPEC_ID_PIXEL_PASSES) const uint PIXEL_PASSES = 1u;
 // 1: march_sphere's finer threshold where no plane lies behind a ray
-// (RenderSettings::fine_silhouettes), on fields that bound the distance by
+// (RenderSettings::fine_silhouettes), with the relative strategy (plain keeps
+// the lecture's absolute one) on fields that bound the distance by
 // construction (no twist, bend or height field: their divisors are estimates).
 layout(constant_id = SPEC_ID_FINE_SILHOUETTES) const uint FINE_SILHOUETTES = 0u;
 // 1 on a CPU device: min2 and max2 (minmax.glsl) as a comparison and a select.

@@ -162,9 +162,9 @@ pub fn pixel_offsets() -> Vec<(&'static str, usize)> {
 /// ([`crate::render::clip::clip_kinds`]); `passes`: the pixels each compute
 /// invocation renders ([`crate::render::Renderer::pixels_per_invocation`]);
 /// `fine_silhouettes`: march_sphere's finer threshold where no plane lies
-/// behind a ray (asked for, and the field bounds the distance by construction:
-/// [`crate::scene::LNode::exact_bound`]); `cpu`: the
-/// device is a CPU (minmax.glsl's selects).
+/// behind a ray (asked for, the `relative` strategy, and a field that bounds
+/// the distance by construction: [`crate::scene::LNode::exact_bound`]);
+/// `cpu`: the device is a CPU (minmax.glsl's selects).
 #[must_use]
 pub fn spec_constants(
     workgroup: [u32; 2],

@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 use crate::scene::{HeightMap, LNode, MAX_LIGHTS};
 use crate::view::camera::CameraBasis;
 use crate::view::clip::{clip_kinds, clip_pieces, clip_uniforms};
-use crate::view::options::{PipelineKind, Tracer, View, WorkgroupOrder};
+use crate::view::options::{PipelineKind, Strategy, Tracer, View, WorkgroupOrder};
 use crate::view::{Frame, Pixel, RenderSettings, Timings};
 use crate::vk::{
     submit_once, Access, Binding, BoundSet, Buffer, BufferDesc, ComputePipeline, Device, GraphicsPipeline,
@@ -521,7 +521,9 @@ impl Renderer {
             origin != glam::DVec3::ZERO,
             clip,
             passes,
-            settings.fine_silhouettes && lowered.root.exact_bound(),
+            settings.fine_silhouettes
+                && settings.strategy == Strategy::Relative
+                && lowered.root.exact_bound(),
             self.device.info().is_cpu(),
         )
         .to_vec();
