@@ -41,6 +41,7 @@ fn main() {
         ("strategy relaxed", with_strategy(Strategy::Relaxed)),
         ("no skipping", RenderSettings { skip: false, ..base.clone() }),
         ("coarse silhouettes", RenderSettings { fine_silhouettes: false, ..base.clone() }),
+        ("sky rows marched", RenderSettings { skip_sky: false, ..base.clone() }),
     ];
     println!("budget bench: {w}x{h}, {rounds} rounds, device {}", renderer.device().info().name);
     for info in bundled_scenes() {

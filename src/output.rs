@@ -453,6 +453,8 @@ pub struct Stats {
     /// threshold (`--coarse-silhouettes`: false; `relative` only, on fields
     /// that bound the distance).
     pub fine_silhouettes: bool,
+    /// Rows of sky filled rather than marched (`--no-skip-sky`: 0).
+    pub sky_rows: u32,
     /// Primitive functions evaluated, for every purpose.
     pub primitive_evals: u64,
     /// Bound tests (a subtree's or a table node's box), for every purpose.

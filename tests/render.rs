@@ -387,3 +387,50 @@ fn fine_silhouettes_reach_only_rays_with_nothing_behind_them() {
     assert!(fine.map_evals().primary > coarse.map_evals().primary);
     assert!(hits(&fine) < hits(&coarse));
 }
+
+#[test]
+fn rows_of_sky_are_filled_not_marched_and_the_frame_is_the_same() {
+    // Rows in which every ray misses every clip piece (the sky above a
+    // horizon, or below one under a camera held upside down) are left out of
+    // the dispatch and filled with what the shader writes there: colour and
+    // record equal those of the frame that marches them, at one and at four
+    // pixels an invocation, from a camera far enough away for camera-relative
+    // evaluation, and in the depth and normal views.
+    use marcher::render::View;
+    let Some(ctx) = validated() else { return };
+    let hand = CompiledScene::bundled("hand").expect("bundled");
+    let blend = CompiledScene::bundled("blend").expect("bundled");
+    let upside_down = Camera { up: DVec3::NEG_Y, ..hand.camera() };
+    let c = blend.camera();
+    let far = Camera { origin: c.look_at + (c.origin - c.look_at) * 40.0, ..c };
+    let base = |w, h| RenderSettings::new(w, h);
+    let cases: Vec<(&str, &CompiledScene, RenderSettings)> = vec![
+        ("hand", &hand, base(640, 360)),
+        (
+            "hand, one pixel an invocation",
+            &hand,
+            RenderSettings { pixels_per_invocation: 1, ..base(320, 180) },
+        ),
+        (
+            "hand upside down",
+            &hand,
+            RenderSettings { camera: Some(upside_down), pixels_per_invocation: 1, ..base(320, 180) },
+        ),
+        ("hand, depth view", &hand, RenderSettings { view: View::Depth, ..base(640, 360) }),
+        ("hand, normal view", &hand, RenderSettings { view: View::Normals, ..base(640, 360) }),
+        ("blend from afar", &blend, RenderSettings { camera: Some(far), ..base(640, 360) }),
+    ];
+    for (name, scene, skipping) in cases {
+        let marching = RenderSettings { skip_sky: false, ..skipping.clone() };
+        let (a, b) = (
+            ctx.renderer().render(scene, &skipping).expect("skipping"),
+            ctx.renderer().render(scene, &marching).expect("marching"),
+        );
+        println!("{name}: {} of {} rows filled", a.sky_rows, a.height);
+        assert!(a.sky_rows > 0, "{name}: no row of sky found");
+        assert_eq!(b.sky_rows, 0, "{name}: filled with skip_sky off");
+        assert_eq!((a.width, a.height), (b.width, b.height), "{name}: size");
+        assert!(a.color == b.color, "{name}: the colour differs");
+        assert!(a.pixels == b.pixels, "{name}: the record differs");
+    }
+}

@@ -309,6 +309,7 @@ mod tests {
             max_steps: 1,
             view: View::Shaded,
             pixels_per_invocation: 1,
+            sky_rows: 0,
             timings: Timings::default(),
         }
     }

@@ -10,6 +10,7 @@ pub mod heights;
 mod probe;
 mod renderer;
 pub mod scenes;
+pub mod sky;
 
 pub use crate::view::{
     camera, clip, options, srgb8, Camera, CameraBasis, Frame, Lanes, Lens, MapEvals, Normals, PipelineKind,

@@ -12,6 +12,7 @@ use super::heights::HeightTexture;
 use super::scenes::{
     CodeKey, CompiledScene, CONE_ENTRY, FRAGMENT_ENTRY, NAIVE_ENTRY, RENDER_ENTRY, VERTEX_ENTRY,
 };
+use super::sky;
 use crate::contract::binding;
 use crate::error::{Error, Result};
 use crate::scene::{HeightMap, LNode, MAX_LIGHTS};
@@ -470,7 +471,18 @@ impl Renderer {
         self.check_authored(scene)?;
         let mut plan = self.plan(scene, settings, pass)?;
         let (pipeline, pipeline_ms) = self.choose_pipeline(scene, &plan, pass)?;
-        let (w, h) = (settings.width, settings.band().count);
+        // Rows of sky are filled on the host (sky.rs), not marched.
+        let miss = sky::miss(settings.view, plan.uniforms.sky_color).filter(|_| {
+            settings.skip_sky
+                && matches!(pass, Pass::Render)
+                && !plan.fragment
+                && !plan.cone
+                && settings.samples == 1
+        });
+        let sky = miss.map_or([0, 0], |_| sky::sky_rows(&plan.uniforms, WORKGROUP[1] * plan.passes));
+        plan.uniforms.first_row += sky[0];
+        plan.uniforms.rows -= sky[0] + sky[1];
+        let (w, h) = (settings.width, plan.uniforms.rows);
         let (groups, tile_stride) = dispatch_grid(self.workgroup_order(settings), w, h, plan.passes);
         plan.uniforms.tile_stride = tile_stride;
         let outputs = self.outputs(w, h, plan.fragment, plan.record)?;
@@ -481,7 +493,13 @@ impl Renderer {
         })?;
         let read = self.read(scene, settings, pass, &outputs, &stamps, pipeline_ms);
         *self.outputs.lock().unwrap_or_else(PoisonError::into_inner) = Some(outputs);
-        read
+        let (mut frame, evals) = read?;
+        if let Some((color, pixel)) = miss.filter(|_| sky != [0, 0]) {
+            let start = Instant::now();
+            frame.fill_rows(sky, color, pixel);
+            frame.timings.readback += start.elapsed().as_secs_f64() * 1e3;
+        }
+        Ok((frame, evals))
     }
 
     /// Checks `settings` against the scene and the device, and works out what
@@ -691,7 +709,7 @@ impl Renderer {
         pipeline_ms: f64,
     ) -> Result<(Frame, Option<u64>)> {
         let device = &self.device;
-        let (w, h) = (settings.width, settings.band().count);
+        let (w, h, ..) = outputs.key;
         let (color_bytes, _) = Outputs::sizes(w, h);
         let dispatch = stamps.millis_between(device, 0, 1)?;
         let copies = stamps.millis_between(device, 1, 2)?;
@@ -719,6 +737,7 @@ impl Renderer {
             max_steps: settings.max_steps,
             view: settings.view,
             pixels_per_invocation: self.passes(settings, pass),
+            sky_rows: 0,
             timings: Timings {
                 compile: scene.compile_ms,
                 pipeline: pipeline_ms,

@@ -93,6 +93,9 @@ pub struct Frame {
     /// ([`RenderSettings::pixels_per_invocation`](crate::view::RenderSettings::pixels_per_invocation)
     /// as resolved; 1 for the fragment pipeline).
     pub pixels_per_invocation: u32,
+    /// The rows filled on the host rather than rendered, where no ray could
+    /// meet the scene ([`RenderSettings::skip_sky`](crate::view::RenderSettings::skip_sky)).
+    pub sky_rows: u32,
     /// Where the time went.
     pub timings: Timings,
 }
@@ -140,6 +143,25 @@ pub struct StepStats {
 }
 
 impl Frame {
+    /// Puts `rows[0]` rows before the frame's and `rows[1]` after them, each
+    /// pixel `color` with the record `pixel` (where the frame has records).
+    pub fn fill_rows(&mut self, rows: [u32; 2], color: [f32; 4], pixel: Pixel) {
+        fn around<T: Copy>(v: &mut Vec<T>, value: T, [top, bottom]: [usize; 2]) {
+            let mut out = Vec::with_capacity(top + v.len() + bottom);
+            out.extend(std::iter::repeat(value).take(top));
+            out.append(v);
+            out.extend(std::iter::repeat(value).take(bottom));
+            *v = out;
+        }
+        let n = rows.map(|r| r as usize * self.width as usize);
+        around(&mut self.color, color, n);
+        if !self.pixels.is_empty() {
+            around(&mut self.pixels, pixel, n);
+        }
+        self.height += rows[0] + rows[1];
+        self.sky_rows += rows[0] + rows[1];
+    }
+
     fn index(&self, x: u32, y: u32) -> usize {
         y as usize * self.width as usize + x as usize
     }
@@ -328,6 +350,7 @@ mod tests {
             max_steps: 256,
             view: View::Shaded,
             pixels_per_invocation: 1,
+            sky_rows: 0,
             timings: Timings::default(),
         };
         assert_eq!(frame.cut_short(), n);
@@ -381,6 +404,7 @@ mod tests {
             max_steps: 128,
             view: View::Shaded,
             pixels_per_invocation: 1,
+            sky_rows: 0,
             timings: Timings::default(),
         };
         let s = frame.step_stats();

@@ -84,6 +84,13 @@ pub struct RenderSettings {
     /// keeps the threshold. On fields that bound the distance by construction
     /// (no twist, bend or height field) (docs/accuracy.md).
     pub fine_silhouettes: bool,
+    /// Leave out of the compute dispatch the rows at the top and bottom of the
+    /// frame in which no ray can meet the scene (every ray misses every clip
+    /// piece: the sky above a horizon), and fill them with what the shader
+    /// writes for such a ray (on by default; one sample a pixel, no cone
+    /// pass, the shaded, depth and normal views). The frame is the same,
+    /// record included; `marcher --no-skip-sky` turns it off.
+    pub skip_sky: bool,
     /// Write the per-pixel record ([`Frame::pixels`](crate::view::Frame::pixels): depth, normal, steps,
     /// material and the evaluation counters). Off, a frame carries its colour
     /// only and the shader writes no record and keeps no counter: what a plain
@@ -144,6 +151,7 @@ impl RenderSettings {
             slice_spacing: 0.25,
             skip: true,
             fine_silhouettes: true,
+            skip_sky: true,
             pixel_data: true,
             rows: None,
         }

@@ -264,6 +264,11 @@ struct Cli {
     /// grow by up to a quarter footprint beyond the pixel-centre ray's.
     #[arg(long, help_heading = QUALITY)]
     coarse_silhouettes: bool,
+    /// March the rows of sky at the top and bottom of the frame too, rather
+    /// than fill them with the sky (the image is the same; for measuring what
+    /// leaving them out saves).
+    #[arg(long, help_heading = DIAGNOSTICS)]
+    no_skip_sky: bool,
     /// Use the first Vulkan device whose name contains NAME (any case).
     #[arg(long, value_name = "NAME", help_heading = DIAGNOSTICS)]
     device: Option<String>,
@@ -821,6 +826,7 @@ fn settings_from(
     settings.max_dist = cli.max_dist.or(settings.max_dist);
     settings.skip = !cli.no_skip;
     settings.fine_silhouettes = !cli.coarse_silhouettes;
+    settings.skip_sky = !cli.no_skip_sky;
     // The per-pixel record only where something reads it: an EXR's data,
     // --stats and --error.
     settings.pixel_data = cli.stats || cli.error || format == output::Format::Exr;
@@ -904,6 +910,7 @@ fn print_stats(
         skip: settings.skip,
         cone: settings.cone,
         fine_silhouettes: settings.fine_silhouettes,
+        sky_rows: frame.sky_rows,
         primitive_evals: frame.primitive_evals(),
         bound_tests: frame.bound_tests(),
         skips,
