@@ -92,37 +92,39 @@ float refine_dips(vec3 pt, vec3 dir, vec2 dip_lo, vec2 dip_hi, vec2 dip_g, float
     }
     float lo = i == 0u ? dip_lo.x : dip_lo.y;
     float span = ((i == 0u ? dip_hi.x : dip_hi.y) - lo) / float(SCAN);
-    // The scan: its point j and the two before it, the least d/t so far.
+    // The scan: its point j and the two before it.
     int j = 0;
-    float g_prev2 = 1e20, g_prev = 1e20, best = 1e20;
-    // A search (search_i < 0: none) on [a, b] with its points x, y, their
-    // d/t, and the scan's sample that began it.
+    float g_prev2 = 1e20, g_prev = 1e20;
+    // A search (search_i < 0: none) on [a, b], the d/t at its points x and
+    // y, and the scan's sample that began it. x = a + r·(b − a) and
+    // y = b − r·(b − a) are taken afresh from the ends each pass rather than
+    // carried: after an end moves, the point kept is the other's old place
+    // (to rounding: (1 − r)² = r), and two values fewer ride through the loop.
     int search_i = -1;
-    float a = 0.0, b = 0.0, x = 0.0, y = 0.0, gx = 1e20, gy = 1e20, g_scan = 0.0;
-    bool at_x = false;
+    float a = 0.0, b = 0.0, gx = 1e20, gy = 1e20, g_scan = 0.0;
     if (live) do {
         float s;
+        bool at_x = search_i == 0;
         if (search_i >= 0) {
             // Passes 0 and 1 sample x and y, then each of the SHADOW_REFINE
             // steps moves one end and samples the new point.
-            if (search_i == 0) {
-                at_x = true;
-            } else if (search_i == 1) {
-                at_x = false;
-            } else if (gx < gy) {
-                b = y; y = x; gy = gx;
-                x = a + r * (b - a);
-                at_x = true;
-            } else {
-                a = x; x = y; gx = gy;
-                y = b - r * (b - a);
-                at_x = false;
+            if (search_i >= 2) {
+                at_x = gx < gy;
+                if (at_x) {
+                    b -= r * (b - a);
+                    gy = gx;
+                } else {
+                    a += r * (b - a);
+                    gx = gy;
+                }
             }
-            s = at_x ? x : y;
+            s = at_x ? a + r * (b - a) : b - r * (b - a);
         } else {
             s = lo + span * float(j);
         }
         float g = abs(map_shadow(pt + s * dir)) / s;
+        // Every sample goes into kd as it comes (k·min = min of k·).
+        kd = min2(kd, k * g);
         if (search_i >= 0) {
             if (at_x) {
                 gx = g;
@@ -131,20 +133,16 @@ float refine_dips(vec3 pt, vec3 dir, vec2 dip_lo, vec2 dip_hi, vec2 dip_g, float
             }
             search_i++;
             if (search_i == int(SHADOW_REFINE) + 2) {
-                best = min(best, min(gx, gy));
                 search_i = -1;
                 g_prev2 = g_prev;
                 g_prev = g_scan;
                 j++;
             }
         } else {
-            best = min(best, g);
             if (j >= 2 && g_prev <= g_prev2 && g_prev <= g && k * g_prev < 2.0) {
                 search_i = 0;
                 a = s - 2.0 * span;
                 b = s;
-                x = a + r * (b - a);
-                y = b - r * (b - a);
                 gx = 1e20;
                 gy = 1e20;
                 g_scan = g;
@@ -156,7 +154,6 @@ float refine_dips(vec3 pt, vec3 dir, vec2 dip_lo, vec2 dip_hi, vec2 dip_g, float
         }
         if (j > SCAN) {
             // The dip is done: on to the second, if it could still darken kd.
-            kd = min(kd, k * best);
             live = i == 0u && dip_g.y < NO_DIP && kd > 0.001 && k * dip_g.y < 2.0 * kd;
             i = 1u;
             lo = dip_lo.y;
@@ -164,7 +161,6 @@ float refine_dips(vec3 pt, vec3 dir, vec2 dip_lo, vec2 dip_hi, vec2 dip_g, float
             j = 0;
             g_prev2 = 1e20;
             g_prev = 1e20;
-            best = 1e20;
         }
     } while (live);
     return kd;

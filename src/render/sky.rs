@@ -16,8 +16,8 @@ use crate::view::{Pixel, View};
 /// The leading and trailing rows of the frame's band (`u.first_row`, `u.rows`)
 /// whose every ray misses every clip piece, each a multiple of `stack` (a
 /// compute invocation's stack of tiles, so that every other pixel keeps its
-/// invocation and SIMD row). None where the frame has no clip pieces, whose
-/// rays are then not clipped.
+/// invocation and SIMD row). `[0, 0]` where the frame has no clip pieces,
+/// whose rays are then not clipped.
 #[must_use]
 pub fn sky_rows(u: &FrameUniforms, stack: u32) -> [u32; 2] {
     let [boxes, planes] = clip_kinds(&u.clip, u.clip_count);
