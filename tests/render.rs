@@ -395,7 +395,9 @@ fn rows_of_sky_are_filled_not_marched_and_the_frame_is_the_same() {
     // the dispatch and filled with what the shader writes there: colour and
     // record equal those of the frame that marches them, at one and at four
     // pixels an invocation, from a camera far enough away for camera-relative
-    // evaluation, and in the depth and normal views.
+    // evaluation, and in the depth and normal views. The fixed-step and
+    // analytic tracers, which count steps for a ray that meets nothing, march
+    // every row.
     use marcher::render::View;
     let Some(ctx) = validated() else { return };
     let hand = CompiledScene::bundled("hand").expect("bundled");
@@ -404,6 +406,7 @@ fn rows_of_sky_are_filled_not_marched_and_the_frame_is_the_same() {
     let c = blend.camera();
     let far = Camera { origin: c.look_at + (c.origin - c.look_at) * 40.0, ..c };
     let base = |w, h| RenderSettings::new(w, h);
+    let spheres = CompiledScene::bundled("spheres").expect("bundled");
     let cases: Vec<(&str, &CompiledScene, RenderSettings)> = vec![
         ("hand", &hand, base(640, 360)),
         (
@@ -419,6 +422,7 @@ fn rows_of_sky_are_filled_not_marched_and_the_frame_is_the_same() {
         ("hand, depth view", &hand, RenderSettings { view: View::Depth, ..base(640, 360) }),
         ("hand, normal view", &hand, RenderSettings { view: View::Normals, ..base(640, 360) }),
         ("blend from afar", &blend, RenderSettings { camera: Some(far), ..base(640, 360) }),
+        ("spheres, analytic tracer", &spheres, RenderSettings { tracer: Tracer::Analytic, ..base(640, 360) }),
     ];
     for (name, scene, skipping) in cases {
         let marching = RenderSettings { skip_sky: false, ..skipping.clone() };
@@ -427,7 +431,8 @@ fn rows_of_sky_are_filled_not_marched_and_the_frame_is_the_same() {
             ctx.renderer().render(scene, &marching).expect("marching"),
         );
         println!("{name}: {} of {} rows filled", a.sky_rows, a.height);
-        assert!(a.sky_rows > 0, "{name}: no row of sky found");
+        let sphere_tracer = skipping.tracer == Tracer::Sphere;
+        assert_eq!(a.sky_rows > 0, sphere_tracer, "{name}: {} rows filled", a.sky_rows);
         assert_eq!(b.sky_rows, 0, "{name}: filled with skip_sky off");
         assert_eq!((a.width, a.height), (b.width, b.height), "{name}: size");
         assert!(a.color == b.color, "{name}: the colour differs");

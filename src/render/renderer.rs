@@ -478,6 +478,8 @@ impl Renderer {
                 && !plan.fragment
                 && !plan.cone
                 && settings.samples == 1
+                // The fixed-step and analytic tracers count steps for a miss too.
+                && settings.tracer == Tracer::Sphere
         });
         let sky = miss.map_or([0, 0], |_| sky::sky_rows(&plan.uniforms, WORKGROUP[1] * plan.passes));
         plan.uniforms.first_row += sky[0];

@@ -87,8 +87,8 @@ pub struct RenderSettings {
     /// Leave out of the compute dispatch the rows at the top and bottom of the
     /// frame in which no ray can meet the scene (every ray misses every clip
     /// piece: the sky above a horizon), and fill them with what the shader
-    /// writes for such a ray (on by default; one sample a pixel, no cone
-    /// pass, the shaded, depth and normal views). The frame is the same,
+    /// writes for such a ray (on by default; the sphere tracer, one sample a
+    /// pixel, no cone pass, the shaded, depth and normal views). The frame is the same,
     /// record included; `marcher --no-skip-sky` turns it off.
     pub skip_sky: bool,
     /// Write the per-pixel record ([`Frame::pixels`](crate::view::Frame::pixels): depth, normal, steps,
