@@ -57,6 +57,64 @@ struct Bundled {
     scene_path: PathBuf,
 }
 
+/// The entries whose calls are inlined here (`inline_calls`): the renderer's own
+/// pipelines, whose creation every process waits for. The naive baseline stays
+/// as a user would compile it.
+const INLINED: &[&str] = &["render.comp", "render.frag", "cone.comp"];
+
+/// spirv-opt's inliner and the clean-up after it, without `--merge-return`
+/// (which wraps a function with an early return in a loop, and that loop costs
+/// llvmpipe more than the call it saves: such functions are left to the driver).
+const INLINE_PASSES: &[&str] = &[
+    "--inline-entry-points-exhaustive",
+    "--eliminate-dead-functions",
+    "--eliminate-local-single-block",
+    "--eliminate-local-single-store",
+    "--ssa-rewrite",
+    "--eliminate-dead-code-aggressive",
+];
+
+/// Runs `INLINE_PASSES` over each module in `paths`, in place, a few at a time.
+/// lavapipe inlines every call when it creates a pipeline, and then optimises
+/// each copy: done once here, that is about half of the renderer's pipeline
+/// creation, and the code the driver compiles is no slower (docs/performance.md).
+fn inline_calls(paths: &[PathBuf]) -> Result<(), String> {
+    let width = std::thread::available_parallelism().map_or(2, std::num::NonZeroUsize::get);
+    for chunk in paths.chunks(width) {
+        let children = chunk
+            .iter()
+            .map(|path| {
+                std::process::Command::new("spirv-opt")
+                    .arg("--target-env=vulkan1.3")
+                    .args(INLINE_PASSES)
+                    .arg(path)
+                    .arg("-o")
+                    .arg(path)
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::piped())
+                    .spawn()
+                    .map_err(|e| {
+                        format!(
+                            "spirv-opt (Debian/Ubuntu package spirv-tools, which .ci/install installs): {e}"
+                        )
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        for (child, path) in children.into_iter().zip(chunk) {
+            // Its stderr lists the functions it leaves uninlined: shown only on failure.
+            let output = child.wait_with_output().map_err(|e| format!("spirv-opt: {e}"))?;
+            if !output.status.success() {
+                return Err(format!(
+                    "spirv-opt failed on {}:\n{}",
+                    path.display(),
+                    String::from_utf8_lossy(&output.stderr)
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn run() -> Result<(), String> {
     let root = PathBuf::from(env::var("CARGO_MANIFEST_DIR").map_err(|e| e.to_string())?);
     let out = PathBuf::from(env::var("OUT_DIR").map_err(|e| e.to_string())?);
@@ -125,6 +183,7 @@ fn run() -> Result<(), String> {
     }
 
     let entries = sorted_files(&glsl_dir, &["comp", "vert", "frag"])?;
+    let mut to_inline = Vec::new();
     let mut table = String::from(
         "/// Every shader compiled at build time: (entry file, scene or \"\", SPIR-V bytes).\n\
          pub static EMBEDDED: &[(&str, &str, &[u8])] = &[\n",
@@ -148,6 +207,9 @@ fn run() -> Result<(), String> {
             let spv = out.join(format!("{file_name}.{scene}.spv"));
             let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
             fs::write(&spv, bytes).map_err(|e| format!("{}: {e}", spv.display()))?;
+            if INLINED.contains(&file_name.as_str()) {
+                to_inline.push(spv.clone());
+            }
             writeln!(table, "    ({file_name:?}, {scene:?}, include_bytes!({:?})),", spv.display())
                 .map_err(|e| e.to_string())
         };
@@ -165,6 +227,7 @@ fn run() -> Result<(), String> {
             emit(name, &words)?;
         }
     }
+    inline_calls(&to_inline)?;
     table.push_str("];\n\n/// The shared GLSL includes, for compiling scene code at run time.\n");
     table.push_str("pub static INCLUDES: &[(&str, &str)] = &[\n");
     for (name, (path, _)) in &includes {

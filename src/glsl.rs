@@ -74,9 +74,9 @@ pub fn compile(
     options.set_target_spirv(shaderc::SpirvVersion::V1_6);
     options.set_source_language(shaderc::SourceLanguage::GLSL);
     options.set_warnings_as_errors();
-    // No spirv-opt pass: it strips the names that tests/layout.rs reflects on and
-    // that validation messages show, and the driver optimises anyway (lecture at
-    // 1280x720 on lavapipe: identical PNG, dispatch within run-to-run noise).
+    // No optimisation level: it strips the names that tests/layout.rs reflects on
+    // and validation messages show, and llvmpipe runs its code slower (`-O`: 15%
+    // more instructions a frame); build.rs only inlines the renderer's own modules.
     options.set_optimization_level(shaderc::OptimizationLevel::Zero);
     options.set_include_callback(|requested, _kind, requesting, _depth| {
         let Some((resolved_name, content)) = resolve(requested) else {
