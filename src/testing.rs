@@ -93,7 +93,7 @@ pub fn validated() -> Option<Validated> {
 #[must_use]
 pub fn validated_with(validation: crate::vk::Validation) -> Option<Validated> {
     let instance = InstanceDesc { validation, ..InstanceDesc::validated() };
-    match Renderer::new(&RendererDesc { instance, device_name: None, driver_specialization: false }) {
+    match Renderer::new(&RendererDesc { instance, device_name: None, ..RendererDesc::default() }) {
         Ok(renderer) => {
             let recorder = Arc::clone(renderer.device().instance().recorder());
             Some(Validated { renderer: Some(renderer), recorder })
@@ -162,7 +162,7 @@ pub fn par_map<T: Sync, R: Send>(items: &[T], work: impl Fn(&Renderer, &T) -> R 
 #[must_use]
 pub fn unvalidated() -> Option<Renderer> {
     let desc = InstanceDesc { validation: crate::vk::Validation::Off, echo_messages: true, surface: false };
-    match Renderer::new(&RendererDesc { instance: desc, device_name: None, driver_specialization: false }) {
+    match Renderer::new(&RendererDesc { instance: desc, device_name: None, ..RendererDesc::default() }) {
         Ok(r) => Some(r),
         Err(e) => {
             skip_or_panic(&e);

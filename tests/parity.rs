@@ -172,3 +172,30 @@ fn specialised_spirv_renders_what_the_driver_specialises() {
     };
     assert_eq!(checked.iter().sum::<usize>(), scenes.len() * 3);
 }
+
+/// On a CPU device the host reads a compute frame from the shaders' own
+/// buffers; read through a staging buffer copied on the device, as on a GPU
+/// (`Renderer::with_staging`), it is the same frame: colour and per-pixel
+/// data with a record, colour alone without, and the naive pass's count.
+#[test]
+fn staged_and_direct_readback_give_the_same_frame() {
+    let Some(ctx) = validated() else { return };
+    let direct = ctx.renderer();
+    let staged = marcher::render::Renderer::with_device(direct.device().clone(), 0.0).with_staging(true);
+    let scene = CompiledScene::bundled("lecture").expect("bundled");
+    for pixel_data in [true, false] {
+        let s = RenderSettings { pixel_data, ..RenderSettings::new(96, 54) };
+        let a = direct.render(&scene, &s).expect("direct");
+        let b = staged.render(&scene, &s).expect("staged");
+        assert_eq!(a.pixels.len(), if pixel_data { 96 * 54 } else { 0 });
+        assert_eq!(b.pixels.len(), a.pixels.len());
+        assert!(a.color.iter().any(|c| c[0] > 0.0), "pixel_data {pixel_data}: a black frame");
+        assert_eq!(differing(&a, &b), (0, 0), "pixel_data {pixel_data}");
+    }
+    let s = RenderSettings::new(96, 54);
+    let (a, a_count) = direct.render_naive(&scene, &s, true).expect("naive");
+    let (b, b_count) = staged.render_naive(&scene, &s, true).expect("naive, staged");
+    assert!(a_count.is_some_and(|n| n > 96 * 54), "{a_count:?}");
+    assert_eq!(a_count, b_count);
+    assert_eq!(differing(&a, &b), (0, 0), "naive");
+}

@@ -238,7 +238,7 @@ fn validated_renderer(device: &DeviceInfo) -> Result<(Renderer, &'static str)> {
     let desc = |instance| RendererDesc {
         instance,
         device_name: Some(device.name.clone()),
-        driver_specialization: false,
+        ..RendererDesc::default()
     };
     match Renderer::new(&desc(InstanceDesc::validated())) {
         Err(Error::Vk(VkError::MissingLayer(_))) => {
@@ -482,7 +482,7 @@ fn time_device(
         Renderer::new(&RendererDesc {
             instance: InstanceDesc::new(),
             device_name: Some(device.name.clone()),
-            driver_specialization: false,
+            ..RendererDesc::default()
         })
     };
     let renderer = new()?;

@@ -132,12 +132,16 @@ pub struct RendererDesc {
     /// to the SPIR-V first ([`crate::vk::specialize`]): the same images, a
     /// slower pipeline creation.
     pub driver_specialization: bool,
+    /// Copy each compute frame into a separate host buffer on a CPU device too,
+    /// as on a GPU, instead of reading the shader's own buffers: the same
+    /// frames, a slower readback (to compare; see [`Renderer::with_staging`]).
+    pub staging_readback: bool,
 }
 
 /// Owns the Vulkan device and the pipelines made on it, and keeps the last
-/// frame's output buffers (160 bytes a pixel: colour and pixel data on the
-/// device, and their host copy) for the next frame of the same size and
-/// pipeline kind.
+/// frame's output buffers (colour and pixel data, 80 bytes a pixel, and their
+/// host copy but for a CPU device's compute frames) for the next frame of the
+/// same size and pipeline kind.
 pub struct Renderer {
     pipelines: Mutex<HashMap<PipelineKey, Arc<ComputePipeline>>>,
     graphics: Mutex<HashMap<PipelineKey, Arc<GraphicsPipeline>>>,
@@ -149,6 +153,7 @@ pub struct Renderer {
     device: Arc<Device>,
     init_ms: f64,
     driver_specialization: bool,
+    staging_readback: bool,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -165,6 +170,10 @@ impl std::fmt::Debug for Renderer {
 struct Outputs {
     /// Width, height, fragment pass, pixel data.
     key: (u32, u32, bool, bool),
+    /// The host reads `color` and `pixels` where they lie and `readback` is a
+    /// stand-in: a compute frame on a CPU device, whose memory is all the
+    /// host's, so that a copy would only fault in more fresh pages.
+    direct: bool,
     /// The compute entry's colour (a 16-byte stand-in in the fragment pass, so
     /// that both pipelines share one layout).
     color: Buffer,
@@ -182,16 +191,28 @@ impl Outputs {
     }
 
     /// `record`: room for the pixel data (a 16-byte stand-in without).
-    fn new(device: &Arc<Device>, w: u32, h: u32, fragment: bool, record: bool) -> Result<Self> {
+    /// `staging`: a readback buffer on a CPU device too.
+    fn new(device: &Arc<Device>, key: (u32, u32, bool, bool), staging: bool) -> Result<Self> {
+        let (w, h, fragment, record) = key;
         let (color_bytes, full_pixel_bytes) = Self::sizes(w, h);
         let pixel_bytes = if record { full_pixel_bytes } else { 16 };
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
+        // A GPU's shaders write their own memory (a host read of it would cross
+        // the bus uncached); a CPU device's memory is the host's.
+        let direct = !fragment && !staging && device.info().is_cpu();
+        let shader_buffer = |size| {
+            if direct {
+                BufferDesc { size, usage: storage, location: gpu_allocator::MemoryLocation::GpuToCpu }
+            } else {
+                BufferDesc::gpu_only(size, storage)
+            }
+        };
         // Colour: the compute entry writes a storage buffer (lavapipe's imageStore
         // to an rgba32f storage image cost a seventh of a frame; CHANGELOG.md);
         // the fragment pass writes an attachment.
         let color = Buffer::new(
             device,
-            &BufferDesc::gpu_only(if fragment { 16 } else { color_bytes }, storage),
+            &shader_buffer(if fragment { 16 } else { color_bytes }),
             if fragment { "unused colour buffer" } else { "colour" },
         )?;
         let attachment = if fragment {
@@ -201,10 +222,23 @@ impl Outputs {
         } else {
             None
         };
-        let pixels = Buffer::new(device, &BufferDesc::gpu_only(pixel_bytes, storage), "pixel data")?;
-        let readback_bytes = color_bytes + if record { pixel_bytes } else { 0 };
+        let pixels = Buffer::new(device, &shader_buffer(pixel_bytes), "pixel data")?;
+        // A 16-byte stand-in where nothing is copied, as for the pixels above.
+        let readback_bytes = if direct { 16 } else { color_bytes + if record { pixel_bytes } else { 0 } };
         let readback = Buffer::new(device, &BufferDesc::readback(readback_bytes), "readback")?;
-        Ok(Self { key: (w, h, fragment, record), color, attachment, pixels, readback })
+        Ok(Self { key, direct, color, attachment, pixels, readback })
+    }
+
+    /// The host's view of the colour and of the pixel data (all of the pixels
+    /// buffer: the stand-in without a record).
+    fn host_bytes(&self) -> Result<(&[u8], &[u8])> {
+        if self.direct {
+            return Ok((self.color.mapped()?, self.pixels.mapped()?));
+        }
+        let (w, h, ..) = self.key;
+        let split =
+            usize::try_from(Self::sizes(w, h).0).map_err(|_| Error::BadSetting("frame too large".into()))?;
+        Ok(self.readback.mapped()?.split_at(split))
     }
 }
 
@@ -237,7 +271,9 @@ impl Renderer {
         let instance = Instance::new(&desc.instance)?;
         let device = Device::new(&instance, desc.device_name.as_deref())?;
         let renderer = Self::with_device(device, start.elapsed().as_secs_f64() * 1e3);
-        Ok(renderer.with_driver_specialization(desc.driver_specialization))
+        Ok(renderer
+            .with_driver_specialization(desc.driver_specialization)
+            .with_staging(desc.staging_readback))
     }
 
     /// A renderer on a device created elsewhere (tests share one).
@@ -251,7 +287,15 @@ impl Renderer {
             device,
             init_ms,
             driver_specialization: false,
+            staging_readback: false,
         }
+    }
+
+    /// This renderer, copying each compute frame into a host buffer on a CPU
+    /// device too where `on` ([`RendererDesc::staging_readback`]).
+    #[must_use]
+    pub fn with_staging(self, on: bool) -> Self {
+        Self { staging_readback: on, ..self }
     }
 
     /// This renderer, leaving the specialisation constants to the driver where
@@ -357,7 +401,7 @@ impl Renderer {
             old => {
                 drop(old);
                 drop(cached);
-                Outputs::new(&self.device, w, h, fragment, record)
+                Outputs::new(&self.device, (w, h, fragment, record), self.staging_readback)
             }
         }
     }
@@ -676,12 +720,14 @@ impl Renderer {
         }
         let drawn_by = if fragment { Access::ColorAttachment } else { Access::ComputeWrite };
         rec.timestamp(stamps, 1, drawn_by)?;
+        // Read where they lie (Outputs::direct), or copied into the readback buffer.
+        let next = if outputs.direct { Access::HostRead } else { Access::CopyRead };
         let mut written = Vec::with_capacity(2);
         if !fragment {
-            written.push((&outputs.color, shader_write, Access::CopyRead));
+            written.push((&outputs.color, shader_write, next));
         }
         if record {
-            written.push((&outputs.pixels, shader_write, Access::CopyRead));
+            written.push((&outputs.pixels, shader_write, next));
         }
         let drawn: Vec<_> = outputs
             .attachment
@@ -689,6 +735,9 @@ impl Renderer {
             .map(|image| (image, Access::ColorAttachment, Access::CopyRead))
             .collect();
         rec.barrier(&written, &drawn);
+        if outputs.direct {
+            return rec.timestamp(stamps, 2, drawn_by);
+        }
         match &outputs.attachment {
             Some(image) => rec.copy_image_to_buffer(image, &outputs.readback)?,
             None => rec.copy_buffer(&outputs.color, &outputs.readback, 0, color_bytes)?,
@@ -712,23 +761,22 @@ impl Renderer {
     ) -> Result<(Frame, Option<u64>)> {
         let device = &self.device;
         let (w, h, ..) = outputs.key;
-        let (color_bytes, _) = Outputs::sizes(w, h);
         let dispatch = stamps.millis_between(device, 0, 1)?;
         let copies = stamps.millis_between(device, 1, 2)?;
         let start = Instant::now();
-        let bytes = outputs.readback.mapped()?;
-        let split = usize::try_from(color_bytes).map_err(|_| Error::BadSetting("frame too large".into()))?;
-        let color: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes[..split]);
+        let (color_bytes, pixel_bytes) = outputs.host_bytes()?;
+        let color: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(color_bytes);
         let (pixels, naive_evals) = match pass {
             // The naive pass writes one u32 count a pixel.
             Pass::Naive { count: true } => {
                 let n = usize::try_from(u64::from(w) * u64::from(h))
                     .map_err(|_| Error::BadSetting("frame too large".into()))?;
-                let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes[split..split + 4 * n]);
+                let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&pixel_bytes[..4 * n]);
                 (Vec::new(), Some(counts.iter().map(|&c| u64::from(c)).sum()))
             }
             Pass::Naive { count: false } => (Vec::new(), None),
-            Pass::Render => (bytemuck::pod_collect_to_vec(&bytes[split..]), None),
+            Pass::Render if outputs.key.3 => (bytemuck::pod_collect_to_vec(pixel_bytes), None),
+            Pass::Render => (Vec::new(), None),
         };
         let readback_ms = copies + start.elapsed().as_secs_f64() * 1e3;
         let frame = Frame {

@@ -297,6 +297,11 @@ struct Cli {
     /// image is the same, creating the pipeline slower.
     #[arg(long, help_heading = DIAGNOSTICS)]
     driver_specialization: bool,
+    /// Copy the frame into a separate host buffer on a CPU device too, as on a
+    /// GPU, instead of reading the shader's buffers where they lie: the image
+    /// is the same, the readback slower.
+    #[arg(long, help_heading = DIAGNOSTICS)]
+    staging_readback: bool,
     /// The cone pre-pass: one cone per 8×8 tile of pixels finds how far its
     /// rays meet no surface, and they start there (its evaluations count as the
     /// tile's first pixel's primary ones).
@@ -655,6 +660,7 @@ fn new_renderer_with(cli: &Cli, instance: InstanceDesc) -> Result<Renderer, Erro
         instance,
         device_name: cli.device.clone(),
         driver_specialization: cli.driver_specialization,
+        staging_readback: cli.staging_readback,
     })
 }
 
