@@ -76,9 +76,18 @@ const INLINE_PASSES: &[&str] = &[
 
 /// Runs `INLINE_PASSES` over each module in `paths`, in place, a few at a time.
 /// lavapipe inlines every call when it creates a pipeline, and then optimises
-/// each copy: done once here, that is about half of the renderer's pipeline
-/// creation, and the code the driver compiles is no slower (docs/performance.md).
+/// each copy: done once here, that saves about two fifths of the renderer's
+/// pipeline creation, and the code the driver compiles is no slower
+/// (docs/performance.md). Without spirv-opt the modules stay as compiled, with
+/// a warning: the same frames, a slower pipeline creation.
 fn inline_calls(paths: &[PathBuf]) -> Result<(), String> {
+    if std::process::Command::new("spirv-opt").arg("--version").output().is_err() {
+        println!(
+            "cargo:warning=spirv-opt not found (Debian/Ubuntu package spirv-tools, which .ci/install \
+             installs): the renderer's SPIR-V is not inlined, so its pipeline creation is slower"
+        );
+        return Ok(());
+    }
     let width = std::thread::available_parallelism().map_or(2, std::num::NonZeroUsize::get);
     for chunk in paths.chunks(width) {
         let children = chunk
@@ -93,11 +102,7 @@ fn inline_calls(paths: &[PathBuf]) -> Result<(), String> {
                     .stdout(std::process::Stdio::null())
                     .stderr(std::process::Stdio::piped())
                     .spawn()
-                    .map_err(|e| {
-                        format!(
-                            "spirv-opt (Debian/Ubuntu package spirv-tools, which .ci/install installs): {e}"
-                        )
-                    })
+                    .map_err(|e| format!("spirv-opt: {e}"))
             })
             .collect::<Result<Vec<_>, _>>()?;
         for (child, path) in children.into_iter().zip(chunk) {
