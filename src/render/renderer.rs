@@ -537,15 +537,10 @@ impl Renderer {
         submit_once(&self.device, "render", |rec| {
             Self::record(rec, &stamps, &pipeline, &inputs, &outputs, groups)
         })?;
-        let read = self.read(scene, settings, pass, &outputs, &stamps, pipeline_ms);
+        let fill = miss.map_or_else(SkyFill::default, |(color, pixel)| SkyFill { rows: sky, color, pixel });
+        let read = self.read(scene, settings, pass, &outputs, &stamps, pipeline_ms, fill);
         *self.outputs.lock().unwrap_or_else(PoisonError::into_inner) = Some(outputs);
-        let (mut frame, evals) = read?;
-        if let Some((color, pixel)) = miss.filter(|_| sky != [0, 0]) {
-            let start = Instant::now();
-            frame.fill_rows(sky, color, pixel);
-            frame.timings.readback += start.elapsed().as_secs_f64() * 1e3;
-        }
-        Ok((frame, evals))
+        read
     }
 
     /// Checks `settings` against the scene and the device, and works out what
@@ -749,7 +744,9 @@ impl Renderer {
         rec.timestamp(stamps, 2, Access::CopyWrite)
     }
 
-    /// The frame read back from `outputs` after the submission, with its timings.
+    /// The frame read back from `outputs` after the submission, with its timings
+    /// and the rows of sky `sky` puts around it.
+    #[allow(clippy::too_many_arguments)]
     fn read(
         &self,
         scene: &CompiledScene,
@@ -758,14 +755,16 @@ impl Renderer {
         outputs: &Outputs,
         stamps: &Timestamps,
         pipeline_ms: f64,
+        sky: SkyFill,
     ) -> Result<(Frame, Option<u64>)> {
         let device = &self.device;
         let (w, h, ..) = outputs.key;
         let dispatch = stamps.millis_between(device, 0, 1)?;
         let copies = stamps.millis_between(device, 1, 2)?;
         let start = Instant::now();
+        let around = sky.rows.map(|r| r as usize * w as usize);
         let (color_bytes, pixel_bytes) = outputs.host_bytes()?;
-        let color: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(color_bytes);
+        let color = framed(color_bytes, sky.color, around);
         let (pixels, naive_evals) = match pass {
             // The naive pass writes one u32 count a pixel.
             Pass::Naive { count: true } => {
@@ -775,19 +774,19 @@ impl Renderer {
                 (Vec::new(), Some(counts.iter().map(|&c| u64::from(c)).sum()))
             }
             Pass::Naive { count: false } => (Vec::new(), None),
-            Pass::Render if outputs.key.3 => (bytemuck::pod_collect_to_vec(pixel_bytes), None),
+            Pass::Render if outputs.key.3 => (framed(pixel_bytes, sky.pixel, around), None),
             Pass::Render => (Vec::new(), None),
         };
         let readback_ms = copies + start.elapsed().as_secs_f64() * 1e3;
         let frame = Frame {
             width: w,
-            height: h,
+            height: h + sky.rows[0] + sky.rows[1],
             color,
             pixels,
             max_steps: settings.max_steps,
             view: settings.view,
             pixels_per_invocation: self.passes(settings, pass),
-            sky_rows: 0,
+            sky_rows: sky.rows[0] + sky.rows[1],
             timings: Timings {
                 compile: scene.compile_ms,
                 pipeline: pipeline_ms,
@@ -797,6 +796,30 @@ impl Renderer {
         };
         Ok((frame, naive_evals))
     }
+}
+
+/// The rows of sky left out of a dispatch (above it and below it), and the
+/// colour and record the shader writes there (sky.rs).
+#[derive(Clone, Copy, Default)]
+struct SkyFill {
+    rows: [u32; 2],
+    color: [f32; 4],
+    pixel: Pixel,
+}
+
+/// `bytes` as `T`s, with `rows[0]` values `fill` before them and `rows[1]`
+/// after: the whole frame's vector, allocated once and written once.
+fn framed<T: bytemuck::Pod>(bytes: &[u8], fill: T, [before, after]: [usize; 2]) -> Vec<T> {
+    let n = bytes.len() / size_of::<T>();
+    let mut v = Vec::with_capacity(before + n + after);
+    v.resize(before, fill);
+    match bytemuck::try_cast_slice::<u8, T>(bytes) {
+        Ok(values) => v.extend_from_slice(values),
+        // Mapped memory is aligned in practice; a copy per value where not.
+        Err(_) => v.extend(bytes.chunks_exact(size_of::<T>()).map(bytemuck::pod_read_unaligned::<T>)),
+    }
+    v.resize(before + n + after, fill);
+    v
 }
 
 /// What a kept pipeline is made from: the entry shader, the scene's code and the

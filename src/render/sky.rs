@@ -75,7 +75,7 @@ pub fn sky_rows(u: &FrameUniforms, stack: u32) -> [u32; 2] {
     // A band of sky alone still dispatches its last rows: a dispatch of none is none.
     let top = (run(&mut (0..rows)) / stack * stack).min(rows.saturating_sub(1) / stack * stack);
     let bottom = run(&mut (top..rows).rev()) / stack * stack;
-    [top, bottom.min(rows - top - 1)]
+    [top, bottom.min(rows.saturating_sub(top + 1))]
 }
 
 /// What the shader writes for a ray that misses every clip piece, in `view`:

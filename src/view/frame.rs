@@ -143,26 +143,6 @@ pub struct StepStats {
 }
 
 impl Frame {
-    /// Puts `rows[0]` rows before the frame's and `rows[1]` after them, each
-    /// pixel `color` with the record `pixel` (where the frame has records).
-    pub fn fill_rows(&mut self, rows: [u32; 2], color: [f32; 4], pixel: Pixel) {
-        // Grown in place and shifted, not copied into a second vector: the
-        // allocator can grow a big block without holding both at once.
-        fn around<T: Copy>(v: &mut Vec<T>, value: T, [top, bottom]: [usize; 2]) {
-            let len = v.len();
-            v.resize(top + len + bottom, value);
-            v.copy_within(0..len, top);
-            v[..top].fill(value);
-        }
-        let n = rows.map(|r| r as usize * self.width as usize);
-        around(&mut self.color, color, n);
-        if !self.pixels.is_empty() {
-            around(&mut self.pixels, pixel, n);
-        }
-        self.height += rows[0] + rows[1];
-        self.sky_rows += rows[0] + rows[1];
-    }
-
     fn index(&self, x: u32, y: u32) -> usize {
         y as usize * self.width as usize + x as usize
     }
