@@ -170,17 +170,17 @@ impl std::fmt::Debug for Renderer {
 struct Outputs {
     /// Width, height, fragment pass, pixel data.
     key: (u32, u32, bool, bool),
-    /// The host reads `color` and `pixels` where they lie and `readback` is a
-    /// stand-in: a compute frame on a CPU device, whose memory is all the
-    /// host's, so that a copy would only fault in more fresh pages.
-    direct: bool,
     /// The compute entry's colour (a 16-byte stand-in in the fragment pass, so
     /// that both pipelines share one layout).
     color: Buffer,
     /// The fragment pass's colour attachment.
     attachment: Option<Image>,
     pixels: Buffer,
-    readback: Buffer,
+    /// The host copy of the colour and pixel data; none where the host reads
+    /// `color` and `pixels` where they lie: a compute frame on a CPU device,
+    /// whose memory is all the host's, so that a copy would only fault in more
+    /// fresh pages.
+    readback: Option<Buffer>,
 }
 
 impl Outputs {
@@ -223,22 +223,25 @@ impl Outputs {
             None
         };
         let pixels = Buffer::new(device, &shader_buffer(pixel_bytes), "pixel data")?;
-        // A 16-byte stand-in where nothing is copied, as for the pixels above.
-        let readback_bytes = if direct { 16 } else { color_bytes + if record { pixel_bytes } else { 0 } };
-        let readback = Buffer::new(device, &BufferDesc::readback(readback_bytes), "readback")?;
-        Ok(Self { key, direct, color, attachment, pixels, readback })
+        let readback_bytes = color_bytes + if record { pixel_bytes } else { 0 };
+        let readback = if direct {
+            None
+        } else {
+            Some(Buffer::new(device, &BufferDesc::readback(readback_bytes), "readback")?)
+        };
+        Ok(Self { key, color, attachment, pixels, readback })
     }
 
     /// The host's view of the colour and of the pixel data (all of the pixels
     /// buffer: the stand-in without a record).
     fn host_bytes(&self) -> Result<(&[u8], &[u8])> {
-        if self.direct {
+        let Some(readback) = &self.readback else {
             return Ok((self.color.mapped()?, self.pixels.mapped()?));
-        }
+        };
         let (w, h, ..) = self.key;
         let split =
             usize::try_from(Self::sizes(w, h).0).map_err(|_| Error::BadSetting("frame too large".into()))?;
-        Ok(self.readback.mapped()?.split_at(split))
+        Ok(readback.mapped()?.split_at(split))
     }
 }
 
@@ -715,8 +718,8 @@ impl Renderer {
         }
         let drawn_by = if fragment { Access::ColorAttachment } else { Access::ComputeWrite };
         rec.timestamp(stamps, 1, drawn_by)?;
-        // Read where they lie (Outputs::direct), or copied into the readback buffer.
-        let next = if outputs.direct { Access::HostRead } else { Access::CopyRead };
+        // Read where they lie (no Outputs::readback), or copied into the readback buffer.
+        let next = if outputs.readback.is_none() { Access::HostRead } else { Access::CopyRead };
         let mut written = Vec::with_capacity(2);
         if !fragment {
             written.push((&outputs.color, shader_write, next));
@@ -730,17 +733,17 @@ impl Renderer {
             .map(|image| (image, Access::ColorAttachment, Access::CopyRead))
             .collect();
         rec.barrier(&written, &drawn);
-        if outputs.direct {
+        let Some(readback) = &outputs.readback else {
             return rec.timestamp(stamps, 2, drawn_by);
-        }
+        };
         match &outputs.attachment {
-            Some(image) => rec.copy_image_to_buffer(image, &outputs.readback)?,
-            None => rec.copy_buffer(&outputs.color, &outputs.readback, 0, color_bytes)?,
+            Some(image) => rec.copy_image_to_buffer(image, readback)?,
+            None => rec.copy_buffer(&outputs.color, readback, 0, color_bytes)?,
         }
         if record {
-            rec.copy_buffer(&outputs.pixels, &outputs.readback, color_bytes, pixel_bytes)?;
+            rec.copy_buffer(&outputs.pixels, readback, color_bytes, pixel_bytes)?;
         }
-        rec.barrier(&[(&outputs.readback, Access::CopyWrite, Access::HostRead)], &[]);
+        rec.barrier(&[(readback, Access::CopyWrite, Access::HostRead)], &[]);
         rec.timestamp(stamps, 2, Access::CopyWrite)
     }
 
