@@ -1,20 +1,28 @@
 //! The time-vs-error benchmark: `cargo bench --bench tradeoff [-- --fast]`.
 //!
 //! Sweeps eps, max steps and ω for every strategy (src/reference/sweep.rs) on
-//! every bundled scene, measures GPU time (median dispatch timestamp of warm
-//! runs: pipeline built and JIT-compiled by a first render) and the error against
-//! the CPU reference (cached on disk), and writes under target/tradeoff/:
-//! `tradeoff.csv` (one row per scene and point), `tradeoff.md` (per point, over
-//! all scenes: time over the default's as a geometric mean over scenes, total
-//! time, mean evaluations, worst errors; the Pareto front of that time ratio
-//! against worst p99 depth error marked) and `tradeoff.svg` (the plot).
-//! `--fast`: 160×90, seven points; otherwise 640×360, the
-//! full grid; one timed run after the warm one (so times carry run-to-run noise of several percent here). `--size WxH` overrides the size.
+//! every bundled scene, and writes under target/tradeoff/: `tradeoff.csv` (one
+//! row per scene and point), `tradeoff.md` (per point, over all scenes: time
+//! over the default's as a geometric mean over scenes, total time, mean
+//! evaluations, worst errors; the Pareto front of that time ratio against
+//! worst p99 depth error marked) and `tradeoff.svg` (the plot).
+//!
+//! Errors (against the CPU reference, cached on disk) and evaluations come from
+//! one counted frame per point. Time is the frame a user gets (`pixel_data`
+//! off: no record, no counters), warm (every pipeline rendered before timing),
+//! GPU-timestamp dispatch: in each of ROUNDS rounds every point is timed right
+//! after the default, and a scene's time ratio is the median of those per-round
+//! ratios (a drift of the machine's speed cancels; the default's own row, two
+//! runs of one setting, shows what noise is left). `--fast`: 160×90, a few
+//! points; otherwise 640×360, the full grid. `--size WxH` overrides the size;
+//! `MARCHER_BENCH_ROUNDS` sets the rounds (default 3), `MARCHER_BENCH_SCENES=a,b`
+//! limits the scenes.
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::cast_precision_loss)]
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+use marcher::reference::metrics::quartiles;
 use marcher::reference::sweep::{self, SweepPoint};
 use marcher::reference::{compare, ErrorReport, Reference};
 use marcher::render::{bundled_scenes, CompiledScene, RenderSettings, Strategy};
@@ -24,6 +32,8 @@ struct Row {
     scene: String,
     point: SweepPoint,
     gpu_ms: f64,
+    /// The median of the per-round ratios of this point's time to the default's.
+    time_ratio: f64,
     primary_per_px: f64,
     total_per_px: f64,
     capped: u64,
@@ -42,11 +52,6 @@ struct Aggregate {
     worst_psnr: f64,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let fast = args.iter().any(|a| a == "--fast");
@@ -62,44 +67,68 @@ fn main() {
     let out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target").join("tradeoff");
     std::fs::create_dir_all(&out).expect("create target/tradeoff");
     let points = sweep::grid(fast);
-    let runs = 1;
+    let opts = marcher::testing::BenchOptions::from_env(3);
+    let default = SweepPoint::default_of(Strategy::default());
     let cache = marcher::testing::cache_dir();
     let mut rows = Vec::new();
     for info in bundled_scenes() {
+        if !opts.includes(info.name) {
+            continue;
+        }
         let scene = CompiledScene::bundled(info.name).expect("bundled");
         let base = RenderSettings::new(size.0, size.1);
         let reference = Reference::cached(&scene.scene, &base, &cache).expect("reference");
         let px = f64::from(size.0 * size.1);
-        for point in &points {
-            let mut settings = base.clone();
+        let timed = |point: &SweepPoint| {
+            let mut settings = RenderSettings { pixel_data: false, ..base.clone() };
             point.apply(&mut settings);
-            let frame = renderer.render(&scene, &settings).expect("render");
-            let times: Vec<f64> = (0..runs)
-                .map(|_| renderer.render(&scene, &settings).expect("render").timings.dispatch)
-                .collect();
-            let evals = frame.map_evals();
-            rows.push(Row {
-                scene: info.name.to_owned(),
-                point: *point,
-                gpu_ms: median(times),
-                primary_per_px: evals.primary as f64 / px,
-                total_per_px: evals.total as f64 / px,
-                capped: frame.capped(),
-                error: compare(&frame, &reference),
-            });
+            settings
+        };
+        let mut scene_rows: Vec<Row> = points
+            .iter()
+            .map(|point| {
+                let mut settings = base.clone();
+                point.apply(&mut settings);
+                let frame = renderer.render(&scene, &settings).expect("render");
+                // The warm-up of the timed pipeline.
+                renderer.render(&scene, &timed(point)).expect("render");
+                let evals = frame.map_evals();
+                Row {
+                    scene: info.name.to_owned(),
+                    point: *point,
+                    gpu_ms: f64::NAN,
+                    time_ratio: f64::NAN,
+                    primary_per_px: evals.primary as f64 / px,
+                    total_per_px: evals.total as f64 / px,
+                    capped: frame.capped(),
+                    error: compare(&frame, &reference),
+                }
+            })
+            .collect();
+        let dispatch =
+            |settings: &RenderSettings| renderer.render(&scene, settings).expect("render").timings.dispatch;
+        let default_settings = timed(&default);
+        let mut times = vec![(Vec::new(), Vec::new()); points.len()];
+        for _ in 0..opts.rounds {
+            for (point, (mine, ratios)) in points.iter().zip(&mut times) {
+                let before = dispatch(&default_settings);
+                let t = dispatch(&timed(point));
+                mine.push(t);
+                ratios.push(t / before);
+            }
         }
-        eprintln!("tradeoff: {} done ({} points)", info.name, points.len());
+        for (row, (mine, ratios)) in scene_rows.iter_mut().zip(&times) {
+            row.gpu_ms = quartiles(mine).1;
+            row.time_ratio = quartiles(ratios).1;
+        }
+        rows.extend(scene_rows);
+        eprintln!("tradeoff: {} done ({} points, {} rounds)", info.name, points.len(), opts.rounds);
     }
-    let default = SweepPoint::default_of(Strategy::default());
-    let default_ms = |scene: &str| {
-        rows.iter().find(|r| r.point == default && r.scene == scene).map_or(f64::NAN, |r| r.gpu_ms)
-    };
     let agg: Vec<Aggregate> = points
         .iter()
         .map(|p| {
             let mine: Vec<&Row> = rows.iter().filter(|r| r.point == *p).collect();
-            let log_ratio: f64 =
-                mine.iter().map(|r| (r.gpu_ms / default_ms(&r.scene)).ln()).sum::<f64>() / mine.len() as f64;
+            let log_ratio: f64 = mine.iter().map(|r| r.time_ratio.ln()).sum::<f64>() / mine.len() as f64;
             Aggregate {
                 point: *p,
                 gpu_ms: mine.iter().map(|r| r.gpu_ms).sum(),
@@ -121,27 +150,28 @@ fn main() {
             .map(|k| valid[k])
             .collect();
     write_csv(&out, &rows);
-    write_table(&out, &agg, &front, &evals_front, size, fast);
+    write_table(&out, &agg, &front, &evals_front, size, fast, opts.rounds);
     plot(&out, &agg, &front, size).expect("plot");
     println!("tradeoff: wrote {}/tradeoff.{{csv,md,svg}}", out.display());
 }
 
 fn write_csv(out: &std::path::Path, rows: &[Row]) {
     let mut s = String::from(
-        "scene,strategy,eps,max_steps,omega,gpu_ms,primary_evals_per_px,total_evals_per_px,capped,\
+        "scene,strategy,eps,max_steps,omega,gpu_ms,time_ratio,primary_evals_per_px,total_evals_per_px,capped,\
          mismatch_fraction,grazing,depth_p50,depth_p99,depth_max,normal_p50,normal_p99,psnr\n",
     );
     for r in rows {
         let e = &r.error;
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.6},{},{:.5},{:.5},{:.4},{:.4},{:.4},{:.3}",
+            "{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{},{:.6},{},{:.5},{:.5},{:.4},{:.4},{:.4},{:.3}",
             r.scene,
             r.point.strategy.name(),
             r.point.eps,
             r.point.max_steps,
             r.point.omega,
             r.gpu_ms,
+            r.time_ratio,
             r.primary_per_px,
             r.total_per_px,
             r.capped,
@@ -169,13 +199,15 @@ fn write_table(
     evals_front: &[usize],
     size: (u32, u32),
     fast: bool,
+    rounds: usize,
 ) {
     let mut order: Vec<usize> = (0..agg.len()).collect();
     order.sort_by(|&a, &b| agg[a].time_ratio.total_cmp(&agg[b].time_ratio));
     let mut s = format!(
         "Time against error over all bundled scenes at {}×{}{} (`cargo bench --bench tradeoff{}`).\n\
-         Time: each scene's warm dispatch over the default's (relative), the geometric mean over\n\
-         scenes, and the sum over scenes of the dispatch; evaluations: primary-ray map() calls per\n\
+         Time: the colour-only frame's warm dispatch, each point timed right after the default in\n\
+         {} rounds; per scene the median of those per-round ratios, then the geometric mean over\n\
+         scenes; and the sum over scenes of the point's median dispatch. Evaluations: primary-ray map() calls per\n\
          pixel, averaged over scenes; errors: the worst scene. ★ on the Pareto front of the time ratio\n\
          against p99 depth error; ◆ on the front of evaluations against p99 depth error among the\n\
          points with at most 0.02% mismatches on every scene; (default) the strategy's default.\n\n\
@@ -184,7 +216,8 @@ fn write_table(
         size.0,
         size.1,
         if fast { ", fast run" } else { "" },
-        if fast { " -- --fast" } else { "" }
+        if fast { " -- --fast" } else { "" },
+        rounds
     );
     for i in order {
         let a = &agg[i];

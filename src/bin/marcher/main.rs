@@ -682,20 +682,9 @@ fn draw(
     }
     if cli.naive {
         settings.validate(renderer.device())?;
+        // --stats is refused with --naive (clap): its fields describe the renderer's frame.
         let frame = renderer.render_naive(scene, settings, false)?.0;
-        let encode_start = Instant::now();
         output::save(&frame, &cli.output)?;
-        if cli.stats {
-            print_stats(
-                renderer,
-                scene,
-                settings,
-                &frame,
-                None,
-                encode_start.elapsed().as_secs_f64() * 1e3,
-                start,
-            )?;
-        }
         return Ok(Some(frame));
     }
     // Past the memory cap the image renders in bands, streamed to the file.
