@@ -1,5 +1,6 @@
 //! Where a default frame's time goes, per bundled scene at 1280×720, warm,
-//! without validation: the default frame (colour only) against the same frame
+//! without validation: the default frame (colour only, sRGB 8-bit: what
+//! `marcher SCENE -o out.png` draws) against the same frame
 //! with one piece switched off or changed by its specialisation constant or
 //! setting. Each of ROUNDS rounds renders every variant once, in turn; the
 //! bench prints per variant the median of its per-round ratio to the default
@@ -16,7 +17,7 @@ fn main() {
     let Some(renderer) = marcher::testing::unvalidated() else { return };
     let opts = marcher::testing::BenchOptions::from_env(7);
     let (rounds, w, h) = (opts.rounds, opts.width, opts.height);
-    let base = RenderSettings { pixel_data: false, ..RenderSettings::new(w, h) };
+    let base = RenderSettings { pixel_data: false, srgb8: true, ..RenderSettings::new(w, h) };
     let with_strategy = |s: Strategy| {
         let mut r = base.clone();
         r.set_strategy(s);
@@ -25,6 +26,7 @@ fn main() {
     let variants: Vec<(&str, RenderSettings)> = vec![
         ("default", base.clone()),
         ("pixel data on", RenderSettings { pixel_data: true, ..base.clone() }),
+        ("linear colour (float32)", RenderSettings { srgb8: false, ..base.clone() }),
         ("no shadow refinement", RenderSettings { shadow_refine: 0, ..base.clone() }),
         ("no shadows", RenderSettings { shadows: Shadows::None, ..base.clone() }),
         (

@@ -4,7 +4,7 @@
 //! timing, so lavapipe's JIT is done), without validation.
 //!
 //! "Default" is what `marcher SCENE -o out.png` draws: default settings, colour
-//! only (`pixel_data` off). Each of ROUNDS rounds renders default then naive;
+//! only (`pixel_data` off), sRGB 8-bit as a PNG holds it (`srgb8`). Each of ROUNDS rounds renders default then naive;
 //! the bench prints the median and quartiles of each round's ratio
 //! default / naive (a drift of the machine's speed between rounds cancels), the
 //! medians of both times, the PSNR of the two images against each other, and
@@ -29,7 +29,7 @@ fn main() {
             continue;
         }
         let scene = CompiledScene::bundled(info.name).expect("bundled");
-        let default = RenderSettings { pixel_data: false, ..RenderSettings::new(w, h) };
+        let default = RenderSettings { pixel_data: false, srgb8: true, ..RenderSettings::new(w, h) };
         let counted = RenderSettings { pixel_data: true, ..default.clone() };
         // Counting runs (also the warm-up of the counting pipelines).
         let evals = renderer.render(&scene, &counted).expect("default").map_evals().total;

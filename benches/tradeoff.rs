@@ -8,8 +8,8 @@
 //! worst p99 depth error marked) and `tradeoff.svg` (the plot).
 //!
 //! Errors (against the CPU reference, cached on disk) and evaluations come from
-//! one counted frame per point. Time is the frame a user gets (`pixel_data`
-//! off: no record, no counters), warm (every pipeline rendered before timing),
+//! one counted frame per point. Time is the colour-only frame (`pixel_data`
+//! off: no record, no counters; linear colour), warm (every pipeline rendered before timing),
 //! GPU-timestamp dispatch: in each of ROUNDS rounds every point is timed right
 //! after the default, and a scene's time ratio is the median of those per-round
 //! ratios (a drift of the machine's speed cancels; the default's own row, two

@@ -20,6 +20,10 @@ layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 layout(std430, set = 0, binding = BINDING_COLORS) writeonly buffer Colors {
     vec4 colors[];
 };
+// The same buffer with SRGB8: one packed sRGB 8-bit colour a pixel (store.glsl).
+layout(std430, set = 0, binding = BINDING_COLORS) writeonly buffer Srgb8Colors {
+    uint srgb8_colors[];
+};
 
 void main() {
     load_frame();
@@ -38,7 +42,12 @@ void main() {
             PixelResult r = render_pixel(image_pixel);
             count_cone(image_pixel);
             uint cut = cut_short();
-            colors[pixel.y * size.x + pixel.x] = vec4(r.color, color_alpha(cut));
+            uint index = pixel.y * size.x + pixel.x;
+            if (SRGB8 != 0u) {
+                srgb8_colors[index] = srgb8_pack(r.color, cut);
+            } else {
+                colors[index] = vec4(r.color, color_alpha(cut));
+            }
             store_pixel(pixel, r, cut);
         }
         pass++;

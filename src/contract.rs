@@ -21,7 +21,7 @@ pub const BINDINGS: &[(&str, u32)] = &[
 ];
 
 /// Specialisation-constant ids, in the order `gpu_types::spec_constants` fills
-/// them (ids 0 to 19 are render.comp's; 20 is naive.comp's own).
+/// them (ids 0 to 20 are render.comp's; 21 is naive.comp's own).
 pub const SPEC_IDS: &[(&str, u32)] = &[
     ("WORKGROUP_X", 0),
     ("WORKGROUP_Y", 1),
@@ -43,7 +43,8 @@ pub const SPEC_IDS: &[(&str, u32)] = &[
     ("PIXEL_PASSES", 17),
     ("FINE_SILHOUETTES", 18),
     ("SELECT_MINMAX", 19),
-    ("NAIVE_COUNT", 20),
+    ("SRGB8", 20),
+    ("NAIVE_COUNT", 21),
 ];
 
 /// The binding of `name`.

@@ -210,6 +210,12 @@ impl RowSink<'_> {
                 }
             }
             Format::Exr => {
+                if frame.color.is_empty() {
+                    return Err(Error::BadSetting(format!(
+                        "an EXR holds linear colour, and this frame holds sRGB 8-bit (RenderSettings::srgb8): {}",
+                        self.path.display()
+                    )));
+                }
                 if frame.view != View::Shaded && frame.pixels.len() != frame.color.len() {
                     return Err(Error::BadSetting(format!(
                         "an EXR of the {:?} view needs the frame's per-pixel data (RenderSettings::pixel_data)",

@@ -191,6 +191,17 @@ fn staged_and_direct_readback_give_the_same_frame() {
         assert_eq!(b.pixels.len(), a.pixels.len());
         assert!(a.color.iter().any(|c| c[0] > 0.0), "pixel_data {pixel_data}: a black frame");
         assert_eq!(differing(&a, &b), (0, 0), "pixel_data {pixel_data}");
+        // The sRGB 8-bit frame's smaller colour buffer, copied or read in place.
+        let packed = RenderSettings { srgb8: true, ..s };
+        let (a, b) = (
+            direct.render(&scene, &packed).expect("direct"),
+            staged.render(&scene, &packed).expect("staged"),
+        );
+        assert!(
+            a.srgb8.len() == 96 * 54 && a.srgb8 == b.srgb8,
+            "pixel_data {pixel_data}: sRGB frames differ"
+        );
+        assert!(a.pixels == b.pixels, "pixel_data {pixel_data}: sRGB frames' records differ");
     }
     let s = RenderSettings::new(96, 54);
     let (a, a_count) = direct.render_naive(&scene, &s, true).expect("naive");

@@ -167,6 +167,10 @@ fn frames_the_drivers_loop_limit_cut_short_are_marked_and_refused() {
         let bare = ctx.renderer().render_marked(&scene, &colour_only).expect("the marked colour-only frame");
         assert_eq!((cut, bare.pixels.len()), (pixels, 0));
         assert_eq!(bare.color, frame.color);
+        // And an sRGB 8-bit frame's alpha byte.
+        let packed = RenderSettings { srgb8: true, ..colour_only };
+        let srgb8 = ctx.renderer().render_marked(&scene, &packed).expect("the marked sRGB frame");
+        assert!(srgb8.color.is_empty() && srgb8.cut_short() == pixels, "{}", srgb8.cut_short());
     } else {
         assert_eq!(fine.expect("no loop limit").cut_short(), 0);
         assert_eq!(marked.cut_short(), 0);
@@ -438,4 +442,67 @@ fn rows_of_sky_are_filled_not_marched_and_the_frame_is_the_same() {
         assert!(a.color == b.color, "{name}: the colour differs");
         assert!(a.pixels == b.pixels, "{name}: the record differs");
     }
+}
+
+/// `RenderSettings::srgb8`: the compute shader writes the shaded colour as
+/// sRGB 8-bit, which is the linear frame rounded by the shader's own curve:
+/// each channel within one code of `srgb8` on the linear frame, and nearly
+/// all equal; the sky exactly the host's code (so the rows of sky the host
+/// fills meet the marched ones without a seam); the same with and without
+/// the record. Other views and the fragment pipeline stay linear, and an EXR
+/// refuses a packed frame.
+#[test]
+fn srgb8_frames_are_the_linear_frames_rounded_in_the_shader() {
+    use marcher::render::{PipelineKind, View};
+    let Some(ctx) = validated() else { return };
+    let (w, h) = (320, 180);
+    let (mut differ, mut channels, mut sky_pixels) = (0, 0, 0);
+    for name in ["hand", "lecture", "spheres", "repeat", "many", "shadows"] {
+        let scene = CompiledScene::bundled(name).expect("bundled");
+        let linear = ctx.renderer().render(&scene, &RenderSettings::new(w, h)).expect("linear");
+        let packed_settings = RenderSettings { srgb8: true, ..RenderSettings::new(w, h) };
+        let packed = ctx.renderer().render(&scene, &packed_settings).expect("sRGB");
+        assert!(packed.color.is_empty() && packed.srgb8.len() == (w * h) as usize, "{name}");
+        let (exact, shader) = (linear.to_srgb8(), packed.to_srgb8());
+        let sky = marcher::render::srgb8_rgba(linear.color[0]);
+        for (i, (a, b)) in exact.chunks_exact(4).zip(shader.chunks_exact(4)).enumerate() {
+            assert!(a.iter().zip(b).all(|(x, y)| x.abs_diff(*y) <= 1), "{name} pixel {i}: {a:?} {b:?}");
+            assert_eq!(a[3], b[3], "{name} pixel {i}: alpha");
+            if linear.color[i] == linear.color[0] && linear.sky_rows > 0 {
+                assert_eq!(b, sky, "{name} pixel {i}: the sky");
+                sky_pixels += 1;
+            }
+            differ += a.iter().zip(b).filter(|(x, y)| x != y).count();
+        }
+        channels += exact.len();
+        let marched = RenderSettings { skip_sky: false, ..packed_settings.clone() };
+        let recorded = RenderSettings { pixel_data: true, ..packed_settings.clone() };
+        let bare = RenderSettings { pixel_data: false, ..packed_settings.clone() };
+        for (what, s) in [("marching the sky", marched), ("with the record", recorded), ("without it", bare)]
+        {
+            let again = ctx.renderer().render(&scene, &s).expect("sRGB");
+            assert!(again.srgb8 == packed.srgb8, "{name}: {what}, the sRGB frame differs");
+        }
+    }
+    println!("{differ} of {channels} channels one code from the host's rounding; {sky_pixels} of the sky");
+    assert!(sky_pixels > 0, "no scene filled rows of sky");
+    assert!(differ * 10_000 <= channels, "{differ} of {channels} channels differ");
+    let lecture = CompiledScene::bundled("lecture").expect("bundled");
+    for s in [
+        RenderSettings { srgb8: true, view: View::Depth, ..RenderSettings::new(64, 36) },
+        RenderSettings { srgb8: true, pipeline: PipelineKind::Fragment, ..RenderSettings::new(64, 36) },
+    ] {
+        let frame = ctx.renderer().render(&lecture, &s).expect("linear");
+        assert!(!s.writes_srgb8() && frame.srgb8.is_empty() && frame.color.len() == 64 * 36, "{s:?}");
+    }
+    let packed = ctx
+        .renderer()
+        .render(&lecture, &RenderSettings { srgb8: true, ..RenderSettings::new(64, 36) })
+        .expect("sRGB");
+    let Err(Error::BadSetting(m)) =
+        marcher::output::encode(&packed, marcher::output::Format::Exr, std::path::Path::new("a.exr"))
+    else {
+        panic!("an EXR of an sRGB frame is refused")
+    };
+    assert!(m.contains("sRGB 8-bit"), "{m}");
 }

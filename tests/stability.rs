@@ -70,7 +70,7 @@ fn difference(a: &Frame, b: &Frame) -> (usize, f64, u8) {
         .filter(|(p, q)| p.depth.is_finite() && q.depth.is_finite())
         .map(|(p, q)| (f64::from(p.depth) - f64::from(q.depth)).abs() / f64::from(p.depth))
         .fold(0.0, f64::max);
-    let colour = a.to_srgb8().iter().zip(&b.to_srgb8()).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0);
+    let colour = a.to_srgb8().iter().zip(b.to_srgb8().iter()).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0);
     (mask, depth, colour)
 }
 

@@ -32,6 +32,10 @@ layout(constant_id = SPEC_ID_PIXEL_PASSES) const uint PIXEL_PASSES = 1u;
 layout(constant_id = SPEC_ID_FINE_SILHOUETTES) const uint FINE_SILHOUETTES = 0u;
 // 1 on a CPU device: min2 and max2 (minmax.glsl) as a comparison and a select.
 layout(constant_id = SPEC_ID_SELECT_MINMAX) const uint SELECT_MINMAX = 0u;
+// 1: the compute entry writes the shaded colour as sRGB 8-bit, 4 bytes a pixel
+// (RenderSettings::srgb8, Frame::srgb8): what a PNG holds, a quarter of the
+// stores and the readback of linear float32.
+layout(constant_id = SPEC_ID_SRGB8) const uint SRGB8 = 0u;
 
 const uint VIEW_SHADED = 0u;
 const uint VIEW_STEPS = 1u;

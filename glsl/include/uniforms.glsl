@@ -35,6 +35,7 @@ layout(std140, set = 0, binding = BINDING_FRAME) uniform Frame {
     uint loop_probe;                  // 2: the trip count of the loop-limit probe (store.glsl), from the host so that no compiler unrolls it
     uint first_row;                   // the first image row this frame holds (a band of the image; 0: all of it)
     uint rows;                        // the rows it holds: pixels are stored from row first_row on
+    uint sky_srgb8;                   // sky_color as sRGB 8-bit (r in the low byte, alpha 255), rounded on the host (store.glsl)
     // The scene's bounds as up to 8 pieces; a ray is marched only over the hull
     // of the parts of it inside them. Piece i: clip[2i].w = 0 for a box from
     // clip[2i].xyz to clip[2i+1].xyz, clip[2i+1].w the box's reach (how far
@@ -72,6 +73,7 @@ uint tile_stride;
 uint loop_probe;
 uint first_row;
 uint rows;
+uint sky_srgb8;
 vec4 clip[16];
 
 void load_frame() {
@@ -101,6 +103,7 @@ void load_frame() {
     loop_probe = frame_block.loop_probe;
     first_row = frame_block.first_row;
     rows = frame_block.rows;
+    sky_srgb8 = frame_block.sky_srgb8;
     clip = frame_block.clip;
 }
 

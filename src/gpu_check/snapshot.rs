@@ -305,6 +305,7 @@ mod tests {
             width,
             height,
             color,
+            srgb8: Vec::new(),
             pixels,
             max_steps: 1,
             view: View::Shaded,

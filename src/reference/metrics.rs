@@ -2,6 +2,8 @@
 //! pixels, pixel footprints, degrees and decibels.
 #![forbid(unsafe_code)]
 
+use std::borrow::Cow;
+
 use serde::Serialize;
 
 use super::{RefKind, Reference};
@@ -64,6 +66,7 @@ pub fn compare(frame: &Frame, reference: &Reference) -> ErrorReport {
     let mut depth = Vec::new();
     let mut angle = Vec::new();
     let mut squared = 0.0;
+    let codes = srgb8_codes(frame);
     for (i, rp) in reference.pixels.iter().enumerate() {
         let gp = &frame.pixels[i];
         let gpu_hit = gp.depth.is_finite();
@@ -88,7 +91,7 @@ pub fn compare(frame: &Frame, reference: &Reference) -> ErrorReport {
             }
             RefKind::Miss => {}
         }
-        squared += srgb_squared_error(frame.color[i], rp.color);
+        squared += squared_error(&codes[4 * i..4 * i + 3], rp.color.map(srgb8));
     }
     r.mismatch_fraction = r.mismatches as f64 / r.pixels.max(1) as f64;
     r.centre_mismatch_fraction = r.centre_mismatches as f64 / r.pixels.max(1) as f64;
@@ -103,11 +106,21 @@ pub fn compare(frame: &Frame, reference: &Reference) -> ErrorReport {
     r
 }
 
-/// The squared difference of two linear colours' sRGB 8-bit channels, summed over r, g, b.
-fn srgb_squared_error(a: [f32; 4], b: [f32; 3]) -> f64 {
-    (0..3)
-        .map(|c| {
-            let e = f64::from(srgb8(a[c])) - f64::from(srgb8(b[c]));
+/// A frame's colours as sRGB 8-bit RGBA: its linear colour rounded by
+/// [`srgb8`] (in every view), or the codes the shader wrote ([`Frame::srgb8`]).
+fn srgb8_codes(frame: &Frame) -> Cow<'_, [u8]> {
+    if frame.color.is_empty() {
+        return Cow::Borrowed(bytemuck::cast_slice(&frame.srgb8));
+    }
+    Cow::Owned(frame.color.iter().flat_map(|c| [srgb8(c[0]), srgb8(c[1]), srgb8(c[2]), 255]).collect())
+}
+
+/// The squared difference of two colours' sRGB 8-bit channels, summed over r, g, b.
+fn squared_error(a: &[u8], b: [u8; 3]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| {
+            let e = f64::from(*x) - f64::from(y);
             e * e
         })
         .sum()
@@ -131,8 +144,13 @@ pub fn psnr(squared: f64, pixels: u64) -> f64 {
 #[must_use]
 pub fn frame_psnr(a: &Frame, b: &Frame) -> f64 {
     assert_eq!((a.width, a.height), (b.width, b.height), "sizes differ");
-    let squared = a.color.iter().zip(&b.color).map(|(x, y)| srgb_squared_error(*x, [y[0], y[1], y[2]])).sum();
-    psnr(squared, a.color.len() as u64)
+    let (a, b) = (srgb8_codes(a), srgb8_codes(b));
+    let squared = a
+        .chunks_exact(4)
+        .zip(b.chunks_exact(4))
+        .map(|(x, y)| squared_error(&x[..3], [y[0], y[1], y[2]]))
+        .sum();
+    psnr(squared, a.len() as u64 / 4)
 }
 
 /// The lower quartile, median and upper quartile of `v` (by sorted index

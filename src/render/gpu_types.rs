@@ -65,8 +65,11 @@ pub struct FrameUniforms {
     pub first_row: u32,
     /// The rows this frame holds.
     pub rows: u32,
+    /// `sky_color` as sRGB 8-bit, r in the low byte and alpha 255, as
+    /// [`crate::view::srgb8`] rounds it: what an sRGB frame holds for the sky.
+    pub sky_srgb8: u32,
     /// Keeps `clip` on a 16-byte boundary, as std140 places it.
-    pub _pad: [u32; 2],
+    pub _pad: [u32; 1],
     /// The scene's clip pieces, two vec4 each (see uniforms.glsl).
     pub clip: [[f32; 4]; 16],
 }
@@ -126,6 +129,7 @@ pub fn frame_uniform_offsets() -> Vec<(&'static str, usize)> {
         loop_probe,
         first_row,
         rows,
+        sky_srgb8,
         clip
     )
 }
@@ -196,6 +200,7 @@ pub fn spec_constants(
         ("PIXEL_PASSES", passes),
         ("FINE_SILHOUETTES", u32::from(fine_silhouettes)),
         ("SELECT_MINMAX", u32::from(cpu)),
+        ("SRGB8", u32::from(s.writes_srgb8())),
     ];
     let mut spec = [0; SPEC_CONSTANTS];
     for (name, v) in values {

@@ -13,9 +13,9 @@ pub mod scenes;
 pub mod sky;
 
 pub use crate::view::{
-    camera, clip, options, srgb8, Camera, CameraBasis, Frame, Lanes, Lens, MapEvals, Normals, PipelineKind,
-    Pixel, RenderSettings, Rows, Shadows, StepStats, Strategy, Timings, Tracer, View, WorkgroupOrder,
-    BAND_ALIGN,
+    camera, clip, options, srgb8, srgb8_rgba, Camera, CameraBasis, Frame, Lanes, Lens, MapEvals, Normals,
+    PipelineKind, Pixel, RenderSettings, Rows, Shadows, StepStats, Strategy, Timings, Tracer, View,
+    WorkgroupOrder, BAND_ALIGN,
 };
 pub use authored::LIPSCHITZ_TOLERANCE;
 pub use gpu_types::{FrameUniforms, GpuLight};

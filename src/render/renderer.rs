@@ -19,7 +19,7 @@ use crate::scene::{HeightMap, LNode, MAX_LIGHTS};
 use crate::view::camera::CameraBasis;
 use crate::view::clip::{clip_kinds, clip_pieces, clip_uniforms};
 use crate::view::options::{PipelineKind, Strategy, Tracer, View, WorkgroupOrder};
-use crate::view::{Frame, Pixel, RenderSettings, Timings};
+use crate::view::{srgb8_rgba, Frame, Pixel, RenderSettings, Timings};
 use crate::vk::{
     submit_once, Access, Binding, BoundSet, Buffer, BufferDesc, ComputePipeline, Device, GraphicsPipeline,
     Image, Instance, InstanceDesc, Recording, Timestamps, VkResult,
@@ -168,8 +168,7 @@ impl std::fmt::Debug for Renderer {
 /// which the shaders then fault in one by one while they run, and the copies
 /// into the readback buffer do the same.
 struct Outputs {
-    /// Width, height, fragment pass, pixel data.
-    key: (u32, u32, bool, bool),
+    key: OutputsKey,
     /// The compute entry's colour (a 16-byte stand-in in the fragment pass, so
     /// that both pipelines share one layout).
     color: Buffer,
@@ -183,18 +182,42 @@ struct Outputs {
     readback: Option<Buffer>,
 }
 
+/// What a frame's output buffers hold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct OutputsKey {
+    w: u32,
+    h: u32,
+    /// The fragment pass (its colour in an attachment).
+    fragment: bool,
+    /// The per-pixel record.
+    record: bool,
+    /// sRGB 8-bit colour, 4 bytes a pixel, instead of linear float32.
+    srgb8: bool,
+}
+
 impl Outputs {
-    /// Bytes of colour and of pixel data in a `w`×`h` frame.
+    /// Bytes of linear colour and of pixel data in a `w`×`h` frame.
     fn sizes(w: u32, h: u32) -> (u64, u64) {
         let n = u64::from(w) * u64::from(h);
         (n * COLOR_BYTES_PER_PIXEL, n * size_of::<Pixel>() as u64)
     }
 
-    /// `record`: room for the pixel data (a 16-byte stand-in without).
+    /// Bytes of colour as `key` holds it.
+    fn color_bytes(key: OutputsKey) -> u64 {
+        let linear = Self::sizes(key.w, key.h).0;
+        if key.srgb8 {
+            linear / 4
+        } else {
+            linear
+        }
+    }
+
+    /// `key.record`: room for the pixel data (a 16-byte stand-in without).
     /// `staging`: a readback buffer on a CPU device too.
-    fn new(device: &Arc<Device>, key: (u32, u32, bool, bool), staging: bool) -> Result<Self> {
-        let (w, h, fragment, record) = key;
-        let (color_bytes, full_pixel_bytes) = Self::sizes(w, h);
+    fn new(device: &Arc<Device>, key: OutputsKey, staging: bool) -> Result<Self> {
+        let OutputsKey { w, h, fragment, record, .. } = key;
+        let color_bytes = Self::color_bytes(key);
+        let full_pixel_bytes = Self::sizes(w, h).1;
         let pixel_bytes = if record { full_pixel_bytes } else { 16 };
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
         // A GPU's shaders write their own memory (a host read of it would cross
@@ -238,9 +261,8 @@ impl Outputs {
         let Some(readback) = &self.readback else {
             return Ok((self.color.mapped()?, self.pixels.mapped()?));
         };
-        let (w, h, ..) = self.key;
-        let split =
-            usize::try_from(Self::sizes(w, h).0).map_err(|_| Error::BadSetting("frame too large".into()))?;
+        let split = usize::try_from(Self::color_bytes(self.key))
+            .map_err(|_| Error::BadSetting("frame too large".into()))?;
         Ok(readback.mapped()?.split_at(split))
     }
 }
@@ -397,14 +419,14 @@ impl Renderer {
 
     /// Output buffers for a `w`×`h` frame in the fragment pipeline or not: the
     /// last frame's where they fit, else new ones (the old ones freed first).
-    fn outputs(&self, w: u32, h: u32, fragment: bool, record: bool) -> Result<Outputs> {
+    fn outputs(&self, key: OutputsKey) -> Result<Outputs> {
         let mut cached = self.outputs.lock().unwrap_or_else(PoisonError::into_inner);
         match cached.take() {
-            Some(o) if o.key == (w, h, fragment, record) => Ok(o),
+            Some(o) if o.key == key => Ok(o),
             old => {
                 drop(old);
                 drop(cached);
-                Outputs::new(&self.device, (w, h, fragment, record), self.staging_readback)
+                Outputs::new(&self.device, key, self.staging_readback)
             }
         }
     }
@@ -534,7 +556,13 @@ impl Renderer {
         let (w, h) = (settings.width, plan.uniforms.rows);
         let (groups, tile_stride) = dispatch_grid(self.workgroup_order(settings), w, h, plan.passes);
         plan.uniforms.tile_stride = tile_stride;
-        let outputs = self.outputs(w, h, plan.fragment, plan.record)?;
+        let outputs = self.outputs(OutputsKey {
+            w,
+            h,
+            fragment: plan.fragment,
+            record: plan.record,
+            srgb8: plan.srgb8,
+        })?;
         let inputs = self.inputs(scene, settings, &plan, &pipeline, &outputs)?;
         let stamps = Timestamps::new(&self.device, 3, "render timestamps")?;
         submit_once(&self.device, "render", |rec| {
@@ -600,6 +628,7 @@ impl Renderer {
             spec,
             fragment,
             record: settings.pixel_data,
+            srgb8: settings.writes_srgb8() && matches!(pass, Pass::Render),
             cone: settings.cone,
             passes,
         })
@@ -697,8 +726,8 @@ impl Renderer {
         outputs: &'r Outputs,
         groups: [u32; 3],
     ) -> VkResult<()> {
-        let (w, h, fragment, record) = outputs.key;
-        let (color_bytes, pixel_bytes) = Outputs::sizes(w, h);
+        let OutputsKey { w, h, fragment, record, .. } = outputs.key;
+        let (color_bytes, pixel_bytes) = (Outputs::color_bytes(outputs.key), Outputs::sizes(w, h).1);
         let shader_write = if fragment { Access::FragmentWrite } else { Access::ComputeWrite };
         let shader_read = if fragment { Access::FragmentRead } else { Access::ComputeRead };
         rec.reset_timestamps(stamps);
@@ -761,13 +790,17 @@ impl Renderer {
         sky: SkyFill,
     ) -> Result<(Frame, Option<u64>)> {
         let device = &self.device;
-        let (w, h, ..) = outputs.key;
+        let OutputsKey { w, h, record, srgb8, .. } = outputs.key;
         let dispatch = stamps.millis_between(device, 0, 1)?;
         let copies = stamps.millis_between(device, 1, 2)?;
         let start = Instant::now();
         let around = sky.rows.map(|r| r as usize * w as usize);
         let (color_bytes, pixel_bytes) = outputs.host_bytes()?;
-        let color = framed(color_bytes, sky.color, around);
+        let (color, srgb8) = if srgb8 {
+            (Vec::new(), framed(color_bytes, srgb8_rgba(sky.color), around))
+        } else {
+            (framed(color_bytes, sky.color, around), Vec::new())
+        };
         let (pixels, naive_evals) = match pass {
             // The naive pass writes one u32 count a pixel.
             Pass::Naive { count: true } => {
@@ -777,7 +810,7 @@ impl Renderer {
                 (Vec::new(), Some(counts.iter().map(|&c| u64::from(c)).sum()))
             }
             Pass::Naive { count: false } => (Vec::new(), None),
-            Pass::Render if outputs.key.3 => (framed(pixel_bytes, sky.pixel, around), None),
+            Pass::Render if record => (framed(pixel_bytes, sky.pixel, around), None),
             Pass::Render => (Vec::new(), None),
         };
         let readback_ms = copies + start.elapsed().as_secs_f64() * 1e3;
@@ -785,6 +818,7 @@ impl Renderer {
             width: w,
             height: h + sky.rows[0] + sky.rows[1],
             color,
+            srgb8,
             pixels,
             max_steps: settings.max_steps,
             view: settings.view,
@@ -844,6 +878,8 @@ struct Plan {
     fragment: bool,
     /// The per-pixel record is written.
     record: bool,
+    /// The colour is written as sRGB 8-bit (SRGB8).
+    srgb8: bool,
     /// The cone pre-pass runs.
     cone: bool,
     /// The pixels each compute invocation renders.
@@ -1065,12 +1101,14 @@ pub fn frame_uniforms(
         let k_max = s.lights.iter().map(|l| l.shadow_k).fold(0.0, f64::max);
         clip_uniforms(&pieces, f64::from(settings.shadow_start) / k_max.max(1e-30))
     });
+    let sky_color = f3(s.sky, 1.0);
     FrameUniforms {
         iResolution: [w, h, 1.0 / w, 1.0 / h],
         iRayOrigin: vec4(eye, 0.0),
         iRayDir: vec4(basis.dir, 0.0),
         iRayUp: vec4(basis.up, 0.0),
-        sky_color: f3(s.sky, 1.0),
+        sky_color,
+        sky_srgb8: u32::from_le_bytes(srgb8_rgba(sky_color)),
         ambient_color: f3(s.ambient, 0.0),
         fog,
         slice_plane: [a / len, b / len, c / len, d / len],
@@ -1092,7 +1130,7 @@ pub fn frame_uniforms(
         loop_probe: 2,
         first_row: settings.band().first,
         rows: settings.band().count,
-        _pad: [0; 2],
+        _pad: [0; 1],
         clip,
     }
 }

@@ -1,6 +1,8 @@
 //! A rendered frame: colour, per-pixel data, evaluation counts and timings.
 #![forbid(unsafe_code)]
 
+use std::borrow::Cow;
+
 use bytemuck::{Pod, Zeroable};
 
 use super::options::View;
@@ -78,8 +80,13 @@ pub struct Frame {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// Linear RGBA per pixel, row-major.
+    /// Linear RGBA per pixel, row-major; empty where the frame holds
+    /// [`Frame::srgb8`] instead.
     pub color: Vec<[f32; 4]>,
+    /// sRGB 8-bit RGBA per pixel, row-major, as the shader rounded it, where
+    /// [`RenderSettings::writes_srgb8`](crate::view::RenderSettings::writes_srgb8);
+    /// empty otherwise.
+    pub srgb8: Vec<[u8; 4]>,
     /// The per-pixel record (depth, normal, steps, material, counters),
     /// row-major; empty where [`RenderSettings::pixel_data`](crate::view::RenderSettings::pixel_data) was off, and then
     /// the accessors that read it ([`Frame::depth`], [`Frame::map_evals`], …)
@@ -218,6 +225,9 @@ impl Frame {
     pub fn cut_short(&self) -> usize {
         // The shaders mark such a pixel with colour alpha 0 (store.glsl), with
         // or without pixel data.
+        if self.color.is_empty() {
+            return self.srgb8.iter().filter(|c| c[3] == 0).count();
+        }
         self.color.iter().filter(|c| c[3] == 0.0).count()
     }
 
@@ -235,15 +245,25 @@ impl Frame {
     }
 
     /// 8-bit RGBA, row-major, row 0 at the top: the shaded view sRGB-encoded
-    /// from linear light, the other views (display values already) quantised.
+    /// from linear light, the other views (display values already) quantised;
+    /// [`Frame::srgb8`] as it is where the shader wrote that.
     #[must_use]
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    pub fn to_srgb8(&self) -> Vec<u8> {
+    pub fn to_srgb8(&self) -> Cow<'_, [u8]> {
+        if self.color.is_empty() {
+            return Cow::Borrowed(bytemuck::cast_slice(&self.srgb8));
+        }
         let display = |v: f32| if v.is_nan() { 0 } else { (v.clamp(0.0, 1.0) * 255.0).round() as u8 };
         let linear = self.view == View::Shaded;
         let encode = |v: f32| if linear { srgb8(v) } else { display(v) };
         self.color.iter().flat_map(|c| [encode(c[0]), encode(c[1]), encode(c[2]), display(c[3])]).collect()
     }
+}
+
+/// A linear colour's r, g and b as [`srgb8`] rounds them, alpha 255.
+#[must_use]
+pub fn srgb8_rgba(linear: [f32; 4]) -> [u8; 4] {
+    [srgb8(linear[0]), srgb8(linear[1]), srgb8(linear[2]), 255]
 }
 
 /// Linear → sRGB transfer function, quantised to 8 bits (rounded to nearest
@@ -327,6 +347,7 @@ mod tests {
             width: 1280,
             height: 720,
             color: vec![[0.0; 4]; n],
+            srgb8: Vec::new(),
             pixels: vec![Pixel { cut_short: 1, ..Pixel::default() }; n],
             max_steps: 256,
             view: View::Shaded,
@@ -381,6 +402,7 @@ mod tests {
             width: 2,
             height: 2,
             color: vec![[0.0; 4]; 4],
+            srgb8: Vec::new(),
             pixels,
             max_steps: 128,
             view: View::Shaded,

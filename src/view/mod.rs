@@ -10,6 +10,6 @@ pub mod options;
 mod settings;
 
 pub use camera::{Camera, CameraBasis, Lens};
-pub use frame::{srgb8, Frame, MapEvals, Pixel, StepStats, Timings};
+pub use frame::{srgb8, srgb8_rgba, Frame, MapEvals, Pixel, StepStats, Timings};
 pub use options::{Lanes, Normals, PipelineKind, Shadows, Strategy, Tracer, View, WorkgroupOrder};
 pub use settings::{RenderSettings, Rows, BAND_ALIGN};

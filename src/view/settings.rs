@@ -96,6 +96,16 @@ pub struct RenderSettings {
     /// only and the shader writes no record and keeps no counter: what a plain
     /// image needs (`marcher` turns it on for `--stats`, `--error` and EXR output).
     pub pixel_data: bool,
+    /// Have the compute shader write the shaded colour as sRGB 8-bit
+    /// ([`Frame::srgb8`](crate::view::Frame::srgb8), 4 bytes a pixel, what a PNG
+    /// holds) instead of linear float32 ([`Frame::color`](crate::view::Frame::color),
+    /// left empty): a quarter of the colour stores and of the readback. Only the
+    /// compute pipeline's shaded view packs ([`RenderSettings::writes_srgb8`]);
+    /// other frames stay linear. The shader rounds its own sRGB curve, so a
+    /// channel can lie one code from what [`crate::view::srgb8`] makes of the
+    /// linear frame (tests/render.rs measures how often). Off by default;
+    /// `marcher` turns it on for PNG output.
+    pub srgb8: bool,
     /// Render only rows `first..first + count` of the `width`×`height` image
     /// (a band: the rays are the whole image's, the frame holds those rows);
     /// `None` renders them all. Bands that start on a multiple of
@@ -153,6 +163,7 @@ impl RenderSettings {
             fine_silhouettes: true,
             skip_sky: true,
             pixel_data: true,
+            srgb8: false,
             rows: None,
         }
     }
@@ -173,6 +184,13 @@ impl RenderSettings {
             )));
         }
         Ok(())
+    }
+
+    /// Whether a frame with these settings holds sRGB 8-bit colour rather than
+    /// linear ([`RenderSettings::srgb8`] on, the compute pipeline, the shaded view).
+    #[must_use]
+    pub fn writes_srgb8(&self) -> bool {
+        self.srgb8 && self.pipeline == PipelineKind::Compute && self.view == View::Shaded
     }
 
     /// The rows this frame renders: [`RenderSettings::rows`], or all of them.

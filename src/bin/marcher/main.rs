@@ -825,6 +825,9 @@ fn settings_from(
     // The per-pixel record only where something reads it: an EXR's data,
     // --stats and --error.
     settings.pixel_data = cli.stats || cli.error || format == output::Format::Exr;
+    // A PNG's colour as the shader rounds it to sRGB 8-bit: a quarter of the
+    // stores and the readback of linear float32.
+    settings.srgb8 = format == output::Format::Png;
     if cli.error && (cli.frame_count().is_some() || cli.view != View::Shaded || cli.samples != 1) {
         return Err(Error::BadSetting(
             "--error compares one shaded frame with one sample per pixel against the reference".into(),
