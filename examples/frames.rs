@@ -3,8 +3,9 @@
 //! frames and a run of one, halved, is one frame's work (BENCHMARKS.md).
 //!
 //! `cargo run --release --example frames -- SCENE N [OPTIONS]`, OPTIONS a
-//! `;`-separated list of `naive`, `coarse`, `strategy=S`, `shadows=S`, `refine=N`,
-//! `view=V`, `max_dist=D`, `size=WxH` (default 640x360, colour only),
+//! `;`-separated list of `naive`, `coarse`, `linear` (float32 colour, not the
+//! PNG's sRGB 8-bit), `strategy=S`, `shadows=S`, `refine=N`,
+//! `view=V`, `max_dist=D`, `size=WxH` (default 640x360, colour only, as `marcher` writes a PNG),
 //! `pixels=N` (pixels per invocation).
 //!
 //! With `MARCHER_DUMP_JIT=DIR` it writes, after the frames, every anonymous
@@ -25,13 +26,14 @@ fn main() {
         panic!("usage: frames SCENE N [OPTIONS]");
     };
     let frames: usize = frames.parse().expect("N: a number of frames");
-    let mut s = RenderSettings { pixel_data: false, ..RenderSettings::new(640, 360) };
+    let mut s = RenderSettings { pixel_data: false, srgb8: true, ..RenderSettings::new(640, 360) };
     let mut naive = false;
     for option in rest.iter().flat_map(|o| o.split(';')).filter(|o| !o.is_empty()) {
         let (k, v) = option.split_once('=').unwrap_or((option, ""));
         match k {
             "naive" => naive = true,
             "coarse" => s.fine_silhouettes = false,
+            "linear" => s.srgb8 = false,
             "strategy" => s.set_strategy(value::<Strategy>(v)),
             "shadows" => s.shadows = value::<Shadows>(v),
             "refine" => s.shadow_refine = v.parse().expect("refine: a number"),

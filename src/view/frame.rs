@@ -166,7 +166,8 @@ impl Frame {
         self.pixels[self.index(x, y)].steps
     }
 
-    /// Linear RGBA at pixel (x, y).
+    /// Linear RGBA at pixel (x, y); not for a frame that holds
+    /// [`Frame::srgb8`] instead (it panics there).
     #[must_use]
     pub fn color(&self, x: u32, y: u32) -> [f32; 4] {
         self.color[self.index(x, y)]
