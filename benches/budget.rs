@@ -2,9 +2,13 @@
 //! without validation: the default frame (colour only, sRGB 8-bit: what
 //! `marcher SCENE -o out.png` draws) against the same frame
 //! with one piece switched off or changed by its specialisation constant or
-//! setting. Each of ROUNDS rounds renders every variant once, in turn; the
+//! setting. Each of ROUNDS rounds renders every variant in turn, twice, and
+//! times the second (a variant with other output buffers than the one before
+//! gets fresh ones, whose pages the first dispatch faults in); the
 //! bench prints per variant the median of its per-round ratio to the default
-//! (a drift of the machine's speed between rounds cancels) and the median time.
+//! (a drift of the machine's speed between rounds cancels) and the median time,
+//! then one table of every scene: the default's median time and each
+//! variant's median ratio.
 //!
 //! `MARCHER_BENCH_SCENES`, `MARCHER_BENCH_ROUNDS` (default 7) and
 //! `MARCHER_BENCH_SIZE` as in the naive bench.
@@ -46,6 +50,8 @@ fn main() {
         ("sky rows marched", RenderSettings { skip_sky: false, ..base.clone() }),
     ];
     println!("budget bench: {w}x{h}, {rounds} rounds, device {}", renderer.device().info().name);
+    // Per scene, each variant's median ratio to the default, for the summary.
+    let mut summary: Vec<(&str, Vec<f64>)> = Vec::new();
     for info in bundled_scenes() {
         if !opts.includes(info.name) {
             continue;
@@ -61,6 +67,10 @@ fn main() {
         let mut times = vec![Vec::new(); variants.len()];
         for _ in 0..rounds {
             for ((_, s), t) in variants.iter().zip(&mut times) {
+                // The second of two: a variant whose output buffers differ from
+                // the one before (the record, linear colour) gets fresh ones,
+                // whose pages the first dispatch faults in.
+                render(s);
                 t.push(render(s));
             }
         }
@@ -68,10 +78,28 @@ fn main() {
             "\n`{}`\n| variant | ms (median) | / default: median (quartiles) |\n|---|---|---|",
             info.name
         );
+        let mut medians = Vec::new();
         for ((name, _), t) in variants.iter().zip(&times) {
             let ratios: Vec<f64> = t.iter().zip(&times[0]).map(|(a, b)| a / b).collect();
             let (q1, q2, q3) = quartiles(&ratios);
             println!("| {name} | {:.1} | {q2:.3} ({q1:.3}–{q3:.3}) |", quartiles(t).1);
+            medians.push(q2);
         }
+        medians[0] = quartiles(&times[0]).1;
+        summary.push((info.name, medians));
+    }
+    // Every scene at once: the default's median ms, then each variant's
+    // median per-round ratio to it.
+    println!(
+        "\n| variant | {} |",
+        summary.iter().map(|(n, _)| format!("`{n}`")).collect::<Vec<_>>().join(" | ")
+    );
+    println!("|---|{}", "---|".repeat(summary.len()));
+    for (i, (name, _)) in variants.iter().enumerate() {
+        let cells: Vec<String> = summary
+            .iter()
+            .map(|(_, m)| if i == 0 { format!("{:.1} ms", m[0]) } else { format!("{:.2}", m[i]) })
+            .collect();
+        println!("| {name} | {} |", cells.join(" | "));
     }
 }
