@@ -4,10 +4,10 @@
 //! timing, so lavapipe's JIT is done), without validation.
 //!
 //! "Default" is what `marcher SCENE -o out.png` draws: default settings, colour
-//! only (`pixel_data` off), sRGB 8-bit as a PNG holds it (`srgb8`). Each of ROUNDS rounds renders default then naive;
-//! the bench prints the median and quartiles of each round's ratio
-//! default / naive (a drift of the machine's speed between rounds cancels), the
-//! medians of both times, the PSNR of the two images against each other, and
+//! only (`pixel_data` off), sRGB 8-bit as a PNG holds it (`srgb8`). Each of
+//! ROUNDS rounds renders default then naive; the bench prints the median and
+//! quartiles of each round's ratio default / naive (a drift of the machine's
+//! speed between rounds cancels), the medians of both times, the PSNR of the two images against each other, and
 //! both map() evaluation counts (from separate counting runs, untimed).
 //!
 //! `MARCHER_BENCH_SCENES=hand,lecture` limits the scenes, `MARCHER_BENCH_ROUNDS`

@@ -5,8 +5,8 @@
 //! `cargo run --release --example frames -- SCENE N [OPTIONS]`, OPTIONS a
 //! `;`-separated list of `naive`, `coarse`, `linear` (float32 colour, not the
 //! PNG's sRGB 8-bit), `strategy=S`, `shadows=S`, `refine=N`,
-//! `view=V`, `max_dist=D`, `size=WxH` (default 640x360, colour only, as `marcher` writes a PNG),
-//! `pixels=N` (pixels per invocation).
+//! `view=V`, `max_dist=D`, `size=WxH` (default 640x360, colour only, as
+//! `marcher` writes a PNG), `pixels=N` (pixels per invocation).
 //!
 //! With `MARCHER_DUMP_JIT=DIR` it writes, after the frames, every anonymous
 //! executable mapping of the process (llvmpipe's JIT code) to `DIR/ADDR.bin`,
