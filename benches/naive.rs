@@ -7,8 +7,9 @@
 //! only (`pixel_data` off), sRGB 8-bit as a PNG holds it (`srgb8`). Each of
 //! ROUNDS rounds renders default then naive; the bench prints the median and
 //! quartiles of each round's ratio default / naive (a drift of the machine's
-//! speed between rounds cancels), the medians of both times, the PSNR of the two images against each other, and
-//! both map() evaluation counts (from separate counting runs, untimed).
+//! speed between rounds cancels), the medians of both times, the PSNR of the
+//! two images against each other, and both map() evaluation counts (from
+//! separate counting runs, untimed).
 //!
 //! `MARCHER_BENCH_SCENES=hand,lecture` limits the scenes, `MARCHER_BENCH_ROUNDS`
 //! sets the rounds (default 9), `MARCHER_BENCH_SIZE=WxH` the size.
