@@ -19,7 +19,7 @@ uint srgb8_pack(vec3 c, uint cut) {
     }
     vec3 curve = 1.055 * pow(max(c, vec3(0.0031308)), vec3(1.0 / 2.4)) - 0.055;
     vec3 s = mix(12.92 * c, curve, greaterThan(c, vec3(0.0031308)));
-    return (packUnorm4x8(vec4(s, 0.0)) & 0x00ffffffu) | alpha;
+    return packUnorm4x8(vec4(s, 0.0)) | alpha;
 }
 
 // Writes a pixel's data (outputs.glsl) the same way from every entry shader;

@@ -2,8 +2,6 @@
 //! pixels, pixel footprints, degrees and decibels.
 #![forbid(unsafe_code)]
 
-use std::borrow::Cow;
-
 use serde::Serialize;
 
 use super::{RefKind, Reference};
@@ -66,7 +64,7 @@ pub fn compare(frame: &Frame, reference: &Reference) -> ErrorReport {
     let mut depth = Vec::new();
     let mut angle = Vec::new();
     let mut squared = 0.0;
-    let codes = srgb8_codes(frame);
+    let codes = frame.to_srgb8();
     for (i, rp) in reference.pixels.iter().enumerate() {
         let gp = &frame.pixels[i];
         let gpu_hit = gp.depth.is_finite();
@@ -106,15 +104,6 @@ pub fn compare(frame: &Frame, reference: &Reference) -> ErrorReport {
     r
 }
 
-/// A frame's colours as sRGB 8-bit RGBA: its linear colour rounded by
-/// [`srgb8`] (in every view), or the codes the shader wrote ([`Frame::srgb8`]).
-fn srgb8_codes(frame: &Frame) -> Cow<'_, [u8]> {
-    if frame.color.is_empty() {
-        return Cow::Borrowed(bytemuck::cast_slice(&frame.srgb8));
-    }
-    Cow::Owned(frame.color.iter().flat_map(|c| [srgb8(c[0]), srgb8(c[1]), srgb8(c[2]), 255]).collect())
-}
-
 /// The squared difference of two colours' sRGB 8-bit channels, summed over r, g, b.
 fn squared_error(a: &[u8], b: [u8; 3]) -> f64 {
     a.iter()
@@ -144,7 +133,7 @@ pub fn psnr(squared: f64, pixels: u64) -> f64 {
 #[must_use]
 pub fn frame_psnr(a: &Frame, b: &Frame) -> f64 {
     assert_eq!((a.width, a.height), (b.width, b.height), "sizes differ");
-    let (a, b) = (srgb8_codes(a), srgb8_codes(b));
+    let (a, b) = (a.to_srgb8(), b.to_srgb8());
     let squared = a
         .chunks_exact(4)
         .zip(b.chunks_exact(4))
