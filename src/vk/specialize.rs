@@ -11,7 +11,9 @@
 //! (docs/performance.md). A module this pass does not understand is left as
 //! it is, and the driver applies the constants.
 
+use std::borrow::Cow;
 use std::collections::{HashMap, HashSet, VecDeque};
+use std::hash::{BuildHasherDefault, Hasher};
 
 const OP_NAME: u32 = 5;
 const OP_TYPE_BOOL: u32 = 20;
@@ -66,7 +68,7 @@ pub fn specialize(words: &[u32], values: &[u32]) -> Option<Vec<u32>> {
         }
     }
     let mut bodies = Vec::new();
-    let mut removed = HashSet::new();
+    let mut removed = IdSet::default();
     for f in &functions {
         bodies.push(prune(&module, f, &constants, &mut removed)?);
     }
@@ -89,6 +91,31 @@ pub fn specialize(words: &[u32], values: &[u32]) -> Option<Vec<u32>> {
     }
     Some(out)
 }
+
+/// SPIR-V ids are small distinct integers, which one multiply spreads over a
+/// table: SipHash's resistance to chosen keys buys nothing here, and it would
+/// be the pass's largest cost.
+#[derive(Default)]
+struct IdHasher(u64);
+
+impl Hasher for IdHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u32(u32::from(b));
+        }
+    }
+
+    fn write_u32(&mut self, n: u32) {
+        self.0 = (self.0.rotate_left(32) ^ u64::from(n)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+}
+
+type IdMap<V> = HashMap<u32, V, BuildHasherDefault<IdHasher>>;
+type IdSet = HashSet<u32, BuildHasherDefault<IdHasher>>;
 
 /// One instruction: its opcode and where its words lie in the module.
 #[derive(Clone, Copy, Debug)]
@@ -131,17 +158,17 @@ impl<'a> Module<'a> {
 /// What the pass knows of the module's constants: each one's components
 /// (booleans as 0 or 1), and the spec constants it froze.
 struct Constants {
-    values: HashMap<u32, Vec<u32>>,
-    frozen: HashSet<u32>,
-    bools: HashSet<u32>,
+    values: IdMap<Vec<u32>>,
+    frozen: IdSet,
+    bools: IdSet,
 }
 
 impl Constants {
     /// Reads the constants in order, spec constants at `values` (by SpecId)
     /// and their expressions folded.
     fn new(m: &Module<'_>, values: &[u32]) -> Option<Self> {
-        let mut spec_ids = HashMap::new();
-        let mut c = Self { values: HashMap::new(), frozen: HashSet::new(), bools: HashSet::new() };
+        let mut spec_ids = IdMap::default();
+        let mut c = Self { values: IdMap::default(), frozen: IdSet::default(), bools: IdSet::default() };
         for inst in &m.insts {
             let w = inst.words(m);
             let constant = (OP_CONSTANT_TRUE..=OP_SPEC_CONSTANT_OP).contains(&inst.op);
@@ -206,7 +233,7 @@ impl Constants {
 
     /// The value of an OpSpecConstantOp over known operands.
     fn fold(&self, w: &[u32]) -> Option<Vec<u32>> {
-        evaluate(*w.get(3)?, &w[4..], &|id| self.values.get(&id).cloned())
+        evaluate(*w.get(3)?, &w[4..], &|id| self.values.get(&id).map(Vec::as_slice))
     }
 
     /// A global instruction as it goes out: a frozen or folded scalar spec
@@ -239,11 +266,10 @@ impl Constants {
 /// The value of operation `op` (an opcode a spec-constant expression may
 /// use) over `args`, each an id whose components `known` gives: 32-bit
 /// integers and booleans, signed operations on their two's-complement bits.
-fn evaluate(op: u32, args: &[u32], known: &dyn Fn(u32) -> Option<Vec<u32>>) -> Option<Vec<u32>> {
+fn evaluate<'a>(op: u32, args: &[u32], known: &dyn Fn(u32) -> Option<&'a [u32]>) -> Option<Vec<u32>> {
     if op == OP_VECTOR_SHUFFLE {
-        let mut all = known(*args.first()?)?;
-        all.extend(known(*args.get(1)?)?);
-        return args[2..].iter().map(|&k| all.get(k as usize).copied()).collect();
+        let (a, b) = (known(*args.first()?)?, known(*args.get(1)?)?);
+        return args[2..].iter().map(|&k| a.iter().chain(b).nth(k as usize).copied()).collect();
     }
     if op == OP_COMPOSITE_EXTRACT {
         let v = known(*args.first()?)?;
@@ -252,14 +278,22 @@ fn evaluate(op: u32, args: &[u32], known: &dyn Fn(u32) -> Option<Vec<u32>>) -> O
             _ => None,
         };
     }
-    let scalar = |id: &u32| match known(*id).as_deref() {
-        Some(&[v]) => Some(v),
-        _ => None,
-    };
-    let x: Vec<u32> = args.iter().map(scalar).collect::<Option<_>>()?;
+    // At most three scalar operands, gathered without an allocation: most of
+    // a module's instructions stop at their first operand, no constant.
+    if args.len() > 3 {
+        return None;
+    }
+    let mut operands = [0; 3];
+    for (x, id) in operands.iter_mut().zip(args) {
+        *x = match known(*id) {
+            Some(&[v]) => v,
+            _ => return None,
+        };
+    }
+    let x = &operands[..args.len()];
     let signed = |v: u32| i32::from_ne_bytes(v.to_ne_bytes());
     let b = u32::from;
-    let r = match (op, x.as_slice()) {
+    let r = match (op, x) {
         (126, &[a]) => a.wrapping_neg(),
         (128, &[a, c]) => a.wrapping_add(c),
         (130, &[a, c]) => a.wrapping_sub(c),
@@ -297,13 +331,14 @@ fn evaluate(op: u32, args: &[u32], known: &dyn Fn(u32) -> Option<Vec<u32>>) -> O
     Some(vec![r])
 }
 
-/// One block of a function: its label, and its instructions after the label.
-struct Block {
+/// One block of a function: its label, and its instructions after the label
+/// (the module's words, or the pass's where it rewrote one).
+struct Block<'a> {
     label: u32,
-    insts: Vec<Vec<u32>>,
+    insts: Vec<Cow<'a, [u32]>>,
 }
 
-impl Block {
+impl Block<'_> {
     /// Whether the instructions this pass reads have the words it reads.
     fn well_formed(&self) -> bool {
         let t = self.terminator();
@@ -324,7 +359,7 @@ impl Block {
     }
 
     fn terminator(&self) -> &[u32] {
-        self.insts.last().map_or(&[], Vec::as_slice)
+        self.insts.last().map_or(&[], |w| w)
     }
 
     /// The blocks the terminator may branch to.
@@ -345,7 +380,7 @@ impl Block {
     fn merge(&self) -> Option<&[u32]> {
         let n = self.insts.len();
         (n >= 2)
-            .then(|| self.insts[n - 2].as_slice())
+            .then(|| &*self.insts[n - 2])
             .filter(|w| matches!(w[0] & 0xffff, OP_SELECTION_MERGE | OP_LOOP_MERGE))
     }
 }
@@ -356,17 +391,17 @@ impl Block {
 /// operation or phi over known values (`a && b` compiles to a phi); taking one
 /// branch can make another known, so the pass repeats until nothing changes.
 /// The ids the dropped blocks defined go into `removed`.
-fn prune(m: &Module<'_>, insts: &[Inst], c: &Constants, removed: &mut HashSet<u32>) -> Option<Vec<u32>> {
+fn prune(m: &Module<'_>, insts: &[Inst], c: &Constants, removed: &mut IdSet) -> Option<Vec<u32>> {
     let mut head = Vec::new();
-    let mut blocks: Vec<Block> = Vec::new();
+    let mut blocks: Vec<Block<'_>> = Vec::new();
     for inst in insts {
         let w = inst.words(m);
         if inst.op == OP_LABEL {
             blocks.push(Block { label: *w.get(1)?, insts: Vec::new() });
         } else if let Some(b) = blocks.last_mut().filter(|_| inst.op != OP_FUNCTION_END) {
-            b.insts.push(w.to_vec());
+            b.insts.push(Cow::Borrowed(w));
         } else {
-            head.push(w.to_vec());
+            head.push(w);
         }
     }
     let end = head.pop().filter(|w| w[0] & 0xffff == OP_FUNCTION_END);
@@ -377,12 +412,12 @@ fn prune(m: &Module<'_>, insts: &[Inst], c: &Constants, removed: &mut HashSet<u3
     if blocks.is_empty() || !blocks.iter().all(Block::well_formed) {
         return None;
     }
-    let index: HashMap<u32, usize> = blocks.iter().enumerate().map(|(i, b)| (b.label, i)).collect();
-    let mut local: HashMap<u32, Vec<u32>> = HashMap::new();
+    let index: IdMap<usize> = blocks.iter().enumerate().map(|(i, b)| (b.label, i)).collect();
+    let mut local: IdMap<Vec<u32>> = IdMap::default();
     let (reached, preds) = loop {
         let mut found = Vec::new();
         {
-            let known = |id: u32| c.values.get(&id).or_else(|| local.get(&id)).cloned();
+            let known = |id: u32| c.values.get(&id).or_else(|| local.get(&id)).map(Vec::as_slice);
             for w in blocks.iter().flat_map(|b| &b.insts) {
                 if w.len() >= 3 && !local.contains_key(&w[2]) && w[0] & 0xffff != OP_PHI {
                     if let Some(v) = evaluate(w[0] & 0xffff, &w[3..], &known) {
@@ -402,7 +437,7 @@ fn prune(m: &Module<'_>, insts: &[Inst], c: &Constants, removed: &mut HashSet<u3
             let Some(cond) = cond else { continue };
             let target = if cond { t[2] } else { t[3] };
             let n = b.insts.len();
-            b.insts[n - 1] = vec![(2 << 16) | OP_BRANCH, target];
+            b.insts[n - 1] = Cow::Owned(vec![(2 << 16) | OP_BRANCH, target]);
             if n >= 2 && b.insts[n - 2][0] & 0xffff == OP_SELECTION_MERGE {
                 b.insts.remove(n - 2);
             }
@@ -474,15 +509,15 @@ fn prune(m: &Module<'_>, insts: &[Inst], c: &Constants, removed: &mut HashSet<u3
 }
 
 /// Each block's predecessors, by label.
-type Preds = HashMap<u32, HashSet<u32>>;
+type Preds = IdMap<IdSet>;
 
 /// Which blocks a path from the first reaches, and each reached block's
 /// reached predecessors.
-fn reach(blocks: &[Block], index: &HashMap<u32, usize>) -> Option<(Vec<bool>, Preds)> {
+fn reach(blocks: &[Block<'_>], index: &IdMap<usize>) -> Option<(Vec<bool>, Preds)> {
     let mut reached = vec![false; blocks.len()];
     let mut queue = VecDeque::from([0]);
     reached[0] = true;
-    let mut preds = Preds::new();
+    let mut preds = Preds::default();
     while let Some(i) = queue.pop_front() {
         for s in blocks[i].successors() {
             preds.entry(s).or_default().insert(blocks[i].label);
@@ -562,7 +597,7 @@ mod tests {
     fn spec_constant_expressions_fold() {
         let values: HashMap<u32, Vec<u32>> =
             [(1, vec![3]), (2, vec![5]), (3, vec![u32::MAX]), (4, vec![7, 8, 9]), (5, vec![0])].into();
-        let known = |id: u32| values.get(&id).cloned();
+        let known = |id: u32| values.get(&id).map(Vec::as_slice);
         let eval = |op, args: &[u32]| evaluate(op, args, &known);
         assert_eq!(eval(128, &[1, 2]), Some(vec![8]), "IAdd");
         assert_eq!(eval(176, &[3, 1]), Some(vec![0]), "ULessThan: u32::MAX is not below 3");
