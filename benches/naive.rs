@@ -13,45 +13,157 @@
 //!
 //! `MARCHER_BENCH_SCENES=hand,lecture` limits the scenes, `MARCHER_BENCH_ROUNDS`
 //! sets the rounds (default 9), `MARCHER_BENCH_SIZE=WxH` the size.
+//! `MARCHER_BENCH_PROCESSES=P` splits the rounds over P fresh processes of the
+//! bench, one after another, and adds the lowest and highest of their median
+//! ratios: one pipeline can run a third slower than its twin for a whole
+//! process on lavapipe (BENCHMARKS.md), which one process cannot tell from a
+//! real difference.
 #![allow(clippy::expect_used, clippy::cast_precision_loss)]
 
 use marcher::reference::metrics::{frame_psnr, quartiles};
-use marcher::render::{bundled_scenes, CompiledScene, RenderSettings};
+use marcher::render::{bundled_scenes, CompiledScene, RenderSettings, Renderer};
+use marcher::testing::BenchOptions;
+
+/// Set in the processes the bench starts of itself.
+const CHILD: &str = "MARCHER_BENCH_CHILD";
+
+/// One scene's rounds in one process.
+struct Run {
+    scene: String,
+    psnr: f64,
+    evals: u64,
+    naive_evals: u64,
+    /// Each round's dispatch, default and naive, in ms.
+    times: Vec<(f64, f64)>,
+}
+
+impl Run {
+    /// One line a parent reads back: tab-separated, times as `default/naive`.
+    fn line(&self) -> String {
+        let times: Vec<String> = self.times.iter().map(|(a, b)| format!("{a}/{b}")).collect();
+        format!(
+            "run\t{}\t{}\t{}\t{}\t{}",
+            self.scene,
+            self.psnr,
+            self.evals,
+            self.naive_evals,
+            times.join(",")
+        )
+    }
+
+    fn parse(line: &str) -> Option<Self> {
+        let f: Vec<&str> = line.strip_prefix("run\t")?.split('\t').collect();
+        let [scene, psnr, evals, naive_evals, times] = f[..] else { return None };
+        let times = times
+            .split(',')
+            .map(|t| t.split_once('/').and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?))))
+            .collect::<Option<_>>()?;
+        Some(Self {
+            scene: scene.to_owned(),
+            psnr: psnr.parse().ok()?,
+            evals: evals.parse().ok()?,
+            naive_evals: naive_evals.parse().ok()?,
+            times,
+        })
+    }
+
+    fn ratios(&self) -> Vec<f64> {
+        self.times.iter().map(|(a, b)| a / b).collect()
+    }
+}
+
+fn measure(renderer: &Renderer, opts: &BenchOptions, name: &str) -> Run {
+    let (w, h) = (opts.width, opts.height);
+    let scene = CompiledScene::bundled(name).expect("bundled");
+    let default = RenderSettings { pixel_data: false, srgb8: true, ..RenderSettings::new(w, h) };
+    let counted = RenderSettings { pixel_data: true, ..default.clone() };
+    // Counting runs (also the warm-up of the counting pipelines).
+    let evals = renderer.render(&scene, &counted).expect("default").map_evals().total;
+    let (_, naive_evals) = renderer.render_naive(&scene, &default, true).expect("naive");
+    // Warm-up of the timed pipelines, and the images compared.
+    let ours = renderer.render(&scene, &default).expect("default");
+    let (theirs, _) = renderer.render_naive(&scene, &default, false).expect("naive");
+    let times = (0..opts.rounds)
+        .map(|_| {
+            let a = renderer.render(&scene, &default).expect("default").timings.dispatch;
+            (a, renderer.render_naive(&scene, &default, false).expect("naive").0.timings.dispatch)
+        })
+        .collect();
+    Run {
+        scene: name.to_owned(),
+        psnr: frame_psnr(&ours, &theirs),
+        evals,
+        naive_evals: naive_evals.expect("counted"),
+        times,
+    }
+}
+
+/// The runs of P processes of this bench, each with its share of the rounds,
+/// and the device they name.
+fn in_processes(opts: &BenchOptions) -> (String, Vec<Vec<Run>>) {
+    let exe = std::env::current_exe().expect("the bench's own path");
+    let rounds = opts.rounds.div_ceil(opts.processes);
+    let mut device = String::new();
+    let runs = (0..opts.processes)
+        .map(|_| {
+            let out = std::process::Command::new(&exe)
+                .env(CHILD, "1")
+                .env("MARCHER_BENCH_ROUNDS", rounds.to_string())
+                .output()
+                .expect("a process of the bench");
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            let text = String::from_utf8_lossy(&out.stdout);
+            if let Some(d) = text.lines().find_map(|l| l.strip_prefix("device\t")) {
+                d.clone_into(&mut device);
+            }
+            text.lines().filter_map(Run::parse).collect()
+        })
+        .collect();
+    (device, runs)
+}
 
 fn main() {
-    let Some(renderer) = marcher::testing::unvalidated() else { return };
-    let opts = marcher::testing::BenchOptions::from_env(9);
-    let (rounds, w, h) = (opts.rounds, opts.width, opts.height);
-    println!("naive bench: {w}x{h}, {rounds} rounds, device {}", renderer.device().info().name);
-    println!("| scene | default ms | naive ms | default / naive: median (quartiles) | PSNR dB | evaluations default | naive |");
-    println!("|---|---|---|---|---|---|---|");
-    for info in bundled_scenes() {
-        if !opts.includes(info.name) {
-            continue;
+    let opts = BenchOptions::from_env(9);
+    let scenes: Vec<&str> = bundled_scenes().iter().map(|i| i.name).filter(|n| opts.includes(n)).collect();
+    let child = std::env::var_os(CHILD).is_some();
+    let (device, processes) = if opts.processes > 1 && !child {
+        in_processes(&opts)
+    } else {
+        let Some(renderer) = marcher::testing::unvalidated() else { return };
+        let runs = scenes.iter().map(|name| measure(&renderer, &opts, name)).collect();
+        (renderer.device().info().name.clone(), vec![runs])
+    };
+    if child {
+        println!("device\t{device}");
+        for run in &processes[0] {
+            println!("{}", run.line());
         }
-        let scene = CompiledScene::bundled(info.name).expect("bundled");
-        let default = RenderSettings { pixel_data: false, srgb8: true, ..RenderSettings::new(w, h) };
-        let counted = RenderSettings { pixel_data: true, ..default.clone() };
-        // Counting runs (also the warm-up of the counting pipelines).
-        let evals = renderer.render(&scene, &counted).expect("default").map_evals().total;
-        let (_, naive_evals) = renderer.render_naive(&scene, &default, true).expect("naive");
-        // Warm-up of the timed pipelines, and the images compared.
-        let ours = renderer.render(&scene, &default).expect("default");
-        let (theirs, _) = renderer.render_naive(&scene, &default, false).expect("naive");
-        let psnr = frame_psnr(&ours, &theirs);
-        let mut times = (Vec::new(), Vec::new());
-        for _ in 0..rounds {
-            times.0.push(renderer.render(&scene, &default).expect("default").timings.dispatch);
-            times.1.push(renderer.render_naive(&scene, &default, false).expect("naive").0.timings.dispatch);
-        }
-        let ratios: Vec<f64> = times.0.iter().zip(&times.1).map(|(a, b)| a / b).collect();
+        return;
+    }
+    let (w, h, p) = (opts.width, opts.height, processes.len());
+    let rounds = opts.rounds.div_ceil(p) * p;
+    println!("naive bench: {w}x{h}, {rounds} rounds in {p} process(es), device {device}");
+    println!("| scene | default ms | naive ms | default / naive: median (quartiles) | per process | PSNR dB | evaluations default | naive |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for name in scenes {
+        let runs: Vec<&Run> =
+            processes.iter().filter_map(|runs| runs.iter().find(|r| r.scene == name)).collect();
+        let Some(first) = runs.first() else { continue };
+        let ratios: Vec<f64> = runs.iter().flat_map(|r| r.ratios()).collect();
+        let per_process: Vec<f64> = runs.iter().map(|r| quartiles(&r.ratios()).1).collect();
+        let lo = per_process.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = per_process.iter().copied().fold(0.0, f64::max);
         let (q1, q2, q3) = quartiles(&ratios);
+        let times = |f: fn(&(f64, f64)) -> f64| {
+            quartiles(&runs.iter().flat_map(|r| r.times.iter().map(f)).collect::<Vec<_>>()).1
+        };
         println!(
-            "| `{}` | {:.1} | {:.1} | {q2:.3} ({q1:.3}–{q3:.3}) | {psnr:.1} | {evals} | {} |",
-            info.name,
-            quartiles(&times.0).1,
-            quartiles(&times.1).1,
-            naive_evals.expect("counted")
+            "| `{name}` | {:.1} | {:.1} | {q2:.3} ({q1:.3}–{q3:.3}) | {lo:.3}–{hi:.3} | {:.1} | {} | {} |",
+            times(|t| t.0),
+            times(|t| t.1),
+            first.psnr,
+            first.evals,
+            first.naive_evals
         );
     }
 }

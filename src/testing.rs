@@ -401,6 +401,8 @@ pub struct BenchOptions {
     pub height: u32,
     /// The scenes to run; `None`: every bundled scene.
     pub scenes: Option<Vec<String>>,
+    /// Fresh processes to split the rounds over, for a bench that can.
+    pub processes: usize,
 }
 
 impl BenchOptions {
@@ -416,6 +418,7 @@ impl BenchOptions {
             width,
             height,
             scenes: var("MARCHER_BENCH_SCENES").map(|v| v.split(',').map(str::to_owned).collect()),
+            processes: var("MARCHER_BENCH_PROCESSES").and_then(|v| v.parse().ok()).unwrap_or(1).max(1),
         }
     }
 
