@@ -46,6 +46,7 @@ fn main() {
         ("strategy enhanced", with_strategy(Strategy::Enhanced)),
         ("strategy relaxed", with_strategy(Strategy::Relaxed)),
         ("no skipping", RenderSettings { skip: false, ..base.clone() }),
+        ("inline bound tests on", RenderSettings { inline_bound_tests: Some(true), ..base.clone() }),
         ("coarse silhouettes", RenderSettings { fine_silhouettes: false, ..base.clone() }),
         ("sky rows marched", RenderSettings { skip_sky: false, ..base.clone() }),
     ];

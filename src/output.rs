@@ -453,6 +453,9 @@ pub struct Stats {
     pub map_evals: crate::render::MapEvals,
     /// Whether table unions skipped children by their bounds (`--no-skip`: false).
     pub skip: bool,
+    /// Whether the bound tests in front of union children ran too
+    /// (`--inline-bound-tests`; by default on a GPU, not on a CPU device).
+    pub inline_bound_tests: bool,
     /// Whether the cone pre-pass ran (`--cone`).
     pub cone: bool,
     /// Whether rays with no plane behind them were asked to take the finer

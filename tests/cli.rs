@@ -48,6 +48,16 @@ fn assert_refused(o: &Output, code: i32, mentions: &str) {
     assert!(err.to_lowercase().contains(&mentions.to_lowercase()), "{err:?} does not mention {mentions:?}");
 }
 
+/// The `--stats` object of `marcher SCENE --size 64x36 --stats -o OUT EXTRA…`,
+/// which must succeed cleanly.
+fn stats_of(dir: &Path, scene: &str, out: &str, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![scene, "--size", "64x36", "--stats", "-o", out];
+    args.extend_from_slice(extra);
+    let o = render(dir, &args);
+    assert_clean_success(&o);
+    serde_json::from_slice(&o.stdout).expect("one JSON object")
+}
+
 fn pngs_in(dir: &Path) -> Vec<PathBuf> {
     std::fs::read_dir(dir).expect("read dir").filter_map(Result::ok).map(|e| e.path()).collect()
 }
@@ -117,9 +127,7 @@ fn stats_prints_the_schema() {
         return;
     }
     let dir = temp_dir();
-    let o = render(&dir, &["spheres", "--size", "64x36", "--stats", "-o", "s.png"]);
-    assert_clean_success(&o);
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("stdout is one JSON object");
+    let v = stats_of(&dir, "spheres", "s.png", &[]);
     assert_eq!(v["scene"], "spheres");
     assert_eq!(v["width"], 64);
     assert_eq!(v["height"], 36);
@@ -148,11 +156,7 @@ fn stats_prints_the_schema() {
     assert_eq!((img.width(), img.height()), (64, 36));
     // A grid scene from the command line, with and without skipping.
     let evals = |extra: &[&str]| {
-        let mut args = vec!["grid:20", "--size", "64x36", "--stats", "-o", "g.png"];
-        args.extend_from_slice(extra);
-        let o = render(&dir, &args);
-        assert_clean_success(&o);
-        let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+        let v = stats_of(&dir, "grid:20", "g.png", extra);
         assert_eq!(v["scene"], "grid-20");
         (
             v["skip"].as_bool(),
@@ -162,25 +166,12 @@ fn stats_prints_the_schema() {
     };
     let (on, off) = (evals(&[]), evals(&["--no-skip"]));
     // The skips a whole subgroup makes, and the lane layout, in the stats.
-    let o = render(
+    let v = stats_of(
         &dir,
-        &[
-            "grid:20",
-            "--size",
-            "64x36",
-            "--stats",
-            "--lanes",
-            "rows",
-            "--cone",
-            "--pixels-per-invocation",
-            "2",
-            "--coarse-silhouettes",
-            "-o",
-            "r.png",
-        ],
+        "grid:20",
+        "r.png",
+        &["--lanes", "rows", "--cone", "--pixels-per-invocation", "2", "--coarse-silhouettes"],
     );
-    assert_clean_success(&o);
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
     assert_eq!(
         (&v["lanes"], &v["cone"], &v["pixels_per_invocation"], &v["fine_silhouettes"], &on.0),
         (
@@ -197,6 +188,21 @@ fn stats_prints_the_schema() {
     assert_eq!((on.0, off.0), (Some(true), Some(false)));
     assert!(on.1 * 3 < off.1, "skipping evaluates {} primitives against {}", on.1, off.1);
     assert!(on.2 > Some(0) && off.2 == Some(0), "bound tests {:?} and {:?}", on.2, off.2);
+    // csg's small unions: their bound tests by device kind, or as asked.
+    let inline = |extra: &[&str]| {
+        let v = stats_of(&dir, "csg", "c.png", extra);
+        let cpu = v["device"].as_str().is_some_and(|d| d.contains("llvmpipe"));
+        (cpu, v["inline_bound_tests"].as_bool(), v["bound_tests"].as_u64().expect("bound tests"))
+    };
+    let (cpu, by_device, tests) = inline(&[]);
+    assert_eq!((by_device, tests > 0), (Some(!cpu), !cpu), "by device kind (a CPU: {cpu})");
+    let (_, forced, tests) = inline(&["--inline-bound-tests", "on"]);
+    assert!(forced == Some(true) && tests > 0, "forced on: {forced:?}, {tests} tests");
+    let (_, forced, tests) = inline(&["--inline-bound-tests", "off"]);
+    assert_eq!((forced, tests), (Some(false), 0));
+    let o = render(&dir, &["csg", "--inline-bound-tests", "maybe", "-o", "m.png"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("maybe") && !dir.join("m.png").exists());
 }
 
 /// A frame the driver's loop limit cut short (llvmpipe: see

@@ -1,5 +1,6 @@
 //! Skipping what a ray cannot reach (table unions: a bounding-volume hierarchy
-//! over a big union's children, walked in lockstep by the subgroup): the image
+//! over a big union's children, walked in lockstep by the subgroup; bound
+//! tests in front of a small union's children): the image
 //! does not change, and the evaluation goals hold. Counts are deterministic, so
 //! they are asserted; times are not (see `cargo bench --bench skip`).
 
@@ -63,7 +64,10 @@ fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
         bundled_scenes().iter().map(|i| CompiledScene::bundled(i.name).expect("bundled")).collect();
     scenes.push(load_scene("grid:100", Some(&cache_dir())).expect("grid"));
     let Some(tabled) = par_map(&scenes, |renderer, scene| {
-        let settings = RenderSettings { time: 0.7, ..RenderSettings::new(160, 90) };
+        // Every bound test on, those in front of union children too (which a
+        // CPU device leaves out by default), so that each is checked here.
+        let settings =
+            RenderSettings { time: 0.7, inline_bound_tests: Some(true), ..RenderSettings::new(160, 90) };
         let on = renderer.render(scene, &settings).expect("skip");
         let (off, _) =
             render_even_if_cut(renderer, scene, &RenderSettings { skip: false, ..settings.clone() })
@@ -102,7 +106,7 @@ fn skipping_leaves_every_bundled_scene_and_a_grid_unchanged() {
     }) else {
         return;
     };
-    assert!(tabled.iter().filter(|&&t| t).count() >= 2, "many and the grid have table unions");
+    assert!(tabled.iter().filter(|&&t| t).count() >= 4, "many, the grid, csg and blend test boxes");
 }
 
 /// A bound test's box is written into the code: a subtree that moves with time
@@ -121,7 +125,8 @@ fn a_subtree_that_moves_with_time_is_never_skipped_by_a_stale_box() {
     std::fs::write(&file, text).expect("write");
     let scene = load_scene(file.to_str().expect("utf-8"), Some(&dir)).expect("scene");
     for time in [0.0_f32, 1.3, -1.3] {
-        let settings = RenderSettings { time, ..RenderSettings::new(160, 90) };
+        let settings =
+            RenderSettings { time, inline_bound_tests: Some(true), ..RenderSettings::new(160, 90) };
         let on = ctx.renderer().render(&scene, &settings).expect("skip");
         let off = ctx
             .renderer()
@@ -136,6 +141,30 @@ fn a_subtree_that_moves_with_time_is_never_skipped_by_a_stale_box() {
             d.depth
         );
     }
+}
+
+/// The bound tests in front of union children run where a branch skips
+/// work: by default on a GPU, not on a CPU device (llvmpipe runs both sides of
+/// an `if` under its lane mask, so the test would only cost). Forced on or
+/// off, the frame is the same.
+#[test]
+fn inline_bound_tests_follow_the_device_and_leave_the_frame_alone() {
+    let Some(ctx) = validated() else { return };
+    let scene = CompiledScene::bundled("csg").expect("csg");
+    let settings = RenderSettings::new(160, 90);
+    let render = |inline| {
+        ctx.renderer()
+            .render(&scene, &RenderSettings { inline_bound_tests: inline, ..settings.clone() })
+            .expect("render")
+    };
+    let (by_device, on, off) = (render(None), render(Some(true)), render(Some(false)));
+    let cpu = ctx.renderer().device().info().is_cpu();
+    assert_eq!(by_device.bound_tests() > 0, !cpu, "bound tests by default on a CPU device: {cpu}");
+    assert!(on.bound_tests() > 0 && off.bound_tests() == 0, "{} and {}", on.bound_tests(), off.bound_tests());
+    assert!(on.primitive_evals() < off.primitive_evals());
+    let cone = scene.camera().basis().expect("camera").pixel_cone(settings.height);
+    let d = differences(&on, &off, cone);
+    assert_eq!((d.cut, d.mask, d.moved), (0, 0, 0), "the frame changed");
 }
 
 #[test]

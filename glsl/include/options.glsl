@@ -14,7 +14,7 @@ layout(constant_id = SPEC_ID_TRACER) const uint TRACER = 0u;   // 0 sphere traci
 layout(constant_id = SPEC_ID_SAMPLES) const uint SAMPLES = 1u;  // samples per pixel
 layout(constant_id = SPEC_ID_SHADOW_REFINE) const uint SHADOW_REFINE = 8u;  // soft shadows: golden-section steps per dip (0: none)
 layout(constant_id = SPEC_ID_STRATEGY) const uint STRATEGY = 1u;  // sphere tracing: 0 plain, 1 relative, 2 relaxed, 3 enhanced
-layout(constant_id = SPEC_ID_SKIP) const uint SKIP = 1u;     // 1: bound tests (table nodes, guarded union children) skip what is no nearer than the distance found
+layout(constant_id = SPEC_ID_SKIP) const uint SKIP = 2u;     // bound tests skip what is no nearer than the distance found: 0 none, 1 in table walks, 2 also in front of union children
 layout(constant_id = SPEC_ID_LANE_BLOCKS) const uint LANE_BLOCKS = 1u;  // compute: 1 each SIMD row of 8 invocations a 4×2 block of pixels, 0 a row
 layout(constant_id = SPEC_ID_CONE) const uint CONE = 0u;     // 1: primary rays start where the cone pre-pass (cone.comp) says
 layout(constant_id = SPEC_ID_REBASED) const uint REBASED = 0u;  // 1: the frame is seen from an origin other than the world's (rebase_origin): generated code reads world-frame offsets from SceneParams, not literals

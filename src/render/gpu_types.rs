@@ -190,7 +190,7 @@ pub fn spec_constants(
         ("SAMPLES", s.samples),
         ("SHADOW_REFINE", s.shadow_refine),
         ("STRATEGY", s.strategy as u32),
-        ("SKIP", u32::from(s.skip)),
+        ("SKIP", s.skip_level(cpu)),
         ("LANE_BLOCKS", u32::from(s.lanes == Lanes::Blocks)),
         ("CONE", u32::from(s.cone)),
         ("REBASED", u32::from(rebased)),

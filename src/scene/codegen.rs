@@ -489,7 +489,7 @@ impl Emitter {
         if self.ids {
             self.line(&format!("int m{g} = 0;"));
         }
-        self.line(&format!("if (!skips({frame}, {}, {}, d{k}{margin})) {{", v(lo), v(hi)));
+        self.line(&format!("if (!skips_child({frame}, {}, {}, d{k}{margin})) {{", v(lo), v(hi)));
         let r = self.node(target, &frame, false);
         self.line(&format!("d{g} = d{r};"));
         if self.ids {
@@ -690,6 +690,13 @@ bool skips(vec3 p, vec3 lo, vec3 hi, float d) {
     skip_count += s ? 1u : 0u;
     coherent_skips += all ? 1u : 0u;
     return s;
+}
+
+// The bound test in front of a union's child (an `if`, where a table walk
+// jumps in a loop): only with SKIP 2, as a CPU device runs both sides of a
+// branch under its lane mask and the test would save nothing there.
+bool skips_child(vec3 p, vec3 lo, vec3 hi, float d) {
+    return SKIP >= 2u && skips(p, lo, hi, d);
 }
 
 ";

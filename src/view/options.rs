@@ -201,7 +201,7 @@ mod tests {
             (6, "TRACER", Tracer::default() as u32),
             (8, "SHADOW_REFINE", crate::render::RenderSettings::new(1, 1).shadow_refine),
             (9, "STRATEGY", Strategy::default() as u32),
-            (10, "SKIP", u32::from(crate::render::RenderSettings::new(1, 1).skip)),
+            (10, "SKIP", crate::render::RenderSettings::new(1, 1).skip_level(false)),
             (11, "LANE_BLOCKS", u32::from(crate::render::RenderSettings::new(1, 1).lanes == Lanes::Blocks)),
             (12, "CONE", u32::from(crate::render::RenderSettings::new(1, 1).cone)),
             (13, "REBASED", 0),

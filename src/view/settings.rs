@@ -73,9 +73,18 @@ pub struct RenderSettings {
     /// The distance view's contour spacing.
     pub slice_spacing: f32,
     /// Skip what a ray cannot reach: a table union's children whose bounding
-    /// box is no nearer than the nearest distance found (`marcher --no-skip`
-    /// turns it off; ray clipping to the scene's bounds stays either way).
+    /// box is no nearer than the nearest distance found, and a small union's
+    /// where [`inline_bound_tests`](Self::inline_bound_tests) says so
+    /// (`marcher --no-skip` turns both off; ray clipping to the scene's
+    /// bounds stays either way).
     pub skip: bool,
+    /// With `skip`, whether the bound test in front of each child of a small
+    /// union (the generated code's `if`s) runs too. `None` (the default): on
+    /// a GPU, whose branches skip work where a whole subgroup agrees, and not
+    /// on a CPU device, which runs both sides of a branch under its lane mask
+    /// (llvmpipe), so the test would cost and save nothing. The image is the
+    /// same either way.
+    pub inline_bound_tests: Option<bool>,
     /// Silhouettes as the pixel-centre ray sees them (`relative` strategy; on
     /// by default): a ray from outside with no plane behind it within
     /// `max_dist` marches to an eighth of the hit threshold, so one passing a
@@ -160,6 +169,7 @@ impl RenderSettings {
             slice_plane: [0.0, 0.0, 1.0, 0.0],
             slice_spacing: 0.25,
             skip: true,
+            inline_bound_tests: None,
             fine_silhouettes: true,
             skip_sky: true,
             pixel_data: true,
@@ -191,6 +201,20 @@ impl RenderSettings {
     #[must_use]
     pub fn writes_srgb8(&self) -> bool {
         self.srgb8 && self.pipeline == PipelineKind::Compute && self.view == View::Shaded
+    }
+
+    /// Whether the bound tests in front of union children run, on a CPU
+    /// device or not ([`RenderSettings::inline_bound_tests`] resolved).
+    #[must_use]
+    pub fn inline_bound_tests_on(&self, cpu: bool) -> bool {
+        self.skip && self.inline_bound_tests.unwrap_or(!cpu)
+    }
+
+    /// The `SKIP` specialisation constant: 0 no bound test, 1 those of table
+    /// walks, 2 those in front of union children too.
+    #[must_use]
+    pub fn skip_level(&self, cpu: bool) -> u32 {
+        u32::from(self.skip) + u32::from(self.inline_bound_tests_on(cpu))
     }
 
     /// The rows this frame renders: [`RenderSettings::rows`], or all of them.

@@ -133,6 +133,13 @@ const SHADING: &str = "Shading";
 const QUALITY: &str = "Quality";
 const DIAGNOSTICS: &str = "Diagnostics and research";
 
+/// A switch whose default the device decides.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Switch {
+    On,
+    Off,
+}
+
 /// How `marcher view` shows its frames.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum Present {
@@ -313,11 +320,18 @@ struct Cli {
     /// The fixed-step tracer's step length.
     #[arg(long, value_name = "S", default_value_t = 0.05, allow_negative_numbers = true, help_heading = DIAGNOSTICS)]
     step: f32,
-    /// Evaluate every child of a table union (a union of 8 or more bounded
-    /// children) instead of skipping those whose bounding box is no nearer than
-    /// the nearest distance found; for measuring what skipping saves.
+    /// Test no bounding box: evaluate every child of a table union (a union of
+    /// 8 or more bounded children) and of a small union instead of skipping
+    /// those whose box is no nearer than the nearest distance found; for
+    /// measuring what skipping saves.
     #[arg(long, help_heading = DIAGNOSTICS)]
     no_skip: bool,
+    /// The bound tests in front of a small union's children (the generated
+    /// code's branches; table walks skip either way): on by default on a GPU,
+    /// off on a CPU device such as lavapipe, which runs both sides of a branch
+    /// under its lane mask. The image is the same.
+    #[arg(long, value_enum, value_name = "SWITCH", help_heading = DIAGNOSTICS)]
+    inline_bound_tests: Option<Switch>,
     /// Also render the CPU f64 reference (cached on disk) and report the error
     /// against it in --stats (hit mismatches, depth in pixel footprints, normal
     /// angle, PSNR).
@@ -820,6 +834,7 @@ fn settings_from(
     settings.omega = cli.omega.unwrap_or(settings.omega);
     settings.max_dist = cli.max_dist.or(settings.max_dist);
     settings.skip = !cli.no_skip;
+    settings.inline_bound_tests = cli.inline_bound_tests.map(|s| s == Switch::On);
     settings.fine_silhouettes = !cli.coarse_silhouettes;
     settings.skip_sky = !cli.no_skip_sky;
     // The per-pixel record only where something reads it: an EXR's data,
@@ -906,6 +921,7 @@ fn print_stats(
         steps: frame.step_stats(),
         map_evals: frame.map_evals(),
         skip: settings.skip,
+        inline_bound_tests: settings.inline_bound_tests_on(renderer.device().info().is_cpu()),
         cone: settings.cone,
         fine_silhouettes: settings.fine_silhouettes,
         sky_rows: frame.sky_rows,
