@@ -330,7 +330,7 @@ fn the_looped_many_scene_is_its_flat_list() {
 
 /// The naive baseline (the lecture's loop around the scene's map()) renders
 /// every bundled scene under validation: a counting run draws the same picture
-/// as a timed one, every pixel evaluates map() at least at the eye, and the
+/// as a timed one, and an sRGB request the same with the same pipeline; every pixel evaluates map() at least at the eye, and the
 /// picture is the renderer's up to silhouettes and the far floor.
 #[test]
 fn the_naive_baseline_renders_every_scene_and_counts_its_evaluations() {
@@ -344,6 +344,12 @@ fn the_naive_baseline_renders_every_scene_and_counts_its_evaluations() {
         let evals = evals.expect("counted");
         assert!(none.is_none() && timed.pixels.is_empty());
         assert!(counted.color == timed.color, "{}: counting changed the picture", info.name);
+        // naive.comp writes linear colour whatever srgb8 asks: the same frame,
+        // from the same pipeline.
+        let (packed, _) =
+            r.render_naive(&scene, &RenderSettings { srgb8: true, ..s.clone() }, false).expect("naive");
+        assert!(packed.color == timed.color, "{}: srgb8 changed the naive frame", info.name);
+        assert_eq!(packed.timings.pipeline, 0.0, "{}: srgb8 made another naive pipeline", info.name);
         assert!(evals >= 96 * 54, "{}: {evals} evaluations for {} pixels", info.name, 96 * 54);
         let ours = r.render(&scene, &s).expect("render");
         let psnr = marcher::reference::metrics::frame_psnr(&ours, &timed);

@@ -13,7 +13,7 @@ use super::scenes::{
     CodeKey, CompiledScene, CONE_ENTRY, FRAGMENT_ENTRY, NAIVE_ENTRY, RENDER_ENTRY, VERTEX_ENTRY,
 };
 use super::sky;
-use crate::contract::binding;
+use crate::contract::{binding, spec_id};
 use crate::error::{Error, Result};
 use crate::scene::{HeightMap, LNode, MAX_LIGHTS};
 use crate::view::camera::CameraBasis;
@@ -618,6 +618,9 @@ impl Renderer {
         )
         .to_vec();
         if let Pass::Naive { count } = pass {
+            // naive.comp writes linear colour whatever SRGB8 says: one pipeline
+            // then serves a PNG's naive frame and a linear one.
+            spec[spec_id("SRGB8") as usize] = 0;
             // naive.comp's NAIVE_COUNT, the id after render.comp's last.
             spec.push(u32::from(count));
         }
