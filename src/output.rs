@@ -423,6 +423,8 @@ pub struct Stats {
     pub height: u32,
     /// Device name.
     pub device: String,
+    /// Device type: "discrete", "integrated", "virtual", "cpu" or "other".
+    pub device_kind: &'static str,
     /// Which pipeline ran the shaders.
     pub pipeline: crate::render::PipelineKind,
     /// The compute dispatch's workgroup order, resolved (`null` for the fragment pass).

@@ -132,7 +132,13 @@ fn stats_prints_the_schema() {
     assert_eq!(v["width"], 64);
     assert_eq!(v["height"], 36);
     assert_eq!(v["pipeline"], "compute");
-    let auto = if v["device"].as_str().is_some_and(|d| d.contains("llvmpipe")) { "spread" } else { "rows" };
+    assert!(
+        ["discrete", "integrated", "virtual", "cpu", "other"]
+            .contains(&v["device_kind"].as_str().unwrap_or("")),
+        "device_kind {}",
+        v["device_kind"]
+    );
+    let auto = if v["device_kind"] == "cpu" { "spread" } else { "rows" };
     assert_eq!(v["workgroup_order"], auto, "auto resolves by device kind");
     assert_eq!(v["view"], "shaded");
     assert_eq!(v["tracer"], "sphere");
@@ -191,7 +197,7 @@ fn stats_prints_the_schema() {
     // csg's small unions: their bound tests by device kind, or as asked.
     let inline = |extra: &[&str]| {
         let v = stats_of(&dir, "csg", "c.png", extra);
-        let cpu = v["device"].as_str().is_some_and(|d| d.contains("llvmpipe"));
+        let cpu = v["device_kind"] == "cpu";
         (cpu, v["inline_bound_tests"].as_bool(), v["bound_tests"].as_u64().expect("bound tests"))
     };
     let (cpu, by_device, tests) = inline(&[]);

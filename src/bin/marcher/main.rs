@@ -897,6 +897,7 @@ fn print_stats(
         width: frame.width,
         height: frame.height,
         device: renderer.device().info().name.clone(),
+        device_kind: renderer.device().info().kind,
         pipeline: settings.pipeline,
         workgroup_order: (settings.pipeline == PipelineKind::Compute)
             .then(|| renderer.workgroup_order(settings)),
