@@ -24,9 +24,6 @@ use marcher::reference::metrics::{frame_psnr, quartiles};
 use marcher::render::{bundled_scenes, CompiledScene, RenderSettings, Renderer};
 use marcher::testing::BenchOptions;
 
-/// Set in the processes the bench starts of itself.
-const CHILD: &str = "MARCHER_BENCH_CHILD";
-
 /// One scene's rounds in one process.
 struct Run {
     scene: String,
@@ -101,31 +98,14 @@ fn measure(renderer: &Renderer, opts: &BenchOptions, name: &str) -> Run {
 /// The runs of P processes of this bench, each with its share of the rounds,
 /// and the device they name.
 fn in_processes(opts: &BenchOptions) -> (String, Vec<Vec<Run>>) {
-    let exe = std::env::current_exe().expect("the bench's own path");
-    let rounds = opts.rounds.div_ceil(opts.processes);
-    let mut device = String::new();
-    let runs = (0..opts.processes)
-        .map(|_| {
-            let out = std::process::Command::new(&exe)
-                .env(CHILD, "1")
-                .env("MARCHER_BENCH_ROUNDS", rounds.to_string())
-                .output()
-                .expect("a process of the bench");
-            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-            let text = String::from_utf8_lossy(&out.stdout);
-            if let Some(d) = text.lines().find_map(|l| l.strip_prefix("device\t")) {
-                d.clone_into(&mut device);
-            }
-            text.lines().filter_map(Run::parse).collect()
-        })
-        .collect();
-    (device, runs)
+    let (device, outputs) = marcher::testing::bench_processes(opts);
+    (device, outputs.iter().map(|o| o.lines().filter_map(Run::parse).collect()).collect())
 }
 
 fn main() {
     let opts = BenchOptions::from_env(9);
     let scenes: Vec<&str> = bundled_scenes().iter().map(|i| i.name).filter(|n| opts.includes(n)).collect();
-    let child = std::env::var_os(CHILD).is_some();
+    let child = marcher::testing::is_bench_child();
     let (device, processes) = if opts.processes > 1 && !child {
         in_processes(&opts)
     } else {

@@ -429,6 +429,44 @@ impl BenchOptions {
     }
 }
 
+/// Set in the processes a bench starts of itself ([`bench_processes`]).
+pub const BENCH_CHILD: &str = "MARCHER_BENCH_CHILD";
+
+/// Whether this process is one that [`bench_processes`] started.
+#[must_use]
+pub fn is_bench_child() -> bool {
+    std::env::var_os(BENCH_CHILD).is_some()
+}
+
+/// Runs `opts.processes` fresh processes of the running bench, one after
+/// another, each with its share of the rounds and [`BENCH_CHILD`] set, and
+/// returns the device they name (on a line `device<TAB>NAME`) and each one's
+/// standard output. On lavapipe one pipeline can run a third slower than its
+/// twin for a whole process, which the rounds of one process cannot tell from
+/// a real difference; a bench pools its processes' rounds.
+///
+/// # Panics
+/// Where a process cannot be started or fails.
+#[must_use]
+#[allow(clippy::expect_used)]
+pub fn bench_processes(opts: &BenchOptions) -> (String, Vec<String>) {
+    let exe = std::env::current_exe().expect("the bench's own path");
+    let rounds = opts.rounds.div_ceil(opts.processes);
+    let outputs: Vec<String> = (0..opts.processes)
+        .map(|_| {
+            let out = std::process::Command::new(&exe)
+                .env(BENCH_CHILD, "1")
+                .env("MARCHER_BENCH_ROUNDS", rounds.to_string())
+                .output()
+                .expect("a process of the bench");
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            String::from_utf8_lossy(&out.stdout).into_owned()
+        })
+        .collect();
+    let device = outputs.iter().flat_map(|o| o.lines()).find_map(|l| l.strip_prefix("device\t"));
+    (device.unwrap_or_default().to_owned(), outputs)
+}
+
 /// What the fuzz targets (`fuzz/`) run on each input, here so that the inputs
 /// they found are also regression tests of the ordinary suite. Each panics on
 /// a property's failure and returns quietly on input it rightly refuses.
