@@ -330,8 +330,9 @@ fn the_looped_many_scene_is_its_flat_list() {
 
 /// The naive baseline (the lecture's loop around the scene's map()) renders
 /// every bundled scene under validation: a counting run draws the same picture
-/// as a timed one, and an sRGB request the same with the same pipeline; every pixel evaluates map() at least at the eye, and the
-/// picture is the renderer's up to silhouettes and the far floor.
+/// as a timed one, and an sRGB request the same with the same pipeline; every
+/// pixel evaluates map() at least at the eye, and the picture is the
+/// renderer's up to silhouettes and the far floor.
 #[test]
 fn the_naive_baseline_renders_every_scene_and_counts_its_evaluations() {
     let Some(ctx) = validated() else { return };
