@@ -18,6 +18,7 @@
 
 use marcher::reference::metrics::quartiles;
 use marcher::render::{bundled_scenes, CompiledScene, RenderSettings, Shadows, Strategy, View};
+use marcher::testing::PooledRatios;
 
 /// A scene's name and each variant's dispatch times in ms, one a round.
 type SceneTimes = (String, Vec<Vec<f64>>);
@@ -154,14 +155,10 @@ fn main() {
             // Each round's ratio to the default of the same round and process.
             let ratios_of =
                 |t: &Vec<Vec<f64>>| -> Vec<f64> { t[i].iter().zip(&t[0]).map(|(a, b)| a / b).collect() };
-            let ratios: Vec<f64> = runs.iter().flat_map(|t| ratios_of(t)).collect();
-            let per_process: Vec<f64> = runs.iter().map(|t| quartiles(&ratios_of(t)).1).collect();
-            let lo = per_process.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = per_process.iter().copied().fold(0.0, f64::max);
-            let ms: Vec<f64> = runs.iter().flat_map(|t| t[i].iter().copied()).collect();
-            let (q1, q2, q3) = quartiles(&ratios);
-            println!("| {name} | {:.1} | {q2:.3} ({q1:.3}–{q3:.3}) | {lo:.3}–{hi:.3} |", quartiles(&ms).1);
-            medians.push(if i == 0 { quartiles(&ms).1 } else { q2 });
+            let ratios = PooledRatios::of(&runs.iter().map(|t| ratios_of(t)).collect::<Vec<_>>());
+            let ms = quartiles(&runs.iter().flat_map(|t| t[i].iter().copied()).collect::<Vec<_>>()).1;
+            println!("| {name} | {ms:.1} | {ratios} |");
+            medians.push(if i == 0 { ms } else { ratios.median });
         }
         summary.push((info.name, medians));
     }

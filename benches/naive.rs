@@ -22,7 +22,7 @@
 
 use marcher::reference::metrics::{frame_psnr, quartiles};
 use marcher::render::{bundled_scenes, CompiledScene, RenderSettings, Renderer};
-use marcher::testing::BenchOptions;
+use marcher::testing::{BenchOptions, PooledRatios};
 
 /// One scene's rounds in one process.
 struct Run {
@@ -129,16 +129,12 @@ fn main() {
         let runs: Vec<&Run> =
             processes.iter().filter_map(|runs| runs.iter().find(|r| r.scene == name)).collect();
         let Some(first) = runs.first() else { continue };
-        let ratios: Vec<f64> = runs.iter().flat_map(|r| r.ratios()).collect();
-        let per_process: Vec<f64> = runs.iter().map(|r| quartiles(&r.ratios()).1).collect();
-        let lo = per_process.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = per_process.iter().copied().fold(0.0, f64::max);
-        let (q1, q2, q3) = quartiles(&ratios);
+        let ratios = PooledRatios::of(&runs.iter().map(|r| r.ratios()).collect::<Vec<_>>());
         let times = |f: fn(&(f64, f64)) -> f64| {
             quartiles(&runs.iter().flat_map(|r| r.times.iter().map(f)).collect::<Vec<_>>()).1
         };
         println!(
-            "| `{name}` | {:.1} | {:.1} | {q2:.3} ({q1:.3}–{q3:.3}) | {lo:.3}–{hi:.3} | {:.1} | {} | {} |",
+            "| `{name}` | {:.1} | {:.1} | {ratios} | {:.1} | {} | {} |",
             times(|t| t.0),
             times(|t| t.1),
             first.psnr,

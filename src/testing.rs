@@ -467,6 +467,39 @@ pub fn bench_processes(opts: &BenchOptions) -> (String, Vec<String>) {
     (device.unwrap_or_default().to_owned(), outputs)
 }
 
+/// Per-round ratios pooled over a bench's processes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PooledRatios {
+    /// The median of every process's ratios together.
+    pub median: f64,
+    /// Their lower and upper quartiles.
+    pub quartiles: (f64, f64),
+    /// The lowest and highest of the processes' own medians.
+    pub per_process: (f64, f64),
+}
+
+impl PooledRatios {
+    /// Pools `per_process`, each process's per-round ratios.
+    #[must_use]
+    pub fn of(per_process: &[Vec<f64>]) -> Self {
+        use crate::reference::metrics::quartiles;
+        let all: Vec<f64> = per_process.iter().flatten().copied().collect();
+        let (q1, median, q3) = quartiles(&all);
+        let medians = per_process.iter().map(|r| quartiles(r).1);
+        let lo = medians.clone().fold(f64::INFINITY, f64::min);
+        let hi = medians.fold(0.0, f64::max);
+        Self { median, quartiles: (q1, q3), per_process: (lo, hi) }
+    }
+}
+
+/// Two table cells: `median (q1–q3) | lowest–highest process median`.
+impl std::fmt::Display for PooledRatios {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let ((q1, q3), (lo, hi)) = (self.quartiles, self.per_process);
+        write!(f, "{:.3} ({q1:.3}–{q3:.3}) | {lo:.3}–{hi:.3}", self.median)
+    }
+}
+
 /// What the fuzz targets (`fuzz/`) run on each input, here so that the inputs
 /// they found are also regression tests of the ordinary suite. Each panics on
 /// a property's failure and returns quietly on input it rightly refuses.
@@ -527,5 +560,19 @@ pub mod fuzz {
             message.starts_with(file) && !message.contains('\n'),
             "not one line naming the file: {message:?}"
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::PooledRatios;
+
+    #[test]
+    fn pooled_ratios_pool_the_rounds_and_range_the_process_medians() {
+        // Two processes of four rounds; the second ran slow throughout.
+        let p = PooledRatios::of(&[vec![1.0, 1.1, 0.9, 1.0], vec![1.3, 1.4, 1.35, 1.3]]);
+        assert_eq!(p.per_process, (1.0, 1.35));
+        assert_eq!((p.quartiles.0, p.median, p.quartiles.1), (1.0, 1.3, 1.35));
+        assert_eq!(p.to_string(), "1.300 (1.000–1.350) | 1.000–1.350");
     }
 }
